@@ -1,0 +1,784 @@
+//! The C ABI of FMI 2.0 Co-Simulation, generic over the model. Each function checks
+//! its pointers, turns them into slices, runs the call's safe semantics in
+//! [`Instance`] under `catch_unwind` so no panic crosses the C boundary, and returns
+//! a status, logging why whenever it is not `fmi2OK`.
+//!
+//! Every function here is `unsafe` because it trusts the master on what the FMI 2.0
+//! standard makes the master responsible for: a component pointer that came from
+//! `fmi2Instantiate` of this FMU and was not freed, and arrays of the stated length.
+
+use crate::ffi::*;
+use crate::instance::{CallResult, Instance};
+use crate::logger::{to_cstring, Logger};
+use crate::machine::Call;
+use crate::model::Exported;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// What `fmi2Component` points to.
+struct Component<M: Exported> {
+    instance: Instance<M>,
+    /// Strings returned by `fmi2GetString` stay valid until the next call.
+    strings: Vec<CString>,
+}
+
+/// What `fmi2FMUstate` points to: a serialized state, tagged so a foreign pointer
+/// of another kind is refused.
+struct StateBox {
+    tag: u64,
+    bytes: Vec<u8>,
+}
+const STATE_TAG: u64 = 0x4e48_574d_4d53_5431; // "NHWMMST1"
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Runs `f` on the instance behind `c`, logging refusals and panics.
+unsafe fn with<M: Exported>(
+    c: fmi2Component,
+    call: &str,
+    f: impl FnOnce(&mut Component<M>) -> CallResult,
+) -> fmi2Status {
+    if c.is_null() {
+        return Status::Error as fmi2Status;
+    }
+    // SAFETY: a non-null component comes from our fmi2Instantiate (the master's duty).
+    let comp = unsafe { &mut *(c as *mut Component<M>) };
+    match catch_unwind(AssertUnwindSafe(|| f(comp))) {
+        Ok(result) => comp.instance.status_of(call, result) as fmi2Status,
+        Err(payload) => {
+            comp.instance.poison();
+            comp.instance.logger().error(&format!(
+                "{call}: internal error (panic: {}); the instance is now in the error state",
+                panic_message(&*payload)
+            ));
+            Status::Error as fmi2Status
+        }
+    }
+}
+
+/// `n` elements at `ptr`, or a refusal naming the argument if it is null.
+unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T]> {
+    if n == 0 {
+        Ok(&[])
+    } else if ptr.is_null() {
+        Err(format!("{what} is a null pointer (with {n} elements)"))
+    } else {
+        // SAFETY: the master passes arrays of n elements (FMI 2.0).
+        Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
+    }
+}
+
+unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a mut [T]> {
+    if n == 0 {
+        Ok(&mut [])
+    } else if ptr.is_null() {
+        Err(format!("{what} is a null pointer (with {n} elements)"))
+    } else {
+        // SAFETY: as for `slice`.
+        Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
+    }
+}
+
+unsafe fn string_arg<'a>(s: fmi2String) -> Option<&'a str> {
+    if s.is_null() {
+        None
+    } else {
+        // SAFETY: FMI strings are NUL-terminated.
+        unsafe { CStr::from_ptr(s) }.to_str().ok()
+    }
+}
+
+pub fn get_types_platform() -> *const c_char {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> *const c_char {
+    c"2.0".as_ptr()
+}
+
+pub fn model_description_xml<M: Exported>() -> *const c_char {
+    catch_unwind(|| match M::described() {
+        Ok(d) => d.xml_c.as_ptr(),
+        Err(_) => std::ptr::null(),
+    })
+    .unwrap_or(std::ptr::null())
+}
+
+/// `fmi2Instantiate`: null, with a logged reason, unless the GUID, instance name,
+/// type and resource location are right.
+///
+/// # Safety
+/// `functions` null or valid; strings null or NUL-terminated.
+pub unsafe fn instantiate<M: Exported>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    if functions.is_null() {
+        return std::ptr::null_mut();
+    }
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: checked non-null; the master keeps it valid while the instance lives.
+        let functions = unsafe { &*functions };
+        let name = unsafe { string_arg(instance_name) };
+        let described = match M::described() {
+            Ok(d) => d,
+            Err(e) => {
+                let log = Logger::new(
+                    functions.logger,
+                    functions.componentEnvironment,
+                    name.unwrap_or(""),
+                    vec!["logStatusError"],
+                    false,
+                );
+                log.error(&format!(
+                    "fmi2Instantiate: the model's declaration is invalid: {e}"
+                ));
+                return std::ptr::null_mut();
+            }
+        };
+        let categories = described
+            .info
+            .log_categories
+            .iter()
+            .map(|(n, _)| *n)
+            .collect();
+        let logger = Logger::new(
+            functions.logger,
+            functions.componentEnvironment,
+            name.unwrap_or(""),
+            categories,
+            logging_on != fmi2False,
+        );
+        let refuse = |why: String| {
+            logger.error(&format!("fmi2Instantiate: {why}"));
+            std::ptr::null_mut()
+        };
+        let identifier = described.info.model_identifier;
+        match name {
+            None if instance_name.is_null() => {
+                return refuse("instanceName is a null pointer".into())
+            }
+            None => return refuse("instanceName is not valid UTF-8".into()),
+            Some("") => return refuse("instanceName is empty".into()),
+            Some(_) => {}
+        }
+        if fmu_type != fmi2CoSimulation {
+            return refuse(format!(
+                "{identifier} is a Co-Simulation FMU only; fmuType {fmu_type} requested (fmi2CoSimulation = 1)"
+            ));
+        }
+        match unsafe { string_arg(guid) } {
+            Some(g) if g == described.guid => {}
+            Some(g) => {
+                return refuse(format!(
+                    "GUID {g} does not match this binary's {}: the modelDescription.xml and the binary come from different builds",
+                    described.guid
+                ))
+            }
+            None => return refuse("fmuGUID is a null pointer or not UTF-8".into()),
+        }
+        match unsafe { string_arg(resource_location) } {
+            Some(uri) if has_uri_scheme(uri) => {}
+            Some(uri) => return refuse(format!(
+                "fmuResourceLocation \"{uri}\" is not a URI (expected e.g. file:///.../resources)"
+            )),
+            None => return refuse("fmuResourceLocation is a null pointer or not UTF-8".into()),
+        }
+        let instance = Instance::<M>::new(described, logger);
+        instance.logger().call(|| {
+            format!(
+                "fmi2Instantiate({}, {identifier})",
+                instance.logger().instance_name()
+            )
+        });
+        Box::into_raw(Box::new(Component {
+            instance,
+            strings: Vec::new(),
+        })) as fmi2Component
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// RFC 3986: `scheme ":" ...` with a scheme of a letter then letters, digits, `+-.`.
+fn has_uri_scheme(uri: &str) -> bool {
+    match uri.split_once(':') {
+        Some((scheme, _)) => {
+            let mut chars = scheme.chars();
+            chars.next().is_some_and(|c| c.is_ascii_alphabetic())
+                && chars.all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+        }
+        None => false,
+    }
+}
+
+/// # Safety
+/// `c` null or from `instantiate::<M>` and not yet freed.
+pub unsafe fn free_instance<M: Exported>(c: fmi2Component) {
+    if c.is_null() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: the component was made by Box::into_raw in instantiate.
+        let comp = unsafe { Box::from_raw(c as *mut Component<M>) };
+        comp.instance.logger().call(|| "fmi2FreeInstance".into());
+        drop(comp);
+    }));
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_debug_logging<M: Exported>(
+    c: fmi2Component,
+    on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetDebugLogging", |comp| {
+            comp.instance.require(Call::SetDebugLogging)?;
+            let names = slice(categories, n, "categories")?
+                .iter()
+                .map(|s| {
+                    string_arg(*s)
+                        .ok_or_else(|| "a category is a null pointer or not UTF-8".to_string())
+                })
+                .collect::<CallResult<Vec<_>>>()?;
+            comp.instance
+                .logger_mut()
+                .set_debug_logging(on != fmi2False, &names)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn setup_experiment<M: Exported>(
+    c: fmi2Component,
+    tolerance_defined: fmi2Boolean,
+    tolerance: fmi2Real,
+    start: fmi2Real,
+    stop_defined: fmi2Boolean,
+    stop: fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetupExperiment", |comp| {
+            comp.instance.logger().call(|| {
+                format!("fmi2SetupExperiment(start {start}, stop {stop} defined {stop_defined})")
+            });
+            comp.instance.setup_experiment(
+                (tolerance_defined != fmi2False).then_some(tolerance),
+                start,
+                (stop_defined != fmi2False).then_some(stop),
+            )
+        })
+    }
+}
+
+macro_rules! simple_call {
+    ($(#[$doc:meta])* $fn_name:ident, $c_name:literal, $method:ident) => {
+        $(#[$doc])*
+        /// # Safety
+        /// See the module documentation.
+        pub unsafe fn $fn_name<M: Exported>(c: fmi2Component) -> fmi2Status {
+            unsafe {
+                with::<M>(c, $c_name, |comp| {
+                    comp.instance.logger().call(|| $c_name.into());
+                    comp.instance.$method()
+                })
+            }
+        }
+    };
+}
+
+simple_call!(
+    enter_initialization_mode,
+    "fmi2EnterInitializationMode",
+    enter_initialization_mode
+);
+simple_call!(
+    exit_initialization_mode,
+    "fmi2ExitInitializationMode",
+    exit_initialization_mode
+);
+simple_call!(terminate, "fmi2Terminate", terminate);
+simple_call!(reset, "fmi2Reset", reset);
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_real<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2GetReal", |comp| {
+            let (vrs, out) = (slice(vr, n, "vr")?, slice_mut(value, n, "value")?);
+            comp.instance.get_real(vrs, out)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_integer<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2GetInteger", |comp| {
+            let (vrs, out) = (slice(vr, n, "vr")?, slice_mut(value, n, "value")?);
+            comp.instance.get_integer(vrs, out)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_boolean<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2GetBoolean", |comp| {
+            let (vrs, out) = (slice(vr, n, "vr")?, slice_mut(value, n, "value")?);
+            let mut bools = vec![false; n];
+            comp.instance.get_boolean(vrs, &mut bools)?;
+            for (o, b) in out.iter_mut().zip(bools) {
+                *o = if b { fmi2True } else { fmi2False };
+            }
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_string<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *mut fmi2String,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2GetString", |comp| {
+            let (vrs, out) = (slice(vr, n, "vr")?, slice_mut(value, n, "value")?);
+            let mut strings = vec![String::new(); n];
+            comp.instance.get_string(vrs, &mut strings)?;
+            comp.strings = strings.iter().map(|s| to_cstring(s)).collect();
+            for (o, s) in out.iter_mut().zip(&comp.strings) {
+                *o = s.as_ptr();
+            }
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_real<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetReal", |comp| {
+            let (vrs, xs) = (slice(vr, n, "vr")?, slice(value, n, "value")?);
+            comp.instance.logger().call(|| {
+                let pairs: Vec<String> = vrs
+                    .iter()
+                    .zip(xs)
+                    .map(|(v, x)| format!("{} = {x}", comp.instance.name_of(*v)))
+                    .collect();
+                format!("fmi2SetReal({})", pairs.join(", "))
+            });
+            comp.instance.set_real(vrs, xs)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_integer<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Integer,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetInteger", |comp| {
+            let (vrs, xs) = (slice(vr, n, "vr")?, slice(value, n, "value")?);
+            comp.instance.set_integer(vrs, xs)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_boolean<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetBoolean", |comp| {
+            let (vrs, xs) = (slice(vr, n, "vr")?, slice(value, n, "value")?);
+            let bools: Vec<bool> = xs.iter().map(|b| *b != fmi2False).collect();
+            comp.instance.set_boolean(vrs, &bools)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_string<M: Exported>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    value: *const fmi2String,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetString", |comp| {
+            let (vrs, xs) = (slice(vr, n, "vr")?, slice(value, n, "value")?);
+            let strings = xs
+                .iter()
+                .map(|s| {
+                    string_arg(*s)
+                        .ok_or_else(|| "a string value is a null pointer or not UTF-8".to_string())
+                })
+                .collect::<CallResult<Vec<_>>>()?;
+            comp.instance.set_string(vrs, &strings)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation; `state` null or pointing to a state pointer.
+pub unsafe fn get_fmu_state<M: Exported>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2GetFMUstate", |comp| {
+            if state.is_null() {
+                return Err("FMUstate is a null pointer".into());
+            }
+            let bytes = comp.instance.serialize_state()?;
+            let existing = *state as *mut StateBox;
+            if !existing.is_null() && (*existing).tag == STATE_TAG {
+                (*existing).bytes = bytes; // reuse, as the standard allows
+            } else {
+                *state = Box::into_raw(Box::new(StateBox {
+                    tag: STATE_TAG,
+                    bytes,
+                })) as fmi2FMUstate;
+            }
+            Ok(())
+        })
+    }
+}
+
+unsafe fn state_bytes<'a>(state: fmi2FMUstate) -> CallResult<&'a [u8]> {
+    let ptr = state as *const StateBox;
+    if ptr.is_null() {
+        return Err("FMUstate is a null pointer".into());
+    }
+    // SAFETY: non-null FMU states come from fmi2GetFMUstate / fmi2DeSerializeFMUstate.
+    let b = unsafe { &*ptr };
+    if b.tag != STATE_TAG {
+        return Err("FMUstate was not made by this FMU".into());
+    }
+    Ok(&b.bytes)
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_fmu_state<M: Exported>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetFMUstate", |comp| {
+            let bytes = state_bytes(state)?;
+            comp.instance.restore_state(bytes)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn free_fmu_state<M: Exported>(
+    c: fmi2Component,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2FreeFMUstate", |comp| {
+            comp.instance.require(Call::FreeFmuState)?;
+            if state.is_null() {
+                return Err("FMUstate is a null pointer".into());
+            }
+            if (*state).is_null() {
+                return Ok(());
+            }
+            state_bytes(*state)?;
+            drop(Box::from_raw(*state as *mut StateBox));
+            *state = std::ptr::null_mut();
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn serialized_fmu_state_size<M: Exported>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SerializedFMUstateSize", |comp| {
+            comp.instance.require(Call::SerializedFmuStateSize)?;
+            if size.is_null() {
+                return Err("size is a null pointer".into());
+            }
+            *size = state_bytes(state)?.len();
+            Ok(())
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn serialize_fmu_state<M: Exported>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    out: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SerializeFMUstate", |comp| {
+            comp.instance.require(Call::SerializeFmuState)?;
+            let bytes = state_bytes(state)?;
+            if size < bytes.len() {
+                return Err(format!(
+                    "the buffer holds {size} bytes, the state needs {}",
+                    bytes.len()
+                ));
+            }
+            let out = slice_mut(out as *mut u8, bytes.len(), "serializedState")?;
+            out.copy_from_slice(bytes);
+            Ok(())
+        })
+    }
+}
+
+/// Checks the blob fully (by restoring it into a scratch copy of this instance)
+/// before handing out an FMU state, so a foreign or corrupt blob is refused here.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn deserialize_fmu_state<M: Exported>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2DeSerializeFMUstate", |comp| {
+            comp.instance.require(Call::DeSerializeFmuState)?;
+            if state.is_null() {
+                return Err("FMUstate is a null pointer".into());
+            }
+            let bytes = slice(bytes as *const u8, size, "serializedState")?.to_vec();
+            let mut probe = Instance::<M>::new(comp.instance.described, Logger::silent());
+            probe.restore_state(&bytes)?;
+            *state = Box::into_raw(Box::new(StateBox {
+                tag: STATE_TAG,
+                bytes,
+            })) as fmi2FMUstate;
+            Ok(())
+        })
+    }
+}
+
+/// Refuses a function this FMU declares it does not provide.
+unsafe fn unsupported<M: Exported>(c: fmi2Component, call: Call, why: &'static str) -> fmi2Status {
+    unsafe {
+        with::<M>(c, call.name(), |comp| {
+            comp.instance.require(call)?;
+            Err(format!("{} is not supported: {why}", call.name()))
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_directional_derivative<M: Exported>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        unsupported::<M>(
+            c,
+            Call::GetDirectionalDerivative,
+            "providesDirectionalDerivative is false",
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_real_input_derivatives<M: Exported>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        unsupported::<M>(
+            c,
+            Call::SetRealInputDerivatives,
+            "canInterpolateInputs is false: inputs are held constant over a step",
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_real_output_derivatives<M: Exported>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        unsupported::<M>(
+            c,
+            Call::GetRealOutputDerivatives,
+            "maxOutputDerivativeOrder is 0",
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn cancel_step<M: Exported>(c: fmi2Component) -> fmi2Status {
+    unsafe {
+        unsupported::<M>(
+            c,
+            Call::CancelStep,
+            "fmi2DoStep is synchronous, so no step is ever pending",
+        )
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn do_step<M: Exported>(
+    c: fmi2Component,
+    t: fmi2Real,
+    h: fmi2Real,
+    _no_prior: fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2DoStep", |comp| {
+            comp.instance
+                .logger()
+                .call(|| format!("fmi2DoStep(t = {t}, h = {h})"));
+            comp.instance.do_step(t, h)
+        })
+    }
+}
+
+/// Status queries: only `fmi2LastSuccessfulTime` and `fmi2Terminated` mean anything
+/// for a synchronous slave; the others return `fmi2Discard` as the standard says.
+unsafe fn status_query<M: Exported, T>(
+    c: fmi2Component,
+    call: &str,
+    kind: fmi2StatusKind,
+    out: *mut T,
+    answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
+) -> fmi2Status {
+    let mut discard = false;
+    let status = unsafe {
+        with::<M>(c, call, |comp| {
+            comp.instance.require(Call::GetStatus)?;
+            if out.is_null() {
+                return Err("the output argument is a null pointer".into());
+            }
+            match answer(&comp.instance, kind) {
+                Some(v) => *out = v,
+                None => {
+                    discard = true;
+                    comp.instance.logger().status(
+                        Status::Discard,
+                        &format!("{call}: status kind {kind} is not available: no step is pending"),
+                    );
+                }
+            }
+            Ok(())
+        })
+    };
+    if discard && status == Status::Ok as fmi2Status {
+        Status::Discard as fmi2Status
+    } else {
+        status
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_status<M: Exported>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2Status,
+) -> fmi2Status {
+    unsafe { status_query::<M, fmi2Status>(c, "fmi2GetStatus", kind, out, |_, _| None) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_real_status<M: Exported>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2Real,
+) -> fmi2Status {
+    unsafe {
+        status_query::<M, fmi2Real>(c, "fmi2GetRealStatus", kind, out, |i, k| {
+            (k == fmi2LastSuccessfulTime).then(|| i.last_successful_time().unwrap_or(f64::NAN))
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_integer_status<M: Exported>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2Integer,
+) -> fmi2Status {
+    unsafe { status_query::<M, fmi2Integer>(c, "fmi2GetIntegerStatus", kind, out, |_, _| None) }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_boolean_status<M: Exported>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        status_query::<M, fmi2Boolean>(c, "fmi2GetBooleanStatus", kind, out, |_, k| {
+            // the slave never asks to end the simulation early
+            (k == fmi2Terminated).then_some(fmi2False)
+        })
+    }
+}
+
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_string_status<M: Exported>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    out: *mut fmi2String,
+) -> fmi2Status {
+    unsafe { status_query::<M, fmi2String>(c, "fmi2GetStringStatus", kind, out, |_, _| None) }
+}

@@ -1,0 +1,27 @@
+//! The generic FMI 2.0 Co-Simulation layer shared by every FMU of the project.
+//!
+//! A model implements [`Model`] (plain Rust: read parameters and inputs from
+//! [`Values`], write outputs) and declares its variables once in a
+//! [`model_description::ModelInfo`]; `export_fmu!(Model)` then exports every FMI 2.0
+//! function from the cdylib. This crate owns the C ABI ([`abi`], [`ffi`]), the state
+//! machine ([`machine`]), the get/set dispatch driven by the declaration
+//! ([`values`]), logging through the master's callback ([`logger`]) and the
+//! serialized FMU state ([`snapshot`]).
+
+pub mod abi;
+mod declare;
+mod export;
+pub mod ffi;
+pub mod instance;
+pub mod logger;
+pub mod machine;
+pub mod model;
+pub mod snapshot;
+pub mod values;
+
+pub use ffi::Status;
+pub use instance::Instance;
+pub use logger::Logger;
+pub use model::{describe_once, Described, Exported, Model};
+pub use model_description;
+pub use values::Values;

@@ -1,0 +1,186 @@
+//! Logging through the master's `fmi2CallbackLogger`, filtered by the log categories
+//! of the modelDescription and `fmi2SetDebugLogging`.
+
+use crate::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
+use std::ffi::CString;
+
+/// The layer's own category: one line per FMI call, for tracing a master.
+pub const LOG_CALLS: (&str, &str) = (
+    "logCalls",
+    "Trace every FMI function call and its arguments",
+);
+const LOG_ALL: &str = "logAll";
+
+/// The category a message of this status is filed under (FMI 2.0 section 2.2.4).
+fn status_category(status: Status) -> &'static str {
+    match status {
+        Status::Ok => "logAll",
+        Status::Warning => "logStatusWarning",
+        Status::Discard => "logStatusDiscard",
+        Status::Error => "logStatusError",
+        Status::Fatal => "logStatusFatal",
+        Status::Pending => "logStatusPending",
+    }
+}
+
+/// One instance's logger.
+pub struct Logger {
+    callback: fmi2CallbackLogger,
+    environment: fmi2ComponentEnvironment,
+    instance_name: CString,
+    categories: Vec<&'static str>,
+    enabled: Vec<bool>,
+}
+
+// SAFETY of Send: the environment pointer is only handed back to the master's own
+// callback; FMI 2.0 forbids calling one instance from two threads at once.
+unsafe impl Send for Logger {}
+
+impl Logger {
+    /// With `debug` on every category is enabled; otherwise only the error, fatal and
+    /// warning categories, so a refused call always says why unless the master
+    /// switches those off explicitly with `fmi2SetDebugLogging`.
+    pub fn new(
+        callback: fmi2CallbackLogger,
+        environment: fmi2ComponentEnvironment,
+        instance_name: &str,
+        categories: Vec<&'static str>,
+        debug: bool,
+    ) -> Self {
+        let enabled = categories
+            .iter()
+            .map(|c| {
+                debug || matches!(*c, "logStatusError" | "logStatusFatal" | "logStatusWarning")
+            })
+            .collect();
+        Self {
+            callback,
+            environment,
+            instance_name: to_cstring(instance_name),
+            categories,
+            enabled,
+        }
+    }
+
+    /// A logger that drops everything (used in Rust tests of models).
+    pub fn silent() -> Self {
+        Self::new(None, std::ptr::null_mut(), "", Vec::new(), false)
+    }
+
+    pub fn instance_name(&self) -> &str {
+        self.instance_name.to_str().unwrap_or("")
+    }
+
+    /// `fmi2SetDebugLogging`: all categories if `names` is empty, else the named ones.
+    pub fn set_debug_logging(&mut self, on: bool, names: &[&str]) -> Result<(), String> {
+        if names.is_empty() {
+            self.enabled.iter_mut().for_each(|e| *e = on);
+            return Ok(());
+        }
+        let mut indices = Vec::with_capacity(names.len());
+        for name in names {
+            match self.categories.iter().position(|c| c == name) {
+                Some(i) => indices.push(i),
+                None => {
+                    return Err(format!(
+                        "unknown log category \"{name}\"; this FMU declares: {}",
+                        self.categories.join(", ")
+                    ))
+                }
+            }
+        }
+        for i in indices {
+            self.enabled[i] = on;
+        }
+        Ok(())
+    }
+
+    fn is_enabled(&self, category: &str) -> bool {
+        let on = |name: &str| {
+            self.categories
+                .iter()
+                .position(|c| *c == name)
+                .is_some_and(|i| self.enabled[i])
+        };
+        on(category) || on(LOG_ALL)
+    }
+
+    /// Logs `message` under `category` if that category (or `logAll`) is enabled.
+    pub fn log(&self, status: Status, category: &str, message: &str) {
+        let Some(callback) = self.callback else {
+            return;
+        };
+        if !self.is_enabled(category) {
+            return;
+        }
+        let category = to_cstring(category);
+        let message = to_cstring(message);
+        // SAFETY: the master gave us this callback for this purpose; every string is
+        // NUL-terminated and outlives the call, and the message goes through "%s" so
+        // a '%' in it is never read as a format directive.
+        unsafe {
+            callback(
+                self.environment,
+                self.instance_name.as_ptr(),
+                status as i32,
+                category.as_ptr(),
+                c"%s".as_ptr(),
+                message.as_ptr(),
+            );
+        }
+    }
+
+    /// Logs under the category of `status`.
+    pub fn status(&self, status: Status, message: &str) {
+        self.log(status, status_category(status), message);
+    }
+
+    pub fn error(&self, message: &str) {
+        self.status(Status::Error, message);
+    }
+
+    pub fn warning(&self, message: &str) {
+        self.status(Status::Warning, message);
+    }
+
+    /// A trace line under `logCalls`; the closure runs only when that is enabled.
+    pub fn call(&self, line: impl FnOnce() -> String) {
+        if self.callback.is_some() && self.is_enabled(LOG_CALLS.0) {
+            self.log(Status::Ok, LOG_CALLS.0, &line());
+        }
+    }
+}
+
+/// A C string of `s`, with any interior NUL replaced so the text is never lost.
+pub(crate) fn to_cstring(s: &str) -> CString {
+    CString::new(s.replace('\0', "\u{FFFD}")).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn categories() -> Vec<&'static str> {
+        vec!["logStatusError", "logStatusWarning", "logAll", "logCalls"]
+    }
+
+    #[test]
+    fn errors_on_by_default_debug_off() {
+        let l = Logger::new(None, std::ptr::null_mut(), "i", categories(), false);
+        assert!(l.is_enabled("logStatusError"));
+        assert!(!l.is_enabled("logCalls"));
+    }
+
+    #[test]
+    fn set_debug_logging_names_and_all() {
+        let mut l = Logger::new(None, std::ptr::null_mut(), "i", categories(), false);
+        l.set_debug_logging(true, &["logCalls"]).unwrap();
+        assert!(l.is_enabled("logCalls"));
+        l.set_debug_logging(false, &[]).unwrap();
+        assert!(!l.is_enabled("logStatusError"));
+        assert!(l
+            .set_debug_logging(true, &["nope"])
+            .unwrap_err()
+            .contains("unknown log category"));
+    }
+}

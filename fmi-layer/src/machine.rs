@@ -1,0 +1,163 @@
+//! The FMI 2.0 Co-Simulation state machine (standard section 4.2.4): which call is
+//! allowed in which state. Pure data, so the table is tested on its own.
+
+use serde::{Deserialize, Serialize};
+
+/// The states of a co-simulation slave. `StepInProgress` never occurs: `fmi2DoStep`
+/// is synchronous (`canRunAsynchronuously = false`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    StepCanceled,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+impl Phase {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Instantiated => "instantiated",
+            Self::InitializationMode => "initializationMode",
+            Self::StepComplete => "stepComplete",
+            Self::StepFailed => "stepFailed",
+            Self::StepCanceled => "stepCanceled",
+            Self::Terminated => "terminated",
+            Self::Error => "error",
+            Self::Fatal => "fatal",
+        }
+    }
+}
+
+/// Every instance function of the FMI 2.0 CS API, for the permission table.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Call {
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    Get,
+    Set,
+    GetFmuState,
+    SetFmuState,
+    FreeFmuState,
+    SerializedFmuStateSize,
+    SerializeFmuState,
+    DeSerializeFmuState,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+}
+
+impl Call {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::SetDebugLogging => "fmi2SetDebugLogging",
+            Self::FreeInstance => "fmi2FreeInstance",
+            Self::SetupExperiment => "fmi2SetupExperiment",
+            Self::EnterInitializationMode => "fmi2EnterInitializationMode",
+            Self::ExitInitializationMode => "fmi2ExitInitializationMode",
+            Self::Terminate => "fmi2Terminate",
+            Self::Reset => "fmi2Reset",
+            Self::Get => "fmi2GetXXX",
+            Self::Set => "fmi2SetXXX",
+            Self::GetFmuState => "fmi2GetFMUstate",
+            Self::SetFmuState => "fmi2SetFMUstate",
+            Self::FreeFmuState => "fmi2FreeFMUstate",
+            Self::SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
+            Self::SerializeFmuState => "fmi2SerializeFMUstate",
+            Self::DeSerializeFmuState => "fmi2DeSerializeFMUstate",
+            Self::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
+            Self::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
+            Self::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
+            Self::DoStep => "fmi2DoStep",
+            Self::CancelStep => "fmi2CancelStep",
+            Self::GetStatus => "fmi2GetXXXStatus",
+        }
+    }
+
+    /// The standard's table of allowed calls (FMI 2.0.4, section 4.2.4), column by column.
+    pub fn allowed_in(self, phase: Phase) -> bool {
+        use Phase::*;
+        let after_init = matches!(
+            phase,
+            StepComplete | StepFailed | StepCanceled | Terminated | Error
+        );
+        match self {
+            Self::SetDebugLogging | Self::FreeInstance => phase != Fatal,
+            Self::SetupExperiment | Self::EnterInitializationMode => phase == Instantiated,
+            Self::ExitInitializationMode => phase == InitializationMode,
+            Self::Terminate => matches!(phase, StepComplete | StepFailed),
+            Self::Reset => phase != Fatal,
+            Self::Get => phase == InitializationMode || after_init,
+            Self::Set | Self::SetRealInputDerivatives => {
+                matches!(phase, Instantiated | InitializationMode | StepComplete)
+            }
+            Self::GetFmuState
+            | Self::SetFmuState
+            | Self::FreeFmuState
+            | Self::SerializedFmuStateSize
+            | Self::SerializeFmuState
+            | Self::DeSerializeFmuState => phase != Fatal,
+            Self::GetDirectionalDerivative => phase == InitializationMode || after_init,
+            Self::GetRealOutputDerivatives => after_init,
+            Self::DoStep => phase == StepComplete,
+            // only while a step is pending, which never happens here
+            Self::CancelStep => false,
+            Self::GetStatus => {
+                matches!(phase, StepComplete | StepFailed | StepCanceled | Terminated)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn do_step_only_when_initialized() {
+        for phase in [
+            Phase::Instantiated,
+            Phase::InitializationMode,
+            Phase::Terminated,
+            Phase::Error,
+            Phase::StepFailed,
+        ] {
+            assert!(!Call::DoStep.allowed_in(phase), "{phase:?}");
+        }
+        assert!(Call::DoStep.allowed_in(Phase::StepComplete));
+    }
+
+    #[test]
+    fn getters_need_initialization_mode_or_later() {
+        assert!(!Call::Get.allowed_in(Phase::Instantiated));
+        assert!(Call::Get.allowed_in(Phase::InitializationMode));
+        assert!(Call::Get.allowed_in(Phase::Error));
+    }
+
+    #[test]
+    fn setters_stop_after_termination() {
+        assert!(Call::Set.allowed_in(Phase::Instantiated));
+        assert!(!Call::Set.allowed_in(Phase::Terminated));
+        assert!(!Call::Set.allowed_in(Phase::StepFailed));
+    }
+
+    #[test]
+    fn nothing_but_free_or_reset_recovers_from_error() {
+        assert!(!Call::DoStep.allowed_in(Phase::Error));
+        assert!(!Call::Terminate.allowed_in(Phase::Error));
+        assert!(Call::Reset.allowed_in(Phase::Error));
+        assert!(Call::FreeInstance.allowed_in(Phase::Error));
+        assert!(!Call::Reset.allowed_in(Phase::Fatal));
+    }
+}

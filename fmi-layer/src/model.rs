@@ -1,0 +1,66 @@
+//! What a model implements to become an FMU, and the per-model data the layer derives
+//! from its declaration.
+
+use crate::logger::{Logger, LOG_CALLS};
+use crate::values::Values;
+use model_description::ModelInfo;
+use serde::{de::DeserializeOwned, Serialize};
+use std::sync::OnceLock;
+
+/// A co-simulation model: plain Rust, no FFI. The layer owns the values of all
+/// variables; the model reads parameters and inputs from them and writes outputs.
+pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
+    /// The declaration of the interface: the modelDescription and the get/set dispatch
+    /// both come from it.
+    fn model_info() -> ModelInfo;
+
+    /// Validates the parameters and start values and builds the model, writing the
+    /// initial outputs and calculated parameters into `values`. Called at
+    /// `fmi2ExitInitializationMode`, and on a scratch copy when a master reads
+    /// outputs during initialization mode. Must change nothing but outputs and
+    /// calculated parameters.
+    fn initialize(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String>;
+
+    /// One communication step `[t, t + h)` with the inputs in `values`, writing the
+    /// outputs at `t + h`. On `Err` neither `self` nor `values` may have changed.
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String>;
+}
+
+/// A model's declaration, validated, with its GUID and XML, built once per process.
+pub struct Described {
+    pub info: ModelInfo,
+    pub guid: String,
+    pub xml: String,
+    /// `xml` NUL-terminated, for the exported `nhwmmModelDescription` symbol
+    pub xml_c: std::ffi::CString,
+}
+
+impl Described {
+    /// Adds the layer's log category and derives the GUID and XML.
+    pub fn new(mut info: ModelInfo) -> Result<Self, String> {
+        if !info.log_categories.iter().any(|(n, _)| *n == LOG_CALLS.0) {
+            info.log_categories.push(LOG_CALLS);
+        }
+        let xml = info.to_xml().map_err(|e| e.to_string())?;
+        let guid = info.guid().map_err(|e| e.to_string())?;
+        let xml_c = std::ffi::CString::new(xml.clone()).map_err(|e| e.to_string())?;
+        Ok(Self {
+            info,
+            guid,
+            xml,
+            xml_c,
+        })
+    }
+}
+
+/// Implemented by [`crate::export_fmu!`]: the model's process-wide declaration.
+pub trait Exported: Model {
+    fn described() -> &'static Result<Described, String>;
+}
+
+/// Helper for [`crate::export_fmu!`].
+pub fn describe_once<M: Model>(
+    cell: &'static OnceLock<Result<Described, String>>,
+) -> &'static Result<Described, String> {
+    cell.get_or_init(|| Described::new(M::model_info()))
+}

@@ -1,0 +1,272 @@
+//! The values of all variables of one instance, indexed by value reference
+//! (`vr` = position in the model's declaration table), with the FMI 2.0 rules for
+//! who may set what when.
+
+use crate::machine::Phase;
+use model_description::{Causality, Initial, ModelInfo, Start, VarDecl, VarType, Variability};
+use serde::{Deserialize, Serialize};
+
+/// One variable's current value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Value {
+    Real(f64),
+    Integer(i32),
+    Boolean(bool),
+    String(String),
+}
+
+impl Value {
+    fn of_type(ty: VarType, start: Option<Start>) -> Self {
+        match (ty, start) {
+            (_, Some(Start::Real(x))) => Self::Real(x),
+            (_, Some(Start::Integer(x))) => Self::Integer(x),
+            (_, Some(Start::Boolean(x))) => Self::Boolean(x),
+            (_, Some(Start::String(x))) => Self::String(x.to_owned()),
+            (VarType::Real, None) => Self::Real(0.0),
+            (VarType::Integer, None) => Self::Integer(0),
+            (VarType::Boolean, None) => Self::Boolean(false),
+            (VarType::String, None) => Self::String(String::new()),
+        }
+    }
+
+    fn var_type(&self) -> VarType {
+        match self {
+            Self::Real(_) => VarType::Real,
+            Self::Integer(_) => VarType::Integer,
+            Self::Boolean(_) => VarType::Boolean,
+            Self::String(_) => VarType::String,
+        }
+    }
+}
+
+/// Every variable's value; the model reads parameters and inputs and writes
+/// outputs here, the FMI getters and setters go through [`Values::check_set`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Values(Vec<Value>);
+
+impl Values {
+    /// The start values of the declaration.
+    pub fn from_starts(info: &ModelInfo) -> Self {
+        Self(
+            info.variables
+                .iter()
+                .map(|v| Value::of_type(v.ty, v.start))
+                .collect(),
+        )
+    }
+
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// Whether these values fit `info` (same count, same types): guards restored states.
+    pub fn matches(&self, info: &ModelInfo) -> bool {
+        self.0.len() == info.variables.len()
+            && self
+                .0
+                .iter()
+                .zip(&info.variables)
+                .all(|(v, d)| v.var_type() == d.ty)
+    }
+
+    /// The Real at `vr`; a model reading a non-Real there has a bug, caught by the
+    /// FMU's declaration tests, and gets NaN rather than a panic.
+    pub fn real(&self, vr: impl Into<u32>) -> f64 {
+        match self.0.get(vr.into() as usize) {
+            Some(Value::Real(x)) => *x,
+            _ => f64::NAN,
+        }
+    }
+
+    pub fn integer(&self, vr: impl Into<u32>) -> i32 {
+        match self.0.get(vr.into() as usize) {
+            Some(Value::Integer(x)) => *x,
+            _ => 0,
+        }
+    }
+
+    pub fn boolean(&self, vr: impl Into<u32>) -> bool {
+        matches!(self.0.get(vr.into() as usize), Some(Value::Boolean(true)))
+    }
+
+    pub fn string(&self, vr: impl Into<u32>) -> &str {
+        match self.0.get(vr.into() as usize) {
+            Some(Value::String(s)) => s,
+            _ => "",
+        }
+    }
+
+    pub fn set_real(&mut self, vr: impl Into<u32>, x: f64) {
+        if let Some(slot @ Value::Real(_)) = self.0.get_mut(vr.into() as usize) {
+            *slot = Value::Real(x);
+        }
+    }
+
+    pub fn set_integer(&mut self, vr: impl Into<u32>, x: i32) {
+        if let Some(slot @ Value::Integer(_)) = self.0.get_mut(vr.into() as usize) {
+            *slot = Value::Integer(x);
+        }
+    }
+
+    pub fn set_boolean(&mut self, vr: impl Into<u32>, x: bool) {
+        if let Some(slot @ Value::Boolean(_)) = self.0.get_mut(vr.into() as usize) {
+            *slot = Value::Boolean(x);
+        }
+    }
+
+    pub fn set_string(&mut self, vr: impl Into<u32>, x: &str) {
+        if let Some(Value::String(s)) = self.0.get_mut(vr.into() as usize) {
+            x.clone_into(s);
+        }
+    }
+
+    pub(crate) fn get(&self, vr: u32) -> Option<&Value> {
+        self.0.get(vr as usize)
+    }
+}
+
+/// Checks that the variable at `vr` exists, has type `ty` and may be set in `phase`
+/// (FMI 2.0 section 4.2.4: before initialization, any variable with a start value
+/// that is not constant; in initialization mode the same; when stepping, only
+/// inputs and tunable parameters).
+pub fn check_set(
+    info: &ModelInfo,
+    vr: u32,
+    ty: VarType,
+    phase: Phase,
+) -> Result<&VarDecl, String> {
+    let decl = lookup(info, vr, ty)?;
+    if decl.variability == Variability::Constant {
+        return Err(format!("{} is a constant and cannot be set", decl.name));
+    }
+    let settable_before = match decl.causality {
+        Causality::Input => true,
+        Causality::Parameter => true,
+        _ => matches!(
+            decl.effective_initial(),
+            Some(Initial::Exact | Initial::Approx)
+        ),
+    };
+    let ok = match phase {
+        Phase::Instantiated | Phase::InitializationMode => settable_before,
+        Phase::StepComplete => {
+            decl.causality == Causality::Input
+                || (decl.causality == Causality::Parameter
+                    && decl.variability == Variability::Tunable)
+        }
+        _ => false,
+    };
+    if ok {
+        Ok(decl)
+    } else if phase == Phase::StepComplete && decl.causality == Causality::Parameter {
+        Err(format!(
+            "{} is a fixed parameter: it can only be set before fmi2ExitInitializationMode",
+            decl.name
+        ))
+    } else {
+        Err(format!(
+            "{} ({}) cannot be set in state {}",
+            decl.name,
+            decl.causality,
+            phase.name()
+        ))
+    }
+}
+
+/// The declaration at `vr`, which must have type `ty`.
+pub fn lookup(info: &ModelInfo, vr: u32, ty: VarType) -> Result<&VarDecl, String> {
+    let decl = info.variables.get(vr as usize).ok_or_else(|| {
+        format!(
+            "unknown value reference {vr} (this FMU has 0..{})",
+            info.variables.len()
+        )
+    })?;
+    if decl.ty != ty {
+        return Err(format!(
+            "value reference {vr} is {} of type {}, not {}",
+            decl.name, decl.ty, ty
+        ));
+    }
+    Ok(decl)
+}
+
+/// Checks a Real or Integer against the declared bounds; Reals must be finite.
+pub fn check_bounds(decl: &VarDecl, x: f64) -> Result<(), String> {
+    if !x.is_finite() {
+        return Err(format!("{} = {x} is not a finite number", decl.name));
+    }
+    if decl.min.is_some_and(|m| x < m) || decl.max.is_some_and(|m| x > m) {
+        return Err(format!(
+            "{} = {x} lies outside its declared range [{}, {}]",
+            decl.name,
+            decl.min.map_or("-inf".into(), |m| m.to_string()),
+            decl.max.map_or("inf".into(), |m| m.to_string()),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn info() -> ModelInfo {
+        ModelInfo::new(
+            "T",
+            "test",
+            vec![
+                VarDecl::input_real("u", "N.m", 0.0, ""),
+                VarDecl::parameter_real("k", "", 2.0, ""),
+                VarDecl::parameter_real("g", "", 1.0, "").tunable(),
+                VarDecl::output_real("y", "N.m", ""),
+                VarDecl::parameter_integer("n", 3, "")
+                    .with_min(1.0)
+                    .with_max(5.0),
+            ],
+        )
+    }
+
+    #[test]
+    fn starts_fill_the_store() {
+        let v = Values::from_starts(&info());
+        assert_eq!(v.real(1u32), 2.0);
+        assert_eq!(v.integer(4u32), 3);
+        assert!(v.matches(&info()));
+    }
+
+    #[test]
+    fn fixed_parameter_rejected_after_initialization() {
+        let i = info();
+        assert!(check_set(&i, 1, VarType::Real, Phase::Instantiated).is_ok());
+        let e = check_set(&i, 1, VarType::Real, Phase::StepComplete).unwrap_err();
+        assert!(e.contains("fixed parameter"), "{e}");
+        assert!(check_set(&i, 2, VarType::Real, Phase::StepComplete).is_ok());
+        assert!(check_set(&i, 0, VarType::Real, Phase::StepComplete).is_ok());
+    }
+
+    #[test]
+    fn outputs_unknown_refs_and_wrong_types_rejected() {
+        let i = info();
+        assert!(check_set(&i, 3, VarType::Real, Phase::Instantiated).is_err());
+        assert!(check_set(&i, 99, VarType::Real, Phase::Instantiated)
+            .unwrap_err()
+            .contains("unknown"));
+        assert!(check_set(&i, 4, VarType::Real, Phase::Instantiated)
+            .unwrap_err()
+            .contains("Integer"));
+    }
+
+    #[test]
+    fn bounds_and_non_finite() {
+        let i = info();
+        let n = &i.variables[4];
+        assert!(check_bounds(n, 6.0).is_err());
+        assert!(check_bounds(n, 5.0).is_ok());
+        assert!(check_bounds(&i.variables[0], f64::NAN).is_err());
+        assert!(check_bounds(&i.variables[0], f64::INFINITY).is_err());
+    }
+}

@@ -1,0 +1,119 @@
+//! The interface of NhwmmPlant (SPEC section 2), declared once: the modelDescription
+//! and the get/set dispatch are both generated from this table.
+
+use model_description::ModelInfo;
+
+const DEG: f64 = std::f64::consts::PI / 180.0;
+const ALL_POSE: &[&str] = &[
+    "x_c0", "y_c0", "phi0", "theta_10", "theta_20", "L_a", "L_1", "L_2",
+];
+
+fmi_layer::variables! {
+    pub enum Var {
+        // inputs, held constant over each communication step
+        tau_R = input_real("N.m", 0.0, "Motor torque on the right wheel, between chassis and wheel"),
+        tau_L = input_real("N.m", 0.0, "Motor torque on the left wheel, between chassis and wheel"),
+        tau_1 = input_real("N.m", 0.0, "Motor torque on joint 1, between chassis and link 1 (acts on q_1)"),
+        tau_2 = input_real("N.m", 0.0, "Motor torque on joint 2, between link 1 and link 2 (acts on q_2)"),
+        F_x = input_real("N", 0.0, "External force on the end-effector, world x"),
+        F_y = input_real("N", 0.0, "External force on the end-effector, world y"),
+
+        // outputs: the state at the communication point
+        x_c = output_real("m", "Base CM x").with_initial_deps(&["x_c0"]),
+        y_c = output_real("m", "Base CM y").with_initial_deps(&["y_c0"]),
+        phi = output_real("rad", "Base heading, from world x, counter-clockwise").with_initial_deps(&["phi0"]),
+        theta_R = output_real("rad", "Right wheel spin relative to the chassis, positive forward").with_initial_deps(&["theta_R0"]),
+        theta_L = output_real("rad", "Left wheel spin relative to the chassis, positive forward").with_initial_deps(&["theta_L0"]),
+        theta_1 = output_real("rad", "Link 1 absolute angle").with_initial_deps(&["theta_10"]),
+        theta_2 = output_real("rad", "Link 2 absolute angle").with_initial_deps(&["theta_20"]),
+        dtheta_R = output_real("rad/s", "Right wheel spin rate").with_initial_deps(&["dtheta_R0"]),
+        dtheta_L = output_real("rad/s", "Left wheel spin rate").with_initial_deps(&["dtheta_L0"]),
+        dtheta_1 = output_real("rad/s", "Link 1 absolute angular rate").with_initial_deps(&["dtheta_10"]),
+        dtheta_2 = output_real("rad/s", "Link 2 absolute angular rate").with_initial_deps(&["dtheta_20"]),
+        q_1 = output_real("rad", "Joint 1 relative angle theta_1 - phi (what its encoder sees)").with_initial_deps(&["phi0", "theta_10"]),
+        q_2 = output_real("rad", "Joint 2 relative angle theta_2 - theta_1 (what its encoder sees)").with_initial_deps(&["theta_10", "theta_20"]),
+        x_e = output_real("m", "End-effector x").with_initial_deps(ALL_POSE),
+        y_e = output_real("m", "End-effector y").with_initial_deps(ALL_POSE),
+        x_a = output_real("m", "Look-ahead point x (joint 1)").with_initial_deps(&["x_c0", "phi0", "L_a"]),
+        y_a = output_real("m", "Look-ahead point y (joint 1)").with_initial_deps(&["y_c0", "phi0", "L_a"]),
+        dq_1 = output_real("rad/s", "Joint 1 relative rate").with_initial_deps(&["dtheta_10", "dtheta_R0", "dtheta_L0", "r", "b"]),
+        dq_2 = output_real("rad/s", "Joint 2 relative rate").with_initial_deps(&["dtheta_10", "dtheta_20"]),
+        kinetic_energy = output_real("J", "Kinetic energy of all bodies"),
+
+        // physical parameters (paper Table I; SPEC section 1)
+        m_w = parameter_real("kg", 0.159, "Mass of each wheel, at its hub").with_min(0.0),
+        m_c = parameter_real("kg", 17.25, "Mass of the mobile base (casters, batteries, motors)").with_min(0.0),
+        m_1 = parameter_real("kg", 2.56, "Mass of link 1").with_min(0.0),
+        m_2 = parameter_real("kg", 1.07, "Mass of link 2 with the end-effector plate").with_min(0.0),
+        I_w = parameter_real("kg.m2", 0.0002, "Spin inertia of each wheel about its axle").with_min(0.0),
+        I_c = parameter_real("kg.m2", 0.297, "Inertia of the base about its CM").with_min(0.0),
+        I_1 = parameter_real("kg.m2", 0.148, "Inertia of link 1 about its CM").with_min(0.0),
+        I_2 = parameter_real("kg.m2", 0.0228, "Inertia of link 2 about its CM").with_min(0.0),
+        I_m = parameter_real("kg.m2", 0.0, "Inertia of each wheel about a vertical diameter").with_min(0.0),
+        b = parameter_real("m", 0.182, "Half the distance between the wheels"),
+        r = parameter_real("m", 0.0508, "Wheel radius"),
+        d = parameter_real("m", 0.116, "Distance of the wheel axle behind the base CM"),
+        L_a = parameter_real("m", 0.100, "Distance of the look-ahead point (joint 1) ahead of the base CM"),
+        L_1 = parameter_real("m", 0.514, "Length of link 1"),
+        L_2 = parameter_real("m", 0.362, "Length of link 2 (joint 2 to end-effector)"),
+        l_c1 = parameter_real("m", 0.257, "Distance from joint 1 to the CM of link 1"),
+        l_c2 = parameter_real("m", 0.181, "Distance from joint 2 to the CM of link 2"),
+        c_w = parameter_real("N.m.s/rad", 0.0, "Viscous friction of each wheel on its spin rate").with_min(0.0),
+        c_1 = parameter_real("N.m.s/rad", 0.0, "Viscous friction of joint 1 on dq_1").with_min(0.0),
+        c_2 = parameter_real("N.m.s/rad", 0.0, "Viscous friction of joint 2 on dq_2").with_min(0.0),
+
+        // initial state (default: case 1 of SPEC section 3)
+        x_c0 = parameter_real("m", -0.10, "Initial base CM x"),
+        y_c0 = parameter_real("m", -0.05, "Initial base CM y"),
+        phi0 = parameter_real("rad", 0.0, "Initial heading"),
+        theta_R0 = parameter_real("rad", 0.0, "Initial right wheel angle"),
+        theta_L0 = parameter_real("rad", 0.0, "Initial left wheel angle"),
+        theta_10 = parameter_real("rad", 60.0 * DEG, "Initial absolute angle of link 1"),
+        theta_20 = parameter_real("rad", -30.0 * DEG, "Initial absolute angle of link 2"),
+        dtheta_R0 = parameter_real("rad/s", 0.0, "Initial right wheel rate"),
+        dtheta_L0 = parameter_real("rad/s", 0.0, "Initial left wheel rate"),
+        dtheta_10 = parameter_real("rad/s", 0.0, "Initial link 1 absolute rate"),
+        dtheta_20 = parameter_real("rad/s", 0.0, "Initial link 2 absolute rate"),
+
+        // built-in disturbance pulse on the end-effector (SPEC section 2)
+        F_dist_x = parameter_real("N", 0.0, "Disturbance force x, added to F_x during the pulse"),
+        F_dist_y = parameter_real("N", 0.0, "Disturbance force y, added to F_y during the pulse"),
+        t_dist = parameter_real("s", 0.0, "Start of the pulse: steps whose start time t_k >= t_dist"),
+        T_dist = parameter_real("s", 0.0, "Duration of the pulse: steps with t_k < t_dist + T_dist").with_min(0.0),
+
+        // numerics
+        max_substep = parameter_real("s", 1e-4, "Longest internal RK4 step; a communication step is split into equal substeps no longer than this").with_min(1e-7),
+    }
+}
+
+/// The whole declaration of NhwmmPlant.
+pub fn model_info() -> ModelInfo {
+    let mut info = ModelInfo::new(
+        "NhwmmPlant",
+        "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), RK4 with bounded internal steps",
+        Var::declarations(),
+    );
+    info.author = "nhwmm-fmi";
+    info.default_experiment.stop_time = 20.0;
+    info.default_experiment.step_size = 1e-3;
+    let caps = &mut info.capabilities;
+    caps.can_handle_variable_communication_step_size = true;
+    caps.can_get_and_set_fmu_state = true;
+    caps.can_serialize_fmu_state = true;
+    caps.can_not_use_memory_management_functions = true;
+    info
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declaration_is_valid_and_handles_match_positions() {
+        let info = model_info();
+        info.validate().unwrap();
+        for v in Var::ALL {
+            assert_eq!(info.variables[u32::from(*v) as usize].name, v.name());
+        }
+    }
+}

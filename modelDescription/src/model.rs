@@ -1,0 +1,132 @@
+//! The whole interface of one FMU: model info, capabilities, units and the variable table.
+
+use crate::{decl::VarDecl, units::UnitDef};
+
+/// `generationTool` written by default: this workspace and its version.
+pub const GENERATION_TOOL: &str = concat!("nhwmm-fmi ", env!("CARGO_PKG_VERSION"));
+
+/// The FMI 2.0 standard log categories (section 2.2.4), the default of [`ModelInfo::new`].
+pub const STANDARD_LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logEvents", "Log events"),
+    ("logStatusWarning", "Log messages with status fmi2Warning"),
+    ("logStatusDiscard", "Log messages with status fmi2Discard"),
+    ("logStatusError", "Log messages with status fmi2Error"),
+    ("logStatusFatal", "Log messages with status fmi2Fatal"),
+    ("logStatusPending", "Log messages with status fmi2Pending"),
+    ("logAll", "Log all messages"),
+];
+
+/// `DefaultExperiment`; `step_size` is the preferred communication step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    /// `None` = attribute omitted.
+    pub tolerance: Option<f64>,
+    pub step_size: f64,
+}
+
+impl Default for DefaultExperiment {
+    fn default() -> Self {
+        Self {
+            start_time: 0.0,
+            stop_time: 10.0,
+            tolerance: None,
+            step_size: 1e-3,
+        }
+    }
+}
+
+/// The `CoSimulation` capability flags; all are written explicitly. `Default` is "claims
+/// nothing", so an FMU states each capability it really implements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Capabilities {
+    pub needs_execution_tool: bool,
+    pub can_handle_variable_communication_step_size: bool,
+    pub can_interpolate_inputs: bool,
+    pub max_output_derivative_order: u32,
+    /// Spelled as in the FMI 2.0 standard.
+    pub can_run_asynchronuously: bool,
+    pub can_be_instantiated_only_once_per_process: bool,
+    pub can_not_use_memory_management_functions: bool,
+    pub can_get_and_set_fmu_state: bool,
+    pub can_serialize_fmu_state: bool,
+    pub provides_directional_derivative: bool,
+}
+
+/// Everything modelDescription.xml says about one Co-Simulation FMU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelInfo {
+    pub model_name: &'static str,
+    /// Also the binary's name and the `CoSimulation/@modelIdentifier`; must be a C identifier.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub author: &'static str,
+    pub version: &'static str,
+    pub generation_tool: &'static str,
+    /// `(name, description)` of each log category.
+    pub log_categories: Vec<(&'static str, &'static str)>,
+    pub default_experiment: DefaultExperiment,
+    pub capabilities: Capabilities,
+    pub units: Vec<UnitDef>,
+    /// In `ModelVariables` order; the 1-based position is the ModelStructure index.
+    pub variables: Vec<VarDecl>,
+}
+
+impl ModelInfo {
+    /// A model named after its identifier, with the standard log categories, [`crate::SI_UNITS`],
+    /// default experiment and capabilities; adjust the public fields afterwards.
+    ///
+    /// Renumbers the table: `vr` = position in `variables`, so the FMU can index its value
+    /// arrays by value reference and the declaration order is the only thing to maintain.
+    pub fn new(
+        model_identifier: &'static str,
+        description: &'static str,
+        mut variables: Vec<VarDecl>,
+    ) -> Self {
+        for (vr, v) in (0u32..).zip(variables.iter_mut()) {
+            v.vr = vr;
+        }
+        Self {
+            model_name: model_identifier,
+            model_identifier,
+            description,
+            author: "",
+            version: env!("CARGO_PKG_VERSION"),
+            generation_tool: GENERATION_TOOL,
+            log_categories: STANDARD_LOG_CATEGORIES.to_vec(),
+            default_experiment: DefaultExperiment::default(),
+            capabilities: Capabilities::default(),
+            units: crate::units::si_units(),
+            variables,
+        }
+    }
+
+    /// The variable called `name`.
+    pub fn find(&self, name: &str) -> Option<&VarDecl> {
+        self.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The variable with value reference `vr`.
+    pub fn by_vr(&self, vr: u32) -> Option<&VarDecl> {
+        self.variables.iter().find(|v| v.vr == vr)
+    }
+
+    /// The 1-based ModelStructure index of the variable called `name`.
+    pub fn index_of(&self, name: &str) -> Option<u32> {
+        let pos = self.variables.iter().position(|v| v.name == name)?;
+        u32::try_from(pos + 1).ok()
+    }
+
+    /// Outputs, in table order.
+    pub fn outputs(&self) -> impl Iterator<Item = &VarDecl> {
+        self.variables
+            .iter()
+            .filter(|v| v.causality == crate::Causality::Output)
+    }
+
+    /// Members of ModelStructure/InitialUnknowns, in table order.
+    pub fn initial_unknowns(&self) -> impl Iterator<Item = &VarDecl> {
+        self.variables.iter().filter(|v| v.is_initial_unknown())
+    }
+}

@@ -1,0 +1,299 @@
+//! Kinematics of the NH-WMM in the independent velocities `nu` (SPEC section 1).
+//!
+//! Every point of interest moves as `p' = J(q) nu` and accelerates as
+//! `p'' = J(q) nu' + b(q, nu)`, where `b = J' nu` is the velocity-product ("bias")
+//! term. Both come from the same closed form, so the dynamics, the look-ahead
+//! Jacobian (4) and the end-effector Jacobian (8) cannot disagree.
+
+use crate::params::Params;
+use nalgebra::{Matrix2, Matrix2x4, RowVector4, SVector, Vector2, Vector4};
+
+/// Generalized coordinates `q = [x_c, y_c, phi, theta_R, theta_L, theta_1, theta_2]`.
+pub type Coords = SVector<f64, 7>;
+/// Independent velocities `nu = [dtheta_R, dtheta_L, dtheta_1, dtheta_2]` (paper (7)).
+pub type Speeds = Vector4<f64>;
+
+/// Indices into `q`.
+pub mod q {
+    pub const X_C: usize = 0;
+    pub const Y_C: usize = 1;
+    pub const PHI: usize = 2;
+    pub const THETA_R: usize = 3;
+    pub const THETA_L: usize = 4;
+    pub const THETA_1: usize = 5;
+    pub const THETA_2: usize = 6;
+}
+
+/// Indices into `nu`.
+pub mod nu {
+    pub const R: usize = 0;
+    pub const L: usize = 1;
+    pub const ARM_1: usize = 2;
+    pub const ARM_2: usize = 3;
+}
+
+/// Unit vector at angle `a` and its left normal.
+fn unit(a: f64) -> (Vector2<f64>, Vector2<f64>) {
+    let (s, c) = a.sin_cos();
+    (Vector2::new(c, s), Vector2::new(-s, c))
+}
+
+/// Position, Jacobian and bias acceleration of one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointMotion {
+    pub pos: Vector2<f64>,
+    /// `p' = jac nu`
+    pub jac: Matrix2x4<f64>,
+    /// `p'' = jac nu' + bias`
+    pub bias: Vector2<f64>,
+}
+
+/// The base's motion: forward speed `v`, yaw rate `omega` as rows acting on `nu`
+/// (the rolling constraints (1)), and the heading frame.
+#[derive(Debug, Clone, Copy)]
+pub struct BaseMotion {
+    /// `v = dv nu = r (dtheta_R + dtheta_L) / 2`
+    pub dv: RowVector4<f64>,
+    /// `phi' = domega nu = r (dtheta_R - dtheta_L) / (2 b)`
+    pub domega: RowVector4<f64>,
+    pub v: f64,
+    pub omega: f64,
+    /// heading `(cos phi, sin phi)` and its left normal `(-sin phi, cos phi)`
+    pub e: Vector2<f64>,
+    pub n: Vector2<f64>,
+    pub cm: Vector2<f64>,
+}
+
+impl BaseMotion {
+    pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
+        let dv = RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0);
+        let k = p.r / (2.0 * p.b);
+        let domega = RowVector4::new(k, -k, 0.0, 0.0);
+        let (e, n) = unit(q[q::PHI]);
+        Self {
+            dv,
+            domega,
+            v: (dv * nu)[0],
+            omega: (domega * nu)[0],
+            e,
+            n,
+            cm: Vector2::new(q[q::X_C], q[q::Y_C]),
+        }
+    }
+
+    /// A point fixed on the chassis at `a` ahead of and `c` left of the CM.
+    ///
+    /// The CM moves laterally at `d phi'` (first constraint of (1)), so a point at
+    /// `(a, c)` moves as `v e + omega ((d + a) n - c e)`.
+    pub fn chassis_point(&self, p: &Params, a: f64, c: f64) -> PointMotion {
+        let lever = (p.d + a) * self.n - c * self.e;
+        let jac = self.e * self.dv + lever * self.domega;
+        // d/dt of e is omega n and of n is -omega e, at constant nu.
+        let bias = self.v * self.omega * self.n
+            - self.omega * self.omega * ((p.d + a) * self.e + c * self.n);
+        PointMotion {
+            pos: self.cm + a * self.e + c * self.n,
+            jac,
+            bias,
+        }
+    }
+}
+
+/// A point at distance `len` along a link of absolute angle `theta` whose joint is
+/// at `base` and whose angular rate is `nu[col]`.
+fn along_link(base: &PointMotion, theta: f64, rate: f64, col: usize, len: f64) -> PointMotion {
+    let (e, n) = unit(theta);
+    let mut jac = base.jac;
+    jac.set_column(col, &(jac.column(col) + len * n));
+    PointMotion {
+        pos: base.pos + len * e,
+        jac,
+        bias: base.bias - len * rate * rate * e,
+    }
+}
+
+/// Every body point the dynamics and the controller need.
+#[derive(Debug, Clone, Copy)]
+pub struct Kinematics {
+    pub base: BaseMotion,
+    pub cm: PointMotion,
+    pub hub_right: PointMotion,
+    pub hub_left: PointMotion,
+    /// look-ahead point `P_a` (3), where joint 1 sits
+    pub look_ahead: PointMotion,
+    pub link1_cm: PointMotion,
+    pub elbow: PointMotion,
+    pub link2_cm: PointMotion,
+    /// end-effector `P_e` (8)
+    pub end_effector: PointMotion,
+}
+
+impl Kinematics {
+    pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
+        let base = BaseMotion::new(p, q, nu);
+        let look_ahead = base.chassis_point(p, p.l_a, 0.0);
+        let (t1, t2) = (q[q::THETA_1], q[q::THETA_2]);
+        let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
+        let elbow = along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_1);
+        Self {
+            cm: base.chassis_point(p, 0.0, 0.0),
+            hub_right: base.chassis_point(p, -p.d, -p.b),
+            hub_left: base.chassis_point(p, -p.d, p.b),
+            link1_cm: along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_c1),
+            link2_cm: along_link(&elbow, t2, w2, nu::ARM_2, p.l_c2),
+            end_effector: along_link(&elbow, t2, w2, nu::ARM_2, p.l_2),
+            look_ahead,
+            elbow,
+            base,
+        }
+    }
+}
+
+/// `qdot = S(q) nu` (paper (7)), with `S` from the rolling constraints (1).
+pub fn coordinate_rates(p: &Params, q: &Coords, nu: &Speeds) -> Coords {
+    let base = BaseMotion::new(p, q, nu);
+    // CM velocity: forward v along the heading, lateral d phi' (constraint 1).
+    let cm = base.v * base.e + p.d * base.omega * base.n;
+    Coords::from([
+        cm.x,
+        cm.y,
+        base.omega,
+        nu[nu::R],
+        nu[nu::L],
+        nu[nu::ARM_1],
+        nu[nu::ARM_2],
+    ])
+}
+
+/// The look-ahead Jacobian `J_B` of paper (4): `(x_a', y_a') = J_B (dtheta_R, dtheta_L)`.
+pub fn look_ahead_jacobian(p: &Params, phi: f64) -> Matrix2<f64> {
+    let (s, c) = phi.sin_cos();
+    let (b, ld) = (p.b, p.l_d());
+    (p.r / (2.0 * b))
+        * Matrix2::new(
+            b * c - ld * s,
+            b * c + ld * s,
+            b * s + ld * c,
+            b * s - ld * c,
+        )
+}
+
+/// Relative joint angles `q_1 = theta_1 - phi`, `q_2 = theta_2 - theta_1` (SPEC section 1).
+pub fn relative_joint_angles(q: &Coords) -> (f64, f64) {
+    (q[q::THETA_1] - q[q::PHI], q[q::THETA_2] - q[q::THETA_1])
+}
+
+/// Rates of the relative joint angles.
+pub fn relative_joint_rates(p: &Params, nu: &Speeds) -> (f64, f64) {
+    let omega = p.r / (2.0 * p.b) * (nu[nu::R] - nu[nu::L]);
+    (nu[nu::ARM_1] - omega, nu[nu::ARM_2] - nu[nu::ARM_1])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> (Params, Coords, Speeds) {
+        let p = Params {
+            l_c1: 0.2,
+            l_c2: 0.15,
+            ..Default::default()
+        };
+        let q = Coords::from([0.3, -0.2, 0.7, 1.0, -2.0, 1.1, -0.4]);
+        let nu = Speeds::new(1.3, -0.4, 0.5, -0.9);
+        (p, q, nu)
+    }
+
+    /// Central differences of a point's position along the motion `q' = S nu`.
+    fn numeric_velocity(
+        p: &Params,
+        q: &Coords,
+        nu: &Speeds,
+        f: impl Fn(&Kinematics) -> Vector2<f64>,
+    ) -> Vector2<f64> {
+        let h = 1e-6;
+        let qd = coordinate_rates(p, q, nu);
+        let plus = f(&Kinematics::new(p, &(q + h * qd), nu));
+        let minus = f(&Kinematics::new(p, &(q - h * qd), nu));
+        (plus - minus) / (2.0 * h)
+    }
+
+    #[test]
+    fn jacobians_match_numerical_derivatives_of_positions() {
+        let (p, q, nu) = sample();
+        let k = Kinematics::new(&p, &q, &nu);
+        let pick: [fn(&Kinematics) -> PointMotion; 8] = [
+            |k| k.cm,
+            |k| k.hub_right,
+            |k| k.hub_left,
+            |k| k.look_ahead,
+            |k| k.link1_cm,
+            |k| k.elbow,
+            |k| k.link2_cm,
+            |k| k.end_effector,
+        ];
+        for f in pick {
+            let analytic = f(&k).jac * nu;
+            let numeric = numeric_velocity(&p, &q, &nu, |k| f(k).pos);
+            assert!(
+                (analytic - numeric).norm() < 1e-8,
+                "{analytic} vs {numeric}"
+            );
+            // bias = J' nu: derivative of (J nu) along the motion at constant nu
+            let bias = numeric_velocity(&p, &q, &nu, |k| f(k).jac * nu);
+            assert!(
+                (f(&k).bias - bias).norm() < 1e-7,
+                "{} vs {bias}",
+                f(&k).bias
+            );
+        }
+    }
+
+    #[test]
+    fn rolling_constraints_hold() {
+        let (p, q, nu) = sample();
+        let qd = coordinate_rates(&p, &q, &nu);
+        let (s, c) = q[q::PHI].sin_cos();
+        let fwd = qd[0] * c + qd[1] * s;
+        assert!((-qd[0] * s + qd[1] * c - p.d * qd[2]).abs() < 1e-15);
+        assert!((fwd + p.b * qd[2] - p.r * nu[nu::R]).abs() < 1e-15);
+        assert!((fwd - p.b * qd[2] - p.r * nu[nu::L]).abs() < 1e-15);
+    }
+
+    #[test]
+    fn hubs_roll_without_skidding() {
+        let (p, q, nu) = sample();
+        let k = Kinematics::new(&p, &q, &nu);
+        let e = k.base.e;
+        let n = k.base.n;
+        for (hub, w) in [(k.hub_right, nu[nu::R]), (k.hub_left, nu[nu::L])] {
+            let vel = hub.jac * nu;
+            assert!((vel.dot(&e) - p.r * w).abs() < 1e-14);
+            assert!(vel.dot(&n).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn look_ahead_jacobian_is_paper_equation_4() {
+        let (p, q, nu) = sample();
+        let k = Kinematics::new(&p, &q, &nu);
+        let jb = look_ahead_jacobian(&p, q[q::PHI]);
+        let full = k.look_ahead.jac.fixed_view::<2, 2>(0, 0).into_owned();
+        assert!((jb - full).norm() < 1e-15);
+        assert!(k.look_ahead.jac.fixed_view::<2, 2>(0, 2).norm() == 0.0);
+    }
+
+    #[test]
+    fn positions_follow_spec_geometry() {
+        let (p, q, nu) = sample();
+        let k = Kinematics::new(&p, &q, &nu);
+        let (e, n) = unit(q[q::PHI]);
+        let cm = Vector2::new(q[0], q[1]);
+        let p0 = cm - p.d * e;
+        assert!((k.hub_left.pos - (p0 + p.b * n)).norm() < 1e-15);
+        assert!((k.hub_right.pos - (p0 - p.b * n)).norm() < 1e-15);
+        let pa = cm + p.l_a * e;
+        let pe = pa + p.l_1 * unit(q[5]).0 + p.l_2 * unit(q[6]).0;
+        assert!((k.end_effector.pos - pe).norm() < 1e-15);
+    }
+}
