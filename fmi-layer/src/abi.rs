@@ -190,9 +190,11 @@ pub unsafe fn instantiate<M: Exported>(
         }
         match unsafe { string_arg(resource_location) } {
             Some(uri) if has_uri_scheme(uri) => {}
-            Some(uri) => return refuse(format!(
+            Some(uri) => {
+                return refuse(format!(
                 "fmuResourceLocation \"{uri}\" is not a URI (expected e.g. file:///.../resources)"
-            )),
+            ))
+            }
             None => return refuse("fmuResourceLocation is a null pointer or not UTF-8".into()),
         }
         let instance = Instance::<M>::new(described, logger);
@@ -357,12 +359,7 @@ pub unsafe fn get_boolean<M: Exported>(
     unsafe {
         with::<M>(c, "fmi2GetBoolean", |comp| {
             let (vrs, out) = (slice(vr, n, "vr")?, slice_mut(value, n, "value")?);
-            let mut bools = vec![false; n];
-            comp.instance.get_boolean(vrs, &mut bools)?;
-            for (o, b) in out.iter_mut().zip(bools) {
-                *o = if b { fmi2True } else { fmi2False };
-            }
-            Ok(())
+            comp.instance.get_boolean(vrs, out)
         })
     }
 }
@@ -440,8 +437,7 @@ pub unsafe fn set_boolean<M: Exported>(
     unsafe {
         with::<M>(c, "fmi2SetBoolean", |comp| {
             let (vrs, xs) = (slice(vr, n, "vr")?, slice(value, n, "value")?);
-            let bools: Vec<bool> = xs.iter().map(|b| *b != fmi2False).collect();
-            comp.instance.set_boolean(vrs, &bools)
+            comp.instance.set_boolean(vrs, xs)
         })
     }
 }

@@ -194,9 +194,11 @@ impl<M: Model> Instance<M> {
         })
     }
 
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> CallResult {
+    /// Booleans in the C representation (`fmi2True`/`fmi2False`), so the ABI needs
+    /// no conversion buffer on the per-step path.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         self.get(vrs, out, VarType::Boolean, |v| match v {
-            Value::Boolean(x) => Some(*x),
+            Value::Boolean(x) => Some(i32::from(*x)),
             _ => None,
         })
     }
@@ -247,13 +249,14 @@ impl<M: Model> Instance<M> {
         )
     }
 
-    pub fn set_boolean(&mut self, vrs: &[u32], xs: &[bool]) -> CallResult {
+    /// Booleans in the C representation: any nonzero value is true.
+    pub fn set_boolean(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
         self.set(
             vrs,
             xs,
             VarType::Boolean,
             |_, _| Ok(()),
-            |v, vr, x| v.set_boolean(vr, x),
+            |v, vr, x| v.set_boolean(vr, x != 0),
         )
     }
 

@@ -133,12 +133,7 @@ impl Values {
 /// (FMI 2.0 section 4.2.4: before initialization, any variable with a start value
 /// that is not constant; in initialization mode the same; when stepping, only
 /// inputs and tunable parameters).
-pub fn check_set(
-    info: &ModelInfo,
-    vr: u32,
-    ty: VarType,
-    phase: Phase,
-) -> Result<&VarDecl, String> {
+pub fn check_set(info: &ModelInfo, vr: u32, ty: VarType, phase: Phase) -> Result<&VarDecl, String> {
     let decl = lookup(info, vr, ty)?;
     if decl.variability == Variability::Constant {
         return Err(format!("{} is a constant and cannot be set", decl.name));

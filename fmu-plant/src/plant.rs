@@ -2,7 +2,7 @@
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
 //! communication step, writes the outputs.
 
-use crate::variables::Var;
+use crate::variables::{Var, FIRST_PARAMETER};
 use fmi_layer::{Logger, Model, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
@@ -40,31 +40,6 @@ pub struct Plant {
     integrator: Integrator,
     pulse: Pulse,
     state: State,
-}
-
-fn read_params(v: &Values) -> Params {
-    Params {
-        m_w: v.real(Var::m_w),
-        m_c: v.real(Var::m_c),
-        m_1: v.real(Var::m_1),
-        m_2: v.real(Var::m_2),
-        i_w: v.real(Var::I_w),
-        i_c: v.real(Var::I_c),
-        i_1: v.real(Var::I_1),
-        i_2: v.real(Var::I_2),
-        i_m: v.real(Var::I_m),
-        b: v.real(Var::b),
-        r: v.real(Var::r),
-        d: v.real(Var::d),
-        l_a: v.real(Var::L_a),
-        l_1: v.real(Var::L_1),
-        l_2: v.real(Var::L_2),
-        l_c1: v.real(Var::l_c1),
-        l_c2: v.real(Var::l_c2),
-        c_w: v.real(Var::c_w),
-        c_1: v.real(Var::c_1),
-        c_2: v.real(Var::c_2),
-    }
 }
 
 const COORDS: [Var; 7] = [
@@ -128,7 +103,7 @@ impl Model for Plant {
     }
 
     fn initialize(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
-        let params = read_params(values);
+        let params = fmu_common::read_params(values, FIRST_PARAMETER);
         params.validate()?;
         let state = State {
             q: Coords::from_fn(|i, _| values.real(COORDS0[i])),

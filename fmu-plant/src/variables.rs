@@ -40,28 +40,6 @@ fmi_layer::variables! {
         dq_2 = output_real("rad/s", "Joint 2 relative rate").with_initial_deps(&["dtheta_10", "dtheta_20"]),
         kinetic_energy = output_real("J", "Kinetic energy of all bodies"),
 
-        // physical parameters (paper Table I; SPEC section 1)
-        m_w = parameter_real("kg", 0.159, "Mass of each wheel, at its hub").with_min(0.0),
-        m_c = parameter_real("kg", 17.25, "Mass of the mobile base (casters, batteries, motors)").with_min(0.0),
-        m_1 = parameter_real("kg", 2.56, "Mass of link 1").with_min(0.0),
-        m_2 = parameter_real("kg", 1.07, "Mass of link 2 with the end-effector plate").with_min(0.0),
-        I_w = parameter_real("kg.m2", 0.0002, "Spin inertia of each wheel about its axle").with_min(0.0),
-        I_c = parameter_real("kg.m2", 0.297, "Inertia of the base about its CM").with_min(0.0),
-        I_1 = parameter_real("kg.m2", 0.148, "Inertia of link 1 about its CM").with_min(0.0),
-        I_2 = parameter_real("kg.m2", 0.0228, "Inertia of link 2 about its CM").with_min(0.0),
-        I_m = parameter_real("kg.m2", 0.0, "Inertia of each wheel about a vertical diameter").with_min(0.0),
-        b = parameter_real("m", 0.182, "Half the distance between the wheels"),
-        r = parameter_real("m", 0.0508, "Wheel radius"),
-        d = parameter_real("m", 0.116, "Distance of the wheel axle behind the base CM"),
-        L_a = parameter_real("m", 0.100, "Distance of the look-ahead point (joint 1) ahead of the base CM"),
-        L_1 = parameter_real("m", 0.514, "Length of link 1"),
-        L_2 = parameter_real("m", 0.362, "Length of link 2 (joint 2 to end-effector)"),
-        l_c1 = parameter_real("m", 0.257, "Distance from joint 1 to the CM of link 1"),
-        l_c2 = parameter_real("m", 0.181, "Distance from joint 2 to the CM of link 2"),
-        c_w = parameter_real("N.m.s/rad", 0.0, "Viscous friction of each wheel on its spin rate").with_min(0.0),
-        c_1 = parameter_real("N.m.s/rad", 0.0, "Viscous friction of joint 1 on dq_1").with_min(0.0),
-        c_2 = parameter_real("N.m.s/rad", 0.0, "Viscous friction of joint 2 on dq_2").with_min(0.0),
-
         // initial state (default: case 1 of SPEC section 3)
         x_c0 = parameter_real("m", -0.10, "Initial base CM x"),
         y_c0 = parameter_real("m", -0.05, "Initial base CM y"),
@@ -86,12 +64,18 @@ fmi_layer::variables! {
     }
 }
 
-/// The whole declaration of NhwmmPlant.
+/// Value reference of the first physical parameter, declared after [`Var`]'s table.
+pub const FIRST_PARAMETER: u32 = Var::ALL.len() as u32;
+
+/// The whole declaration of NhwmmPlant: its own variables, then the robot's
+/// physical parameters (paper Table I) shared with the controller.
 pub fn model_info() -> ModelInfo {
+    let mut variables = Var::declarations();
+    variables.extend(fmu_common::parameter_declarations());
     let mut info = ModelInfo::new(
         "NhwmmPlant",
         "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), RK4 with bounded internal steps",
-        Var::declarations(),
+        variables,
     );
     info.author = "nhwmm-fmi";
     info.default_experiment.stop_time = 20.0;

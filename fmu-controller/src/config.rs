@@ -1,0 +1,312 @@
+//! The controller FMU's parameters (SPEC section 2) and their validation.
+
+use crate::rate_estimator::RateEstimator;
+use crate::sensing::{Measurements, PoseSource, RateSource};
+use crate::trajectory::{Case, InitialPose};
+use nhwmm_robot::Params;
+
+/// An initial measurement with `|sin q_2|` below this is rejected: the arm starts
+/// stretched or folded, where `J_M` (8) is singular.
+pub const SIN_Q2_MIN_INITIAL: f64 = 0.01;
+
+/// Every parameter of the controller FMU (SPEC section 2), with its defaults.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ControllerConfig {
+    /// 1 kinematic (23), 2 dynamic (input-output linearization)
+    pub null_space: i32,
+    /// 0 trajectories from inputs, 1..3 the case studies
+    pub case: i32,
+    pub kp: f64,
+    pub kv: f64,
+    pub k_pb: f64,
+    pub k_vb: f64,
+    pub kp_b: f64,
+    pub kv_b: f64,
+    /// force gain of (20); 0 = pure motion control (default: no force sensor)
+    pub k_f: f64,
+    /// the controller's own copy of the model (Table I by default)
+    pub model: Params,
+    /// 0 odometry, 1 pose inputs
+    pub pose_source: i32,
+    /// 0 estimated from encoder angles, 1 rate inputs
+    pub rate_source: i32,
+    pub rate_estimator: RateEstimator,
+    /// odometry start pose
+    pub x_c0: f64,
+    pub y_c0: f64,
+    pub phi0: f64,
+    pub limit_torque: bool,
+    pub tau_max_w: f64,
+    pub tau_max_1: f64,
+    pub tau_max_2: f64,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        let start = InitialPose::of(Case::Line);
+        Self {
+            null_space: 2,
+            case: 1,
+            kp: 100.0,
+            kv: 20.0,
+            k_pb: 1.0,
+            k_vb: 10.0,
+            kp_b: 4.0,
+            kv_b: 4.0,
+            k_f: 0.0,
+            model: Params::default(),
+            pose_source: 0,
+            rate_source: 0,
+            rate_estimator: RateEstimator::default(),
+            x_c0: start.x_c0,
+            y_c0: start.y_c0,
+            phi0: start.phi0,
+            limit_torque: false,
+            tau_max_w: 2.114,
+            tau_max_1: 9.966,
+            tau_max_2: 6.493,
+        }
+    }
+}
+
+impl ControllerConfig {
+    /// The configuration for one case study, with the odometry starting from its pose.
+    pub fn for_case(case: Case, null_space: i32) -> Self {
+        let start = InitialPose::of(case);
+        Self {
+            case: case.index(),
+            null_space,
+            x_c0: start.x_c0,
+            y_c0: start.y_c0,
+            phi0: start.phi0,
+            ..Default::default()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        Case::from_index(self.case)
+            .ok_or_else(|| format!("case = {} is unknown: use 0 (inputs), 1, 2 or 3", self.case))?;
+        if !matches!(self.null_space, 1 | 2) {
+            return Err(format!(
+                "null_space = {} is unknown: use 1 (kinematic) or 2 (dynamic)",
+                self.null_space
+            ));
+        }
+        PoseSource::from_index(self.pose_source).ok_or_else(|| {
+            format!(
+                "pose_source = {} is unknown: use 0 (odometry) or 1 (inputs)",
+                self.pose_source
+            )
+        })?;
+        RateSource::from_index(self.rate_source).ok_or_else(|| {
+            format!(
+                "rate_source = {} is unknown: use 0 (estimated) or 1 (inputs)",
+                self.rate_source
+            )
+        })?;
+        let positive = [
+            ("Kp", self.kp),
+            ("Kv", self.kv),
+            ("K_PB", self.k_pb),
+            ("K_VB", self.k_vb),
+            ("Kp_B", self.kp_b),
+            ("Kv_B", self.kv_b),
+            ("tau_max_w", self.tau_max_w),
+            ("tau_max_1", self.tau_max_1),
+            ("tau_max_2", self.tau_max_2),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name} = {v} must be positive and finite"));
+            }
+        }
+        if !(self.k_f.is_finite() && self.k_f >= 0.0) {
+            return Err(format!(
+                "K_F = {} must be non-negative and finite",
+                self.k_f
+            ));
+        }
+        for (name, v) in [
+            ("x_c0", self.x_c0),
+            ("y_c0", self.y_c0),
+            ("phi0", self.phi0),
+        ] {
+            if !v.is_finite() {
+                return Err(format!("{name} = {v} must be finite"));
+            }
+        }
+        self.model
+            .validate()
+            .map_err(|e| format!("controller model: {e}"))
+    }
+
+    /// Checks the first measurement (call when the inputs are known, e.g. at the
+    /// end of FMU initialization): finite, and the arm not stretched or folded.
+    pub fn validate_initial_measurement(&self, m: &Measurements) -> Result<(), String> {
+        if !measurement_is_finite(self, m) {
+            return Err(format!("initial measurement is not finite: {m:?}"));
+        }
+        if m.q_2.sin().abs() < SIN_Q2_MIN_INITIAL {
+            return Err(format!(
+                "initial arm configuration is singular: q_2 = {} rad (|sin q_2| < {SIN_Q2_MIN_INITIAL}), \
+                 the arm is stretched or folded and its Jacobian J_M (paper (8)) cannot be inverted",
+                m.q_2
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Only the inputs the configured sources actually use must be finite.
+pub(crate) fn measurement_is_finite(c: &ControllerConfig, m: &Measurements) -> bool {
+    let base = [m.theta_r, m.theta_l, m.q_1, m.q_2, m.force.x, m.force.y];
+    let pose = [m.x_c, m.y_c, m.phi];
+    let rates = [m.dtheta_r, m.dtheta_l, m.dq_1, m.dq_2];
+    base.iter().all(|v| v.is_finite())
+        && (c.pose_source != 1 || pose.iter().all(|v| v.is_finite()))
+        && (c.rate_source != 1 || rates.iter().all(|v| v.is_finite()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::Controller;
+    use crate::sensing::moving_sample as moving;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn defaults_follow_the_spec_and_validate() {
+        let c = ControllerConfig::default();
+        assert_eq!(
+            (c.null_space, c.case, c.pose_source, c.rate_source),
+            (2, 1, 0, 0)
+        );
+        assert_eq!(
+            (c.kp, c.kv, c.k_pb, c.k_vb, c.kp_b, c.kv_b),
+            (100.0, 20.0, 1.0, 10.0, 4.0, 4.0)
+        );
+        assert_eq!((c.x_c0, c.y_c0, c.phi0), (-0.10, -0.05, 0.0));
+        assert_eq!(
+            (c.limit_torque, c.tau_max_w, c.tau_max_1, c.tau_max_2),
+            (false, 2.114, 9.966, 6.493)
+        );
+        assert_eq!(c.validate(), Ok(()));
+        for case in [Case::FromInputs, Case::Line, Case::Sinusoid, Case::Circles] {
+            assert_eq!(ControllerConfig::for_case(case, 1).validate(), Ok(()));
+        }
+    }
+
+    #[test]
+    fn bad_configs_are_rejected_with_messages() {
+        let d = ControllerConfig::default();
+        let bad = [
+            (ControllerConfig { case: 4, ..d }, "case = 4"),
+            (ControllerConfig { null_space: 0, ..d }, "null_space = 0"),
+            (
+                ControllerConfig {
+                    pose_source: 2,
+                    ..d
+                },
+                "pose_source = 2",
+            ),
+            (
+                ControllerConfig {
+                    rate_source: -1,
+                    ..d
+                },
+                "rate_source = -1",
+            ),
+            (ControllerConfig { kp: 0.0, ..d }, "Kp = 0"),
+            (ControllerConfig { kv: -20.0, ..d }, "Kv = -20"),
+            (
+                ControllerConfig {
+                    k_pb: f64::NAN,
+                    ..d
+                },
+                "K_PB = NaN",
+            ),
+            (ControllerConfig { k_vb: 0.0, ..d }, "K_VB"),
+            (ControllerConfig { kp_b: -1.0, ..d }, "Kp_B"),
+            (
+                ControllerConfig {
+                    kv_b: f64::INFINITY,
+                    ..d
+                },
+                "Kv_B",
+            ),
+            (ControllerConfig { k_f: -0.1, ..d }, "K_F"),
+            (
+                ControllerConfig {
+                    tau_max_1: 0.0,
+                    ..d
+                },
+                "tau_max_1",
+            ),
+            (
+                ControllerConfig {
+                    phi0: f64::NAN,
+                    ..d
+                },
+                "phi0",
+            ),
+            (
+                ControllerConfig {
+                    model: Params {
+                        m_c: -1.0,
+                        ..d.model
+                    },
+                    ..d
+                },
+                "controller model: parameter m_c",
+            ),
+            (
+                ControllerConfig {
+                    model: Params {
+                        l_a: -d.model.d,
+                        ..d.model
+                    },
+                    ..d
+                },
+                "singular",
+            ),
+        ];
+        for (cfg, expect) in bad {
+            let err = Controller::new(cfg).expect_err(expect);
+            assert!(err.contains(expect), "{err:?} should mention {expect:?}");
+        }
+    }
+
+    #[test]
+    fn singular_initial_arm_is_rejected() {
+        let c = ControllerConfig::default();
+        for q_2 in [
+            0.0,
+            1e-4,
+            -std::f64::consts::PI,
+            std::f64::consts::PI - 1e-3,
+        ] {
+            let err = c
+                .validate_initial_measurement(&moving(q_2))
+                .expect_err("singular");
+            assert!(
+                err.contains("singular") && err.contains("stretched or folded"),
+                "{err}"
+            );
+        }
+        assert!(c
+            .validate_initial_measurement(&Measurements {
+                q_2: f64::NAN,
+                ..moving(1.0)
+            })
+            .is_err());
+        assert_eq!(c.validate_initial_measurement(&moving(-FRAC_PI_2)), Ok(()));
+        // pose inputs are ignored by odometry runs, so NaN there is fine
+        assert_eq!(
+            c.validate_initial_measurement(&Measurements {
+                x_c: f64::NAN,
+                ..moving(1.0)
+            }),
+            Ok(())
+        );
+    }
+}

@@ -1,0 +1,162 @@
+//! NhwmmController as a co-simulation model: the FMU's values in, one sample of
+//! [`Controller`] per communication step, torques out (SPEC section 2, timing).
+
+use crate::config::ControllerConfig;
+use crate::controller::{ControlOutput, Controller};
+use crate::rate_estimator::RateEstimator;
+use crate::sensing::Measurements;
+use crate::trajectory::{Desired, Reference};
+use crate::variables::{Var, FIRST_PARAMETER};
+use fmi_layer::{Logger, Model, Values};
+use model_description::ModelInfo;
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ControllerFmu {
+    controller: Controller,
+}
+
+fn read_config(v: &Values) -> ControllerConfig {
+    ControllerConfig {
+        null_space: v.integer(Var::null_space),
+        case: v.integer(Var::case),
+        kp: v.real(Var::Kp),
+        kv: v.real(Var::Kv),
+        k_pb: v.real(Var::K_PB),
+        k_vb: v.real(Var::K_VB),
+        kp_b: v.real(Var::Kp_B),
+        kv_b: v.real(Var::Kv_B),
+        k_f: v.real(Var::K_F),
+        model: fmu_common::read_params(v, FIRST_PARAMETER),
+        pose_source: v.integer(Var::pose_source),
+        rate_source: v.integer(Var::rate_source),
+        rate_estimator: match v.integer(Var::rate_estimator) {
+            1 => RateEstimator::BackwardDifference,
+            _ => RateEstimator::SecondOrder,
+        },
+        x_c0: v.real(Var::x_c0),
+        y_c0: v.real(Var::y_c0),
+        phi0: v.real(Var::phi0),
+        limit_torque: v.boolean(Var::limit_torque),
+        tau_max_w: v.real(Var::tau_max_w),
+        tau_max_1: v.real(Var::tau_max_1),
+        tau_max_2: v.real(Var::tau_max_2),
+    }
+}
+
+fn read_measurements(v: &Values) -> Measurements {
+    Measurements {
+        theta_r: v.real(Var::theta_R),
+        theta_l: v.real(Var::theta_L),
+        q_1: v.real(Var::q_1),
+        q_2: v.real(Var::q_2),
+        dtheta_r: v.real(Var::dtheta_R),
+        dtheta_l: v.real(Var::dtheta_L),
+        dq_1: v.real(Var::dq_1),
+        dq_2: v.real(Var::dq_2),
+        x_c: v.real(Var::x_c),
+        y_c: v.real(Var::y_c),
+        phi: v.real(Var::phi),
+        force: Vector2::new(v.real(Var::F_x_meas), v.real(Var::F_y_meas)),
+    }
+}
+
+/// The `*_ref` inputs (used in case 0) and the desired force `F_E^d` (every case).
+fn read_reference(v: &Values) -> Reference {
+    let point = |p: [Var; 6]| Desired {
+        pos: Vector2::new(v.real(p[0]), v.real(p[1])),
+        vel: Vector2::new(v.real(p[2]), v.real(p[3])),
+        acc: Vector2::new(v.real(p[4]), v.real(p[5])),
+    };
+    Reference {
+        end_effector: point([
+            Var::x_e_ref,
+            Var::y_e_ref,
+            Var::dx_e_ref,
+            Var::dy_e_ref,
+            Var::ddx_e_ref,
+            Var::ddy_e_ref,
+        ]),
+        look_ahead: point([
+            Var::x_a_ref,
+            Var::y_a_ref,
+            Var::dx_a_ref,
+            Var::dy_a_ref,
+            Var::ddx_a_ref,
+            Var::ddy_a_ref,
+        ]),
+        force: Vector2::new(v.real(Var::F_x_d), v.real(Var::F_y_d)),
+    }
+}
+
+/// Writes everything but the torques and limit flags.
+fn write_estimates(v: &mut Values, out: &ControlOutput) {
+    let pairs = [
+        (Var::x_e_d, out.x_e_d.x),
+        (Var::y_e_d, out.x_e_d.y),
+        (Var::x_a_d, out.x_a_d.x),
+        (Var::y_a_d, out.x_a_d.y),
+        (Var::x_e_est, out.x_e_est.x),
+        (Var::y_e_est, out.x_e_est.y),
+        (Var::x_a_est, out.x_a_est.x),
+        (Var::y_a_est, out.x_a_est.y),
+        (Var::x_c_est, out.q[0]),
+        (Var::y_c_est, out.q[1]),
+        (Var::phi_est, out.q[2]),
+    ];
+    for (var, x) in pairs {
+        v.set_real(var, x);
+    }
+    v.set_boolean(Var::arm_damped, out.arm_damped);
+}
+
+const TORQUES: [Var; 4] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
+const LIMITS: [Var; 4] = [Var::limit_R, Var::limit_L, Var::limit_1, Var::limit_2];
+
+impl Model for ControllerFmu {
+    fn model_info() -> ModelInfo {
+        crate::variables::model_info()
+    }
+
+    /// Validates the configuration and the initial measurement (a stretched or
+    /// folded arm is refused); the initial outputs are what a sample at the start
+    /// time would estimate, on a scratch copy, with zero torques until the first step.
+    fn initialize(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
+        let config = read_config(values);
+        let controller = Controller::new(config)?;
+        let meas = read_measurements(values);
+        config.validate_initial_measurement(&meas)?;
+        let probe = controller
+            .clone()
+            .step(start_time, 0.0, &meas, Some(&read_reference(values)));
+        write_estimates(values, &probe);
+        for (t, l) in TORQUES.iter().zip(LIMITS) {
+            values.set_real(*t, 0.0);
+            values.set_boolean(l, false);
+        }
+        values.set_boolean(Var::fault, false);
+        Ok(Self { controller })
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
+        let out = self.controller.step(
+            t,
+            h,
+            &read_measurements(values),
+            Some(&read_reference(values)),
+        );
+        if out.fault {
+            log.warning(&format!(
+                "t = {t}: the controller's model broke down at the measured state; torques set to zero for this step"
+            ));
+        }
+        write_estimates(values, &out);
+        for i in 0..4 {
+            values.set_real(TORQUES[i], out.tau[i]);
+            values.set_boolean(LIMITS[i], out.limit_active[i]);
+        }
+        values.set_boolean(Var::fault, out.fault);
+        Ok(())
+    }
+}
