@@ -24,6 +24,8 @@ fn set_integer(inst: &Instance, vr: u32, x: i32) -> fmi2Status {
     unsafe { (inst.api.fmi2SetInteger)(inst.c, &vr, 1, &x) }
 }
 
+type Configure = Box<dyn Fn(&Instance, &Description)>;
+
 /// Sets up, applies `configure` in initialization mode, and exits initialization.
 fn exit_with(configure: impl Fn(&Instance, &Description)) -> (fmi2Status, Vec<String>) {
     let (api, desc) = controller();
@@ -46,7 +48,7 @@ fn default_configuration_initializes() {
 
 #[test]
 fn bad_configuration_is_refused_at_initialization() {
-    let cases: [(&str, Box<dyn Fn(&Instance, &Description)>, &[&str]); 5] = [
+    let cases: [(&str, Configure, &[&str]); 5] = [
         (
             "case",
             Box::new(|i, d| assert_eq!(set_integer(i, d.vr("case"), 7), OK)),
