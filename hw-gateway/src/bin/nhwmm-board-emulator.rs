@@ -1,0 +1,132 @@
+//! `nhwmm-board-emulator`: the prototype's boards and the NH-WMM physics in real
+//! time, served over the gateway's link protocol (PROTOCOL.md) on TCP and/or a
+//! pseudo-terminal, so controller -> gateway -> link -> boards + robot runs
+//! without hardware.
+//!
+//! On start it prints one line per endpoint on stdout, then `ready`:
+//! `tcp 127.0.0.1:5555`, `pty /dev/pts/7`.
+
+use clap::Parser;
+use hw_gateway_emulator::{Emulator, EmulatorConfig};
+use std::io::Write;
+use std::time::Duration;
+
+// the library's crate name is the FMI modelIdentifier
+use NhwmmGateway::emulator as hw_gateway_emulator;
+
+#[derive(Parser, Debug)]
+#[command(
+    version,
+    about = "NH-WMM board emulator: encoder/PWM/amplifier boards + robot physics in real time, over TCP and/or a pty"
+)]
+struct Args {
+    /// Listen for TCP on this address (port 0: any free port, printed)
+    #[arg(long)]
+    tcp: Option<String>,
+    /// Serve on a new pseudo-terminal (its path is printed)
+    #[arg(long)]
+    pty: bool,
+    /// Physics rate [Hz]
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Longest internal RK4 step of the physics [s]
+    #[arg(long, default_value_t = 1e-4)]
+    max_substep: f64,
+    /// Watchdog: zero current when no PWM command arrives for this long [s]
+    #[arg(long, default_value_t = 0.25)]
+    watchdog: f64,
+    /// Period of unsolicited heartbeats [s]; 0 = none
+    #[arg(long, default_value_t = 0.1)]
+    heartbeat: f64,
+    /// Motor torque constant [N.m/A]
+    #[arg(long, default_value_t = 0.0302)]
+    k_t: f64,
+    #[arg(long, default_value_t = 14.0)]
+    gear_w: f64,
+    #[arg(long, default_value_t = 66.0)]
+    gear_1: f64,
+    #[arg(long, default_value_t = 43.0)]
+    gear_2: f64,
+    #[arg(long, default_value_t = 500)]
+    encoder_lines: i32,
+    #[arg(long, default_value_t = 11)]
+    pwm_bits: i32,
+    /// Amplifier current at full duty [A]
+    #[arg(long, default_value_t = 5.0)]
+    i_max: f64,
+    /// Amplifier current-loop bandwidth [rad/s]; 0 = ideal
+    #[arg(long, default_value_t = 0.0)]
+    amp_bandwidth: f64,
+    /// Added to every encoder counter (e.g. 2147483000 to exercise the wrap-around)
+    #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
+    count_offset: i32,
+    /// Exit after this many seconds (0 = run until killed)
+    #[arg(long, default_value_t = 0.0)]
+    exit_after: f64,
+    /// Print connections, faults and rejected frames on stderr
+    #[arg(long)]
+    verbose: bool,
+}
+
+fn seconds(name: &str, s: f64) -> Result<Duration, String> {
+    Duration::try_from_secs_f64(s).map_err(|_| format!("--{name} {s}: not a duration"))
+}
+
+fn main() {
+    let args = Args::parse();
+    if let Err(e) = run(args) {
+        eprintln!("nhwmm-board-emulator: {e}");
+        std::process::exit(2);
+    }
+}
+
+fn run(args: Args) -> Result<(), String> {
+    let mut cfg = EmulatorConfig {
+        rate: args.rate,
+        max_substep: args.max_substep,
+        watchdog: seconds("watchdog", args.watchdog)?,
+        heartbeat: seconds("heartbeat", args.heartbeat)?,
+        count_offset: args.count_offset,
+        verbose: args.verbose,
+        ..Default::default()
+    };
+    let b = &mut cfg.boards;
+    b.k_t = args.k_t;
+    b.gear = [args.gear_w, args.gear_w, args.gear_1, args.gear_2];
+    b.encoder_lines = args.encoder_lines;
+    b.pwm_bits = args.pwm_bits;
+    b.i_max = args.i_max;
+    b.amp_bandwidth = args.amp_bandwidth;
+    let tcp = match (&args.tcp, args.pty) {
+        (None, false) => Some("127.0.0.1:5555".to_owned()),
+        (t, _) => t.clone(),
+    };
+    let emu = Emulator::start(cfg, tcp.as_deref(), args.pty)?;
+    let mut out = std::io::stdout().lock();
+    if let Some(a) = emu.tcp_addr {
+        let _ = writeln!(out, "tcp {a}");
+    }
+    if let Some(p) = &emu.pty_path {
+        let _ = writeln!(out, "pty {}", p.display());
+    }
+    let _ = writeln!(out, "ready");
+    let _ = out.flush();
+    drop(out);
+    if args.exit_after > 0.0 {
+        std::thread::sleep(seconds("exit-after", args.exit_after)?);
+        let board = emu.board();
+        eprintln!(
+            "exiting after {} s: {} commands, {} frames rejected",
+            args.exit_after,
+            board.commands.load(std::sync::atomic::Ordering::Relaxed),
+            board
+                .frame_errors
+                .load(std::sync::atomic::Ordering::Relaxed)
+        );
+        drop(emu);
+        return Ok(());
+    }
+    loop {
+        std::thread::park();
+    }
+}

@@ -1,0 +1,606 @@
+//! The board emulator: the encoder counter, PWM and amplifier boards of the
+//! prototype, driving the NH-WMM physics (`nhwmm-robot`) in real time, served over
+//! the link protocol on TCP and/or a pseudo-terminal. The binary
+//! `nhwmm-board-emulator` is a command line around [`Emulator::start`].
+//!
+//! - Physics: a thread integrates the robot at a fixed rate (`rate` Hz), paced by
+//!   the wall clock, with the torques the amplifiers deliver for the applied duty
+//!   codes (held over each physics tick), then updates the counters. Tick `n`
+//!   integrates `[n, n+1)/rate`; a command received during a tick applies from the
+//!   next one. If the thread falls behind it runs the missed ticks back to back,
+//!   so physics time keeps up with the wall clock.
+//! - Watchdog: after the first PWM command of a session, if no PWM command arrives
+//!   for longer than `watchdog`, the amplifiers are put in their safe state (zero
+//!   current), a fault frame is sent, and every later report/heartbeat carries the
+//!   SAFE status bit. Only a new handshake (hello) clears it.
+//! - A PWM command repeated with the same sequence number (a gateway's resend) is
+//!   answered again; one older than the last is ignored.
+
+use crate::boards::{Amplifier, BoardConfig, JOINTS};
+use crate::protocol::{
+    encode, fault, seq_after, status, Deframer, Frame, Message, PROTOCOL_VERSION,
+};
+use crate::transport::{make_raw, Transport, TransportError};
+use nalgebra::Vector2;
+use nhwmm_robot::kinematics::relative_joint_angles;
+use nhwmm_robot::{Coords, Inputs, Integrator, Params, Speeds, State};
+use parking_lot::{Mutex, MutexGuard};
+use std::net::{SocketAddr, TcpListener};
+use std::os::fd::AsFd;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// The robot's initial state of SPEC section 3, case 1 (also the plant's default).
+pub fn case1_state() -> State {
+    let deg = std::f64::consts::PI / 180.0;
+    State {
+        q: Coords::from_column_slice(&[-0.10, -0.05, 0.0, 0.0, 0.0, 60.0 * deg, -30.0 * deg]),
+        nu: Speeds::zeros(),
+    }
+}
+
+/// The joint angles the encoders see: `[theta_R, theta_L, q_1, q_2]`.
+pub fn encoder_angles(s: &State) -> [f64; JOINTS] {
+    let (q1, q2) = relative_joint_angles(&s.q);
+    [s.q[3], s.q[4], q1, q2]
+}
+
+#[derive(Debug, Clone)]
+pub struct EmulatorConfig {
+    pub boards: BoardConfig,
+    pub params: Params,
+    pub initial: State,
+    /// physics rate [Hz]
+    pub rate: f64,
+    /// longest internal RK4 step of the physics [s] (the plant's default is 1e-4)
+    pub max_substep: f64,
+    pub watchdog: Duration,
+    /// period of unsolicited heartbeats; zero = none
+    pub heartbeat: Duration,
+    /// added to every counter (to start near the 32-bit wrap-around)
+    pub count_offset: i32,
+    pub verbose: bool,
+}
+
+impl Default for EmulatorConfig {
+    fn default() -> Self {
+        Self {
+            boards: BoardConfig::default(),
+            params: Params::default(),
+            initial: case1_state(),
+            rate: 1000.0,
+            max_substep: 1e-4,
+            watchdog: Duration::from_millis(250),
+            heartbeat: Duration::from_millis(100),
+            count_offset: 0,
+            verbose: false,
+        }
+    }
+}
+
+impl EmulatorConfig {
+    pub fn validate(&self) -> Result<(), String> {
+        self.boards.validate()?;
+        self.params.validate()?;
+        if !(self.rate.is_finite() && (1.0..=100_000.0).contains(&self.rate)) {
+            return Err(format!("rate = {} Hz must lie in 1..=100000", self.rate));
+        }
+        if !(self.max_substep.is_finite() && self.max_substep >= 1e-7) {
+            return Err(format!(
+                "max_substep = {} s must be at least 1e-7",
+                self.max_substep
+            ));
+        }
+        if self.watchdog.is_zero() {
+            return Err("the watchdog timeout must be positive".into());
+        }
+        Ok(())
+    }
+}
+
+struct BoardState {
+    robot: State,
+    tick: u32,
+    applied: [i16; JOINTS],
+    amps: [Amplifier; JOINTS],
+    counts: [i32; JOINTS],
+    session_open: bool,
+    last_command: Option<Instant>,
+    safe: bool,
+    faults: u64,
+    last_fault: (u8, u32),
+}
+
+/// What a report carries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoardSnapshot {
+    pub counts: [i32; JOINTS],
+    pub tick: u32,
+    pub status: u8,
+    pub applied: [i16; JOINTS],
+    pub robot: State,
+}
+
+/// The boards and the robot, shared by the physics thread and the link servers.
+pub struct Board {
+    cfg: EmulatorConfig,
+    state: Mutex<BoardState>,
+    pub frame_errors: AtomicU64,
+    pub commands: AtomicU64,
+}
+
+impl Board {
+    pub fn new(cfg: EmulatorConfig) -> Self {
+        let counts = Self::counts_of(&cfg, &cfg.initial);
+        Self {
+            state: Mutex::new(BoardState {
+                robot: cfg.initial,
+                tick: 0,
+                applied: [0; JOINTS],
+                amps: [Amplifier::default(); JOINTS],
+                counts,
+                session_open: false,
+                last_command: None,
+                safe: false,
+                faults: 0,
+                last_fault: (0, 0),
+            }),
+            cfg,
+            frame_errors: AtomicU64::new(0),
+            commands: AtomicU64::new(0),
+        }
+    }
+
+    fn counts_of(cfg: &EmulatorConfig, s: &State) -> [i32; JOINTS] {
+        let a = encoder_angles(s);
+        std::array::from_fn(|j| cfg.boards.count(j, a[j]).wrapping_add(cfg.count_offset))
+    }
+
+    fn lock(&self) -> MutexGuard<'_, BoardState> {
+        self.state.lock()
+    }
+
+    pub fn config(&self) -> &EmulatorConfig {
+        &self.cfg
+    }
+
+    fn status_of(s: &BoardState) -> u8 {
+        let mut st = 0;
+        if s.safe {
+            st |= status::SAFE;
+        }
+        if s.session_open {
+            st |= status::SESSION;
+        }
+        st
+    }
+
+    fn snapshot_of(s: &BoardState) -> BoardSnapshot {
+        BoardSnapshot {
+            counts: s.counts,
+            tick: s.tick,
+            status: Self::status_of(s),
+            applied: s.applied,
+            robot: s.robot,
+        }
+    }
+
+    pub fn snapshot(&self) -> BoardSnapshot {
+        Self::snapshot_of(&self.lock())
+    }
+
+    /// Number of faults raised so far and the last one.
+    pub fn faults(&self) -> (u64, (u8, u32)) {
+        let s = self.lock();
+        (s.faults, s.last_fault)
+    }
+
+    fn raise(s: &mut BoardState, code: u8, detail: u32) {
+        s.faults += 1;
+        s.last_fault = (code, detail);
+    }
+
+    /// A handshake: opens a session, clears the safe state, zeroes the duties.
+    pub fn open_session(&self) -> BoardSnapshot {
+        let mut s = self.lock();
+        s.session_open = true;
+        s.safe = false;
+        s.applied = [0; JOINTS];
+        s.last_command = None;
+        Self::snapshot_of(&s)
+    }
+
+    /// Applies a PWM command (ignored in the safe state) and feeds the watchdog;
+    /// returns the sample the report carries.
+    pub fn command(&self, duties: [i16; JOINTS]) -> BoardSnapshot {
+        let mut s = self.lock();
+        self.commands.fetch_add(1, Ordering::Relaxed);
+        if !s.safe {
+            s.applied = duties;
+            s.last_command = Some(Instant::now());
+        }
+        Self::snapshot_of(&s)
+    }
+
+    /// One physics tick of `dt`, all under the lock: a command is applied either
+    /// before a tick starts or after it ended, so the tick a report carries says
+    /// exactly from when its duty codes act.
+    fn tick(&self, dt: f64) {
+        let mut s = self.lock();
+        if let Some(last) = s.last_command {
+            let silent = last.elapsed();
+            if !s.safe && silent > self.cfg.watchdog {
+                s.safe = true;
+                s.applied = [0; JOINTS];
+                let ms = u32::try_from(silent.as_millis()).unwrap_or(u32::MAX);
+                Self::raise(&mut s, fault::WATCHDOG, ms);
+                if self.cfg.verbose {
+                    eprintln!("watchdog: no PWM command for {ms} ms, amplifiers at zero current");
+                }
+            }
+        }
+        let b = &self.cfg.boards;
+        let applied = s.applied;
+        let tau = std::array::from_fn::<f64, JOINTS, _>(|j| {
+            let i = s.amps[j].step(
+                b.current_of_duty(i32::from(applied[j])),
+                b.amp_bandwidth,
+                dt,
+            );
+            b.torque_per_amp(j) * i
+        });
+        let inputs = Inputs {
+            tau: tau.into(),
+            force: Vector2::zeros(),
+        };
+        let integrator = Integrator {
+            max_substep: self.cfg.max_substep,
+        };
+        match integrator.step(&self.cfg.params, &s.robot, &inputs, dt) {
+            Ok(state) => {
+                s.robot = state;
+                s.counts = Self::counts_of(&self.cfg, &state);
+            }
+            Err(e) => {
+                if !s.safe {
+                    s.safe = true;
+                    s.applied = [0; JOINTS];
+                    Self::raise(&mut s, fault::PHYSICS, 0);
+                    eprintln!("physics failed ({e}): amplifiers at zero current");
+                }
+            }
+        }
+        s.tick = s.tick.wrapping_add(1);
+        // hand the lock to a waiting link server: a physics thread running ticks
+        // back to back (catching up) must not starve the replies
+        MutexGuard::unlock_fair(s);
+    }
+}
+
+/// Runs the physics at `cfg.rate` until `stop`.
+fn physics_loop(board: &Board, stop: &AtomicBool) {
+    let dt = 1.0 / board.cfg.rate;
+    let period = Duration::from_secs_f64(dt);
+    let mut anchor = Instant::now();
+    let mut n: u32 = 0;
+    while !stop.load(Ordering::Relaxed) {
+        let target = anchor + period * n;
+        let now = Instant::now();
+        if target > now {
+            std::thread::sleep(target - now);
+        } else if now - target > period * 100 {
+            // more than 100 ticks behind (the process was stopped): slip
+            anchor = now;
+            n = 0;
+        }
+        board.tick(dt);
+        n = n.wrapping_add(1);
+        if n == u32::MAX {
+            anchor += period * n;
+            n = 0;
+        }
+    }
+}
+
+/// One connection's protocol handler; returns when the peer closes or on `stop`.
+fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
+    let cfg = &board.cfg;
+    let verbose = cfg.verbose;
+    let n_max = cfg.boards.duty_max();
+    let mut deframer = Deframer::new();
+    let mut seq: u32 = 0;
+    let mut last_cmd: Option<u32> = None;
+    let mut in_session = false;
+    let mut seen_faults = board.faults().0;
+    let mut next_heartbeat = Instant::now() + cfg.heartbeat;
+    let mut send = |link: &mut Transport, msg: Message| -> bool {
+        seq = seq.wrapping_add(1);
+        let wire = encode(&Frame { seq, msg });
+        link.write_all(&wire, Instant::now() + Duration::from_millis(200))
+            .is_ok()
+    };
+    let heartbeat = |snap: &BoardSnapshot| Message::Heartbeat {
+        status: snap.status,
+        tick: snap.tick,
+        applied: snap.applied,
+    };
+    let mut buf = [0u8; 512];
+    while !stop.load(Ordering::Relaxed) {
+        let (faults, (code, detail)) = board.faults();
+        if faults != seen_faults {
+            seen_faults = faults;
+            if in_session && !send(&mut link, Message::Fault { code, detail }) {
+                return;
+            }
+        }
+        let now = Instant::now();
+        if !cfg.heartbeat.is_zero() && now >= next_heartbeat {
+            next_heartbeat = now + cfg.heartbeat;
+            if in_session && !send(&mut link, heartbeat(&board.snapshot())) {
+                return;
+            }
+        }
+        let until = (now + Duration::from_millis(5)).min(if cfg.heartbeat.is_zero() {
+            now + Duration::from_millis(5)
+        } else {
+            next_heartbeat
+        });
+        let n = match link.read(&mut buf, until) {
+            Ok(n) => n,
+            Err(TransportError::Timeout) => continue,
+            Err(e) => {
+                if verbose {
+                    eprintln!("connection ended: {e}");
+                }
+                return;
+            }
+        };
+        for &byte in buf.iter().take(n) {
+            let frame = match deframer.push(byte) {
+                None => continue,
+                Some(Ok(f)) => f,
+                Some(Err(e)) => {
+                    board.frame_errors.fetch_add(1, Ordering::Relaxed);
+                    if verbose {
+                        eprintln!("rejected frame: {e}");
+                    }
+                    continue;
+                }
+            };
+            let reply = match frame.msg {
+                Message::Hello { nonce, version, .. } => {
+                    if version != PROTOCOL_VERSION {
+                        Some(Message::Fault {
+                            code: fault::VERSION,
+                            detail: u32::from(PROTOCOL_VERSION),
+                        })
+                    } else {
+                        in_session = true;
+                        last_cmd = Some(frame.seq);
+                        let snap = board.open_session();
+                        seen_faults = board.faults().0;
+                        if verbose {
+                            eprintln!("session opened (nonce {nonce:08x})");
+                        }
+                        Some(Message::HelloAck {
+                            nonce,
+                            version: PROTOCOL_VERSION,
+                            channels: JOINTS as u8,
+                            pwm_bits: u8::try_from(cfg.boards.pwm_bits).unwrap_or(0),
+                            status: snap.status,
+                            tick: snap.tick,
+                            counts: snap.counts,
+                        })
+                    }
+                }
+                Message::Pwm { duties } => {
+                    let fresh = match last_cmd {
+                        Some(l) => frame.seq == l || seq_after(frame.seq, l),
+                        None => true,
+                    };
+                    if !in_session {
+                        Some(Message::Fault {
+                            code: fault::NO_SESSION,
+                            detail: 0,
+                        })
+                    } else if !fresh {
+                        board.frame_errors.fetch_add(1, Ordering::Relaxed);
+                        None
+                    } else if let Some(ch) = duties.iter().position(|d| i32::from(*d).abs() > n_max)
+                    {
+                        Some(Message::Fault {
+                            code: fault::BAD_COMMAND,
+                            detail: ch as u32,
+                        })
+                    } else {
+                        last_cmd = Some(frame.seq);
+                        let snap = board.command(duties);
+                        Some(Message::Report {
+                            ack: frame.seq,
+                            tick: snap.tick,
+                            status: snap.status,
+                            counts: snap.counts,
+                            applied: snap.applied,
+                        })
+                    }
+                }
+                Message::Heartbeat { .. } => Some(heartbeat(&board.snapshot())),
+                Message::Fault { code, detail } => {
+                    if verbose {
+                        eprintln!("the gateway reports fault {code} ({detail})");
+                    }
+                    None
+                }
+                Message::HelloAck { .. } | Message::Report { .. } => {
+                    board.frame_errors.fetch_add(1, Ordering::Relaxed);
+                    None
+                }
+            };
+            if let Some(msg) = reply {
+                if !send(&mut link, msg) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+fn tcp_loop(board: &Board, listener: TcpListener, stop: &AtomicBool) {
+    use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+    while !stop.load(Ordering::Relaxed) {
+        let ready = {
+            let mut fds = [PollFd::new(listener.as_fd(), PollFlags::POLLIN)];
+            poll(&mut fds, PollTimeout::from(20u16)).unwrap_or(0)
+        };
+        if ready == 0 {
+            continue;
+        }
+        match listener.accept() {
+            Ok((stream, peer)) => {
+                if board.cfg.verbose {
+                    eprintln!("tcp connection from {peer}");
+                }
+                match Transport::from_tcp(stream) {
+                    Ok(t) => serve(board, t, stop),
+                    Err(e) => eprintln!("cannot use the connection from {peer}: {e}"),
+                }
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+            Err(e) => eprintln!("accept failed: {e}"),
+        }
+    }
+}
+
+/// A running emulator; dropping it stops every thread.
+pub struct Emulator {
+    board: Arc<Board>,
+    stop: Arc<AtomicBool>,
+    threads: Vec<JoinHandle<()>>,
+    pub tcp_addr: Option<SocketAddr>,
+    pub pty_path: Option<PathBuf>,
+}
+
+impl Emulator {
+    /// Starts the physics and the servers: TCP on `tcp` (e.g. `127.0.0.1:0` for a
+    /// free port; see [`Self::tcp_addr`]) and/or a new pseudo-terminal (see
+    /// [`Self::pty_path`]; a client opens that path as its serial device).
+    pub fn start(cfg: EmulatorConfig, tcp: Option<&str>, pty: bool) -> Result<Self, String> {
+        cfg.validate()?;
+        let board = Arc::new(Board::new(cfg));
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut threads = Vec::new();
+        let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
+            std::thread::Builder::new()
+                .name(name.into())
+                .spawn(f)
+                .map_err(|e| format!("cannot start the {name} thread: {e}"))
+        };
+        let mut tcp_addr = None;
+        if let Some(addr) = tcp {
+            let listener =
+                TcpListener::bind(addr).map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+            listener
+                .set_nonblocking(true)
+                .map_err(|e| format!("cannot listen on {addr}: {e}"))?;
+            tcp_addr = Some(listener.local_addr().map_err(|e| e.to_string())?);
+            let (b, s) = (board.clone(), stop.clone());
+            threads.push(spawn("tcp", Box::new(move || tcp_loop(&b, listener, &s)))?);
+        }
+        let mut pty_path = None;
+        if pty {
+            let p = nix::pty::openpty(None, None).map_err(|e| format!("openpty failed: {e}"))?;
+            make_raw(p.slave.as_fd(), None).map_err(|e| format!("cannot make the pty raw: {e}"))?;
+            let path = nix::unistd::ttyname(&p.slave).map_err(|e| format!("ttyname: {e}"))?;
+            pty_path = Some(path);
+            let master = std::fs::File::from(p.master);
+            // keep our own slave descriptor open: the master then never reads EIO
+            // between two clients
+            let slave = p.slave;
+            let (b, s) = (board.clone(), stop.clone());
+            threads.push(spawn(
+                "pty",
+                Box::new(move || {
+                    let _keep = slave;
+                    let Ok(master) = master.try_clone() else {
+                        return;
+                    };
+                    let Ok(t) = Transport::from_file(master) else {
+                        return;
+                    };
+                    serve(&b, t, &s);
+                }),
+            )?);
+        }
+        let (b, s) = (board.clone(), stop.clone());
+        threads.push(spawn("physics", Box::new(move || physics_loop(&b, &s)))?);
+        Ok(Self {
+            board,
+            stop,
+            threads,
+            tcp_addr,
+            pty_path,
+        })
+    }
+
+    pub fn board(&self) -> &Board {
+        &self.board
+    }
+}
+
+impl Drop for Emulator {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn watchdog_trips_and_zeroes_the_amplifiers() {
+        let cfg = EmulatorConfig {
+            watchdog: Duration::from_millis(20),
+            ..Default::default()
+        };
+        let board = Board::new(cfg);
+        board.open_session();
+        let snap = board.command([100, -100, 5, 0]);
+        assert_eq!(snap.applied, [100, -100, 5, 0]);
+        board.tick(1e-3);
+        assert_eq!(board.snapshot().status & status::SAFE, 0);
+        std::thread::sleep(Duration::from_millis(30));
+        board.tick(1e-3);
+        let snap = board.snapshot();
+        assert_ne!(snap.status & status::SAFE, 0);
+        assert_eq!(snap.applied, [0; JOINTS]);
+        assert_eq!(board.faults().1 .0, fault::WATCHDOG);
+        // commands are ignored until a new handshake
+        assert_eq!(board.command([7; JOINTS]).applied, [0; JOINTS]);
+        board.open_session();
+        assert_eq!(board.command([7; JOINTS]).applied, [7; JOINTS]);
+    }
+
+    #[test]
+    fn counts_follow_the_robot_with_the_offset() {
+        let cfg = EmulatorConfig {
+            count_offset: i32::MAX,
+            ..Default::default()
+        };
+        let board = Board::new(cfg.clone());
+        let a = encoder_angles(&cfg.initial);
+        let snap = board.snapshot();
+        for (j, angle) in a.iter().enumerate() {
+            assert_eq!(
+                snap.counts[j],
+                cfg.boards.count(j, *angle).wrapping_add(i32::MAX)
+            );
+        }
+    }
+}

@@ -1,0 +1,471 @@
+//! NhwmmGateway as a co-simulation model.
+//!
+//! Timing (both modes): `fmi2DoStep(t_k, h)` samples the inputs set before the call
+//! (the controller's torque commands at `t_k`, and in emulated mode the plant's
+//! joint angles, which are the plant's state at `t_k`), and the outputs read after
+//! the call are what holds over `[t_k, t_k + h)`:
+//! - `duty_*` are the codes of the commands sampled at `t_k`, and `tau_*` the
+//!   torques the amplifiers deliver for them over the step (ideal amplifiers: at
+//!   once; with `amp_bandwidth > 0`: the first-order lag's exact mean over the step);
+//! - emulated: the encoder board samples the angles at `t_k` (sample `s_k`); the
+//!   `count_*` / `*_enc` outputs after `doStep(t_k)` are `s_{k-d}`, `d = encoder_delay`,
+//!   or the first sample `s_0` while `k < d`. Before the first step (initialization)
+//!   they are the counts of the angle inputs at initialization.
+//! - link: the PWM command goes out at `T(t_k)` (with `real_time`); the outputs are the
+//!   counts of the report answering it, sampled by the boards when they applied it
+//!   (so `encoder_delay` is not used: the link's own latency is real).
+//!
+//! FMU state: in emulated mode everything is saved and restored. In link mode the
+//! link (a socket or a device) cannot be serialized: the layer saves the rest, the
+//! link handle is skipped, and the first `fmi2DoStep` after a restore fails with a
+//! message saying so.
+
+use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS, JOINT_NAMES};
+use crate::link::{BoardSample, Link, LinkConfig};
+use crate::realtime::Pacer;
+use crate::transport::Endpoint;
+use crate::variables::{Var, LOG_LINK, LOG_REAL_TIME};
+use fmi_layer::{Logger, Model, Status, Values};
+use model_description::ModelInfo;
+use serde::{Deserialize, Serialize};
+use std::time::Duration;
+
+const CMD: [Var; JOINTS] = [
+    Var::tau_R_cmd,
+    Var::tau_L_cmd,
+    Var::tau_1_cmd,
+    Var::tau_2_cmd,
+];
+const ANGLE: [Var; JOINTS] = [Var::theta_R, Var::theta_L, Var::q_1, Var::q_2];
+const TAU: [Var; JOINTS] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
+const ENC: [Var; JOINTS] = [
+    Var::theta_R_enc,
+    Var::theta_L_enc,
+    Var::q_1_enc,
+    Var::q_2_enc,
+];
+const COUNT: [Var; JOINTS] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
+const DUTY: [Var; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
+
+/// Overruns logged one by one before the log thins out to every 1000th.
+const OVERRUNS_LOGGED: u64 = 10;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Mode {
+    Emulated,
+    Link,
+}
+
+/// The link handle: not cloned (a copy of the model does not own the link) and
+/// not serialized (a socket cannot be).
+#[derive(Default)]
+pub struct LinkSlot(pub Option<Box<Link>>);
+
+impl Clone for LinkSlot {
+    fn clone(&self) -> Self {
+        Self(None)
+    }
+}
+
+impl std::fmt::Debug for LinkSlot {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "LinkSlot(open)"
+        } else {
+            "LinkSlot(none)"
+        })
+    }
+}
+
+/// Everything one step commits, computed before anything is committed.
+struct StepOutputs {
+    duties: [i32; JOINTS],
+    torques: [f64; JOINTS],
+    counts: [i32; JOINTS],
+    angles: [f64; JOINTS],
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Gateway {
+    boards: BoardConfig,
+    mode: Mode,
+    real_time: bool,
+    timeout: f64,
+    endpoint: Option<String>,
+    delay: SampleDelay,
+    unwrap: [Unwrapper; JOINTS],
+    amps: [Amplifier; JOINTS],
+    pacer: Pacer,
+    frame_errors: u64,
+    #[serde(skip)]
+    link: LinkSlot,
+}
+
+fn read_boards(v: &Values) -> BoardConfig {
+    let gear_w = v.real(Var::gear_w);
+    BoardConfig {
+        k_t: v.real(Var::k_t),
+        gear: [gear_w, gear_w, v.real(Var::gear_1), v.real(Var::gear_2)],
+        encoder_lines: v.integer(Var::encoder_lines),
+        pwm_bits: v.integer(Var::pwm_bits),
+        i_max: v.real(Var::i_max),
+        amp_bandwidth: v.real(Var::amp_bandwidth),
+    }
+}
+
+fn saturate_i64(x: u64) -> i32 {
+    i32::try_from(x).unwrap_or(i32::MAX)
+}
+
+impl Gateway {
+    /// Overruns counted so far (real-time pacing).
+    pub fn overruns(&self) -> u64 {
+        self.pacer.overruns()
+    }
+
+    /// How late the last paced step started (wake-up jitter), for benchmarks.
+    pub fn last_start_lateness(&self) -> Duration {
+        self.pacer.last_start_lateness()
+    }
+
+    /// The open link, if any (for tools and tests).
+    pub fn link(&self) -> Option<&Link> {
+        self.link.0.as_deref()
+    }
+
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    fn duties(&self, v: &Values) -> [i32; JOINTS] {
+        std::array::from_fn(|j| self.boards.duty(j, v.real(CMD[j])))
+    }
+
+    fn angles_of(&self, unwrap: &mut [Unwrapper; JOINTS], counts: [i32; JOINTS]) -> [f64; JOINTS] {
+        std::array::from_fn(|j| {
+            let n = unwrap[j].update(counts[j]);
+            self.boards.angle_of_count(j, n)
+        })
+    }
+
+    fn write(&self, v: &mut Values, o: &StepOutputs, rtt: f64) {
+        for j in 0..JOINTS {
+            v.set_integer(DUTY[j], o.duties[j]);
+            v.set_real(TAU[j], o.torques[j]);
+            v.set_integer(COUNT[j], o.counts[j]);
+            v.set_real(ENC[j], o.angles[j]);
+        }
+        v.set_integer(Var::overruns, saturate_i64(self.pacer.overruns()));
+        v.set_integer(Var::frame_errors, saturate_i64(self.frame_errors));
+        v.set_real(Var::link_rtt, rtt);
+    }
+
+    /// The emulated boards over one step; changes only the returned copies.
+    fn emulated_step(
+        &self,
+        v: &Values,
+        h: f64,
+    ) -> (
+        StepOutputs,
+        SampleDelay,
+        [Unwrapper; JOINTS],
+        [Amplifier; JOINTS],
+    ) {
+        let duties = self.duties(v);
+        let mut amps = self.amps;
+        let torques = std::array::from_fn(|j| {
+            let i_ref = self.boards.current_of_duty(duties[j]);
+            let i = amps[j].step(i_ref, self.boards.amp_bandwidth, h);
+            self.boards.torque_per_amp(j) * i
+        });
+        let sample = std::array::from_fn(|j| self.boards.count(j, v.real(ANGLE[j])));
+        let mut delay = self.delay.clone();
+        let counts = delay.push(sample);
+        let mut unwrap = self.unwrap;
+        let angles = self.angles_of(&mut unwrap, counts);
+        (
+            StepOutputs {
+                duties,
+                torques,
+                counts,
+                angles,
+            },
+            delay,
+            unwrap,
+            amps,
+        )
+    }
+
+    fn link_error(&self, e: impl std::fmt::Display) -> String {
+        match &self.endpoint {
+            Some(ep) => format!("{e} [link {ep}]"),
+            None => e.to_string(),
+        }
+    }
+}
+
+fn link_config(v: &Values, boards: &BoardConfig, timeout: f64) -> Result<LinkConfig, String> {
+    let endpoint = Endpoint::parse(v.string(Var::link))?;
+    let frame_log = match v.string(Var::frame_log).trim() {
+        "" => None,
+        p => Some(p.into()),
+    };
+    Ok(LinkConfig {
+        endpoint,
+        timeout: Duration::from_secs_f64(timeout),
+        pwm_bits: u8::try_from(boards.pwm_bits).unwrap_or(0),
+        frame_log,
+    })
+}
+
+impl Model for Gateway {
+    fn model_info() -> ModelInfo {
+        crate::variables::model_info()
+    }
+
+    fn initialize(values: &mut Values, _start_time: f64, log: &Logger) -> Result<Self, String> {
+        let boards = read_boards(values);
+        boards.validate()?;
+        let mode = match values.integer(Var::mode) {
+            0 => Mode::Emulated,
+            1 => Mode::Link,
+            m => return Err(format!("mode = {m}: 0 = emulated boards, 1 = link")),
+        };
+        let timeout = values.real(Var::timeout);
+        if !(timeout.is_finite() && timeout > 0.0 && timeout <= 3600.0) {
+            return Err(format!("timeout = {timeout} s must lie in (0, 3600]"));
+        }
+        let delay = values.integer(Var::encoder_delay);
+        let delay =
+            usize::try_from(delay).map_err(|_| format!("encoder_delay = {delay} must be >= 0"))?;
+        let real_time = values.boolean(Var::real_time);
+        let mut gw = Self {
+            boards,
+            mode,
+            real_time,
+            timeout,
+            endpoint: None,
+            delay: SampleDelay::new(delay),
+            unwrap: [Unwrapper::default(); JOINTS],
+            amps: [Amplifier::default(); JOINTS],
+            pacer: Pacer::default(),
+            frame_errors: 0,
+            link: LinkSlot(None),
+        };
+        let duties = gw.duties(values);
+        let ideal: [f64; JOINTS] = std::array::from_fn(|j| boards.torque_of_duty(j, duties[j]));
+        let (counts, torques) = match mode {
+            Mode::Emulated => {
+                let counts = std::array::from_fn(|j| boards.count(j, values.real(ANGLE[j])));
+                // a lagging amplifier starts at rest
+                let torques = if boards.amp_bandwidth > 0.0 {
+                    [0.0; JOINTS]
+                } else {
+                    ideal
+                };
+                (counts, torques)
+            }
+            Mode::Link => {
+                let cfg = link_config(values, &boards, timeout)?;
+                gw.endpoint = Some(cfg.endpoint.to_string());
+                if !real_time {
+                    log.warning(
+                        "link mode without real_time: the boards run on the wall clock, so simulated time and the robot's time drift apart unless the master paces the steps",
+                    );
+                }
+                let (link, sample) = Link::open(cfg)?;
+                log.log(
+                    Status::Ok,
+                    LOG_LINK.0,
+                    &format!(
+                        "handshake with the boards at {}: {}-bit PWM, counts {:?}, board tick {}",
+                        link.endpoint(),
+                        link.board_pwm_bits,
+                        sample.counts,
+                        sample.tick
+                    ),
+                );
+                gw.frame_errors = link.stats.frame_errors;
+                gw.link = LinkSlot(Some(Box::new(link)));
+                // nothing is commanded before the first step: the amplifiers are at zero
+                (sample.counts, [0.0; JOINTS])
+            }
+        };
+        let mut unwrap = gw.unwrap;
+        let angles = gw.angles_of(&mut unwrap, counts);
+        gw.unwrap = unwrap;
+        let out = StepOutputs {
+            duties,
+            torques,
+            counts,
+            angles,
+        };
+        gw.write(values, &out, 0.0);
+        Ok(gw)
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
+        if self.mode == Mode::Link && self.link.0.is_none() {
+            return Err(self.link_error(
+                "this instance was restored from an FMU state in link mode (fmi2SetFMUstate): the byte link to the boards cannot be saved or restored. Use fmi2Reset and initialize again, or mode = 0 (emulated boards) for runs that need FMU states",
+            ));
+        }
+        let slot = self.real_time.then(|| self.pacer.start(t, h));
+        let mut rtt = 0.0;
+        match self.mode {
+            Mode::Emulated => {
+                let (out, delay, unwrap, amps) = self.emulated_step(values, h);
+                self.delay = delay;
+                self.unwrap = unwrap;
+                self.amps = amps;
+                self.finish_step(slot, t, h, log);
+                self.write(values, &out, rtt);
+            }
+            Mode::Link => {
+                let duties = self.duties(values);
+                let codes: [i16; JOINTS] =
+                    std::array::from_fn(|j| i16::try_from(duties[j]).unwrap_or(0));
+                let Some(link) = self.link.0.as_mut() else {
+                    return Err("the link is not open".into());
+                };
+                let before = link.stats;
+                let result = link.exchange(codes);
+                let after = link.stats;
+                self.frame_errors = after.frame_errors;
+                rtt = link.last_rtt.as_secs_f64();
+                if after.frame_errors > before.frame_errors || after.resends > before.resends {
+                    log.log(
+                        Status::Ok,
+                        LOG_LINK.0,
+                        &format!(
+                            "t = {t}: {} frame(s) rejected, {} command(s) sent again ({} rejected in all)",
+                            after.frame_errors - before.frame_errors,
+                            after.resends - before.resends,
+                            after.frame_errors
+                        ),
+                    );
+                }
+                let sample: BoardSample = result.map_err(|e| self.link_error(e))?;
+                let mut unwrap = self.unwrap;
+                let angles = self.angles_of(&mut unwrap, sample.counts);
+                self.unwrap = unwrap;
+                let out = StepOutputs {
+                    duties,
+                    torques: std::array::from_fn(|j| self.boards.torque_of_duty(j, duties[j])),
+                    counts: sample.counts,
+                    angles,
+                };
+                self.finish_step(slot, t, h, log);
+                self.write(values, &out, rtt);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Gateway {
+    fn finish_step(&mut self, slot: Option<crate::realtime::Slot>, t: f64, h: f64, log: &Logger) {
+        let Some(slot) = slot else { return };
+        if let Some(late) = self.pacer.finish(slot, t + h) {
+            let n = self.pacer.overruns();
+            let msg = format!(
+                "real-time overrun #{n}: the step [{t}, {}] ended {:.3} ms after its wall-clock slot; the schedule slips by that much",
+                t + h,
+                late.as_secs_f64() * 1e3
+            );
+            log.log(Status::Ok, LOG_REAL_TIME.0, &msg);
+            if n <= OVERRUNS_LOGGED || n.checked_rem(1000) == Some(0) {
+                log.warning(&msg);
+            }
+        }
+    }
+
+    /// Names of the joints, in the order of every per-joint array.
+    pub fn joint_names() -> [&'static str; JOINTS] {
+        JOINT_NAMES
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi_layer::Values;
+
+    fn values() -> Values {
+        Values::from_starts(&crate::variables::model_info())
+    }
+
+    fn init(v: &mut Values) -> Gateway {
+        Gateway::initialize(v, 0.0, &Logger::silent()).unwrap()
+    }
+
+    #[test]
+    fn emulated_defaults_follow_the_spec_formulas() {
+        let mut v = values();
+        let c = BoardConfig::default();
+        v.set_real(Var::tau_1_cmd, 3.0);
+        v.set_real(Var::q_1, 1.0);
+        let mut g = init(&mut v);
+        assert_eq!(v.integer(Var::duty_1), c.duty(2, 3.0));
+        assert_eq!(v.integer(Var::count_1), c.count(2, 1.0));
+        g.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap();
+        let d = (1023.0f64 * 3.0 / (0.0302 * 66.0) / 5.0).round() as i32;
+        assert_eq!(v.integer(Var::duty_1), d);
+        assert!((v.real(Var::tau_1) - 0.0302 * 66.0 * 5.0 * f64::from(d) / 1023.0).abs() < 1e-12);
+        let n = (1.0f64 * 66.0 * 2000.0 / std::f64::consts::TAU).floor();
+        assert_eq!(v.integer(Var::count_1), n as i32);
+        assert!((v.real(Var::q_1_enc) - n * std::f64::consts::TAU / (2000.0 * 66.0)).abs() < 1e-12);
+        assert_eq!(v.integer(Var::frame_errors), 0);
+    }
+
+    #[test]
+    fn encoder_delay_shifts_the_samples() {
+        for delay in 0..=2 {
+            let mut v = values();
+            v.set_integer(Var::encoder_delay, delay);
+            let mut g = init(&mut v);
+            let c = BoardConfig::default();
+            let mut seen = vec![];
+            for k in 0..6 {
+                v.set_real(Var::theta_R, 0.01 * f64::from(k));
+                g.do_step(&mut v, f64::from(k) * 1e-3, 1e-3, &Logger::silent())
+                    .unwrap();
+                seen.push(v.integer(Var::count_R));
+            }
+            let want: Vec<i32> = (0..6)
+                .map(|k: i32| c.count(0, 0.01 * f64::from((k - delay).max(0))))
+                .collect();
+            assert_eq!(seen, want, "delay {delay}");
+        }
+    }
+
+    #[test]
+    fn link_mode_needs_a_reachable_link_and_says_so() {
+        let mut v = values();
+        v.set_integer(Var::mode, 1);
+        v.set_string(Var::link, "nonsense");
+        let e = Gateway::initialize(&mut v, 0.0, &Logger::silent()).unwrap_err();
+        assert!(e.contains("neither host:port"), "{e}");
+        // a port nobody listens on: refused quickly
+        let port = {
+            let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+            l.local_addr().unwrap().port()
+        };
+        v.set_string(Var::link, &format!("127.0.0.1:{port}"));
+        let e = Gateway::initialize(&mut v, 0.0, &Logger::silent()).unwrap_err();
+        assert!(e.contains("cannot reach the boards"), "{e}");
+    }
+
+    #[test]
+    fn a_restored_link_mode_state_fails_its_next_step_clearly() {
+        // a link-mode model as the layer restores it: no link handle
+        let mut v = values();
+        let mut g = init(&mut v);
+        g.mode = Mode::Link;
+        g.endpoint = Some("tcp 127.0.0.1:1".into());
+        let restored: Gateway = g.clone();
+        let mut r = restored;
+        let e = r.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap_err();
+        assert!(e.contains("restored from an FMU state in link mode"), "{e}");
+    }
+}

@@ -1,0 +1,668 @@
+//! The byte-link protocol between the gateway and the boards (see `PROTOCOL.md`):
+//! messages, their encoding into frames, and a streaming parser that survives any
+//! byte sequence.
+//!
+//! A frame on the wire is `0x00, COBS(body), 0x00` with
+//! `body = type (u8) | seq (u32 LE) | payload | CRC-32C (u32 LE) of type..payload`.
+//! Every multi-byte field is little-endian; each message type has one exact length.
+
+use crate::boards::JOINTS;
+
+/// Protocol version carried by the handshake.
+pub const PROTOCOL_VERSION: u16 = 1;
+
+/// The CRC of every frame: CRC-32C (Castagnoli, as in iSCSI/ext4/SCTP).
+pub const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
+
+/// Bytes of `type | seq` before the payload, and of the CRC after it.
+const HEADER: usize = 5;
+const TRAILER: usize = 4;
+/// The longest body (an encoder report) and its longest COBS encoding.
+pub const MAX_BODY: usize = HEADER + 33 + TRAILER;
+pub const MAX_ENCODED: usize = MAX_BODY + MAX_BODY / 254 + 1;
+
+/// Message type codes.
+pub mod kind {
+    pub const HELLO: u8 = 0x01;
+    pub const HELLO_ACK: u8 = 0x02;
+    pub const PWM: u8 = 0x10;
+    pub const REPORT: u8 = 0x11;
+    pub const HEARTBEAT: u8 = 0x20;
+    pub const FAULT: u8 = 0x30;
+}
+
+/// Bits of the board status byte.
+pub mod status {
+    /// The watchdog has tripped: the amplifiers are held at zero current until the
+    /// next handshake.
+    pub const SAFE: u8 = 0x01;
+    /// A session is open (a handshake was made) and PWM commands are accepted.
+    pub const SESSION: u8 = 0x02;
+}
+
+/// Fault codes (unknown codes are still delivered, for forward compatibility).
+pub mod fault {
+    /// No PWM command for longer than the watchdog timeout; detail = ms since the last one.
+    pub const WATCHDOG: u8 = 1;
+    /// The handshake's protocol version is not supported; detail = the board's version.
+    pub const VERSION: u8 = 2;
+    /// A PWM command with a code outside `+-N`; detail = the channel.
+    pub const BAD_COMMAND: u8 = 3;
+    /// The board's model failed (emulator physics); detail = 0.
+    pub const PHYSICS: u8 = 4;
+    /// A PWM command before any handshake; detail = 0.
+    pub const NO_SESSION: u8 = 5;
+
+    /// A human-readable name of a fault code.
+    pub fn describe(code: u8) -> &'static str {
+        match code {
+            WATCHDOG => "watchdog: PWM commands stopped, motors held at zero current",
+            VERSION => "protocol version not supported",
+            BAD_COMMAND => "PWM code out of range",
+            PHYSICS => "board model failure",
+            NO_SESSION => "PWM command before the handshake",
+            _ => "unknown fault code",
+        }
+    }
+}
+
+/// One message of the protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Message {
+    /// gateway -> board: opens a session. `nonce` is echoed so a stale answer of an
+    /// earlier session on the same line is not taken for this one.
+    Hello {
+        nonce: u32,
+        version: u16,
+        channels: u8,
+    },
+    /// board -> gateway: accepts a session and says what it is.
+    HelloAck {
+        nonce: u32,
+        version: u16,
+        channels: u8,
+        pwm_bits: u8,
+        status: u8,
+        tick: u32,
+        counts: [i32; JOINTS],
+    },
+    /// gateway -> board: the duty codes to apply now (feeds the watchdog).
+    Pwm { duties: [i16; JOINTS] },
+    /// board -> gateway: the answer to the PWM command `ack`: the counters, sampled
+    /// when the command was applied, at board time `tick`.
+    Report {
+        ack: u32,
+        tick: u32,
+        status: u8,
+        counts: [i32; JOINTS],
+        applied: [i16; JOINTS],
+    },
+    /// either way: liveness. A board answers a gateway's heartbeat with its own.
+    Heartbeat {
+        status: u8,
+        tick: u32,
+        applied: [i16; JOINTS],
+    },
+    /// either way: something is wrong; see [`fault`].
+    Fault { code: u8, detail: u32 },
+}
+
+/// A message with its sender's sequence number (one counter per sender, +1 per
+/// frame sent, wrapping).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Frame {
+    pub seq: u32,
+    pub msg: Message,
+}
+
+/// Why a chunk of bytes between two delimiters is not a frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameError {
+    /// more than [`MAX_ENCODED`] bytes without a delimiter
+    Oversize,
+    /// not valid COBS
+    Cobs,
+    /// shorter than a header and a CRC
+    TooShort(usize),
+    /// checksum mismatch
+    Crc,
+    /// a message type this protocol does not have
+    UnknownType(u8),
+    /// the right type with the wrong length
+    Length { kind: u8, len: usize },
+}
+
+impl std::fmt::Display for FrameError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Oversize => write!(f, "more than {MAX_ENCODED} bytes without a delimiter"),
+            Self::Cobs => write!(f, "invalid COBS encoding"),
+            Self::TooShort(n) => write!(f, "{n} bytes: too short for a frame"),
+            Self::Crc => write!(f, "CRC mismatch"),
+            Self::UnknownType(t) => write!(f, "unknown message type 0x{t:02x}"),
+            Self::Length { kind, len } => {
+                write!(f, "message type 0x{kind:02x} with a {len}-byte payload")
+            }
+        }
+    }
+}
+
+impl Message {
+    pub fn kind(&self) -> u8 {
+        match self {
+            Self::Hello { .. } => kind::HELLO,
+            Self::HelloAck { .. } => kind::HELLO_ACK,
+            Self::Pwm { .. } => kind::PWM,
+            Self::Report { .. } => kind::REPORT,
+            Self::Heartbeat { .. } => kind::HEARTBEAT,
+            Self::Fault { .. } => kind::FAULT,
+        }
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::Hello { .. } => "hello",
+            Self::HelloAck { .. } => "hello-ack",
+            Self::Pwm { .. } => "pwm",
+            Self::Report { .. } => "report",
+            Self::Heartbeat { .. } => "heartbeat",
+            Self::Fault { .. } => "fault",
+        }
+    }
+
+    fn write_payload(&self, out: &mut Vec<u8>) {
+        match *self {
+            Self::Hello {
+                nonce,
+                version,
+                channels,
+            } => {
+                out.extend_from_slice(&nonce.to_le_bytes());
+                out.extend_from_slice(&version.to_le_bytes());
+                out.push(channels);
+            }
+            Self::HelloAck {
+                nonce,
+                version,
+                channels,
+                pwm_bits,
+                status,
+                tick,
+                counts,
+            } => {
+                out.extend_from_slice(&nonce.to_le_bytes());
+                out.extend_from_slice(&version.to_le_bytes());
+                out.extend_from_slice(&[channels, pwm_bits, status]);
+                out.extend_from_slice(&tick.to_le_bytes());
+                counts
+                    .iter()
+                    .for_each(|c| out.extend_from_slice(&c.to_le_bytes()));
+            }
+            Self::Pwm { duties } => duties
+                .iter()
+                .for_each(|d| out.extend_from_slice(&d.to_le_bytes())),
+            Self::Report {
+                ack,
+                tick,
+                status,
+                counts,
+                applied,
+            } => {
+                out.extend_from_slice(&ack.to_le_bytes());
+                out.extend_from_slice(&tick.to_le_bytes());
+                out.push(status);
+                counts
+                    .iter()
+                    .for_each(|c| out.extend_from_slice(&c.to_le_bytes()));
+                applied
+                    .iter()
+                    .for_each(|d| out.extend_from_slice(&d.to_le_bytes()));
+            }
+            Self::Heartbeat {
+                status,
+                tick,
+                applied,
+            } => {
+                out.push(status);
+                out.extend_from_slice(&tick.to_le_bytes());
+                applied
+                    .iter()
+                    .for_each(|d| out.extend_from_slice(&d.to_le_bytes()));
+            }
+            Self::Fault { code, detail } => {
+                out.push(code);
+                out.extend_from_slice(&detail.to_le_bytes());
+            }
+        }
+    }
+
+    fn read_payload(kind: u8, p: &[u8]) -> Result<Self, FrameError> {
+        let want = match kind {
+            kind::HELLO => 7,
+            kind::HELLO_ACK => 29,
+            kind::PWM => 8,
+            kind::REPORT => 33,
+            kind::HEARTBEAT => 13,
+            kind::FAULT => 5,
+            other => return Err(FrameError::UnknownType(other)),
+        };
+        if p.len() != want {
+            return Err(FrameError::Length { kind, len: p.len() });
+        }
+        let mut r = Reader(p);
+        Ok(match kind {
+            kind::HELLO => Self::Hello {
+                nonce: r.u32(),
+                version: r.u16(),
+                channels: r.u8(),
+            },
+            kind::HELLO_ACK => Self::HelloAck {
+                nonce: r.u32(),
+                version: r.u16(),
+                channels: r.u8(),
+                pwm_bits: r.u8(),
+                status: r.u8(),
+                tick: r.u32(),
+                counts: [r.i32(), r.i32(), r.i32(), r.i32()],
+            },
+            kind::PWM => Self::Pwm {
+                duties: [r.i16(), r.i16(), r.i16(), r.i16()],
+            },
+            kind::REPORT => Self::Report {
+                ack: r.u32(),
+                tick: r.u32(),
+                status: r.u8(),
+                counts: [r.i32(), r.i32(), r.i32(), r.i32()],
+                applied: [r.i16(), r.i16(), r.i16(), r.i16()],
+            },
+            kind::HEARTBEAT => Self::Heartbeat {
+                status: r.u8(),
+                tick: r.u32(),
+                applied: [r.i16(), r.i16(), r.i16(), r.i16()],
+            },
+            _ => Self::Fault {
+                code: r.u8(),
+                detail: r.u32(),
+            },
+        })
+    }
+}
+
+/// Little-endian reads from a slice whose length was checked; a short read gives
+/// zeros rather than a panic (unreachable after the length check).
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> [u8; N] {
+        let mut out = [0u8; N];
+        if let Some((head, tail)) = self.0.split_at_checked(N) {
+            out.copy_from_slice(head);
+            self.0 = tail;
+        }
+        out
+    }
+    fn u8(&mut self) -> u8 {
+        self.take::<1>()[0]
+    }
+    fn u16(&mut self) -> u16 {
+        u16::from_le_bytes(self.take())
+    }
+    fn i16(&mut self) -> i16 {
+        i16::from_le_bytes(self.take())
+    }
+    fn u32(&mut self) -> u32 {
+        u32::from_le_bytes(self.take())
+    }
+    fn i32(&mut self) -> i32 {
+        i32::from_le_bytes(self.take())
+    }
+}
+
+/// The body of a frame: `type | seq | payload | CRC`.
+pub fn body(frame: &Frame) -> Vec<u8> {
+    let mut out = Vec::with_capacity(MAX_BODY);
+    out.push(frame.msg.kind());
+    out.extend_from_slice(&frame.seq.to_le_bytes());
+    frame.msg.write_payload(&mut out);
+    let crc = CRC.checksum(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// The bytes of a frame on the wire: `0x00, COBS(body), 0x00`. The leading
+/// delimiter ends whatever partial frame line noise left in the receiver, so a
+/// good frame is never glued to garbage.
+pub fn encode(frame: &Frame) -> Vec<u8> {
+    let body = body(frame);
+    let mut out = vec![0u8; cobs::max_encoding_length(body.len()) + 2];
+    let n = cobs::try_encode(&body, out.get_mut(1..).unwrap_or_default()).unwrap_or(0);
+    out.truncate(n + 2);
+    if let Some(last) = out.last_mut() {
+        *last = 0;
+    }
+    out
+}
+
+/// Parses the body of one frame (after COBS decoding).
+pub fn parse_body(body: &[u8]) -> Result<Frame, FrameError> {
+    if body.len() < HEADER + TRAILER {
+        return Err(FrameError::TooShort(body.len()));
+    }
+    let (data, crc) = body.split_at(body.len() - TRAILER);
+    let mut crc_bytes = [0u8; 4];
+    crc_bytes.copy_from_slice(crc);
+    if CRC.checksum(data) != u32::from_le_bytes(crc_bytes) {
+        return Err(FrameError::Crc);
+    }
+    let (header, payload) = data.split_at(HEADER);
+    let mut r = Reader(header);
+    let kind = r.u8();
+    let seq = r.u32();
+    let msg = Message::read_payload(kind, payload)?;
+    Ok(Frame { seq, msg })
+}
+
+/// Decodes one COBS chunk (the bytes between two delimiters) into a frame.
+pub fn decode_chunk(chunk: &[u8]) -> Result<Frame, FrameError> {
+    if chunk.len() > MAX_ENCODED {
+        return Err(FrameError::Oversize);
+    }
+    let mut body = [0u8; MAX_ENCODED];
+    let n = cobs::decode(chunk, &mut body).map_err(|_| FrameError::Cobs)?;
+    parse_body(body.get(..n).ok_or(FrameError::Cobs)?)
+}
+
+/// A streaming frame parser: feed it bytes as they arrive, one at a time; at every
+/// delimiter it yields the frame or the reason the chunk is not one. Empty chunks
+/// (the `00 00` between two frames) are not reported. Memory is bounded: a chunk
+/// growing past [`MAX_ENCODED`] is dropped and reported once, at its delimiter,
+/// as [`FrameError::Oversize`]; the parser is back in step at the next delimiter
+/// whatever came before.
+#[derive(Debug, Clone)]
+pub struct Deframer {
+    buf: Vec<u8>,
+    last: Vec<u8>,
+    oversize: bool,
+}
+
+impl Default for Deframer {
+    fn default() -> Self {
+        Self {
+            buf: Vec::with_capacity(MAX_ENCODED),
+            last: Vec::with_capacity(MAX_ENCODED),
+            oversize: false,
+        }
+    }
+}
+
+impl Deframer {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    pub fn push(&mut self, byte: u8) -> Option<Result<Frame, FrameError>> {
+        if byte != 0 {
+            if self.buf.len() < MAX_ENCODED {
+                self.buf.push(byte);
+            } else {
+                self.oversize = true;
+                self.buf.clear();
+            }
+            return None;
+        }
+        std::mem::swap(&mut self.buf, &mut self.last);
+        self.buf.clear();
+        if std::mem::take(&mut self.oversize) {
+            return Some(Err(FrameError::Oversize));
+        }
+        if self.last.is_empty() {
+            return None;
+        }
+        Some(decode_chunk(&self.last))
+    }
+
+    /// The bytes of the chunk behind the last reported result (for frame logs).
+    pub fn last_chunk(&self) -> &[u8] {
+        &self.last
+    }
+
+    /// Bytes of an unfinished chunk (they belong to the next report).
+    pub fn pending(&self) -> usize {
+        self.buf.len()
+    }
+
+    /// Forgets an unfinished chunk.
+    pub fn clear(&mut self) {
+        self.buf.clear();
+        self.oversize = false;
+    }
+
+    /// Every result in `bytes`, in order (convenience for tests and tools).
+    pub fn push_all(&mut self, bytes: &[u8]) -> Vec<Result<Frame, FrameError>> {
+        bytes.iter().filter_map(|b| self.push(*b)).collect()
+    }
+}
+
+/// Serial-number order of 32-bit sequence numbers (RFC 1982): whether `a` comes
+/// after `b`, i.e. `a - b` (mod 2^32) lies in `1..2^31`.
+pub fn seq_after(a: u32, b: u32) -> bool {
+    let d = a.wrapping_sub(b);
+    d != 0 && d < 0x8000_0000
+}
+
+/// Lower-case hex of `bytes`, for frame logs and messages.
+pub fn hex(bytes: &[u8]) -> String {
+    use std::fmt::Write;
+    let mut s = String::with_capacity(bytes.len() * 2);
+    for b in bytes {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn samples() -> Vec<Frame> {
+        let msgs = [
+            Message::Hello {
+                nonce: 0xdead_beef,
+                version: PROTOCOL_VERSION,
+                channels: 4,
+            },
+            Message::HelloAck {
+                nonce: 7,
+                version: 1,
+                channels: 4,
+                pwm_bits: 11,
+                status: status::SESSION,
+                tick: 99,
+                counts: [0, -1, i32::MAX, i32::MIN],
+            },
+            Message::Pwm {
+                duties: [1023, -1023, 0, 1],
+            },
+            Message::Report {
+                ack: 42,
+                tick: u32::MAX,
+                status: 0,
+                counts: [1, 2, 3, -4],
+                applied: [0, 0, -7, 7],
+            },
+            Message::Heartbeat {
+                status: status::SAFE,
+                tick: 5,
+                applied: [0; 4],
+            },
+            Message::Fault {
+                code: fault::WATCHDOG,
+                detail: 150,
+            },
+        ];
+        msgs.iter()
+            .enumerate()
+            .map(|(i, m)| Frame {
+                seq: (u32::MAX - 2).wrapping_add(i as u32),
+                msg: *m,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn every_message_round_trips() {
+        let mut d = Deframer::new();
+        for f in samples() {
+            let wire = encode(&f);
+            assert_eq!(wire.first(), Some(&0));
+            assert_eq!(wire.last(), Some(&0));
+            assert!(!wire[1..wire.len() - 1].contains(&0));
+            assert!(wire.len() <= MAX_ENCODED + 2);
+            assert_eq!(d.push_all(&wire), vec![Ok(f)]);
+        }
+    }
+
+    #[test]
+    fn body_layout_is_as_documented() {
+        let f = Frame {
+            seq: 0x0102_0304,
+            msg: Message::Pwm {
+                duties: [1, -1, 0x1234, 0],
+            },
+        };
+        let b = body(&f);
+        assert_eq!(
+            &b[..13],
+            &[0x10, 4, 3, 2, 1, 1, 0, 0xff, 0xff, 0x34, 0x12, 0, 0]
+        );
+        let crc = CRC.checksum(&b[..13]);
+        assert_eq!(&b[13..], &crc.to_le_bytes());
+        // CRC-32C check value
+        assert_eq!(CRC.checksum(b"123456789"), 0xe306_9283);
+    }
+
+    #[test]
+    fn rejects_each_kind_of_bad_chunk() {
+        let good = body(&samples()[2]);
+        let mut flipped = good.clone();
+        flipped[6] ^= 0x10;
+        assert_eq!(parse_body(&flipped), Err(FrameError::Crc));
+        assert_eq!(parse_body(&good[..8]), Err(FrameError::TooShort(8)));
+        // right CRC, unknown type / wrong length
+        let with_crc = |mut data: Vec<u8>| {
+            let c = CRC.checksum(&data);
+            data.extend_from_slice(&c.to_le_bytes());
+            data
+        };
+        assert_eq!(
+            parse_body(&with_crc(vec![0x7f, 0, 0, 0, 0, 1, 2])),
+            Err(FrameError::UnknownType(0x7f))
+        );
+        assert_eq!(
+            parse_body(&with_crc(vec![kind::PWM, 0, 0, 0, 0, 1, 2])),
+            Err(FrameError::Length {
+                kind: kind::PWM,
+                len: 2
+            })
+        );
+        let mut d = Deframer::new();
+        let mut long = vec![0u8];
+        long.extend(std::iter::repeat_n(7u8, 3 * MAX_ENCODED));
+        long.push(0);
+        assert_eq!(d.push_all(&long), vec![Err(FrameError::Oversize)]);
+        // and is in step right after
+        assert_eq!(d.push_all(&encode(&samples()[0])), vec![Ok(samples()[0])]);
+    }
+
+    #[test]
+    fn truncated_frame_does_not_swallow_the_next() {
+        let a = encode(&samples()[3]);
+        let b = encode(&samples()[4]);
+        let mut stream = a[..a.len() / 2].to_vec(); // no trailing delimiter
+        stream.extend_from_slice(&b);
+        let got = Deframer::new().push_all(&stream);
+        assert_eq!(got.len(), 2);
+        assert!(got[0].is_err());
+        assert_eq!(got[1], Ok(samples()[4]));
+    }
+
+    /// Syndromes of single-bit errors in a body of the longest length: data bits,
+    /// then the 32 bits of the CRC field. An error pattern goes undetected exactly
+    /// when the XOR of its syndromes is zero.
+    pub(crate) fn syndromes() -> Vec<u32> {
+        let n = MAX_BODY - TRAILER;
+        let zero = vec![0u8; n];
+        let base = CRC.checksum(&zero);
+        let mut syn: Vec<u32> = (0..n * 8)
+            .map(|i| {
+                let mut d = zero.clone();
+                d[i / 8] ^= 1 << (i % 8);
+                CRC.checksum(&d) ^ base
+            })
+            .collect();
+        syn.extend((0..32).map(|b| 1u32 << b));
+        syn
+    }
+
+    #[test]
+    fn crc_detects_every_error_of_up_to_four_bits_in_the_longest_body() {
+        use std::collections::{HashMap, HashSet};
+        let syn = syndromes();
+        let singles: HashSet<u32> = syn.iter().copied().collect();
+        assert!(!singles.contains(&0), "a 1-bit error undetected");
+        assert_eq!(singles.len(), syn.len(), "a 2-bit error undetected");
+        let mut pairs: HashMap<u32, (usize, usize)> = HashMap::new();
+        for i in 0..syn.len() {
+            for j in i + 1..syn.len() {
+                let x = syn[i] ^ syn[j];
+                assert!(!singles.contains(&x), "a 3-bit error undetected");
+                // two pairs sharing an index would mean two equal singles (excluded above)
+                assert!(
+                    pairs.insert(x, (i, j)).is_none(),
+                    "a 4-bit error undetected"
+                );
+            }
+        }
+    }
+
+    /// Weight 5 (6.2 million triples against 56 thousand pairs): a few seconds
+    /// unoptimized, so on demand: `cargo test --release -p hw-gateway -- --ignored`.
+    #[test]
+    #[ignore]
+    fn crc_detects_every_error_of_five_bits_in_the_longest_body() {
+        use std::collections::HashMap;
+        let syn = syndromes();
+        let mut pairs: HashMap<u32, (usize, usize)> = HashMap::new();
+        for i in 0..syn.len() {
+            for j in i + 1..syn.len() {
+                pairs.insert(syn[i] ^ syn[j], (i, j));
+            }
+        }
+        for i in 0..syn.len() {
+            for j in i + 1..syn.len() {
+                for k in j + 1..syn.len() {
+                    let x = syn[i] ^ syn[j] ^ syn[k];
+                    if let Some(&(a, b)) = pairs.get(&x) {
+                        // pairs are unique (4-bit test), so an overlap means a lower weight
+                        assert!(
+                            [a, b].iter().any(|p| [i, j, k].contains(p)),
+                            "a 5-bit error undetected: {i} {j} {k} {a} {b}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sequence_numbers_compare_across_the_wrap() {
+        assert!(seq_after(1, 0));
+        assert!(seq_after(0, u32::MAX));
+        assert!(seq_after(5, u32::MAX - 5));
+        assert!(!seq_after(0, 0));
+        assert!(!seq_after(0, 1));
+        assert!(!seq_after(u32::MAX, 0));
+        assert!(seq_after(0x7fff_ffff, 0));
+        assert!(!seq_after(0x8000_0000, 0));
+    }
+}

@@ -1,0 +1,148 @@
+//! Shared helpers of the link tests: the emulator as a child process (killed on
+//! drop, and told to exit by itself after a while in any case), and the gateway
+//! model driven through its `Model` implementation.
+#![allow(dead_code)]
+
+use fmi_layer::{Logger, Model, Values};
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+use NhwmmGateway::variables::{model_info, Var};
+use NhwmmGateway::Gateway;
+
+pub struct EmulatorProcess {
+    pub child: Child,
+    pub tcp: Option<String>,
+    pub pty: Option<String>,
+}
+
+impl EmulatorProcess {
+    /// Starts `nhwmm-board-emulator` with `args` and waits (at most 10 s) for `ready`.
+    pub fn spawn(args: &[&str]) -> Self {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_nhwmm-board-emulator"));
+        cmd.args(args)
+            .args(["--exit-after", "60", "--max-substep", "1e-3"]);
+        if !args.contains(&"--watchdog") {
+            // a loaded test machine can stall a test for a while: only the
+            // watchdog tests want a short one
+            cmd.args(["--watchdog", "2"]);
+        }
+        let mut child = cmd
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("start the emulator");
+        let stdout = child.stdout.take().unwrap();
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let (mut tcp, mut pty) = (None, None);
+        loop {
+            let line = rx
+                .recv_timeout(Duration::from_secs(10))
+                .expect("the emulator did not say ready within 10 s");
+            if let Some(a) = line.strip_prefix("tcp ") {
+                tcp = Some(a.to_owned());
+            } else if let Some(p) = line.strip_prefix("pty ") {
+                pty = Some(p.to_owned());
+            } else if line == "ready" {
+                break;
+            }
+        }
+        Self { child, tcp, pty }
+    }
+
+    pub fn pid(&self) -> nix::unistd::Pid {
+        nix::unistd::Pid::from_raw(self.child.id() as i32)
+    }
+
+    pub fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for EmulatorProcess {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// The gateway's values with link-mode settings.
+pub fn link_values(link: &str, real_time: bool, timeout: f64) -> Values {
+    let mut v = Values::from_starts(&model_info());
+    v.set_integer(Var::mode, 1);
+    v.set_string(Var::link, link);
+    v.set_boolean(Var::real_time, real_time);
+    v.set_real(Var::timeout, timeout);
+    v
+}
+
+pub struct Driver {
+    pub v: Values,
+    pub g: Gateway,
+    pub t: f64,
+    pub h: f64,
+}
+
+pub const CMD: [Var; 4] = [
+    Var::tau_R_cmd,
+    Var::tau_L_cmd,
+    Var::tau_1_cmd,
+    Var::tau_2_cmd,
+];
+pub const ENC: [Var; 4] = [
+    Var::theta_R_enc,
+    Var::theta_L_enc,
+    Var::q_1_enc,
+    Var::q_2_enc,
+];
+pub const COUNT: [Var; 4] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
+pub const DUTY: [Var; 4] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
+
+impl Driver {
+    pub fn new(mut v: Values) -> Result<Self, String> {
+        let g = Gateway::initialize(&mut v, 0.0, &Logger::silent())?;
+        Ok(Self {
+            v,
+            g,
+            t: 0.0,
+            h: 1e-3,
+        })
+    }
+
+    pub fn command(&mut self, tau: [f64; 4]) {
+        for (var, x) in CMD.iter().zip(tau) {
+            self.v.set_real(*var, x);
+        }
+    }
+
+    pub fn step(&mut self) -> Result<(), String> {
+        self.g
+            .do_step(&mut self.v, self.t, self.h, &Logger::silent())?;
+        self.t += self.h;
+        Ok(())
+    }
+
+    pub fn counts(&self) -> [i32; 4] {
+        COUNT.map(|c| self.v.integer(c))
+    }
+
+    pub fn duties(&self) -> [i32; 4] {
+        DUTY.map(|c| self.v.integer(c))
+    }
+
+    pub fn angles(&self) -> [f64; 4] {
+        ENC.map(|c| self.v.real(c))
+    }
+
+    pub fn frame_errors(&self) -> i32 {
+        self.v.integer(Var::frame_errors)
+    }
+}
