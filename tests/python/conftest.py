@@ -1,0 +1,45 @@
+"""Shared fixtures: where the packaged FMUs and the shared reference data are.
+
+The tests use the real archives in ``dist/`` (``nhwmm package`` writes them), as an
+outside user of the FMUs would. ``NHWMM_DIST`` and ``NHWMM_SHARED`` override the
+locations of ``<repo>/dist`` and ``<repo>/../shared``.
+"""
+
+import os
+import pathlib
+
+import pytest
+
+import fmu_helpers
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+
+
+def dist_dir() -> pathlib.Path:
+    return pathlib.Path(os.environ.get("NHWMM_DIST", REPO / "dist"))
+
+
+def shared_dir() -> pathlib.Path:
+    return pathlib.Path(os.environ.get("NHWMM_SHARED", REPO.parent / "shared"))
+
+
+@pytest.fixture(scope="session")
+def plant_fmu() -> str:
+    path = dist_dir() / "NhwmmPlant.fmu"
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run `cargo run --release -p nhwmm-tools -- package` first")
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def plant(plant_fmu, tmp_path_factory) -> fmu_helpers.Unzipped:
+    """NhwmmPlant.fmu unzipped once for the session."""
+    return fmu_helpers.Unzipped(plant_fmu, tmp_path_factory.mktemp("NhwmmPlant"))
+
+
+@pytest.fixture(scope="session")
+def reference_csv() -> pathlib.Path:
+    path = shared_dir() / "reference" / "case_i_const_torque.csv"
+    if not path.is_file():
+        pytest.fail(f"{path} is missing (set NHWMM_SHARED to the shared/ directory)")
+    return path

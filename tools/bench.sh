@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The benchmarks (not tests; numbers in docs/benchmarks.md):
+#   1. criterion: ns per 1 ms doStep of NhwmmPlant through the C ABI (rust-fmi) and
+#      through the Model trait                     (cargo bench --bench plant_step)
+#   2. fmpy: us per step of a Python master loop, plant beside the NhwmmFloor FMU
+#                                                  (tools/bench_fmpy.py)
+#   3. callgrind: instructions per step, plant and floor (valgrind --tool=callgrind)
+# Usage: tools/bench.sh [criterion|fmpy|callgrind]... (default: all three)
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+python="${NHWMM_PYTHON:-.venv/bin/python}"
+parts=("$@")
+((${#parts[@]})) || parts=(criterion fmpy callgrind)
+
+cargo run --release -p nhwmm-tools -- package --fmu NhwmmPlant
+cargo run --release -p nhwmm-tools -- package --fmu NhwmmFloor --out target/bench-fmus
+plant=dist/NhwmmPlant.fmu
+floor=target/bench-fmus/NhwmmFloor.fmu
+
+for part in "${parts[@]}"; do
+    case "$part" in
+    criterion)
+        echo "=== criterion"
+        cargo bench -p nhwmm-tools --bench plant_step
+        ;;
+    fmpy)
+        echo "=== fmpy"
+        "$python" tools/bench_fmpy.py "$plant" "$floor"
+        ;;
+    callgrind)
+        echo "=== callgrind"
+        command -v valgrind >/dev/null || { echo "valgrind missing: tools/setup.sh --bench" >&2; exit 1; }
+        cargo build --release -p nhwmm-tools --bin plant-steps
+        n=2000
+        out=$(mktemp -d)
+        for fmu in "$plant" "$floor"; do
+            ir() {
+                valgrind --tool=callgrind --callgrind-out-file="$out/cg.$1" \
+                    target/release/plant-steps "$1" "$fmu" >/dev/null 2>&1
+                awk '/^(summary|totals):/ {print $2; exit}' "$out/cg.$1"
+            }
+            base=$(ir 0)
+            total=$(ir "$n")
+            echo "$(basename "$fmu"): Ir(0) = $base, Ir($n) = $total, Ir per step = $(( (total - base) / n ))"
+        done
+        rm -rf "$out"
+        ;;
+    *)
+        echo "unknown part $part (criterion, fmpy, callgrind)" >&2
+        exit 2
+        ;;
+    esac
+done

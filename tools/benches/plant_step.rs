@@ -1,0 +1,138 @@
+//! Time of one 1 ms communication step of NhwmmPlant.
+//!
+//! - `c_abi/*`: through the packaged `dist/NhwmmPlant.fmu` (or `$NHWMM_FMU`), loaded by
+//!   rust-fmi and called through the FMI 2.0 C ABI, as an outside master does; with
+//!   and without setting the 6 inputs and reading the 20 outputs around `fmi2DoStep`.
+//! - `c_abi_floor/set6_do_step_get20`: the same loop on the NhwmmFloor FMU (the plant's
+//!   interface, no physics; `target/bench-fmus/NhwmmFloor.fmu` or `$NHWMM_FLOOR_FMU`,
+//!   skipped if absent): what the C ABI, the FMI layer and rust-fmi cost.
+//! - `model/do_step`: `fmu_plant::Plant` through the `fmi_layer::Model` trait, in
+//!   process, without the C ABI and the FMI state machine: what the physics costs.
+//!
+//! Run with `cargo bench -p nhwmm-tools --bench plant_step` after `nhwmm package`
+//! (`tools/bench.sh` does both).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use fmi::fmi2::schema::Causality;
+use fmi_layer::{Logger, Model, Values};
+use fmu_plant::variables::Var;
+use fmu_plant::Plant;
+use nhwmm_tools::fmu::Fmu;
+use nhwmm_tools::simulate::INPUTS;
+use nhwmm_tools::workspace::{default_manifest, Workspace};
+use std::hint::black_box;
+use std::path::PathBuf;
+
+const H: f64 = 1e-3;
+
+/// Bounded torques, so that arbitrarily many steps keep the state moderate.
+fn torques(k: u64) -> [f64; 6] {
+    let w = (2.0 * std::f64::consts::PI * k as f64 * H).sin();
+    [0.3 * w, 0.1 * w, 0.05 * w, -0.02 * w, 0.0, 0.0]
+}
+
+fn fmu_path() -> PathBuf {
+    std::env::var_os("NHWMM_FMU")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Workspace::discover(&default_manifest())
+                .expect("cargo metadata")
+                .dist_fmu("NhwmmPlant")
+        })
+}
+
+fn floor_path() -> PathBuf {
+    std::env::var_os("NHWMM_FLOOR_FMU")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Workspace::discover(&default_manifest())
+                .expect("cargo metadata")
+                .target_dir
+                .join("bench-fmus/NhwmmFloor.fmu")
+        })
+}
+
+/// set 6 inputs, doStep, get every output, on the FMU at `path`
+fn master_loop(c: &mut Criterion, name: &str, path: &std::path::Path) {
+    let fmu = Fmu::load(path).unwrap();
+    let inputs = fmu.vrs(&INPUTS).unwrap();
+    let outputs: Vec<u32> = fmu
+        .with_causality(Causality::Output)
+        .map(|v| v.vr)
+        .collect();
+    let mut s = fmu.instantiate("bench", false).unwrap();
+    s.setup(0.0, None).unwrap();
+    s.exit_init().unwrap();
+    let mut k = 0u64;
+    let mut y = vec![0.0; outputs.len()];
+    c.bench_function(name, |b| {
+        b.iter(|| {
+            s.set_reals(&inputs, &torques(k)).unwrap();
+            s.do_step(k as f64 * H, H).unwrap();
+            s.get_reals_into(&outputs, &mut y).unwrap();
+            black_box(&y);
+            k += 1;
+        })
+    });
+}
+
+fn c_abi(c: &mut Criterion) {
+    let path = fmu_path();
+    assert!(
+        path.exists(),
+        "{} is missing: run `cargo run --release -p nhwmm-tools -- package` first",
+        path.display()
+    );
+    // doStep alone, inputs left at their start values (0)
+    let fmu = Fmu::load(&path).unwrap();
+    let mut s = fmu.instantiate("bench", false).unwrap();
+    s.setup(0.0, None).unwrap();
+    s.exit_init().unwrap();
+    let mut k = 0u64;
+    c.bench_function("c_abi/do_step", |b| {
+        b.iter(|| {
+            s.do_step(k as f64 * H, H).unwrap();
+            k += 1;
+        })
+    });
+    drop(s);
+    master_loop(c, "c_abi/set6_do_step_get20", &path);
+    let floor = floor_path();
+    if floor.exists() {
+        master_loop(c, "c_abi_floor/set6_do_step_get20", &floor);
+    } else {
+        eprintln!(
+            "skipping c_abi_floor: {} is missing (cargo run --release -p nhwmm-tools -- package --fmu NhwmmFloor --out target/bench-fmus)",
+            floor.display()
+        );
+    }
+}
+
+fn model(c: &mut Criterion) {
+    let info = <Plant as Model>::model_info();
+    let mut values = Values::from_starts(&info);
+    let log = Logger::silent();
+    let mut plant = Plant::initialize(&mut values, 0.0, &log).unwrap();
+    let inputs = [
+        Var::tau_R,
+        Var::tau_L,
+        Var::tau_1,
+        Var::tau_2,
+        Var::F_x,
+        Var::F_y,
+    ];
+    let mut k = 0u64;
+    c.bench_function("model/do_step", |b| {
+        b.iter(|| {
+            for (v, x) in inputs.iter().zip(torques(k)) {
+                values.set_real(*v, x);
+            }
+            plant.do_step(&mut values, k as f64 * H, H, &log).unwrap();
+            black_box(values.real(Var::x_c));
+            k += 1;
+        })
+    });
+}
+
+criterion_group!(benches, c_abi, model);
+criterion_main!(benches);

@@ -1,0 +1,60 @@
+#!/usr/bin/env bash
+# Prepares a machine (Debian 12) for the build, the main job and the tests; safe to
+# run again (it only installs what is missing).
+#   - Debian packages: a C toolchain and libclang (fmi-sys runs bindgen and cc),
+#     python3 with venv; with --bench also valgrind (docs/benchmarks.md)
+#   - .venv: a Python virtual environment with the pinned packages of
+#     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest)
+# Rust itself (cargo, rustc >= 1.85, clippy, rustfmt) must already be installed.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+packages=(build-essential pkg-config libclang-dev python3 python3-venv python3-pip)
+if [[ "${1:-}" == "--bench" ]]; then
+    packages+=(valgrind)
+fi
+
+missing=()
+for p in "${packages[@]}"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+        missing+=("$p")
+    fi
+done
+if ((${#missing[@]})); then
+    echo "setup: installing Debian packages: ${missing[*]}"
+    sudo=()
+    if [[ $(id -u) -ne 0 ]]; then sudo=(sudo); fi
+    "${sudo[@]}" apt-get update
+    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+else
+    echo "setup: Debian packages present"
+fi
+
+for tool in cargo rustc; do
+    if ! command -v "$tool" >/dev/null; then
+        echo "setup: $tool not found: install Rust (https://rustup.rs), then run this again" >&2
+        exit 1
+    fi
+done
+for component in clippy fmt; do
+    if ! cargo "$component" --version >/dev/null 2>&1; then
+        echo "setup: cargo $component not found: rustup component add ${component/fmt/rustfmt}" >&2
+        exit 1
+    fi
+done
+
+venv=.venv
+stamp="$venv/.nhwmm-requirements"
+if [[ ! -x "$venv/bin/python" ]]; then
+    echo "setup: creating $venv"
+    python3 -m venv "$venv"
+fi
+if [[ ! -f "$stamp" ]] || ! cmp -s tools/requirements.txt "$stamp"; then
+    echo "setup: installing Python packages into $venv"
+    "$venv/bin/python" -m pip install --disable-pip-version-check --quiet --upgrade pip
+    "$venv/bin/python" -m pip install --disable-pip-version-check --quiet -r tools/requirements.txt
+    cp tools/requirements.txt "$stamp"
+else
+    echo "setup: Python packages in $venv up to date"
+fi
+"$venv/bin/python" -c 'import fmpy, fmu_manipulation_toolbox, numpy, pytest; print("setup: fmpy", fmpy.__version__, "| numpy", numpy.__version__, "| pytest", pytest.__version__)'

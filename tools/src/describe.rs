@@ -1,0 +1,233 @@
+//! Reading a modelDescription.xml back: with rust-fmi's `fmi-schema` (an independent
+//! FMI 2.0 reader, the check that outside tools can read it) and with a minimal serde
+//! mirror for the attributes `fmi-schema` does not keep (`unit`, `min`, `max`, the
+//! `start` of Strings). The result feeds the checks and the documentation.
+
+use anyhow::{anyhow, bail, Context, Result};
+use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
+use serde::Deserialize;
+use std::collections::HashSet;
+use std::str::FromStr;
+
+/// One variable as the documentation shows it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VarDoc {
+    pub name: String,
+    pub value_reference: u32,
+    /// `Real`, `Integer`, `Boolean`, `String`
+    pub type_name: &'static str,
+    pub causality: String,
+    pub variability: String,
+    pub initial: Option<String>,
+    pub unit: Option<String>,
+    pub start: Option<String>,
+    pub min: Option<String>,
+    pub max: Option<String>,
+    pub description: String,
+}
+
+/// What the packager needs to know about one FMU.
+#[derive(Debug, Clone)]
+pub struct ModelDoc {
+    pub model_identifier: String,
+    pub model_name: String,
+    pub guid: String,
+    pub description: String,
+    pub generation_tool: String,
+    pub version: String,
+    pub can_handle_variable_step: bool,
+    pub can_get_and_set_state: bool,
+    pub can_serialize_state: bool,
+    pub default_step: Option<f64>,
+    pub default_stop: Option<f64>,
+    pub log_categories: Vec<(String, String)>,
+    pub variables: Vec<VarDoc>,
+}
+
+#[derive(Deserialize)]
+struct Raw {
+    #[serde(rename = "ModelVariables")]
+    vars: RawVars,
+}
+#[derive(Deserialize)]
+struct RawVars {
+    #[serde(rename = "ScalarVariable", default)]
+    vars: Vec<RawVar>,
+}
+#[derive(Deserialize)]
+struct RawVar {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "Real")]
+    real: Option<RawTyped>,
+    #[serde(rename = "Integer")]
+    integer: Option<RawTyped>,
+    #[serde(rename = "Boolean")]
+    boolean: Option<RawTyped>,
+    #[serde(rename = "String")]
+    string: Option<RawTyped>,
+}
+#[derive(Deserialize, Default, Clone)]
+struct RawTyped {
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+    #[serde(rename = "@start")]
+    start: Option<String>,
+    #[serde(rename = "@min")]
+    min: Option<String>,
+    #[serde(rename = "@max")]
+    max: Option<String>,
+}
+
+/// Parses `xml` and checks it is an FMI 2.0 Co-Simulation description of `expected_id`
+/// that an importer can use: one binary name, unique variable names and value
+/// references per type, inputs with start values, a GUID.
+pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
+    let md = Fmi2ModelDescription::from_str(xml)
+        .map_err(|e| anyhow!("fmi-schema cannot read the modelDescription: {e}"))?;
+    let raw: Raw = quick_xml::de::from_str(xml).context("cannot read ModelVariables")?;
+
+    let mut problems = Vec::new();
+    if md.fmi_version != "2.0" {
+        problems.push(format!("fmiVersion is {:?}, not \"2.0\"", md.fmi_version));
+    }
+    let Some(cs) = md.co_simulation.as_ref() else {
+        bail!("{expected_id}: the modelDescription declares no CoSimulation interface");
+    };
+    if cs.model_identifier != expected_id {
+        problems.push(format!(
+            "CoSimulation modelIdentifier is {}, but the binary is named {expected_id}",
+            cs.model_identifier
+        ));
+    }
+    if md.model_exchange.is_some() {
+        problems.push("declares ModelExchange, which these binaries do not implement".into());
+    }
+    if !(md.guid.starts_with('{') && md.guid.ends_with('}') && md.guid.len() > 2) {
+        problems.push(format!("GUID {:?} is not of the form {{...}}", md.guid));
+    }
+    let vars = &md.model_variables.variables;
+    if raw.vars.vars.len() != vars.len() {
+        problems.push("the two readers disagree on the number of variables".into());
+    }
+    let mut names = HashSet::new();
+    let mut refs = HashSet::new();
+    let mut docs = Vec::with_capacity(vars.len());
+    for (v, r) in vars.iter().zip(&raw.vars.vars) {
+        if v.name != r.name {
+            problems.push(format!("variable order differs: {} vs {}", v.name, r.name));
+        }
+        if !names.insert(v.name.clone()) {
+            problems.push(format!("variable name {} is declared twice", v.name));
+        }
+        let (type_name, typed) = match &v.elem {
+            ScalarVariableElement::Real(_) => ("Real", r.real.clone()),
+            ScalarVariableElement::Integer(_) => ("Integer", r.integer.clone()),
+            ScalarVariableElement::Boolean(_) => ("Boolean", r.boolean.clone()),
+            ScalarVariableElement::String => ("String", r.string.clone()),
+            ScalarVariableElement::Enumeration => ("Enumeration", None),
+        };
+        if !refs.insert((type_name, v.value_reference)) {
+            problems.push(format!(
+                "{type_name} value reference {} is used twice (again by {})",
+                v.value_reference, v.name
+            ));
+        }
+        let typed = typed.unwrap_or_default();
+        let causality = v.causality.to_string();
+        if causality == "input" && typed.start.is_none() {
+            problems.push(format!("input {} has no start value", v.name));
+        }
+        docs.push(VarDoc {
+            name: v.name.clone(),
+            value_reference: v.value_reference,
+            type_name,
+            causality,
+            variability: v.variability.unwrap_or_default().to_string(),
+            initial: v.initial.as_ref().map(|i| i.to_string()),
+            unit: typed.unit,
+            start: typed.start,
+            min: typed.min,
+            max: typed.max,
+            description: v.description.clone().unwrap_or_default(),
+        });
+    }
+    if !problems.is_empty() {
+        bail!(
+            "{expected_id}: the modelDescription is not usable:\n  {}",
+            problems.join("\n  ")
+        );
+    }
+    let de = md.default_experiment.as_ref();
+    Ok(ModelDoc {
+        model_identifier: cs.model_identifier.clone(),
+        model_name: md.model_name.clone(),
+        guid: md.guid.clone(),
+        description: md.description.clone().unwrap_or_default(),
+        generation_tool: md.generation_tool.clone().unwrap_or_default(),
+        version: md.version.clone().unwrap_or_default(),
+        can_handle_variable_step: cs.can_handle_variable_communication_step_size == Some(true),
+        can_get_and_set_state: cs.can_get_and_set_fmu_state == Some(true),
+        can_serialize_state: cs.can_serialize_fmu_state == Some(true),
+        default_step: de.and_then(|d| d.step_size),
+        default_stop: de.and_then(|d| d.stop_time),
+        log_categories: md
+            .log_categories
+            .as_ref()
+            .map(|c| {
+                c.categories
+                    .iter()
+                    .map(|c| (c.name.clone(), c.description.clone().unwrap_or_default()))
+                    .collect()
+            })
+            .unwrap_or_default(),
+        variables: docs,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const XML: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{1}" generationTool="t">
+  <CoSimulation modelIdentifier="M" canHandleVariableCommunicationStepSize="true"/>
+  <ModelVariables>
+    <ScalarVariable name="u" valueReference="0" causality="input" variability="continuous">
+      <Real unit="N.m" start="0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link" valueReference="0" causality="parameter" variability="fixed" initial="exact">
+      <String start="localhost:1"/>
+    </ScalarVariable>
+    <ScalarVariable name="y" valueReference="1" causality="output" variability="continuous">
+      <Real unit="m"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="3"/></Outputs>
+  </ModelStructure>
+</fmiModelDescription>"#;
+
+    #[test]
+    fn reads_what_fmi_schema_drops() {
+        let doc = read(XML, "M").unwrap();
+        assert_eq!(doc.variables.len(), 3);
+        assert_eq!(doc.variables[0].unit.as_deref(), Some("N.m"));
+        assert_eq!(doc.variables[1].type_name, "String");
+        assert_eq!(doc.variables[1].start.as_deref(), Some("localhost:1"));
+        assert_eq!(doc.variables[2].causality, "output");
+        assert!(doc.can_handle_variable_step);
+    }
+
+    #[test]
+    fn refuses_a_foreign_identifier_and_duplicate_references() {
+        let err = read(XML, "Other").unwrap_err().to_string();
+        assert!(err.contains("modelIdentifier is M"), "{err}");
+        let dup = XML.replace(
+            "name=\"y\" valueReference=\"1\"",
+            "name=\"y\" valueReference=\"0\"",
+        );
+        let err = read(&dup, "M").unwrap_err().to_string();
+        assert!(err.contains("used twice"), "{err}");
+    }
+}

@@ -1,0 +1,266 @@
+//! `nhwmm package`: builds the FMU crates, takes each binary's own modelDescription
+//! from its `nhwmmModelDescription` symbol (so the XML and the binary cannot come from
+//! different builds), checks it, and writes `<out>/<id>.fmu`.
+//!
+//! The archive is deterministic: fixed entry order, fixed timestamps (1980-01-01, the
+//! zip epoch) and fixed permissions, so the same binary gives the same bytes.
+
+use crate::describe::{self, ModelDoc};
+use crate::docs;
+use crate::workspace::{cargo, FmuCrate, Workspace};
+use anyhow::{bail, Context, Result};
+use std::ffi::{c_char, CStr};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Every function an FMI 2.0 Co-Simulation binary must export.
+pub const FMI2_CS_FUNCTIONS: &[&str] = &[
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// The non-FMI symbol `export_fmu!` adds: the binary's own modelDescription.xml.
+pub const DESCRIPTION_SYMBOL: &str = "nhwmmModelDescription";
+
+/// The FMI platform folder of this machine's binaries.
+pub fn platform_folder() -> Result<&'static str> {
+    match (std::env::consts::OS, std::env::consts::ARCH) {
+        ("linux", "x86_64") => Ok("linux64"),
+        ("linux", "x86") => Ok("linux32"),
+        ("windows", "x86_64") => Ok("win64"),
+        ("macos", _) => Ok("darwin64"),
+        (os, arch) => bail!("no FMI 2.0 platform folder for {os}/{arch}"),
+    }
+}
+
+/// What a built library turned out to be.
+pub enum Probe {
+    /// An FMU binary: its modelDescription.xml.
+    Fmu { xml: String },
+    /// A cdylib without the `nhwmmModelDescription` symbol (not an FMU yet).
+    NotAnFmu,
+}
+
+/// Loads `lib` and reads its modelDescription; checks that every FMI 2.0 CS function
+/// is exported and that the types platform and version are the standard's.
+pub fn probe(lib: &Path) -> Result<Probe> {
+    // SAFETY: the library is one of this workspace's own FMU crates; loading it runs no
+    // initialisers beyond Rust's, and the symbols are called with their declared types.
+    unsafe {
+        let library = libloading::Library::new(lib)
+            .with_context(|| format!("cannot load {}", lib.display()))?;
+        let Ok(describe) = library.get::<unsafe extern "C" fn() -> *const c_char>(
+            format!("{DESCRIPTION_SYMBOL}\0").as_bytes(),
+        ) else {
+            return Ok(Probe::NotAnFmu);
+        };
+        let missing: Vec<&str> = FMI2_CS_FUNCTIONS
+            .iter()
+            .copied()
+            .filter(|f| {
+                library
+                    .get::<*const ()>(format!("{f}\0").as_bytes())
+                    .is_err()
+            })
+            .collect();
+        if !missing.is_empty() {
+            bail!("{} does not export {}", lib.display(), missing.join(", "));
+        }
+        let text = |name: &str| -> Result<String> {
+            let f = library
+                .get::<unsafe extern "C" fn() -> *const c_char>(format!("{name}\0").as_bytes())?;
+            let p = f();
+            if p.is_null() {
+                bail!("{name} returned a null pointer");
+            }
+            Ok(CStr::from_ptr(p).to_str()?.to_owned())
+        };
+        let platform = text("fmi2GetTypesPlatform")?;
+        let version = text("fmi2GetVersion")?;
+        if platform != "default" || version != "2.0" {
+            bail!(
+                "{}: fmi2GetTypesPlatform = {platform:?}, fmi2GetVersion = {version:?}; expected \"default\", \"2.0\"",
+                lib.display()
+            );
+        }
+        let p = describe();
+        if p.is_null() {
+            bail!(
+                "{}: {DESCRIPTION_SYMBOL} returned null: the model's declaration is invalid (instantiate it to see why)",
+                lib.display()
+            );
+        }
+        Ok(Probe::Fmu {
+            xml: CStr::from_ptr(p).to_str()?.to_owned(),
+        })
+    }
+}
+
+/// Writes the `.fmu` archive for `id` to `path` (through a temporary file).
+pub fn write_fmu(path: &Path, id: &str, xml: &str, lib: &Path, doc: &ModelDoc) -> Result<()> {
+    use zip::write::SimpleFileOptions;
+    let binary = std::fs::read(lib).with_context(|| format!("cannot read {}", lib.display()))?;
+    let platform = platform_folder()?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let tmp = path.with_extension("fmu.partial");
+    {
+        let file = std::fs::File::create(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        let mut zip = zip::ZipWriter::new(file);
+        let base = SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .last_modified_time(zip::DateTime::default());
+        let file_opts = base.unix_permissions(0o644);
+        let dir_opts = base.unix_permissions(0o755);
+        zip.start_file("modelDescription.xml", file_opts)?;
+        zip.write_all(xml.as_bytes())?;
+        zip.add_directory("binaries/", dir_opts)?;
+        zip.add_directory(format!("binaries/{platform}/"), dir_opts)?;
+        zip.start_file(
+            format!("binaries/{platform}/{id}{}", std::env::consts::DLL_SUFFIX),
+            base.unix_permissions(0o755),
+        )?;
+        zip.write_all(&binary)?;
+        zip.add_directory("documentation/", dir_opts)?;
+        zip.start_file("documentation/index.html", file_opts)?;
+        zip.write_all(docs::index_html(doc).as_bytes())?;
+        zip.finish()?;
+    }
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
+    Ok(())
+}
+
+/// What one packaging run produced.
+pub struct Packaged {
+    pub id: String,
+    pub path: PathBuf,
+    pub variables: usize,
+}
+
+/// Options of `nhwmm package`.
+pub struct PackageOptions {
+    pub out: PathBuf,
+    /// Model identifiers; empty: every FMU crate that is not bench-only.
+    pub only: Vec<String>,
+    /// Skip `cargo build` (use the binaries already in the target directory).
+    pub no_build: bool,
+}
+
+fn select<'a>(ws: &'a Workspace, only: &[String]) -> Result<Vec<&'a FmuCrate>> {
+    if only.is_empty() {
+        return Ok(ws.fmu_crates.iter().filter(|c| !c.bench_only).collect());
+    }
+    only.iter()
+        .map(|id| {
+            ws.fmu_crates
+                .iter()
+                .find(|c| &c.lib_name == id)
+                .with_context(|| {
+                    format!(
+                        "no workspace crate builds a library named {id}; FMU crates: {}",
+                        ws.fmu_crates
+                            .iter()
+                            .map(|c| format!("{} ({})", c.lib_name, c.package))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })
+        })
+        .collect()
+}
+
+/// Builds, checks and packages; returns what was written. A cdylib crate that is not
+/// (yet) an FMU is skipped with a note unless it was asked for by name.
+pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
+    let crates = select(ws, &opts.only)?;
+    if crates.is_empty() {
+        bail!("no FMU crate in the workspace");
+    }
+    if !opts.no_build {
+        let mut cmd = cargo();
+        cmd.current_dir(&ws.root).args(["build", "--release"]);
+        for c in &crates {
+            cmd.args(["-p", &c.package]);
+        }
+        eprintln!(
+            "nhwmm package: cargo build --release {}",
+            crates
+                .iter()
+                .map(|c| format!("-p {}", c.package))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+        let status = cmd.status().context("cannot run cargo build")?;
+        if !status.success() {
+            bail!("cargo build failed ({status})");
+        }
+    }
+    let mut done = Vec::new();
+    for c in crates {
+        let lib = ws.release_lib(&c.lib_name);
+        let xml = match probe(&lib)? {
+            Probe::Fmu { xml } => xml,
+            Probe::NotAnFmu if opts.only.is_empty() => {
+                eprintln!(
+                    "nhwmm package: skipping {} (crate {}): it exports no {DESCRIPTION_SYMBOL}, so it is not an FMU yet",
+                    c.lib_name, c.package
+                );
+                continue;
+            }
+            Probe::NotAnFmu => bail!(
+                "{} exports no {DESCRIPTION_SYMBOL}: crate {} does not invoke fmi_layer::export_fmu!",
+                lib.display(),
+                c.package
+            ),
+        };
+        let doc = describe::read(&xml, &c.lib_name)?;
+        let path = opts.out.join(format!("{}.fmu", c.lib_name));
+        write_fmu(&path, &c.lib_name, &xml, &lib, &doc)?;
+        eprintln!(
+            "nhwmm package: wrote {} ({} variables, GUID {})",
+            path.display(),
+            doc.variables.len(),
+            doc.guid
+        );
+        done.push(Packaged {
+            id: c.lib_name.clone(),
+            path,
+            variables: doc.variables.len(),
+        });
+    }
+    Ok(done)
+}

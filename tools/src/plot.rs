@@ -1,0 +1,308 @@
+//! PNG plots (plotters, bitmap backend). The machine has no system fonts, so the text
+//! is drawn with DejaVu Sans embedded from the `dejavu` crate (plotters' `ab_glyph`
+//! font path).
+
+use crate::simulate::Geometry;
+use crate::table::Table;
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::Once;
+
+/// Registers the embedded font as "sans-serif" (once per process).
+pub fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("plotting failed: {e}")
+}
+
+type P = (f64, f64);
+
+/// At most about `n` evenly spaced points of `x`, `y` (and always the last one): thick
+/// lines through thousands of sub-pixel segments draw ragged.
+fn thin(x: &[f64], y: &[f64], n: usize) -> Vec<P> {
+    let stride = x.len().div_ceil(n.max(1)).max(1);
+    let mut v: Vec<P> = x
+        .iter()
+        .zip(y)
+        .step_by(stride)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if let (Some(a), Some(b)) = (x.last(), y.last()) {
+        if x.len() > 1 && (x.len() - 1) % stride != 0 {
+            v.push((*a, *b));
+        }
+    }
+    v
+}
+
+/// The segments that draw the robot at one row: chassis outline, wheels, arm.
+struct Sketch {
+    chassis: Vec<P>,
+    wheels: [[P; 2]; 2],
+    arm: [P; 3],
+}
+
+fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Sketch {
+    let (u, n) = ((phi.cos(), phi.sin()), (-phi.sin(), phi.cos()));
+    let at = |p: P, a: f64, v: P| (p.0 + a * v.0, p.1 + a * v.1);
+    let p0 = at((x, y), -g.d, u);
+    let pa = at((x, y), g.l_a, u);
+    let w = 0.8 * g.b;
+    let rear = at(p0, -0.5 * g.d.abs().max(0.05), u);
+    let front = if g.l_a > -g.d { pa } else { at(p0, 0.1, u) };
+    let chassis = vec![
+        at(rear, w, n),
+        at(front, w, n),
+        at(front, -w, n),
+        at(rear, -w, n),
+        at(rear, w, n),
+    ];
+    let hub_l = at(p0, g.b, n);
+    let hub_r = at(p0, -g.b, n);
+    let wheel = |h: P| [at(h, -g.r, u), at(h, g.r, u)];
+    let elbow = at(pa, g.l_1, (th1.cos(), th1.sin()));
+    let tip = at(elbow, g.l_2, (th2.cos(), th2.sin()));
+    Sketch {
+        chassis,
+        wheels: [wheel(hub_l), wheel(hub_r)],
+        arm: [pa, elbow, tip],
+    }
+}
+
+fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {
+    let mut b = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for (x, y) in points {
+        if x.is_finite() && y.is_finite() {
+            b = (b.0.min(x), b.1.max(x), b.2.min(y), b.3.max(y));
+        }
+    }
+    b
+}
+
+/// Ranges around `b` with equal scale on both axes for a `w` x `h` pixel plot area.
+fn equal_aspect(
+    b: (f64, f64, f64, f64),
+    w: f64,
+    h: f64,
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let (cx, cy) = ((b.0 + b.1) / 2.0, (b.2 + b.3) / 2.0);
+    let (mut sx, mut sy) = ((b.1 - b.0).max(1e-3) * 1.12, (b.3 - b.2).max(1e-3) * 1.12);
+    if sx / sy > w / h {
+        sy = sx * h / w;
+    } else {
+        sx = sy * w / h;
+    }
+    (cx - sx / 2.0..cx + sx / 2.0, cy - sy / 2.0..cy + sy / 2.0)
+}
+
+/// The plant run: the paths in the plane (base CM, look-ahead point, end-effector,
+/// with the robot drawn at the first and last row) beside the joint rates and the
+/// kinetic energy over time.
+pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Result<()> {
+    register_fonts();
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let col = |n: &str| table.column(n);
+    let t = col("time")?;
+    let (xc, yc, xa, ya, xe, ye) = (
+        col("x_c")?,
+        col("y_c")?,
+        col("x_a")?,
+        col("y_a")?,
+        col("x_e")?,
+        col("y_e")?,
+    );
+    let (phi, th1, th2) = (col("phi")?, col("theta_1")?, col("theta_2")?);
+    let last = t.len() - 1;
+    let sketches = [0, last].map(|k| sketch(g, xc[k], yc[k], phi[k], th1[k], th2[k]));
+
+    let (width, height) = (1600u32, 1000u32);
+    let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let root = root
+        .titled(title, ("sans-serif", 26).into_font())
+        .map_err(err)?;
+    let (left, right) = root.split_horizontally(900);
+
+    // the plane
+    let pts = xc
+        .iter()
+        .zip(&yc)
+        .chain(xa.iter().zip(&ya))
+        .chain(xe.iter().zip(&ye))
+        .map(|(x, y)| (*x, *y))
+        .chain(sketches.iter().flat_map(|s| {
+            s.chassis
+                .iter()
+                .copied()
+                .chain(s.wheels.iter().flatten().copied())
+                .chain(s.arm.iter().copied())
+        }));
+    let (xr, yr) = equal_aspect(bounds(pts), 900.0 - 20.0 - 75.0, 960.0 - 20.0 - 55.0 - 40.0);
+    let mut plane = ChartBuilder::on(&left)
+        .caption("Paths in the plane (world frame)", ("sans-serif", 22))
+        .margin(10)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
+        .build_cartesian_2d(xr, yr)
+        .map_err(err)?;
+    plane
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    let grey = RGBColor(120, 120, 120);
+    for (k, s) in sketches.iter().enumerate() {
+        let shade = if k == 0 {
+            RGBColor(170, 170, 170)
+        } else {
+            RGBColor(40, 40, 40)
+        };
+        plane
+            .draw_series(LineSeries::new(s.chassis.clone(), shade.stroke_width(2)))
+            .map_err(err)?;
+        for w in &s.wheels {
+            plane
+                .draw_series(LineSeries::new(w.to_vec(), shade.stroke_width(6)))
+                .map_err(err)?;
+        }
+        plane
+            .draw_series(LineSeries::new(s.arm.to_vec(), shade.stroke_width(4)))
+            .map_err(err)?;
+        plane
+            .draw_series(s.arm.iter().map(|p| Circle::new(*p, 5, shade.filled())))
+            .map_err(err)?;
+    }
+    let series: [(&str, &[f64], &[f64], RGBColor); 3] = [
+        ("base CM (x_c, y_c)", &xc, &yc, RGBColor(31, 119, 180)),
+        ("look-ahead / joint 1 (x_a, y_a)", &xa, &ya, grey),
+        ("end-effector (x_e, y_e)", &xe, &ye, RGBColor(214, 39, 40)),
+    ];
+    for (label, x, y, color) in series {
+        plane
+            .draw_series(LineSeries::new(thin(x, y, 600), color.stroke_width(2)))
+            .map_err(err)?
+            .label(label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+            });
+    }
+    plane
+        .draw_series([0, last].map(|k| {
+            EmptyElement::at((xe[k], ye[k]))
+                + Text::new(
+                    format!("t = {:.3} s", t[k]),
+                    (10, -20),
+                    ("sans-serif", 16).into_font(),
+                )
+        }))
+        .map_err(err)?;
+    plane
+        .configure_series_labels()
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(err)?;
+
+    // over time
+    let (top, bottom) = right.split_vertically(480);
+    let t_range = t[0]..t[last].max(t[0] + 1e-9);
+    let rates: Vec<(&str, Vec<f64>, RGBColor)> = vec![
+        ("dtheta_R", col("dtheta_R")?, RGBColor(31, 119, 180)),
+        ("dtheta_L", col("dtheta_L")?, RGBColor(255, 127, 14)),
+        ("dtheta_1", col("dtheta_1")?, RGBColor(44, 160, 44)),
+        ("dtheta_2", col("dtheta_2")?, RGBColor(148, 103, 189)),
+    ];
+    let (_, _, lo, hi) = bounds(
+        rates
+            .iter()
+            .flat_map(|(_, v, _)| v.iter().map(|y| (0.0, *y))),
+    );
+    let pad = ((hi - lo) * 0.08).max(1e-6);
+    let mut chart = ChartBuilder::on(&top)
+        .caption("Wheel and link rates", ("sans-serif", 22))
+        .margin(10)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d(t_range.clone(), lo - pad..hi + pad)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("rate [rad/s]")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    for (label, v, color) in &rates {
+        let color = *color;
+        chart
+            .draw_series(LineSeries::new(thin(&t, v, 1000), color.stroke_width(2)))
+            .map_err(err)?
+            .label(*label)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 16))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperLeft)
+        .draw()
+        .map_err(err)?;
+
+    let ke = col("kinetic_energy")?;
+    let (_, _, lo, hi) = bounds(ke.iter().map(|y| (0.0, *y)));
+    let pad = ((hi - lo) * 0.08).max(1e-9);
+    let mut chart = ChartBuilder::on(&bottom)
+        .caption("Kinetic energy", ("sans-serif", 22))
+        .margin(10)
+        .x_label_area_size(50)
+        .y_label_area_size(75)
+        .build_cartesian_2d(t_range, lo - pad..hi + pad)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc("kinetic_energy [J]")
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)?;
+    chart
+        .draw_series(LineSeries::new(
+            thin(&t, &ke, 1000),
+            RGBColor(214, 39, 40).stroke_width(2),
+        ))
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
