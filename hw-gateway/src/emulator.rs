@@ -55,7 +55,7 @@ pub struct EmulatorConfig {
     pub initial: State,
     /// physics rate [Hz]
     pub rate: f64,
-    /// longest internal RK4 step of the physics [s] (the plant's default is 1e-4)
+    /// longest internal RK4 step of the physics [s] (default: the plant's)
     pub max_substep: f64,
     pub watchdog: Duration,
     /// period of unsolicited heartbeats; zero = none
@@ -72,7 +72,7 @@ impl Default for EmulatorConfig {
             params: Params::default(),
             initial: case1_state(),
             rate: 1000.0,
-            max_substep: 1e-4,
+            max_substep: nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP,
             watchdog: Duration::from_millis(250),
             heartbeat: Duration::from_millis(100),
             count_offset: 0,

@@ -2,10 +2,13 @@
 //! `(q, nu)` with `q' = S(q) nu` (paper (7)) and `nu'` from (10), over internal
 //! steps no longer than `max_substep`.
 //!
-//! Accuracy: the local error is O(h^5) per internal step; at the default
-//! `max_substep = 1e-4 s` the state after a 1 ms step agrees with an
-//! `rtol = atol = 1e-12` DOP853 reference to about 1e-13 (see the reference test
-//! in `tests/reference.rs`), so the integrator is never the accuracy bottleneck.
+//! Accuracy: the local error is O(h^5) per internal step. Against the public
+//! `rtol = atol = 1e-12` DOP853 reference (3 s, 3000 steps of 1 ms) the largest state
+//! error is 2.5e-13 at the default `max_substep = 2.5e-4 s`, 9e-14 at 5e-4 and
+//! 1.1e-12 at 1e-3 (`cargo run --release -p nhwmm-robot --example
+//! substep_accuracy`): four substeps per millisecond leave a wide margin for
+//! friction time constants and fast starts that the reference does not exercise,
+//! so the integrator is never the accuracy bottleneck.
 //! Integrating `q` from `S(q) nu` keeps the nonholonomic constraints exact at every
 //! instant.
 
@@ -56,6 +59,9 @@ impl std::fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
+/// The default internal step: four RK4 steps per 1 ms communication step.
+pub const DEFAULT_MAX_SUBSTEP: f64 = 2.5e-4;
+
 /// Fixed-step RK4 with a bounded internal step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -65,7 +71,9 @@ pub struct Integrator {
 
 impl Default for Integrator {
     fn default() -> Self {
-        Self { max_substep: 1e-4 }
+        Self {
+            max_substep: DEFAULT_MAX_SUBSTEP,
+        }
     }
 }
 

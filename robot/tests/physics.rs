@@ -142,7 +142,7 @@ fn power_by_hand(p: &Params, q: &Coords, nu: &Speeds, u: &Inputs) -> (f64, f64) 
 
 /// No input, no friction, moving start: kinetic energy is a constant of motion
 /// (the constraints are ideal and scleronomic, the plane is horizontal). With RK4
-/// at the default 0.1 ms internal step the drift is truncation error of order
+/// at the default internal step the drift is truncation error of order
 /// `(omega h)^4` per unit time.
 #[test]
 fn energy_is_conserved_without_inputs_or_friction() {
@@ -491,7 +491,7 @@ fn massless_arm_base_is_a_differential_drive_with_cm_offset() {
     assert!((x[2] - start.q[2]).abs() > 0.5 && x[0].hypot(x[1]) > 0.5);
     // measured 2.0e-13 m, 4.3e-12 rad (wheel angles reach ~100 rad: 5e4 additions of
     // rounding ~ulp(100)/2 bound this at ~3e-10), 4.3e-13 rad/s; both sides are RK4
-    // (0.1 ms and 0.01 ms)
+    // (the default internal step and 0.01 ms)
     assert!(
         worst_pos < 1e-10,
         "x_c, y_c differ from the closed form by {worst_pos:e}"
@@ -560,7 +560,7 @@ fn run_for_one_second(p: &Params, s0: &State, u: &Inputs, h: f64) -> (State, usi
 }
 
 /// Constant inputs: the state after 1 s does not depend on the communication step,
-/// since the integrator subdivides every step into internal steps of at most 0.1 ms.
+/// since the integrator subdivides every step into internal steps of at most the default max_substep.
 #[test]
 fn state_after_one_second_is_independent_of_the_communication_step() {
     let p = rich_params();
@@ -589,7 +589,7 @@ fn state_after_one_second_is_independent_of_the_communication_step() {
         ref_state.q[2] - s0.q[2]
     );
     // measured 5.5e-14 for 0.37 ms (92.5 us internal steps, a different RK4 error);
-    // exactly 0 for 10 ms and one 1 s step (same 0.1 ms internal steps); 1.8e-13
+    // exactly 0 for 10 ms and one 1 s step (same internal steps); 1.8e-13
     // against 1e-5 s internal steps
     assert!(
         worst < 1e-10,

@@ -86,7 +86,7 @@ are the case-1 start of the case studies, so a run with default values is case 1
 <h3>Integrator and its accuracy</h3>
 <p>Classical fourth-order Runge-Kutta on <code>(q, nu)</code>. Each communication step <code>h</code> is
 split into <code>ceil(h / max_substep)</code> equal internal steps (parameter <code>max_substep</code>,
-default 1e-4 s). Because <code>q</code> is integrated from <code>S(q) nu</code>, the nonholonomic
+default 2.5e-4 s). Because <code>q</code> is integrated from <code>S(q) nu</code>, the nonholonomic
 constraints hold exactly at every instant. Against an independent symbolic derivation integrated with
 DOP853 at rtol = atol = 1e-12 (constant torques, 3 s from rest, 1 ms steps) the largest error of any state
 is about 3e-13. Variable communication step sizes are supported; the result depends on <code>h</code> only
