@@ -47,6 +47,19 @@ macro_rules! variables {
                 ]
             }
 
+            /// Checks a whole declaration built from this table: valid, and every
+            /// handle at its own position under its own name (FMU tests call this).
+            pub fn check_declaration(info: &$crate::model_description::ModelInfo) -> ::std::result::Result<(), ::std::string::String> {
+                info.validate().map_err(|e| e.join("; "))?;
+                for v in Self::ALL {
+                    let at = info.variables.get(u32::from(*v) as usize).map(|d| d.name);
+                    if at != Some(v.name()) {
+                        return Err(format!("handle {} sits at {:?} in the declaration", v.name(), at));
+                    }
+                }
+                Ok(())
+            }
+
             /// The variable's FMI name.
             pub fn name(self) -> &'static str {
                 match self { $( $enum::$name => stringify!($name) ),* }

@@ -26,6 +26,26 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String>;
 }
 
+/// A declaration with what this layer implements for every model written into the
+/// capability flags (variable step sizes, FMU state get/set and serialization, its
+/// own memory management; no interpolation, derivatives or asynchronous steps), a
+/// 1 ms default step (the prototype's controller rate) and the project as author.
+pub fn model_info(
+    model_identifier: &'static str,
+    description: &'static str,
+    variables: Vec<model_description::VarDecl>,
+) -> ModelInfo {
+    let mut info = ModelInfo::new(model_identifier, description, variables);
+    info.author = "nhwmm-fmi";
+    info.default_experiment.step_size = 1e-3;
+    let caps = &mut info.capabilities;
+    caps.can_handle_variable_communication_step_size = true;
+    caps.can_get_and_set_fmu_state = true;
+    caps.can_serialize_fmu_state = true;
+    caps.can_not_use_memory_management_functions = true;
+    info
+}
+
 /// A model's declaration, validated, with its GUID and XML, built once per process.
 pub struct Described {
     pub info: ModelInfo,

@@ -95,19 +95,12 @@ pub const FIRST_PARAMETER: u32 = Var::ALL.len() as u32;
 pub fn model_info() -> ModelInfo {
     let mut variables = Var::declarations();
     variables.extend(fmu_common::parameter_declarations());
-    let mut info = ModelInfo::new(
+    let mut info = fmi_layer::model_info(
         "NhwmmController",
         "Decoupled task/null-space controller of the NH-WMM (White et al., sections III-IV): impedance law in task space, kinematic or dynamic look-ahead control in the dynamically consistent null space; sampled-data, torques held over each step",
         variables,
     );
-    info.author = "nhwmm-fmi";
     info.default_experiment.stop_time = 20.0;
-    info.default_experiment.step_size = 1e-3;
-    let caps = &mut info.capabilities;
-    caps.can_handle_variable_communication_step_size = true;
-    caps.can_get_and_set_fmu_state = true;
-    caps.can_serialize_fmu_state = true;
-    caps.can_not_use_memory_management_functions = true;
     info
 }
 
@@ -117,10 +110,6 @@ mod tests {
 
     #[test]
     fn declaration_is_valid_and_handles_match_positions() {
-        let info = model_info();
-        info.validate().unwrap();
-        for v in Var::ALL {
-            assert_eq!(info.variables[u32::from(*v) as usize].name, v.name());
-        }
+        Var::check_declaration(&model_info()).unwrap();
     }
 }

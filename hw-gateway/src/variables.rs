@@ -63,22 +63,14 @@ fmi_layer::variables! {
 
 /// The whole declaration of NhwmmGateway.
 pub fn model_info() -> ModelInfo {
-    let mut info = ModelInfo::new(
+    let mut info = fmi_layer::model_info(
         "NhwmmGateway",
         "The NH-WMM prototype's encoder counter, PWM motor-controller and current-amplifier boards: emulated (co-simulation with NhwmmPlant) or reached over a byte link (TCP or serial, hardware or the board emulator)",
         Var::declarations(),
     );
-    info.author = "nhwmm-fmi";
     info.default_experiment.stop_time = 20.0;
-    info.default_experiment.step_size = 1e-3;
     info.log_categories.push(LOG_LINK);
     info.log_categories.push(LOG_REAL_TIME);
-    let caps = &mut info.capabilities;
-    caps.can_handle_variable_communication_step_size = true;
-    // emulated mode only: in link mode a restored state fails its next step
-    caps.can_get_and_set_fmu_state = true;
-    caps.can_serialize_fmu_state = true;
-    caps.can_not_use_memory_management_functions = true;
     info
 }
 
@@ -88,11 +80,7 @@ mod tests {
 
     #[test]
     fn declaration_is_valid_and_handles_match_positions() {
-        let info = model_info();
-        info.validate().unwrap();
-        for v in Var::ALL {
-            assert_eq!(info.variables[u32::from(*v) as usize].name, v.name());
-        }
+        Var::check_declaration(&model_info()).unwrap();
     }
 
     #[test]
