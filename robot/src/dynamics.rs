@@ -107,9 +107,19 @@ pub fn accelerations(
     tau: &Torques,
     force: &Vector2<f64>,
 ) -> Option<Vector4<f64>> {
-    let k = Kinematics::new(p, q, nu_);
-    let dynamics = ReducedDynamics::new(p, &k);
-    let rhs = generalized_forces(p, &k, nu_, tau, force) - dynamics.c;
+    accelerations_at(p, &Kinematics::new(p, q, nu_), nu_, tau, force)
+}
+
+/// [`accelerations`] with the kinematics of the state already built.
+pub fn accelerations_at(
+    p: &Params,
+    k: &Kinematics,
+    nu_: &Speeds,
+    tau: &Torques,
+    force: &Vector2<f64>,
+) -> Option<Vector4<f64>> {
+    let dynamics = ReducedDynamics::new(p, k);
+    let rhs = generalized_forces(p, k, nu_, tau, force) - dynamics.c;
     dynamics.h.cholesky().map(|ch| ch.solve(&rhs))
 }
 

@@ -12,8 +12,8 @@
 //! Integrating `q` from `S(q) nu` keeps the nonholonomic constraints exact at every
 //! instant.
 
-use crate::dynamics::{accelerations, Torques};
-use crate::kinematics::{coordinate_rates, Coords, Speeds};
+use crate::dynamics::{accelerations_at, Torques};
+use crate::kinematics::{Coords, Kinematics, Speeds};
 use crate::params::Params;
 use nalgebra::Vector2;
 
@@ -79,10 +79,12 @@ impl Default for Integrator {
 
 type Deriv = (Coords, Speeds);
 
+/// `(q', nu')`, building the state's kinematics once for both.
 fn derivative(p: &Params, s: &State, u: &Inputs) -> Result<Deriv, StepError> {
+    let k = Kinematics::new(p, &s.q, &s.nu);
     let nu_dot =
-        accelerations(p, &s.q, &s.nu, &u.tau, &u.force).ok_or(StepError::SingularInertia)?;
-    Ok((coordinate_rates(p, &s.q, &s.nu), nu_dot))
+        accelerations_at(p, &k, &s.nu, &u.tau, &u.force).ok_or(StepError::SingularInertia)?;
+    Ok((k.base.coordinate_rates(p, &s.nu), nu_dot))
 }
 
 fn advance(s: &State, d: &Deriv, h: f64) -> State {

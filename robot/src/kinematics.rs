@@ -81,6 +81,21 @@ impl BaseMotion {
         }
     }
 
+    /// `qdot = S(q) nu` (paper (7)) at the state this motion was built for.
+    pub fn coordinate_rates(&self, p: &Params, nu: &Speeds) -> Coords {
+        // CM velocity: forward v along the heading, lateral d phi' (constraint 1).
+        let cm = self.v * self.e + p.d * self.omega * self.n;
+        Coords::from([
+            cm.x,
+            cm.y,
+            self.omega,
+            nu[nu::R],
+            nu[nu::L],
+            nu[nu::ARM_1],
+            nu[nu::ARM_2],
+        ])
+    }
+
     /// A point fixed on the chassis at `a` ahead of and `c` left of the CM.
     ///
     /// The CM moves laterally at `d phi'` (first constraint of (1)), so a point at
@@ -151,18 +166,7 @@ impl Kinematics {
 
 /// `qdot = S(q) nu` (paper (7)), with `S` from the rolling constraints (1).
 pub fn coordinate_rates(p: &Params, q: &Coords, nu: &Speeds) -> Coords {
-    let base = BaseMotion::new(p, q, nu);
-    // CM velocity: forward v along the heading, lateral d phi' (constraint 1).
-    let cm = base.v * base.e + p.d * base.omega * base.n;
-    Coords::from([
-        cm.x,
-        cm.y,
-        base.omega,
-        nu[nu::R],
-        nu[nu::L],
-        nu[nu::ARM_1],
-        nu[nu::ARM_2],
-    ])
+    BaseMotion::new(p, q, nu).coordinate_rates(p, nu)
 }
 
 /// The look-ahead Jacobian `J_B` of paper (4): `(x_a', y_a') = J_B (dtheta_R, dtheta_L)`.
