@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
 # The benchmarks (not tests; numbers in docs/benchmarks.md):
-#   1. criterion: ns per 1 ms doStep of NhwmmPlant through the C ABI (rust-fmi) and
-#      through the Model trait                     (cargo bench --bench plant_step)
+#   1. criterion: ns per 1 ms doStep of NhwmmPlant and of NhwmmController through the
+#      C ABI (rust-fmi) and through the Model trait
+#                                   (cargo bench --bench plant_step --bench controller_step)
 #   2. fmpy: us per step of a Python master loop, plant beside the NhwmmFloor FMU
 #                                                  (tools/bench_fmpy.py)
 #   3. callgrind: instructions per step, plant and floor (valgrind --tool=callgrind)
-# Usage: tools/bench.sh [criterion|fmpy|callgrind]... (default: all three)
+#   4. cosim: case 1 (20 s, controller + plant) in the Rust Gauss-Seidel master
+#      (nhwmm run --no-output, 7 runs) and in its fmpy twin (tools/bench_cosim_fmpy.py)
+# Usage: tools/bench.sh [criterion|fmpy|callgrind|cosim]... (default: all four)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 python="${NHWMM_PYTHON:-.venv/bin/python}"
 parts=("$@")
-((${#parts[@]})) || parts=(criterion fmpy callgrind)
+((${#parts[@]})) || parts=(criterion fmpy callgrind cosim)
 
-cargo run --release -p nhwmm-tools -- package --fmu NhwmmPlant
+cargo run --release -p nhwmm-tools -- package
 cargo run --release -p nhwmm-tools -- package --fmu NhwmmFloor --out target/bench-fmus
 plant=dist/NhwmmPlant.fmu
 floor=target/bench-fmus/NhwmmFloor.fmu
@@ -21,7 +24,15 @@ for part in "${parts[@]}"; do
     case "$part" in
     criterion)
         echo "=== criterion"
-        cargo bench -p nhwmm-tools --bench plant_step
+        cargo bench -p nhwmm-tools --bench plant_step --bench controller_step
+        ;;
+    cosim)
+        echo "=== cosim: case 1 in the Rust master (stepping time per variant, 7 runs)"
+        for _ in 1 2 3 4 5 6 7; do
+            target/release/nhwmm run --case 1 --no-output | grep "steps in"
+        done
+        echo "=== cosim: case 1 in the fmpy master"
+        "$python" tools/bench_cosim_fmpy.py dist/NhwmmController.fmu "$plant"
         ;;
     fmpy)
         echo "=== fmpy"
@@ -46,7 +57,7 @@ for part in "${parts[@]}"; do
         rm -rf "$out"
         ;;
     *)
-        echo "unknown part $part (criterion, fmpy, callgrind)" >&2
+        echo "unknown part $part (criterion, fmpy, callgrind, cosim)" >&2
         exit 2
         ;;
     esac

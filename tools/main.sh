@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# The main job: package the FMUs into dist/ and run the plant through its .fmu
-# (rust-fmi, 1 ms steps), writing results/plant/plant.{csv,png} (the public reference
-# case, compared with shared/reference when it is there) and results/plant-smooth/.
+# The main job:
+#   1. package the FMUs and the SSPs into dist/                  (nhwmm package)
+#   2. the plant alone through its .fmu: results/plant/ (the public reference case,
+#      compared with shared/reference when it is there), results/plant-smooth/
+#   3. case 1 of the paper end to end through the Gauss-Seidel master, controller +
+#      plant FMUs, kinematic and dynamic null-space controllers: results/case1/
+#      (kinematic.csv, dynamic.csv, metrics.json, case1.png)     (nhwmm run --case 1)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 cargo run --release -p nhwmm-tools -- package
 cargo run --release -p nhwmm-tools -- simulate-plant --profile reference --stop 3 --out results/plant
 cargo run --release -p nhwmm-tools -- simulate-plant --profile smooth --stop 6 --out results/plant-smooth
+cargo run --release -p nhwmm-tools -- run --case 1 --out results/case1

@@ -37,6 +37,9 @@ pub struct ControlOutput {
     pub task_damped: bool,
     /// torques were zeroed: non-finite measurement or unusable model at this state
     pub fault: bool,
+    /// an encoder angle jumped (see `rate_estimator::MAX_PLAUSIBLE_RATE`): the
+    /// estimated rates restarted at zero on this sample
+    pub rates_restarted: bool,
     /// the controller's state estimate
     pub q: Coords,
     pub nu: Speeds,
@@ -155,6 +158,7 @@ impl Controller {
             arm_damped,
             task_damped: false,
             fault: true,
+            rates_restarted: self.rate == RateSource::Estimated && self.sensing.rates.jumped(),
             q,
             nu,
         };
@@ -223,6 +227,7 @@ impl Controller {
             arm_damped: false,
             task_damped: false,
             fault: true,
+            rates_restarted: false,
             q,
             nu: Speeds::repeat(f64::NAN),
         }

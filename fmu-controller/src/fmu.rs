@@ -146,6 +146,12 @@ impl Model for ControllerFmu {
             &read_measurements(values),
             Some(&read_reference(values)),
         );
+        if out.rates_restarted {
+            log.warning(&format!(
+                "t = {t}: an encoder angle jumped by more than {} rad/s times the step since the last sample; the rate estimates restarted at zero",
+                crate::rate_estimator::MAX_PLAUSIBLE_RATE
+            ));
+        }
         if out.fault {
             log.warning(&format!(
                 "t = {t}: the controller's model broke down at the measured state; torques set to zero for this step"

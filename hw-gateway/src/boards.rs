@@ -197,10 +197,11 @@ impl SampleDelay {
 
     /// Takes this step's sample and returns the one `delay` steps old.
     pub fn push(&mut self, sample: [i32; JOINTS]) -> [i32; JOINTS] {
-        self.samples.push_back(sample);
-        while self.samples.len() > self.delay.saturating_add(1) {
+        // pop before push, so the queue never outgrows its capacity (no allocation)
+        while self.samples.len() > self.delay {
             self.samples.pop_front();
         }
+        self.samples.push_back(sample);
         // Until `delay + 1` samples exist, the front is the first sample ever taken.
         self.samples.front().copied().unwrap_or(sample)
     }

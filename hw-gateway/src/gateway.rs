@@ -160,40 +160,26 @@ impl Gateway {
         v.set_real(Var::link_rtt, rtt);
     }
 
-    /// The emulated boards over one step; changes only the returned copies.
-    fn emulated_step(
-        &self,
-        v: &Values,
-        h: f64,
-    ) -> (
-        StepOutputs,
-        SampleDelay,
-        [Unwrapper; JOINTS],
-        [Amplifier; JOINTS],
-    ) {
+    /// One step of the emulated boards; it cannot fail, so it updates the delay
+    /// line, the unwrappers and the amplifiers in place (no copy per step).
+    fn emulated_step(&mut self, v: &Values, h: f64) -> StepOutputs {
         let duties = self.duties(v);
-        let mut amps = self.amps;
         let torques = std::array::from_fn(|j| {
             let i_ref = self.boards.current_of_duty(duties[j]);
-            let i = amps[j].step(i_ref, self.boards.amp_bandwidth, h);
+            let i = self.amps[j].step(i_ref, self.boards.amp_bandwidth, h);
             self.boards.torque_per_amp(j) * i
         });
         let sample = std::array::from_fn(|j| self.boards.count(j, v.real(ANGLE[j])));
-        let mut delay = self.delay.clone();
-        let counts = delay.push(sample);
+        let counts = self.delay.push(sample);
         let mut unwrap = self.unwrap;
         let angles = self.angles_of(&mut unwrap, counts);
-        (
-            StepOutputs {
-                duties,
-                torques,
-                counts,
-                angles,
-            },
-            delay,
-            unwrap,
-            amps,
-        )
+        self.unwrap = unwrap;
+        StepOutputs {
+            duties,
+            torques,
+            counts,
+            angles,
+        }
     }
 
     fn link_error(&self, e: impl std::fmt::Display) -> String {
@@ -314,10 +300,7 @@ impl Model for Gateway {
         let mut rtt = 0.0;
         match self.mode {
             Mode::Emulated => {
-                let (out, delay, unwrap, amps) = self.emulated_step(values, h);
-                self.delay = delay;
-                self.unwrap = unwrap;
-                self.amps = amps;
+                let out = self.emulated_step(values, h);
                 self.finish_step(slot, t, h, log);
                 self.write(values, &out, rtt);
             }

@@ -7,12 +7,15 @@ locations of ``<repo>/dist`` and ``<repo>/../shared``.
 
 import os
 import pathlib
+import sys
 
 import pytest
 
 import fmu_helpers
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
+# tools/fmpy_master.py: the Python Gauss-Seidel master (the Rust master's twin)
+sys.path.insert(0, str(REPO / "tools"))
 
 
 def dist_dir() -> pathlib.Path:
@@ -28,6 +31,38 @@ def plant_fmu() -> str:
     path = dist_dir() / "NhwmmPlant.fmu"
     if not path.is_file():
         pytest.fail(f"{path} is missing: run `cargo run --release -p nhwmm-tools -- package` first")
+    return str(path)
+
+
+def dist_file(name: str) -> str:
+    path = dist_dir() / name
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run `cargo run --release -p nhwmm-tools -- package` first")
+    return str(path)
+
+
+@pytest.fixture(scope="session")
+def controller_fmu() -> str:
+    return dist_file("NhwmmController.fmu")
+
+
+@pytest.fixture(scope="session")
+def vp_ssp() -> str:
+    return dist_file("NhwmmVP.ssp")
+
+
+@pytest.fixture(scope="session")
+def hil_ssp() -> str:
+    return dist_file("NhwmmHIL.ssp")
+
+
+@pytest.fixture(scope="session")
+def nhwmm() -> str:
+    """The Rust master's command line (`cargo build --release -p nhwmm-tools`;
+    tools/test.sh builds it before pytest); ``NHWMM_BIN`` overrides it."""
+    path = pathlib.Path(os.environ.get("NHWMM_BIN", REPO / "target" / "release" / "nhwmm"))
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run `cargo build --release -p nhwmm-tools` first")
     return str(path)
 
 

@@ -37,8 +37,17 @@ class Log:
         return "\n".join(f"[{s}] {c}: {m}" for s, c, m in self.messages)
 
 
+# fmpy's native logger proxy (addLoggerProxy) keeps ONE process-wide pointer to the
+# last Python logger it wrapped, and every FMU instantiated with fmpy's default
+# callbacks logs through it too. So a logger must outlive its slave: if it were
+# garbage-collected, the next FMU that logs (e.g. one run by simulate_ssp) would
+# call freed memory and crash the interpreter. Every logger made here is kept.
+_KEEP_ALIVE = []
+
+
 def callbacks(log: Log) -> fmi2CallbackFunctions:
-    """fmi2CallbackFunctions whose logger appends to ``log`` (formatted by fmpy's proxy)."""
+    """fmi2CallbackFunctions whose logger appends to ``log`` (formatted by fmpy's proxy).
+    Until another logger is made, FMUs using fmpy's default callbacks log here too."""
 
     def logger(_env, _instance, status, category, message):
         log.messages.append((status, (category or b"").decode(), (message or b"").decode()))
@@ -48,6 +57,7 @@ def callbacks(log: Log) -> fmi2CallbackFunctions:
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     addLoggerProxy(ctypes.byref(cb))
+    _KEEP_ALIVE.append(cb)
     return cb
 
 

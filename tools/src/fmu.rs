@@ -59,6 +59,16 @@ pub enum Value {
     String(String),
 }
 
+/// A value as text: numbers in their shortest exact form, strings quoted.
+pub fn value_text(v: &Value) -> String {
+    match v {
+        Value::Real(x) => crate::table::fmt_f64(*x),
+        Value::Integer(x) => x.to_string(),
+        Value::Boolean(x) => x.to_string(),
+        Value::String(x) => format!("{x:?}"),
+    }
+}
+
 struct Inner {
     path: PathBuf,
     import: Fmi2Import,
@@ -263,6 +273,20 @@ impl Slave {
     pub fn get_reals_into(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
         let r = self.instance.get_real(vrs, out);
         self.check(|| format!("fmi2GetReal({vrs:?})"), r)?;
+        Ok(())
+    }
+
+    /// Reads Booleans (as `fmi2Boolean`, 0 or 1) by value reference into `out`.
+    pub fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        let r = self.instance.get_boolean(vrs, out);
+        self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
+        Ok(())
+    }
+
+    /// Reads Integers by value reference into `out`.
+    pub fn get_integers_into(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        let r = self.instance.get_integer(vrs, out);
+        self.check(|| format!("fmi2GetInteger({vrs:?})"), r)?;
         Ok(())
     }
 

@@ -2,16 +2,30 @@
 //! run them through rust-fmi, as an outside tool would.
 //!
 //! - [`workspace`]: where the workspace, its target directory and its FMU crates are
-//! - [`package`], [`describe`], [`docs`]: `nhwmm package` (build, check, `.fmu`)
+//! - [`package`], [`describe`], [`docs`], [`ssp`]: `nhwmm package` (build, check,
+//!   `.fmu`, `.ssp`)
 //! - [`fmu`], [`master_log`]: the master's wrapper of a rust-fmi CS instance
-//! - [`simulate`], [`table`], [`plot`]: runs, their CSV and their PNG
+//! - [`simulate`], [`table`], [`plot`]: the plant alone, its CSV and its PNG
+//! - [`coupling`], [`scenario`], [`master`]: the Gauss-Seidel co-simulation of the
+//!   case studies; [`board_emulator`]: the emulator process for link mode
+//! - [`metrics`], [`figures`], [`study`], [`results`]: `nhwmm run` and
+//!   `nhwmm results` (docs/results.md)
 
+pub mod board_emulator;
+pub mod coupling;
 pub mod describe;
 pub mod docs;
+pub mod figures;
 pub mod fmu;
+pub mod master;
 pub mod master_log;
+pub mod metrics;
 pub mod package;
 pub mod plot;
+pub mod results;
+pub mod scenario;
 pub mod simulate;
+pub mod ssp;
+pub mod study;
 pub mod table;
 pub mod workspace;

@@ -2,10 +2,14 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+use nhwmm_tools::coupling::Boards;
+use nhwmm_tools::master::FmuPaths;
+use nhwmm_tools::scenario::{NullSpace, Sensing};
 use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
+use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use nhwmm_tools::{master_log, package, plot};
+use nhwmm_tools::{figures, master_log, package, plot, results, ssp};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -20,7 +24,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Build the FMU crates (cargo build --release) and write dist/<Id>.fmu for each.
+    /// Build the FMU crates (cargo build --release) and write dist/<Id>.fmu for each,
+    /// then dist/NhwmmVP.ssp and dist/NhwmmHIL.ssp (SSP 1.0) from those FMUs.
     Package {
         /// Output directory [default: <workspace>/dist].
         #[arg(long)]
@@ -57,6 +62,77 @@ enum Command {
         #[arg(long)]
         compare: Option<PathBuf>,
     },
+    /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
+    /// Gauss-Seidel master; write <variant>.csv, metrics.json and case<N>.png.
+    Run {
+        /// The case study: 1, 2 or 3 (SPEC section 3).
+        #[arg(long)]
+        case: i32,
+        /// The null-space controller(s).
+        #[arg(long, value_enum, default_value_t = NullSpaceChoice::Both)]
+        null_space: NullSpaceChoice,
+        /// ideal: controller <-> plant; emulated: controller -> gateway (emulated
+        /// boards) -> plant; link: controller -> gateway -> TCP -> board emulator
+        /// process (real time, case 1 only).
+        #[arg(long, value_enum, default_value_t = Boards::Ideal)]
+        boards: Boards,
+        /// Pose and rates: ideal (the plant's, ideal boards only) or encoders
+        /// (odometry, estimated rates) [default: ideal for ideal boards, else encoders].
+        #[arg(long, value_enum)]
+        sensing: Option<Sensing>,
+        /// Output directory [default: <workspace>/results/case<N>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stop time [s] [default: the case's, 20 s or 40 s].
+        #[arg(long)]
+        stop: Option<f64>,
+        /// A start value FMU.NAME=VALUE for every variant (repeatable), e.g.
+        /// NhwmmController.Kp_B=10 or NhwmmGateway.encoder_delay=0.
+        #[arg(long = "set", value_name = "FMU.NAME=VALUE")]
+        set: Vec<String>,
+        /// Write no files (CSV, JSON, PNG): for timing the master.
+        #[arg(long, alias = "quiet")]
+        no_output: bool,
+        /// Directory of the .fmu files [default: <workspace>/dist].
+        #[arg(long)]
+        dist: Option<PathBuf>,
+        /// The board emulator binary [default: <target>/release/nhwmm-board-emulator].
+        #[arg(long)]
+        emulator: Option<PathBuf>,
+    },
+    /// Run every case study (and case 1 on emulated boards) and write docs/results.md
+    /// with the metrics tables, the figures (docs/img/) and the comparison with the
+    /// paper's claims.
+    Results {
+        /// The Markdown file [default: <workspace>/docs/results.md]; figures go to
+        /// img/ beside it.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also run case 1 over the link against the board emulator (2 x 20 s of
+        /// wall clock).
+        #[arg(long)]
+        link: bool,
+        /// Directory of the .fmu files [default: <workspace>/dist].
+        #[arg(long)]
+        dist: Option<PathBuf>,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum NullSpaceChoice {
+    Kinematic,
+    Dynamic,
+    Both,
+}
+
+impl NullSpaceChoice {
+    fn list(self) -> Vec<NullSpace> {
+        match self {
+            Self::Kinematic => vec![NullSpace::Kinematic],
+            Self::Dynamic => vec![NullSpace::Dynamic],
+            Self::Both => vec![NullSpace::Kinematic, NullSpace::Dynamic],
+        }
+    }
 }
 
 fn main() {
@@ -101,6 +177,9 @@ fn run(cli: Cli) -> Result<()> {
             }
             for p in &done {
                 println!("{} {} ({} variables)", p.id, p.path.display(), p.variables);
+            }
+            for p in ssp::write_all(&opts.out)? {
+                println!("SSP {}", p.display());
             }
         }
         Command::SimulatePlant {
@@ -178,6 +257,115 @@ fn run(cli: Cli) -> Result<()> {
             println!("wrote {}", csv.display());
             println!("wrote {}", png.display());
         }
+        Command::Run {
+            case,
+            null_space,
+            boards,
+            sensing,
+            out,
+            stop,
+            set,
+            no_output,
+            dist,
+            emulator,
+        } => {
+            let opts = StudyOptions {
+                case,
+                null_spaces: null_space.list(),
+                boards,
+                sensing,
+                stop,
+                fmus: FmuPaths {
+                    dist: dist.unwrap_or_else(|| ws.root.join("dist")),
+                },
+                emulator: emulator
+                    .unwrap_or_else(|| ws.target_dir.join("release/nhwmm-board-emulator")),
+                overrides: set
+                    .iter()
+                    .map(|s| study::parse_override(s))
+                    .collect::<Result<_>>()?,
+            };
+            let mut outcomes = vec![];
+            for v in study::variants(&opts)? {
+                let o = study::run_variant(&v, &opts)?;
+                print_outcome(&o);
+                outcomes.push(o);
+            }
+            if !no_output {
+                let out = out.unwrap_or_else(|| ws.root.join(format!("results/case{case}")));
+                for p in study::write_outputs(&outcomes, &out)? {
+                    println!("wrote {}", p.display());
+                }
+                let png = out.join(figures::file_name(&outcomes[0].run.variant));
+                figures::plot_study(&outcomes, &png, figures::Size::Full)?;
+                println!("wrote {}", png.display());
+            }
+        }
+        Command::Results { out, link, dist } => {
+            let out = out.unwrap_or_else(|| ws.root.join("docs/results.md"));
+            let fmus = FmuPaths {
+                dist: dist.unwrap_or_else(|| ws.root.join("dist")),
+            };
+            let emulator = ws.target_dir.join("release/nhwmm-board-emulator");
+            results::write(&out, &fmus, link.then_some(emulator.as_path()))?;
+            println!("wrote {}", out.display());
+        }
     }
     Ok(())
+}
+
+fn print_outcome(o: &study::Outcome) {
+    let (v, t, m) = (&o.run.variant, &o.run.timing, &o.metrics);
+    let tr = &m.tracking;
+    println!(
+        "{}: {} steps in {:.1} ms of stepping ({:.2} us/step, {:.0}x real time); load {:.1} ms, init {:.1} ms",
+        v.name(),
+        t.steps,
+        t.stepping_s * 1e3,
+        t.stepping_s * 1e6 / t.steps as f64,
+        t.real_time_factor(),
+        t.load_s * 1e3,
+        t.init_s * 1e3
+    );
+    println!(
+        "  end-effector ({}): initial {:.4} m, after {} s: RMS {:.3e} m, max {:.3e} m",
+        tr.source,
+        tr.ee_initial,
+        nhwmm_tools::metrics::TRANSIENT,
+        tr.ee_rms_after_transient,
+        tr.ee_max_after_transient
+    );
+    println!(
+        "  look-ahead: {}; below 1 cm from {}",
+        tr.la_at
+            .iter()
+            .map(|c| format!("{:.3e} m at {} s", c.error, c.t))
+            .collect::<Vec<_>>()
+            .join(", "),
+        tr.la_settles_1cm
+            .map_or("never".into(), |t| format!("{t:.3} s"))
+    );
+    let w = &m.torques.whole_run;
+    println!(
+        "  wheel torques R/L: peak {:.3}/{:.3} N.m, RMS {:.3}/{:.3} N.m, RMS d tau/dt {:.3}/{:.3} N.m/s",
+        w[0].peak, w[1].peak, w[0].rms, w[1].rms, w[0].rate_rms, w[1].rate_rms
+    );
+    if let Some(d) = &m.disturbance {
+        println!(
+            "  disturbance at {} s: peak deviation end-effector {:.3e} m, look-ahead {:.3e} m, q_1 {:.3e} rad, q_2 {:.3e} rad; back below 10 % of the peak after: end-effector {}, look-ahead {}",
+            d.t_start,
+            d.ee_peak_deviation,
+            d.la_peak_deviation,
+            d.q1_peak_deviation,
+            d.q2_peak_deviation,
+            d.ee_recovers_after.map_or("never".into(), |t| format!("{t:.3} s")),
+            d.la_recovers_after.map_or("never".into(), |t| format!("{t:.3} s")),
+        );
+    }
+    if o.run.faults > 0 {
+        eprintln!(
+            "  warning: the controller reported a fault on {} steps",
+            o.run.faults
+        );
+    }
 }

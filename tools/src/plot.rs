@@ -23,15 +23,15 @@ pub fn register_fonts() {
     });
 }
 
-fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+pub(crate) fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e}")
 }
 
-type P = (f64, f64);
+pub(crate) type P = (f64, f64);
 
 /// At most about `n` evenly spaced points of `x`, `y` (and always the last one): thick
 /// lines through thousands of sub-pixel segments draw ragged.
-fn thin(x: &[f64], y: &[f64], n: usize) -> Vec<P> {
+pub(crate) fn thin(x: &[f64], y: &[f64], n: usize) -> Vec<P> {
     let stride = x.len().div_ceil(n.max(1)).max(1);
     let mut v: Vec<P> = x
         .iter()
@@ -81,7 +81,7 @@ fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Sketch 
     }
 }
 
-fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {
+pub(crate) fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {
     let mut b = (
         f64::INFINITY,
         f64::NEG_INFINITY,
@@ -97,7 +97,7 @@ fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {
 }
 
 /// Ranges around `b` with equal scale on both axes for a `w` x `h` pixel plot area.
-fn equal_aspect(
+pub(crate) fn equal_aspect(
     b: (f64, f64, f64, f64),
     w: f64,
     h: f64,

@@ -1,0 +1,89 @@
+"""dist/NhwmmVP.ssp and dist/NhwmmHIL.ssp (written by `nhwmm package`) run under
+fmpy's SSP master, as an outside user runs them.
+
+fmpy.ssp.simulation.simulate_ssp is a Jacobi master: every FMU steps on the others'
+outputs of the previous step (one step of delay on each connection, SPEC section 2),
+its SSD parameter bindings are ignored (start values go in ``parameter_set``), and
+every connector starts at 0.0: the first doStep of every FMU gets all-zero inputs,
+not the others' initial outputs. For the controller that is a stretched arm at the
+origin (q_1 = q_2 = 0) for one sample, then a jump to the real angles; its rate
+estimator (rate_source = 0, the default) treats a jump faster than 100 rad/s as a
+restart (rates 0, a logged warning) rather than as motion, so the runs go on with
+default parameters.
+
+A row of simulate_ssp's result holds the outputs after the step from that row's
+time: the plant's state at t_{k+1}, the controller's desired point at t_k. The
+errors below pair the controller's row k with the plant's row k-1 (both at t_k).
+"""
+
+import numpy as np
+import pytest
+from fmpy.ssp.simulation import simulate_ssp
+from fmpy.ssp.ssd import ParameterSet, Parameter, read_ssd
+
+
+def parameters(**values):
+    """A ParameterSet for simulate_ssp: names are '<component>.<variable>'."""
+    return ParameterSet(parameters=[Parameter(name=k, value=v) for k, v in values.items()])
+
+
+def errors(r):
+    """(t_k, end-effector error, look-ahead error) at the same t_k."""
+    c, p = "NhwmmController.", "NhwmmPlant."
+    ee = np.hypot(r[c + "x_e_d"][1:] - r[p + "x_e"][:-1], r[c + "y_e_d"][1:] - r[p + "y_e"][:-1])
+    la = np.hypot(r[c + "x_a_d"][1:] - r[p + "x_a"][:-1], r[c + "y_a_d"][1:] - r[p + "y_a"][:-1])
+    return r["time"][1:], ee, la
+
+
+def test_the_packages_validate_against_the_ssp_schema(vp_ssp, hil_ssp):
+    for path, components in ((vp_ssp, {"NhwmmController", "NhwmmPlant"}),
+                             (hil_ssp, {"NhwmmController", "NhwmmGateway", "NhwmmPlant"})):
+        ssd = read_ssd(path, validate=True)
+        assert {e.name for e in ssd.system.elements} == components
+        inputs = [c for e in ssd.system.elements for c in e.connectors if c.kind == "input"]
+        assert len(inputs) == len(ssd.system.connections)
+
+
+def test_vp_runs_case_1_and_tracks(vp_ssp):
+    """All default parameters (case 1, dynamic null space, odometry and estimated
+    rates), so also fmpy's all-zero first inputs: the controller's rate estimator
+    sees the jump to the real angles and restarts instead of spiking."""
+    r = simulate_ssp(vp_ssp, stop_time=20.0, step_size=1e-3)
+    assert len(r) == 20000
+    assert not r["NhwmmController.fault"].any()
+    t, ee, la = errors(r)
+    assert ee[t >= 2].max() < 1e-6, ee[t >= 2].max()
+    assert la[-1] < 1e-3 * la[0], (la[0], la[-1])
+    assert la[t >= 10][0] < la[t >= 5][0] < la[t >= 2][0] < la[0]
+
+
+def test_hil_runs_case_1_and_tracks(hil_ssp):
+    """Default parameters: the emulated boards (quantization, one sample of encoder
+    delay) and the Jacobi delays. Measured: end-effector 2.2e-4 m RMS after 2 s (the
+    lag of encoder samples two steps old at 0.1 m/s), look-ahead 2.8e-4 m at 20 s."""
+    r = simulate_ssp(hil_ssp, stop_time=20.0, step_size=1e-3)
+    assert not r["NhwmmController.fault"].any()
+    t, ee, la = errors(r)
+    assert np.sqrt(np.mean(ee[t >= 2] ** 2)) < 1e-3
+    assert ee[t >= 2].max() < 2e-3
+    assert la[-1] < 0.1 * la[0], (la[0], la[-1])
+    # the amplifiers never deliver more than k_t G i_max = 2.114 N.m on a wheel
+    assert np.abs(r["NhwmmGateway.tau_R"]).max() <= 2.114 + 1e-9
+
+
+def test_vp_case_3_with_start_values(vp_ssp):
+    """Another case through parameter_set: case 3's initial pose on the plant and on
+    the odometry, 5 s. The end-effector starts on its circle with the desired speed
+    0.094 m/s still to reach (a transient of 3.5 mm at 0.1 s, as (21) says), then
+    follows it; the look-ahead point starts 0.15 m outside its circle."""
+    import math
+    pose = {"x_c0": -0.10, "y_c0": 1.55, "phi0": 0.0}
+    values = {f"NhwmmPlant.{k}": v for k, v in pose.items()}
+    values.update({f"NhwmmController.{k}": v for k, v in pose.items()})
+    values.update({"NhwmmPlant.theta_10": math.radians(-50.4006),
+                   "NhwmmPlant.theta_20": math.radians(-154.8314),
+                   "NhwmmController.case": 3, "NhwmmController.limit_torque": True})
+    r = simulate_ssp(vp_ssp, stop_time=5.0, step_size=1e-3, parameter_set=parameters(**values))
+    t, ee, la = errors(r)
+    assert ee.max() < 0.01 and ee[t >= 2].max() < 1e-5, (ee.max(), ee[t >= 2].max())
+    assert abs(la[0] - 0.15) < 1e-3 and la[-1] < 0.01, (la[0], la[-1])

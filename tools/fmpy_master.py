@@ -1,0 +1,144 @@
+"""A Gauss-Seidel co-simulation master over fmpy's FMU2Slave: the Python twin of the
+Rust master (`nhwmm run`, tools/src/master.rs, docs/cosimulation.md), written
+independently from the SPEC so that the two can check each other.
+
+Per communication step k (t_k = k h): controller inputs <- plant outputs (the state
+at t_k); controller.doStep(t_k, h); plant inputs <- controller torques;
+plant.doStep(t_k, h). Initialization: the plant first, then the controller with its
+inputs set from the plant's initial outputs before its exitInitializationMode. Row N
+is one more controller sample at the stop time (the plant is not stepped past it).
+
+Used by tests/python/test_cosim.py and tools/bench_cosim_fmpy.py.
+"""
+
+import math
+import tempfile
+import time
+
+import fmpy
+from fmpy.fmi2 import FMU2Slave
+
+H = 1e-3
+# SPEC section 2: what the controller reads from the plant (angles; rates and pose
+# for ideal sensing) and what the plant gets back
+SENSORS = ["theta_R", "theta_L", "q_1", "q_2", "dtheta_R", "dtheta_L", "dq_1", "dq_2",
+           "x_c", "y_c", "phi"]
+TORQUES = ["tau_R", "tau_L", "tau_1", "tau_2"]
+
+# SPEC section 3
+LINE_POSE = dict(x_c0=-0.10, y_c0=-0.05, phi0=0.0,
+                 theta_10=math.radians(60.0), theta_20=math.radians(-30.0))
+CASES = {
+    1: dict(stop=20.0, pose=LINE_POSE, pulse=None),
+    2: dict(stop=20.0, pose=LINE_POSE,
+            pulse=dict(F_dist_x=-0.3, F_dist_y=-0.2, t_dist=5.5, T_dist=0.2)),
+    3: dict(stop=40.0, pose=dict(x_c0=-0.10, y_c0=1.55, phi0=0.0,
+                                 theta_10=math.radians(-50.4006),
+                                 theta_20=math.radians(-154.8314)), pulse=None),
+}
+NULL_SPACE = {"kinematic": 1, "dynamic": 2}
+
+
+class Fmu:
+    """An extracted FMU: its variables and a way to make instances."""
+
+    def __init__(self, path, directory):
+        self.md = fmpy.read_model_description(path)
+        self.dir = fmpy.extract(path, unzipdir=directory)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.id = self.md.coSimulation.modelIdentifier
+
+    def slave(self):
+        s = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
+                      modelIdentifier=self.id, instanceName=self.id)
+        s.instantiate()
+        return s
+
+    def outputs(self, kind):
+        return [v.name for v in self.md.modelVariables
+                if v.causality == "output" and v.type == kind]
+
+    def vrs(self, names):
+        return [self.vars[n].valueReference for n in names]
+
+    def set(self, slave, name, value):
+        v = self.vars[name]
+        if v.type == "Real":
+            slave.setReal([v.valueReference], [float(value)])
+        elif v.type == "Integer":
+            slave.setInteger([v.valueReference], [int(value)])
+        elif v.type == "Boolean":
+            slave.setBoolean([v.valueReference], [bool(value)])
+        else:
+            raise ValueError(f"{name}: {v.type}")
+
+
+def parameters(case, null_space, sensing="ideal", undisturbed=False):
+    """(plant start values, controller start values) of one run."""
+    c = CASES[case]
+    plant = dict(c["pose"])
+    if c["pulse"] and not undisturbed:
+        plant.update(c["pulse"])
+    source = 1 if sensing == "ideal" else 0
+    controller = dict(case=case, null_space=NULL_SPACE[null_space],
+                      x_c0=c["pose"]["x_c0"], y_c0=c["pose"]["y_c0"], phi0=c["pose"]["phi0"],
+                      pose_source=source, rate_source=source)
+    return plant, controller
+
+
+def run(controller_fmu, plant_fmu, case=1, null_space="dynamic", stop=None, sensing="ideal",
+        record=True):
+    """Runs one case; returns (columns dict name -> list, stepping seconds)."""
+    stop = CASES[case]["stop"] if stop is None else stop
+    n = round(stop / H)
+    plant_start, controller_start = parameters(case, null_space, sensing)
+    with tempfile.TemporaryDirectory() as d:
+        P = Fmu(plant_fmu, d + "/plant")
+        C = Fmu(controller_fmu, d + "/controller")
+        p, c = P.slave(), C.slave()
+        p.setupExperiment(startTime=0.0, stopTime=stop)
+        p.enterInitializationMode()
+        for k, v in plant_start.items():
+            P.set(p, k, v)
+        p.exitInitializationMode()
+
+        p_out = P.outputs("Real")
+        c_out, c_bool = C.outputs("Real"), C.outputs("Boolean")
+        p_out_vr, c_out_vr, c_bool_vr = P.vrs(p_out), C.vrs(c_out), C.vrs(c_bool)
+        sensor_idx = [p_out.index(s) for s in SENSORS]
+        torque_idx = [c_out.index(t) for t in TORQUES]
+        c_in_vr, p_in_vr = C.vrs(SENSORS), P.vrs(TORQUES)
+
+        y = p.getReal(p_out_vr)
+        c.setupExperiment(startTime=0.0)
+        c.enterInitializationMode()
+        for k, v in controller_start.items():
+            C.set(c, k, v)
+        c.setReal(c_in_vr, [y[i] for i in sensor_idx])
+        c.exitInitializationMode()
+
+        names = (["time"] + [f"NhwmmController.{s}" for s in SENSORS]
+                 + [f"NhwmmController.{o}" for o in c_out + c_bool]
+                 + [f"NhwmmPlant.{t}" for t in TORQUES] + [f"NhwmmPlant.{o}" for o in p_out])
+        rows = []
+        start = time.perf_counter()
+        for k in range(n + 1):
+            t = k * H
+            u = [y[i] for i in sensor_idx]
+            c.setReal(c_in_vr, u)
+            c.doStep(t, H)
+            z = c.getReal(c_out_vr)
+            b = c.getBoolean(c_bool_vr) if record else []
+            tau = [z[i] for i in torque_idx]
+            p.setReal(p_in_vr, tau)
+            if record:
+                rows.append([t] + u + list(z) + [float(x) for x in b] + tau + list(y))
+            if k < n:
+                p.doStep(t, H)
+                y = p.getReal(p_out_vr)
+        elapsed = time.perf_counter() - start
+        for s in (c, p):
+            s.terminate()
+            s.freeInstance()
+    columns = {name: [r[i] for r in rows] for i, name in enumerate(names)} if record else {}
+    return columns, elapsed

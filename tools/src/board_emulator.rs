@@ -1,0 +1,83 @@
+//! The board emulator process (`nhwmm-board-emulator`, hw-gateway) for link-mode
+//! runs: started on a free loopback port, killed when dropped.
+
+use anyhow::{bail, Context, Result};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::Duration;
+
+/// A running emulator; dropping it kills and reaps the process.
+pub struct BoardEmulator {
+    child: Child,
+    /// `host:port` it listens on
+    pub addr: String,
+}
+
+impl BoardEmulator {
+    /// Starts `binary --tcp 127.0.0.1:0` and waits (at most `timeout`) for it to
+    /// print `tcp ADDR` and `ready`.
+    pub fn start(binary: &Path, timeout: Duration) -> Result<Self> {
+        if !binary.exists() {
+            bail!(
+                "{} does not exist: build it with `cargo build --release -p hw-gateway` (`nhwmm package` does)",
+                binary.display()
+            );
+        }
+        let mut child = Command::new(binary)
+            .args(["--tcp", "127.0.0.1:0"])
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .with_context(|| format!("cannot start {}", binary.display()))?;
+        let stdout = child.stdout.take().context("no stdout")?;
+        // the emulator is killed on every path out of here (Drop)
+        let mut emulator = Self {
+            child,
+            addr: String::new(),
+        };
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            let line = match rx.recv_timeout(left) {
+                Ok(l) => l,
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    bail!("the board emulator did not report `ready` within {timeout:?}")
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => {
+                    bail!("the board emulator exited before it was ready")
+                }
+            };
+            if let Some(a) = line.strip_prefix("tcp ") {
+                emulator.addr = a.trim().to_owned();
+            } else if line.trim() == "ready" {
+                if emulator.addr.is_empty() {
+                    bail!("the board emulator reported no tcp address");
+                }
+                return Ok(emulator);
+            }
+        }
+    }
+
+    pub fn id(&self) -> u32 {
+        self.child.id()
+    }
+}
+
+impl Drop for BoardEmulator {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}

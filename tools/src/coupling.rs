@@ -1,0 +1,152 @@
+//! Which FMU feeds which: the connections of the three topologies, as data, so that
+//! the Gauss-Seidel master ([`crate::master`]) and the SSP packages ([`crate::ssp`])
+//! wire the FMUs identically (SPEC section 2, hw-gateway/README.md "Timing").
+
+use serde::Serialize;
+
+/// One of the three FMUs; its model identifier is also its instance, component and
+/// CSV-column prefix (`NhwmmPlant.x_c`, as fmpy names SSP results).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+pub enum Role {
+    Controller,
+    Gateway,
+    Plant,
+}
+
+impl Role {
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::Controller => "NhwmmController",
+            Self::Gateway => "NhwmmGateway",
+            Self::Plant => "NhwmmPlant",
+        }
+    }
+
+    pub fn from_id(id: &str) -> Option<Self> {
+        [Self::Controller, Self::Gateway, Self::Plant]
+            .into_iter()
+            .find(|r| r.id() == id)
+    }
+
+    /// Plant outputs after `fmi2DoStep(t_k, h)` are the state at `t_{k+1}`; the
+    /// controller's and the gateway's are sampled at `t_k` and held over the step.
+    pub fn outputs_are_state(self) -> bool {
+        self == Self::Plant
+    }
+}
+
+/// `from.output -> to.input`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Connection {
+    pub from: Role,
+    pub output: &'static str,
+    pub to: Role,
+    pub input: &'static str,
+}
+
+const fn c(from: Role, output: &'static str, to: Role, input: &'static str) -> Connection {
+    Connection {
+        from,
+        output,
+        to,
+        input,
+    }
+}
+
+/// The encoder angles, as plant outputs and as controller/gateway inputs.
+pub const ANGLES: [&str; 4] = ["theta_R", "theta_L", "q_1", "q_2"];
+/// What ideal sensing adds: rates and pose (used with `rate_source = pose_source = 1`).
+pub const IDEAL_SENSORS: [&str; 7] = ["dtheta_R", "dtheta_L", "dq_1", "dq_2", "x_c", "y_c", "phi"];
+pub const TORQUES: [&str; 4] = ["tau_R", "tau_L", "tau_1", "tau_2"];
+const COMMANDS: [&str; 4] = ["tau_R_cmd", "tau_L_cmd", "tau_1_cmd", "tau_2_cmd"];
+const ENCODERS: [&str; 4] = ["theta_R_enc", "theta_L_enc", "q_1_enc", "q_2_enc"];
+
+/// How the controller reaches the robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Boards {
+    /// Virtual prototype: controller <-> plant directly (exact angles, torques).
+    Ideal,
+    /// HIL in co-simulation: controller -> gateway (emulated boards) -> plant.
+    Emulated,
+    /// Hardware execution: controller -> gateway (mode 1) -> byte link -> the board
+    /// emulator process (its own robot physics, real time); no plant FMU.
+    Link,
+}
+
+impl Boards {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ideal => "ideal",
+            Self::Emulated => "emulated",
+            Self::Link => "link",
+        }
+    }
+
+    /// The FMUs, in the order the master steps them in each communication step.
+    pub fn step_order(self) -> &'static [Role] {
+        match self {
+            Self::Ideal => &[Role::Controller, Role::Plant],
+            Self::Emulated => &[Role::Controller, Role::Gateway, Role::Plant],
+            Self::Link => &[Role::Controller, Role::Gateway],
+        }
+    }
+
+    /// Every connection. The ideal topology always wires the rates and the pose too
+    /// (the controller reads them only with `rate_source`/`pose_source` = 1); the
+    /// boards deliver encoder angles only.
+    pub fn connections(self) -> Vec<Connection> {
+        use Role::*;
+        let mut v = Vec::new();
+        match self {
+            Self::Ideal => {
+                for n in ANGLES.iter().chain(&IDEAL_SENSORS) {
+                    v.push(c(Plant, n, Controller, n));
+                }
+                for n in TORQUES {
+                    v.push(c(Controller, n, Plant, n));
+                }
+            }
+            Self::Emulated | Self::Link => {
+                for (e, n) in ENCODERS.iter().zip(ANGLES) {
+                    v.push(c(Gateway, e, Controller, n));
+                }
+                for (t, cmd) in TORQUES.iter().zip(COMMANDS) {
+                    v.push(c(Controller, t, Gateway, cmd));
+                }
+                if self == Self::Emulated {
+                    for n in ANGLES {
+                        v.push(c(Plant, n, Gateway, n));
+                    }
+                    for n in TORQUES {
+                        v.push(c(Gateway, n, Plant, n));
+                    }
+                }
+            }
+        }
+        v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_input_has_one_source_and_roles_are_stepped() {
+        for b in [Boards::Ideal, Boards::Emulated, Boards::Link] {
+            let cs = b.connections();
+            for x in &cs {
+                assert!(b.step_order().contains(&x.from) && b.step_order().contains(&x.to));
+                let n = cs
+                    .iter()
+                    .filter(|y| y.to == x.to && y.input == x.input)
+                    .count();
+                assert_eq!(n, 1, "{b:?}: {} fed twice", x.input);
+            }
+        }
+        assert_eq!(Boards::Ideal.connections().len(), 15);
+        assert_eq!(Boards::Emulated.connections().len(), 16);
+        assert_eq!(Boards::Link.connections().len(), 8);
+    }
+}

@@ -1,0 +1,450 @@
+//! Figures of merit of a run (docs/results.md): tracking errors, convergence, the
+//! case-2 disturbance response, torque levels and rates.
+//!
+//! Errors compare the controller's desired point at `t_k` (`x_e_d`, `x_a_d`, output
+//! of `doStep(t_k)`) with the plant's point at the same `t_k` (the plant output
+//! before its step): one CSV row. Without a plant (link mode) the controller's own
+//! estimates (`x_e_est`, `x_a_est`, from odometry and encoders) stand in for it.
+
+use crate::table::Table;
+use anyhow::{Context, Result};
+use serde::Serialize;
+
+/// End of the initial transient [s]. The task error obeys
+/// `e'' + 20 e' + 100 e = 0` (SPEC section 4, critically damped at 10 rad/s): from
+/// case 1's 0.11 m it decays as `(e0 + (e0' + 10 e0) t) e^{-10 t}`, 5e-9 m at 2 s,
+/// so what remains after 2 s is tracking, not start-up.
+pub const TRANSIENT: f64 = 2.0;
+/// Look-ahead convergence thresholds [m] (case 3).
+pub const CONVERGED: [f64; 2] = [1e-2, 1e-3];
+/// A disturbance is recovered from when the deviation from the undisturbed run
+/// stays below this fraction of its peak (relative, because the two null-space
+/// controllers deviate by amounts an order of magnitude apart).
+pub const RECOVERED: f64 = 0.1;
+/// Look-ahead error checkpoints [s] (those past the stop time are left out).
+pub const CHECKPOINTS: [f64; 9] = [0.0, 1.0, 2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 40.0];
+
+pub fn rms(x: &[f64]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
+}
+
+pub fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| m.max(v.abs()))
+}
+
+/// Forward differences `(x[k+1] - x[k]) / h`.
+pub fn rate(x: &[f64], h: f64) -> Vec<f64> {
+    x.windows(2).map(|w| (w[1] - w[0]) / h).collect()
+}
+
+/// The first time from which `e` stays below `threshold` to the end: `t[0]` if it
+/// always is, `None` if the last sample is not.
+pub fn settles_below(t: &[f64], e: &[f64], threshold: f64) -> Option<f64> {
+    // NaN counts as not below
+    match e
+        .iter()
+        .rposition(|v| v.partial_cmp(&threshold) != Some(std::cmp::Ordering::Less))
+    {
+        None => t.first().copied(),
+        Some(i) if i + 1 < e.len() => Some(t[i + 1]),
+        Some(_) => None,
+    }
+}
+
+/// The first row with `t >= from` (rows are in time order).
+pub fn index_at(t: &[f64], from: f64) -> usize {
+    t.partition_point(|x| *x < from - 1e-9)
+}
+
+/// `|a - b|` of two planar tracks.
+fn distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> Vec<f64> {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .collect()
+}
+
+/// The signals the metrics use, taken from a run's CSV columns.
+#[derive(Debug, Clone)]
+pub struct Signals {
+    pub t: Vec<f64>,
+    pub h: f64,
+    pub ee_d: Vec<[f64; 2]>,
+    pub la_d: Vec<[f64; 2]>,
+    /// the plant's points, or the controller's estimates without a plant
+    pub ee: Vec<[f64; 2]>,
+    pub la: Vec<[f64; 2]>,
+    /// `"plant"` or `"estimate"`
+    pub source: &'static str,
+    /// the controller's estimates (always there)
+    pub ee_est: Vec<[f64; 2]>,
+    pub la_est: Vec<[f64; 2]>,
+    /// relative arm angles (the internal configuration)
+    pub q: [Vec<f64>; 2],
+    /// applied torques R, L, 1, 2: what the plant (or the link's amplifiers) got
+    pub tau: [Vec<f64>; 4],
+}
+
+fn pairs(t: &Table, x: &str, y: &str) -> Result<Vec<[f64; 2]>> {
+    let (a, b) = (t.column(x)?, t.column(y)?);
+    Ok(a.into_iter().zip(b).map(|(a, b)| [a, b]).collect())
+}
+
+impl Signals {
+    pub fn from_table(t: &Table) -> Result<Self> {
+        let has = |c: &str| t.col(c).is_ok();
+        let ctrl = |n: &str| format!("NhwmmController.{n}");
+        let time = t.column("time")?;
+        let h = if time.len() > 1 {
+            time[1] - time[0]
+        } else {
+            1e-3
+        };
+        let ee_est = pairs(t, &ctrl("x_e_est"), &ctrl("y_e_est"))?;
+        let la_est = pairs(t, &ctrl("x_a_est"), &ctrl("y_a_est"))?;
+        let plant = has("NhwmmPlant.x_e");
+        let (ee, la, q, source) = if plant {
+            (
+                pairs(t, "NhwmmPlant.x_e", "NhwmmPlant.y_e")?,
+                pairs(t, "NhwmmPlant.x_a", "NhwmmPlant.y_a")?,
+                [t.column("NhwmmPlant.q_1")?, t.column("NhwmmPlant.q_2")?],
+                "plant",
+            )
+        } else {
+            (
+                ee_est.clone(),
+                la_est.clone(),
+                [t.column(&ctrl("q_1"))?, t.column(&ctrl("q_2"))?],
+                "estimate",
+            )
+        };
+        let torque_prefix = if has("NhwmmPlant.tau_R") {
+            "NhwmmPlant"
+        } else if has("NhwmmGateway.tau_R") {
+            "NhwmmGateway"
+        } else {
+            "NhwmmController"
+        };
+        let tau =
+            ["tau_R", "tau_L", "tau_1", "tau_2"].map(|n| t.column(&format!("{torque_prefix}.{n}")));
+        let [a, b, c, d] = tau;
+        Ok(Self {
+            h,
+            ee_d: pairs(t, &ctrl("x_e_d"), &ctrl("y_e_d"))?,
+            la_d: pairs(t, &ctrl("x_a_d"), &ctrl("y_a_d"))?,
+            t: time,
+            ee,
+            la,
+            source,
+            ee_est,
+            la_est,
+            q,
+            tau: [a?, b?, c?, d?],
+        })
+    }
+
+    pub fn ee_error(&self) -> Vec<f64> {
+        distance(&self.ee_d, &self.ee)
+    }
+
+    pub fn la_error(&self) -> Vec<f64> {
+        distance(&self.la_d, &self.la)
+    }
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Checkpoint {
+    pub t: f64,
+    pub error: f64,
+}
+
+/// Tracking of the end-effector (primary task) and the look-ahead point (secondary).
+#[derive(Debug, Clone, Serialize)]
+pub struct Tracking {
+    /// `"plant"` (true points) or `"estimate"` (the controller's estimates)
+    pub source: &'static str,
+    pub ee_initial: f64,
+    /// over `t >= TRANSIENT`
+    pub ee_rms_after_transient: f64,
+    pub ee_max_after_transient: f64,
+    pub la_initial: f64,
+    pub la_final: f64,
+    pub la_rms_after_transient: f64,
+    pub la_max_after_transient: f64,
+    pub la_at: Vec<Checkpoint>,
+    /// first time from which the look-ahead error stays below 1 cm, 1 mm
+    pub la_settles_1cm: Option<f64>,
+    pub la_settles_1mm: Option<f64>,
+}
+
+impl Tracking {
+    fn of(t: &[f64], ee: &[f64], la: &[f64], source: &'static str) -> Self {
+        let i = index_at(t, TRANSIENT);
+        let last = t.last().copied().unwrap_or(0.0);
+        Self {
+            source,
+            ee_initial: ee[0],
+            ee_rms_after_transient: rms(&ee[i..]),
+            ee_max_after_transient: max_abs(&ee[i..]),
+            la_initial: la[0],
+            la_final: *la.last().unwrap_or(&0.0),
+            la_rms_after_transient: rms(&la[i..]),
+            la_max_after_transient: max_abs(&la[i..]),
+            la_at: CHECKPOINTS
+                .iter()
+                .filter(|c| **c <= last + 1e-9)
+                .map(|&c| Checkpoint {
+                    t: c,
+                    error: la[index_at(t, c).min(la.len() - 1)],
+                })
+                .collect(),
+            la_settles_1cm: settles_below(t, la, CONVERGED[0]),
+            la_settles_1mm: settles_below(t, la, CONVERGED[1]),
+        }
+    }
+}
+
+/// One torque channel.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TorqueStats {
+    pub peak: f64,
+    pub rms: f64,
+    /// of `d tau / dt` by forward differences over one step [N.m/s]
+    pub rate_rms: f64,
+    pub rate_peak: f64,
+}
+
+impl TorqueStats {
+    pub fn of(tau: &[f64], h: f64) -> Self {
+        let r = rate(tau, h);
+        Self {
+            peak: max_abs(tau),
+            rms: rms(tau),
+            rate_rms: rms(&r),
+            rate_peak: max_abs(&r),
+        }
+    }
+}
+
+/// Torques over the whole run and after the transient, per joint R, L, 1, 2.
+#[derive(Debug, Clone, Serialize)]
+pub struct Torques {
+    pub whole_run: [TorqueStats; 4],
+    pub after_transient: [TorqueStats; 4],
+}
+
+/// The case-2 response: deviations of the disturbed run from the undisturbed one.
+#[derive(Debug, Clone, Serialize)]
+pub struct Disturbance {
+    pub t_start: f64,
+    pub ee_peak_deviation: f64,
+    pub la_peak_deviation: f64,
+    /// the internal configuration change: peak |delta q_1|, |delta q_2| [rad]
+    pub q1_peak_deviation: f64,
+    pub q2_peak_deviation: f64,
+    /// time after `t_start` of the largest look-ahead deviation
+    pub la_peak_after: f64,
+    /// seconds after `t_start` until the deviation stays below [`RECOVERED`] of its peak
+    pub ee_recovers_after: Option<f64>,
+    pub la_recovers_after: Option<f64>,
+    /// wheel torque change from the undisturbed run, both wheels, from `t_start`
+    /// to the end: peak and RMS [N.m]
+    pub wheel_torque_peak_deviation: f64,
+    pub wheel_torque_rms_deviation: f64,
+}
+
+impl Disturbance {
+    pub fn of(run: &Signals, reference: &Signals, t_start: f64) -> Self {
+        let i = index_at(&run.t, t_start);
+        let n = run.t.len().min(reference.t.len());
+        let t = &run.t[i..n];
+        let ee = distance(&run.ee[i..n], &reference.ee[i..n]);
+        let la = distance(&run.la[i..n], &reference.la[i..n]);
+        let dq = |j: usize| -> Vec<f64> {
+            run.q[j][i..n]
+                .iter()
+                .zip(&reference.q[j][i..n])
+                .map(|(a, b)| a - b)
+                .collect()
+        };
+        let dtau: Vec<f64> = (0..2)
+            .flat_map(|j| {
+                run.tau[j][i..n - 1]
+                    .iter()
+                    .zip(&reference.tau[j][i..n - 1])
+                    .map(|(a, b)| a - b)
+            })
+            .collect();
+        let la_peak = la
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |m, (k, v)| if *v > m.1 { (k, *v) } else { m });
+        let after = |v: &[f64]| settles_below(t, v, RECOVERED * max_abs(v)).map(|s| s - t_start);
+        Self {
+            t_start,
+            ee_peak_deviation: max_abs(&ee),
+            la_peak_deviation: la_peak.1,
+            q1_peak_deviation: max_abs(&dq(0)),
+            q2_peak_deviation: max_abs(&dq(1)),
+            la_peak_after: t.get(la_peak.0).map_or(0.0, |x| x - t_start),
+            ee_recovers_after: after(&ee),
+            la_recovers_after: after(&la),
+            wheel_torque_peak_deviation: max_abs(&dtau),
+            wheel_torque_rms_deviation: rms(&dtau),
+        }
+    }
+}
+
+/// Everything measured on one run.
+#[derive(Debug, Clone, Serialize)]
+pub struct Metrics {
+    /// against the plant (or the estimate, in link mode)
+    pub tracking: Tracking,
+    /// against the controller's own estimates (what the robot believes)
+    pub tracking_estimated: Tracking,
+    pub torques: Torques,
+    pub disturbance: Option<Disturbance>,
+}
+
+impl Metrics {
+    /// `reference`: the undisturbed run of a disturbed case, with the pulse start.
+    pub fn of(s: &Signals, reference: Option<(&Signals, f64)>) -> Self {
+        let est_ee = distance(&s.ee_d, &s.ee_est);
+        let est_la = distance(&s.la_d, &s.la_est);
+        // the last row's torques are a sample at the stop time, never applied
+        let applied = s.t.len().saturating_sub(1).max(1);
+        let i = index_at(&s.t, TRANSIENT).min(applied - 1);
+        let stats =
+            |from: usize| [0, 1, 2, 3].map(|j| TorqueStats::of(&s.tau[j][from..applied], s.h));
+        Self {
+            tracking: Tracking::of(&s.t, &s.ee_error(), &s.la_error(), s.source),
+            tracking_estimated: Tracking::of(&s.t, &est_ee, &est_la, "estimate"),
+            torques: Torques {
+                whole_run: stats(0),
+                after_transient: stats(i),
+            },
+            disturbance: reference.map(|(r, t0)| Disturbance::of(s, r, t0)),
+        }
+    }
+}
+
+/// `metrics.json`: the metrics of each variant of one `nhwmm run`.
+pub fn write_json(path: &std::path::Path, entries: &[(String, &Metrics)]) -> Result<()> {
+    let map: serde_json::Map<String, serde_json::Value> = entries
+        .iter()
+        .map(|(k, m)| Ok((k.clone(), serde_json::to_value(m)?)))
+        .collect::<Result<_>>()?;
+    let text = serde_json::to_string_pretty(&map)?;
+    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(n: usize, h: f64) -> Vec<f64> {
+        (0..n).map(|k| k as f64 * h).collect()
+    }
+
+    #[test]
+    fn rms_of_a_sine_over_whole_periods() {
+        let t = grid(1000, 1e-3);
+        let x: Vec<f64> = t
+            .iter()
+            .map(|t| 3.0 * (2.0 * std::f64::consts::PI * t).sin())
+            .collect();
+        assert!((rms(&x) - 3.0 / 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(rms(&[]), 0.0);
+        assert_eq!(max_abs(&[1.0, -4.0, 2.0]), 4.0);
+    }
+
+    #[test]
+    fn rate_of_a_ramp_is_its_slope() {
+        let x: Vec<f64> = grid(11, 0.5).iter().map(|t| 2.0 * t - 1.0).collect();
+        let r = rate(&x, 0.5);
+        assert_eq!(r.len(), 10);
+        assert!(r.iter().all(|v| (v - 2.0).abs() < 1e-12));
+        let s = TorqueStats::of(&x, 0.5);
+        assert_eq!(s.peak, 9.0);
+        assert!((s.rate_rms - 2.0).abs() < 1e-12 && (s.rate_peak - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn settling_is_the_first_time_after_the_last_excursion() {
+        let t = grid(5001, 1e-3);
+        // e = 0.1 e^{-t}: below 1 cm from ln 10 = 2.3026 s on
+        let e: Vec<f64> = t.iter().map(|t| 0.1 * (-t).exp()).collect();
+        let s = settles_below(&t, &e, 0.01).unwrap();
+        assert!((s - 10f64.ln()).abs() <= 1e-3, "{s}");
+        // an excursion later resets it
+        let mut e2 = e.clone();
+        e2[4000] = 0.5;
+        assert_eq!(settles_below(&t, &e2, 0.01), Some(4.001));
+        assert_eq!(settles_below(&t, &[0.0, 0.0], 1.0), Some(0.0));
+        assert_eq!(settles_below(&t, &[0.0, 2.0], 1.0), None);
+    }
+
+    #[test]
+    fn index_at_tolerates_rounding_of_k_h() {
+        let t = grid(3001, 1e-3);
+        assert_eq!(index_at(&t, 2.0), 2000);
+        assert_eq!(t[index_at(&t, 0.3)], 0.3);
+        assert_eq!(index_at(&t, 0.0), 0);
+    }
+
+    fn signals(t: Vec<f64>, f: impl Fn(f64) -> f64) -> Signals {
+        let n = t.len();
+        let ee: Vec<[f64; 2]> = t.iter().map(|t| [f(*t), 0.0]).collect();
+        Signals {
+            h: 1e-3,
+            ee_d: vec![[0.0; 2]; n],
+            la_d: vec![[0.0; 2]; n],
+            la: ee.iter().map(|p| [0.0, 10.0 * p[0]]).collect(),
+            ee_est: ee.clone(),
+            la_est: vec![[0.0; 2]; n],
+            ee,
+            source: "plant",
+            q: [vec![0.0; n], t.iter().map(|t| f(*t)).collect()],
+            tau: [vec![1.0; n], vec![-2.0; n], vec![0.0; n], vec![0.0; n]],
+            t,
+        }
+    }
+
+    #[test]
+    fn metrics_of_a_decaying_error_and_a_disturbance() {
+        let t = grid(10_001, 1e-3);
+        let s = signals(t.clone(), |t| 0.1 * (-10.0 * t).exp());
+        let m = Metrics::of(&s, None);
+        assert!((m.tracking.ee_initial - 0.1).abs() < 1e-15);
+        assert!(m.tracking.ee_max_after_transient < 1e-9);
+        assert!((m.tracking.la_initial - 1.0).abs() < 1e-12);
+        // 10 x 0.1 e^{-10 t} < 1 cm from t = ln(100)/10 = 0.4605 s
+        let s1 = m.tracking.la_settles_1cm.unwrap();
+        assert!((s1 - 0.4605).abs() < 1e-3, "{s1}");
+        assert_eq!(m.tracking.la_at.len(), 5); // 0, 1, 2, 5, 10 s and not beyond
+        assert_eq!(m.torques.whole_run[1].peak, 2.0);
+        assert_eq!(m.torques.whole_run[0].rate_rms, 0.0);
+        assert!(m.disturbance.is_none());
+        // a bump of 1 mm at 5 s that decays back
+        let bumped = signals(t.clone(), |t| {
+            0.1 * (-10.0 * t).exp()
+                + if t >= 5.0 {
+                    1e-3 * (-(t - 5.0)).exp()
+                } else {
+                    0.0
+                }
+        });
+        let m = Metrics::of(&bumped, Some((&s, 5.0)));
+        let d = m.disturbance.unwrap();
+        assert!((d.ee_peak_deviation - 1e-3).abs() < 1e-12);
+        assert!((d.la_peak_deviation - 1e-2).abs() < 1e-12 && d.la_peak_after == 0.0);
+        assert!((d.q2_peak_deviation - 1e-3).abs() < 1e-12);
+        // 1e-3 e^{-t} < 10 % of its peak from ln 10 s on
+        let r = d.ee_recovers_after.unwrap();
+        assert!((r - 10f64.ln()).abs() < 2e-3, "{r}");
+        assert_eq!(d.wheel_torque_peak_deviation, 0.0);
+    }
+}

@@ -1,0 +1,372 @@
+//! The paper's case studies (SPEC section 3) as start values of the FMUs: which
+//! parameters a master sets on the plant, the controller and the gateway for one
+//! run (case x null-space controller x boards x sensing).
+
+use crate::coupling::{Boards, Role};
+use crate::fmu::Value;
+use anyhow::{bail, Result};
+use serde::Serialize;
+
+/// SPEC section 2: the communication step.
+pub const STEP: f64 = 1e-3;
+
+/// Initial configuration of a case, all velocities zero (SPEC section 3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct InitialPose {
+    pub x_c0: f64,
+    pub y_c0: f64,
+    pub phi0: f64,
+    /// absolute link angles [rad]
+    pub theta_10: f64,
+    pub theta_20: f64,
+}
+
+/// The case-2 pulse on the plant (`F_dist_x`, `F_dist_y` over `[t_dist, t_dist + T_dist)`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Pulse {
+    pub f_x: f64,
+    pub f_y: f64,
+    pub t: f64,
+    pub duration: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Case {
+    pub index: i32,
+    pub stop: f64,
+    pub pose: InitialPose,
+    pub disturbance: Option<Pulse>,
+}
+
+impl Case {
+    pub fn of(index: i32) -> Result<Self> {
+        let line = InitialPose {
+            x_c0: -0.10,
+            y_c0: -0.05,
+            phi0: 0.0,
+            theta_10: 60f64.to_radians(),
+            theta_20: (-30f64).to_radians(),
+        };
+        Ok(match index {
+            1 => Self {
+                index,
+                stop: 20.0,
+                pose: line,
+                disturbance: None,
+            },
+            2 => Self {
+                index,
+                stop: 20.0,
+                pose: line,
+                disturbance: Some(Pulse {
+                    f_x: -0.3,
+                    f_y: -0.2,
+                    t: 5.5,
+                    duration: 0.2,
+                }),
+            },
+            3 => Self {
+                index,
+                stop: 40.0,
+                pose: InitialPose {
+                    x_c0: -0.10,
+                    y_c0: 1.55,
+                    phi0: 0.0,
+                    theta_10: (-50.4006f64).to_radians(),
+                    theta_20: (-154.8314f64).to_radians(),
+                },
+                disturbance: None,
+            },
+            _ => bail!("case {index} is unknown: the paper's cases are 1, 2 and 3"),
+        })
+    }
+
+    /// The SPEC's desired trajectories, (end-effector, look-ahead) at `t`, for the
+    /// checks of the controller's `x_e_d`, `x_a_d` outputs.
+    pub fn desired(&self, t: f64) -> ([f64; 2], [f64; 2]) {
+        use std::f64::consts::PI;
+        match self.index {
+            1 => (
+                [0.1 * t + 0.5, 0.3],
+                [0.1 * t, 0.125 * (0.2 * PI * t).sin()],
+            ),
+            2 => (
+                [0.1 * t + 0.5, 0.3 + 0.25 * (0.2 * PI * t).sin()],
+                [0.1 * t, 0.0],
+            ),
+            _ => {
+                let (s, c) = (0.1 * PI * t).sin_cos();
+                ([0.3 * s, 0.7 + 0.3 * c], [0.7 * s, 0.7 * (1.0 + c)])
+            }
+        }
+    }
+}
+
+/// The null-space controller (`null_space`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum NullSpace {
+    /// 1: kinematic (23), backstepped rate servo
+    Kinematic,
+    /// 2: dynamic (Sarkar-Yun-Kumar input-output linearization)
+    Dynamic,
+}
+
+impl NullSpace {
+    pub fn index(self) -> i32 {
+        match self {
+            Self::Kinematic => 1,
+            Self::Dynamic => 2,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Kinematic => "kinematic",
+            Self::Dynamic => "dynamic",
+        }
+    }
+}
+
+/// Where the controller's pose and rates come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Sensing {
+    /// `pose_source = rate_source = 1`: the plant's true pose and rates.
+    Ideal,
+    /// `pose_source = rate_source = 0`: odometry and rates from the encoder angles
+    /// (all the boards deliver, so the only choice with emulated or link boards).
+    Encoders,
+}
+
+impl Sensing {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ideal => "ideal",
+            Self::Encoders => "encoders",
+        }
+    }
+
+    /// Ideal boards sense ideally unless told otherwise; the boards cannot.
+    pub fn default_for(boards: Boards) -> Self {
+        if boards == Boards::Ideal {
+            Self::Ideal
+        } else {
+            Self::Encoders
+        }
+    }
+}
+
+/// One co-simulation run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Variant {
+    pub case: Case,
+    pub null_space: NullSpace,
+    pub boards: Boards,
+    pub sensing: Sensing,
+    /// Case 2 without its pulse: the reference run the disturbance response is
+    /// measured against.
+    pub undisturbed: bool,
+    /// Link mode: the board emulator's `host:port`.
+    #[serde(skip)]
+    pub link: Option<String>,
+    pub stop: f64,
+    /// Further start values `(FMU, name, text)`, set after the variant's own and
+    /// parsed by the variable's type (`--set`, gain studies).
+    #[serde(skip)]
+    pub overrides: Vec<(Role, String, String)>,
+}
+
+impl Variant {
+    pub fn new(
+        case: Case,
+        null_space: NullSpace,
+        boards: Boards,
+        sensing: Sensing,
+    ) -> Result<Self> {
+        if boards != Boards::Ideal && sensing == Sensing::Ideal {
+            bail!(
+                "--sensing ideal needs --boards ideal: the {} boards deliver encoder angles only",
+                boards.name()
+            );
+        }
+        if boards == Boards::Link && case.index != 1 {
+            bail!(
+                "--boards link supports case 1 only: the board emulator starts the robot in the case-1 initial state"
+            );
+        }
+        Ok(Self {
+            case,
+            null_space,
+            boards,
+            sensing,
+            undisturbed: false,
+            link: None,
+            stop: case.stop,
+            overrides: vec![],
+        })
+    }
+
+    /// The file stem: `dynamic`, `kinematic-emulated`, `dynamic-encoders`,
+    /// `kinematic-undisturbed`, ...
+    pub fn name(&self) -> String {
+        let mut s = self.null_space.name().to_owned();
+        if self.boards != Boards::Ideal {
+            s += "-";
+            s += self.boards.name();
+        } else if self.sensing != Sensing::default_for(self.boards) {
+            s += "-";
+            s += self.sensing.name();
+        }
+        for (_, name, value) in &self.overrides {
+            s += &format!("-{name}{value}");
+        }
+        if self.undisturbed {
+            s += "-undisturbed";
+        }
+        s
+    }
+
+    /// The same run without the case-2 pulse.
+    pub fn without_disturbance(&self) -> Self {
+        Self {
+            undisturbed: true,
+            ..self.clone()
+        }
+    }
+
+    /// The overrides of `role`: `(name, text)`.
+    pub fn overrides_of(&self, role: Role) -> impl Iterator<Item = (&str, &str)> {
+        self.overrides
+            .iter()
+            .filter(move |(r, _, _)| *r == role)
+            .map(|(_, n, x)| (n.as_str(), x.as_str()))
+    }
+
+    /// Start values of `role`, set in initialization mode before
+    /// `fmi2ExitInitializationMode` (then [`Variant::overrides_of`]).
+    pub fn parameters(&self, role: Role) -> Vec<(&'static str, Value)> {
+        let p = &self.case.pose;
+        let real = |n, x| (n, Value::Real(x));
+        match role {
+            Role::Plant => {
+                let mut v = vec![
+                    real("x_c0", p.x_c0),
+                    real("y_c0", p.y_c0),
+                    real("phi0", p.phi0),
+                    real("theta_10", p.theta_10),
+                    real("theta_20", p.theta_20),
+                ];
+                if let (Some(d), false) = (self.case.disturbance, self.undisturbed) {
+                    v.extend([
+                        real("F_dist_x", d.f_x),
+                        real("F_dist_y", d.f_y),
+                        real("t_dist", d.t),
+                        real("T_dist", d.duration),
+                    ]);
+                }
+                v
+            }
+            Role::Controller => {
+                let source = match self.sensing {
+                    Sensing::Ideal => 1,
+                    Sensing::Encoders => 0,
+                };
+                vec![
+                    ("case", Value::Integer(self.case.index)),
+                    ("null_space", Value::Integer(self.null_space.index())),
+                    real("x_c0", p.x_c0),
+                    real("y_c0", p.y_c0),
+                    real("phi0", p.phi0),
+                    ("pose_source", Value::Integer(source)),
+                    ("rate_source", Value::Integer(source)),
+                ]
+            }
+            Role::Gateway => match (self.boards, &self.link) {
+                (Boards::Link, Some(addr)) => vec![
+                    ("mode", Value::Integer(1)),
+                    ("link", Value::String(addr.clone())),
+                    ("real_time", Value::Boolean(true)),
+                ],
+                _ => vec![("mode", Value::Integer(0))],
+            },
+        }
+    }
+
+    /// One line saying what was run (CSV header, reports).
+    pub fn describe(&self) -> String {
+        let mut s = format!(
+            "case {}, {} null-space controller (null_space = {}), {} boards, {} sensing",
+            self.case.index,
+            self.null_space.name(),
+            self.null_space.index(),
+            self.boards.name(),
+            self.sensing.name()
+        );
+        if let (Some(d), false) = (self.case.disturbance, self.undisturbed) {
+            s += &format!(
+                ", disturbance ({}, {}) N over [{}, {}) s",
+                d.f_x,
+                d.f_y,
+                d.t,
+                d.t + d.duration
+            );
+        } else if self.undisturbed {
+            s += ", without the case-2 disturbance (reference run)";
+        }
+        for (r, n, x) in &self.overrides {
+            s += &format!(", {}.{n} = {x}", r.id());
+        }
+        s += &format!(", {} s at {} ms steps", self.stop, STEP * 1e3);
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn case_three_places_the_look_ahead_point_outside_its_circle() {
+        // look-ahead = CM + L_a (cos phi, sin phi); end-effector from the arm angles
+        let c = Case::of(3).unwrap();
+        let p = c.pose;
+        let pa = [p.x_c0 + 0.1, p.y_c0];
+        let pe = [
+            pa[0] + 0.514 * p.theta_10.cos() + 0.362 * p.theta_20.cos(),
+            pa[1] + 0.514 * p.theta_10.sin() + 0.362 * p.theta_20.sin(),
+        ];
+        let (e, a) = c.desired(0.0);
+        assert!((pa[1] - a[1] - 0.15).abs() < 1e-12 && (pa[0] - a[0]).abs() < 1e-12);
+        assert!(
+            (pe[0] - e[0]).abs() < 1e-5 && (pe[1] - e[1]).abs() < 1e-5,
+            "{pe:?}"
+        );
+    }
+
+    #[test]
+    fn variants_are_named_and_checked() {
+        let c1 = Case::of(1).unwrap();
+        let v = Variant::new(c1, NullSpace::Dynamic, Boards::Ideal, Sensing::Ideal).unwrap();
+        assert_eq!(v.name(), "dynamic");
+        let v = Variant::new(
+            c1,
+            NullSpace::Kinematic,
+            Boards::Emulated,
+            Sensing::Encoders,
+        );
+        assert_eq!(v.unwrap().name(), "kinematic-emulated");
+        let v = Variant::new(c1, NullSpace::Kinematic, Boards::Ideal, Sensing::Encoders);
+        assert_eq!(v.unwrap().name(), "kinematic-encoders");
+        assert!(Variant::new(c1, NullSpace::Dynamic, Boards::Emulated, Sensing::Ideal).is_err());
+        let c3 = Case::of(3).unwrap();
+        assert!(Variant::new(c3, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).is_err());
+        assert!(Case::of(4).is_err());
+        let c2 = Case::of(2).unwrap();
+        let v = Variant::new(c2, NullSpace::Dynamic, Boards::Ideal, Sensing::Ideal).unwrap();
+        assert_eq!(v.parameters(Role::Plant).len(), 9);
+        let u = v.without_disturbance();
+        assert_eq!(u.parameters(Role::Plant).len(), 5);
+        assert_eq!(u.name(), "dynamic-undisturbed");
+    }
+}

@@ -1,0 +1,298 @@
+//! The Gauss-Seidel master on the packaged FMUs (`dist/`, or `$NHWMM_DIST`, which
+//! `tools/test.sh` writes before `cargo test`): the case studies track, the timing
+//! convention holds row by row, and the stepping loop allocates nothing.
+
+use nhwmm_tools::coupling::{Boards, Role};
+use nhwmm_tools::master::{self, FmuPaths, Master};
+use nhwmm_tools::metrics::{Metrics, Signals};
+use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
+use nhwmm_tools::workspace::{default_manifest, Workspace};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::PathBuf;
+
+/// Counts the allocations of the current thread (the FMUs' own allocations go
+/// through their own Rust runtime inside the `.so`, not through this one).
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static COUNTING: Counting = Counting;
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+fn fmus() -> FmuPaths {
+    let dist = std::env::var_os("NHWMM_DIST")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Workspace::discover(&default_manifest())
+                .unwrap()
+                .root
+                .join("dist")
+        });
+    for id in ["NhwmmController", "NhwmmPlant", "NhwmmGateway"] {
+        let p = dist.join(format!("{id}.fmu"));
+        assert!(
+            p.exists(),
+            "{} is missing: run `cargo run --release -p nhwmm-tools -- package` first (tools/test.sh does)",
+            p.display()
+        );
+    }
+    FmuPaths { dist }
+}
+
+fn variant(case: i32, ns: NullSpace, boards: Boards) -> Variant {
+    Variant::new(
+        Case::of(case).unwrap(),
+        ns,
+        boards,
+        Sensing::default_for(boards),
+    )
+    .unwrap()
+}
+
+fn measure(v: &Variant) -> (master::Run, Metrics) {
+    let run = master::run(v, &fmus()).unwrap();
+    assert_eq!(run.faults, 0, "{}: controller faults", v.name());
+    let m = Metrics::of(&Signals::from_table(&run.table).unwrap(), None);
+    (run, m)
+}
+
+/// Case 1, ideal boards, both null-space controllers. Measured: end-effector error
+/// after 2 s at most 8.7e-8 m (RMS 3.2e-8 m: the 1 ms hold's tracking error on the
+/// straight line); a one-step delay anywhere in the loop would make it 1e-4 m
+/// (0.1 m/s x 1 ms), so 1e-6 m separates the two with margin. The look-ahead error
+/// goes from 0.05 m to 1.2e-6 (kinematic) and 3.2e-6 m (dynamic) at 20 s.
+#[test]
+fn case_1_tracks_with_both_null_space_controllers() {
+    for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
+        let (_, m) = measure(&variant(1, ns, Boards::Ideal));
+        let t = &m.tracking;
+        eprintln!(
+            "case 1 {}: end-effector after 2 s RMS {:.3e} m, max {:.3e} m; look-ahead {:.3e} -> {:.3e} m",
+            ns.name(),
+            t.ee_rms_after_transient,
+            t.ee_max_after_transient,
+            t.la_initial,
+            t.la_final
+        );
+        assert!((t.ee_initial - 0.1111).abs() < 1e-3, "{}", t.ee_initial);
+        assert!(
+            t.ee_max_after_transient < 1e-6,
+            "{}",
+            t.ee_max_after_transient
+        );
+        assert!((t.la_initial - 0.05).abs() < 1e-9);
+        assert!(t.la_final < 1e-4 * t.la_initial, "{}", t.la_final);
+        // the SPEC's settling claim for case 1 in numbers: below 1 cm within 2 s
+        assert!(t.la_settles_1cm.is_some_and(|s| s < 2.0));
+    }
+}
+
+/// Row k pairs the controller's sample at t_k with the plant's state at t_k: its
+/// inputs are the plant's outputs of the same row, its desired points are the
+/// SPEC's trajectories at t_k, and the plant's torques are the controller's.
+#[test]
+fn rows_pair_the_sample_at_t_k_with_the_state_at_t_k() {
+    let v = Variant {
+        stop: 0.5,
+        ..variant(3, NullSpace::Dynamic, Boards::Ideal)
+    };
+    let (run, _) = measure(&v);
+    let t = &run.table;
+    assert_eq!(t.rows.len(), 501);
+    let col = |n: &str| t.col(n).unwrap();
+    for (k, row) in t.rows.iter().enumerate() {
+        let time = row[col("time")];
+        assert_eq!(time, k as f64 * 1e-3);
+        for n in ["theta_R", "q_1", "q_2", "dtheta_L", "dq_2", "x_c", "phi"] {
+            assert_eq!(
+                row[col(&format!("NhwmmController.{n}"))],
+                row[col(&format!("NhwmmPlant.{n}"))],
+                "row {k}: {n}"
+            );
+        }
+        if k + 1 < t.rows.len() {
+            assert_eq!(
+                row[col("NhwmmPlant.tau_R")],
+                row[col("NhwmmController.tau_R")]
+            );
+        }
+        let (ee, la) = v.case.desired(time);
+        assert!((row[col("NhwmmController.x_e_d")] - ee[0]).abs() < 1e-12);
+        assert!((row[col("NhwmmController.y_e_d")] - ee[1]).abs() < 1e-12);
+        assert!((row[col("NhwmmController.x_a_d")] - la[0]).abs() < 1e-12);
+        assert!((row[col("NhwmmController.y_a_d")] - la[1]).abs() < 1e-12);
+    }
+    // case 3 starts the plant at its own initial pose: look-ahead point (0, 1.55)
+    let r0 = &t.rows[0];
+    assert!((r0[col("NhwmmPlant.x_a")]).abs() < 1e-12);
+    assert!((r0[col("NhwmmPlant.y_a")] - 1.55).abs() < 1e-12);
+}
+
+/// Case 1 through the gateway's emulated boards still tracks, with the lag of the
+/// encoder samples (two steps old: 0.1 m/s x 2 ms = 2e-4 m; measured 2.16e-4 m RMS)
+/// and quantization: bound 1e-3 m, five times the measured error. The look-ahead
+/// error at 20 s (measured 2.5e-4 m) must be below a tenth of its initial 0.05 m.
+#[test]
+fn hil_with_emulated_boards_tracks_case_1() {
+    for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
+        let (_, ideal) = measure(&variant(1, ns, Boards::Ideal));
+        let (run, m) = measure(&variant(1, ns, Boards::Emulated));
+        assert!(run.table.col("NhwmmGateway.duty_R").is_ok());
+        let (t, i) = (&m.tracking, &ideal.tracking);
+        let (tw, iw) = (&m.torques.after_transient, &ideal.torques.after_transient);
+        eprintln!(
+            "case 1 {} emulated boards vs ideal: end-effector RMS after 2 s {:.3e} vs {:.3e} m (x{:.0}); \
+             look-ahead at 20 s {:.3e} vs {:.3e} m; right-wheel RMS d tau/dt {:.1} vs {:.3} N.m/s",
+            ns.name(),
+            t.ee_rms_after_transient,
+            i.ee_rms_after_transient,
+            t.ee_rms_after_transient / i.ee_rms_after_transient,
+            t.la_final,
+            i.la_final,
+            tw[0].rate_rms,
+            iw[0].rate_rms
+        );
+        assert!(
+            t.ee_rms_after_transient < 1e-3,
+            "{}",
+            t.ee_rms_after_transient
+        );
+        assert!(
+            t.ee_max_after_transient < 2e-3,
+            "{}",
+            t.ee_max_after_transient
+        );
+        assert!(t.la_final < 0.1 * t.la_initial, "{}", t.la_final);
+    }
+}
+
+/// Case 2: the pulse starts at 5.5 s exactly: the disturbed and undisturbed runs
+/// are identical up to the plant state at 5.5 s and differ right after.
+#[test]
+fn case_2_pulse_starts_at_5_5_s() {
+    let v = Variant {
+        stop: 5.6,
+        ..variant(2, NullSpace::Kinematic, Boards::Ideal)
+    };
+    let a = master::run(&v, &fmus()).unwrap();
+    let b = master::run(&v.without_disturbance(), &fmus()).unwrap();
+    let x = a.table.col("NhwmmPlant.x_e").unwrap();
+    assert_eq!(a.table.rows[5500][x], b.table.rows[5500][x]);
+    assert_ne!(a.table.rows[5501][x], b.table.rows[5501][x]);
+    let s = Signals::from_table(&a.table).unwrap();
+    let r = Signals::from_table(&b.table).unwrap();
+    let d = Metrics::of(&s, Some((&r, 5.5))).disturbance.unwrap();
+    assert!(d.ee_peak_deviation > 1e-4, "{}", d.ee_peak_deviation);
+}
+
+/// The stepping loop allocates nothing in the master (buffers and the recording are
+/// sized before it): 2,000 steps after a warm-up, on this thread, counted by the
+/// global allocator of this test binary.
+#[test]
+fn the_stepping_loop_does_not_allocate() {
+    let a = allocations();
+    std::hint::black_box(vec![0u8; 16]);
+    assert!(allocations() > a, "the counting allocator counts");
+    for boards in [Boards::Ideal, Boards::Emulated] {
+        let v = Variant {
+            stop: 3.0,
+            ..variant(1, NullSpace::Dynamic, boards)
+        };
+        let mut m = Master::new(&v, &fmus()).unwrap();
+        for k in 0..100 {
+            m.step(k).unwrap();
+        }
+        let before = allocations();
+        for k in 100..=m.steps() {
+            m.step(k).unwrap();
+        }
+        let n = allocations() - before;
+        assert_eq!(
+            n,
+            0,
+            "{boards:?}: {n} allocations in {} steps",
+            m.steps() - 99
+        );
+    }
+}
+
+/// `nhwmm run`'s outputs: CSV (reads back exactly), metrics.json, the figure.
+#[test]
+fn study_outputs_are_written() {
+    use nhwmm_tools::study::{self, StudyOptions};
+    let opts = StudyOptions {
+        case: 1,
+        null_spaces: vec![NullSpace::Kinematic, NullSpace::Dynamic],
+        boards: Boards::Ideal,
+        sensing: None,
+        stop: Some(1.0),
+        fmus: fmus(),
+        emulator: PathBuf::new(),
+        overrides: vec![(Role::Controller, "Kp_B".into(), "5".into())],
+    };
+    let outcomes: Vec<_> = study::variants(&opts)
+        .unwrap()
+        .iter()
+        .map(|v| study::run_variant(v, &opts).unwrap())
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let written = study::write_outputs(&outcomes, dir.path()).unwrap();
+    assert_eq!(written.len(), 3);
+    let csv = dir.path().join("dynamic-Kp_B5.csv");
+    let (back, comments) = nhwmm_tools::table::Table::read_csv(&csv).unwrap();
+    assert_eq!(back.rows, outcomes[1].run.table.rows);
+    assert!(
+        comments.iter().any(|c| c.contains("Kp_B=5")),
+        "{comments:?}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
+            .unwrap();
+    assert!(json["kinematic-Kp_B5"]["tracking"]["ee_initial"].is_number());
+    let png = dir.path().join("case1.png");
+    nhwmm_tools::figures::plot_study(&outcomes, &png, nhwmm_tools::figures::Size::Small).unwrap();
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+/// The SSDs connect every input connector exactly once, to an output connector.
+#[test]
+fn ssp_system_structures_connect_every_input() {
+    use nhwmm_tools::fmu::Fmu;
+    use nhwmm_tools::ssp::{system_structure, SYSTEMS};
+    let f = fmus();
+    let loaded: Vec<(Role, Fmu)> = [Role::Controller, Role::Gateway, Role::Plant]
+        .into_iter()
+        .map(|r| (r, Fmu::load(f.path(r)).unwrap()))
+        .collect();
+    let refs: Vec<(Role, &Fmu)> = loaded.iter().map(|(r, x)| (*r, x)).collect();
+    for spec in &SYSTEMS {
+        let xml = system_structure(spec, &refs).unwrap();
+        assert!(xml.starts_with("<?xml"));
+        let inputs = xml.matches("kind=\"input\"").count();
+        let connections = xml.matches("<ssd:Connection ").count();
+        assert_eq!(inputs, connections, "{}", spec.name);
+        assert_eq!(connections, spec.boards.connections().len());
+        assert!(xml.contains("source=\"resources/NhwmmPlant.fmu\""));
+    }
+}
