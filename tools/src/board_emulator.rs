@@ -1,6 +1,7 @@
 //! The board emulator process (`nhwmm-board-emulator`, hw-gateway) for link-mode
 //! runs: started on a free loopback port, killed when dropped.
 
+use crate::scenario::InitialPose;
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -16,9 +17,9 @@ pub struct BoardEmulator {
 }
 
 impl BoardEmulator {
-    /// Starts `binary --tcp 127.0.0.1:0` and waits (at most `timeout`) for it to
-    /// print `tcp ADDR` and `ready`.
-    pub fn start(binary: &Path, timeout: Duration) -> Result<Self> {
+    /// Starts `binary --tcp 127.0.0.1:0` with the robot at `pose` and waits (at most
+    /// `timeout`) for it to print `tcp ADDR` and `ready`.
+    pub fn start(binary: &Path, pose: &InitialPose, timeout: Duration) -> Result<Self> {
         if !binary.exists() {
             bail!(
                 "{} does not exist: build it with `cargo build --release -p hw-gateway` (`nhwmm package` does)",
@@ -27,6 +28,11 @@ impl BoardEmulator {
         }
         let mut child = Command::new(binary)
             .args(["--tcp", "127.0.0.1:0"])
+            .arg(format!("--x-c0={}", pose.x_c0))
+            .arg(format!("--y-c0={}", pose.y_c0))
+            .arg(format!("--phi0={}", pose.phi0))
+            .arg(format!("--theta-10={}", pose.theta_10))
+            .arg(format!("--theta-20={}", pose.theta_20))
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())

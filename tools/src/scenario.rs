@@ -190,9 +190,10 @@ impl Variant {
                 boards.name()
             );
         }
-        if boards == Boards::Link && case.index != 1 {
+        if boards == Boards::Link && case.disturbance.is_some() {
             bail!(
-                "--boards link supports case 1 only: the board emulator starts the robot in the case-1 initial state"
+                "--boards link runs cases 1 and 3: the board emulator's robot has no input for case {}'s disturbance pulse",
+                case.index
             );
         }
         Ok(Self {
@@ -359,10 +360,12 @@ mod tests {
         let v = Variant::new(c1, NullSpace::Kinematic, Boards::Ideal, Sensing::Encoders);
         assert_eq!(v.unwrap().name(), "kinematic-encoders");
         assert!(Variant::new(c1, NullSpace::Dynamic, Boards::Emulated, Sensing::Ideal).is_err());
+        // the emulator starts at any case's pose, but has no input for case 2's pulse
         let c3 = Case::of(3).unwrap();
-        assert!(Variant::new(c3, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).is_err());
+        assert!(Variant::new(c3, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).is_ok());
         assert!(Case::of(4).is_err());
         let c2 = Case::of(2).unwrap();
+        assert!(Variant::new(c2, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).is_err());
         let v = Variant::new(c2, NullSpace::Dynamic, Boards::Ideal, Sensing::Ideal).unwrap();
         assert_eq!(v.parameters(Role::Plant).len(), 9);
         let u = v.without_disturbance();

@@ -70,7 +70,7 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
 /// a disturbed case also runs without its pulse, as the reference of the response.
 pub fn run_variant(v: &Variant, o: &StudyOptions) -> Result<Outcome> {
     let run = if v.boards == Boards::Link {
-        let emulator = BoardEmulator::start(&o.emulator, Duration::from_secs(10))?;
+        let emulator = BoardEmulator::start(&o.emulator, &v.case.pose, Duration::from_secs(10))?;
         let mut linked = v.clone();
         linked.link = Some(emulator.addr.clone());
         let run = master::run(&linked, &o.fmus);
