@@ -12,7 +12,7 @@ use std::io::Write;
 use std::time::Duration;
 
 // the library's crate name is the FMI modelIdentifier
-use nhwmm_robot::{Coords, Speeds, State};
+use nhwmm_robot::State;
 use NhwmmGateway::emulator as hw_gateway_emulator;
 
 #[derive(Parser, Debug)]
@@ -61,27 +61,48 @@ struct Args {
     /// Added to every encoder counter (e.g. 2147483000 to exercise the wrap-around)
     #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
     count_offset: i32,
-    /// Initial base CM x [m] (default: the case-1 start of SPEC section 3)
-    #[arg(long, default_value_t = -0.10, allow_hyphen_values = true)]
-    x_c0: f64,
+    /// Initial base CM x [m]; the initial pose defaults to the case-1 start of SPEC
+    /// section 3 (`emulator::case1_state`)
+    #[arg(long, allow_hyphen_values = true)]
+    x_c0: Option<f64>,
     /// Initial base CM y [m]
-    #[arg(long, default_value_t = -0.05, allow_hyphen_values = true)]
-    y_c0: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    y_c0: Option<f64>,
     /// Initial heading [rad]
-    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
-    phi0: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    phi0: Option<f64>,
     /// Initial absolute angle of link 1 [rad]
-    #[arg(long, default_value_t = std::f64::consts::FRAC_PI_3, allow_hyphen_values = true)]
-    theta_10: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    theta_10: Option<f64>,
     /// Initial absolute angle of link 2 [rad]
-    #[arg(long, default_value_t = -std::f64::consts::FRAC_PI_6, allow_hyphen_values = true)]
-    theta_20: f64,
+    #[arg(long, allow_hyphen_values = true)]
+    theta_20: Option<f64>,
     /// Exit after this many seconds (0 = run until killed)
     #[arg(long, default_value_t = 0.0)]
     exit_after: f64,
     /// Print connections, faults and rejected frames on stderr
     #[arg(long)]
     verbose: bool,
+}
+
+/// The case-1 start, with any pose the command line gives.
+fn initial_state(args: &Args) -> State {
+    let mut s = hw_gateway_emulator::case1_state();
+    let given = [
+        args.x_c0,
+        args.y_c0,
+        args.phi0,
+        None,
+        None,
+        args.theta_10,
+        args.theta_20,
+    ];
+    for (q, g) in s.q.iter_mut().zip(given) {
+        if let Some(v) = g {
+            *q = v;
+        }
+    }
+    s
 }
 
 fn seconds(name: &str, s: f64) -> Result<Duration, String> {
@@ -104,18 +125,7 @@ fn run(args: Args) -> Result<(), String> {
         heartbeat: seconds("heartbeat", args.heartbeat)?,
         count_offset: args.count_offset,
         verbose: args.verbose,
-        initial: State {
-            q: Coords::from([
-                args.x_c0,
-                args.y_c0,
-                args.phi0,
-                0.0,
-                0.0,
-                args.theta_10,
-                args.theta_20,
-            ]),
-            nu: Speeds::zeros(),
-        },
+        initial: initial_state(&args),
         ..Default::default()
     };
     let b = &mut cfg.boards;
