@@ -11,6 +11,7 @@
 //! - [`metrics`], [`figures`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
 
+pub mod archive;
 pub mod board_emulator;
 pub mod coupling;
 pub mod describe;

@@ -130,38 +130,26 @@ pub fn probe(lib: &Path) -> Result<Probe> {
 
 /// Writes the `.fmu` archive for `id` to `path` (through a temporary file).
 pub fn write_fmu(path: &Path, id: &str, xml: &str, lib: &Path, doc: &ModelDoc) -> Result<()> {
-    use zip::write::SimpleFileOptions;
+    use crate::archive::{dir_options, file_options, write_zip};
     let binary = std::fs::read(lib).with_context(|| format!("cannot read {}", lib.display()))?;
     let platform = platform_folder()?;
     let dir = path.parent().unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let tmp = path.with_extension("fmu.partial");
-    {
-        let file = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        let mut zip = zip::ZipWriter::new(file);
-        let base = SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .last_modified_time(zip::DateTime::default());
-        let file_opts = base.unix_permissions(0o644);
-        let dir_opts = base.unix_permissions(0o755);
-        zip.start_file("modelDescription.xml", file_opts)?;
+    write_zip(path, |zip| {
+        zip.start_file("modelDescription.xml", file_options())?;
         zip.write_all(xml.as_bytes())?;
-        zip.add_directory("binaries/", dir_opts)?;
-        zip.add_directory(format!("binaries/{platform}/"), dir_opts)?;
+        zip.add_directory("binaries/", dir_options())?;
+        zip.add_directory(format!("binaries/{platform}/"), dir_options())?;
         zip.start_file(
             format!("binaries/{platform}/{id}{}", std::env::consts::DLL_SUFFIX),
-            base.unix_permissions(0o755),
+            dir_options(),
         )?;
         zip.write_all(&binary)?;
-        zip.add_directory("documentation/", dir_opts)?;
-        zip.start_file("documentation/index.html", file_opts)?;
+        zip.add_directory("documentation/", dir_options())?;
+        zip.start_file("documentation/index.html", file_options())?;
         zip.write_all(docs::index_html(doc).as_bytes())?;
-        zip.finish()?;
-    }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// What one packaging run produced.

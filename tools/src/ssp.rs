@@ -265,29 +265,18 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
 /// The zip: `SystemStructure.ssd`, then `resources/<Id>.fmu`; deterministic like the
 /// FMUs (fixed order, timestamps and permissions); written through a temporary file.
 fn write_archive(path: &Path, ssd: &str, fmus: &[(Role, PathBuf)]) -> Result<()> {
-    use zip::write::SimpleFileOptions;
-    let tmp = path.with_extension("ssp.partial");
-    {
-        let file = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        let mut zip = zip::ZipWriter::new(file);
-        let base = SimpleFileOptions::default()
-            .compression_method(zip::CompressionMethod::Deflated)
-            .last_modified_time(zip::DateTime::default());
-        zip.start_file("SystemStructure.ssd", base.unix_permissions(0o644))?;
+    use crate::archive::{dir_options, file_options, write_zip};
+    write_zip(path, |zip| {
+        zip.start_file("SystemStructure.ssd", file_options())?;
         zip.write_all(ssd.as_bytes())?;
-        zip.add_directory("resources/", base.unix_permissions(0o755))?;
+        zip.add_directory("resources/", dir_options())?;
         for (role, p) in fmus {
             let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
             // the .fmu is itself a deflated zip: store it
-            let stored = base
-                .compression_method(zip::CompressionMethod::Stored)
-                .unix_permissions(0o644);
+            let stored = file_options().compression_method(zip::CompressionMethod::Stored);
             zip.start_file(format!("resources/{}.fmu", role.id()), stored)?;
             zip.write_all(&bytes)?;
         }
-        zip.finish()?;
-    }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))
+        Ok(())
+    })
 }
