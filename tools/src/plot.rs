@@ -115,6 +115,27 @@ pub(crate) fn equal_aspect(
 /// The plant run: the paths in the plane (base CM, look-ahead point, end-effector,
 /// with the robot drawn at the first and last row) beside the joint rates and the
 /// kinetic energy over time.
+/// Axes, labels and a light grid, the same on every chart of the plant figure.
+fn mesh<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    x: &str,
+    y: &str,
+) -> Result<()>
+where
+    X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    chart
+        .configure_mesh()
+        .x_desc(x)
+        .y_desc(y)
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(err)
+}
+
 pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Result<()> {
     register_fonts();
     if let Some(dir) = path.parent() {
@@ -164,15 +185,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         .y_label_area_size(75)
         .build_cartesian_2d(xr, yr)
         .map_err(err)?;
-    plane
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    mesh(&mut plane, "x [m]", "y [m]")?;
     let grey = RGBColor(120, 120, 120);
     for (k, s) in sketches.iter().enumerate() {
         let shade = if k == 0 {
@@ -250,15 +263,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         .y_label_area_size(75)
         .build_cartesian_2d(t_range.clone(), lo - pad..hi + pad)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc("rate [rad/s]")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    mesh(&mut chart, "t [s]", "rate [rad/s]")?;
     for (label, v, color) in &rates {
         let color = *color;
         chart
@@ -288,15 +293,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         .y_label_area_size(75)
         .build_cartesian_2d(t_range, lo - pad..hi + pad)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("t [s]")
-        .y_desc("kinetic_energy [J]")
-        .label_style(("sans-serif", 16))
-        .axis_desc_style(("sans-serif", 18))
-        .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(err)?;
+    mesh(&mut chart, "t [s]", "kinetic_energy [J]")?;
     chart
         .draw_series(LineSeries::new(
             thin(&t, &ke, 1000),
