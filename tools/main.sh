@@ -2,7 +2,7 @@
 # The main job:
 #   1. package the FMUs and the SSPs into dist/                  (nhwmm package)
 #   2. the plant alone through its .fmu: results/plant/ (the public reference case,
-#      compared with shared/reference when it is there), results/plant-smooth/
+#      compared with data/reference/), results/plant-smooth/
 #   3. case 1 of the paper end to end through the Gauss-Seidel master, controller +
 #      plant FMUs, kinematic and dynamic null-space controllers: results/case1/
 #      (kinematic.csv, dynamic.csv, metrics.json, case1.png)     (nhwmm run --case 1)

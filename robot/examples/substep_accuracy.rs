@@ -3,10 +3,7 @@
 use nhwmm_robot::{Coords, Inputs, Integrator, Params, Speeds, State};
 
 fn main() {
-    let path = std::env::var("NHWMM_SHARED")
-        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/../../shared").into());
-    let text =
-        std::fs::read_to_string(format!("{path}/reference/case_i_const_torque.csv")).unwrap();
+    let text = std::fs::read_to_string(nhwmm_robot::reference_trajectory()).unwrap();
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let cols: Vec<&str> = lines.next().unwrap().split(',').collect();
     let rows: Vec<Vec<f64>> = lines

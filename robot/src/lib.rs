@@ -11,3 +11,15 @@ pub use dynamics::{accelerations, kinetic_energy, ReducedDynamics, Torques};
 pub use integrate::{Inputs, Integrator, State};
 pub use kinematics::{Coords, Kinematics, Speeds};
 pub use params::Params;
+
+/// The public reference trajectory shipped with the repository, relative to the
+/// workspace root (data/reference/README.md says where it comes from).
+pub const REFERENCE_TRAJECTORY: &str = "data/reference/case_i_const_torque.csv";
+
+/// [`REFERENCE_TRAJECTORY`] in the source tree this crate was built from (for the
+/// crate's own tests and examples; tools resolve it against their workspace root).
+pub fn reference_trajectory() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .join(REFERENCE_TRAJECTORY)
+}

@@ -1,17 +1,9 @@
 //! The plant physics against the public reference trajectory of
-//! `shared/reference/case_i_const_torque.csv` (an independent symbolic derivation,
+//! `data/reference/case_i_const_torque.csv` (an independent symbolic derivation,
 //! DOP853 at 1e-12): inputs held over each 1 ms step, every state compared.
 
 use nhwmm_robot::kinematics::{relative_joint_angles, Kinematics};
 use nhwmm_robot::{kinetic_energy, Coords, Inputs, Integrator, Params, Speeds, State};
-use std::path::PathBuf;
-
-fn reference_file() -> PathBuf {
-    let shared = std::env::var_os("NHWMM_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared"));
-    shared.join("reference/case_i_const_torque.csv")
-}
 
 struct Table {
     columns: Vec<String>,
@@ -19,7 +11,7 @@ struct Table {
 }
 
 fn read_table() -> Table {
-    let path = reference_file();
+    let path = nhwmm_robot::reference_trajectory();
     let text = std::fs::read_to_string(&path)
         .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));

@@ -1,8 +1,8 @@
-"""Shared fixtures: where the packaged FMUs and the shared reference data are.
+"""Shared fixtures: where the packaged FMUs and the reference data are.
 
 The tests use the real archives in ``dist/`` (``nhwmm package`` writes them), as an
-outside user of the FMUs would. ``NHWMM_DIST`` and ``NHWMM_SHARED`` override the
-locations of ``<repo>/dist`` and ``<repo>/../shared``.
+outside user of the FMUs would; ``NHWMM_DIST`` overrides ``<repo>/dist``. The public
+reference trajectory is the repository's own copy (data/reference/README.md).
 """
 
 import os
@@ -22,8 +22,8 @@ def dist_dir() -> pathlib.Path:
     return pathlib.Path(os.environ.get("NHWMM_DIST", REPO / "dist"))
 
 
-def shared_dir() -> pathlib.Path:
-    return pathlib.Path(os.environ.get("NHWMM_SHARED", REPO.parent / "shared"))
+# the one place Python names it; Rust: nhwmm_robot::REFERENCE_TRAJECTORY
+REFERENCE_CSV = REPO / "data" / "reference" / "case_i_const_torque.csv"
 
 
 @pytest.fixture(scope="session")
@@ -74,7 +74,6 @@ def plant(plant_fmu, tmp_path_factory) -> fmu_helpers.Unzipped:
 
 @pytest.fixture(scope="session")
 def reference_csv() -> pathlib.Path:
-    path = shared_dir() / "reference" / "case_i_const_torque.csv"
-    if not path.is_file():
-        pytest.fail(f"{path} is missing (set NHWMM_SHARED to the shared/ directory)")
-    return path
+    if not REFERENCE_CSV.is_file():
+        pytest.fail(f"{REFERENCE_CSV} is missing from the repository")
+    return REFERENCE_CSV

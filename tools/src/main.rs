@@ -58,7 +58,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Reference trajectory to compare the states with [default with --profile
-        /// reference: $NHWMM_SHARED/reference/case_i_const_torque.csv, if it exists].
+        /// reference: data/reference/case_i_const_torque.csv].
         #[arg(long)]
         compare: Option<PathBuf>,
     },
@@ -241,9 +241,8 @@ fn run(cli: Cli) -> Result<()> {
                 show("y_e")?
             );
             let reference = compare.or_else(|| {
-                let p = ws.shared_dir().join("reference/case_i_const_torque.csv");
-                (profile == Profile::Reference && set.is_empty() && step == 1e-3 && p.exists())
-                    .then_some(p)
+                (profile == Profile::Reference && set.is_empty() && step == 1e-3)
+                    .then(|| ws.reference_trajectory())
             });
             if let Some(r) = reference {
                 let r = r.canonicalize().unwrap_or(r);

@@ -22,7 +22,7 @@ pub const STATES: [&str; 11] = [
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Profile {
     /// The public reference case: constant tau_R = 0.3, tau_L = 0.1, tau_1 = 0.05,
-    /// tau_2 = -0.02 N.m, no force (shared/reference/case_i_const_torque.csv).
+    /// tau_2 = -0.02 N.m, no force (data/reference/case_i_const_torque.csv).
     Reference,
     /// Smooth and time-varying: the wheels drive forward and steer left then right,
     /// the arm joints swing; no force.

@@ -1,5 +1,5 @@
 //! A recorded time series: named columns of `f64`, one row per communication point,
-//! written and read as CSV (`#` lines are comments, as in the shared reference files).
+//! written and read as CSV (`#` lines are comments, as in data/reference/).
 
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, BufWriter, Write};

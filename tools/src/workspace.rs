@@ -123,11 +123,9 @@ impl Workspace {
         self.root.join("dist").join(format!("{id}.fmu"))
     }
 
-    /// The directory of shared, read-only project data (`$NHWMM_SHARED`, else
-    /// `shared/` beside the workspace).
-    pub fn shared_dir(&self) -> PathBuf {
-        std::env::var_os("NHWMM_SHARED")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| self.root.join("../shared"))
+    /// The public reference trajectory in this workspace
+    /// ([`nhwmm_robot::REFERENCE_TRAJECTORY`], data/reference/README.md).
+    pub fn reference_trajectory(&self) -> PathBuf {
+        self.root.join(nhwmm_robot::REFERENCE_TRAJECTORY)
     }
 }

@@ -56,9 +56,7 @@ fn workspace_lists_the_fmu_crates() {
 fn simulate_plant_reproduces_the_reference_start() {
     let run = simulate::run_plant(&options(0.5)).unwrap();
     assert_eq!(run.table.rows.len(), 501);
-    let reference = workspace()
-        .shared_dir()
-        .join("reference/case_i_const_torque.csv");
+    let reference = workspace().reference_trajectory();
     let (reference, comments) = Table::read_csv(&reference).unwrap();
     assert!(comments.iter().any(|c| c.starts_with("parameters:")));
     let (err, column, _, rows) = simulate::compare(&run.table, &reference).unwrap();
