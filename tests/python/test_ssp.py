@@ -87,3 +87,18 @@ def test_vp_case_3_with_start_values(vp_ssp):
     t, ee, la = errors(r)
     assert ee.max() < 0.01 and ee[t >= 2].max() < 1e-5, (ee.max(), ee[t >= 2].max())
     assert abs(la[0] - 0.15) < 1e-3 and la[-1] < 0.01, (la[0], la[-1])
+
+
+@pytest.mark.parametrize("ssp", ["vp_ssp", "hil_ssp"])
+def test_the_base_pose_is_recorded(ssp, request):
+    """Both systems expose the plant's x_c, y_c, phi as connectors, so simulate_ssp
+    records the base (in the HIL system no connection carries it). It starts at the
+    case-1 pose, moves, and is the pose the look-ahead point follows from:
+    (x_a, y_a) = (x_c, y_c) + L_a (cos phi, sin phi), L_a = 0.1 m, in every row."""
+    r = simulate_ssp(request.getfixturevalue(ssp), stop_time=2.0, step_size=1e-3)
+    p = "NhwmmPlant."
+    x, y, phi = r[p + "x_c"], r[p + "y_c"], r[p + "phi"]
+    assert abs(x[0] + 0.10) < 1e-4 and abs(y[0] + 0.05) < 1e-4 and abs(phi[0]) < 1e-3
+    assert x[-1] - x[0] > 0.05, (x[0], x[-1])  # case 1 drives forward
+    assert np.abs(r[p + "x_a"] - (x + 0.1 * np.cos(phi))).max() < 1e-12
+    assert np.abs(r[p + "y_a"] - (y + 0.1 * np.sin(phi))).max() < 1e-12

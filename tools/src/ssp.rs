@@ -4,12 +4,17 @@
 //! `resources/<Id>.fmu`. The connections are [`Boards::connections`], the ones the
 //! Gauss-Seidel master uses.
 //!
+//! Each system carries OMSimulator's annotation (SSP's extension mechanism, ignored
+//! by other tools): its command line needs it to choose a master, a fixed-step one at
+//! the communication step [`STEP`].
+//!
 //! No parameter bindings: the FMUs' defaults are case 1 (dynamic null space,
 //! odometry and estimated rates, emulated boards), and fmpy's `simulate_ssp` would
 //! ignore bindings anyway; a tool sets other start values itself (README.md).
 
 use crate::coupling::{Boards, Role};
 use crate::fmu::{Fmu, Kind};
+use crate::scenario::STEP;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::io::Write;
@@ -17,12 +22,18 @@ use std::path::{Path, PathBuf};
 
 const SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 const SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
+/// OMSimulator's namespace, as OMSimulator itself writes it into the SSDs it exports.
+const OMS: &str =
+    "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
+/// OMSimulator's default tolerances (unused by a fixed-step master, but it writes them).
+const OMS_TOLERANCE: f64 = 1e-4;
 
 /// Outputs offered as connectors beyond the connected ones, so that an SSP
 /// master records the paths and the errors.
 fn observed(role: Role) -> &'static [&'static str] {
     match role {
-        Role::Plant => &["x_e", "y_e", "x_a", "y_a"],
+        // the base pose too: in the HIL system no connection carries it
+        Role::Plant => &["x_c", "y_c", "phi", "x_e", "y_e", "x_a", "y_a"],
         Role::Controller => &[
             "x_e_d", "y_e_d", "x_a_d", "y_a_d", "x_e_est", "y_e_est", "x_a_est", "y_a_est", "fault",
         ],
@@ -37,6 +48,8 @@ struct Document<'a> {
     ssc: &'static str,
     #[serde(rename = "@xmlns:ssd")]
     ssd: &'static str,
+    #[serde(rename = "@xmlns:oms")]
+    oms: &'static str,
     #[serde(rename = "@version")]
     version: &'static str,
     #[serde(rename = "@name")]
@@ -57,6 +70,71 @@ struct System<'a> {
     elements: Elements,
     #[serde(rename = "ssd:Connections")]
     connections: Connections,
+    /// Last in `ssd:System`: the SSP 1.0 schema's sequence (TSystem) ends with it.
+    #[serde(rename = "ssd:Annotations")]
+    annotations: Annotations,
+}
+
+/// `<ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations>
+/// <oms:SimulationInformation><oms:FixedStepMaster .../>`, OMSimulator's choice of
+/// master for a system.
+#[derive(Serialize)]
+struct Annotations {
+    #[serde(rename = "ssc:Annotation")]
+    annotation: Annotation,
+}
+
+#[derive(Serialize)]
+struct Annotation {
+    #[serde(rename = "@type")]
+    kind: &'static str,
+    #[serde(rename = "oms:Annotations")]
+    oms: OmsAnnotations,
+}
+
+#[derive(Serialize)]
+struct OmsAnnotations {
+    #[serde(rename = "oms:SimulationInformation")]
+    simulation_information: SimulationInformation,
+}
+
+#[derive(Serialize)]
+struct SimulationInformation {
+    #[serde(rename = "oms:FixedStepMaster")]
+    master: FixedStepMaster,
+}
+
+#[derive(Serialize)]
+struct FixedStepMaster {
+    #[serde(rename = "@description")]
+    description: &'static str,
+    #[serde(rename = "@stepSize")]
+    step_size: f64,
+    #[serde(rename = "@absoluteTolerance")]
+    absolute_tolerance: f64,
+    #[serde(rename = "@relativeTolerance")]
+    relative_tolerance: f64,
+}
+
+impl Annotations {
+    /// OMSimulator's fixed-step master ("oms-ma") at step `h`.
+    fn fixed_step(h: f64) -> Self {
+        Self {
+            annotation: Annotation {
+                kind: "org.openmodelica",
+                oms: OmsAnnotations {
+                    simulation_information: SimulationInformation {
+                        master: FixedStepMaster {
+                            description: "oms-ma",
+                            step_size: h,
+                            absolute_tolerance: OMS_TOLERANCE,
+                            relative_tolerance: OMS_TOLERANCE,
+                        },
+                    },
+                },
+            },
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -197,6 +275,7 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
     let doc = Document {
         ssc: SSC,
         ssd: SSD,
+        oms: OMS,
         version: "1.0",
         name: spec.name,
         system: System {
@@ -214,6 +293,7 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
                     })
                     .collect(),
             },
+            annotations: Annotations::fixed_step(STEP),
         },
         default_experiment: DefaultExperiment {
             start: 0.0,
