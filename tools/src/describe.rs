@@ -44,6 +44,23 @@ pub struct ModelDoc {
     pub variables: Vec<VarDoc>,
 }
 
+impl ModelDoc {
+    /// The variables as the documentation lists them: inputs, outputs, parameters,
+    /// then the rest, each group in declaration order.
+    pub fn by_causality(&self) -> Vec<&VarDoc> {
+        let rank = |c: &str| match c {
+            "input" => 0,
+            "output" => 1,
+            "parameter" => 2,
+            "calculatedParameter" => 3,
+            _ => 4,
+        };
+        let mut vars: Vec<&VarDoc> = self.variables.iter().collect();
+        vars.sort_by_key(|v| rank(&v.causality));
+        vars
+    }
+}
+
 #[derive(Deserialize)]
 struct Raw {
     #[serde(rename = "ModelVariables")]

@@ -149,17 +149,7 @@ fn range(v: &VarDoc) -> String {
 fn variable_table(doc: &ModelDoc) -> String {
     let mut s = String::new();
     s.push_str("<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>range</th><th>vr</th><th>description</th></tr>\n");
-    // inputs, outputs, parameters, then the rest, each in declaration order
-    let rank = |c: &str| match c {
-        "input" => 0,
-        "output" => 1,
-        "parameter" => 2,
-        "calculatedParameter" => 3,
-        _ => 4,
-    };
-    let mut vars: Vec<&VarDoc> = doc.variables.iter().collect();
-    vars.sort_by_key(|v| rank(&v.causality));
-    for v in vars {
+    for v in doc.by_causality() {
         let _ = writeln!(
             s,
             "<tr id=\"{n}\"><td><code>{n}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td></tr>",

@@ -3,7 +3,7 @@
 //!
 //! - [`workspace`]: where the workspace, its target directory and its FMU crates are
 //! - [`package`], [`describe`], [`docs`], [`ssp`]: `nhwmm package` (build, check,
-//!   `.fmu`, `.ssp`)
+//!   `.fmu`, `.ssp`); [`model_md`]: `nhwmm docs` (the generated tables of docs/model.md)
 //! - [`fmu`], [`master_log`]: the master's wrapper of a rust-fmi CS instance
 //! - [`simulate`], [`table`], [`plot`]: the plant alone, its CSV and its PNG
 //! - [`coupling`], [`scenario`], [`master`]: the Gauss-Seidel co-simulation of the
@@ -21,6 +21,7 @@ pub mod fmu;
 pub mod master;
 pub mod master_log;
 pub mod metrics;
+pub mod model_md;
 pub mod package;
 pub mod plot;
 pub mod results;

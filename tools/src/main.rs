@@ -9,7 +9,7 @@ use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use nhwmm_tools::{figures, master_log, package, plot, results, ssp};
+use nhwmm_tools::{figures, master_log, model_md, package, plot, results, ssp};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -36,6 +36,16 @@ enum Command {
         /// Use the binaries already built in target/release.
         #[arg(long)]
         no_build: bool,
+    },
+    /// Regenerate the variable tables and Table I of docs/model.md from the FMUs'
+    /// declarations (their modelDescriptions in dist/).
+    Docs {
+        /// Only check: fail if docs/model.md is out of date, write nothing.
+        #[arg(long)]
+        check: bool,
+        /// Directory of the .fmu files [default: <workspace>/dist].
+        #[arg(long)]
+        dist: Option<PathBuf>,
     },
     /// Run NhwmmPlant alone under a torque profile; write a CSV and a PNG.
     SimulatePlant {
@@ -180,6 +190,27 @@ fn run(cli: Cli) -> Result<()> {
             }
             for p in ssp::write_all(&opts.out)? {
                 println!("SSP {}", p.display());
+            }
+        }
+        Command::Docs { check, dist } => {
+            let blocks = model_md::blocks_from_dist(&dist.unwrap_or_else(|| ws.root.join("dist")))?;
+            let path = ws.root.join(model_md::MODEL_MD);
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let stale = model_md::stale(&text, &blocks)?;
+            if check {
+                if !stale.is_empty() {
+                    bail!(
+                        "{} is out of date with the declarations ({}): run `nhwmm docs`",
+                        path.display(),
+                        stale.join(", ")
+                    );
+                }
+                println!("{} is up to date", path.display());
+            } else {
+                std::fs::write(&path, model_md::update(&text, &blocks)?)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+                println!("wrote {} ({} blocks changed)", path.display(), stale.len());
             }
         }
         Command::SimulatePlant {

@@ -1,0 +1,265 @@
+//! `nhwmm docs`: the generated parts of docs/model.md. The variable tables of the
+//! three FMUs and the Table I parameters come from the FMUs' own declarations (the
+//! modelDescription each packaged binary carries, `dist/<Id>.fmu`), written between
+//! marker comments so that the prose around them stays hand-written and the tables
+//! cannot drift from the code (`tools/tests/model_md.rs` fails when they do).
+
+use crate::describe::{self, ModelDoc, VarDoc};
+use anyhow::{bail, Context, Result};
+use std::fmt::Write;
+use std::io::Read;
+use std::path::Path;
+
+/// The contract document, relative to the workspace root.
+pub const MODEL_MD: &str = "docs/model.md";
+
+/// The FMUs whose variables docs/model.md lists, in its order.
+pub const FMUS: [&str; 3] = ["NhwmmPlant", "NhwmmController", "NhwmmGateway"];
+
+/// One generated block: its name (in the markers) and its Markdown.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Block {
+    pub name: String,
+    pub body: String,
+}
+
+fn begin_marker(name: &str) -> String {
+    format!("<!-- BEGIN {name} (generated from the declarations by `nhwmm docs`; do not edit) -->")
+}
+
+fn end_marker(name: &str) -> String {
+    format!("<!-- END {name} -->")
+}
+
+/// The modelDescription of a packaged FMU, read and checked like the packager does.
+pub fn read_fmu(path: &Path, id: &str) -> Result<ModelDoc> {
+    let file = std::fs::File::open(path)
+        .with_context(|| format!("cannot open {}: run `nhwmm package` first", path.display()))?;
+    let mut zip = zip::ZipArchive::new(file)
+        .with_context(|| format!("{} is not a zip archive", path.display()))?;
+    let mut xml = String::new();
+    zip.by_name("modelDescription.xml")
+        .with_context(|| format!("{} has no modelDescription.xml", path.display()))?
+        .read_to_string(&mut xml)?;
+    describe::read(&xml, id)
+}
+
+/// A table cell: pipes and asterisks escaped, so that descriptions stay plain text.
+fn cell(s: &str) -> String {
+    s.replace('|', "\\|").replace('*', "\\*")
+}
+
+fn code(s: &Option<String>) -> String {
+    s.as_deref().map(|v| format!("`{v}`")).unwrap_or_default()
+}
+
+fn range(v: &VarDoc) -> String {
+    match (&v.min, &v.max) {
+        (None, None) => String::new(),
+        (Some(a), None) => format!(">= {a}"),
+        (None, Some(b)) => format!("<= {b}"),
+        (Some(a), Some(b)) => format!("[{a}, {b}]"),
+    }
+}
+
+/// Every variable of `doc`: inputs, outputs, parameters, in declaration order.
+fn variable_table(doc: &ModelDoc) -> String {
+    let mut s = String::from(
+        "| name | causality | variability | type | unit | start | range | meaning |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for v in doc.by_causality() {
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
+            v.name,
+            v.causality,
+            v.variability,
+            v.type_name,
+            v.unit.as_deref().unwrap_or(""),
+            code(&v.start),
+            range(v),
+            cell(&v.description),
+        );
+    }
+    s
+}
+
+/// The physical parameters (paper Table I and the few it omits), as declared.
+fn table_one(plant: &ModelDoc, names: &[&str]) -> Result<String> {
+    let mut s = String::from("| name | unit | default | meaning |\n|---|---|---|---|\n");
+    for n in names {
+        let v = plant
+            .variables
+            .iter()
+            .find(|v| v.name == *n)
+            .with_context(|| format!("{} declares no parameter {n}", plant.model_identifier))?;
+        let _ = writeln!(
+            s,
+            "| `{}` | {} | {} | {} |",
+            v.name,
+            v.unit.as_deref().unwrap_or(""),
+            code(&v.start),
+            cell(&v.description),
+        );
+    }
+    Ok(s)
+}
+
+/// The blocks of docs/model.md from the FMUs' descriptions (one per [`FMUS`], in that
+/// order) and the names of the physical parameters.
+pub fn blocks(docs: &[ModelDoc], physical: &[&str]) -> Result<Vec<Block>> {
+    let find = |id: &str| {
+        docs.iter()
+            .find(|d| d.model_identifier == id)
+            .with_context(|| format!("no modelDescription of {id}"))
+    };
+    let mut out = vec![Block {
+        name: "Table I".into(),
+        body: table_one(find("NhwmmPlant")?, physical)?,
+    }];
+    for id in FMUS {
+        out.push(Block {
+            name: format!("{id} variables"),
+            body: variable_table(find(id)?),
+        });
+    }
+    Ok(out)
+}
+
+/// `text` with every block's content replaced between its markers. Each block must
+/// have exactly one pair of markers, in order.
+pub fn update(text: &str, blocks: &[Block]) -> Result<String> {
+    let mut out = text.to_owned();
+    for b in blocks {
+        let (begin, end) = (begin_marker(&b.name), end_marker(&b.name));
+        let Some(start) = out.find(&begin) else {
+            bail!("{MODEL_MD} has no marker line `{begin}`");
+        };
+        if out.matches(&begin).count() > 1 {
+            bail!("{MODEL_MD} has the marker `{begin}` twice");
+        }
+        let from = start + begin.len();
+        let Some(len) = out[from..].find(&end) else {
+            bail!("{MODEL_MD}: `{begin}` has no `{end}` after it");
+        };
+        out.replace_range(from..from + len, &format!("\n{}", b.body));
+    }
+    Ok(out)
+}
+
+/// The names of the blocks whose content differs between `text` and `updated`.
+pub fn stale(text: &str, blocks: &[Block]) -> Result<Vec<String>> {
+    let mut names = vec![];
+    for b in blocks {
+        if update(text, std::slice::from_ref(b))? != text {
+            names.push(b.name.clone());
+        }
+    }
+    Ok(names)
+}
+
+/// The blocks of the FMUs packaged in `dist`.
+pub fn blocks_from_dist(dist: &Path) -> Result<Vec<Block>> {
+    let docs = FMUS
+        .iter()
+        .map(|id| read_fmu(&dist.join(format!("{id}.fmu")), id))
+        .collect::<Result<Vec<_>>>()?;
+    let physical: Vec<&str> = fmu_common::parameter_names().collect();
+    blocks(&docs, &physical)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn doc() -> ModelDoc {
+        let var = |name: &str, causality: &str, description: &str| VarDoc {
+            name: name.into(),
+            value_reference: 0,
+            type_name: "Real",
+            causality: causality.into(),
+            variability: "fixed".into(),
+            initial: None,
+            unit: Some("kg".into()),
+            start: Some("1.5".into()),
+            min: Some("0".into()),
+            max: None,
+            description: description.into(),
+        };
+        ModelDoc {
+            model_identifier: "NhwmmPlant".into(),
+            model_name: "NhwmmPlant".into(),
+            guid: "{g}".into(),
+            description: String::new(),
+            generation_tool: String::new(),
+            version: String::new(),
+            can_handle_variable_step: true,
+            can_get_and_set_state: true,
+            can_serialize_state: true,
+            default_step: None,
+            default_stop: None,
+            log_categories: vec![],
+            variables: vec![
+                var("m_c", "parameter", "Mass | of the *_ref base"),
+                var("x_c", "output", "Base CM x"),
+            ],
+        }
+    }
+
+    fn page(inner: &str) -> String {
+        format!(
+            "# prose\n{}{inner}{}\nmore prose\n",
+            begin_marker("Table I"),
+            end_marker("Table I")
+        )
+    }
+
+    #[test]
+    fn tables_list_outputs_before_parameters_and_escape_cells() {
+        let t = variable_table(&doc());
+        let rows: Vec<&str> = t.lines().skip(2).collect();
+        assert!(rows[0].starts_with("| `x_c` | output |"), "{t}");
+        assert!(rows[1].contains("Mass \\| of the \\*_ref base"), "{t}");
+        assert!(rows[1].contains("| `1.5` | >= 0 |"), "{t}");
+        assert!(table_one(&doc(), &["m_c"])
+            .unwrap()
+            .contains("| `m_c` | kg | `1.5` |"));
+        assert!(table_one(&doc(), &["nope"]).is_err());
+    }
+
+    #[test]
+    fn update_replaces_only_between_the_markers_and_is_idempotent() {
+        let block = Block {
+            name: "Table I".into(),
+            body: "| a |\n".into(),
+        };
+        let old = page("\nstale rows\n");
+        let new = update(&old, std::slice::from_ref(&block)).unwrap();
+        assert_eq!(new, page("\n| a |\n"));
+        assert_eq!(update(&new, std::slice::from_ref(&block)).unwrap(), new);
+        assert_eq!(
+            stale(&old, std::slice::from_ref(&block)).unwrap(),
+            ["Table I"]
+        );
+        assert!(stale(&new, std::slice::from_ref(&block))
+            .unwrap()
+            .is_empty());
+    }
+
+    #[test]
+    fn update_refuses_missing_or_doubled_markers() {
+        let block = Block {
+            name: "NhwmmPlant variables".into(),
+            body: String::new(),
+        };
+        let e = update(&page(""), std::slice::from_ref(&block)).unwrap_err();
+        assert!(e.to_string().contains("no marker"), "{e}");
+        let doubled = format!("{0}{0}{1}", begin_marker("x"), end_marker("x"));
+        let x = Block {
+            name: "x".into(),
+            body: String::new(),
+        };
+        assert!(update(&doubled, std::slice::from_ref(&x)).is_err());
+        assert!(update(&begin_marker("x"), &[x]).is_err());
+    }
+}
