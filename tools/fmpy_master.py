@@ -1,6 +1,6 @@
 """A Gauss-Seidel co-simulation master over fmpy's FMU2Slave: the Python twin of the
 Rust master (`nhwmm run`, tools/src/master.rs, docs/cosimulation.md), written
-independently from the SPEC so that the two can check each other.
+independently from docs/model.md so that the two can check each other.
 
 Per communication step k (t_k = k h): controller inputs <- plant outputs (the state
 at t_k); controller.doStep(t_k, h); plant inputs <- controller torques;
@@ -19,13 +19,13 @@ import fmpy
 from fmpy.fmi2 import FMU2Slave
 
 H = 1e-3
-# SPEC section 2: what the controller reads from the plant (angles; rates and pose
+# docs/model.md §2: what the controller reads from the plant (angles; rates and pose
 # for ideal sensing) and what the plant gets back
 SENSORS = ["theta_R", "theta_L", "q_1", "q_2", "dtheta_R", "dtheta_L", "dq_1", "dq_2",
            "x_c", "y_c", "phi"]
 TORQUES = ["tau_R", "tau_L", "tau_1", "tau_2"]
 
-# SPEC section 3
+# docs/model.md §3
 LINE_POSE = dict(x_c0=-0.10, y_c0=-0.05, phi0=0.0,
                  theta_10=math.radians(60.0), theta_20=math.radians(-30.0))
 CASES = {

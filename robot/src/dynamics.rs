@@ -51,7 +51,7 @@ impl ReducedDynamics {
         add_point_mass(&mut h, &mut c, p.m_2, &k.link2_cm);
         // chassis and both wheels yaw with the base
         add_rotor(&mut h, p.i_c + 2.0 * p.i_m, &k.base.domega);
-        // wheel spin relative to the chassis (SPEC section 1)
+        // wheel spin relative to the chassis (docs/model.md §1)
         add_rotor(&mut h, p.i_w, &unit_row(nu::R));
         add_rotor(&mut h, p.i_w, &unit_row(nu::L));
         add_rotor(&mut h, p.i_1, &unit_row(nu::ARM_1));
@@ -64,7 +64,7 @@ impl ReducedDynamics {
 ///
 /// `tau_1` acts on `q_1 = theta_1 - phi`, so it pushes `theta_1` and reacts on the
 /// chassis yaw, which `phi' = r (dtheta_R - dtheta_L) / (2 b)` spreads over the
-/// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (SPEC section 1).
+/// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (docs/model.md §1).
 pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
     let k = p.r / (2.0 * p.b);
     Matrix4::new(

@@ -1,4 +1,4 @@
-//! Kinematics of the NH-WMM in the independent velocities `nu` (SPEC section 1).
+//! Kinematics of the NH-WMM in the independent velocities `nu` (docs/model.md §1).
 //!
 //! Every point of interest moves as `p' = J(q) nu` and accelerates as
 //! `p'' = J(q) nu' + b(q, nu)`, where `b = J' nu` is the velocity-product ("bias")
@@ -182,7 +182,7 @@ pub fn look_ahead_jacobian(p: &Params, phi: f64) -> Matrix2<f64> {
         )
 }
 
-/// Relative joint angles `q_1 = theta_1 - phi`, `q_2 = theta_2 - theta_1` (SPEC section 1).
+/// Relative joint angles `q_1 = theta_1 - phi`, `q_2 = theta_2 - theta_1` (docs/model.md §1).
 pub fn relative_joint_angles(q: &Coords) -> (f64, f64) {
     (q[q::THETA_1] - q[q::PHI], q[q::THETA_2] - q[q::THETA_1])
 }

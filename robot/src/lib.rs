@@ -1,4 +1,4 @@
-//! The nonholonomic wheeled mobile manipulator of SPEC section 1: parameters,
+//! The nonholonomic wheeled mobile manipulator of docs/model.md §1: parameters,
 //! kinematics, projected reduced dynamics (paper (10)) and their integration.
 //! Plain Rust: no FFI, no `unsafe`; the plant and the controller FMUs both use it.
 

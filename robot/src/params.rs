@@ -1,6 +1,6 @@
-//! Physical parameters of the NH-WMM (paper Table I, SPEC section 1).
+//! Physical parameters of the NH-WMM (paper Table I, docs/model.md §1).
 
-/// Every physical parameter of SPEC section 1, in SI units.
+/// Every physical parameter of docs/model.md §1, in SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Params {
@@ -27,7 +27,7 @@ pub struct Params {
 }
 
 impl Default for Params {
-    /// Table I of the paper; `l_c1`, `l_c2` at mid-link, `I_m` and friction zero (SPEC section 1).
+    /// Table I of the paper; `l_c1`, `l_c2` at mid-link, `I_m` and friction zero (docs/model.md §1).
     fn default() -> Self {
         Self {
             m_w: 0.159,

@@ -1,4 +1,4 @@
-//! Physics property tests of the plant (SPEC section 1): energy conservation, power
+//! Physics property tests of the plant (docs/model.md §1): energy conservation, power
 //! balance with friction and an external force, rigid-motion invariance, a closed
 //! form (differential drive with CM offset) derived by hand, step-size independence
 //! and the rolling constraints along integrated trajectories.
@@ -6,7 +6,7 @@
 //! Every tolerance is a measured value with a margin, and every test prints what it
 //! measured (`cargo test -p nhwmm-robot --release --test physics -- --nocapture`).
 //! The independent pieces (kinetic energy, power, the base dynamics of test 4) are
-//! written out here by hand from SPEC section 1, not taken from `nhwmm_robot`.
+//! written out here by hand from docs/model.md §1, not taken from `nhwmm_robot`.
 
 use nalgebra::{Rotation2, Vector2};
 use nhwmm_robot::dynamics::input_power;
@@ -25,7 +25,7 @@ fn frame(a: f64) -> (Vector2<f64>, Vector2<f64>) {
     (Vector2::new(c, s), Vector2::new(-s, c))
 }
 
-/// Case-1 pose of SPEC section 3, moving: all four speeds nonzero, the base turning.
+/// Case-1 pose of docs/model.md §3, moving: all four speeds nonzero, the base turning.
 fn moving_start() -> State {
     State {
         q: Coords::from([
@@ -73,7 +73,7 @@ fn max_abs_diff(a: &State, b: &State) -> f64 {
     (a.q - b.q).amax().max((a.nu - b.nu).amax())
 }
 
-/// Velocities of every body, written out from SPEC section 1 without the crate's
+/// Velocities of every body, written out from docs/model.md §1 without the crate's
 /// Jacobians: `(cm, hub_R, hub_L, link1_cm, link2_cm, end_effector)` and `omega`.
 struct BodyVelocities {
     omega: f64,
@@ -111,7 +111,7 @@ fn body_velocities(p: &Params, q: &Coords, nu: &Speeds) -> BodyVelocities {
     }
 }
 
-/// Kinetic energy of all bodies of SPEC section 1, summed body by body.
+/// Kinetic energy of all bodies of docs/model.md §1, summed body by body.
 fn kinetic_energy_by_hand(p: &Params, q: &Coords, nu: &Speeds) -> f64 {
     let w = body_velocities(p, q, nu);
     0.5 * (p.m_c * w.cm.norm_squared()
@@ -415,7 +415,7 @@ impl DiffDrive {
 /// With massless links (`m_1 = m_2 = 0`) the arm decouples from the base: link CM
 /// velocities then carry no energy, and the links' rotational energy
 /// `I_1 dtheta_1^2 / 2 + I_2 dtheta_2^2 / 2` depends on the ABSOLUTE link rates only
-/// (SPEC: `theta_1`, `theta_2` are absolute), so `H` is block diagonal and `c` has
+/// (docs/model.md §1.1: `theta_1`, `theta_2` are absolute), so `H` is block diagonal and `c` has
 /// no arm terms. With `tau_1 = tau_2 = 0`, `c_1 = c_2 = 0` and no end-effector force
 /// no torque reacts on the chassis either; `I_1, I_2 > 0` keep `H` nonsingular.
 /// The base must then be the differential drive above, and the links spin at
@@ -606,9 +606,9 @@ fn state_after_one_second_is_independent_of_the_communication_step() {
 // ---------------------------------------------------------------------------
 
 /// Along an integrated trajectory with moving start, inputs, friction and a force:
-/// (a) the three constraints of SPEC section 1 hold pointwise for `q' = S(q) nu`;
+/// (a) the three constraints of docs/model.md §1 hold pointwise for `q' = S(q) nu`;
 /// (b) integrated along the trajectory, each hub's displacement computed from the
-/// integrated `q` (positions via the SPEC geometry) equals `integral of r w e(phi) dt`
+/// integrated `q` (positions via the geometry of docs/model.md §1.2) equals `integral of r w e(phi) dt`
 /// (it rolls its wheel angle's worth of arc and never skids), and the axle
 /// midpoint's displacement equals `integral of v e(phi) dt`.
 #[test]

@@ -2,7 +2,7 @@
 fmpy's SSP master, as an outside user runs them.
 
 fmpy.ssp.simulation.simulate_ssp is a Jacobi master: every FMU steps on the others'
-outputs of the previous step (one step of delay on each connection, SPEC section 2),
+outputs of the previous step (one step of delay on each connection, docs/model.md §2),
 its SSD parameter bindings are ignored (start values go in ``parameter_set``), and
 every connector starts at 0.0: the first doStep of every FMU gets all-zero inputs,
 not the others' initial outputs. For the controller that is a stretched arm at the

@@ -1,5 +1,5 @@
 //! `documentation/index.html` of an FMU: what the model is, the conventions every
-//! user must know (SPEC section 1, briefly), the model's own notes, and a table of all
+//! user must know (docs/model.md §1, briefly), the model's own notes, and a table of all
 //! variables read back from the modelDescription that is in the same archive.
 
 use crate::describe::{ModelDoc, VarDoc};
@@ -23,7 +23,7 @@ const STYLE: &str = "body{font-family:sans-serif;max-width:72em;margin:2em auto;
 table{border-collapse:collapse;font-size:90%}th,td{border:1px solid #bbb;padding:.2em .5em;text-align:left;vertical-align:top}\
 th{background:#eee}code{background:#f4f4f4}td.num{font-family:monospace}h2{margin-top:1.6em}";
 
-/// SPEC section 1 in brief: the same for every FMU of the project.
+/// docs/model.md §1 in brief: the same for every FMU of the project.
 const CONVENTIONS: &str = r#"
 <h2>Conventions (shared by all NH-WMM FMUs)</h2>
 <ul>

@@ -75,7 +75,7 @@ enum Command {
     /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
     /// Gauss-Seidel master; write <variant>.csv, metrics.json and case<N>.png.
     Run {
-        /// The case study: 1, 2 or 3 (SPEC section 3).
+        /// The case study: 1, 2 or 3 (docs/model.md §3).
         #[arg(long)]
         case: i32,
         /// The null-space controller(s).

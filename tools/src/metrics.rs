@@ -11,7 +11,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 
 /// End of the initial transient [s]. The task error obeys
-/// `e'' + 20 e' + 100 e = 0` (SPEC section 4, critically damped at 10 rad/s): from
+/// `e'' + 20 e' + 100 e = 0` (docs/model.md §4, critically damped at 10 rad/s): from
 /// case 1's 0.11 m it decays as `(e0 + (e0' + 10 e0) t) e^{-10 t}`, 5e-9 m at 2 s,
 /// so what remains after 2 s is tracking, not start-up.
 pub const TRANSIENT: f64 = 2.0;

@@ -1,6 +1,6 @@
 //! `nhwmm results`: runs every case study through the FMUs and writes
 //! docs/results.md (tables of [`crate::metrics`], the figures in `img/` beside it,
-//! and a section per claim of SPEC section 4 saying whether our numbers agree).
+//! and a section per claim of docs/model.md §4 saying whether our numbers agree).
 
 use crate::coupling::{Boards, Role};
 use crate::figures::{self, Size};
@@ -224,7 +224,7 @@ figure under `results/case<N>/` (README.md).
   (and `dist/NhwmmGateway.fmu`), loaded through rust-fmi and coupled by the
   Gauss-Seidel master at the 1 ms communication step (docs/cosimulation.md):
   controller first, on the plant's state at `t_k`, then the plant over
-  `[t_k, t_k+1)` under the controller's torques. Default gains (SPEC section 3):
+  `[t_k, t_k+1)` under the controller's torques. Default gains (docs/model.md §3):
   task `Kp = 100 1/s2`, `Kv = 20 1/s`; kinematic null space `K_PB = 1 1/s`,
   `K_VB = 10 1/s`; dynamic null space `Kp_B = 4 1/s2`, `Kv_B = 4 1/s`. Exact model
   (the controller's copy of the parameters equals the plant's).
@@ -428,7 +428,7 @@ fn claims(
     emulated: &[Outcome],
     link: Option<&[Outcome]>,
 ) {
-    md.push_str("\n## 6. The paper's claims (SPEC section 4) against these numbers\n");
+    md.push_str("\n## 6. The paper's claims (docs/model.md §4) against these numbers\n");
 
     // 6.1 decoupling
     md.push_str("\n### 6.1 \"The task space is decoupled and feedback-linearized: the end-effector error obeys (21) whichever null-space controller runs\"\n\n");
@@ -665,7 +665,7 @@ fn claims(
     };
     let _ = writeln!(
         md,
-        "\n**{verdict}** The difference is in the start-up, while the null-space controllers correct the initial look-ahead error: the larger it is (0.15 m in case 3), the larger the difference; in case 1 (0.05 m) the dynamic controller's right-wheel peak is {c1r:.0} % lower and its left-wheel peak {c1l:.0} % lower, because there the start-up torques are dominated by the task controller removing the 0.11 m end-effector error, which both variants share. After the transient both controllers follow the same trajectories with the same torques (ratios near 1 in the last two columns; in case 3 the residual rates are below 0.01 N.m/s, so their ratios mean little).\n\n**This is a comparison of gains, not of laws.** With its feed-forward, the kinematic law equals a dynamic one with `Kp_B = K_PB K_VB = 10 1/s2`, `Kv_B = K_PB + K_VB = 11 1/s` (SPEC section 3), against the dynamic defaults 4 and 4. Running the dynamic controller with 10 and 11 reproduces the kinematic run: {}. So \"smoother and lower\" here means \"softer null-space gains\"; neither law is inherently smoother.",
+        "\n**{verdict}** The difference is in the start-up, while the null-space controllers correct the initial look-ahead error: the larger it is (0.15 m in case 3), the larger the difference; in case 1 (0.05 m) the dynamic controller's right-wheel peak is {c1r:.0} % lower and its left-wheel peak {c1l:.0} % lower, because there the start-up torques are dominated by the task controller removing the 0.11 m end-effector error, which both variants share. After the transient both controllers follow the same trajectories with the same torques (ratios near 1 in the last two columns; in case 3 the residual rates are below 0.01 N.m/s, so their ratios mean little).\n\n**This is a comparison of gains, not of laws.** With its feed-forward, the kinematic law equals a dynamic one with `Kp_B = K_PB K_VB = 10 1/s2`, `Kv_B = K_PB + K_VB = 11 1/s` (docs/model.md §3), against the dynamic defaults 4 and 4. Running the dynamic controller with 10 and 11 reproduces the kinematic run: {}. So \"smoother and lower\" here means \"softer null-space gains\"; neither law is inherently smoother.",
         eq.join("; "),
         c1r = c1_drop[0],
         c1l = c1_drop[1],

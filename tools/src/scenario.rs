@@ -1,4 +1,4 @@
-//! The paper's case studies (SPEC section 3) as start values of the FMUs: which
+//! The paper's case studies (docs/model.md §3) as start values of the FMUs: which
 //! parameters a master sets on the plant, the controller and the gateway for one
 //! run (case x null-space controller x boards x sensing).
 
@@ -7,10 +7,10 @@ use crate::fmu::Value;
 use anyhow::{bail, Result};
 use serde::Serialize;
 
-/// SPEC section 2: the communication step.
+/// docs/model.md §2: the communication step.
 pub const STEP: f64 = 1e-3;
 
-/// Initial configuration of a case, all velocities zero (SPEC section 3).
+/// Initial configuration of a case, all velocities zero (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct InitialPose {
     pub x_c0: f64,
@@ -81,7 +81,7 @@ impl Case {
         })
     }
 
-    /// The SPEC's desired trajectories, (end-effector, look-ahead) at `t`, for the
+    /// The desired trajectories of docs/model.md §3.1, (end-effector, look-ahead) at `t`, for the
     /// checks of the controller's `x_e_d`, `x_a_d` outputs.
     pub fn desired(&self, t: f64) -> ([f64; 2], [f64; 2]) {
         use std::f64::consts::PI;

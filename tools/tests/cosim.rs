@@ -103,14 +103,14 @@ fn case_1_tracks_with_both_null_space_controllers() {
         );
         assert!((t.la_initial - 0.05).abs() < 1e-9);
         assert!(t.la_final < 1e-4 * t.la_initial, "{}", t.la_final);
-        // the SPEC's settling claim for case 1 in numbers: below 1 cm within 2 s
+        // the settling claim of docs/model.md §4 for case 1 in numbers: below 1 cm within 2 s
         assert!(t.la_settles_1cm.is_some_and(|s| s < 2.0));
     }
 }
 
 /// Row k pairs the controller's sample at t_k with the plant's state at t_k: its
 /// inputs are the plant's outputs of the same row, its desired points are the
-/// SPEC's trajectories at t_k, and the plant's torques are the controller's.
+/// trajectories of docs/model.md §3.1 at t_k, and the plant's torques are the controller's.
 #[test]
 fn rows_pair_the_sample_at_t_k_with_the_state_at_t_k() {
     let v = Variant {
