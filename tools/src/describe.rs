@@ -202,6 +202,53 @@ pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
     })
 }
 
+/// Small descriptions for the tests of the documentation writers.
+#[cfg(test)]
+pub(crate) mod fixture {
+    use super::{ModelDoc, VarDoc};
+
+    /// A Real variable with a lower bound 0.
+    pub fn var(name: &str, causality: &str, unit: &str, start: &str, description: &str) -> VarDoc {
+        VarDoc {
+            name: name.into(),
+            value_reference: 0,
+            type_name: "Real",
+            causality: causality.into(),
+            variability: if causality == "parameter" {
+                "fixed"
+            } else {
+                "continuous"
+            }
+            .into(),
+            initial: None,
+            unit: Some(unit.into()),
+            start: Some(start.into()),
+            min: Some("0".into()),
+            max: None,
+            description: description.into(),
+        }
+    }
+
+    /// NhwmmPlant with `variables` and the model description `description`.
+    pub fn doc(description: &str, variables: Vec<VarDoc>) -> ModelDoc {
+        ModelDoc {
+            model_identifier: "NhwmmPlant".into(),
+            model_name: "NhwmmPlant".into(),
+            guid: "{g}".into(),
+            description: description.into(),
+            generation_tool: "t".into(),
+            version: "0".into(),
+            can_handle_variable_step: true,
+            can_get_and_set_state: true,
+            can_serialize_state: true,
+            default_step: Some(1e-3),
+            default_stop: Some(20.0),
+            log_categories: vec![("logCalls".into(), "trace".into())],
+            variables,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -227,36 +227,14 @@ fn yes_no(b: bool) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::describe::fixture;
 
     #[test]
     fn escapes_and_lists_every_variable() {
-        let doc = ModelDoc {
-            model_identifier: "NhwmmPlant".into(),
-            model_name: "NhwmmPlant".into(),
-            guid: "{g}".into(),
-            description: "a <b> & c".into(),
-            generation_tool: "t".into(),
-            version: "0".into(),
-            can_handle_variable_step: true,
-            can_get_and_set_state: true,
-            can_serialize_state: true,
-            default_step: Some(1e-3),
-            default_stop: Some(20.0),
-            log_categories: vec![("logCalls".into(), "trace".into())],
-            variables: vec![VarDoc {
-                name: "tau_R".into(),
-                value_reference: 0,
-                type_name: "Real",
-                causality: "input".into(),
-                variability: "continuous".into(),
-                initial: None,
-                unit: Some("N.m".into()),
-                start: Some("0".into()),
-                min: Some("0".into()),
-                max: None,
-                description: "torque".into(),
-            }],
-        };
+        let doc = fixture::doc(
+            "a <b> & c",
+            vec![fixture::var("tau_R", "input", "N.m", "0", "torque")],
+        );
         let html = index_html(&doc);
         assert!(html.contains("a &lt;b&gt; &amp; c"));
         assert!(html.contains("<code>tau_R</code>"));

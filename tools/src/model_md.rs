@@ -171,39 +171,16 @@ pub fn blocks_from_dist(dist: &Path) -> Result<Vec<Block>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::describe::fixture;
 
     fn doc() -> ModelDoc {
-        let var = |name: &str, causality: &str, description: &str| VarDoc {
-            name: name.into(),
-            value_reference: 0,
-            type_name: "Real",
-            causality: causality.into(),
-            variability: "fixed".into(),
-            initial: None,
-            unit: Some("kg".into()),
-            start: Some("1.5".into()),
-            min: Some("0".into()),
-            max: None,
-            description: description.into(),
-        };
-        ModelDoc {
-            model_identifier: "NhwmmPlant".into(),
-            model_name: "NhwmmPlant".into(),
-            guid: "{g}".into(),
-            description: String::new(),
-            generation_tool: String::new(),
-            version: String::new(),
-            can_handle_variable_step: true,
-            can_get_and_set_state: true,
-            can_serialize_state: true,
-            default_step: None,
-            default_stop: None,
-            log_categories: vec![],
-            variables: vec![
-                var("m_c", "parameter", "Mass | of the *_ref base"),
-                var("x_c", "output", "Base CM x"),
+        fixture::doc(
+            "",
+            vec![
+                fixture::var("m_c", "parameter", "kg", "1.5", "Mass | of the *_ref base"),
+                fixture::var("x_c", "output", "m", "1.5", "Base CM x"),
             ],
-        }
+        )
     }
 
     fn page(inner: &str) -> String {
