@@ -1,6 +1,6 @@
 //! Closed-loop tests: the controller against `nhwmm_robot`'s integrator as the
-//! plant, at the 1 ms step of docs/model.md §3.4, controller first and then plant, torques held
-//! over the step (Gauss-Seidel, docs/model.md §2). The whole-case runs are
+//! plant, at the SPEC's 1 ms step, controller first and then plant, torques held
+//! over the step (Gauss-Seidel, SPEC section 2). The whole-case runs are
 //! ignored in unoptimized builds (minutes there, ~2 s optimized): use `--release`.
 
 use crate::config::ControllerConfig;
@@ -222,7 +222,7 @@ mod decoupling {
 mod null_space_task {
     use super::*;
 
-    /// docs/model.md §3: the case-2 disturbance pulse on the plant, unknown to the controller.
+    /// SPEC section 3: the case-2 disturbance pulse on the plant, unknown to the controller.
     fn case_2_pulse(t: f64) -> Vector2<f64> {
         if (5.5 - 1e-9 * H..5.7 - 1e-9 * H).contains(&t) {
             Vector2::new(-0.3, -0.2)

@@ -1,4 +1,4 @@
-//! The controller FMU's parameters (docs/model.md §2) and their validation.
+//! The controller FMU's parameters (SPEC section 2) and their validation.
 
 use crate::rate_estimator::RateEstimator;
 use crate::sensing::{Measurements, PoseSource, RateSource};
@@ -9,7 +9,7 @@ use nhwmm_robot::Params;
 /// stretched or folded, where `J_M` (8) is singular.
 pub const SIN_Q2_MIN_INITIAL: f64 = 0.01;
 
-/// Every parameter of the controller FMU (docs/model.md §2), with its defaults.
+/// Every parameter of the controller FMU (SPEC section 2), with its defaults.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerConfig {
     /// 1 kinematic (23), 2 dynamic (input-output linearization)

@@ -8,7 +8,7 @@
 //! - [`impedance`]: task law (20)
 //! - [`null_space`]: look-ahead controllers (22)-(23) and the dynamic variant
 //! - [`decoupling`]: `Jbar`, `N`, `M`, the decoupling law (14)-(18)
-//! - [`config`]: parameters with the defaults of docs/model.md §2.2, validation
+//! - [`config`]: parameters with SPEC defaults, validation
 //! - [`controller`]: the sampled-data step, outputs, state (serde)
 
 // The library is named after the FMI modelIdentifier, which must be `NhwmmController`.

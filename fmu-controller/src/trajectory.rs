@@ -1,4 +1,4 @@
-//! Desired trajectories of the case studies (docs/model.md §3, paper section VI).
+//! Desired trajectories of the case studies (SPEC section 3, paper section VI).
 //!
 //! Everything is analytic (position, velocity, acceleration), so the feed-forward
 //! terms of (20), (23) and the dynamic null-space law carry no differentiation noise.
@@ -69,7 +69,7 @@ impl Case {
         }
     }
 
-    /// The stop time of docs/model.md §3 (`None` for case 0).
+    /// The stop time of SPEC section 3 (`None` for case 0).
     pub fn stop_time(self) -> Option<f64> {
         match self {
             Self::FromInputs => None,
@@ -109,7 +109,7 @@ impl Case {
     }
 }
 
-/// Initial configuration of a case (docs/model.md §3), all velocities zero.
+/// Initial configuration of a case (SPEC section 3), all velocities zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InitialPose {
     pub x_c0: f64,
@@ -234,7 +234,7 @@ mod tests {
         let r = Case::Circles.reference(0.0).unwrap();
         assert!((r.end_effector.pos - Vector2::new(0.0, 1.0)).norm() < 1e-15);
         assert!((r.look_ahead.pos - Vector2::new(0.0, 1.4)).norm() < 1e-15);
-        // the initial pose puts the end-effector on its nominal start (docs/model.md §3)
+        // the initial pose puts the end-effector on its nominal start (SPEC section 3)
         let p = nhwmm_robot::Params::default();
         let ip = InitialPose::of(Case::Circles);
         let pa = Vector2::new(ip.x_c0 + p.l_a, ip.y_c0);

@@ -1,6 +1,6 @@
-//! The interface of NhwmmController (docs/model.md §2), declared once: the
+//! The interface of NhwmmController (SPEC section 2), declared once: the
 //! modelDescription and the get/set dispatch are both generated from this table.
-//! Input starts are the case-1 initial measurement (docs/model.md §3).
+//! Input starts are the case-1 initial measurement (SPEC section 3).
 
 use model_description::ModelInfo;
 

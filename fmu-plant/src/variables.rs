@@ -1,4 +1,4 @@
-//! The interface of NhwmmPlant (docs/model.md §2), declared once: the modelDescription
+//! The interface of NhwmmPlant (SPEC section 2), declared once: the modelDescription
 //! and the get/set dispatch are both generated from this table.
 
 use model_description::ModelInfo;
@@ -40,7 +40,7 @@ fmi_layer::variables! {
         dq_2 = output_real("rad/s", "Joint 2 relative rate").with_initial_deps(&["dtheta_10", "dtheta_20"]),
         kinetic_energy = output_real("J", "Kinetic energy of all bodies"),
 
-        // initial state (default: case 1 of docs/model.md §3)
+        // initial state (default: case 1 of SPEC section 3)
         x_c0 = parameter_real("m", -0.10, "Initial base CM x"),
         y_c0 = parameter_real("m", -0.05, "Initial base CM y"),
         phi0 = parameter_real("rad", 0.0, "Initial heading"),
@@ -53,7 +53,7 @@ fmi_layer::variables! {
         dtheta_10 = parameter_real("rad/s", 0.0, "Initial link 1 absolute rate"),
         dtheta_20 = parameter_real("rad/s", 0.0, "Initial link 2 absolute rate"),
 
-        // built-in disturbance pulse on the end-effector (docs/model.md §2)
+        // built-in disturbance pulse on the end-effector (SPEC section 2)
         F_dist_x = parameter_real("N", 0.0, "Disturbance force x, added to F_x during the pulse"),
         F_dist_y = parameter_real("N", 0.0, "Disturbance force y, added to F_y during the pulse"),
         t_dist = parameter_real("s", 0.0, "Start of the pulse: steps whose start time t_k >= t_dist"),

@@ -1,9 +1,9 @@
 //! NhwmmGateway: the prototype's encoder counter, PWM motor-controller and
-//! current-amplifier boards (paper section V.B, docs/model.md §2) as an FMI 2.0
+//! current-amplifier boards (paper section V.B, SPEC section 2) as an FMI 2.0
 //! Co-Simulation FMU, emulated in the FMU or reached over a byte link; and the
 //! board emulator that serves that link with the NH-WMM physics in real time.
 //!
-//! Modules: [`boards`] (the formulas of docs/model.md §2.3), [`protocol`] (frames, see
+//! Modules: [`boards`] (the SPEC formulas), [`protocol`] (frames, see
 //! `PROTOCOL.md`), [`transport`] (TCP / serial with deadlines), [`link`] (the
 //! gateway's side of a session), [`framelog`], [`realtime`] (wall-clock pacing),
 //! [`gateway`] (the model), [`variables`] (its declaration), [`emulator`] (the
