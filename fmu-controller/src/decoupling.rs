@@ -100,7 +100,7 @@ pub fn generalized_command(
 /// `E` (`nhwmm_robot::dynamics::actuation_matrix`) is unit upper triangular, so
 /// the back substitution is exact and never singular.
 pub fn motor_torques(p: &Params, g: &Vector4<f64>) -> Torques {
-    let k = p.r / (2.0 * p.b);
+    let k = p.yaw_per_wheel_rate();
     let tau_2 = g[3];
     let tau_1 = g[2] + tau_2;
     Torques::new(g[0] + k * tau_1, g[1] - k * tau_1, tau_1, tau_2)

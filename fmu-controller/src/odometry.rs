@@ -55,7 +55,7 @@ impl Odometry {
             let dr = theta_r - self.last_theta_r;
             let dl = theta_l - self.last_theta_l;
             let ds = p.r * (dr + dl) / 2.0;
-            let dphi = p.r * (dr - dl) / (2.0 * p.b);
+            let dphi = p.yaw_rate(dr, dl);
             self.p0 += ds * sinc(dphi / 2.0) * heading(self.phi + dphi / 2.0);
             self.phi += dphi;
         }

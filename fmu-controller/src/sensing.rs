@@ -123,7 +123,7 @@ pub fn to_model_coordinates(
 ) -> (Coords, Speeds) {
     let theta_1 = phi + m.q_1;
     let theta_2 = theta_1 + m.q_2;
-    let phi_dot = p.r * (dr - dl) / (2.0 * p.b);
+    let phi_dot = p.yaw_rate(dr, dl);
     let dtheta_1 = phi_dot + dq1;
     let dtheta_2 = dtheta_1 + dq2;
     (

@@ -66,7 +66,7 @@ impl ReducedDynamics {
 /// chassis yaw, which `phi' = r (dtheta_R - dtheta_L) / (2 b)` spreads over the
 /// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (SPEC section 1).
 pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
-    let k = p.r / (2.0 * p.b);
+    let k = p.yaw_per_wheel_rate();
     Matrix4::new(
         1.0, 0.0, -k, 0.0, //
         0.0, 1.0, k, 0.0, //

@@ -67,7 +67,7 @@ pub struct BaseMotion {
 impl BaseMotion {
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         let dv = RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0);
-        let k = p.r / (2.0 * p.b);
+        let k = p.yaw_per_wheel_rate();
         let domega = RowVector4::new(k, -k, 0.0, 0.0);
         let (e, n) = unit(q[q::PHI]);
         Self {
@@ -173,7 +173,7 @@ pub fn coordinate_rates(p: &Params, q: &Coords, nu: &Speeds) -> Coords {
 pub fn look_ahead_jacobian(p: &Params, phi: f64) -> Matrix2<f64> {
     let (s, c) = phi.sin_cos();
     let (b, ld) = (p.b, p.l_d());
-    (p.r / (2.0 * b))
+    p.yaw_per_wheel_rate()
         * Matrix2::new(
             b * c - ld * s,
             b * c + ld * s,
@@ -189,7 +189,7 @@ pub fn relative_joint_angles(q: &Coords) -> (f64, f64) {
 
 /// Rates of the relative joint angles.
 pub fn relative_joint_rates(p: &Params, nu: &Speeds) -> (f64, f64) {
-    let omega = p.r / (2.0 * p.b) * (nu[nu::R] - nu[nu::L]);
+    let omega = p.yaw_rate(nu[nu::R], nu[nu::L]);
     (nu[nu::ARM_1] - omega, nu[nu::ARM_2] - nu[nu::ARM_1])
 }
 

@@ -60,66 +60,42 @@ impl Params {
         self.d + self.l_a
     }
 
+    /// `r / (2 b)`: the heading rate per unit of wheel-rate difference, from the
+    /// rolling constraints (paper (1)): `phi' = r (dtheta_R - dtheta_L) / (2 b)`.
+    pub fn yaw_per_wheel_rate(&self) -> f64 {
+        self.r / (2.0 * self.b)
+    }
+
+    /// The heading rate `phi'` of the wheel rates (or angle increments) `(w_r, w_l)`.
+    pub fn yaw_rate(&self, w_r: f64, w_l: f64) -> f64 {
+        self.yaw_per_wheel_rate() * (w_r - w_l)
+    }
+
     /// Rejects parameters for which the model is not a physical robot: every value
     /// finite, masses and lengths positive, inertias and friction non-negative, the
     /// reduced inertia matrix positive definite, and `L_a != -d` (paper section IV:
     /// there the look-ahead Jacobian (4) is singular).
     pub fn validate(&self) -> Result<(), String> {
-        let named = [
-            ("m_w", self.m_w),
-            ("m_c", self.m_c),
-            ("m_1", self.m_1),
-            ("m_2", self.m_2),
-            ("I_w", self.i_w),
-            ("I_c", self.i_c),
-            ("I_1", self.i_1),
-            ("I_2", self.i_2),
-            ("I_m", self.i_m),
-            ("b", self.b),
-            ("r", self.r),
-            ("d", self.d),
-            ("L_a", self.l_a),
-            ("L_1", self.l_1),
-            ("L_2", self.l_2),
-            ("l_c1", self.l_c1),
-            ("l_c2", self.l_c2),
-            ("c_w", self.c_w),
-            ("c_1", self.c_1),
-            ("c_2", self.c_2),
-        ];
-        for (name, value) in named {
+        let named = PARAMETERS.map(|info| (info, info.value(self)));
+        for (info, value) in named {
             if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not finite"));
+                return Err(format!("parameter {} = {value} is not finite", info.name));
             }
         }
-        let non_negative = [
-            ("m_w", self.m_w),
-            ("m_1", self.m_1),
-            ("m_2", self.m_2),
-            ("I_w", self.i_w),
-            ("I_c", self.i_c),
-            ("I_1", self.i_1),
-            ("I_2", self.i_2),
-            ("I_m", self.i_m),
-            ("c_w", self.c_w),
-            ("c_1", self.c_1),
-            ("c_2", self.c_2),
-        ];
-        for (name, value) in non_negative {
-            if value < 0.0 {
-                return Err(format!("parameter {name} = {value} must not be negative"));
+        for (info, value) in named {
+            if info.non_negative && !info.positive && value < 0.0 {
+                return Err(format!(
+                    "parameter {} = {value} must not be negative",
+                    info.name
+                ));
             }
         }
-        let positive = [
-            ("m_c", self.m_c),
-            ("b", self.b),
-            ("r", self.r),
-            ("L_1", self.l_1),
-            ("L_2", self.l_2),
-        ];
-        for (name, value) in positive {
-            if value <= 0.0 {
-                return Err(format!("parameter {name} = {value} must be positive"));
+        for (info, value) in named {
+            if info.positive && value <= 0.0 {
+                return Err(format!(
+                    "parameter {} = {value} must be positive",
+                    info.name
+                ));
             }
         }
         let scale = self.d.abs().max(self.l_a.abs()).max(self.b);
@@ -133,9 +109,197 @@ impl Params {
     }
 }
 
+/// One field of [`Params`] as the outside world names it (SPEC section 1): the
+/// FMUs declare their parameters from this table, [`Params::validate`] names them.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamInfo {
+    /// the SPEC's (and the FMUs') name
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub description: &'static str,
+    /// masses, inertias and friction: declared with `min = 0`
+    pub non_negative: bool,
+    /// rejected at `<= 0` by [`Params::validate`]
+    pub positive: bool,
+    /// the field
+    pub field: fn(&mut Params) -> &mut f64,
+}
+
+impl ParamInfo {
+    /// The field's value in `p`.
+    pub fn value(&self, p: &Params) -> f64 {
+        let mut p = *p;
+        *(self.field)(&mut p)
+    }
+}
+
+const fn info(
+    name: &'static str,
+    unit: &'static str,
+    (non_negative, positive): (bool, bool),
+    field: fn(&mut Params) -> &mut f64,
+    description: &'static str,
+) -> ParamInfo {
+    ParamInfo {
+        name,
+        unit,
+        description,
+        non_negative,
+        positive,
+        field,
+    }
+}
+
+/// `(non_negative, positive)` of [`ParamInfo`]
+const NON_NEGATIVE: (bool, bool) = (true, false);
+const POSITIVE_MIN_ZERO: (bool, bool) = (true, true);
+const POSITIVE: (bool, bool) = (false, true);
+const ANY: (bool, bool) = (false, false);
+
+/// Every field of [`Params`], in the FMUs' declaration order.
+pub const PARAMETERS: [ParamInfo; 20] = [
+    info(
+        "m_w",
+        "kg",
+        NON_NEGATIVE,
+        |p| &mut p.m_w,
+        "Mass of each wheel, at its hub",
+    ),
+    info(
+        "m_c",
+        "kg",
+        POSITIVE_MIN_ZERO,
+        |p| &mut p.m_c,
+        "Mass of the mobile base (casters, batteries, motors)",
+    ),
+    info("m_1", "kg", NON_NEGATIVE, |p| &mut p.m_1, "Mass of link 1"),
+    info(
+        "m_2",
+        "kg",
+        NON_NEGATIVE,
+        |p| &mut p.m_2,
+        "Mass of link 2 with the end-effector plate",
+    ),
+    info(
+        "I_w",
+        "kg.m2",
+        NON_NEGATIVE,
+        |p| &mut p.i_w,
+        "Spin inertia of each wheel about its axle",
+    ),
+    info(
+        "I_c",
+        "kg.m2",
+        NON_NEGATIVE,
+        |p| &mut p.i_c,
+        "Inertia of the base about its CM",
+    ),
+    info(
+        "I_1",
+        "kg.m2",
+        NON_NEGATIVE,
+        |p| &mut p.i_1,
+        "Inertia of link 1 about its CM",
+    ),
+    info(
+        "I_2",
+        "kg.m2",
+        NON_NEGATIVE,
+        |p| &mut p.i_2,
+        "Inertia of link 2 about its CM",
+    ),
+    info(
+        "I_m",
+        "kg.m2",
+        NON_NEGATIVE,
+        |p| &mut p.i_m,
+        "Inertia of each wheel about a vertical diameter",
+    ),
+    info(
+        "b",
+        "m",
+        POSITIVE,
+        |p| &mut p.b,
+        "Half the distance between the wheels",
+    ),
+    info("r", "m", POSITIVE, |p| &mut p.r, "Wheel radius"),
+    info(
+        "d",
+        "m",
+        ANY,
+        |p| &mut p.d,
+        "Distance of the wheel axle behind the base CM",
+    ),
+    info(
+        "L_a",
+        "m",
+        ANY,
+        |p| &mut p.l_a,
+        "Distance of the look-ahead point (joint 1) ahead of the base CM",
+    ),
+    info("L_1", "m", POSITIVE, |p| &mut p.l_1, "Length of link 1"),
+    info(
+        "L_2",
+        "m",
+        POSITIVE,
+        |p| &mut p.l_2,
+        "Length of link 2 (joint 2 to end-effector)",
+    ),
+    info(
+        "l_c1",
+        "m",
+        ANY,
+        |p| &mut p.l_c1,
+        "Distance from joint 1 to the CM of link 1",
+    ),
+    info(
+        "l_c2",
+        "m",
+        ANY,
+        |p| &mut p.l_c2,
+        "Distance from joint 2 to the CM of link 2",
+    ),
+    info(
+        "c_w",
+        "N.m.s/rad",
+        NON_NEGATIVE,
+        |p| &mut p.c_w,
+        "Viscous friction of each wheel on its spin rate",
+    ),
+    info(
+        "c_1",
+        "N.m.s/rad",
+        NON_NEGATIVE,
+        |p| &mut p.c_1,
+        "Viscous friction of joint 1 on dq_1",
+    ),
+    info(
+        "c_2",
+        "N.m.s/rad",
+        NON_NEGATIVE,
+        |p| &mut p.c_2,
+        "Viscous friction of joint 2 on dq_2",
+    ),
+];
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_table_names_every_field_once() {
+        let mut p = Params::default();
+        for (info, k) in PARAMETERS.iter().zip(1..) {
+            *(info.field)(&mut p) = f64::from(k);
+        }
+        for (info, k) in PARAMETERS.iter().zip(1..) {
+            assert_eq!(info.value(&p), f64::from(k), "{}", info.name);
+        }
+        let mut names: Vec<_> = PARAMETERS.iter().map(|i| i.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), PARAMETERS.len());
+    }
 
     #[test]
     fn table_one_is_valid() {
