@@ -1,5 +1,5 @@
 """Wall time of case 1 (20 s, 20,000 steps of 1 ms, NhwmmController + NhwmmPlant)
-under a Gauss-Seidel master in Python over fmpy's FMU2Slave (tools/fmpy_master.py,
+under a Gauss-Seidel master in Python over fmpy's FMU2Slave (tests/python/fmpy_master.py,
 the Rust master's twin): the stepping loop alone (set inputs, doStep, get outputs
 of both FMUs, no recording), median of several runs.
 
@@ -10,9 +10,12 @@ import argparse
 import statistics
 import sys
 
+import pathlib
+
 import fmpy
 
-import fmpy_master
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests" / "python"))
+import fmpy_master  # noqa: E402
 
 
 def main():

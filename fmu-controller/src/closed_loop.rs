@@ -6,18 +6,14 @@
 use crate::config::ControllerConfig;
 use crate::controller::{ControlOutput, Controller};
 use crate::sensing::ideal_measurements;
-use crate::trajectory::{Case, Desired, InitialPose, Reference};
+use crate::trajectory::{Case, Desired, Reference};
 use nalgebra::Vector2;
-use nhwmm_robot::{Coords, Inputs, Integrator, Kinematics, Params, Speeds, State};
+use nhwmm_robot::{Inputs, Integrator, Kinematics, Params, State};
 
 const H: f64 = 1e-3;
 
 fn initial_state(case: Case) -> State {
-    let s = InitialPose::of(case);
-    State {
-        q: Coords::from([s.x_c0, s.y_c0, s.phi0, 0.0, 0.0, s.theta_10, s.theta_20]),
-        nu: Speeds::zeros(),
-    }
+    case.initial_pose().state()
 }
 
 /// One sample: the plant state at `t` and what the controller did with it.

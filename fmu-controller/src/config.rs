@@ -2,7 +2,7 @@
 
 use crate::rate_estimator::RateEstimator;
 use crate::sensing::{Measurements, PoseSource, RateSource};
-use crate::trajectory::{Case, InitialPose};
+use crate::trajectory::Case;
 use nhwmm_robot::Params;
 
 /// An initial measurement with `|sin q_2|` below this is rejected: the arm starts
@@ -43,7 +43,7 @@ pub struct ControllerConfig {
 
 impl Default for ControllerConfig {
     fn default() -> Self {
-        let start = InitialPose::of(Case::Line);
+        let start = Case::Line.initial_pose();
         Self {
             null_space: 2,
             case: 1,
@@ -72,7 +72,7 @@ impl Default for ControllerConfig {
 impl ControllerConfig {
     /// The configuration for one case study, with the odometry starting from its pose.
     pub fn for_case(case: Case, null_space: i32) -> Self {
-        let start = InitialPose::of(case);
+        let start = case.initial_pose();
         Self {
             case: case.index(),
             null_space,

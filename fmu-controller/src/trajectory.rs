@@ -1,40 +1,9 @@
-//! Desired trajectories of the case studies (SPEC section 3, paper section VI).
-//!
-//! Everything is analytic (position, velocity, acceleration), so the feed-forward
-//! terms of (20), (23) and the dynamic null-space law carry no differentiation noise.
-//! Case 0 takes the same [`Reference`] value from the FMU's inputs instead.
+//! Which desired trajectories drive the controller: the case studies of
+//! `nhwmm_robot::cases` (SPEC section 3, paper section VI), or, in case 0, the same
+//! [`Reference`] value from the FMU's inputs.
 
-use nalgebra::Vector2;
-use std::f64::consts::PI;
-
-/// Desired motion of one point at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct Desired {
-    pub pos: Vector2<f64>,
-    pub vel: Vector2<f64>,
-    pub acc: Vector2<f64>,
-}
-
-impl Desired {
-    /// A point held still at `pos`.
-    pub fn at_rest(pos: Vector2<f64>) -> Self {
-        Self {
-            pos,
-            ..Default::default()
-        }
-    }
-}
-
-/// Everything the controller is asked to follow at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct Reference {
-    /// primary task: end-effector `x = (x_e, y_e)` (paper (8), (20))
-    pub end_effector: Desired,
-    /// secondary task: look-ahead point `x_B = (x_a, y_a)` (paper (3), (23))
-    pub look_ahead: Desired,
-    /// desired end-effector force `F_E^d` of (20); the paper uses 0
-    pub force: Vector2<f64>,
-}
+use nhwmm_robot::cases::{case, CaseStudy};
+pub use nhwmm_robot::cases::{Desired, InitialPose, Reference};
 
 /// Which desired trajectories drive the controller (the `case` parameter).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -69,118 +38,32 @@ impl Case {
         }
     }
 
+    /// The case study of SPEC section 3 (`None` for case 0).
+    pub fn study(self) -> Option<&'static CaseStudy> {
+        case(self.index())
+    }
+
     /// The stop time of SPEC section 3 (`None` for case 0).
     pub fn stop_time(self) -> Option<f64> {
-        match self {
-            Self::FromInputs => None,
-            Self::Line | Self::Sinusoid => Some(20.0),
-            Self::Circles => Some(40.0),
-        }
+        self.study().map(|c| c.stop)
     }
 
     /// The desired trajectories at time `t` (`None` for case 0).
     pub fn reference(self, t: f64) -> Option<Reference> {
-        let (end_effector, look_ahead) = match self {
-            Self::FromInputs => return None,
-            Self::Line => (
-                line(Vector2::new(0.5, 0.3), Vector2::new(0.1, 0.0), t),
-                add(
-                    line(Vector2::zeros(), Vector2::new(0.1, 0.0), t),
-                    sine_y(0.125, 0.2 * PI, t),
-                ),
-            ),
-            Self::Sinusoid => (
-                add(
-                    line(Vector2::new(0.5, 0.3), Vector2::new(0.1, 0.0), t),
-                    sine_y(0.25, 0.2 * PI, t),
-                ),
-                line(Vector2::zeros(), Vector2::new(0.1, 0.0), t),
-            ),
-            Self::Circles => (
-                clockwise_circle(Vector2::new(0.0, 0.7), 0.3, 0.1 * PI, t),
-                clockwise_circle(Vector2::new(0.0, 0.7), 0.7, 0.1 * PI, t),
-            ),
-        };
-        Some(Reference {
-            end_effector,
-            look_ahead,
-            force: Vector2::zeros(),
-        })
+        self.study().map(|c| c.reference(t))
     }
-}
 
-/// Initial configuration of a case (SPEC section 3), all velocities zero.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InitialPose {
-    pub x_c0: f64,
-    pub y_c0: f64,
-    pub phi0: f64,
-    /// absolute link angles (rad)
-    pub theta_10: f64,
-    pub theta_20: f64,
-}
-
-impl InitialPose {
-    /// Cases 0, 1, 2 share the default (case-1) configuration.
-    pub fn of(case: Case) -> Self {
-        match case {
-            Case::Circles => Self {
-                x_c0: -0.10,
-                y_c0: 1.55,
-                phi0: 0.0,
-                theta_10: (-50.4006f64).to_radians(),
-                theta_20: (-154.8314f64).to_radians(),
-            },
-            _ => Self {
-                x_c0: -0.10,
-                y_c0: -0.05,
-                phi0: 0.0,
-                theta_10: 60f64.to_radians(),
-                theta_20: (-30f64).to_radians(),
-            },
-        }
-    }
-}
-
-fn line(start: Vector2<f64>, vel: Vector2<f64>, t: f64) -> Desired {
-    Desired {
-        pos: start + vel * t,
-        vel,
-        acc: Vector2::zeros(),
-    }
-}
-
-/// `y = a sin(w t)`
-fn sine_y(a: f64, w: f64, t: f64) -> Desired {
-    let (s, c) = (w * t).sin_cos();
-    Desired {
-        pos: Vector2::new(0.0, a * s),
-        vel: Vector2::new(0.0, a * w * c),
-        acc: Vector2::new(0.0, -a * w * w * s),
-    }
-}
-
-/// `center + R (sin(w t), cos(w t))`: starts at the top, turns clockwise.
-fn clockwise_circle(center: Vector2<f64>, radius: f64, w: f64, t: f64) -> Desired {
-    let (s, c) = (w * t).sin_cos();
-    Desired {
-        pos: center + radius * Vector2::new(s, c),
-        vel: radius * w * Vector2::new(c, -s),
-        acc: -radius * w * w * Vector2::new(s, c),
-    }
-}
-
-fn add(a: Desired, b: Desired) -> Desired {
-    Desired {
-        pos: a.pos + b.pos,
-        vel: a.vel + b.vel,
-        acc: a.acc + b.acc,
+    /// Initial configuration (SPEC section 3): case 0 starts where case 1 does.
+    pub fn initial_pose(self) -> InitialPose {
+        self.study().unwrap_or(&nhwmm_robot::cases::CASES[0]).pose
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector2;
+    use std::f64::consts::PI;
 
     const CASES: [Case; 3] = [Case::Line, Case::Sinusoid, Case::Circles];
 
@@ -236,7 +119,7 @@ mod tests {
         assert!((r.look_ahead.pos - Vector2::new(0.0, 1.4)).norm() < 1e-15);
         // the initial pose puts the end-effector on its nominal start (SPEC section 3)
         let p = nhwmm_robot::Params::default();
-        let ip = InitialPose::of(Case::Circles);
+        let ip = Case::Circles.initial_pose();
         let pa = Vector2::new(ip.x_c0 + p.l_a, ip.y_c0);
         let pe = pa
             + p.l_1 * Vector2::new(ip.theta_10.cos(), ip.theta_10.sin())

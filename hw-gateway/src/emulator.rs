@@ -23,7 +23,7 @@ use crate::protocol::{
 use crate::transport::{make_raw, Transport, TransportError};
 use nalgebra::Vector2;
 use nhwmm_robot::kinematics::relative_joint_angles;
-use nhwmm_robot::{Coords, Inputs, Integrator, Params, Speeds, State};
+use nhwmm_robot::{Inputs, Integrator, Params, State};
 use parking_lot::{Mutex, MutexGuard};
 use std::net::{SocketAddr, TcpListener};
 use std::os::fd::AsFd;
@@ -35,11 +35,7 @@ use std::time::{Duration, Instant};
 
 /// The robot's initial state of SPEC section 3, case 1 (also the plant's default).
 pub fn case1_state() -> State {
-    let deg = std::f64::consts::PI / 180.0;
-    State {
-        q: Coords::from_column_slice(&[-0.10, -0.05, 0.0, 0.0, 0.0, 60.0 * deg, -30.0 * deg]),
-        nu: Speeds::zeros(),
-    }
+    nhwmm_robot::cases::CASES[0].pose.state()
 }
 
 /// The joint angles the encoders see: `[theta_R, theta_L, q_1, q_2]`.

@@ -2,6 +2,7 @@
 //! kinematics, projected reduced dynamics (paper (10)) and their integration.
 //! Plain Rust: no FFI, no `unsafe`; the plant and the controller FMUs both use it.
 
+pub mod cases;
 pub mod dynamics;
 pub mod integrate;
 pub mod kinematics;

@@ -7,15 +7,12 @@ locations of ``<repo>/dist`` and ``<repo>/../shared``.
 
 import os
 import pathlib
-import sys
 
 import pytest
 
 import fmu_helpers
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
-# tools/fmpy_master.py: the Python Gauss-Seidel master (the Rust master's twin)
-sys.path.insert(0, str(REPO / "tools"))
 
 
 def dist_dir() -> pathlib.Path:

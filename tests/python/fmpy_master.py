@@ -8,34 +8,30 @@ plant.doStep(t_k, h). Initialization: the plant first, then the controller with 
 inputs set from the plant's initial outputs before its exitInitializationMode. Row N
 is one more controller sample at the stop time (the plant is not stepped past it).
 
-Used by tests/python/test_cosim.py and tools/bench_cosim_fmpy.py.
+Used by tests/python/test_cosim.py, test_ssp.py and tools/bench_cosim_fmpy.py.
 """
 
-import math
+import json
+import pathlib
 import tempfile
 import time
 
 import fmpy
 from fmpy.fmi2 import FMU2Slave
 
-H = 1e-3
+# SPEC section 3: the cases table of robot/src/cases.rs, exported as cases.json
+# (robot/tests/cases_json.rs keeps it current): step, stop times, initial poses
+# and the case-2 pulse under the FMUs' parameter names
+_TABLE = json.loads((pathlib.Path(__file__).with_name("cases.json")).read_text())
+H = _TABLE["step"]
+CASES = {c["index"]: dict(stop=c["stop"], pose=c["pose"], pulse=c["disturbance"])
+         for c in _TABLE["cases"]}
 # SPEC section 2: what the controller reads from the plant (angles; rates and pose
 # for ideal sensing) and what the plant gets back
 SENSORS = ["theta_R", "theta_L", "q_1", "q_2", "dtheta_R", "dtheta_L", "dq_1", "dq_2",
            "x_c", "y_c", "phi"]
 TORQUES = ["tau_R", "tau_L", "tau_1", "tau_2"]
 
-# SPEC section 3
-LINE_POSE = dict(x_c0=-0.10, y_c0=-0.05, phi0=0.0,
-                 theta_10=math.radians(60.0), theta_20=math.radians(-30.0))
-CASES = {
-    1: dict(stop=20.0, pose=LINE_POSE, pulse=None),
-    2: dict(stop=20.0, pose=LINE_POSE,
-            pulse=dict(F_dist_x=-0.3, F_dist_y=-0.2, t_dist=5.5, T_dist=0.2)),
-    3: dict(stop=40.0, pose=dict(x_c0=-0.10, y_c0=1.55, phi0=0.0,
-                                 theta_10=math.radians(-50.4006),
-                                 theta_20=math.radians(-154.8314)), pulse=None),
-}
 NULL_SPACE = {"kinematic": 1, "dynamic": 2}
 
 

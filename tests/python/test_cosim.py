@@ -1,5 +1,5 @@
 """The Rust Gauss-Seidel master (`nhwmm run`) reproduced by an independent Python one
-over fmpy's FMU2Slave (tools/fmpy_master.py): same FMUs, same scheme, the same
+over fmpy's FMU2Slave (tests/python/fmpy_master.py): same FMUs, same scheme, the same
 trajectories, torques and every other exchanged signal to 1e-9."""
 
 import pathlib

@@ -21,6 +21,8 @@ import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import ParameterSet, Parameter, read_ssd
 
+import fmpy_master  # its CASES: the cases table (cases.json)
+
 
 def parameters(**values):
     """A ParameterSet for simulate_ssp: names are '<component>.<variable>'."""
@@ -76,13 +78,10 @@ def test_vp_case_3_with_start_values(vp_ssp):
     the odometry, 5 s. The end-effector starts on its circle with the desired speed
     0.094 m/s still to reach (a transient of 3.5 mm at 0.1 s, as (21) says), then
     follows it; the look-ahead point starts 0.15 m outside its circle."""
-    import math
-    pose = {"x_c0": -0.10, "y_c0": 1.55, "phi0": 0.0}
-    values = {f"NhwmmPlant.{k}": v for k, v in pose.items()}
-    values.update({f"NhwmmController.{k}": v for k, v in pose.items()})
-    values.update({"NhwmmPlant.theta_10": math.radians(-50.4006),
-                   "NhwmmPlant.theta_20": math.radians(-154.8314),
-                   "NhwmmController.case": 3, "NhwmmController.limit_torque": True})
+    plant, controller = fmpy_master.parameters(3, "dynamic")
+    values = {f"NhwmmPlant.{k}": v for k, v in plant.items()}
+    values.update({f"NhwmmController.{k}": controller[k] for k in ("x_c0", "y_c0", "phi0", "case")})
+    values.update({"NhwmmController.limit_torque": True})
     r = simulate_ssp(vp_ssp, stop_time=5.0, step_size=1e-3, parameter_set=parameters(**values))
     t, ee, la = errors(r)
     assert ee.max() < 0.01 and ee[t >= 2].max() < 1e-5, (ee.max(), ee[t >= 2].max())

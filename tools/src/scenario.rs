@@ -7,29 +7,9 @@ use crate::fmu::Value;
 use anyhow::{bail, Result};
 use serde::Serialize;
 
-/// SPEC section 2: the communication step.
-pub const STEP: f64 = 1e-3;
+pub use nhwmm_robot::cases::{InitialPose, Pulse, STEP};
 
-/// Initial configuration of a case, all velocities zero (SPEC section 3).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct InitialPose {
-    pub x_c0: f64,
-    pub y_c0: f64,
-    pub phi0: f64,
-    /// absolute link angles [rad]
-    pub theta_10: f64,
-    pub theta_20: f64,
-}
-
-/// The case-2 pulse on the plant (`F_dist_x`, `F_dist_y` over `[t_dist, t_dist + T_dist)`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Pulse {
-    pub f_x: f64,
-    pub f_y: f64,
-    pub t: f64,
-    pub duration: f64,
-}
-
+/// One case study of SPEC section 3 (the table is `nhwmm_robot::cases`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Case {
     pub index: i32,
@@ -40,65 +20,24 @@ pub struct Case {
 
 impl Case {
     pub fn of(index: i32) -> Result<Self> {
-        let line = InitialPose {
-            x_c0: -0.10,
-            y_c0: -0.05,
-            phi0: 0.0,
-            theta_10: 60f64.to_radians(),
-            theta_20: (-30f64).to_radians(),
+        let Some(c) = nhwmm_robot::cases::case(index) else {
+            bail!("case {index} is unknown: the paper's cases are 1, 2 and 3")
         };
-        Ok(match index {
-            1 => Self {
-                index,
-                stop: 20.0,
-                pose: line,
-                disturbance: None,
-            },
-            2 => Self {
-                index,
-                stop: 20.0,
-                pose: line,
-                disturbance: Some(Pulse {
-                    f_x: -0.3,
-                    f_y: -0.2,
-                    t: 5.5,
-                    duration: 0.2,
-                }),
-            },
-            3 => Self {
-                index,
-                stop: 40.0,
-                pose: InitialPose {
-                    x_c0: -0.10,
-                    y_c0: 1.55,
-                    phi0: 0.0,
-                    theta_10: (-50.4006f64).to_radians(),
-                    theta_20: (-154.8314f64).to_radians(),
-                },
-                disturbance: None,
-            },
-            _ => bail!("case {index} is unknown: the paper's cases are 1, 2 and 3"),
+        Ok(Self {
+            index,
+            stop: c.stop,
+            pose: c.pose,
+            disturbance: c.disturbance,
         })
     }
 
     /// The SPEC's desired trajectories, (end-effector, look-ahead) at `t`, for the
     /// checks of the controller's `x_e_d`, `x_a_d` outputs.
     pub fn desired(&self, t: f64) -> ([f64; 2], [f64; 2]) {
-        use std::f64::consts::PI;
-        match self.index {
-            1 => (
-                [0.1 * t + 0.5, 0.3],
-                [0.1 * t, 0.125 * (0.2 * PI * t).sin()],
-            ),
-            2 => (
-                [0.1 * t + 0.5, 0.3 + 0.25 * (0.2 * PI * t).sin()],
-                [0.1 * t, 0.0],
-            ),
-            _ => {
-                let (s, c) = (0.1 * PI * t).sin_cos();
-                ([0.3 * s, 0.7 + 0.3 * c], [0.7 * s, 0.7 * (1.0 + c)])
-            }
-        }
+        let r = nhwmm_robot::cases::case(self.index)
+            .expect("a Case is built from the table")
+            .reference(t);
+        (r.end_effector.pos.into(), r.look_ahead.pos.into())
     }
 }
 
