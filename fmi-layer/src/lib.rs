@@ -9,7 +9,7 @@
 //! serialized FMU state ([`snapshot`]).
 
 pub mod abi;
-mod declare;
+pub mod declare;
 mod export;
 pub mod ffi;
 pub mod instance;
@@ -19,6 +19,7 @@ pub mod model;
 pub mod snapshot;
 pub mod values;
 
+pub use declare::{BoolVar, IntVar, RealVar, StrVar};
 pub use ffi::Status;
 pub use instance::Instance;
 pub use logger::Logger;

@@ -2,6 +2,7 @@
 //! (`vr` = position in the model's declaration table), with the FMI 2.0 rules for
 //! who may set what when.
 
+use crate::declare::{BoolVar, IntVar, RealVar, StrVar};
 use crate::machine::Phase;
 use model_description::{Causality, Initial, ModelInfo, Start, VarDecl, VarType, Variability};
 use serde::{Deserialize, Serialize};
@@ -73,53 +74,61 @@ impl Values {
                 .all(|(v, d)| v.var_type() == d.ty)
     }
 
-    /// The Real at `vr`; a model reading a non-Real there has a bug, caught by the
-    /// FMU's declaration tests, and gets NaN rather than a panic.
-    pub fn real(&self, vr: impl Into<u32>) -> f64 {
-        match self.0.get(vr.into() as usize) {
+    /// The Real at `vr`. A model passes its typed handle ([`crate::variables!`]), so
+    /// reading an Integer as a Real does not compile; a raw value reference (`u32`,
+    /// the FMI layer's side) at a non-Real gives NaN rather than a panic.
+    pub fn real(&self, vr: impl Into<RealVar>) -> f64 {
+        match self.0.get(vr.into().vr() as usize) {
             Some(Value::Real(x)) => *x,
             _ => f64::NAN,
         }
     }
 
-    pub fn integer(&self, vr: impl Into<u32>) -> i32 {
-        match self.0.get(vr.into() as usize) {
+    /// The Integer at `vr` (0 at a raw value reference of another type).
+    pub fn integer(&self, vr: impl Into<IntVar>) -> i32 {
+        match self.0.get(vr.into().vr() as usize) {
             Some(Value::Integer(x)) => *x,
             _ => 0,
         }
     }
 
-    pub fn boolean(&self, vr: impl Into<u32>) -> bool {
-        matches!(self.0.get(vr.into() as usize), Some(Value::Boolean(true)))
+    /// The Boolean at `vr` (false at a raw value reference of another type).
+    pub fn boolean(&self, vr: impl Into<BoolVar>) -> bool {
+        matches!(
+            self.0.get(vr.into().vr() as usize),
+            Some(Value::Boolean(true))
+        )
     }
 
-    pub fn string(&self, vr: impl Into<u32>) -> &str {
-        match self.0.get(vr.into() as usize) {
+    /// The String at `vr` (empty at a raw value reference of another type).
+    pub fn string(&self, vr: impl Into<StrVar>) -> &str {
+        match self.0.get(vr.into().vr() as usize) {
             Some(Value::String(s)) => s,
             _ => "",
         }
     }
 
-    pub fn set_real(&mut self, vr: impl Into<u32>, x: f64) {
-        if let Some(slot @ Value::Real(_)) = self.0.get_mut(vr.into() as usize) {
+    /// Writes the Real at `vr` (nothing at a raw value reference of another type).
+    pub fn set_real(&mut self, vr: impl Into<RealVar>, x: f64) {
+        if let Some(slot @ Value::Real(_)) = self.0.get_mut(vr.into().vr() as usize) {
             *slot = Value::Real(x);
         }
     }
 
-    pub fn set_integer(&mut self, vr: impl Into<u32>, x: i32) {
-        if let Some(slot @ Value::Integer(_)) = self.0.get_mut(vr.into() as usize) {
+    pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
+        if let Some(slot @ Value::Integer(_)) = self.0.get_mut(vr.into().vr() as usize) {
             *slot = Value::Integer(x);
         }
     }
 
-    pub fn set_boolean(&mut self, vr: impl Into<u32>, x: bool) {
-        if let Some(slot @ Value::Boolean(_)) = self.0.get_mut(vr.into() as usize) {
+    pub fn set_boolean(&mut self, vr: impl Into<BoolVar>, x: bool) {
+        if let Some(slot @ Value::Boolean(_)) = self.0.get_mut(vr.into().vr() as usize) {
             *slot = Value::Boolean(x);
         }
     }
 
-    pub fn set_string(&mut self, vr: impl Into<u32>, x: &str) {
-        if let Some(Value::String(s)) = self.0.get_mut(vr.into() as usize) {
+    pub fn set_string(&mut self, vr: impl Into<StrVar>, x: &str) {
+        if let Some(Value::String(s)) = self.0.get_mut(vr.into().vr() as usize) {
             x.clone_into(s);
         }
     }

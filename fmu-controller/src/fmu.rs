@@ -7,7 +7,7 @@ use crate::rate_estimator::RateEstimator;
 use crate::sensing::Measurements;
 use crate::trajectory::{Desired, Reference};
 use crate::variables::{Var, FIRST_PARAMETER};
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::{BoolVar, Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,7 @@ pub struct ControllerFmu {
     controller: Controller,
 }
 
-fn read_config(v: &Values) -> ControllerConfig {
+pub(crate) fn read_config(v: &Values) -> ControllerConfig {
     ControllerConfig {
         null_space: v.integer(Var::null_space),
         case: v.integer(Var::case),
@@ -64,7 +64,7 @@ fn read_measurements(v: &Values) -> Measurements {
 
 /// The `*_ref` inputs (used in case 0) and the desired force `F_E^d` (every case).
 fn read_reference(v: &Values) -> Reference {
-    let point = |p: [Var; 6]| Desired {
+    let point = |p: [RealVar; 6]| Desired {
         pos: Vector2::new(v.real(p[0]), v.real(p[1])),
         vel: Vector2::new(v.real(p[2]), v.real(p[3])),
         acc: Vector2::new(v.real(p[4]), v.real(p[5])),
@@ -111,8 +111,8 @@ fn write_estimates(v: &mut Values, out: &ControlOutput) {
     v.set_boolean(Var::arm_damped, out.arm_damped);
 }
 
-const TORQUES: [Var; 4] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
-const LIMITS: [Var; 4] = [Var::limit_R, Var::limit_L, Var::limit_1, Var::limit_2];
+const TORQUES: [RealVar; 4] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
+const LIMITS: [BoolVar; 4] = [Var::limit_R, Var::limit_L, Var::limit_1, Var::limit_2];
 
 impl Model for ControllerFmu {
     fn model_info() -> ModelInfo {

@@ -27,6 +27,16 @@ pub enum RateEstimator {
     SecondOrder,
 }
 
+impl RateEstimator {
+    /// The `rate_estimator` parameter's value: 0 second order, 1 backward difference.
+    pub fn index(self) -> i32 {
+        match self {
+            Self::SecondOrder => 0,
+            Self::BackwardDifference => 1,
+        }
+    }
+}
+
 /// Sample history of all channels.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RateEstimatorState {

@@ -1,23 +1,35 @@
 //! The interface of NhwmmController (SPEC section 2), declared once: the
 //! modelDescription and the get/set dispatch are both generated from this table.
-//! Input starts are the case-1 initial measurement (SPEC section 3).
+//! Input starts are the case-1 initial measurement (SPEC section 3); parameter
+//! starts are [`ControllerConfig::default`]'s, so the two cannot disagree.
 
+use crate::config::ControllerConfig;
 use model_description::ModelInfo;
+
+/// The defaults every parameter start is taken from.
+fn d() -> ControllerConfig {
+    ControllerConfig::default()
+}
+
+/// The case-1 initial measurement (SPEC section 3), for the input starts.
+fn start() -> nhwmm_robot::cases::InitialPose {
+    crate::trajectory::Case::Line.initial_pose()
+}
 
 fmi_layer::variables! {
     pub enum Var {
         // measurements (encoder angles; ideal rates and pose for ideal-sensing runs)
         theta_R = input_real("rad", 0.0, "Right wheel encoder angle"),
         theta_L = input_real("rad", 0.0, "Left wheel encoder angle"),
-        q_1 = input_real("rad", std::f64::consts::FRAC_PI_3, "Joint 1 encoder angle, relative to the chassis"),
-        q_2 = input_real("rad", -std::f64::consts::FRAC_PI_2, "Joint 2 encoder angle, relative to link 1"),
+        q_1 = input_real("rad", start().theta_10 - start().phi0, "Joint 1 encoder angle, relative to the chassis"),
+        q_2 = input_real("rad", start().theta_20 - start().theta_10, "Joint 2 encoder angle, relative to link 1"),
         dtheta_R = input_real("rad/s", 0.0, "Right wheel rate (used with rate_source = 1)"),
         dtheta_L = input_real("rad/s", 0.0, "Left wheel rate (used with rate_source = 1)"),
         dq_1 = input_real("rad/s", 0.0, "Joint 1 relative rate (used with rate_source = 1)"),
         dq_2 = input_real("rad/s", 0.0, "Joint 2 relative rate (used with rate_source = 1)"),
-        x_c = input_real("m", -0.10, "Base CM x (used with pose_source = 1)"),
-        y_c = input_real("m", -0.05, "Base CM y (used with pose_source = 1)"),
-        phi = input_real("rad", 0.0, "Base heading (used with pose_source = 1)"),
+        x_c = input_real("m", start().x_c0, "Base CM x (used with pose_source = 1)"),
+        y_c = input_real("m", start().y_c0, "Base CM y (used with pose_source = 1)"),
+        phi = input_real("rad", start().phi0, "Base heading (used with pose_source = 1)"),
         // force terms of the impedance law (20)
         F_x_d = input_real("N", 0.0, "Desired end-effector force F_E^d, x"),
         F_y_d = input_real("N", 0.0, "Desired end-effector force F_E^d, y"),
@@ -61,34 +73,34 @@ fmi_layer::variables! {
         fault = output_boolean("Torques were zeroed this step: the model broke down at this state (logged)").with_initial_deps(&[]),
 
         // control design
-        null_space = parameter_integer(2, "Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)"),
-        case = parameter_integer(1, "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs"),
-        Kp = parameter_real("1/s2", 100.0, "Task stiffness gain of (20), both axes"),
-        Kv = parameter_real("1/s", 20.0, "Task damping gain of (20), both axes"),
-        K_F = parameter_real("", 0.0, "Force gain K_F of (20) [m/s2 per N]; 0: motion control only").with_min(0.0),
-        K_PB = parameter_real("1/s", 1.0, "Kinematic null space: look-ahead position gain of (23)"),
-        K_VB = parameter_real("1/s", 10.0, "Kinematic null space: gain of the wheel-rate servo"),
-        Kp_B = parameter_real("1/s2", 4.0, "Dynamic null space: look-ahead stiffness gain"),
-        Kv_B = parameter_real("1/s", 4.0, "Dynamic null space: look-ahead damping gain"),
+        null_space = parameter_integer(d().null_space, "Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)"),
+        case = parameter_integer(d().case, "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs"),
+        Kp = parameter_real("1/s2", d().kp, "Task stiffness gain of (20), both axes"),
+        Kv = parameter_real("1/s", d().kv, "Task damping gain of (20), both axes"),
+        K_F = parameter_real("", d().k_f, "Force gain K_F of (20) [m/s2 per N]; 0: motion control only").with_min(0.0),
+        K_PB = parameter_real("1/s", d().k_pb, "Kinematic null space: look-ahead position gain of (23)"),
+        K_VB = parameter_real("1/s", d().k_vb, "Kinematic null space: gain of the wheel-rate servo"),
+        Kp_B = parameter_real("1/s2", d().kp_b, "Dynamic null space: look-ahead stiffness gain"),
+        Kv_B = parameter_real("1/s", d().kv_b, "Dynamic null space: look-ahead damping gain"),
 
         // sensing
-        pose_source = parameter_integer(0, "Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs"),
-        rate_source = parameter_integer(0, "Rates: 0 estimated from the encoder angles, 1 the rate inputs"),
-        rate_estimator = parameter_integer(0, "Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)"),
-        x_c0 = parameter_real("m", -0.10, "Odometry start: base CM x"),
-        y_c0 = parameter_real("m", -0.05, "Odometry start: base CM y"),
-        phi0 = parameter_real("rad", 0.0, "Odometry start: heading"),
+        pose_source = parameter_integer(d().pose_source, "Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs"),
+        rate_source = parameter_integer(d().rate_source, "Rates: 0 estimated from the encoder angles, 1 the rate inputs"),
+        rate_estimator = parameter_integer(d().rate_estimator.index(), "Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)"),
+        x_c0 = parameter_real("m", d().x_c0, "Odometry start: base CM x"),
+        y_c0 = parameter_real("m", d().y_c0, "Odometry start: base CM y"),
+        phi0 = parameter_real("rad", d().phi0, "Odometry start: heading"),
 
         // torque limits (defaults: what the gateway's default amplifiers deliver, k_t G i_max)
-        limit_torque = parameter_boolean(false, "Clip the torque commands to the limits below"),
-        tau_max_w = parameter_real("N.m", 2.114, "Wheel torque limit").with_min(0.0),
-        tau_max_1 = parameter_real("N.m", 9.966, "Joint 1 torque limit").with_min(0.0),
-        tau_max_2 = parameter_real("N.m", 6.493, "Joint 2 torque limit").with_min(0.0),
+        limit_torque = parameter_boolean(d().limit_torque, "Clip the torque commands to the limits below"),
+        tau_max_w = parameter_real("N.m", d().tau_max_w, "Wheel torque limit").with_min(0.0),
+        tau_max_1 = parameter_real("N.m", d().tau_max_1, "Joint 1 torque limit").with_min(0.0),
+        tau_max_2 = parameter_real("N.m", d().tau_max_2, "Joint 2 torque limit").with_min(0.0),
     }
 }
 
 /// Value reference of the first model parameter, declared after [`Var`]'s table.
-pub const FIRST_PARAMETER: u32 = Var::ALL.len() as u32;
+pub const FIRST_PARAMETER: u32 = Var::COUNT;
 
 /// The whole declaration of NhwmmController: its own variables, then its copy of
 /// the robot's model parameters under the plant's names.
@@ -111,5 +123,11 @@ mod tests {
     #[test]
     fn declaration_is_valid_and_handles_match_positions() {
         Var::check_declaration(&model_info()).unwrap();
+    }
+
+    #[test]
+    fn the_starts_read_back_as_the_default_config() {
+        let v = fmi_layer::Values::from_starts(&model_info());
+        assert_eq!(crate::fmu::read_config(&v), ControllerConfig::default());
     }
 }

@@ -3,7 +3,7 @@
 //! communication step, writes the outputs.
 
 use crate::variables::{Var, FIRST_PARAMETER};
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::{Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
 use nhwmm_robot::kinematics::{relative_joint_angles, relative_joint_rates, Kinematics};
@@ -42,7 +42,7 @@ pub struct Plant {
     state: State,
 }
 
-const COORDS: [Var; 7] = [
+const COORDS: [RealVar; 7] = [
     Var::x_c,
     Var::y_c,
     Var::phi,
@@ -51,8 +51,8 @@ const COORDS: [Var; 7] = [
     Var::theta_1,
     Var::theta_2,
 ];
-const SPEEDS: [Var; 4] = [Var::dtheta_R, Var::dtheta_L, Var::dtheta_1, Var::dtheta_2];
-const COORDS0: [Var; 7] = [
+const SPEEDS: [RealVar; 4] = [Var::dtheta_R, Var::dtheta_L, Var::dtheta_1, Var::dtheta_2];
+const COORDS0: [RealVar; 7] = [
     Var::x_c0,
     Var::y_c0,
     Var::phi0,
@@ -61,7 +61,7 @@ const COORDS0: [Var; 7] = [
     Var::theta_10,
     Var::theta_20,
 ];
-const SPEEDS0: [Var; 4] = [
+const SPEEDS0: [RealVar; 4] = [
     Var::dtheta_R0,
     Var::dtheta_L0,
     Var::dtheta_10,

@@ -3,7 +3,8 @@
 
 use model_description::ModelInfo;
 
-const DEG: f64 = std::f64::consts::PI / 180.0;
+/// The default initial pose: case 1 of SPEC section 3.
+const START: nhwmm_robot::cases::InitialPose = nhwmm_robot::cases::CASES[0].pose;
 const ALL_POSE: &[&str] = &[
     "x_c0", "y_c0", "phi0", "theta_10", "theta_20", "L_a", "L_1", "L_2",
 ];
@@ -41,13 +42,13 @@ fmi_layer::variables! {
         kinetic_energy = output_real("J", "Kinetic energy of all bodies"),
 
         // initial state (default: case 1 of SPEC section 3)
-        x_c0 = parameter_real("m", -0.10, "Initial base CM x"),
-        y_c0 = parameter_real("m", -0.05, "Initial base CM y"),
-        phi0 = parameter_real("rad", 0.0, "Initial heading"),
+        x_c0 = parameter_real("m", START.x_c0, "Initial base CM x"),
+        y_c0 = parameter_real("m", START.y_c0, "Initial base CM y"),
+        phi0 = parameter_real("rad", START.phi0, "Initial heading"),
         theta_R0 = parameter_real("rad", 0.0, "Initial right wheel angle"),
         theta_L0 = parameter_real("rad", 0.0, "Initial left wheel angle"),
-        theta_10 = parameter_real("rad", 60.0 * DEG, "Initial absolute angle of link 1"),
-        theta_20 = parameter_real("rad", -30.0 * DEG, "Initial absolute angle of link 2"),
+        theta_10 = parameter_real("rad", START.theta_10, "Initial absolute angle of link 1"),
+        theta_20 = parameter_real("rad", START.theta_20, "Initial absolute angle of link 2"),
         dtheta_R0 = parameter_real("rad/s", 0.0, "Initial right wheel rate"),
         dtheta_L0 = parameter_real("rad/s", 0.0, "Initial left wheel rate"),
         dtheta_10 = parameter_real("rad/s", 0.0, "Initial link 1 absolute rate"),
@@ -65,7 +66,7 @@ fmi_layer::variables! {
 }
 
 /// Value reference of the first physical parameter, declared after [`Var`]'s table.
-pub const FIRST_PARAMETER: u32 = Var::ALL.len() as u32;
+pub const FIRST_PARAMETER: u32 = Var::COUNT;
 
 /// The whole declaration of NhwmmPlant: its own variables, then the robot's
 /// physical parameters (paper Table I) shared with the controller.

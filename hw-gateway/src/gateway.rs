@@ -25,27 +25,27 @@ use crate::link::{BoardSample, Link, LinkConfig};
 use crate::realtime::Pacer;
 use crate::transport::Endpoint;
 use crate::variables::{Var, LOG_LINK, LOG_REAL_TIME};
-use fmi_layer::{Logger, Model, Status, Values};
+use fmi_layer::{IntVar, Logger, Model, RealVar, Status, Values};
 use model_description::ModelInfo;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
-const CMD: [Var; JOINTS] = [
+const CMD: [RealVar; JOINTS] = [
     Var::tau_R_cmd,
     Var::tau_L_cmd,
     Var::tau_1_cmd,
     Var::tau_2_cmd,
 ];
-const ANGLE: [Var; JOINTS] = [Var::theta_R, Var::theta_L, Var::q_1, Var::q_2];
-const TAU: [Var; JOINTS] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
-const ENC: [Var; JOINTS] = [
+const ANGLE: [RealVar; JOINTS] = [Var::theta_R, Var::theta_L, Var::q_1, Var::q_2];
+const TAU: [RealVar; JOINTS] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
+const ENC: [RealVar; JOINTS] = [
     Var::theta_R_enc,
     Var::theta_L_enc,
     Var::q_1_enc,
     Var::q_2_enc,
 ];
-const COUNT: [Var; JOINTS] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
-const DUTY: [Var; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
+const COUNT: [IntVar; JOINTS] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
+const DUTY: [IntVar; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
 
 /// Overruns logged one by one before the log thins out to every 1000th.
 const OVERRUNS_LOGGED: u64 = 10;
@@ -101,7 +101,7 @@ pub struct Gateway {
     link: LinkSlot,
 }
 
-fn read_boards(v: &Values) -> BoardConfig {
+pub(crate) fn read_boards(v: &Values) -> BoardConfig {
     let gear_w = v.real(Var::gear_w);
     BoardConfig {
         k_t: v.real(Var::k_t),

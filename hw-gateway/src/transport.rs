@@ -12,6 +12,9 @@ use std::os::unix::fs::OpenOptionsExt;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// The board emulator's default TCP address, and so the gateway's default `link`.
+pub const DEFAULT_TCP: &str = "127.0.0.1:5555";
+
 /// Where the boards are: `host:port` (TCP) or a device path, optionally
 /// `path@baud` for a real serial port (a pty needs no baud rate).
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -1,7 +1,13 @@
 //! The interface of NhwmmGateway (SPEC section 2), declared once: the
 //! modelDescription and the get/set dispatch are both generated from this table.
 
+use crate::boards::BoardConfig;
 use model_description::ModelInfo;
+
+/// The board constants' starts are [`BoardConfig::default`]'s.
+fn b() -> BoardConfig {
+    BoardConfig::default()
+}
 
 /// Log categories of this FMU beyond the standard ones (off unless debug logging).
 pub const LOG_LINK: (&str, &str) = (
@@ -45,18 +51,18 @@ fmi_layer::variables! {
 
         // parameters (SPEC section 2)
         mode = parameter_integer(0, "0 = emulated boards (co-simulation with NhwmmPlant), 1 = boards over the byte link").with_min(0.0).with_max(1.0),
-        link = parameter_string("127.0.0.1:5555", "Link mode: host:port (TCP) or a serial device path, e.g. the pty the board emulator prints (path@baud for a real port)"),
-        k_t = parameter_real("N.m/A", 0.0302, "Motor torque constant").with_min(0.0),
-        gear_w = parameter_real("", 14.0, "Gear ratio of each wheel motor").with_min(0.0),
-        gear_1 = parameter_real("", 66.0, "Gear ratio of the joint 1 motor").with_min(0.0),
-        gear_2 = parameter_real("", 43.0, "Gear ratio of the joint 2 motor").with_min(0.0),
-        encoder_lines = parameter_integer(500, "Encoder lines per motor turn (4 counts per line, quadrature)").with_min(1.0),
-        pwm_bits = parameter_integer(11, "PWM resolution: duty codes -N..N, N = 2^(pwm_bits-1) - 1").with_min(2.0).with_max(16.0),
+        link = parameter_string(crate::transport::DEFAULT_TCP, "Link mode: host:port (TCP) or a serial device path, e.g. the pty the board emulator prints (path@baud for a real port)"),
+        k_t = parameter_real("N.m/A", b().k_t, "Motor torque constant").with_min(0.0),
+        gear_w = parameter_real("", b().gear[0], "Gear ratio of each wheel motor").with_min(0.0),
+        gear_1 = parameter_real("", b().gear[2], "Gear ratio of the joint 1 motor").with_min(0.0),
+        gear_2 = parameter_real("", b().gear[3], "Gear ratio of the joint 2 motor").with_min(0.0),
+        encoder_lines = parameter_integer(b().encoder_lines, "Encoder lines per motor turn (4 counts per line, quadrature)").with_min(1.0),
+        pwm_bits = parameter_integer(b().pwm_bits, "PWM resolution: duty codes -N..N, N = 2^(pwm_bits-1) - 1").with_min(2.0).with_max(16.0),
         encoder_delay = parameter_integer(1, "Emulated mode: the encoder outputs are the sample this many communication steps old").with_min(0.0).with_max(100000.0),
-        i_max = parameter_real("A", 5.0, "Amplifier current at full duty").with_min(0.0),
+        i_max = parameter_real("A", b().i_max, "Amplifier current at full duty").with_min(0.0),
         real_time = parameter_boolean(false, "Pace every fmi2DoStep to the wall clock at the communication step"),
         timeout = parameter_real("s", 0.1, "Link mode: the longest a handshake or a step waits for the boards").with_min(0.0),
-        amp_bandwidth = parameter_real("rad/s", 0.0, "Emulated mode: current-loop bandwidth of the amplifiers (first-order lag); 0 = ideal").with_min(0.0),
+        amp_bandwidth = parameter_real("rad/s", b().amp_bandwidth, "Emulated mode: current-loop bandwidth of the amplifiers (first-order lag); 0 = ideal").with_min(0.0),
         frame_log = parameter_string("", "Link mode: a file recording every frame sent and received; empty = none"),
     }
 }
@@ -81,6 +87,12 @@ mod tests {
     #[test]
     fn declaration_is_valid_and_handles_match_positions() {
         Var::check_declaration(&model_info()).unwrap();
+    }
+
+    #[test]
+    fn the_starts_read_back_as_the_default_boards() {
+        let v = fmi_layer::Values::from_starts(&model_info());
+        assert_eq!(crate::gateway::read_boards(&v), BoardConfig::default());
     }
 
     #[test]

@@ -13,7 +13,9 @@ use std::time::Duration;
 
 // the library's crate name is the FMI modelIdentifier
 use nhwmm_robot::State;
+use NhwmmGateway::boards::BoardConfig;
 use NhwmmGateway::emulator as hw_gateway_emulator;
+use NhwmmGateway::transport::DEFAULT_TCP;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -28,38 +30,38 @@ struct Args {
     #[arg(long)]
     pty: bool,
     /// Physics rate [Hz]
-    #[arg(long, default_value_t = 1000.0)]
+    #[arg(long, default_value_t = EmulatorConfig::default().rate)]
     rate: f64,
     /// Longest internal RK4 step of the physics [s]
     #[arg(long, default_value_t = nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP)]
     max_substep: f64,
     /// Watchdog: zero current when no PWM command arrives for this long [s]
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = EmulatorConfig::default().watchdog.as_secs_f64())]
     watchdog: f64,
     /// Period of unsolicited heartbeats [s]; 0 = none
-    #[arg(long, default_value_t = 0.1)]
+    #[arg(long, default_value_t = EmulatorConfig::default().heartbeat.as_secs_f64())]
     heartbeat: f64,
     /// Motor torque constant [N.m/A]
-    #[arg(long, default_value_t = 0.0302)]
+    #[arg(long, default_value_t = BoardConfig::default().k_t)]
     k_t: f64,
-    #[arg(long, default_value_t = 14.0)]
+    #[arg(long, default_value_t = BoardConfig::default().gear[0])]
     gear_w: f64,
-    #[arg(long, default_value_t = 66.0)]
+    #[arg(long, default_value_t = BoardConfig::default().gear[2])]
     gear_1: f64,
-    #[arg(long, default_value_t = 43.0)]
+    #[arg(long, default_value_t = BoardConfig::default().gear[3])]
     gear_2: f64,
-    #[arg(long, default_value_t = 500)]
+    #[arg(long, default_value_t = BoardConfig::default().encoder_lines)]
     encoder_lines: i32,
-    #[arg(long, default_value_t = 11)]
+    #[arg(long, default_value_t = BoardConfig::default().pwm_bits)]
     pwm_bits: i32,
     /// Amplifier current at full duty [A]
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = BoardConfig::default().i_max)]
     i_max: f64,
     /// Amplifier current-loop bandwidth [rad/s]; 0 = ideal
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = BoardConfig::default().amp_bandwidth)]
     amp_bandwidth: f64,
     /// Added to every encoder counter (e.g. 2147483000 to exercise the wrap-around)
-    #[arg(long, default_value_t = 0, allow_hyphen_values = true)]
+    #[arg(long, default_value_t = EmulatorConfig::default().count_offset, allow_hyphen_values = true)]
     count_offset: i32,
     /// Initial base CM x [m]; the initial pose defaults to the case-1 start of SPEC
     /// section 3 (`emulator::case1_state`)
@@ -136,7 +138,7 @@ fn run(args: Args) -> Result<(), String> {
     b.i_max = args.i_max;
     b.amp_bandwidth = args.amp_bandwidth;
     let tcp = match (&args.tcp, args.pty) {
-        (None, false) => Some("127.0.0.1:5555".to_owned()),
+        (None, false) => Some(DEFAULT_TCP.to_owned()),
         (t, _) => t.clone(),
     };
     let emu = Emulator::start(cfg, tcp.as_deref(), args.pty)?;

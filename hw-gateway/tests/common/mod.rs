@@ -3,7 +3,7 @@
 //! model driven through its `Model` implementation.
 #![allow(dead_code)]
 
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::{IntVar, Logger, Model, RealVar, Values};
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -91,20 +91,20 @@ pub struct Driver {
     pub h: f64,
 }
 
-pub const CMD: [Var; 4] = [
+pub const CMD: [RealVar; 4] = [
     Var::tau_R_cmd,
     Var::tau_L_cmd,
     Var::tau_1_cmd,
     Var::tau_2_cmd,
 ];
-pub const ENC: [Var; 4] = [
+pub const ENC: [RealVar; 4] = [
     Var::theta_R_enc,
     Var::theta_L_enc,
     Var::q_1_enc,
     Var::q_2_enc,
 ];
-pub const COUNT: [Var; 4] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
-pub const DUTY: [Var; 4] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
+pub const COUNT: [IntVar; 4] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
+pub const DUTY: [IntVar; 4] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
 
 impl Driver {
     pub fn new(mut v: Values) -> Result<Self, String> {
