@@ -25,6 +25,7 @@
 mod decl;
 mod guid;
 mod model;
+pub mod read;
 mod units;
 mod validate;
 mod xml;
@@ -34,6 +35,7 @@ pub use model::{
     Capabilities, DefaultExperiment, ModelInfo, GENERATION_TOOL, STANDARD_LOG_CATEGORIES,
 };
 pub use units::{find_unit, si_units, UnitDef, SI_UNITS};
+pub use xml::real as format_real;
 
 /// Why a modelDescription.xml could not be produced.
 #[derive(Debug, thiserror::Error)]

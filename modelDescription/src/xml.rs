@@ -35,9 +35,11 @@ impl ModelInfo {
     }
 }
 
-/// xs:double text that parses back to the same `f64`: Rust's shortest round-trip digits,
-/// in exponent form outside the range where plain digits stay short (validated finite).
-fn real(x: f64) -> String {
+/// The project's one float formatter (XML start values, CSV tables, logs): text that
+/// parses back to the same `f64` (also as xs:double), Rust's shortest round-trip
+/// digits, in exponent form outside the range where plain digits stay short.
+/// Non-finite values give `NaN`, `inf`, `-inf`.
+pub fn real(x: f64) -> String {
     let a = x.abs();
     if a == 0.0 || (1e-5..1e16).contains(&a) {
         format!("{x}")

@@ -9,10 +9,10 @@ use std::str::FromStr;
 
 use common::{sample, with_var};
 use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
+use model_description::read::Raw;
 use model_description::{
     Capabilities, DefaultExperiment, Initial, ModelInfo, Start, VarDecl, VarType,
 };
-use serde::Deserialize;
 
 fn parse(xml: &str) -> Fmi2ModelDescription {
     Fmi2ModelDescription::from_str(xml).unwrap_or_else(|e| panic!("fmi-schema: {e}\n{xml}"))
@@ -20,60 +20,8 @@ fn parse(xml: &str) -> Fmi2ModelDescription {
 
 /// What fmi-schema drops: `unit`, `min`, `max`, String `start`, and whether `dependencies`
 /// is absent or empty.
-#[derive(Deserialize)]
-struct Raw {
-    #[serde(rename = "ModelVariables")]
-    vars: RawVars,
-    #[serde(rename = "ModelStructure")]
-    structure: RawStructure,
-}
-#[derive(Deserialize)]
-struct RawVars {
-    #[serde(rename = "ScalarVariable")]
-    vars: Vec<RawVar>,
-}
-#[derive(Deserialize)]
-struct RawVar {
-    #[serde(rename = "Real")]
-    real: Option<RawTyped>,
-    #[serde(rename = "Integer")]
-    integer: Option<RawTyped>,
-    #[serde(rename = "String")]
-    string: Option<RawTyped>,
-}
-#[derive(Deserialize, Default)]
-struct RawTyped {
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
-}
-#[derive(Deserialize)]
-struct RawStructure {
-    #[serde(rename = "Outputs")]
-    outputs: Option<RawUnknowns>,
-    #[serde(rename = "InitialUnknowns")]
-    initial_unknowns: Option<RawUnknowns>,
-}
-#[derive(Deserialize)]
-struct RawUnknowns {
-    #[serde(rename = "Unknown")]
-    unknowns: Vec<RawUnknown>,
-}
-#[derive(Deserialize)]
-struct RawUnknown {
-    #[serde(rename = "@index")]
-    index: u32,
-    #[serde(rename = "@dependencies")]
-    dependencies: Option<String>,
-}
-
 fn raw(xml: &str) -> Raw {
-    quick_xml::de::from_str(xml).expect("raw parse")
+    model_description::read::raw(xml).expect("raw parse")
 }
 
 /// 1-based indices of `names`, ascending, space separated: the expected `dependencies`.

@@ -5,7 +5,6 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
-use serde::Deserialize;
 use std::collections::HashSet;
 use std::str::FromStr;
 
@@ -44,48 +43,13 @@ pub struct ModelDoc {
     pub variables: Vec<VarDoc>,
 }
 
-#[derive(Deserialize)]
-struct Raw {
-    #[serde(rename = "ModelVariables")]
-    vars: RawVars,
-}
-#[derive(Deserialize)]
-struct RawVars {
-    #[serde(rename = "ScalarVariable", default)]
-    vars: Vec<RawVar>,
-}
-#[derive(Deserialize)]
-struct RawVar {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "Real")]
-    real: Option<RawTyped>,
-    #[serde(rename = "Integer")]
-    integer: Option<RawTyped>,
-    #[serde(rename = "Boolean")]
-    boolean: Option<RawTyped>,
-    #[serde(rename = "String")]
-    string: Option<RawTyped>,
-}
-#[derive(Deserialize, Default, Clone)]
-struct RawTyped {
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
-}
-
 /// Parses `xml` and checks it is an FMI 2.0 Co-Simulation description of `expected_id`
 /// that an importer can use: one binary name, unique variable names and value
 /// references per type, inputs with start values, a GUID.
 pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
     let md = Fmi2ModelDescription::from_str(xml)
         .map_err(|e| anyhow!("fmi-schema cannot read the modelDescription: {e}"))?;
-    let raw: Raw = quick_xml::de::from_str(xml).context("cannot read ModelVariables")?;
+    let raw = model_description::read::raw(xml).context("cannot read ModelVariables")?;
 
     let mut problems = Vec::new();
     if md.fmi_version != "2.0" {

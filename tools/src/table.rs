@@ -11,14 +11,8 @@ pub struct Table {
     pub rows: Vec<Vec<f64>>,
 }
 
-/// Shortest text that reads back to the same `f64`, in exponent form for small values.
-pub fn fmt_f64(x: f64) -> String {
-    if x != 0.0 && x.is_finite() && (x.abs() < 1e-4 || x.abs() >= 1e15) {
-        format!("{x:e}")
-    } else {
-        format!("{x}")
-    }
-}
+/// Shortest text that reads back to the same `f64` (the formatter of the XML).
+pub use model_description::format_real as fmt_f64;
 
 impl Table {
     pub fn new(columns: Vec<String>) -> Self {
