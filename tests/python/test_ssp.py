@@ -21,7 +21,9 @@ import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import ParameterSet, Parameter, read_ssd
 
-import fmpy_master  # its CASES: the cases table (cases.json)
+import fmpy_master  # its CASES and H: the cases table (cases.json)
+
+CASE_1 = fmpy_master.CASES[1]
 
 
 def parameters(**values):
@@ -50,7 +52,7 @@ def test_vp_runs_case_1_and_tracks(vp_ssp):
     """All default parameters (case 1, dynamic null space, odometry and estimated
     rates), so also fmpy's all-zero first inputs: the controller's rate estimator
     sees the jump to the real angles and restarts instead of spiking."""
-    r = simulate_ssp(vp_ssp, stop_time=20.0, step_size=1e-3)
+    r = simulate_ssp(vp_ssp, stop_time=CASE_1["stop"], step_size=fmpy_master.H)
     assert len(r) == 20000
     assert not r["NhwmmController.fault"].any()
     t, ee, la = errors(r)
@@ -63,7 +65,7 @@ def test_hil_runs_case_1_and_tracks(hil_ssp):
     """Default parameters: the emulated boards (quantization, one sample of encoder
     delay) and the Jacobi delays. Measured: end-effector 2.2e-4 m RMS after 2 s (the
     lag of encoder samples two steps old at 0.1 m/s), look-ahead 2.8e-4 m at 20 s."""
-    r = simulate_ssp(hil_ssp, stop_time=20.0, step_size=1e-3)
+    r = simulate_ssp(hil_ssp, stop_time=CASE_1["stop"], step_size=fmpy_master.H)
     assert not r["NhwmmController.fault"].any()
     t, ee, la = errors(r)
     assert np.sqrt(np.mean(ee[t >= 2] ** 2)) < 1e-3
@@ -82,7 +84,7 @@ def test_vp_case_3_with_start_values(vp_ssp):
     values = {f"NhwmmPlant.{k}": v for k, v in plant.items()}
     values.update({f"NhwmmController.{k}": controller[k] for k in ("x_c0", "y_c0", "phi0", "case")})
     values.update({"NhwmmController.limit_torque": True})
-    r = simulate_ssp(vp_ssp, stop_time=5.0, step_size=1e-3, parameter_set=parameters(**values))
+    r = simulate_ssp(vp_ssp, stop_time=5.0, step_size=fmpy_master.H, parameter_set=parameters(**values))
     t, ee, la = errors(r)
     assert ee.max() < 0.01 and ee[t >= 2].max() < 1e-5, (ee.max(), ee[t >= 2].max())
     assert abs(la[0] - 0.15) < 1e-3 and la[-1] < 0.01, (la[0], la[-1])
