@@ -44,22 +44,36 @@ unsafe fn with<M: Exported>(
     call: &str,
     f: impl FnOnce(&mut Component<M>) -> CallResult,
 ) -> fmi2Status {
+    unsafe { with_status::<M>(c, call, |comp| f(comp).map(|()| Status::Ok)) }
+}
+
+/// [`with`] for a call that may succeed with a status other than `fmi2OK`. The
+/// call returns `fmi2Warning` instead of `fmi2OK` if it logged a warning, and its
+/// `logCalls` trace line is logged after it, with the status it returns.
+unsafe fn with_status<M: Exported>(
+    c: fmi2Component,
+    call: &str,
+    f: impl FnOnce(&mut Component<M>) -> CallResult<Status>,
+) -> fmi2Status {
     if c.is_null() {
         return Status::Error as fmi2Status;
     }
     // SAFETY: a non-null component comes from our fmi2Instantiate (the master's duty).
     let comp = unsafe { &mut *(c as *mut Component<M>) };
-    match catch_unwind(AssertUnwindSafe(|| f(comp))) {
-        Ok(result) => comp.instance.status_of(call, result) as fmi2Status,
+    comp.instance.logger().begin_call();
+    let status = match catch_unwind(AssertUnwindSafe(|| f(comp))) {
+        Ok(Ok(status)) => status,
+        Ok(Err(e)) => comp.instance.status_of(call, Err(e)),
         Err(payload) => {
             comp.instance.poison();
             comp.instance.logger().error(&format!(
                 "{call}: internal error (panic: {}); the instance is now in the error state",
                 panic_message(&*payload)
             ));
-            Status::Error as fmi2Status
+            Status::Error
         }
-    }
+    };
+    comp.instance.logger().end_call(status) as fmi2Status
 }
 
 /// `n` elements at `ptr`, or a refusal naming the argument if it is null.
@@ -188,6 +202,8 @@ pub unsafe fn instantiate<M: Exported>(
             }
             None => return refuse("fmuGUID is a null pointer or not UTF-8".into()),
         }
+        // The FMUs read nothing from their resources, so a master that passes no
+        // location (some do) is served; a location that is given must be a URI.
         match unsafe { string_arg(resource_location) } {
             Some(uri) if has_uri_scheme(uri) => {}
             Some(uri) => {
@@ -195,10 +211,13 @@ pub unsafe fn instantiate<M: Exported>(
                 "fmuResourceLocation \"{uri}\" is not a URI (expected e.g. file:///.../resources)"
             ))
             }
-            None => return refuse("fmuResourceLocation is a null pointer or not UTF-8".into()),
+            None if resource_location.is_null() => logger.warning(
+                "fmi2Instantiate: fmuResourceLocation is a null pointer; accepted, since this FMU reads no resources",
+            ),
+            None => return refuse("fmuResourceLocation is not valid UTF-8".into()),
         }
         let instance = Instance::<M>::new(described, logger);
-        instance.logger().call(|| {
+        instance.logger().call_now(|| {
             format!(
                 "fmi2Instantiate({}, {identifier})",
                 instance.logger().instance_name()
@@ -233,7 +252,9 @@ pub unsafe fn free_instance<M: Exported>(c: fmi2Component) {
     let _ = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: the component was made by Box::into_raw in instantiate.
         let comp = unsafe { Box::from_raw(c as *mut Component<M>) };
-        comp.instance.logger().call(|| "fmi2FreeInstance".into());
+        comp.instance
+            .logger()
+            .call_now(|| "fmi2FreeInstance".into());
         drop(comp);
     }));
 }
@@ -596,13 +617,24 @@ pub unsafe fn deserialize_fmu_state<M: Exported>(
             if state.is_null() {
                 return Err("FMUstate is a null pointer".into());
             }
-            let bytes = slice(bytes as *const u8, size, "serializedState")?.to_vec();
+            let bytes = slice(bytes as *const u8, size, "serializedState")?;
             let mut probe = Instance::<M>::new(comp.instance.described, Logger::silent());
-            probe.restore_state(&bytes)?;
-            *state = Box::into_raw(Box::new(StateBox {
-                tag: STATE_TAG,
-                bytes,
-            })) as fmi2FMUstate;
+            probe.restore_state(bytes)?;
+            // A state the master passes back is overwritten in place (as
+            // fmi2GetFMUstate does), so a loop of calls holds one state, not many.
+            let existing = *state as *mut StateBox;
+            if existing.is_null() {
+                *state = Box::into_raw(Box::new(StateBox {
+                    tag: STATE_TAG,
+                    bytes: bytes.to_vec(),
+                })) as fmi2FMUstate;
+            } else if (*existing).tag == STATE_TAG {
+                let kept = &mut (*existing).bytes;
+                kept.clear();
+                kept.extend_from_slice(bytes);
+            } else {
+                return Err("FMUstate points to a state not made by this FMU; pass a null pointer to get a new one".into());
+            }
             Ok(())
         })
     }
@@ -693,30 +725,26 @@ unsafe fn status_query<M: Exported, T>(
     out: *mut T,
     answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
 ) -> fmi2Status {
-    let mut discard = false;
-    let status = unsafe {
-        with::<M>(c, call, |comp| {
+    unsafe {
+        with_status::<M>(c, call, |comp| {
             comp.instance.require(Call::GetStatus)?;
             if out.is_null() {
                 return Err("the output argument is a null pointer".into());
             }
             match answer(&comp.instance, kind) {
-                Some(v) => *out = v,
+                Some(v) => {
+                    *out = v;
+                    Ok(Status::Ok)
+                }
                 None => {
-                    discard = true;
                     comp.instance.logger().status(
                         Status::Discard,
                         &format!("{call}: status kind {kind} is not available: no step is pending"),
                     );
+                    Ok(Status::Discard)
                 }
             }
-            Ok(())
         })
-    };
-    if discard && status == Status::Ok as fmi2Status {
-        Status::Discard as fmi2Status
-    } else {
-        status
     }
 }
 

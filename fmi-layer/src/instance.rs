@@ -6,7 +6,8 @@
 //! `fmi2ExitInitializationMode`) return `fmi2Error`, log why, and change nothing:
 //! the instance stays where it was, so a master can correct the input. A failed
 //! `fmi2DoStep` moves to the error state, from which `fmi2Reset` or
-//! `fmi2SetFMUstate` recover.
+//! `fmi2SetFMUstate` recover; a step whose outputs are not all finite fails too,
+//! with the values and the model put back as they were before it.
 
 use crate::ffi::Status;
 use crate::logger::Logger;
@@ -14,6 +15,7 @@ use crate::machine::{Call, Phase};
 use crate::model::{Described, Model};
 use crate::snapshot;
 use crate::values::{check_bounds, check_set, lookup, Value, Values};
+use model_description::ModelInfo;
 use model_description::{Causality, VarType};
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +41,10 @@ pub struct Instance<M: Model> {
     model: Option<M>,
     /// outputs computed for reads in initialization mode are stale after a set
     init_outputs_stale: bool,
+    /// the values and model before the running step, to undo a non-finite one;
+    /// reused from step to step (`clone_from`), so a step allocates nothing here
+    backup_values: Values,
+    backup_model: Option<M>,
 }
 
 /// The result of a call: `Err` carries the message logged with `fmi2Error`.
@@ -46,8 +52,11 @@ pub type CallResult<T = ()> = Result<T, String>;
 
 impl<M: Model> Instance<M> {
     pub fn new(described: &'static Described, logger: Logger) -> Self {
+        let values = Values::from_starts(&described.info);
         Self {
-            values: Values::from_starts(&described.info),
+            backup_values: values.clone(),
+            backup_model: None,
+            values,
             described,
             logger,
             phase: Phase::Instantiated,
@@ -116,11 +125,18 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// Configures the model on a copy of the values, refuses non-finite initial
+    /// outputs, then starts it (the model's effects, e.g. opening a link); commits
+    /// only if all of that succeeded.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.require(Call::ExitInitializationMode)?;
+        let err = |e: String| format!("fmi2ExitInitializationMode: {e}");
+        let info = &self.described.info;
         let mut values = self.values.clone();
-        let model = M::initialize(&mut values, self.start_time, &self.logger)
-            .map_err(|e| format!("fmi2ExitInitializationMode: {e}"))?;
+        let mut model = M::configure(&mut values, self.start_time, &self.logger).map_err(err)?;
+        non_finite(info, &values, "the parameters give").map_err(err)?;
+        model.start(&mut values, &self.logger).map_err(err)?;
+        non_finite(info, &values, "the start gives").map_err(err)?;
         self.values = values;
         self.model = Some(model);
         self.time = self.start_time;
@@ -150,7 +166,7 @@ impl<M: Model> Instance<M> {
             return;
         }
         let mut scratch = self.values.clone();
-        match M::initialize(&mut scratch, self.start_time, &self.logger) {
+        match M::configure(&mut scratch, self.start_time, &self.logger) {
             Ok(_) => self.values = scratch,
             Err(e) => self.logger.warning(&format!(
                 "initial outputs cannot be computed yet ({e}); returning the previous values"
@@ -297,14 +313,33 @@ impl<M: Model> Instance<M> {
         let Some(model) = self.model.as_mut() else {
             return Err("fmi2DoStep: the model was not initialized".into());
         };
-        match model.do_step(&mut self.values, t, h, &self.logger) {
+        model
+            .check_step(h)
+            .map_err(|e| format!("fmi2DoStep at t = {t} refused: {e}"))?;
+        match &mut self.backup_model {
+            Some(b) => b.clone_from(model),
+            None => self.backup_model = Some(model.clone()),
+        }
+        self.backup_values.clone_from(&self.values);
+        let result = model
+            .do_step(&mut self.values, t, h, &self.logger)
+            .and_then(|()| non_finite(&self.described.info, &self.values, "the step gives"));
+        match result {
             Ok(()) => {
                 self.time = t + h;
                 Ok(())
             }
             Err(e) => {
+                // the state stays exactly as before the step (a model's own Err
+                // already left it so; this undoes a non-finite result)
+                if let Some(b) = &self.backup_model {
+                    model.clone_from(b);
+                }
+                self.values.clone_from(&self.backup_values);
                 self.phase = Phase::Error;
-                Err(format!("fmi2DoStep at t = {t}, h = {h}: {e}"))
+                Err(format!(
+                    "fmi2DoStep at t = {t}, h = {h}: {e}; the state is kept as it was before the step"
+                ))
             }
         }
     }
@@ -341,16 +376,7 @@ impl<M: Model> Instance<M> {
         if !saved.values.matches(info) {
             return Err("the FMU state does not fit this model's variables".into());
         }
-        if saved.model.is_none()
-            && matches!(
-                saved.phase,
-                Phase::StepComplete | Phase::StepFailed | Phase::Terminated
-            )
-        {
-            return Err(
-                "the FMU state is inconsistent: initialized but without model state".into(),
-            );
-        }
+        check_saved(info, &saved).map_err(|e| format!("the FMU state is refused: {e}"))?;
         self.phase = saved.phase;
         self.time = saved.time;
         self.start_time = saved.start_time;
@@ -361,7 +387,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    /// The causality of a value reference, for log lines.
+    /// The name of a value reference, for log lines.
     pub fn name_of(&self, vr: u32) -> &'static str {
         self.described
             .info
@@ -393,5 +419,78 @@ impl<M: Model> Instance<M> {
                 Status::Error
             }
         }
+    }
+}
+
+/// Refuses a non-finite Real in `values`, naming it (and how many more there are).
+fn non_finite(info: &ModelInfo, values: &Values, what: &str) -> CallResult {
+    let mut bad = info
+        .variables
+        .iter()
+        .zip(values.iter())
+        .filter_map(|(d, v)| match v {
+            Value::Real(x) if !x.is_finite() => Some((d.name, *x)),
+            _ => None,
+        });
+    let Some((name, x)) = bad.next() else {
+        return Ok(());
+    };
+    let more = bad.count();
+    let more = if more > 0 {
+        format!(" (and {more} more non-finite)")
+    } else {
+        String::new()
+    };
+    Err(format!(
+        "{what} a non-finite {name} = {x}{more}: an input or parameter is too large for the model (overflow)"
+    ))
+}
+
+/// What a restored state must satisfy, as at initialization: a phase this FMU can
+/// be saved in, the model state where that phase has one, finite times, every value
+/// finite and within its declared bounds, and the model's own checks.
+fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
+    use Phase::*;
+    let needs_model = match saved.phase {
+        Instantiated | InitializationMode => false,
+        StepComplete | Terminated => true,
+        Error => saved.model.is_some(),
+        // never entered: fmi2DoStep is synchronous and fatal is never saved
+        StepFailed | StepCanceled | Fatal => {
+            return Err(format!(
+                "it claims state {}, which this FMU never saves",
+                saved.phase.name()
+            ))
+        }
+    };
+    if needs_model != saved.model.is_some() {
+        return Err(format!(
+            "state {} {} model state",
+            saved.phase.name(),
+            if needs_model { "without" } else { "with" }
+        ));
+    }
+    let times_ok = saved.time.is_finite()
+        && saved.start_time.is_finite()
+        && saved.time >= saved.start_time
+        && saved
+            .stop_time
+            .is_none_or(|s| s.is_finite() && s >= saved.start_time);
+    if !times_ok {
+        return Err(format!(
+            "its times are inconsistent (time {}, start {}, stop {:?})",
+            saved.time, saved.start_time, saved.stop_time
+        ));
+    }
+    for (decl, v) in info.variables.iter().zip(saved.values.iter()) {
+        match v {
+            Value::Real(x) => check_bounds(decl, *x)?,
+            Value::Integer(n) => check_bounds(decl, f64::from(*n))?,
+            _ => {}
+        }
+    }
+    match &saved.model {
+        Some(m) => m.check_restored(&saved.values),
+        None => Ok(()),
     }
 }

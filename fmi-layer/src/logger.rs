@@ -2,6 +2,7 @@
 //! of the modelDescription and `fmi2SetDebugLogging`.
 
 use crate::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
+use std::cell::{Cell, RefCell};
 use std::ffi::CString;
 
 /// The layer's own category: one line per FMI call, for tracing a master.
@@ -30,6 +31,11 @@ pub struct Logger {
     instance_name: CString,
     categories: Vec<&'static str>,
     enabled: Vec<bool>,
+    /// whether a warning was logged since [`Self::begin_call`], so the call returns
+    /// `fmi2Warning` (set whether or not the warning category is enabled)
+    warned: Cell<bool>,
+    /// the `logCalls` line of the running call, logged with the status it returns
+    pending_call: RefCell<Option<String>>,
 }
 
 // SAFETY of Send: the environment pointer is only handed back to the master's own
@@ -59,6 +65,8 @@ impl Logger {
             instance_name: to_cstring(instance_name),
             categories,
             enabled,
+            warned: Cell::new(false),
+            pending_call: RefCell::new(None),
         }
     }
 
@@ -114,7 +122,7 @@ impl Logger {
             return;
         }
         let category = to_cstring(category);
-        let message = to_cstring(message);
+        let message = to_cstring(&escape_hash(message));
         // SAFETY: the master gave us this callback for this purpose; every string is
         // NUL-terminated and outlives the call, and the message goes through "%s" so
         // a '%' in it is never read as a format directive.
@@ -132,6 +140,9 @@ impl Logger {
 
     /// Logs under the category of `status`.
     pub fn status(&self, status: Status, message: &str) {
+        if status == Status::Warning {
+            self.warned.set(true);
+        }
         self.log(status, status_category(status), message);
     }
 
@@ -143,11 +154,53 @@ impl Logger {
         self.status(Status::Warning, message);
     }
 
-    /// A trace line under `logCalls`; the closure runs only when that is enabled.
+    /// The trace line of the running call under `logCalls` (the closure runs only
+    /// when that is enabled). Inside a call made through [`crate::abi`] it is held
+    /// and logged by [`Self::end_call`] with the status the call returns.
     pub fn call(&self, line: impl FnOnce() -> String) {
+        if self.callback.is_some() && self.is_enabled(LOG_CALLS.0) {
+            *self.pending_call.borrow_mut() = Some(line());
+        }
+    }
+
+    /// A call starts: no warning yet, no trace line yet.
+    pub(crate) fn begin_call(&self) {
+        self.warned.set(false);
+        self.pending_call.borrow_mut().take();
+    }
+
+    /// A call ends with `status` (raised to `fmi2Warning` if it logged a warning and
+    /// would have returned `fmi2OK`): logs its trace line with that status and
+    /// returns it.
+    pub(crate) fn end_call(&self, status: Status) -> Status {
+        let status = if status == Status::Ok && self.warned.get() {
+            Status::Warning
+        } else {
+            status
+        };
+        self.warned.set(false);
+        if let Some(line) = self.pending_call.borrow_mut().take() {
+            self.log(status, LOG_CALLS.0, &format!("{line} -> {}", status.name()));
+        }
+        status
+    }
+
+    /// Logs a trace line at once (calls outside an instance's call bracket:
+    /// `fmi2Instantiate`, `fmi2FreeInstance`).
+    pub(crate) fn call_now(&self, line: impl FnOnce() -> String) {
         if self.callback.is_some() && self.is_enabled(LOG_CALLS.0) {
             self.log(Status::Ok, LOG_CALLS.0, &line());
         }
+    }
+}
+
+/// FMI 2.0 section 2.1.5 reserves `#` in messages for `#<type><vr>#` variable
+/// references; a literal `#` is written `##`.
+fn escape_hash(message: &str) -> std::borrow::Cow<'_, str> {
+    if message.contains('#') {
+        message.replace('#', "##").into()
+    } else {
+        message.into()
     }
 }
 
@@ -169,6 +222,27 @@ mod tests {
         let l = Logger::new(None, std::ptr::null_mut(), "i", categories(), false);
         assert!(l.is_enabled("logStatusError"));
         assert!(!l.is_enabled("logCalls"));
+    }
+
+    #[test]
+    fn hash_is_escaped() {
+        assert_eq!(escape_hash("overrun #1"), "overrun ##1");
+        assert_eq!(escape_hash("plain"), "plain");
+    }
+
+    #[test]
+    fn a_logged_warning_raises_ok_to_warning_only() {
+        let l = Logger::new(None, std::ptr::null_mut(), "i", categories(), false);
+        l.begin_call();
+        assert_eq!(l.end_call(Status::Ok), Status::Ok);
+        l.begin_call();
+        l.warning("careful");
+        assert_eq!(l.end_call(Status::Ok), Status::Warning);
+        l.begin_call();
+        l.warning("careful");
+        assert_eq!(l.end_call(Status::Error), Status::Error);
+        l.begin_call();
+        assert_eq!(l.end_call(Status::Ok), Status::Ok);
     }
 
     #[test]

@@ -113,9 +113,8 @@ impl Call {
             Self::DoStep => phase == StepComplete,
             // only while a step is pending, which never happens here
             Self::CancelStep => false,
-            Self::GetStatus => {
-                matches!(phase, StepComplete | StepFailed | StepCanceled | Terminated)
-            }
+            // stepInProgress never occurs; not stepCanceled (the standard's table)
+            Self::GetStatus => matches!(phase, StepComplete | StepFailed | Terminated),
         }
     }
 }
@@ -150,6 +149,17 @@ mod tests {
         assert!(Call::Set.allowed_in(Phase::Instantiated));
         assert!(!Call::Set.allowed_in(Phase::Terminated));
         assert!(!Call::Set.allowed_in(Phase::StepFailed));
+    }
+
+    #[test]
+    fn status_queries_only_where_the_standard_allows_them() {
+        use Phase::*;
+        for phase in [StepComplete, StepFailed, Terminated] {
+            assert!(Call::GetStatus.allowed_in(phase), "{phase:?}");
+        }
+        for phase in [Instantiated, InitializationMode, StepCanceled, Error, Fatal] {
+            assert!(!Call::GetStatus.allowed_in(phase), "{phase:?}");
+        }
     }
 
     #[test]

@@ -9,21 +9,50 @@ use std::sync::OnceLock;
 
 /// A co-simulation model: plain Rust, no FFI. The layer owns the values of all
 /// variables; the model reads parameters and inputs from them and writes outputs.
+///
+/// The layer keeps a copy of the model from before each step (with
+/// [`Clone::clone_from`], into a buffer it reuses), so a model holding heap data
+/// should implement `clone_from` without allocating.
 pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     /// The declaration of the interface: the modelDescription and the get/set dispatch
     /// both come from it.
     fn model_info() -> ModelInfo;
 
-    /// Validates the parameters and start values and builds the model, writing the
-    /// initial outputs and calculated parameters into `values`. Called at
-    /// `fmi2ExitInitializationMode`, and on a scratch copy when a master reads
-    /// outputs during initialization mode. Must change nothing but outputs and
-    /// calculated parameters.
-    fn initialize(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String>;
+    /// The pure configuration step: validates the parameters and start values and
+    /// builds the model, writing the initial outputs (a preview, for the effectful
+    /// part not yet done) and calculated parameters into `values`. Called at
+    /// `fmi2ExitInitializationMode`, and on a scratch copy each time a master reads
+    /// outputs during initialization mode, so it may run many times: it must have no
+    /// effect outside its result and `values` (no file, socket or device opened) and
+    /// change nothing in `values` but outputs and calculated parameters.
+    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String>;
+
+    /// The effectful start, once, at `fmi2ExitInitializationMode` after
+    /// [`Self::configure`] succeeded (e.g. the gateway opens its link here and writes
+    /// the outputs the boards report). On `Err` the layer drops the model and the
+    /// values, so nothing is committed.
+    fn start(&mut self, _values: &mut Values, _log: &Logger) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Whether a step of size `h` can be taken at all (e.g. within a bound on the
+    /// work of one call). On `Err` the layer refuses `fmi2DoStep` before the step
+    /// runs, and the instance stays as it was.
+    fn check_step(&self, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
 
     /// One communication step `[t, t + h)` with the inputs in `values`, writing the
     /// outputs at `t + h`. On `Err` neither `self` nor `values` may have changed.
+    /// (The layer also refuses, and undoes, a step that leaves a Real non-finite.)
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String>;
+
+    /// Checks a model restored from an FMU state, with the restored `values`, as
+    /// [`Self::configure`] checks a new one: a blob with valid checksums can still
+    /// hold any numbers.
+    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// A declaration with what this layer implements for every model written into the

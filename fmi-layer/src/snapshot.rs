@@ -85,6 +85,25 @@ pub fn decode<T: DeserializeOwned>(
         .map_err(|e| format!("the serialized FMU state payload is unreadable: {e}"))
 }
 
+/// Where the payload lies in a blob made by [`encode`] (it is the envelope's last
+/// field, so it ends where the checksum begins). For tests that craft states.
+pub fn payload_range(bytes: &[u8]) -> Result<std::ops::Range<usize>, String> {
+    let body = &bytes[..bytes.len().saturating_sub(4)];
+    let envelope: Envelope =
+        postcard::from_bytes(body).map_err(|e| format!("not an FMU state: {e}"))?;
+    Ok(body.len() - envelope.payload.len()..body.len())
+}
+
+/// Rewrites the checksum of a blob whose payload was edited in place (same
+/// length), so tests can feed a decoder well-formed nonsense.
+pub fn reseal(bytes: &mut [u8]) {
+    let Some(split) = bytes.len().checked_sub(4) else {
+        return;
+    };
+    let crc = CRC.checksum(&bytes[..split]);
+    bytes[split..].copy_from_slice(&crc.to_le_bytes());
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,6 +133,17 @@ mod tests {
         assert!(decode::<u32>("M", "{g}", &[])
             .unwrap_err()
             .contains("too short"));
+    }
+
+    #[test]
+    fn a_resealed_edit_passes_the_checksum() {
+        let mut blob = encode("M", "{g}", &7u8).unwrap();
+        let r = payload_range(&blob).unwrap();
+        assert_eq!(r.len(), 1);
+        blob[r.start] = 9;
+        assert!(decode::<u8>("M", "{g}", &blob).is_err());
+        reseal(&mut blob);
+        assert_eq!(decode::<u8>("M", "{g}", &blob).unwrap(), 9);
     }
 
     #[test]

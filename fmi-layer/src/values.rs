@@ -7,12 +7,31 @@ use model_description::{Causality, Initial, ModelInfo, Start, VarDecl, VarType, 
 use serde::{Deserialize, Serialize};
 
 /// One variable's current value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub enum Value {
     Real(f64),
     Integer(i32),
     Boolean(bool),
     String(String),
+}
+
+impl Clone for Value {
+    fn clone(&self) -> Self {
+        match self {
+            Self::Real(x) => Self::Real(*x),
+            Self::Integer(x) => Self::Integer(*x),
+            Self::Boolean(x) => Self::Boolean(*x),
+            Self::String(x) => Self::String(x.clone()),
+        }
+    }
+
+    /// Reuses a String's buffer, so the layer's per-step backup allocates nothing.
+    fn clone_from(&mut self, source: &Self) {
+        match (self, source) {
+            (Self::String(a), Self::String(b)) => a.clone_from(b),
+            (a, b) => *a = b.clone(),
+        }
+    }
 }
 
 impl Value {
@@ -41,8 +60,19 @@ impl Value {
 
 /// Every variable's value; the model reads parameters and inputs and writes
 /// outputs here, the FMI getters and setters go through [`Values::check_set`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct Values(Vec<Value>);
+
+impl Clone for Values {
+    fn clone(&self) -> Self {
+        Self(self.0.clone())
+    }
+
+    /// Element by element, reusing buffers (see [`Value::clone_from`]).
+    fn clone_from(&mut self, source: &Self) {
+        self.0.clone_from(&source.0);
+    }
+}
 
 impl Values {
     /// The start values of the declaration.
@@ -126,6 +156,10 @@ impl Values {
 
     pub(crate) fn get(&self, vr: u32) -> Option<&Value> {
         self.0.get(vr as usize)
+    }
+
+    pub(crate) fn iter(&self) -> impl Iterator<Item = &Value> {
+        self.0.iter()
     }
 }
 

@@ -23,7 +23,7 @@ impl Model for Panicky {
             ],
         )
     }
-    fn initialize(values: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
+    fn configure(values: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
         values.set_real(1u32, 0.0);
         Ok(Self)
     }

@@ -122,7 +122,7 @@ impl Model for ControllerFmu {
     /// Validates the configuration and the initial measurement (a stretched or
     /// folded arm is refused); the initial outputs are what a sample at the start
     /// time would estimate, on a scratch copy, with zero torques until the first step.
-    fn initialize(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
+    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
         let config = read_config(values);
         let controller = Controller::new(config)?;
         let meas = read_measurements(values);

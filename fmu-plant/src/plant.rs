@@ -2,13 +2,14 @@
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
 //! communication step, writes the outputs.
 
-use crate::variables::{Var, FIRST_PARAMETER};
+use crate::variables::{Var, FIRST_PARAMETER, MAX_SUBSTEPS_PER_CALL, MIN_SUBSTEP};
 use fmi_layer::{Logger, Model, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
 use nhwmm_robot::kinematics::{relative_joint_angles, relative_joint_rates, Kinematics};
 use nhwmm_robot::{
-    accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, Speeds, State,
+    accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, Speeds,
+    State,
 };
 use serde::{Deserialize, Serialize};
 
@@ -68,7 +69,103 @@ const SPEEDS0: [Var; 4] = [
     Var::dtheta_20,
 ];
 
+/// The names of the state's components, in the order of `q` then `nu`.
+const STATE_NAMES: [Var; 11] = [
+    Var::x_c,
+    Var::y_c,
+    Var::phi,
+    Var::theta_R,
+    Var::theta_L,
+    Var::theta_1,
+    Var::theta_2,
+    Var::dtheta_R,
+    Var::dtheta_L,
+    Var::dtheta_1,
+    Var::dtheta_2,
+];
+
+/// A state component this large has overflowed in all but name: the dynamics
+/// square the rates, and the squares of 1e154 and more are infinite.
+const OVERFLOWING: f64 = 1e100;
+
+/// Refuses parameters and an initial state whose derived quantities are not finite
+/// (huge rates or lengths overflow the inertia matrix, the Coriolis terms or the
+/// kinetic energy long before any parameter is itself infinite).
+fn check_derived(p: &Params, s: &State) -> Result<(), String> {
+    let k = Kinematics::new(p, &s.q, &s.nu);
+    let rd = ReducedDynamics::new(p, &k);
+    if let Some(x) = rd.h.iter().find(|x| !x.is_finite()) {
+        return Err(format!(
+            "the reduced inertia matrix H has a non-finite entry ({x}): a length or mass is too large"
+        ));
+    }
+    if let Some(x) = rd.c.iter().find(|x| !x.is_finite()) {
+        return Err(format!(
+            "the velocity terms c of the dynamics are not finite ({x}): the initial rates are too large"
+        ));
+    }
+    let ke = kinetic_energy(p, &s.q, &s.nu);
+    if !ke.is_finite() {
+        return Err(format!(
+            "the initial kinetic energy is {ke}: the initial rates are too large"
+        ));
+    }
+    Ok(())
+}
+
 impl Plant {
+    /// Why a step failed, in terms a user can act on: replays it one internal step
+    /// at a time (on the failure path only) and names the state component that ran
+    /// away, rather than the symptom the integrator saw (a non-finite state or an
+    /// inertia matrix that is no longer positive definite, both from overflow).
+    fn explain_failure(&self, inputs: &Inputs, h: f64, cause: &str) -> String {
+        let n = self.integrator.substeps(h);
+        let dt = h / n as f64;
+        let one = Integrator { max_substep: dt };
+        let mut s = self.state;
+        let mut failed_at = n;
+        for k in 0..n {
+            match one.step(&self.params, &s, inputs, dt) {
+                Ok(next) => s = next,
+                Err(_) => {
+                    failed_at = k;
+                    break;
+                }
+            }
+        }
+        // H depends on the configuration only: if it is fine where the failing
+        // internal step starts, the step failed because the state ran away in it
+        let Some(acc) = accelerations(&self.params, &s.q, &s.nu, &inputs.tau, &inputs.force) else {
+            return cause.to_owned();
+        };
+        let (i, x) =
+            s.q.iter()
+                .chain(s.nu.iter())
+                .copied()
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .unwrap_or((0, 0.0));
+        let what = if x.abs() >= OVERFLOWING {
+            format!("{} reached {x:e}", STATE_NAMES[i].name())
+        } else {
+            let (j, dv) = acc
+                .iter()
+                .map(|a| a * dt)
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .unwrap_or((0, 0.0));
+            format!(
+                "{} would change by {dv:e} rad/s within one internal step of {dt:e} s",
+                SPEEDS[j].name()
+            )
+        };
+        format!(
+            "the state overflowed in internal step {} of {n}: {what}; the torques, forces or friction are too large for max_substep = {} s",
+            failed_at + 1,
+            self.integrator.max_substep
+        )
+    }
+
     fn write_outputs(&self, v: &mut Values) {
         let (p, s) = (&self.params, &self.state);
         for (var, x) in COORDS.iter().zip(s.q.iter()) {
@@ -102,13 +199,14 @@ impl Model for Plant {
         crate::variables::model_info()
     }
 
-    fn initialize(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
+    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
         let params = fmu_common::read_params(values, FIRST_PARAMETER);
         params.validate()?;
         let state = State {
             q: Coords::from_fn(|i, _| values.real(COORDS0[i])),
             nu: Speeds::from_fn(|i, _| values.real(SPEEDS0[i])),
         };
+        check_derived(&params, &state)?;
         if accelerations(
             &params,
             &state.q,
@@ -136,6 +234,48 @@ impl Model for Plant {
         Ok(plant)
     }
 
+    /// Bounded work per call: a step needing more than [`MAX_SUBSTEPS_PER_CALL`]
+    /// internal steps is refused before anything runs.
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        let substeps = (h / self.integrator.max_substep).ceil();
+        if substeps <= MAX_SUBSTEPS_PER_CALL {
+            return Ok(());
+        }
+        Err(format!(
+            "a step of h = {h} s needs {substeps:e} internal steps of max_substep = {} s; at most {MAX_SUBSTEPS_PER_CALL} are taken per fmi2DoStep, so h may be at most {} s: split the step",
+            self.integrator.max_substep,
+            MAX_SUBSTEPS_PER_CALL * self.integrator.max_substep
+        ))
+    }
+
+    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        self.params.validate()?;
+        let m = self.integrator.max_substep;
+        if !(m.is_finite() && m >= MIN_SUBSTEP) {
+            return Err(format!(
+                "max_substep = {m} s: it must be at least {MIN_SUBSTEP} s"
+            ));
+        }
+        let p = &self.pulse;
+        if !(p.force.iter().all(|f| f.is_finite())
+            && p.start.is_finite()
+            && p.duration.is_finite()
+            && p.duration >= 0.0)
+        {
+            return Err(format!("the disturbance pulse {p:?} is not finite"));
+        }
+        if let Some(x) = self
+            .state
+            .q
+            .iter()
+            .chain(self.state.nu.iter())
+            .find(|x| !x.is_finite())
+        {
+            return Err(format!("the robot's state holds a non-finite value ({x})"));
+        }
+        check_derived(&self.params, &self.state)
+    }
+
     fn do_step(
         &mut self,
         values: &mut Values,
@@ -153,7 +293,7 @@ impl Model for Plant {
         self.state = self
             .integrator
             .step(&self.params, &self.state, &inputs, h)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| self.explain_failure(&inputs, h, &e.to_string()))?;
         self.write_outputs(values);
         Ok(())
     }

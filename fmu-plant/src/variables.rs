@@ -60,9 +60,19 @@ fmi_layer::variables! {
         T_dist = parameter_real("s", 0.0, "Duration of the pulse: steps with t_k < t_dist + T_dist").with_min(0.0),
 
         // numerics
-        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal RK4 step; a communication step is split into equal substeps no longer than this").with_min(1e-7),
+        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal RK4 step; a communication step is split into equal substeps no longer than this (at most MAX_SUBSTEPS_PER_CALL of them per fmi2DoStep)").with_min(MIN_SUBSTEP),
     }
 }
+
+/// The shortest internal step `max_substep` may be: 1 µs, 1000 internal steps per
+/// 1 ms communication step.
+pub const MIN_SUBSTEP: f64 = 1e-6;
+
+/// The most internal steps one `fmi2DoStep` may take; a longer step is refused at
+/// once, so no call blocks the master for long: about 50 ms on a loaded machine
+/// (`cargo run --release -p fmu-plant --example longest_step`, docs/conventions.md).
+/// At the default `max_substep` it allows steps up to 5 s.
+pub const MAX_SUBSTEPS_PER_CALL: f64 = 20_000.0;
 
 /// Value reference of the first physical parameter, declared after [`Var`]'s table.
 pub const FIRST_PARAMETER: u32 = Var::ALL.len() as u32;

@@ -78,6 +78,21 @@ impl BoardConfig {
                 self.pwm_bits
             ));
         }
+        // each parameter may be finite while its products overflow
+        for (j, name) in JOINT_NAMES.iter().enumerate() {
+            let limit = self.torque_limit(j);
+            if !(limit.is_finite() && limit > 0.0) {
+                return Err(format!(
+                    "joint {name}: the torque at full duty k_t G i_max = {limit} is not a positive finite number: k_t, the gear ratio or i_max is too large or too small"
+                ));
+            }
+            let per_rad = self.counts_per_rad(j);
+            if !(per_rad.is_finite() && per_rad > 0.0 && (1.0 / per_rad).is_finite()) {
+                return Err(format!(
+                    "joint {name}: the encoder scale G 4 encoder_lines / (2 pi) = {per_rad} counts/rad is not a positive finite number: the gear ratio is too large or too small"
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -180,11 +195,26 @@ impl Unwrapper {
 
 /// The encoder board's transfer delay: the sample of `delay` communication steps
 /// earlier, and the first sample while there is none that old yet.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct SampleDelay {
     delay: usize,
     /// newest last; holds at most `delay + 1` samples
     samples: VecDeque<[i32; JOINTS]>,
+}
+
+impl Clone for SampleDelay {
+    fn clone(&self) -> Self {
+        Self {
+            delay: self.delay,
+            samples: self.samples.clone(),
+        }
+    }
+
+    /// Reuses the queue's buffer (the FMI layer copies the model every step).
+    fn clone_from(&mut self, source: &Self) {
+        self.delay = source.delay;
+        self.samples.clone_from(&source.samples);
+    }
 }
 
 impl SampleDelay {
@@ -454,5 +484,13 @@ mod tests {
         let mut c = cfg();
         c.amp_bandwidth = -1.0;
         assert!(c.validate().is_err());
+        // finite parameters whose products overflow
+        let mut c = cfg();
+        c.k_t = 1e300;
+        c.gear[2] = 1e10;
+        assert!(c.validate().unwrap_err().contains("k_t G i_max"));
+        let mut c = cfg();
+        c.k_t = f64::MAX;
+        assert!(c.validate().unwrap_err().contains("k_t G i_max"));
     }
 }

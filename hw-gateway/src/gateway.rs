@@ -65,6 +65,10 @@ impl Clone for LinkSlot {
     fn clone(&self) -> Self {
         Self(None)
     }
+
+    /// Keeps this slot's own link: the layer puts a model back from its pre-step
+    /// copy (which holds no link) after a failed step, and the link stays open.
+    fn clone_from(&mut self, _source: &Self) {}
 }
 
 impl std::fmt::Debug for LinkSlot {
@@ -85,7 +89,7 @@ struct StepOutputs {
     angles: [f64; JOINTS],
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct Gateway {
     boards: BoardConfig,
     mode: Mode,
@@ -99,6 +103,42 @@ pub struct Gateway {
     frame_errors: u64,
     #[serde(skip)]
     link: LinkSlot,
+}
+
+impl Clone for Gateway {
+    fn clone(&self) -> Self {
+        let mut g = Self {
+            boards: self.boards,
+            mode: self.mode,
+            real_time: self.real_time,
+            timeout: self.timeout,
+            endpoint: None,
+            delay: SampleDelay::new(0),
+            unwrap: self.unwrap,
+            amps: self.amps,
+            pacer: self.pacer.clone(),
+            frame_errors: self.frame_errors,
+            link: LinkSlot(None),
+        };
+        g.clone_from(self);
+        g
+    }
+
+    /// Field by field, reusing the delay line's and the endpoint's buffers: the
+    /// layer copies the model before every step.
+    fn clone_from(&mut self, s: &Self) {
+        self.boards = s.boards;
+        self.mode = s.mode;
+        self.real_time = s.real_time;
+        self.timeout = s.timeout;
+        self.endpoint.clone_from(&s.endpoint);
+        self.delay.clone_from(&s.delay);
+        self.unwrap = s.unwrap;
+        self.amps = s.amps;
+        self.pacer.clone_from(&s.pacer);
+        self.frame_errors = s.frame_errors;
+        self.link.clone_from(&s.link);
+    }
 }
 
 fn read_boards(v: &Values) -> BoardConfig {
@@ -182,6 +222,26 @@ impl Gateway {
         }
     }
 
+    /// The outputs before the first step, from the initial counts.
+    fn write_initial(
+        &mut self,
+        values: &mut Values,
+        duties: [i32; JOINTS],
+        torques: [f64; JOINTS],
+        counts: [i32; JOINTS],
+    ) {
+        let mut unwrap = self.unwrap;
+        let angles = self.angles_of(&mut unwrap, counts);
+        self.unwrap = unwrap;
+        let out = StepOutputs {
+            duties,
+            torques,
+            counts,
+            angles,
+        };
+        self.write(values, &out, 0.0);
+    }
+
     fn link_error(&self, e: impl std::fmt::Display) -> String {
         match &self.endpoint {
             Some(ep) => format!("{e} [link {ep}]"),
@@ -209,7 +269,10 @@ impl Model for Gateway {
         crate::variables::model_info()
     }
 
-    fn initialize(values: &mut Values, _start_time: f64, log: &Logger) -> Result<Self, String> {
+    /// Pure: validates and builds the boards. In link mode nothing is opened; the
+    /// encoder outputs previewed in initialization mode are zero counts until
+    /// [`Self::start`] has the boards' first report.
+    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
         let boards = read_boards(values);
         boards.validate()?;
         let mode = match values.integer(Var::mode) {
@@ -252,42 +315,58 @@ impl Model for Gateway {
                 (counts, torques)
             }
             Mode::Link => {
+                // checked now, so a bad address is refused before anything opens
                 let cfg = link_config(values, &boards, timeout)?;
                 gw.endpoint = Some(cfg.endpoint.to_string());
-                if !real_time {
-                    log.warning(
-                        "link mode without real_time: the boards run on the wall clock, so simulated time and the robot's time drift apart unless the master paces the steps",
-                    );
-                }
-                let (link, sample) = Link::open(cfg)?;
-                log.log(
-                    Status::Ok,
-                    LOG_LINK.0,
-                    &format!(
-                        "handshake with the boards at {}: {}-bit PWM, counts {:?}, board tick {}",
-                        link.endpoint(),
-                        link.board_pwm_bits,
-                        sample.counts,
-                        sample.tick
-                    ),
-                );
-                gw.frame_errors = link.stats.frame_errors;
-                gw.link = LinkSlot(Some(Box::new(link)));
-                // nothing is commanded before the first step: the amplifiers are at zero
-                (sample.counts, [0.0; JOINTS])
+                ([0; JOINTS], [0.0; JOINTS])
             }
         };
-        let mut unwrap = gw.unwrap;
-        let angles = gw.angles_of(&mut unwrap, counts);
-        gw.unwrap = unwrap;
-        let out = StepOutputs {
-            duties,
-            torques,
-            counts,
-            angles,
-        };
-        gw.write(values, &out, 0.0);
+        gw.write_initial(values, duties, torques, counts);
         Ok(gw)
+    }
+
+    /// Link mode: opens the link (handshake, frame log) and writes the counts of
+    /// the boards' first report.
+    fn start(&mut self, values: &mut Values, log: &Logger) -> Result<(), String> {
+        if self.mode != Mode::Link {
+            return Ok(());
+        }
+        let cfg = link_config(values, &self.boards, self.timeout)?;
+        if !self.real_time {
+            log.warning(
+                "link mode without real_time: the boards run on the wall clock, so simulated time and the robot's time drift apart unless the master paces the steps",
+            );
+        }
+        let (link, sample) = Link::open(cfg)?;
+        log.log(
+            Status::Ok,
+            LOG_LINK.0,
+            &format!(
+                "handshake with the boards at {}: {}-bit PWM, counts {:?}, board tick {}",
+                link.endpoint(),
+                link.board_pwm_bits,
+                sample.counts,
+                sample.tick
+            ),
+        );
+        self.frame_errors = link.stats.frame_errors;
+        self.link = LinkSlot(Some(Box::new(link)));
+        self.unwrap = [Unwrapper::default(); JOINTS];
+        let duties = self.duties(values);
+        // nothing is commanded before the first step: the amplifiers are at zero
+        self.write_initial(values, duties, [0.0; JOINTS], sample.counts);
+        Ok(())
+    }
+
+    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        self.boards.validate()?;
+        if !(self.timeout.is_finite() && self.timeout > 0.0 && self.timeout <= 3600.0) {
+            return Err(format!(
+                "timeout = {} s must lie in (0, 3600]",
+                self.timeout
+            ));
+        }
+        Ok(())
     }
 
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
@@ -379,7 +458,13 @@ mod tests {
     }
 
     fn init(v: &mut Values) -> Gateway {
-        Gateway::initialize(v, 0.0, &Logger::silent()).unwrap()
+        Gateway::configure(v, 0.0, &Logger::silent()).unwrap()
+    }
+
+    fn configure_and_start(v: &mut Values) -> Result<Gateway, String> {
+        let mut g = Gateway::configure(v, 0.0, &Logger::silent())?;
+        g.start(v, &Logger::silent())?;
+        Ok(g)
     }
 
     #[test]
@@ -427,7 +512,7 @@ mod tests {
         let mut v = values();
         v.set_integer(Var::mode, 1);
         v.set_string(Var::link, "nonsense");
-        let e = Gateway::initialize(&mut v, 0.0, &Logger::silent()).unwrap_err();
+        let e = Gateway::configure(&mut v, 0.0, &Logger::silent()).unwrap_err();
         assert!(e.contains("neither host:port"), "{e}");
         // a port nobody listens on: refused quickly
         let port = {
@@ -435,7 +520,9 @@ mod tests {
             l.local_addr().unwrap().port()
         };
         v.set_string(Var::link, &format!("127.0.0.1:{port}"));
-        let e = Gateway::initialize(&mut v, 0.0, &Logger::silent()).unwrap_err();
+        // configuring opens nothing, so it succeeds; the start reaches out and fails
+        assert!(Gateway::configure(&mut v, 0.0, &Logger::silent()).is_ok());
+        let e = configure_and_start(&mut v).unwrap_err();
         assert!(e.contains("cannot reach the boards"), "{e}");
     }
 

@@ -12,6 +12,13 @@ use std::sync::OnceLock;
 
 const OK: fmi2Status = Status::Ok as fmi2Status;
 const ERROR: fmi2Status = Status::Error as fmi2Status;
+const WARNING: fmi2Status = Status::Warning as fmi2Status;
+
+/// A paced step on a loaded machine may overrun its slot: it then logs a warning
+/// and returns fmi2Warning, which is still a completed step.
+fn completed(s: fmi2Status) -> bool {
+    s == OK || s == WARNING
+}
 
 fn gateway() -> &'static (Api, Description) {
     static G: OnceLock<(Api, Description)> = OnceLock::new();
@@ -151,13 +158,19 @@ fn link_mode_restored_state_fails_the_next_step_with_a_clear_message() {
     set_bool(&i, desc, "real_time", true);
     assert_eq!(i.setup(0.0), OK);
     assert_eq!(i.enter(), OK);
-    // read in initialization mode: the counts the boards hold now (q_1 = 60 deg)
+    // read in initialization mode: a preview that opens no link (issue 7), so no
+    // counts yet; after exit, the counts the boards hold (q_1 = 60 deg)
+    assert_eq!(real(&i, desc, "q_1_enc"), 0.0);
+    assert_eq!(i.exit(), OK, "{:?}", i.log.lines());
     let per_count = std::f64::consts::TAU / (2000.0 * 66.0);
     let q1 = real(&i, desc, "q_1_enc");
     assert!((q1 - 60f64.to_radians()).abs() <= per_count + 1e-12, "{q1}");
-    assert_eq!(i.exit(), OK, "{:?}", i.log.lines());
     for k in 0..20 {
-        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK, "{:?}", i.log.lines());
+        assert!(
+            completed(i.step(k as f64 * 1e-3, 1e-3)),
+            "{:?}",
+            i.log.lines()
+        );
     }
     assert!(real(&i, desc, "link_rtt") > 0.0);
     let saved = i.serialize();
@@ -184,7 +197,11 @@ fn link_mode_board_lost_mid_run_is_an_fmi2_error_with_its_reason() {
     set_bool(&i, desc, "real_time", true);
     i.initialize();
     for k in 0..10 {
-        assert_eq!(i.step(k as f64 * 1e-3, 1e-3), OK);
+        assert!(
+            completed(i.step(k as f64 * 1e-3, 1e-3)),
+            "{:?}",
+            i.log.lines()
+        );
     }
     let _ = emu.0.kill();
     let _ = emu.0.wait();

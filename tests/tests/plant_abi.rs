@@ -120,6 +120,8 @@ fn instantiate_refuses_with_reasons() {
             0,
         );
         assert!(c.is_null());
+        // a null resource location is accepted with a warning (issue 7: some masters
+        // pass NULL, and these FMUs read no resources)
         let c = (api.fmi2Instantiate)(
             c"p".as_ptr(),
             fmi2CoSimulation,
@@ -129,7 +131,8 @@ fn instantiate_refuses_with_reasons() {
             0,
             0,
         );
-        assert!(c.is_null());
+        assert!(!c.is_null());
+        (api.fmi2FreeInstance)(c);
         let c = (api.fmi2Instantiate)(
             c"p".as_ptr(),
             fmi2CoSimulation,
@@ -144,7 +147,9 @@ fn instantiate_refuses_with_reasons() {
     assert!(
         log.has(&["instanceName is a null pointer"])
             && log.has(&["fmuGUID"])
-            && log.has(&["fmuResourceLocation"]),
+            && log.lines().iter().any(|l| l.status == 1
+                && l.message
+                    .contains("fmuResourceLocation is a null pointer; accepted")),
         "{:?}",
         log.lines()
     );

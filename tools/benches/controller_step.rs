@@ -115,7 +115,7 @@ fn c_abi(c: &mut Criterion) {
         values.set_real(*v, x);
     }
     let log = Logger::silent();
-    let mut model = ControllerFmu::initialize(&mut values, 0.0, &log).unwrap();
+    let mut model = ControllerFmu::configure(&mut values, 0.0, &log).unwrap();
     let mut k = 0usize;
     c.bench_function("model/dynamic/do_step", |b| {
         b.iter(|| {

@@ -112,7 +112,7 @@ fn model(c: &mut Criterion) {
     let info = <Plant as Model>::model_info();
     let mut values = Values::from_starts(&info);
     let log = Logger::silent();
-    let mut plant = Plant::initialize(&mut values, 0.0, &log).unwrap();
+    let mut plant = Plant::configure(&mut values, 0.0, &log).unwrap();
     let inputs = [
         Var::tau_R,
         Var::tau_L,

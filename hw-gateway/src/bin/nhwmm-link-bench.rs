@@ -121,7 +121,8 @@ fn run(args: Args) -> Result<(), String> {
     v.set_boolean(Var::real_time, true);
     v.set_real(Var::timeout, 0.1);
     let log = Logger::silent();
-    let mut g = Gateway::initialize(&mut v, 0.0, &log)?;
+    let mut g = Gateway::configure(&mut v, 0.0, &log)?;
+    g.start(&mut v, &log)?;
     let mut lateness = Vec::with_capacity(steps);
     let mut rtts = Vec::with_capacity(steps);
     let wall = Instant::now();

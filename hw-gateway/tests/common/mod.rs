@@ -108,7 +108,8 @@ pub const DUTY: [Var; 4] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
 
 impl Driver {
     pub fn new(mut v: Values) -> Result<Self, String> {
-        let g = Gateway::initialize(&mut v, 0.0, &Logger::silent())?;
+        let mut g = Gateway::configure(&mut v, 0.0, &Logger::silent())?;
+        g.start(&mut v, &Logger::silent())?;
         Ok(Self {
             v,
             g,

@@ -38,7 +38,7 @@ impl Model for Floor {
         model_info()
     }
 
-    fn initialize(_values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
+    fn configure(_values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
         Ok(Self)
     }
 
