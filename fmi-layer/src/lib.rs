@@ -10,6 +10,7 @@
 
 pub mod abi;
 mod declare;
+pub mod enumerated;
 mod export;
 pub mod ffi;
 pub mod instance;

@@ -3,9 +3,10 @@
 //! over the step (Gauss-Seidel, SPEC section 2). The whole-case runs are
 //! ignored in unoptimized builds (minutes there, ~2 s optimized): use `--release`.
 
-use crate::config::ControllerConfig;
+use crate::config::{ControllerConfig, NullSpace};
 use crate::controller::{ControlOutput, Controller};
 use crate::sensing::ideal_measurements;
+use crate::sensing::{PoseSource, RateSource};
 use crate::trajectory::{Case, Desired, InitialPose, Reference};
 use nalgebra::Vector2;
 use nhwmm_robot::{Coords, Inputs, Integrator, Kinematics, Params, Speeds, State};
@@ -85,10 +86,10 @@ fn no_force(_: f64) -> Vector2<f64> {
     Vector2::zeros()
 }
 
-fn ideal_sensing(case: Case, null_space: i32) -> ControllerConfig {
+fn ideal_sensing(case: Case, null_space: NullSpace) -> ControllerConfig {
     ControllerConfig {
-        pose_source: 1,
-        rate_source: 1,
+        pose_source: PoseSource::Inputs,
+        rate_source: RateSource::Inputs,
         ..ControllerConfig::for_case(case, null_space)
     }
 }
@@ -151,7 +152,7 @@ mod decoupling {
         let plant = Params::default();
         for case in [Case::Line, Case::Circles] {
             let mut tracks = Vec::new();
-            for ns in [1, 2] {
+            for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
                 let cfg = ideal_sensing(case, ns);
                 let run = simulate(
                     cfg,
@@ -181,7 +182,7 @@ mod decoupling {
                     .map(|(s, z)| (err(s) - z).norm())
                     .fold(0.0, f64::max);
                 println!(
-                    "case {} null_space {ns}: |e0| = {:.4} m, |e0'| = {:.4} m/s, max |e - e_analytic| = {vs_analytic:.3e} m, \
+                    "case {} null_space {ns:?}: |e0| = {:.4} m, |e0'| = {:.4} m/s, max |e - e_analytic| = {vs_analytic:.3e} m, \
                      ZOH model vs analytic {zoh_vs_analytic:.3e} m, sim vs ZOH model {vs_zoh:.3e} m, max |e| after 2 s {:.3e} m",
                     case.index(),
                     e0.norm(),
@@ -190,11 +191,11 @@ mod decoupling {
                 );
                 assert!(
                     vs_analytic < 5e-4,
-                    "case {case:?} null_space {ns}: {vs_analytic:.3e} m from (21)"
+                    "case {case:?} null_space {ns:?}: {vs_analytic:.3e} m from (21)"
                 );
                 assert!(
                     vs_zoh < 1e-5,
-                    "case {case:?} null_space {ns}: {vs_zoh:.3e} m from the ZOH model"
+                    "case {case:?} null_space {ns:?}: {vs_zoh:.3e} m from the ZOH model"
                 );
                 tracks.push(run);
             }
@@ -231,7 +232,7 @@ mod null_space_task {
         }
     }
 
-    fn report(case: Case, ns: i32, sensing: &str, run: &[Sample]) {
+    fn report(case: Case, ns: NullSpace, sensing: &str, run: &[Sample]) {
         let la_err = |s: &Sample| (case.reference(s.t).unwrap().look_ahead.pos - s.x_a).norm();
         let ee_err = |s: &Sample| (case.reference(s.t).unwrap().end_effector.pos - s.x_e).norm();
         let windows: Vec<String> = (0..)
@@ -258,7 +259,7 @@ mod null_space_task {
             "the cases never need the damped arm inverse"
         );
         println!(
-            "case {} ns {ns} {sensing}: min |sin q_2| {min_sin_q2:.3}, look-ahead |e0| {:.3e}, max per 5 s window [{}], end {:.2e}; ee max after 2 s {:.2e}; peak |tau| wheels {peak_w:.3}, arm {peak_a:.3}",
+            "case {} ns {ns:?} {sensing}: min |sin q_2| {min_sin_q2:.3}, look-ahead |e0| {:.3e}, max per 5 s window [{}], end {:.2e}; ee max after 2 s {:.2e}; peak |tau| wheels {peak_w:.3}, arm {peak_a:.3}",
             case.index(),
             la_err(&run[0]),
             windows.join(", "),
@@ -283,7 +284,7 @@ mod null_space_task {
     fn look_ahead_converges_in_cases_1_and_2() {
         let plant = Params::default();
         for case in [Case::Line, Case::Sinusoid] {
-            for ns in [1, 2] {
+            for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
                 let f = if case == Case::Sinusoid {
                     case_2_pulse
                 } else {
@@ -330,7 +331,7 @@ mod null_space_task {
                 assert!((e0 - 0.05).abs() < 1e-12);
                 assert!(
                     late < 2e-5,
-                    "case {case:?}, null_space {ns}: {late:.3e} m after 15 s"
+                    "case {case:?}, null_space {ns:?}: {late:.3e} m after 15 s"
                 );
             }
         }
@@ -344,7 +345,7 @@ mod null_space_task {
     )]
     fn look_ahead_converges_within_one_circle_in_case_3() {
         let plant = Params::default();
-        for ns in [1, 2] {
+        for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
             let run = simulate(
                 ControllerConfig::for_case(Case::Circles, ns),
                 &plant,
@@ -358,7 +359,7 @@ mod null_space_task {
             assert!((e0 - 0.15).abs() < 1e-5, "{e0}");
             assert!(
                 second_lap < 1e-6,
-                "null_space {ns}: {second_lap:.3e} m over the second lap"
+                "null_space {ns:?}: {second_lap:.3e} m over the second lap"
             );
         }
     }
@@ -378,7 +379,7 @@ mod odometry {
         let plant = Params::default();
         for case in [Case::Line, Case::Circles] {
             let run = simulate(
-                ControllerConfig::for_case(case, 2),
+                ControllerConfig::for_case(case, NullSpace::Dynamic),
                 &plant,
                 initial_state(case),
                 case.stop_time().unwrap(),
@@ -447,8 +448,8 @@ mod degraded {
             })
         };
         let cfg = ControllerConfig {
-            case: 0,
-            ..ideal_sensing(Case::Line, 2)
+            case: Case::FromInputs,
+            ..ideal_sensing(Case::Line, NullSpace::Dynamic)
         };
         let run = simulate_with(cfg, &plant, init, 6.0, no_force, reference);
         let damped = run.iter().filter(|s| s.out.arm_damped).count();

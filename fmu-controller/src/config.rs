@@ -9,13 +9,22 @@ use nhwmm_robot::Params;
 /// stretched or folded, where `J_M` (8) is singular.
 pub const SIN_Q2_MIN_INITIAL: f64 = 0.01;
 
+fmi_layer::enumerated! {
+    /// The null-space controller (`null_space`).
+    pub enum NullSpace for "null_space" {
+        /// (23) backstepped through a wheel-rate servo
+        Kinematic = 1 => "kinematic",
+        /// input-output linearization of the look-ahead point
+        Dynamic = 2 => "dynamic",
+    }
+}
+
 /// Every parameter of the controller FMU (SPEC section 2), with its defaults.
+/// The enumerated Integers are parsed once, where the FMU reads its values.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerConfig {
-    /// 1 kinematic (23), 2 dynamic (input-output linearization)
-    pub null_space: i32,
-    /// 0 trajectories from inputs, 1..3 the case studies
-    pub case: i32,
+    pub null_space: NullSpace,
+    pub case: Case,
     pub kp: f64,
     pub kv: f64,
     pub k_pb: f64,
@@ -26,10 +35,8 @@ pub struct ControllerConfig {
     pub k_f: f64,
     /// the controller's own copy of the model (Table I by default)
     pub model: Params,
-    /// 0 odometry, 1 pose inputs
-    pub pose_source: i32,
-    /// 0 estimated from encoder angles, 1 rate inputs
-    pub rate_source: i32,
+    pub pose_source: PoseSource,
+    pub rate_source: RateSource,
     pub rate_estimator: RateEstimator,
     /// odometry start pose
     pub x_c0: f64,
@@ -45,8 +52,8 @@ impl Default for ControllerConfig {
     fn default() -> Self {
         let start = InitialPose::of(Case::Line);
         Self {
-            null_space: 2,
-            case: 1,
+            null_space: NullSpace::Dynamic,
+            case: Case::Line,
             kp: 100.0,
             kv: 20.0,
             k_pb: 1.0,
@@ -55,8 +62,8 @@ impl Default for ControllerConfig {
             kv_b: 4.0,
             k_f: 0.0,
             model: Params::default(),
-            pose_source: 0,
-            rate_source: 0,
+            pose_source: PoseSource::Odometry,
+            rate_source: RateSource::Estimated,
             rate_estimator: RateEstimator::default(),
             x_c0: start.x_c0,
             y_c0: start.y_c0,
@@ -71,10 +78,10 @@ impl Default for ControllerConfig {
 
 impl ControllerConfig {
     /// The configuration for one case study, with the odometry starting from its pose.
-    pub fn for_case(case: Case, null_space: i32) -> Self {
+    pub fn for_case(case: Case, null_space: NullSpace) -> Self {
         let start = InitialPose::of(case);
         Self {
-            case: case.index(),
+            case,
             null_space,
             x_c0: start.x_c0,
             y_c0: start.y_c0,
@@ -84,26 +91,6 @@ impl ControllerConfig {
     }
 
     pub fn validate(&self) -> Result<(), String> {
-        Case::from_index(self.case)
-            .ok_or_else(|| format!("case = {} is unknown: use 0 (inputs), 1, 2 or 3", self.case))?;
-        if !matches!(self.null_space, 1 | 2) {
-            return Err(format!(
-                "null_space = {} is unknown: use 1 (kinematic) or 2 (dynamic)",
-                self.null_space
-            ));
-        }
-        PoseSource::from_index(self.pose_source).ok_or_else(|| {
-            format!(
-                "pose_source = {} is unknown: use 0 (odometry) or 1 (inputs)",
-                self.pose_source
-            )
-        })?;
-        RateSource::from_index(self.rate_source).ok_or_else(|| {
-            format!(
-                "rate_source = {} is unknown: use 0 (estimated) or 1 (inputs)",
-                self.rate_source
-            )
-        })?;
         let positive = [
             ("Kp", self.kp),
             ("Kv", self.kv),
@@ -163,8 +150,8 @@ pub(crate) fn measurement_is_finite(c: &ControllerConfig, m: &Measurements) -> b
     let pose = [m.x_c, m.y_c, m.phi];
     let rates = [m.dtheta_r, m.dtheta_l, m.dq_1, m.dq_2];
     base.iter().all(|v| v.is_finite())
-        && (c.pose_source != 1 || pose.iter().all(|v| v.is_finite()))
-        && (c.rate_source != 1 || rates.iter().all(|v| v.is_finite()))
+        && (c.pose_source != PoseSource::Inputs || pose.iter().all(|v| v.is_finite()))
+        && (c.rate_source != RateSource::Inputs || rates.iter().all(|v| v.is_finite()))
 }
 
 #[cfg(test)]
@@ -179,7 +166,12 @@ mod tests {
         let c = ControllerConfig::default();
         assert_eq!(
             (c.null_space, c.case, c.pose_source, c.rate_source),
-            (2, 1, 0, 0)
+            (
+                NullSpace::Dynamic,
+                Case::Line,
+                PoseSource::Odometry,
+                RateSource::Estimated
+            )
         );
         assert_eq!(
             (c.kp, c.kv, c.k_pb, c.k_vb, c.kp_b, c.kv_b),
@@ -192,30 +184,34 @@ mod tests {
         );
         assert_eq!(c.validate(), Ok(()));
         for case in [Case::FromInputs, Case::Line, Case::Sinusoid, Case::Circles] {
-            assert_eq!(ControllerConfig::for_case(case, 1).validate(), Ok(()));
+            assert_eq!(
+                ControllerConfig::for_case(case, NullSpace::Kinematic).validate(),
+                Ok(())
+            );
         }
+    }
+
+    #[test]
+    fn enumerated_codes_outside_their_sets_are_refused_by_name() {
+        assert!(Case::try_from(4).unwrap_err().starts_with("case = 4"));
+        assert!(NullSpace::try_from(0)
+            .unwrap_err()
+            .contains("null_space = 0 is not one of its values: 1 (kinematic), 2 (dynamic)"));
+        assert!(PoseSource::try_from(2)
+            .unwrap_err()
+            .starts_with("pose_source = 2"));
+        assert!(RateSource::try_from(-1)
+            .unwrap_err()
+            .starts_with("rate_source = -1"));
+        assert!(RateEstimator::try_from(2)
+            .unwrap_err()
+            .starts_with("rate_estimator = 2"));
     }
 
     #[test]
     fn bad_configs_are_rejected_with_messages() {
         let d = ControllerConfig::default();
         let bad = [
-            (ControllerConfig { case: 4, ..d }, "case = 4"),
-            (ControllerConfig { null_space: 0, ..d }, "null_space = 0"),
-            (
-                ControllerConfig {
-                    pose_source: 2,
-                    ..d
-                },
-                "pose_source = 2",
-            ),
-            (
-                ControllerConfig {
-                    rate_source: -1,
-                    ..d
-                },
-                "rate_source = -1",
-            ),
             (ControllerConfig { kp: 0.0, ..d }, "Kp = 0"),
             (ControllerConfig { kv: -20.0, ..d }, "Kv = -20"),
             (

@@ -10,7 +10,7 @@
 //! unusable at the estimated state (H not positive definite) or non-finite
 //! torques give zero torques and `fault = true` too.
 
-use crate::config::{measurement_is_finite, ControllerConfig};
+use crate::config::{measurement_is_finite, ControllerConfig, NullSpace};
 use crate::decoupling::{generalized_command, motor_torques, LawInputs, TaskSpace};
 use crate::impedance::{task_acceleration, ImpedanceGains};
 use crate::null_space::{complete, wheel_acceleration, NullSpaceLaw};
@@ -63,20 +63,19 @@ impl Controller {
         config.validate()?;
         let p = &config.model;
         let law = match config.null_space {
-            1 => NullSpaceLaw::Kinematic {
+            NullSpace::Kinematic => NullSpaceLaw::Kinematic {
                 k_pb: config.k_pb,
                 k_vb: config.k_vb,
             },
-            _ => NullSpaceLaw::Dynamic {
+            NullSpace::Dynamic => NullSpaceLaw::Dynamic {
                 kp_b: config.kp_b,
                 kv_b: config.kv_b,
             },
         };
-        // validate() has checked every index
         Ok(Self {
-            case: Case::from_index(config.case).unwrap_or(Case::Line),
-            pose: PoseSource::from_index(config.pose_source).unwrap_or(PoseSource::Odometry),
-            rate: RateSource::from_index(config.rate_source).unwrap_or(RateSource::Estimated),
+            case: config.case,
+            pose: config.pose_source,
+            rate: config.rate_source,
             sensing: Sensing::new(p, config.x_c0, config.y_c0, config.phi0),
             held: None,
             law,
@@ -242,8 +241,8 @@ mod tests {
 
     fn ideal() -> ControllerConfig {
         ControllerConfig {
-            pose_source: 1,
-            rate_source: 1,
+            pose_source: PoseSource::Inputs,
+            rate_source: RateSource::Inputs,
             ..Default::default()
         }
     }
@@ -251,7 +250,7 @@ mod tests {
     #[test]
     fn stretched_and_folded_arm_give_finite_torques() {
         for q_2 in [0.0, 1e-12, 1e-6, -0.01, std::f64::consts::PI] {
-            for ns in [1, 2] {
+            for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
                 let mut ctrl = Controller::new(ControllerConfig {
                     null_space: ns,
                     ..ideal()
@@ -289,7 +288,7 @@ mod tests {
         assert!(out.fault && ctrl == before);
         // rate inputs are only checked when used
         let mut ideal_rates = Controller::new(ControllerConfig {
-            rate_source: 1,
+            rate_source: RateSource::Inputs,
             ..Default::default()
         })
         .unwrap();
@@ -371,7 +370,11 @@ mod tests {
     #[test]
     fn case_0_with_case_1_references_matches_case_1() {
         let mut one = Controller::new(ideal()).unwrap();
-        let mut zero = Controller::new(ControllerConfig { case: 0, ..ideal() }).unwrap();
+        let mut zero = Controller::new(ControllerConfig {
+            case: Case::FromInputs,
+            ..ideal()
+        })
+        .unwrap();
         for k in 0..5 {
             let t = 0.4 + k as f64 * 1e-3;
             let m = moving(1.0 + 0.01 * k as f64);
@@ -389,7 +392,11 @@ mod tests {
             Case::Line.reference(0.404).unwrap().end_effector.pos
         );
         // and before any, it holds the points where they are
-        let mut fresh = Controller::new(ControllerConfig { case: 0, ..ideal() }).unwrap();
+        let mut fresh = Controller::new(ControllerConfig {
+            case: Case::FromInputs,
+            ..ideal()
+        })
+        .unwrap();
         let out = fresh.step(0.0, 1e-3, &moving(1.0), None);
         assert_eq!((out.x_e_d, out.x_a_d), (out.x_e_est, out.x_a_est));
     }
@@ -431,7 +438,7 @@ mod tests {
             (
                 "ideal, kinematic",
                 ControllerConfig {
-                    null_space: 1,
+                    null_space: NullSpace::Kinematic,
                     ..ideal()
                 },
             ),

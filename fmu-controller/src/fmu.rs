@@ -1,11 +1,11 @@
 //! NhwmmController as a co-simulation model: the FMU's values in, one sample of
 //! [`Controller`] per communication step, torques out (SPEC section 2, timing).
 
-use crate::config::ControllerConfig;
+use crate::config::{ControllerConfig, NullSpace};
 use crate::controller::{ControlOutput, Controller};
 use crate::rate_estimator::RateEstimator;
-use crate::sensing::Measurements;
-use crate::trajectory::{Desired, Reference};
+use crate::sensing::{Measurements, PoseSource, RateSource};
+use crate::trajectory::{Case, Desired, Reference};
 use crate::variables::{Var, FIRST_PARAMETER};
 use fmi_layer::{Logger, Model, Values};
 use model_description::ModelInfo;
@@ -17,10 +17,12 @@ pub struct ControllerFmu {
     controller: Controller,
 }
 
-fn read_config(v: &Values) -> ControllerConfig {
-    ControllerConfig {
-        null_space: v.integer(Var::null_space),
-        case: v.integer(Var::case),
+/// The configuration, with every enumerated Integer parsed (once, here) into its
+/// enum; an undeclared code is refused naming the variable and its values.
+fn read_config(v: &Values) -> Result<ControllerConfig, String> {
+    Ok(ControllerConfig {
+        null_space: NullSpace::try_from(v.integer(Var::null_space))?,
+        case: Case::try_from(v.integer(Var::case))?,
         kp: v.real(Var::Kp),
         kv: v.real(Var::Kv),
         k_pb: v.real(Var::K_PB),
@@ -29,12 +31,9 @@ fn read_config(v: &Values) -> ControllerConfig {
         kv_b: v.real(Var::Kv_B),
         k_f: v.real(Var::K_F),
         model: fmu_common::read_params(v, FIRST_PARAMETER),
-        pose_source: v.integer(Var::pose_source),
-        rate_source: v.integer(Var::rate_source),
-        rate_estimator: match v.integer(Var::rate_estimator) {
-            1 => RateEstimator::BackwardDifference,
-            _ => RateEstimator::SecondOrder,
-        },
+        pose_source: PoseSource::try_from(v.integer(Var::pose_source))?,
+        rate_source: RateSource::try_from(v.integer(Var::rate_source))?,
+        rate_estimator: RateEstimator::try_from(v.integer(Var::rate_estimator))?,
         x_c0: v.real(Var::x_c0),
         y_c0: v.real(Var::y_c0),
         phi0: v.real(Var::phi0),
@@ -42,7 +41,7 @@ fn read_config(v: &Values) -> ControllerConfig {
         tau_max_w: v.real(Var::tau_max_w),
         tau_max_1: v.real(Var::tau_max_1),
         tau_max_2: v.real(Var::tau_max_2),
-    }
+    })
 }
 
 fn read_measurements(v: &Values) -> Measurements {
@@ -123,7 +122,7 @@ impl Model for ControllerFmu {
     /// folded arm is refused); the initial outputs are what a sample at the start
     /// time would estimate, on a scratch copy, with zero torques until the first step.
     fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
-        let config = read_config(values);
+        let config = read_config(values)?;
         let controller = Controller::new(config)?;
         let meas = read_measurements(values);
         config.validate_initial_measurement(&meas)?;

@@ -17,15 +17,18 @@
 /// Number of channels (`theta_R`, `theta_L`, `q_1`, `q_2`).
 pub const CHANNELS: usize = 4;
 
-/// Which finite-difference formula to use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-pub enum RateEstimator {
-    /// `(a_k - a_{k-1}) / h`: lag `h / 2`
-    BackwardDifference,
-    /// slope of the parabola through the last three samples: no lag at constant acceleration
-    #[default]
-    SecondOrder,
+fmi_layer::enumerated! {
+    /// Which finite-difference formula to use (`rate_estimator`).
+    #[derive(Default)]
+    pub enum RateEstimator for "rate_estimator" {
+        /// slope of the parabola through the last three samples: no lag at constant acceleration
+        #[default]
+        SecondOrder = 0 => "slope of the parabola through the last three samples",
+        /// `(a_k - a_{k-1}) / h`: lag `h / 2`
+        BackwardDifference = 1 => "backward difference",
+    }
 }
+
 
 /// Sample history of all channels.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]

@@ -34,41 +34,23 @@ pub struct Measurements {
     pub force: Vector2<f64>,
 }
 
-/// Where the base pose comes from (`pose_source`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum PoseSource {
-    /// 0: on-board wheel odometry
-    Odometry,
-    /// 1: the pose inputs `x_c`, `y_c`, `phi`
-    Inputs,
-}
-
-/// Where the rates come from (`rate_source`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum RateSource {
-    /// 0: estimated from the encoder angles
-    Estimated,
-    /// 1: the rate inputs
-    Inputs,
-}
-
-impl PoseSource {
-    pub fn from_index(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(Self::Odometry),
-            1 => Some(Self::Inputs),
-            _ => None,
-        }
+fmi_layer::enumerated! {
+    /// Where the base pose comes from (`pose_source`).
+    pub enum PoseSource for "pose_source" {
+        /// on-board wheel odometry
+        Odometry = 0 => "wheel odometry from the encoder angles",
+        /// the pose inputs `x_c`, `y_c`, `phi`
+        Inputs = 1 => "the x_c, y_c, phi inputs",
     }
 }
 
-impl RateSource {
-    pub fn from_index(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(Self::Estimated),
-            1 => Some(Self::Inputs),
-            _ => None,
-        }
+fmi_layer::enumerated! {
+    /// Where the rates come from (`rate_source`).
+    pub enum RateSource for "rate_source" {
+        /// estimated from the encoder angles
+        Estimated = 0 => "estimated from the encoder angles",
+        /// the rate inputs
+        Inputs = 1 => "the rate inputs",
     }
 }
 

@@ -36,37 +36,24 @@ pub struct Reference {
     pub force: Vector2<f64>,
 }
 
-/// Which desired trajectories drive the controller (the `case` parameter).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Case {
-    /// 0: trajectories come from the FMU's inputs
-    FromInputs,
-    /// 1: straight end-effector line, sinusoidal look-ahead
-    Line,
-    /// 2: sinusoidal end-effector, straight look-ahead (with the disturbance on the plant)
-    Sinusoid,
-    /// 3: concentric circles, clockwise
-    Circles,
+fmi_layer::enumerated! {
+    /// Which desired trajectories drive the controller (the `case` parameter).
+    pub enum Case for "case" {
+        /// trajectories come from the FMU's inputs
+        FromInputs = 0 => "the *_ref inputs",
+        /// straight end-effector line, sinusoidal look-ahead
+        Line = 1 => "case 1",
+        /// sinusoidal end-effector, straight look-ahead (with the disturbance on the plant)
+        Sinusoid = 2 => "case 2",
+        /// concentric circles, clockwise
+        Circles = 3 => "case 3",
+    }
 }
 
 impl Case {
-    pub fn from_index(i: i32) -> Option<Self> {
-        match i {
-            0 => Some(Self::FromInputs),
-            1 => Some(Self::Line),
-            2 => Some(Self::Sinusoid),
-            3 => Some(Self::Circles),
-            _ => None,
-        }
-    }
-
+    /// The `case` code (0 inputs, 1..3 the paper's case studies).
     pub fn index(self) -> i32 {
-        match self {
-            Self::FromInputs => 0,
-            Self::Line => 1,
-            Self::Sinusoid => 2,
-            Self::Circles => 3,
-        }
+        self.code()
     }
 
     /// The stop time of SPEC section 3 (`None` for case 0).
@@ -248,8 +235,9 @@ mod tests {
     #[test]
     fn indices_round_trip() {
         for i in 0..4 {
-            assert_eq!(Case::from_index(i).unwrap().index(), i);
+            assert_eq!(Case::try_from(i).unwrap().index(), i);
         }
-        assert!(Case::from_index(4).is_none() && Case::from_index(-1).is_none());
+        assert!(Case::try_from(4).unwrap_err().contains("case = 4"));
+        assert!(Case::try_from(-1).is_err());
     }
 }

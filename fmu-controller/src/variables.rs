@@ -2,6 +2,10 @@
 //! modelDescription and the get/set dispatch are both generated from this table.
 //! Input starts are the case-1 initial measurement (SPEC section 3).
 
+use crate::config::NullSpace;
+use crate::rate_estimator::RateEstimator;
+use crate::sensing::{PoseSource, RateSource};
+use crate::trajectory::Case;
 use model_description::ModelInfo;
 
 fmi_layer::variables! {
@@ -61,8 +65,8 @@ fmi_layer::variables! {
         fault = output_boolean("Torques were zeroed this step: the model broke down at this state (logged)").with_initial_deps(&[]),
 
         // control design
-        null_space = parameter_integer(2, "Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)"),
-        case = parameter_integer(1, "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs"),
+        null_space = parameter_integer(2, "Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)").with_min(f64::from(NullSpace::MIN)).with_max(f64::from(NullSpace::MAX)),
+        case = parameter_integer(1, "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs").with_min(f64::from(Case::MIN)).with_max(f64::from(Case::MAX)),
         Kp = parameter_real("1/s2", 100.0, "Task stiffness gain of (20), both axes"),
         Kv = parameter_real("1/s", 20.0, "Task damping gain of (20), both axes"),
         K_F = parameter_real("", 0.0, "Force gain K_F of (20) [m/s2 per N]; 0: motion control only").with_min(0.0),
@@ -72,9 +76,9 @@ fmi_layer::variables! {
         Kv_B = parameter_real("1/s", 4.0, "Dynamic null space: look-ahead damping gain"),
 
         // sensing
-        pose_source = parameter_integer(0, "Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs"),
-        rate_source = parameter_integer(0, "Rates: 0 estimated from the encoder angles, 1 the rate inputs"),
-        rate_estimator = parameter_integer(0, "Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)"),
+        pose_source = parameter_integer(0, "Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs").with_min(f64::from(PoseSource::MIN)).with_max(f64::from(PoseSource::MAX)),
+        rate_source = parameter_integer(0, "Rates: 0 estimated from the encoder angles, 1 the rate inputs").with_min(f64::from(RateSource::MIN)).with_max(f64::from(RateSource::MAX)),
+        rate_estimator = parameter_integer(0, "Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)").with_min(f64::from(RateEstimator::MIN)).with_max(f64::from(RateEstimator::MAX)),
         x_c0 = parameter_real("m", -0.10, "Odometry start: base CM x"),
         y_c0 = parameter_real("m", -0.05, "Odometry start: base CM y"),
         phi0 = parameter_real("rad", 0.0, "Odometry start: heading"),

@@ -50,10 +50,14 @@ const DUTY: [Var; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2]
 /// Overruns logged one by one before the log thins out to every 1000th.
 const OVERRUNS_LOGGED: u64 = 10;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Mode {
-    Emulated,
-    Link,
+fmi_layer::enumerated! {
+    /// Where the boards are (`mode`).
+    pub enum Mode for "mode" {
+        /// emulated here, on the plant's angles
+        Emulated = 0 => "emulated boards",
+        /// over the byte link
+        Link = 1 => "boards over the byte link",
+    }
 }
 
 /// The link handle: not cloned (a copy of the model does not own the link) and
@@ -275,11 +279,7 @@ impl Model for Gateway {
     fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
         let boards = read_boards(values);
         boards.validate()?;
-        let mode = match values.integer(Var::mode) {
-            0 => Mode::Emulated,
-            1 => Mode::Link,
-            m => return Err(format!("mode = {m}: 0 = emulated boards, 1 = link")),
-        };
+        let mode = Mode::try_from(values.integer(Var::mode))?;
         let timeout = values.real(Var::timeout);
         if !(timeout.is_finite() && timeout > 0.0 && timeout <= 3600.0) {
             return Err(format!("timeout = {timeout} s must lie in (0, 3600]"));

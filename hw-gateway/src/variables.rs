@@ -1,6 +1,7 @@
 //! The interface of NhwmmGateway (SPEC section 2), declared once: the
 //! modelDescription and the get/set dispatch are both generated from this table.
 
+use crate::gateway::Mode;
 use model_description::ModelInfo;
 
 /// Log categories of this FMU beyond the standard ones (off unless debug logging).
@@ -44,7 +45,7 @@ fmi_layer::variables! {
         link_rtt = output_real("s", "Round trip of the last PWM command and its encoder report (link mode; 0 emulated)"),
 
         // parameters (SPEC section 2)
-        mode = parameter_integer(0, "0 = emulated boards (co-simulation with NhwmmPlant), 1 = boards over the byte link").with_min(0.0).with_max(1.0),
+        mode = parameter_integer(0, "0 = emulated boards (co-simulation with NhwmmPlant), 1 = boards over the byte link").with_min(f64::from(Mode::MIN)).with_max(f64::from(Mode::MAX)),
         link = parameter_string("127.0.0.1:5555", "Link mode: host:port (TCP) or a serial device path, e.g. the pty the board emulator prints (path@baud for a real port)"),
         k_t = parameter_real("N.m/A", 0.0302, "Motor torque constant").with_min(0.0),
         gear_w = parameter_real("", 14.0, "Gear ratio of each wheel motor").with_min(0.0),

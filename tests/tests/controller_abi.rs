@@ -48,17 +48,9 @@ fn default_configuration_initializes() {
 
 #[test]
 fn bad_configuration_is_refused_at_initialization() {
-    let cases: [(&str, Configure, &[&str]); 5] = [
-        (
-            "case",
-            Box::new(|i, d| assert_eq!(set_integer(i, d.vr("case"), 7), OK)),
-            &["case = 7 is unknown"],
-        ),
-        (
-            "null_space",
-            Box::new(|i, d| assert_eq!(set_integer(i, d.vr("null_space"), 3), OK)),
-            &["null_space = 3 is unknown"],
-        ),
+    // enumerated Integers (case, null_space, ...) are refused already at set time
+    // (issue 7): tests/tests/robustness_abi.rs
+    let cases: [(&str, Configure, &[&str]); 3] = [
         (
             "Kp",
             Box::new(|i, d| assert_eq!(i.set_real(&[d.vr("Kp")], &[-1.0]), OK)),
@@ -137,4 +129,16 @@ fn controller_state_round_trip_reproduces_the_torques() {
     let again: Vec<Vec<f64>> = (50..80).map(feed).collect();
     assert_eq!(first, again);
     assert!(first.iter().flatten().all(|x| x.is_finite()));
+}
+
+#[test]
+fn unknown_case_and_null_space_are_refused_when_set() {
+    let (api, desc) = controller();
+    let inst = Instance::new(api, desc, "c");
+    assert_eq!(set_integer(&inst, desc.vr("case"), 7), ERROR);
+    assert!(inst.log.has(&["case = 7", "outside its declared range [0, 3]"]));
+    assert_eq!(set_integer(&inst, desc.vr("null_space"), 3), ERROR);
+    assert!(inst.log.has(&["null_space = 3", "[1, 2]"]));
+    // nothing was set: the defaults initialize
+    inst.initialize();
 }

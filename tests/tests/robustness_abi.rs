@@ -477,3 +477,33 @@ fn get_string_buffers_stay_valid_across_other_calls() {
     assert_eq!(read(&mut again), OK);
     assert_eq!(text(again[0]), "10.0.0.1:1");
 }
+
+#[test]
+fn every_enumerated_integer_refuses_codes_outside_its_set() {
+    for (id, name, codes) in [
+        ("NhwmmController", "null_space", 1..=2),
+        ("NhwmmController", "case", 0..=3),
+        ("NhwmmController", "pose_source", 0..=1),
+        ("NhwmmController", "rate_source", 0..=1),
+        ("NhwmmController", "rate_estimator", 0..=1),
+        ("NhwmmGateway", "mode", 0..=1),
+    ] {
+        let (api, d) = fmu(id);
+        let inst = Instance::new(api, d, "e");
+        for bad in [*codes.start() - 1, *codes.end() + 1, i32::MIN, i32::MAX] {
+            assert_eq!(set_int(&inst, d, name, bad), ERROR, "{name} = {bad}");
+            assert!(
+                inst.log.has(&[name, "outside its declared range"]),
+                "{name}: {:?}",
+                inst.log.lines()
+            );
+        }
+        for good in codes {
+            assert_eq!(set_int(&inst, d, name, good), OK, "{name} = {good}");
+        }
+        // the declaration carries the set
+        let at = d.xml.find(&format!("name=\"{name}\"")).unwrap();
+        let decl = &d.xml[at..at + d.xml[at..].find("</ScalarVariable>").unwrap()];
+        assert!(decl.contains("min=") && decl.contains("max="), "{decl}");
+    }
+}
