@@ -29,7 +29,6 @@ fmi_layer::enumerated! {
     }
 }
 
-
 /// Sample history of all channels.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RateEstimatorState {

@@ -69,7 +69,7 @@ fmi_layer::variables! {
         case = parameter_integer(1, "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs").with_min(f64::from(Case::MIN)).with_max(f64::from(Case::MAX)),
         Kp = parameter_real("1/s2", 100.0, "Task stiffness gain of (20), both axes"),
         Kv = parameter_real("1/s", 20.0, "Task damping gain of (20), both axes"),
-        K_F = parameter_real("", 0.0, "Force gain K_F of (20) [m/s2 per N]; 0: motion control only").with_min(0.0),
+        K_F = parameter_real("1/kg", 0.0, "Force gain K_F of (20): end-effector acceleration per newton of force error; 0: motion control only").with_min(0.0),
         K_PB = parameter_real("1/s", 1.0, "Kinematic null space: look-ahead position gain of (23)"),
         K_VB = parameter_real("1/s", 10.0, "Kinematic null space: gain of the wheel-rate servo"),
         Kp_B = parameter_real("1/s2", 4.0, "Dynamic null space: look-ahead stiffness gain"),

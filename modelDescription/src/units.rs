@@ -54,6 +54,7 @@ pub const SI_UNITS: &[UnitDef] = &[
     UnitDef::si("1/s2", 0, 0, -2, 0, 0),
     UnitDef::si("m/s", 0, 1, -1, 0, 0),
     UnitDef::si("m/s2", 0, 1, -2, 0, 0),
+    UnitDef::si("1/kg", -1, 0, 0, 0, 0),
 ];
 
 /// [`SI_UNITS`] as the owned list [`crate::ModelInfo::units`] holds.

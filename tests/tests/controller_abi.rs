@@ -136,7 +136,9 @@ fn unknown_case_and_null_space_are_refused_when_set() {
     let (api, desc) = controller();
     let inst = Instance::new(api, desc, "c");
     assert_eq!(set_integer(&inst, desc.vr("case"), 7), ERROR);
-    assert!(inst.log.has(&["case = 7", "outside its declared range [0, 3]"]));
+    assert!(inst
+        .log
+        .has(&["case = 7", "outside its declared range [0, 3]"]));
     assert_eq!(set_integer(&inst, desc.vr("null_space"), 3), ERROR);
     assert!(inst.log.has(&["null_space = 3", "[1, 2]"]));
     // nothing was set: the defaults initialize

@@ -507,3 +507,41 @@ fn every_enumerated_integer_refuses_codes_outside_its_set() {
         assert!(decl.contains("min=") && decl.contains("max="), "{decl}");
     }
 }
+
+/// Reals that are truly dimensionless: ratios of two quantities of one kind.
+const DIMENSIONLESS: [&str; 3] = ["gear_w", "gear_1", "gear_2"];
+
+#[test]
+fn every_dimensional_real_declares_its_unit() {
+    for id in ["NhwmmPlant", "NhwmmController", "NhwmmGateway"] {
+        let (_, d) = fmu(id);
+        let mut without = Vec::new();
+        for v in d.xml.split("<ScalarVariable").skip(1) {
+            let v = &v[..v.find("</ScalarVariable>").unwrap()];
+            let name = v.split("name=\"").nth(1).unwrap();
+            let name = &name[..name.find('"').unwrap()];
+            if let Some(real) = v.split("<Real").nth(1) {
+                let real = &real[..real.find("/>").unwrap_or(real.len())];
+                if !real.contains(" unit=\"") {
+                    without.push(name.to_owned());
+                }
+            }
+        }
+        let unexpected: Vec<_> = without
+            .iter()
+            .filter(|n| !DIMENSIONLESS.contains(&n.as_str()))
+            .collect();
+        assert!(
+            unexpected.is_empty(),
+            "{id}: Reals without a unit: {unexpected:?}"
+        );
+    }
+    // and K_F is a gain per unit of force and mass: 1/kg
+    let (_, d) = fmu("NhwmmController");
+    let at = d.xml.find("name=\"K_F\"").unwrap();
+    assert!(d.xml[at..]
+        .split("</ScalarVariable>")
+        .next()
+        .unwrap()
+        .contains("unit=\"1/kg\""));
+}
