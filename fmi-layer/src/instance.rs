@@ -184,10 +184,11 @@ impl<M: Model> Instance<M> {
         pick: impl Fn(&Value) -> Option<T>,
     ) -> CallResult {
         self.require(Call::Get)?;
-        self.refresh_initial_outputs();
         for vr in vrs {
             lookup(&self.described.info, *vr, ty)?;
         }
+        // only once the call is known to be valid, so a refused read changes nothing
+        self.refresh_initial_outputs();
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             if let Some(x) = self.values.get(*vr).and_then(&pick) {
                 *slot = x;

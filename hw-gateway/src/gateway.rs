@@ -47,6 +47,9 @@ const ENC: [Var; JOINTS] = [
 const COUNT: [Var; JOINTS] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
 const DUTY: [Var; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
 
+/// The longest step `real_time` paces (one call waits up to this long).
+pub const MAX_PACED_STEP: f64 = 1.0;
+
 /// Overruns logged one by one before the log thins out to every 1000th.
 const OVERRUNS_LOGGED: u64 = 10;
 
@@ -355,6 +358,16 @@ impl Model for Gateway {
         let duties = self.duties(values);
         // nothing is commanded before the first step: the amplifiers are at zero
         self.write_initial(values, duties, [0.0; JOINTS], sample.counts);
+        Ok(())
+    }
+
+    /// A paced step waits for the wall clock: bounded at [`MAX_PACED_STEP`].
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        if self.real_time && h > MAX_PACED_STEP {
+            return Err(format!(
+                "a step of h = {h} s with real_time would hold this call on the wall clock for that long; paced steps are at most {MAX_PACED_STEP} s"
+            ));
+        }
         Ok(())
     }
 

@@ -4,7 +4,7 @@
 
 use proptest::collection::vec;
 use proptest::prelude::*;
-use NhwmmGateway::protocol::{encode, Deframer, Frame, Message};
+use NhwmmGateway::protocol::{encode, Deframer, Frame, Message, MAX_ENCODED};
 
 fn message() -> impl Strategy<Value = Message> {
     prop_oneof![
@@ -238,5 +238,25 @@ proptest! {
                 prop_assert!(got.contains(f), "untouched frame {i} lost");
             }
         }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(cases()))]
+
+    /// Bounded memory: however long a stream runs without a delimiter, the
+    /// deframer holds at most one longest encoded frame, and reports the overrun.
+    #[test]
+    fn the_deframer_holds_at_most_one_frame_of_bytes(
+        bytes in vec(prop_oneof![1u8..=255, Just(0u8)], 0..6000),
+        run in 0usize..4000,
+    ) {
+        let mut d = Deframer::new();
+        let stream = bytes.iter().copied().chain(std::iter::repeat_n(0x55, run)).chain([0]);
+        for b in stream {
+            let _ = d.push(b);
+            prop_assert!(d.pending() <= MAX_ENCODED);
+        }
+        prop_assert_eq!(d.pending(), 0);
     }
 }
