@@ -69,21 +69,6 @@ const SPEEDS0: [Var; 4] = [
     Var::dtheta_20,
 ];
 
-/// The names of the state's components, in the order of `q` then `nu`.
-const STATE_NAMES: [Var; 11] = [
-    Var::x_c,
-    Var::y_c,
-    Var::phi,
-    Var::theta_R,
-    Var::theta_L,
-    Var::theta_1,
-    Var::theta_2,
-    Var::dtheta_R,
-    Var::dtheta_L,
-    Var::dtheta_1,
-    Var::dtheta_2,
-];
-
 /// A state component this large has overflowed in all but name: the dynamics
 /// square the rates, and the squares of 1e154 and more are infinite.
 const OVERFLOWING: f64 = 1e100;
@@ -146,7 +131,12 @@ impl Plant {
                 .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
                 .unwrap_or((0, 0.0));
         let what = if x.abs() >= OVERFLOWING {
-            format!("{} reached {x:e}", STATE_NAMES[i].name())
+            let name = COORDS
+                .iter()
+                .chain(&SPEEDS)
+                .nth(i)
+                .map_or("?", |v| v.name());
+            format!("{name} reached {x:e}")
         } else {
             let (j, dv) = acc
                 .iter()

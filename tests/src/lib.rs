@@ -334,3 +334,12 @@ impl Drop for Instance<'_> {
         unsafe { (self.api.fmi2FreeInstance)(self.c) };
     }
 }
+
+/// A serialized FMU state with its phase (the payload's first byte) and its
+/// checksum cleared, so two states can be compared for everything else.
+pub fn without_phase(mut blob: Vec<u8>) -> Vec<u8> {
+    let r = fmi_layer::snapshot::payload_range(&blob).unwrap();
+    blob[r.start] = 0;
+    blob.truncate(blob.len() - 4);
+    blob
+}

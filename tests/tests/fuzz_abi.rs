@@ -12,7 +12,7 @@
 
 use fmi_layer::ffi::*;
 use fmi_layer::snapshot;
-use nhwmm_tests::{Api, Description, Instance};
+use nhwmm_tests::{without_phase, Api, Description, Instance};
 
 const OK: fmi2Status = Status::Ok as fmi2Status;
 const WARNING: fmi2Status = Status::Warning as fmi2Status;
@@ -86,7 +86,7 @@ fn pick(rng: &mut fastrand::Rng, vrs: &[u32]) -> u32 {
     }
 }
 
-/// The serialized state with the phase byte and the checksum cleared.
+/// The serialized state, or None where fmi2GetFMUstate is refused.
 fn state_of(i: &Instance) -> Option<Vec<u8>> {
     unsafe {
         let mut s: fmi2FMUstate = std::ptr::null_mut();
@@ -103,14 +103,6 @@ fn state_of(i: &Instance) -> Option<Vec<u8>> {
         assert_eq!((i.api.fmi2FreeFMUstate)(i.c, &mut s), OK);
         Some(bytes)
     }
-}
-
-fn without_phase(mut blob: Vec<u8>) -> Vec<u8> {
-    let r = snapshot::payload_range(&blob).unwrap();
-    blob[r.start] = 0;
-    let n = blob.len();
-    blob.truncate(n - 4);
-    blob
 }
 
 fn fuzz(id: &str, skip: &[&str], longest_h: f64) {

@@ -6,7 +6,7 @@
 
 use fmi_layer::ffi::*;
 use fmi_layer::snapshot;
-use nhwmm_tests::{Api, Description, Instance};
+use nhwmm_tests::{without_phase, Api, Description, Instance};
 use std::ffi::{CStr, CString};
 use std::net::TcpListener;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -67,16 +67,6 @@ fn all_finite(i: &Instance, d: &Description) -> bool {
     let (s, v) = i.get_real(&real_outputs(d));
     assert!(s == OK || s == WARNING, "{:?}", i.log.lines());
     v.iter().all(|x| x.is_finite())
-}
-
-/// The serialized state with its phase byte (the payload's first) cleared, so two
-/// states can be compared for everything else.
-fn without_phase(mut blob: Vec<u8>) -> Vec<u8> {
-    let r = snapshot::payload_range(&blob).unwrap();
-    blob[r.start] = 0;
-    let n = blob.len();
-    blob.truncate(n - 4);
-    blob
 }
 
 const PLANT_TORQUES: [&str; 4] = ["tau_R", "tau_L", "tau_1", "tau_2"];
