@@ -3,7 +3,10 @@
 //! Input starts are the case-1 initial measurement (SPEC section 3); parameter
 //! starts are [`ControllerConfig::default`]'s, so the two cannot disagree.
 
-use crate::config::ControllerConfig;
+use crate::config::{ControllerConfig, NullSpace};
+use crate::rate_estimator::RateEstimator;
+use crate::sensing::{PoseSource, RateSource};
+use crate::trajectory::Case;
 use model_description::ModelInfo;
 
 /// The defaults every parameter start is taken from.
@@ -73,20 +76,20 @@ fmi_layer::variables! {
         fault = output_boolean("Torques were zeroed this step: the model broke down at this state (logged)").with_initial_deps(&[]),
 
         // control design
-        null_space = parameter_integer(d().null_space, "Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)"),
-        case = parameter_integer(d().case, "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs"),
+        null_space = parameter_integer(d().null_space.code(), "Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)").with_min(f64::from(NullSpace::MIN)).with_max(f64::from(NullSpace::MAX)),
+        case = parameter_integer(d().case.code(), "Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs").with_min(f64::from(Case::MIN)).with_max(f64::from(Case::MAX)),
         Kp = parameter_real("1/s2", d().kp, "Task stiffness gain of (20), both axes"),
         Kv = parameter_real("1/s", d().kv, "Task damping gain of (20), both axes"),
-        K_F = parameter_real("", d().k_f, "Force gain K_F of (20) [m/s2 per N]; 0: motion control only").with_min(0.0),
+        K_F = parameter_real("1/kg", d().k_f, "Force gain K_F of (20): end-effector acceleration per newton of force error; 0: motion control only").with_min(0.0),
         K_PB = parameter_real("1/s", d().k_pb, "Kinematic null space: look-ahead position gain of (23)"),
         K_VB = parameter_real("1/s", d().k_vb, "Kinematic null space: gain of the wheel-rate servo"),
         Kp_B = parameter_real("1/s2", d().kp_b, "Dynamic null space: look-ahead stiffness gain"),
         Kv_B = parameter_real("1/s", d().kv_b, "Dynamic null space: look-ahead damping gain"),
 
         // sensing
-        pose_source = parameter_integer(d().pose_source, "Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs"),
-        rate_source = parameter_integer(d().rate_source, "Rates: 0 estimated from the encoder angles, 1 the rate inputs"),
-        rate_estimator = parameter_integer(d().rate_estimator.index(), "Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)"),
+        pose_source = parameter_integer(d().pose_source.code(), "Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs").with_min(f64::from(PoseSource::MIN)).with_max(f64::from(PoseSource::MAX)),
+        rate_source = parameter_integer(d().rate_source.code(), "Rates: 0 estimated from the encoder angles, 1 the rate inputs").with_min(f64::from(RateSource::MIN)).with_max(f64::from(RateSource::MAX)),
+        rate_estimator = parameter_integer(d().rate_estimator.code(), "Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)").with_min(f64::from(RateEstimator::MIN)).with_max(f64::from(RateEstimator::MAX)),
         x_c0 = parameter_real("m", d().x_c0, "Odometry start: base CM x"),
         y_c0 = parameter_real("m", d().y_c0, "Odometry start: base CM y"),
         phi0 = parameter_real("rad", d().phi0, "Odometry start: heading"),
@@ -128,6 +131,6 @@ mod tests {
     #[test]
     fn the_starts_read_back_as_the_default_config() {
         let v = fmi_layer::Values::from_starts(&model_info());
-        assert_eq!(crate::fmu::read_config(&v), ControllerConfig::default());
+        assert_eq!(crate::fmu::read_config(&v), Ok(ControllerConfig::default()));
     }
 }
