@@ -8,9 +8,10 @@
 //! - [`simulate`], [`table`], [`plot`]: the plant alone, its CSV and its PNG
 //! - [`coupling`], [`scenario`], [`master`]: the Gauss-Seidel co-simulation of the
 //!   case studies; [`board_emulator`]: the emulator process for link mode
-//! - [`metrics`], [`figures`], [`study`], [`results`]: `nhwmm run` and
+//! - [`metrics`], [`figures`], [`animate`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
 
+pub mod animate;
 pub mod archive;
 pub mod board_emulator;
 pub mod coupling;

@@ -9,7 +9,7 @@ use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use nhwmm_tools::{figures, master_log, package, plot, results, ssp};
+use nhwmm_tools::{animate, figures, master_log, package, plot, results, ssp};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -63,7 +63,8 @@ enum Command {
         compare: Option<PathBuf>,
     },
     /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
-    /// Gauss-Seidel master; write <variant>.csv, metrics.json and case<N>.png.
+    /// Gauss-Seidel master; write <variant>.csv, <variant>.gif (the animation),
+    /// metrics.json and case<N>.png.
     Run {
         /// The case study: 1, 2 or 3 (SPEC section 3).
         #[arg(long)]
@@ -99,6 +100,25 @@ enum Command {
         /// The board emulator binary [default: <target>/release/nhwmm-board-emulator].
         #[arg(long)]
         emulator: Option<PathBuf>,
+    },
+    /// Render the animated GIF of a run: the robot from above, the end-effector and
+    /// look-ahead points with their desired paths and traces, the time and the errors.
+    Animate {
+        /// A CSV written by `nhwmm run` (results/case<N>/<variant>.csv).
+        csv: PathBuf,
+        /// The GIF [default: the CSV's path with .gif].
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Frames per second of playback (a divisor of 100: GIF delays are centiseconds).
+        #[arg(long, default_value_t = animate::FPS)]
+        fps: u32,
+        /// Sim seconds per second of playback [default: 1, or the whole factor that
+        /// plays the run in about 10 s].
+        #[arg(long)]
+        speed: Option<u32>,
+        /// Width of the GIF [px].
+        #[arg(long, default_value_t = animate::WIDTH)]
+        width: u32,
     },
     /// Run every case study (and case 1 on emulated boards) and write docs/results.md
     /// with the metrics tables, the figures (docs/img/) and the comparison with the
@@ -299,7 +319,23 @@ fn run(cli: Cli) -> Result<()> {
                 let png = out.join(figures::file_name(&outcomes[0].run.variant));
                 figures::plot_study(&outcomes, &png, figures::Size::Full)?;
                 println!("wrote {}", png.display());
+                for o in &outcomes {
+                    let gif = out.join(animate::file_name(&o.run.variant.name()));
+                    let w = animate::animate_run(&o.run, &gif, &animate::Options::default())?;
+                    print_animation(&gif, &w);
+                }
             }
+        }
+        Command::Animate {
+            csv,
+            out,
+            fps,
+            speed,
+            width,
+        } => {
+            let opts = animate::Options { fps, speed, width };
+            let (w, gif) = animate::animate_csv(&csv, out.as_deref(), &opts)?;
+            print_animation(&gif, &w);
         }
         Command::Results { out, link, dist } => {
             let out = out.unwrap_or_else(|| ws.root.join("docs/results.md"));
@@ -312,6 +348,16 @@ fn run(cli: Cli) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn print_animation(gif: &std::path::Path, w: &animate::Written) {
+    println!(
+        "wrote {} ({} frames, {}x real time, {:.0} kB)",
+        gif.display(),
+        w.frames,
+        w.speed,
+        w.bytes as f64 / 1e3
+    );
 }
 
 fn print_outcome(o: &study::Outcome) {

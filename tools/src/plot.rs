@@ -23,6 +23,83 @@ pub fn register_fonts() {
     });
 }
 
+/// The largest font size up to `px` (down to 8) at which `text` is at most `width`
+/// pixels wide, measured with the font the figures draw with.
+pub fn fitting_size(text: &str, px: u32, width: u32) -> u32 {
+    register_fonts();
+    let mut s = px;
+    while s > 8 {
+        match ("sans-serif", s).into_font().box_size(text) {
+            Ok((w, _)) if w > width => s -= 1,
+            _ => break,
+        }
+    }
+    s
+}
+
+/// A heading that fits its width: one line at `px` if it fits, else broken in two
+/// (at " — " if there is one, else at the space that balances the lines), shrunk
+/// only if two lines at `px` do not fit either.
+pub struct Heading {
+    pub lines: Vec<String>,
+    pub px: u32,
+}
+
+impl Heading {
+    pub fn new(text: &str, px: u32, width: u32) -> Self {
+        let fits = |t: &str| fitting_size(t, px, width) == px;
+        if fits(text) {
+            return Self {
+                lines: vec![text.to_owned()],
+                px,
+            };
+        }
+        let wide = |t: &str| {
+            ("sans-serif", px)
+                .into_font()
+                .box_size(t)
+                .map_or(0, |s| s.0)
+        };
+        let (a, b) = match text.split_once(" — ") {
+            Some((a, b)) => (a.to_owned(), b.to_owned()),
+            None => text
+                .match_indices(' ')
+                .map(|(i, _)| (text[..i].to_owned(), text[i + 1..].to_owned()))
+                .min_by_key(|(a, b)| wide(a).max(wide(b)))
+                .unwrap_or((text.to_owned(), String::new())),
+        };
+        let px = fitting_size(&a, px, width).min(fitting_size(&b, px, width));
+        Self {
+            lines: vec![a, b],
+            px,
+        }
+    }
+
+    /// Pixels the heading takes.
+    pub fn height(&self) -> u32 {
+        self.lines.len() as u32 * self.px * 4 / 3
+    }
+
+    /// Draws the heading centred at the top of `area`; returns the area below it.
+    pub fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<DrawingArea<DB, plotters::coord::Shift>> {
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        let (w, _) = area.dim_in_pixel();
+        let font = ("sans-serif", self.px)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        let step = (self.px * 4 / 3) as i32;
+        for (k, line) in self.lines.iter().enumerate() {
+            area.draw_text(line, &font, (w as i32 / 2, k as i32 * step + step / 8))
+                .map_err(err)?;
+        }
+        Ok(area.split_vertically(self.height()).1)
+    }
+}
+
 pub(crate) fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e}")
 }
