@@ -284,8 +284,12 @@ fn rect(m: P, e: P, n: P, a: f64, c: f64) -> [P; 4] {
 }
 
 pub fn drawing(track: &Track, row: usize) -> Drawing {
-    let p = &track.params;
-    let k = track.kinematics(row);
+    outline(&track.params, &track.pose[row])
+}
+
+/// The robot with parameters `p` at configuration `q`, from its kinematics.
+pub fn outline(p: &Params, q: &Coords) -> Drawing {
+    let k = Kinematics::new(p, q, &Speeds::zeros());
     let (e, n) = (xy(k.base.e), xy(k.base.n));
     let half_width = (p.b - WHEEL_WIDTH / 2.0 - WHEEL_GAP).max(0.01);
     let hubs = [xy(k.hub_right.pos), xy(k.hub_left.pos)];

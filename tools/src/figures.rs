@@ -5,7 +5,7 @@
 
 use crate::coupling::Boards;
 use crate::metrics::TRANSIENT;
-use crate::plot::{bounds, equal_aspect, err, register_fonts, thin, P};
+use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, Heading, P};
 use crate::scenario::{Sensing, Variant};
 use crate::study::Outcome;
 use anyhow::{bail, Result};
@@ -134,12 +134,30 @@ pub fn plot_study(outcomes: &[Outcome], path: &Path, size: Size) -> Result<()> {
     let legend_px = 5.0 * 1.3 * size.font(16) as f64 + 16.0;
     let ph = ((cw as f64 - 95.0) * aspect * 1.1 + legend_px + 100.0)
         .clamp(0.45 * cw as f64, 1.15 * cw as f64) as u32;
-    let header = size.font(40) + size.font(34);
-    let ch = header + ph + eh + 2 * th;
     let n = outcomes.len() as u32;
-    let (width, height) = (cw * n, ch);
+    let width = cw * n;
+    // headings that fit: the figure's over all columns, one per column
+    let title = Heading::new(
+        &figure_title(&outcomes[0].run.variant),
+        size.font(30),
+        width - 20,
+    );
+    let headings: Vec<Heading> = outcomes
+        .iter()
+        .map(|o| Heading::new(&column_heading(&o.run.variant), size.font(24), cw - 20))
+        .collect();
+    let column_header = headings.iter().map(Heading::height).max().unwrap_or(0);
+    let height = title.height() + column_header + size.font(2) + ph + eh + 2 * th;
     let mut pixels = vec![0u8; 3 * (width * height) as usize];
-    draw(outcomes, &mut pixels, (width, height), (ph, eh, th), size)?;
+    let headers = (&title, headings.as_slice(), column_header);
+    draw(
+        outcomes,
+        &mut pixels,
+        (width, height),
+        headers,
+        (ph, eh, th),
+        size,
+    )?;
     write_png(path, &pixels, width, height)
 }
 
@@ -158,25 +176,47 @@ fn write_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
     w.finish().map_err(err)
 }
 
+/// "Case 1: ... — ideal boards, ideal sensing".
+fn figure_title(v: &Variant) -> String {
+    let setup = match v.boards {
+        Boards::Link => "boards over the link (emulator, real time)".to_owned(),
+        b => format!("{} boards, {} sensing", b.name(), v.sensing.name()),
+    };
+    format!("{} — {setup}", case_title(v.case.index))
+}
+
+fn column_heading(v: &Variant) -> String {
+    format!(
+        "{} null-space controller (null_space = {})",
+        v.null_space.name(),
+        v.null_space.index()
+    )
+}
+
+/// A chart caption's font, shrunk to the chart's width if it would be cut.
+fn caption<DB: DrawingBackend>(
+    text: &str,
+    area: &DrawingArea<DB, Shift>,
+    size: Size,
+) -> (&'static str, u32) {
+    let w = area.dim_in_pixel().0.saturating_sub(20);
+    ("sans-serif", fitting_size(text, size.font(20), w))
+}
+
+type Headers<'a> = (&'a Heading, &'a [Heading], u32);
+
 fn draw(
     outcomes: &[Outcome],
     pixels: &mut [u8],
     (width, height): (u32, u32),
+    (title, headings, column_header): Headers,
     (ph, eh, th): (u32, u32, u32),
     size: Size,
 ) -> Result<()> {
     let plane_bounds = plane_bounds(outcomes);
     let root = BitMapBackend::with_buffer(pixels, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let v0 = &outcomes[0].run.variant;
-    let setup = match v0.boards {
-        Boards::Link => "boards over the link (emulator, real time)".to_owned(),
-        b => format!("{} boards, {} sensing", b.name(), v0.sensing.name()),
-    };
-    let title = format!("{} — {setup}", case_title(v0.case.index));
-    let root = root
-        .titled(&title, ("sans-serif", size.font(30)).into_font())
-        .map_err(err)?;
+    let root = title.draw(&root)?;
     let columns = root.split_evenly((1, outcomes.len()));
 
     let t_end = outcomes[0].signals.t.last().copied().unwrap_or(1.0);
@@ -220,15 +260,8 @@ fn draw(
     let (early, late) = (tau_range(false), tau_range(true));
 
     for (k, (o, area)) in outcomes.iter().zip(columns.iter()).enumerate() {
-        let v = &o.run.variant;
-        let heading = format!(
-            "{} null-space controller (null_space = {})",
-            v.null_space.name(),
-            v.null_space.index()
-        );
-        let area = area
-            .titled(&heading, ("sans-serif", size.font(24)).into_font())
-            .map_err(err)?;
+        headings[k].draw(area)?;
+        let (_, area) = area.split_vertically(column_header + size.font(2));
         let (plane, rest) = area.split_vertically(ph);
         let (error_area, rest) = rest.split_vertically(eh);
         let (first, second) = rest.split_vertically(th);
@@ -282,6 +315,8 @@ fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
         .map_err(err)
 }
 
+const PLANE: &str = "Paths in the plane (desired dashed, actual solid)";
+
 fn plot_plane<DB: DrawingBackend>(
     o: &Outcome,
     area: &DrawingArea<DB, Shift>,
@@ -295,10 +330,7 @@ fn plot_plane<DB: DrawingBackend>(
     let scale = ((b.1 - b.0) / pw).max((b.3 - b.2) / (ph - legend_px).max(1.0));
     let (xr, yr) = equal_aspect((b.0, b.1, b.2 - legend_px * scale, b.3), pw, ph);
     let mut chart = ChartBuilder::on(area)
-        .caption(
-            "Paths in the plane (desired dashed, actual solid)",
-            ("sans-serif", size.font(20)),
-        )
+        .caption(PLANE, caption(PLANE, area, size))
         .margin(10)
         .margin_right(28)
         .x_label_area_size(size.font(50))
@@ -374,18 +406,16 @@ fn plot_errors<DB: DrawingBackend>(
 ) -> Result<()> {
     let s = &o.signals;
     let (lo, hi) = (range.start, range.end);
+    let text = format!(
+        "Tracking errors |desired - {}| (log scale)",
+        if s.source == "plant" {
+            "actual"
+        } else {
+            "estimated"
+        }
+    );
     let mut chart = ChartBuilder::on(area)
-        .caption(
-            format!(
-                "Tracking errors |desired - {}| (log scale)",
-                if s.source == "plant" {
-                    "actual"
-                } else {
-                    "estimated"
-                }
-            ),
-            ("sans-serif", size.font(20)),
-        )
+        .caption(&text, caption(&text, area, size))
         .margin(10)
         .margin_right(28)
         .x_label_area_size(size.font(50))
@@ -440,7 +470,7 @@ fn plot_torques<DB: DrawingBackend>(
 ) -> Result<()> {
     let s = &o.signals;
     let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", size.font(20)))
+        .caption(title, caption(title, area, size))
         .margin(10)
         .margin_right(28)
         .x_label_area_size(size.font(50))

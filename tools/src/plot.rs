@@ -2,9 +2,12 @@
 //! is drawn with DejaVu Sans embedded from the `dejavu` crate (plotters' `ab_glyph`
 //! font path).
 
+use crate::animate::{outline, Drawing};
 use crate::simulate::Geometry;
 use crate::table::Table;
 use anyhow::{anyhow, Result};
+use nhwmm_robot::kinematics::q as kq;
+use nhwmm_robot::{Coords, Params};
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -124,38 +127,24 @@ pub(crate) fn thin(x: &[f64], y: &[f64], n: usize) -> Vec<P> {
     v
 }
 
-/// The segments that draw the robot at one row: chassis outline, wheels, arm.
-struct Sketch {
-    chassis: Vec<P>,
-    wheels: [[P; 2]; 2],
-    arm: [P; 3],
-}
-
-fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Sketch {
-    let (u, n) = ((phi.cos(), phi.sin()), (-phi.sin(), phi.cos()));
-    let at = |p: P, a: f64, v: P| (p.0 + a * v.0, p.1 + a * v.1);
-    let p0 = at((x, y), -g.d, u);
-    let pa = at((x, y), g.l_a, u);
-    let w = 0.8 * g.b;
-    let rear = at(p0, -0.5 * g.d.abs().max(0.05), u);
-    let front = if g.l_a > -g.d { pa } else { at(p0, 0.1, u) };
-    let chassis = vec![
-        at(rear, w, n),
-        at(front, w, n),
-        at(front, -w, n),
-        at(rear, -w, n),
-        at(rear, w, n),
-    ];
-    let hub_l = at(p0, g.b, n);
-    let hub_r = at(p0, -g.b, n);
-    let wheel = |h: P| [at(h, -g.r, u), at(h, g.r, u)];
-    let elbow = at(pa, g.l_1, (th1.cos(), th1.sin()));
-    let tip = at(elbow, g.l_2, (th2.cos(), th2.sin()));
-    Sketch {
-        chassis,
-        wheels: [wheel(hub_l), wheel(hub_r)],
-        arm: [pa, elbow, tip],
-    }
+/// The robot at one row, drawn as in the animations ([`crate::animate::outline`]).
+fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Drawing {
+    let p = Params {
+        b: g.b,
+        d: g.d,
+        r: g.r,
+        l_a: g.l_a,
+        l_1: g.l_1,
+        l_2: g.l_2,
+        ..Params::default()
+    };
+    let mut q = Coords::zeros();
+    q[kq::X_C] = x;
+    q[kq::Y_C] = y;
+    q[kq::PHI] = phi;
+    q[kq::THETA_1] = th1;
+    q[kq::THETA_2] = th2;
+    outline(&p, &q)
 }
 
 pub(crate) fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {
@@ -235,9 +224,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
     let (width, height) = (1600u32, 1000u32);
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(title, ("sans-serif", 26).into_font())
-        .map_err(err)?;
+    let root = Heading::new(title, 26, width - 20).draw(&root)?;
     let (left, right) = root.split_horizontally(900);
 
     // the plane
@@ -248,7 +235,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         .chain(xe.iter().zip(&ye))
         .map(|(x, y)| (*x, *y))
         .chain(sketches.iter().flat_map(|s| {
-            s.chassis
+            s.body
                 .iter()
                 .copied()
                 .chain(s.wheels.iter().flatten().copied())
@@ -270,14 +257,21 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         } else {
             RGBColor(40, 40, 40)
         };
+        let mut body = s.body.to_vec();
+        body.push(s.body[0]);
         plane
-            .draw_series(LineSeries::new(s.chassis.clone(), shade.stroke_width(2)))
+            .draw_series(LineSeries::new(body, shade.stroke_width(2)))
             .map_err(err)?;
-        for w in &s.wheels {
-            plane
-                .draw_series(LineSeries::new(w.to_vec(), shade.stroke_width(6)))
-                .map_err(err)?;
-        }
+        plane
+            .draw_series(LineSeries::new(s.axle.to_vec(), shade.stroke_width(1)))
+            .map_err(err)?;
+        plane
+            .draw_series(
+                s.wheels
+                    .iter()
+                    .map(|w| Polygon::new(w.to_vec(), shade.filled())),
+            )
+            .map_err(err)?;
         plane
             .draw_series(LineSeries::new(s.arm.to_vec(), shade.stroke_width(4)))
             .map_err(err)?;

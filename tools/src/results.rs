@@ -2,6 +2,7 @@
 //! docs/results.md (tables of [`crate::metrics`], the figures in `img/` beside it,
 //! and a section per claim of SPEC section 4 saying whether our numbers agree).
 
+use crate::animate;
 use crate::coupling::{Boards, Role};
 use crate::figures::{self, Size};
 use crate::master::FmuPaths;
@@ -153,6 +154,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
         images.push((name, caption.to_owned()));
         Ok(())
     };
+    let mut animations: Vec<(String, String)> = vec![];
     for s in &sections {
         let caption = match s.case.index {
             1 => "Case 1 (paper figure 5 (a), (b), (e), (f))",
@@ -162,6 +164,27 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
             _ => "Case 3 (paper figure 7 (a), (b), (e), (f))",
         };
         plot(&s.ideal, caption)?;
+        // one animation per case: the first variant's (kinematic null space)
+        let run = &s.ideal[0].run;
+        let name = format!(
+            "case{}-{}",
+            s.case.index,
+            animate::file_name(&run.variant.name())
+        );
+        let opts = animate::Options::default();
+        let w = animate::animate_run(run, &img_dir.join(&name), &opts)?;
+        animations.push((
+            name,
+            format!(
+                "Case {}, {} null-space controller: {} frames at {} per second, {}x real time, {:.0} kB",
+                s.case.index,
+                run.variant.null_space.name(),
+                w.frames,
+                opts.fps,
+                w.speed,
+                w.bytes as f64 / 1e3
+            ),
+        ));
     }
     plot(
         &emulated,
@@ -188,9 +211,13 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
     for (name, caption) in &images {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
+    md.push_str("\n### Animations\n\nThe robot from above (`nhwmm run` writes one per variant beside its CSV; `nhwmm animate RUN.csv` renders one from any run): the base footprint (green, centred on the CM), both wheels and the axle `d` behind the CM, the arm's two links from the look-ahead point (joint 1, blue) to the end-effector (red); the desired paths dashed, the traces so far solid, the desired points as rings; the time and both errors at the top. Geometry from nhwmm-robot's `Params` and kinematics; the footprint's length and the wheels' width are drawing constants (tools/src/animate.rs).\n\n");
+    for (name, caption) in &animations {
+        let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
+    }
     claims(&mut md, &sections, &equivalent, &emulated, link.as_deref());
     std::fs::write(out, md).with_context(|| format!("cannot write {}", out.display()))?;
-    for (name, _) in &images {
+    for (name, _) in images.iter().chain(&animations) {
         eprintln!("nhwmm results: wrote {}", img_dir.join(name).display());
     }
     Ok(())
