@@ -479,10 +479,13 @@ fn draw_frame(
             ))
             .map_err(err)?;
     }
+    // the traces through the same rows in every frame (and the current one), so what
+    // was drawn stays put and the frame deltas stay small
+    let stride = (track.t.len() / 1000).max(1);
     for (path, color) in [(&track.ee, RED), (&track.la, BLUE)] {
-        let (x, y): (Vec<f64>, Vec<f64>) = path[..=row].iter().copied().unzip();
+        let points = (0..row).step_by(stride).chain([row]).map(|k| path[k]);
         chart
-            .draw_series(LineSeries::new(thin(&x, &y, 800), color.stroke_width(2)))
+            .draw_series(LineSeries::new(points, color.stroke_width(2)))
             .map_err(err)?;
     }
     let d = drawing(track, row);

@@ -374,3 +374,32 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
     root.present().map_err(err)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn width(text: &str, px: u32) -> u32 {
+        register_fonts();
+        ("sans-serif", px).into_font().box_size(text).unwrap().0
+    }
+
+    #[test]
+    fn headings_fit_their_width() {
+        let short = Heading::new("Kinetic energy", 22, 600);
+        assert_eq!((short.lines.len(), short.px), (1, 22));
+        // the link figure's title on one 900 px column was cut at both edges
+        let title = "Case 3: concentric circles, look-ahead 0.15 m outside — boards over the link (emulator, real time)";
+        assert!(width(title, 30) > 880);
+        let h = Heading::new(title, 30, 880);
+        assert_eq!(h.lines.len(), 2);
+        assert_eq!(h.lines[1], "boards over the link (emulator, real time)");
+        assert!(h.lines.iter().all(|l| width(l, h.px) <= 880));
+        assert_eq!(h.height(), 2 * h.px * 4 / 3);
+        // no dash: broken at a space; too long even in two lines: shrunk
+        let h = Heading::new("word ".repeat(14).trim_end(), 20, 300);
+        assert_eq!(h.lines.len(), 2);
+        assert!(h.px < 20 && h.lines.iter().all(|l| width(l, h.px) <= 300));
+        assert_eq!(fitting_size("x", 20, 1000), 20);
+    }
+}

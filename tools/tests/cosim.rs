@@ -273,6 +273,15 @@ fn study_outputs_are_written() {
     let png = dir.path().join("case1.png");
     nhwmm_tools::figures::plot_study(&outcomes, &png, nhwmm_tools::figures::Size::Small).unwrap();
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    // the animations: of the run just made, and from its CSV; the drawn robot's
+    // end-effector agrees with the plant FMU's (the animation refuses otherwise)
+    use nhwmm_tools::animate;
+    let gif = dir.path().join("kinematic.gif");
+    let w = animate::animate_run(&outcomes[0].run, &gif, &animate::Options::default()).unwrap();
+    assert_eq!((w.frames, w.speed), (21, 1));
+    assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
+    let (w, out) = animate::animate_csv(&csv, None, &animate::Options::default()).unwrap();
+    assert_eq!((w.frames, out), (21, dir.path().join("dynamic-Kp_B5.gif")));
 }
 
 /// The SSDs connect every input connector exactly once, to an output connector.
