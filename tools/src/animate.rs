@@ -126,6 +126,7 @@ pub struct Track {
     pub pose: Vec<Coords>,
     pub ee: Vec<P>,
     pub la: Vec<P>,
+    /// empty for the plant alone (`nhwmm simulate-plant`): no desired paths
     pub ee_d: Vec<P>,
     pub la_d: Vec<P>,
     /// `"actual"` (the plant's) or `"estimated"` (the controller's, without a plant)
@@ -167,15 +168,46 @@ fn geometry(comments: &[String], fmu: &str) -> Result<Params> {
     Ok(p)
 }
 
+/// The controller's desired point `x_<point>_d`, if the run had a controller.
+fn desired(t: &Table, point: &str) -> Result<Vec<P>> {
+    let (x, y) = (
+        format!("NhwmmController.x_{point}_d"),
+        format!("NhwmmController.y_{point}_d"),
+    );
+    if t.col(&x).is_err() && t.col("NhwmmPlant.x_c").is_err() && t.col("x_c").is_ok() {
+        return Ok(vec![]);
+    }
+    pairs(t, &x, &y)
+}
+
 impl Track {
     /// From the columns `nhwmm run` writes: the plant's state, or (link mode, no
     /// plant) the controller's estimates.
     pub fn from_table(t: &Table, comments: &[String]) -> Result<Self> {
-        let plant = t.col("NhwmmPlant.x_c").is_ok();
+        let fmu = if t.col("NhwmmController.x_c_est").is_ok() && t.col("NhwmmPlant.x_c").is_err() {
+            "NhwmmController"
+        } else {
+            "NhwmmPlant"
+        };
+        Self::with_params(t, geometry(comments, fmu)?)
+    }
+
+    /// As [`Track::from_table`], with the robot's parameters given.
+    pub fn with_params(t: &Table, params: Params) -> Result<Self> {
+        // a co-simulation names the plant's columns NhwmmPlant.*; the plant alone
+        // (`nhwmm simulate-plant`) by the bare names
+        let prefix = if t.col("NhwmmPlant.x_c").is_ok() {
+            Some("NhwmmPlant.")
+        } else if t.col("x_c").is_ok() {
+            Some("")
+        } else {
+            None
+        };
+        let plant = prefix.is_some();
         let c = |n: &str| format!("NhwmmController.{n}");
-        let p = |n: &str| format!("NhwmmPlant.{n}");
+        let p = |n: &str| format!("{}{n}", prefix.unwrap_or_default());
         let time = t.column("time")?;
-        let (xc, yc, phi, th1, th2, ee, la, params) = if plant {
+        let (xc, yc, phi, th1, th2, ee, la) = if plant {
             (
                 t.column(&p("x_c"))?,
                 t.column(&p("y_c"))?,
@@ -184,7 +216,6 @@ impl Track {
                 t.column(&p("theta_2"))?,
                 pairs(t, &p("x_e"), &p("y_e"))?,
                 pairs(t, &p("x_a"), &p("y_a"))?,
-                geometry(comments, "NhwmmPlant")?,
             )
         } else {
             let phi = t.column(&c("phi_est"))?;
@@ -206,7 +237,6 @@ impl Track {
                 th2,
                 pairs(t, &c("x_e_est"), &c("y_e_est"))?,
                 pairs(t, &c("x_a_est"), &c("y_a_est"))?,
-                geometry(comments, "NhwmmController")?,
             )
         };
         if time.is_empty() {
@@ -228,8 +258,8 @@ impl Track {
             pose,
             ee,
             la,
-            ee_d: pairs(t, &c("x_e_d"), &c("y_e_d"))?,
-            la_d: pairs(t, &c("x_a_d"), &c("y_a_d"))?,
+            ee_d: desired(t, "e")?,
+            la_d: desired(t, "a")?,
             source: if plant { "actual" } else { "estimated" },
             params,
         };
@@ -397,23 +427,17 @@ fn draw_frame(
     } else {
         format!("{speed}x real time")
     };
-    let parts = [
-        (format!("t = {:5.2} s ({pace})", track.t[row]), BLACK),
-        (
-            format!(
-                "end-effector error {:.1e} m",
-                dist(track.ee[row], track.ee_d[row])
-            ),
+    let mut parts = vec![(format!("t = {:5.2} s ({pace})", track.t[row]), BLACK)];
+    if let (Some(e), Some(a)) = (track.ee_d.get(row), track.la_d.get(row)) {
+        parts.push((
+            format!("end-effector error {:.1e} m", dist(track.ee[row], *e)),
             RED,
-        ),
-        (
-            format!(
-                "look-ahead error {:.1e} m",
-                dist(track.la[row], track.la_d[row])
-            ),
+        ));
+        parts.push((
+            format!("look-ahead error {:.1e} m", dist(track.la[row], *a)),
             BLUE,
-        ),
-    ];
+        ));
+    }
     let line: String = parts
         .iter()
         .map(|p| p.0.as_str())
@@ -505,11 +529,13 @@ fn draw_frame(
             PathElement::new(d.arm.to_vec(), ARM.stroke_width(5)),
         ])
         .map_err(err)?;
+    let rings = [(&track.la_d, BLUE), (&track.ee_d, RED)]
+        .into_iter()
+        .filter_map(|(path, color)| Some(Circle::new(*path.get(row)?, 6, color.stroke_width(1))));
+    chart.draw_series(rings).map_err(err)?;
     chart
         .draw_series([
             Circle::new(d.arm[1], 4, DARK.filled()),
-            Circle::new(track.la_d[row], 6, BLUE.stroke_width(1)),
-            Circle::new(track.ee_d[row], 6, RED.stroke_width(1)),
             Circle::new(d.arm[0], 4, BLUE.filled()),
             Circle::new(d.arm[2], 4, RED.filled()),
         ])
@@ -850,6 +876,30 @@ mod tests {
         assert_eq!(track.params.l_1, 0.6);
         let bad = ["NhwmmPlant: plant.fmu (GUID x); start values: L_1=long".to_owned()];
         assert!(Track::from_table(&table, &bad).is_err());
+    }
+
+    #[test]
+    fn the_plant_alone_has_no_desired_paths() {
+        let mut t = synthetic(0.05, &Params::default());
+        t.columns.truncate(10);
+        for r in &mut t.rows {
+            r.truncate(10);
+        }
+        t.columns = t
+            .columns
+            .iter()
+            .map(|c| c.replace("NhwmmPlant.", ""))
+            .collect();
+        let track = Track::from_table(&t, &[]).unwrap();
+        assert!(track.ee_d.is_empty() && track.la_d.is_empty());
+        let dir = tempfile::tempdir().unwrap();
+        let w = write_gif(
+            &track,
+            "plant",
+            &dir.path().join("p.gif"),
+            &Options::default(),
+        );
+        assert_eq!(w.unwrap().frames, 2);
     }
 
     #[test]

@@ -243,6 +243,9 @@ fn run(cli: Cli) -> Result<()> {
                 step * 1e3
             );
             plot::plot_plant(&run.table, &run.geometry, &png, &title)?;
+            let gif = out.join("plant.gif");
+            let track = animate::Track::with_params(&run.table, run.geometry.params())?;
+            let w = animate::write_gif(&track, &title, &gif, &animate::Options::default())?;
             let n = run.table.rows.len() - 1;
             println!(
                 "simulated {n} steps in {:.3} s ({:.2} us per step incl. recording)",
@@ -276,6 +279,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             println!("wrote {}", csv.display());
             println!("wrote {}", png.display());
+            print_animation(&gif, &w);
         }
         Command::Run {
             case,

@@ -7,7 +7,7 @@ use crate::simulate::Geometry;
 use crate::table::Table;
 use anyhow::{anyhow, Result};
 use nhwmm_robot::kinematics::q as kq;
-use nhwmm_robot::{Coords, Params};
+use nhwmm_robot::Coords;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -129,22 +129,13 @@ pub(crate) fn thin(x: &[f64], y: &[f64], n: usize) -> Vec<P> {
 
 /// The robot at one row, drawn as in the animations ([`crate::animate::outline`]).
 fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Drawing {
-    let p = Params {
-        b: g.b,
-        d: g.d,
-        r: g.r,
-        l_a: g.l_a,
-        l_1: g.l_1,
-        l_2: g.l_2,
-        ..Params::default()
-    };
     let mut q = Coords::zeros();
     q[kq::X_C] = x;
     q[kq::Y_C] = y;
     q[kq::PHI] = phi;
     q[kq::THETA_1] = th1;
     q[kq::THETA_2] = th2;
-    outline(&p, &q)
+    outline(&g.params(), &q)
 }
 
 pub(crate) fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {

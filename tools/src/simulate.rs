@@ -86,6 +86,20 @@ pub struct Geometry {
 }
 
 impl Geometry {
+    /// The robot's parameters with these lengths (the rest at their defaults: the
+    /// drawing needs no more).
+    pub fn params(&self) -> nhwmm_robot::Params {
+        nhwmm_robot::Params {
+            b: self.b,
+            d: self.d,
+            r: self.r,
+            l_a: self.l_a,
+            l_1: self.l_1,
+            l_2: self.l_2,
+            ..Default::default()
+        }
+    }
+
     pub fn read(s: &mut Slave) -> Result<Self> {
         Ok(Self {
             b: s.get_real("b")?,
