@@ -5,7 +5,8 @@
 #      compared with shared/reference when it is there), results/plant-smooth/
 #   3. case 1 of the paper end to end through the Gauss-Seidel master, controller +
 #      plant FMUs, kinematic and dynamic null-space controllers: results/case1/
-#      (kinematic.csv, dynamic.csv, metrics.json, case1.png)     (nhwmm run --case 1)
+#      (kinematic.csv, dynamic.csv, metrics.json, case1.png, kinematic.gif,
+#      dynamic.gif)                                             (nhwmm run --case 1)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 cargo run --release -p nhwmm-tools -- package
