@@ -4,8 +4,9 @@
 //! paths (dashed) and their traces so far, the time and the current errors.
 //!
 //! The geometry is the robot's own: [`Params`] (defaults, with the run's start values
-//! of `b`, `r`, `d`, `L_a`, `L_1`, `L_2` from the CSV's header) and the body points
-//! of [`Kinematics`]. The view is fixed for the whole run, equal scales on both axes.
+//! of `b`, `r`, `d`, `L_a`, `L_1`, `L_2` from the CSV's header, or the plant FMU's
+//! for `nhwmm simulate-plant`) and the body points of [`Kinematics`]; a CSV whose
+//! points disagree with them is refused. The view is fixed for the whole run, equal scales on both axes.
 //! Frames are drawn with plotters, mapped to a fixed palette and stored as the
 //! rectangle that changed since the previous frame (unchanged pixels transparent), so
 //! a 20 s run stays far below 1 MB.
