@@ -146,7 +146,7 @@ impl Controller {
         let (a0, arm_damped) = complete(p, &ee.jac, &eta_b, &(u - ee.bias));
 
         // decoupling (14)-(18)
-        let dynamics = ReducedDynamics::new(p, &k);
+        let dynamics = ReducedDynamics::new(p, &q, &nu);
         let friction_g = actuation_matrix(p) * friction_torques(p, &nu);
         let mut out = ControlOutput {
             tau: Torques::zeros(),

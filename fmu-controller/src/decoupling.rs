@@ -131,7 +131,7 @@ mod tests {
     fn projector_properties() {
         let (p, q, nu) = sample();
         let k = Kinematics::new(&p, &q, &nu);
-        let d = ReducedDynamics::new(&p, &k);
+        let d = ReducedDynamics::new(&p, &q, &nu);
         let j = k.end_effector.jac;
         let ts = TaskSpace::new(&d.h, &j).unwrap();
         assert!(!ts.damped);
@@ -161,7 +161,7 @@ mod tests {
     fn law_realizes_commanded_task_acceleration() {
         let (p, q, nu) = sample();
         let k = Kinematics::new(&p, &q, &nu);
-        let d = ReducedDynamics::new(&p, &k);
+        let d = ReducedDynamics::new(&p, &q, &nu);
         let j = k.end_effector.jac;
         let ts = TaskSpace::new(&d.h, &j).unwrap();
         let force = Vector2::new(0.7, -1.1);

@@ -60,7 +60,7 @@ fmi_layer::variables! {
         T_dist = parameter_real("s", 0.0, "Duration of the pulse: steps with t_k < t_dist + T_dist").with_min(0.0),
 
         // numerics
-        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal RK4 step; a communication step is split into equal substeps no longer than this").with_min(1e-7),
+        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal Runge-Kutta (sixth-order) step; a communication step is split into equal substeps no longer than this").with_min(1e-7),
     }
 }
 

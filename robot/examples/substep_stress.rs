@@ -1,6 +1,6 @@
 //! How the internal step affects accuracy away from the public reference: friction,
 //! a moving start, time-varying torques and an end-effector force, against a run at
-//! 1e-6 s internal steps: `cargo run --release -p nhwmm-robot --example substep_stress`.
+//! 1e-5 s internal steps: `cargo run --release -p nhwmm-robot --example substep_stress`.
 use nalgebra::Vector2;
 use nhwmm_robot::{Coords, Inputs, Integrator, Params, Speeds, State};
 
@@ -51,8 +51,8 @@ fn main() {
             },
         ),
     ] {
-        let truth = run(&p, 1e-6, 3.0);
-        for max_substep in [1e-3, 5e-4, 2.5e-4, 1e-4] {
+        let truth = run(&p, 1e-5, 3.0);
+        for max_substep in [2e-3, 1e-3, 5e-4, 2.5e-4] {
             let s = run(&p, max_substep, 3.0);
             let err = (s.q - truth.q).amax().max((s.nu - truth.nu).amax());
             println!("{label:28} max_substep {max_substep:e}: max state error after 3 s {err:.2e}");

@@ -6,58 +6,193 @@
 //! `m J^T b` to `c`. Planar rotations have constant rate rows, so they add no
 //! bias; a wheel's spin about its axle (`I_w`) and yaw about a vertical diameter
 //! (`I_m`) are principal axes, so the axle's turning adds no term in the plane.
+//!
+//! `J^T J` and `J^T b` do not change when `J` and `b` are rotated together, so the
+//! points are taken in the chassis frame `(e, n)` (heading and its left normal):
+//! there they depend on the link angles relative to the heading only, and `H`,
+//! `c` cost two `sin_cos` and no rotation ([`crate::Kinematics`] builds the same points
+//! in the world frame; a test checks that both give the same `H` and `c`).
 
-use crate::kinematics::{nu, relative_joint_rates, Coords, Kinematics, PointMotion, Speeds};
+use crate::kinematics::{base_rate_rows, nu, q, relative_joint_rates, BaseMotion, Coords, Speeds};
 use crate::params::Params;
-use nalgebra::{Matrix4, RowVector4, Vector2, Vector4};
+use nalgebra::{Matrix2x4, Matrix4, Vector2, Vector4};
 
 /// Motor torques `[tau_R, tau_L, tau_1, tau_2]`, each acting on its physical joint.
 pub type Torques = Vector4<f64>;
 
-/// `H` and `c` of (10) at one state.
+/// `H` and `c` of (10) at one state, and the end-effector Jacobian (8) in the chassis frame.
 #[derive(Debug, Clone, Copy)]
 pub struct ReducedDynamics {
     pub h: Matrix4<f64>,
     pub c: Vector4<f64>,
+    /// `J_e` of (8) with rows along the heading `e` and its left normal `n`
+    /// (the world-frame `J_e` is `e * row 0 + n * row 1`).
+    pub ee_jac_chassis: Matrix2x4<f64>,
 }
 
-fn add_point_mass(h: &mut Matrix4<f64>, c: &mut Vector4<f64>, m: f64, pm: &PointMotion) {
-    if m != 0.0 {
-        *h += m * pm.jac.transpose() * pm.jac;
-        *c += m * pm.jac.transpose() * pm.bias;
+/// A point's velocity rows on `nu` and bias acceleration, in the chassis frame.
+#[derive(Clone, Copy)]
+struct ChassisFramePoint {
+    je: [f64; 4],
+    jn: [f64; 4],
+    be: f64,
+    bn: f64,
+}
+
+impl ChassisFramePoint {
+    /// A point fixed on the chassis `a` ahead of and `c` left of the CM: it moves as
+    /// `v e + omega ((d + a) n - c e)` (the CM moves laterally at `d phi'`,
+    /// constraint (1)); `e' = omega n`, `n' = -omega e` give the bias.
+    fn on_chassis(p: &Params, base: &BaseRates, a: f64, c: f64) -> Self {
+        let lever = p.d + a;
+        let (w, v) = (base.omega, base.v);
+        Self {
+            je: std::array::from_fn(|i| base.dv[i] - c * base.domega[i]),
+            jn: base.domega.map(|x| lever * x),
+            be: -w * w * lever,
+            bn: v * w - w * w * c,
+        }
+    }
+
+    /// The point `len` further along a link at angle `(cos, sin)` relative to the
+    /// heading, turning at the absolute rate `rate = nu[col]`.
+    fn along_link(&self, (cos, sin): (f64, f64), rate: f64, col: usize, len: f64) -> Self {
+        let mut next = *self;
+        next.je[col] -= len * sin;
+        next.jn[col] += len * cos;
+        next.be -= len * rate * rate * cos;
+        next.bn -= len * rate * rate * sin;
+        next
+    }
+
+    fn add_mass(&self, m: f64, h: &mut [[f64; 4]; 4], c: &mut [f64; 4]) {
+        if m != 0.0 {
+            for i in 0..4 {
+                for j in 0..4 {
+                    h[i][j] += m * (self.je[i] * self.je[j] + self.jn[i] * self.jn[j]);
+                }
+                c[i] += m * (self.je[i] * self.be + self.jn[i] * self.bn);
+            }
+        }
     }
 }
 
-fn add_rotor(h: &mut Matrix4<f64>, inertia: f64, rate: &RowVector4<f64>) {
+/// Forward speed and yaw rate of the base as rows on `nu` (rolling constraints (1)).
+struct BaseRates {
+    dv: [f64; 4],
+    domega: [f64; 4],
+    v: f64,
+    omega: f64,
+}
+
+impl BaseRates {
+    fn new(p: &Params, nu_: &Speeds) -> Self {
+        let (dv, domega) = base_rate_rows(p);
+        let (dv, domega) = (dv.into(), domega.into());
+        let dot = |row: &[f64; 4]| row.iter().zip(nu_.iter()).map(|(a, b)| a * b).sum();
+        Self {
+            v: dot(&dv),
+            omega: dot(&domega),
+            dv,
+            domega,
+        }
+    }
+}
+
+fn add_rotor(h: &mut [[f64; 4]; 4], inertia: f64, rate: &[f64; 4]) {
     if inertia != 0.0 {
-        *h += inertia * rate.transpose() * rate;
+        for i in 0..4 {
+            for j in 0..4 {
+                h[i][j] += inertia * rate[i] * rate[j];
+            }
+        }
     }
-}
-
-fn unit_row(i: usize) -> RowVector4<f64> {
-    let mut r = RowVector4::zeros();
-    r[i] = 1.0;
-    r
 }
 
 impl ReducedDynamics {
-    pub fn new(p: &Params, k: &Kinematics) -> Self {
-        let mut h = Matrix4::zeros();
-        let mut c = Vector4::zeros();
-        add_point_mass(&mut h, &mut c, p.m_c, &k.cm);
-        add_point_mass(&mut h, &mut c, p.m_w, &k.hub_right);
-        add_point_mass(&mut h, &mut c, p.m_w, &k.hub_left);
-        add_point_mass(&mut h, &mut c, p.m_1, &k.link1_cm);
-        add_point_mass(&mut h, &mut c, p.m_2, &k.link2_cm);
+    pub fn new(p: &Params, q_: &Coords, nu_: &Speeds) -> Self {
+        let base = BaseRates::new(p, nu_);
+        let phi = q_[q::PHI];
+        let link1 = (q_[q::THETA_1] - phi).sin_cos();
+        let link2 = (q_[q::THETA_2] - phi).sin_cos();
+        let (link1, link2) = ((link1.1, link1.0), (link2.1, link2.0));
+        let (w1, w2) = (nu_[nu::ARM_1], nu_[nu::ARM_2]);
+        let look_ahead = ChassisFramePoint::on_chassis(p, &base, p.l_a, 0.0);
+        let elbow = look_ahead.along_link(link1, w1, nu::ARM_1, p.l_1);
+        let end_effector = elbow.along_link(link2, w2, nu::ARM_2, p.l_2);
+        let mut h = [[0.0; 4]; 4];
+        let mut c = [0.0; 4];
+        let masses = [
+            (p.m_c, ChassisFramePoint::on_chassis(p, &base, 0.0, 0.0)),
+            (p.m_w, ChassisFramePoint::on_chassis(p, &base, -p.d, -p.b)),
+            (p.m_w, ChassisFramePoint::on_chassis(p, &base, -p.d, p.b)),
+            (p.m_1, look_ahead.along_link(link1, w1, nu::ARM_1, p.l_c1)),
+            (p.m_2, elbow.along_link(link2, w2, nu::ARM_2, p.l_c2)),
+        ];
+        for (m, point) in &masses {
+            point.add_mass(*m, &mut h, &mut c);
+        }
         // chassis and both wheels yaw with the base
-        add_rotor(&mut h, p.i_c + 2.0 * p.i_m, &k.base.domega);
-        // wheel spin relative to the chassis (SPEC section 1)
-        add_rotor(&mut h, p.i_w, &unit_row(nu::R));
-        add_rotor(&mut h, p.i_w, &unit_row(nu::L));
-        add_rotor(&mut h, p.i_1, &unit_row(nu::ARM_1));
-        add_rotor(&mut h, p.i_2, &unit_row(nu::ARM_2));
-        Self { h, c }
+        add_rotor(&mut h, p.i_c + 2.0 * p.i_m, &base.domega);
+        // wheel spin relative to the chassis (SPEC section 1), and the links
+        for (i, inertia) in [
+            (nu::R, p.i_w),
+            (nu::L, p.i_w),
+            (nu::ARM_1, p.i_1),
+            (nu::ARM_2, p.i_2),
+        ] {
+            h[i][i] += inertia;
+        }
+        Self {
+            h: Matrix4::from_fn(|i, j| h[i][j]),
+            c: Vector4::from(c),
+            ee_jac_chassis: Matrix2x4::from_rows(&[end_effector.je.into(), end_effector.jn.into()]),
+        }
     }
+
+    /// `nu'` from `H nu' = rhs`, or `None` where `H` is not positive definite.
+    pub fn solve(&self, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
+        solve_spd4(&self.h, rhs)
+    }
+}
+
+/// `x` with `H x = b` by the `L D L^T` factorization of a symmetric 4x4 `H`
+/// (unrolled by the compiler, no square roots); `None` unless every pivot is positive
+/// (finite and > 0), i.e. `H` is positive definite.
+pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
+    let mut l = [[0.0f64; 4]; 4];
+    let mut d = [0.0f64; 4];
+    for j in 0..4 {
+        let mut dj = h[(j, j)];
+        for k in 0..j {
+            dj -= l[j][k] * l[j][k] * d[k];
+        }
+        if !(dj > 0.0 && dj.is_finite()) {
+            return None;
+        }
+        d[j] = dj;
+        for i in j + 1..4 {
+            let mut lij = h[(i, j)];
+            for k in 0..j {
+                lij -= l[i][k] * l[j][k] * d[k];
+            }
+            l[i][j] = lij / dj;
+        }
+    }
+    let mut x = [0.0f64; 4];
+    for i in 0..4 {
+        x[i] = b[i];
+        for k in 0..i {
+            x[i] -= l[i][k] * x[k];
+        }
+    }
+    for i in (0..4).rev() {
+        x[i] /= d[i];
+        for k in i + 1..4 {
+            x[i] -= l[k][i] * x[k];
+        }
+    }
+    Some(Vector4::from(x))
 }
 
 /// `E`: how motor torques enter the generalized forces on `nu`, `S^T Q = E tau`.
@@ -88,62 +223,66 @@ pub fn friction_torques(p: &Params, nu_: &Speeds) -> Torques {
 }
 
 /// Generalized forces on `nu`: `S^T Q = E (tau - friction) + J_e^T F` with the
-/// world-frame force `F` at the end-effector.
+/// force `F` at the end-effector given in the chassis frame (`F = e f.x + n f.y`,
+/// [`crate::kinematics::BaseMotion::to_chassis`]).
 pub fn generalized_forces(
     p: &Params,
-    k: &Kinematics,
+    d: &ReducedDynamics,
     nu_: &Speeds,
     tau: &Torques,
-    force: &Vector2<f64>,
+    force_chassis: &Vector2<f64>,
 ) -> Vector4<f64> {
-    actuation_matrix(p) * (tau - friction_torques(p, nu_)) + k.end_effector.jac.transpose() * force
+    actuation_matrix(p) * (tau - friction_torques(p, nu_))
+        + d.ee_jac_chassis.transpose() * force_chassis
 }
 
-/// `nu'` from (10), or `None` where `H` is not positive definite.
+/// `nu'` from (10) under the world-frame end-effector force `force`, or `None`
+/// where `H` is not positive definite.
 pub fn accelerations(
     p: &Params,
-    q: &Coords,
+    q_: &Coords,
     nu_: &Speeds,
     tau: &Torques,
     force: &Vector2<f64>,
 ) -> Option<Vector4<f64>> {
-    accelerations_at(p, &Kinematics::new(p, q, nu_), nu_, tau, force)
+    let f = BaseMotion::new(p, q_, nu_).to_chassis(force);
+    accelerations_at(p, &ReducedDynamics::new(p, q_, nu_), nu_, tau, &f)
 }
 
-/// [`accelerations`] with the kinematics of the state already built.
+/// [`accelerations`] with `H`, `c` of the state already built and the force in
+/// the chassis frame.
 pub fn accelerations_at(
     p: &Params,
-    k: &Kinematics,
+    d: &ReducedDynamics,
     nu_: &Speeds,
     tau: &Torques,
-    force: &Vector2<f64>,
+    force_chassis: &Vector2<f64>,
 ) -> Option<Vector4<f64>> {
-    let dynamics = ReducedDynamics::new(p, k);
-    let rhs = generalized_forces(p, k, nu_, tau, force) - dynamics.c;
-    dynamics.h.cholesky().map(|ch| ch.solve(&rhs))
+    d.solve(&(generalized_forces(p, d, nu_, tau, force_chassis) - d.c))
 }
 
 /// Kinetic energy of all bodies, `nu^T H nu / 2`.
-pub fn kinetic_energy(p: &Params, q: &Coords, nu_: &Speeds) -> f64 {
-    let k = Kinematics::new(p, q, nu_);
-    0.5 * nu_.dot(&(ReducedDynamics::new(p, &k).h * nu_))
+pub fn kinetic_energy(p: &Params, q_: &Coords, nu_: &Speeds) -> f64 {
+    0.5 * nu_.dot(&(ReducedDynamics::new(p, q_, nu_).h * nu_))
 }
 
-/// Power delivered by the motors and the external force, net of friction.
+/// Power delivered by the motors and the world-frame end-effector force, net of friction.
 pub fn input_power(
     p: &Params,
-    q: &Coords,
+    q_: &Coords,
     nu_: &Speeds,
     tau: &Torques,
     force: &Vector2<f64>,
 ) -> f64 {
-    let k = Kinematics::new(p, q, nu_);
-    generalized_forces(p, &k, nu_, tau, force).dot(nu_)
+    let f = BaseMotion::new(p, q_, nu_).to_chassis(force);
+    generalized_forces(p, &ReducedDynamics::new(p, q_, nu_), nu_, tau, &f).dot(nu_)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::{Kinematics, PointMotion};
+    use nalgebra::RowVector4;
 
     fn sample() -> (Params, Coords, Speeds) {
         let p = Params {
@@ -156,10 +295,83 @@ mod tests {
         (p, q, nu_)
     }
 
+    /// `H`, `c` and the world-frame `J_e^T F` summed body by body over the world-frame
+    /// points of [`Kinematics`] (the Kane sums of the module docs, written out).
+    fn kane_sums(
+        p: &Params,
+        k: &Kinematics,
+        force: &Vector2<f64>,
+    ) -> (Matrix4<f64>, Vector4<f64>, Vector4<f64>) {
+        let mut h = Matrix4::zeros();
+        let mut c = Vector4::zeros();
+        let points: [(f64, &PointMotion); 5] = [
+            (p.m_c, &k.cm),
+            (p.m_w, &k.hub_right),
+            (p.m_w, &k.hub_left),
+            (p.m_1, &k.link1_cm),
+            (p.m_2, &k.link2_cm),
+        ];
+        for (m, pm) in points {
+            h += m * pm.jac.transpose() * pm.jac;
+            c += m * pm.jac.transpose() * pm.bias;
+        }
+        let unit = |i: usize| {
+            let mut r = RowVector4::zeros();
+            r[i] = 1.0;
+            r
+        };
+        let rotors = [
+            (p.i_c + 2.0 * p.i_m, k.base.domega),
+            (p.i_w, unit(nu::R)),
+            (p.i_w, unit(nu::L)),
+            (p.i_1, unit(nu::ARM_1)),
+            (p.i_2, unit(nu::ARM_2)),
+        ];
+        for (inertia, rate) in rotors {
+            h += inertia * rate.transpose() * rate;
+        }
+        (h, c, k.end_effector.jac.transpose() * force)
+    }
+
+    #[test]
+    fn chassis_frame_sums_equal_world_frame_kane_sums() {
+        let (p, q, nu_) = sample();
+        let force = Vector2::new(0.7, -1.9);
+        for phi in [-2.5, 0.0, 0.7, 3.0] {
+            let mut q = q;
+            q[q::PHI] = phi;
+            let k = Kinematics::new(&p, &q, &nu_);
+            let (h, c, jtf) = kane_sums(&p, &k, &force);
+            let d = ReducedDynamics::new(&p, &q, &nu_);
+            let f = k.base.to_chassis(&force);
+            assert!((d.h - h).amax() < 1e-15 * h.amax(), "{} vs {h}", d.h);
+            assert!((d.c - c).amax() < 1e-14 * c.amax(), "{} vs {c}", d.c);
+            let ours = d.ee_jac_chassis.transpose() * f;
+            assert!((ours - jtf).amax() < 1e-14 * jtf.amax(), "{ours} vs {jtf}");
+        }
+    }
+
+    #[test]
+    fn ldlt_solve_matches_cholesky_and_refuses_indefinite() {
+        let (p, q, nu_) = sample();
+        let d = ReducedDynamics::new(&p, &q, &nu_);
+        let b = Vector4::new(0.3, -1.0, 2.0, 0.5);
+        let x = d.solve(&b).unwrap();
+        let y = d.h.cholesky().unwrap().solve(&b);
+        assert!((x - y).amax() < 1e-12 * y.amax(), "{x} vs {y}");
+        assert!((d.h * x - b).amax() < 1e-13);
+        let mut bad = d.h;
+        bad[(2, 2)] = -1.0;
+        assert!(solve_spd4(&bad, &b).is_none());
+        bad[(2, 2)] = f64::NAN;
+        assert!(solve_spd4(&bad, &b).is_none());
+        assert!(solve_spd4(&Matrix4::zeros(), &b).is_none());
+    }
+
     #[test]
     fn inertia_matrix_is_symmetric_positive_definite() {
         let (p, q, nu_) = sample();
-        let d = ReducedDynamics::new(&p, &Kinematics::new(&p, &q, &nu_));
+        let d = ReducedDynamics::new(&p, &q, &nu_);
         assert!((d.h - d.h.transpose()).norm() < 1e-15);
         assert!(d.h.cholesky().is_some());
     }
@@ -169,11 +381,10 @@ mod tests {
     #[test]
     fn bias_does_no_work() {
         let (p, q, nu_) = sample();
-        let k = Kinematics::new(&p, &q, &nu_);
-        let c = ReducedDynamics::new(&p, &k).c;
+        let c = ReducedDynamics::new(&p, &q, &nu_).c;
         let h = 1e-6;
         let qd = crate::kinematics::coordinate_rates(&p, &q, &nu_);
-        let hm = |q: &Coords| ReducedDynamics::new(&p, &Kinematics::new(&p, q, &nu_)).h;
+        let hm = |q: &Coords| ReducedDynamics::new(&p, q, &nu_).h;
         let hdot = (hm(&(q + h * qd)) - hm(&(q - h * qd))) / (2.0 * h);
         // dT/dt = nu.H nu' + nu.H' nu / 2 and H nu' = Q - c, so with Q = 0 energy is
         // conserved exactly when nu.c = nu.H' nu / 2.

@@ -12,8 +12,8 @@
 //! Integrating `q` from `S(q) nu` keeps the nonholonomic constraints exact at every
 //! instant.
 
-use crate::dynamics::{accelerations_at, Torques};
-use crate::kinematics::{Coords, Kinematics, Speeds};
+use crate::dynamics::{accelerations_at, ReducedDynamics, Torques};
+use crate::kinematics::{BaseMotion, Coords, Speeds};
 use crate::params::Params;
 use nalgebra::Vector2;
 
@@ -59,10 +59,10 @@ impl std::fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
-/// The default internal step: four RK4 steps per 1 ms communication step.
-pub const DEFAULT_MAX_SUBSTEP: f64 = 2.5e-4;
+/// The default internal step: one step of the method per 1 ms communication step.
+pub const DEFAULT_MAX_SUBSTEP: f64 = 1e-3;
 
-/// Fixed-step RK4 with a bounded internal step.
+/// Fixed-step sixth-order Runge-Kutta ([`A`], [`B`]) with a bounded internal step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Integrator {
@@ -79,19 +79,65 @@ impl Default for Integrator {
 
 type Deriv = (Coords, Speeds);
 
-/// `(q', nu')`, building the state's kinematics once for both.
+/// `(q', nu')`: one evaluation of (7) and (10), three `sin_cos` (heading and both
+/// links relative to it).
 fn derivative(p: &Params, s: &State, u: &Inputs) -> Result<Deriv, StepError> {
-    let k = Kinematics::new(p, &s.q, &s.nu);
-    let nu_dot =
-        accelerations_at(p, &k, &s.nu, &u.tau, &u.force).ok_or(StepError::SingularInertia)?;
-    Ok((k.base.coordinate_rates(p, &s.nu), nu_dot))
+    let base = BaseMotion::new(p, &s.q, &s.nu);
+    let dynamics = ReducedDynamics::new(p, &s.q, &s.nu);
+    let nu_dot = accelerations_at(p, &dynamics, &s.nu, &u.tau, &base.to_chassis(&u.force))
+        .ok_or(StepError::SingularInertia)?;
+    Ok((base.coordinate_rates(p, &s.nu), nu_dot))
 }
 
-fn advance(s: &State, d: &Deriv, h: f64) -> State {
-    State {
-        q: s.q + h * d.0,
-        nu: s.nu + h * d.1,
+/// Butcher's seventh-stage sixth-order explicit Runge-Kutta method (Butcher 1964;
+/// Hairer, Norsett, Wanner, *Solving ODEs I*, section II.5): `A` below the diagonal, `b`.
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0, 2.0 / 3.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0 / 12.0, 1.0 / 3.0, -1.0 / 12.0, 0.0, 0.0, 0.0],
+    [-1.0 / 16.0, 9.0 / 8.0, -3.0 / 16.0, -3.0 / 8.0, 0.0, 0.0],
+    [0.0, 9.0 / 8.0, -3.0 / 8.0, -3.0 / 4.0, 1.0 / 2.0, 0.0],
+    [
+        9.0 / 44.0,
+        -9.0 / 11.0,
+        63.0 / 44.0,
+        18.0 / 11.0,
+        0.0,
+        -16.0 / 11.0,
+    ],
+];
+const B: [f64; 7] = [
+    11.0 / 120.0,
+    0.0,
+    27.0 / 40.0,
+    27.0 / 40.0,
+    -4.0 / 15.0,
+    -4.0 / 15.0,
+    11.0 / 120.0,
+];
+
+/// One step of the method of [`A`], [`B`] from `x` over `dt`.
+fn rk_step(p: &Params, x: &State, u: &Inputs, dt: f64) -> Result<State, StepError> {
+    let mut k: [Deriv; 7] = [(Coords::zeros(), Speeds::zeros()); 7];
+    for i in 0..7 {
+        let mut stage = *x;
+        for (j, a) in A[i][..i].iter().enumerate() {
+            if *a != 0.0 {
+                stage.q += (dt * a) * k[j].0;
+                stage.nu += (dt * a) * k[j].1;
+            }
+        }
+        k[i] = derivative(p, &stage, u)?;
     }
+    let mut next = *x;
+    for (b, ki) in B.iter().zip(&k) {
+        if *b != 0.0 {
+            next.q += (dt * b) * ki.0;
+            next.nu += (dt * b) * ki.1;
+        }
+    }
+    Ok(next)
 }
 
 impl Integrator {
@@ -112,17 +158,45 @@ impl Integrator {
         let dt = h / n as f64;
         let mut x = *s;
         for _ in 0..n {
-            let k1 = derivative(p, &x, u)?;
-            let k2 = derivative(p, &advance(&x, &k1, dt / 2.0), u)?;
-            let k3 = derivative(p, &advance(&x, &k2, dt / 2.0), u)?;
-            let k4 = derivative(p, &advance(&x, &k3, dt), u)?;
-            x.q += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            x.nu += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            x = rk_step(p, &x, u, dt)?;
         }
         if x.q.iter().chain(x.nu.iter()).all(|v| v.is_finite()) {
             Ok(x)
         } else {
             Err(StepError::NonFinite)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tableau is sixth order: halving the internal step divides the error of a
+    /// 0.2 s run (moving start, torques, force) by about 2^6 (2^4 for RK4).
+    #[test]
+    fn error_falls_with_the_sixth_power_of_the_step() {
+        let p = Params::default();
+        let s0 = State {
+            q: Coords::from([-0.1, -0.05, 0.3, 0.0, 0.0, 1.0, -0.5]),
+            nu: Speeds::new(8.0, -3.0, 2.0, -4.0),
+        };
+        let u = Inputs {
+            tau: Torques::new(1.5, -1.0, 2.0, -1.5),
+            force: Vector2::new(2.0, -1.0),
+        };
+        let run = |max_substep: f64| Integrator { max_substep }.step(&p, &s0, &u, 0.2).unwrap();
+        let truth = run(1e-4);
+        let err = |s: State| (s.q - truth.q).amax().max((s.nu - truth.nu).amax());
+        let (coarse, fine) = (err(run(0.02)), err(run(0.01)));
+        let ratio = coarse / fine;
+        assert!(
+            fine > 1e-12,
+            "error {fine:e} too small to measure the order"
+        );
+        assert!(
+            (45.0..90.0).contains(&ratio),
+            "error ratio {ratio} ({coarse:e} / {fine:e})"
+        );
     }
 }

@@ -64,11 +64,19 @@ pub struct BaseMotion {
     pub cm: Vector2<f64>,
 }
 
+/// The rows `dv`, `domega` of [`BaseMotion`]: `v = r (dtheta_R + dtheta_L) / 2`,
+/// `phi' = r (dtheta_R - dtheta_L) / (2 b)` (rolling constraints (1)).
+pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
+    let k = p.r / (2.0 * p.b);
+    (
+        RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0),
+        RowVector4::new(k, -k, 0.0, 0.0),
+    )
+}
+
 impl BaseMotion {
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
-        let dv = RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0);
-        let k = p.r / (2.0 * p.b);
-        let domega = RowVector4::new(k, -k, 0.0, 0.0);
+        let (dv, domega) = base_rate_rows(p);
         let (e, n) = unit(q[q::PHI]);
         Self {
             dv,
@@ -94,6 +102,11 @@ impl BaseMotion {
             nu[nu::ARM_1],
             nu[nu::ARM_2],
         ])
+    }
+
+    /// A world-frame vector `f` in the chassis frame: `(f . e, f . n)`.
+    pub fn to_chassis(&self, f: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(self.e.dot(f), self.n.dot(f))
     }
 
     /// A point fixed on the chassis at `a` ahead of and `c` left of the CM.
