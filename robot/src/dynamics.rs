@@ -30,123 +30,75 @@ pub struct ReducedDynamics {
     pub ee_jac_chassis: Matrix2x4<f64>,
 }
 
-/// A point's velocity rows on `nu` and bias acceleration, in the chassis frame.
-#[derive(Clone, Copy)]
-struct ChassisFramePoint {
-    je: [f64; 4],
-    jn: [f64; 4],
-    be: f64,
-    bn: f64,
-}
-
-impl ChassisFramePoint {
-    /// A point fixed on the chassis `a` ahead of and `c` left of the CM: it moves as
-    /// `v e + omega ((d + a) n - c e)` (the CM moves laterally at `d phi'`,
-    /// constraint (1)); `e' = omega n`, `n' = -omega e` give the bias.
-    fn on_chassis(p: &Params, base: &BaseRates, a: f64, c: f64) -> Self {
-        let lever = p.d + a;
-        let (w, v) = (base.omega, base.v);
-        Self {
-            je: std::array::from_fn(|i| base.dv[i] - c * base.domega[i]),
-            jn: base.domega.map(|x| lever * x),
-            be: -w * w * lever,
-            bn: v * w - w * w * c,
-        }
-    }
-
-    /// The point `len` further along a link at angle `(cos, sin)` relative to the
-    /// heading, turning at the absolute rate `rate = nu[col]`.
-    fn along_link(&self, (cos, sin): (f64, f64), rate: f64, col: usize, len: f64) -> Self {
-        let mut next = *self;
-        next.je[col] -= len * sin;
-        next.jn[col] += len * cos;
-        next.be -= len * rate * rate * cos;
-        next.bn -= len * rate * rate * sin;
-        next
-    }
-
-    fn add_mass(&self, m: f64, h: &mut [[f64; 4]; 4], c: &mut [f64; 4]) {
-        if m != 0.0 {
-            for i in 0..4 {
-                for j in 0..4 {
-                    h[i][j] += m * (self.je[i] * self.je[j] + self.jn[i] * self.jn[j]);
-                }
-                c[i] += m * (self.je[i] * self.be + self.jn[i] * self.bn);
-            }
-        }
-    }
-}
-
-/// Forward speed and yaw rate of the base as rows on `nu` (rolling constraints (1)).
-struct BaseRates {
-    dv: [f64; 4],
-    domega: [f64; 4],
-    v: f64,
-    omega: f64,
-}
-
-impl BaseRates {
-    fn new(p: &Params, nu_: &Speeds) -> Self {
-        let (dv, domega) = base_rate_rows(p);
-        let (dv, domega) = (dv.into(), domega.into());
-        let dot = |row: &[f64; 4]| row.iter().zip(nu_.iter()).map(|(a, b)| a * b).sum();
-        Self {
-            v: dot(&dv),
-            omega: dot(&domega),
-            dv,
-            domega,
-        }
-    }
-}
-
-fn add_rotor(h: &mut [[f64; 4]; 4], inertia: f64, rate: &[f64; 4]) {
-    if inertia != 0.0 {
-        for i in 0..4 {
-            for j in 0..4 {
-                h[i][j] += inertia * rate[i] * rate[j];
-            }
-        }
-    }
-}
-
 impl ReducedDynamics {
+    /// The Kane sums of the module docs in the chassis frame, in closed form. In
+    /// `s = (v, omega, dtheta_1, dtheta_2)` (forward speed, yaw rate, absolute link
+    /// rates) a chassis point `a` ahead of and `c` left of the CM moves as
+    /// `v e + omega ((d + a) n - c e)` (constraint (1)) with bias
+    /// `-omega^2 ((d + a) e + c n) + v omega n`; a point `l` along link `i` adds
+    /// `l dtheta_i n_i` and `-l dtheta_i^2 e_i`, with `e_i = cos(a_i) e + sin(a_i) n`,
+    /// `a_i = theta_i - phi`. Summed over the chassis CM (`a = c = 0`), the hubs
+    /// (`a = -d`, `c = -+b`: their lateral and cross terms cancel), both link CMs and
+    /// the rotors, then mapped to `nu` by `v = r (w_R + w_L) / 2`,
+    /// `omega = r (w_R - w_L) / (2 b)`.
     pub fn new(p: &Params, q_: &Coords, nu_: &Speeds) -> Self {
-        let base = BaseRates::new(p, nu_);
-        let phi = q_[q::PHI];
-        let link1 = (q_[q::THETA_1] - phi).sin_cos();
-        let link2 = (q_[q::THETA_2] - phi).sin_cos();
-        let (link1, link2) = ((link1.1, link1.0), (link2.1, link2.0));
+        let (s1, c1) = (q_[q::THETA_1] - q_[q::PHI]).sin_cos();
+        let (s2, c2) = (q_[q::THETA_2] - q_[q::PHI]).sin_cos();
+        let (dv, domega) = base_rate_rows(p);
+        let (a, k) = (dv[nu::R], domega[nu::R]);
+        let (v, w) = ((dv * nu_)[0], (domega * nu_)[0]);
         let (w1, w2) = (nu_[nu::ARM_1], nu_[nu::ARM_2]);
-        let look_ahead = ChassisFramePoint::on_chassis(p, &base, p.l_a, 0.0);
-        let elbow = look_ahead.along_link(link1, w1, nu::ARM_1, p.l_1);
-        let end_effector = elbow.along_link(link2, w2, nu::ARM_2, p.l_2);
-        let mut h = [[0.0; 4]; 4];
-        let mut c = [0.0; 4];
-        let masses = [
-            (p.m_c, ChassisFramePoint::on_chassis(p, &base, 0.0, 0.0)),
-            (p.m_w, ChassisFramePoint::on_chassis(p, &base, -p.d, -p.b)),
-            (p.m_w, ChassisFramePoint::on_chassis(p, &base, -p.d, p.b)),
-            (p.m_1, look_ahead.along_link(link1, w1, nu::ARM_1, p.l_c1)),
-            (p.m_2, elbow.along_link(link2, w2, nu::ARM_2, p.l_c2)),
-        ];
-        for (m, point) in &masses {
-            point.add_mass(*m, &mut h, &mut c);
-        }
-        // chassis and both wheels yaw with the base
-        add_rotor(&mut h, p.i_c + 2.0 * p.i_m, &base.domega);
-        // wheel spin relative to the chassis (SPEC section 1), and the links
-        for (i, inertia) in [
-            (nu::R, p.i_w),
-            (nu::L, p.i_w),
-            (nu::ARM_1, p.i_1),
-            (nu::ARM_2, p.i_2),
-        ] {
-            h[i][i] += inertia;
-        }
+        let ld = p.l_d();
+        let m_arm = p.m_1 + p.m_2;
+        // link moments: m_1 l_c1 + m_2 L_1 about joint 1, m_2 l_c2 about joint 2
+        let (g1, g2) = (p.m_1 * p.l_c1 + p.m_2 * p.l_1, p.m_2 * p.l_c2);
+
+        // H in s (its v-omega entry is zero)
+        let m_vv = p.m_c + 2.0 * p.m_w + m_arm;
+        let m_ww = p.m_c * p.d * p.d
+            + 2.0 * p.m_w * p.b * p.b
+            + m_arm * ld * ld
+            + p.i_c
+            + 2.0 * p.i_m;
+        let (m_v1, m_w1) = (-g1 * s1, g1 * ld * c1);
+        let (m_v2, m_w2) = (-g2 * s2, g2 * ld * c2);
+        let m_11 = p.m_1 * p.l_c1 * p.l_c1 + p.m_2 * p.l_1 * p.l_1 + p.i_1;
+        let m_12 = g2 * p.l_1 * (c1 * c2 + s1 * s2);
+        let m_22 = g2 * p.l_c2 + p.i_2;
+
+        // c in s: chassis CM and both link CMs (the hubs' J^T b vanishes)
+        let w_sq = w * w;
+        let b1 = p.l_c1 * w1 * w1; // link 1 CM's centripetal term
+        let (r1, r2) = (p.l_1 * w1 * w1, p.l_c2 * w2 * w2); // link 2 CM's
+        let (be1, bn1) = (-w_sq * ld - b1 * c1, v * w - b1 * s1);
+        let (be2, bn2) = (-w_sq * ld - r1 * c1 - r2 * c2, v * w - r1 * s1 - r2 * s2);
+        let c_v = -p.m_c * p.d * w_sq + p.m_1 * be1 + p.m_2 * be2;
+        let c_w = p.m_c * p.d * v * w + ld * (p.m_1 * bn1 + p.m_2 * bn2);
+        let c_1 = p.m_1 * p.l_c1 * (c1 * bn1 - s1 * be1) + p.m_2 * p.l_1 * (c1 * bn2 - s1 * be2);
+        let c_2 = g2 * (c2 * bn2 - s2 * be2);
+
+        // to nu
+        let (aa, kk) = (a * a * m_vv, k * k * m_ww);
+        let (h_r1, h_l1) = (a * m_v1 + k * m_w1, a * m_v1 - k * m_w1);
+        let (h_r2, h_l2) = (a * m_v2 + k * m_w2, a * m_v2 - k * m_w2);
+        let d_rr = aa + kk + p.i_w;
+        let h = Matrix4::new(
+            d_rr, aa - kk, h_r1, h_r2, //
+            aa - kk, d_rr, h_l1, h_l2, //
+            h_r1, h_l1, m_11, m_12, //
+            h_r2, h_l2, m_12, m_22,
+        );
+        let c = Vector4::new(a * c_v + k * c_w, a * c_v - k * c_w, c_1, c_2);
+        let (je1, je2) = (-p.l_1 * s1, -p.l_2 * s2);
+        let (jn1, jn2) = (p.l_1 * c1, p.l_2 * c2);
+        let ee_jac_chassis = Matrix2x4::new(
+            a, a, je1, je2, //
+            k * ld, -k * ld, jn1, jn2,
+        );
         Self {
-            h: Matrix4::from_fn(|i, j| h[i][j]),
-            c: Vector4::from(c),
-            ee_jac_chassis: Matrix2x4::from_rows(&[end_effector.je.into(), end_effector.jn.into()]),
+            h,
+            c,
+            ee_jac_chassis,
         }
     }
 
