@@ -55,11 +55,8 @@ impl ReducedDynamics {
 
         // H in s (its v-omega entry is zero)
         let m_vv = p.m_c + 2.0 * p.m_w + m_arm;
-        let m_ww = p.m_c * p.d * p.d
-            + 2.0 * p.m_w * p.b * p.b
-            + m_arm * ld * ld
-            + p.i_c
-            + 2.0 * p.i_m;
+        let m_ww =
+            p.m_c * p.d * p.d + 2.0 * p.m_w * p.b * p.b + m_arm * ld * ld + p.i_c + 2.0 * p.i_m;
         let (m_v1, m_w1) = (-g1 * s1, g1 * ld * c1);
         let (m_v2, m_w2) = (-g2 * s2, g2 * ld * c2);
         let m_11 = p.m_1 * p.l_c1 * p.l_c1 + p.m_2 * p.l_1 * p.l_1 + p.i_1;
@@ -83,17 +80,35 @@ impl ReducedDynamics {
         let (h_r2, h_l2) = (a * m_v2 + k * m_w2, a * m_v2 - k * m_w2);
         let d_rr = aa + kk + p.i_w;
         let h = Matrix4::new(
-            d_rr, aa - kk, h_r1, h_r2, //
-            aa - kk, d_rr, h_l1, h_l2, //
-            h_r1, h_l1, m_11, m_12, //
-            h_r2, h_l2, m_12, m_22,
+            d_rr,
+            aa - kk,
+            h_r1,
+            h_r2, //
+            aa - kk,
+            d_rr,
+            h_l1,
+            h_l2, //
+            h_r1,
+            h_l1,
+            m_11,
+            m_12, //
+            h_r2,
+            h_l2,
+            m_12,
+            m_22,
         );
         let c = Vector4::new(a * c_v + k * c_w, a * c_v - k * c_w, c_1, c_2);
         let (je1, je2) = (-p.l_1 * s1, -p.l_2 * s2);
         let (jn1, jn2) = (p.l_1 * c1, p.l_2 * c2);
         let ee_jac_chassis = Matrix2x4::new(
-            a, a, je1, je2, //
-            k * ld, -k * ld, jn1, jn2,
+            a,
+            a,
+            je1,
+            je2, //
+            k * ld,
+            -k * ld,
+            jn1,
+            jn2,
         );
         Self {
             h,
@@ -108,43 +123,29 @@ impl ReducedDynamics {
     }
 }
 
-/// `x` with `H x = b` by the `L D L^T` factorization of a symmetric 4x4 `H`
-/// (unrolled by the compiler, no square roots); `None` unless every pivot is positive
-/// (finite and > 0), i.e. `H` is positive definite.
+/// `x` with `H x = b` by the `L D L^T` factorization of the symmetric 4x4 `H`
+/// (lower triangle read), written out: no square roots, no loops. `None` unless
+/// every pivot `d_j` is finite and positive, i.e. `H` is positive definite.
 pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
-    let mut l = [[0.0f64; 4]; 4];
-    let mut d = [0.0f64; 4];
-    for j in 0..4 {
-        let mut dj = h[(j, j)];
-        for k in 0..j {
-            dj -= l[j][k] * l[j][k] * d[k];
-        }
-        if !(dj > 0.0 && dj.is_finite()) {
-            return None;
-        }
-        d[j] = dj;
-        for i in j + 1..4 {
-            let mut lij = h[(i, j)];
-            for k in 0..j {
-                lij -= l[i][k] * l[j][k] * d[k];
-            }
-            l[i][j] = lij / dj;
-        }
-    }
-    let mut x = [0.0f64; 4];
-    for i in 0..4 {
-        x[i] = b[i];
-        for k in 0..i {
-            x[i] -= l[i][k] * x[k];
-        }
-    }
-    for i in (0..4).rev() {
-        x[i] /= d[i];
-        for k in i + 1..4 {
-            x[i] -= l[k][i] * x[k];
-        }
-    }
-    Some(Vector4::from(x))
+    let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some(d);
+    let d0 = pivot(h[(0, 0)])?;
+    let (l10, l20, l30) = (h[(1, 0)] / d0, h[(2, 0)] / d0, h[(3, 0)] / d0);
+    let d1 = pivot(h[(1, 1)] - l10 * l10 * d0)?;
+    let l21 = (h[(2, 1)] - l20 * l10 * d0) / d1;
+    let l31 = (h[(3, 1)] - l30 * l10 * d0) / d1;
+    let d2 = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
+    let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) / d2;
+    let d3 = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
+    // L y = b, then L^T x = D^-1 y
+    let y0 = b[0];
+    let y1 = b[1] - l10 * y0;
+    let y2 = b[2] - l20 * y0 - l21 * y1;
+    let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
+    let x3 = y3 / d3;
+    let x2 = y2 / d2 - l32 * x3;
+    let x1 = y1 / d1 - l21 * x2 - l31 * x3;
+    let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
+    Some(Vector4::new(x0, x1, x2, x3))
 }
 
 /// `E`: how motor torques enter the generalized forces on `nu`, `S^T Q = E tau`.
@@ -153,12 +154,18 @@ pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
 /// chassis yaw, which `phi' = r (dtheta_R - dtheta_L) / (2 b)` spreads over the
 /// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (SPEC section 1).
 pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
-    let k = p.r / (2.0 * p.b);
-    Matrix4::new(
-        1.0, 0.0, -k, 0.0, //
-        0.0, 1.0, k, 0.0, //
-        0.0, 0.0, 1.0, -1.0, //
-        0.0, 0.0, 0.0, 1.0,
+    Matrix4::from_fn(|i, j| actuate(p, &Torques::from_fn(|r, _| f64::from(r == j)))[i])
+}
+
+/// `E tau` of [`actuation_matrix`] without building `E`: `tau_1` reacts on the wheels
+/// through `phi' = k (dtheta_R - dtheta_L)`, `k = r / (2 b)`, and `tau_2` on link 1.
+pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
+    let k = base_rate_rows(p).1[nu::R];
+    Vector4::new(
+        tau[0] - k * tau[2],
+        tau[1] + k * tau[2],
+        tau[2] - tau[3],
+        tau[3],
     )
 }
 
@@ -184,8 +191,7 @@ pub fn generalized_forces(
     tau: &Torques,
     force_chassis: &Vector2<f64>,
 ) -> Vector4<f64> {
-    actuation_matrix(p) * (tau - friction_torques(p, nu_))
-        + d.ee_jac_chassis.transpose() * force_chassis
+    actuate(p, &(tau - friction_torques(p, nu_))) + d.ee_jac_chassis.transpose() * force_chassis
 }
 
 /// `nu'` from (10) under the world-frame end-effector force `force`, or `None`

@@ -77,20 +77,34 @@ impl Default for Integrator {
     }
 }
 
-type Deriv = (Coords, Speeds);
+/// `(q, nu)` or its rate, flat: the stage arithmetic runs on one array.
+type Flat = [f64; 11];
+
+fn flat(q: &Coords, nu: &Speeds) -> Flat {
+    std::array::from_fn(|i| if i < 7 { q[i] } else { nu[i - 7] })
+}
+
+fn state(x: &Flat) -> State {
+    State {
+        q: Coords::from_fn(|i, _| x[i]),
+        nu: Speeds::from_fn(|i, _| x[7 + i]),
+    }
+}
 
 /// `(q', nu')`: one evaluation of (7) and (10), three `sin_cos` (heading and both
 /// links relative to it).
-fn derivative(p: &Params, s: &State, u: &Inputs) -> Result<Deriv, StepError> {
+fn derivative(p: &Params, x: &Flat, u: &Inputs) -> Result<Flat, StepError> {
+    let s = state(x);
     let base = BaseMotion::new(p, &s.q, &s.nu);
     let dynamics = ReducedDynamics::new(p, &s.q, &s.nu);
     let nu_dot = accelerations_at(p, &dynamics, &s.nu, &u.tau, &base.to_chassis(&u.force))
         .ok_or(StepError::SingularInertia)?;
-    Ok((base.coordinate_rates(p, &s.nu), nu_dot))
+    Ok(flat(&base.coordinate_rates(p, &s.nu), &nu_dot))
 }
 
-/// Butcher's seventh-stage sixth-order explicit Runge-Kutta method (Butcher 1964;
-/// Hairer, Norsett, Wanner, *Solving ODEs I*, section II.5): `A` below the diagonal, `b`.
+/// Butcher's seven-stage sixth-order explicit Runge-Kutta method (J. C. Butcher,
+/// J. Austral. Math. Soc. 4 (1964); order 6 checked by the test below): `A` below
+/// the diagonal, `B` the weights.
 const A: [[f64; 6]; 7] = [
     [0.0; 6],
     [1.0 / 3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -118,14 +132,14 @@ const B: [f64; 7] = [
 ];
 
 /// One step of the method of [`A`], [`B`] from `x` over `dt`.
-fn rk_step(p: &Params, x: &State, u: &Inputs, dt: f64) -> Result<State, StepError> {
-    let mut k: [Deriv; 7] = [(Coords::zeros(), Speeds::zeros()); 7];
+fn rk_step(p: &Params, x: &Flat, u: &Inputs, dt: f64) -> Result<Flat, StepError> {
+    let mut k = [[0.0; 11]; 7];
     for i in 0..7 {
         let mut stage = *x;
-        for (j, a) in A[i][..i].iter().enumerate() {
+        for (a, kj) in A[i][..i].iter().zip(&k) {
             if *a != 0.0 {
-                stage.q += (dt * a) * k[j].0;
-                stage.nu += (dt * a) * k[j].1;
+                let c = dt * a;
+                stage.iter_mut().zip(kj).for_each(|(y, d)| *y += c * d);
             }
         }
         k[i] = derivative(p, &stage, u)?;
@@ -133,8 +147,8 @@ fn rk_step(p: &Params, x: &State, u: &Inputs, dt: f64) -> Result<State, StepErro
     let mut next = *x;
     for (b, ki) in B.iter().zip(&k) {
         if *b != 0.0 {
-            next.q += (dt * b) * ki.0;
-            next.nu += (dt * b) * ki.1;
+            let c = dt * b;
+            next.iter_mut().zip(ki).for_each(|(y, d)| *y += c * d);
         }
     }
     Ok(next)
@@ -156,10 +170,11 @@ impl Integrator {
         }
         let n = self.substeps(h);
         let dt = h / n as f64;
-        let mut x = *s;
+        let mut x = flat(&s.q, &s.nu);
         for _ in 0..n {
             x = rk_step(p, &x, u, dt)?;
         }
+        let x = state(&x);
         if x.q.iter().chain(x.nu.iter()).all(|v| v.is_finite()) {
             Ok(x)
         } else {

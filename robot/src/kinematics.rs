@@ -127,10 +127,16 @@ impl BaseMotion {
     }
 }
 
-/// A point at distance `len` along a link of absolute angle `theta` whose joint is
-/// at `base` and whose angular rate is `nu[col]`.
-fn along_link(base: &PointMotion, theta: f64, rate: f64, col: usize, len: f64) -> PointMotion {
-    let (e, n) = unit(theta);
+/// A point at distance `len` along a link whose unit vector and its left normal are
+/// `frame` (absolute angle `theta`, [`unit`]), whose joint is at `base` and whose
+/// angular rate is `nu[col]`.
+fn along_link(
+    base: &PointMotion,
+    (e, n): (Vector2<f64>, Vector2<f64>),
+    rate: f64,
+    col: usize,
+    len: f64,
+) -> PointMotion {
     let mut jac = base.jac;
     jac.set_column(col, &(jac.column(col) + len * n));
     PointMotion {
@@ -160,7 +166,7 @@ impl Kinematics {
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         let base = BaseMotion::new(p, q, nu);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
-        let (t1, t2) = (q[q::THETA_1], q[q::THETA_2]);
+        let (t1, t2) = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
         let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
         let elbow = along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_1);
         Self {
