@@ -17,7 +17,7 @@ use crate::null_space::{complete, wheel_acceleration, NullSpaceLaw};
 use crate::sensing::{Measurements, PoseSource, RateSource, Sensing};
 use crate::trajectory::{Case, Desired, Reference};
 use nalgebra::Vector2;
-use nhwmm_robot::dynamics::{actuation_matrix, friction_torques, ReducedDynamics};
+use nhwmm_robot::dynamics::{actuate, friction_torques, ReducedDynamics};
 use nhwmm_robot::{Coords, Kinematics, Speeds, Torques};
 
 /// What one step returns (the FMU's outputs and some diagnostics).
@@ -147,7 +147,7 @@ impl Controller {
 
         // decoupling (14)-(18)
         let dynamics = ReducedDynamics::new(p, &q, &nu);
-        let friction_g = actuation_matrix(p) * friction_torques(p, &nu);
+        let friction_g = actuate(p, &friction_torques(p, &nu));
         let mut out = ControlOutput {
             tau: Torques::zeros(),
             x_e_d: reference.end_effector.pos,

@@ -19,6 +19,7 @@
 //! [`TASK_RCOND_MIN`], so that a wildly mismatched model cannot produce NaN.
 
 use nalgebra::{Matrix2, Matrix2x4, Matrix4, Matrix4x2, Vector2, Vector4};
+use nhwmm_robot::dynamics::Ldlt4;
 use nhwmm_robot::{Params, Torques};
 
 /// Below this reciprocal condition estimate of `J H^-1 J^T` the inverse is damped.
@@ -43,7 +44,11 @@ impl TaskSpace {
         if !(h.iter().all(|v| v.is_finite()) && j.iter().all(|v| v.is_finite())) {
             return None;
         }
-        let h_inv_jt = h.cholesky()?.solve(&j.transpose());
+        let h_fact = Ldlt4::new(h)?;
+        let h_inv_jt = Matrix4x2::from_columns(&[
+            h_fact.solve(&j.row(0).transpose()),
+            h_fact.solve(&j.row(1).transpose()),
+        ]);
         let a = j * h_inv_jt; // J H^-1 J^T, symmetric positive definite
         let half_trace = 0.5 * a.trace();
         if !(half_trace.is_finite() && half_trace > 0.0) {

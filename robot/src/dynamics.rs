@@ -123,29 +123,54 @@ impl ReducedDynamics {
     }
 }
 
-/// `x` with `H x = b` by the `L D L^T` factorization of the symmetric 4x4 `H`
-/// (lower triangle read), written out: no square roots, no loops. `None` unless
-/// every pivot `d_j` is finite and positive, i.e. `H` is positive definite.
+/// The `L D L^T` factorization of a symmetric positive definite 4x4 matrix, written
+/// out: no square roots, no loops, no allocation; factor once, solve many.
+#[derive(Debug, Clone, Copy)]
+pub struct Ldlt4 {
+    /// strictly lower part of `L`, row by row: `l10, l20, l21, l30, l31, l32`
+    l: [f64; 6],
+    d: [f64; 4],
+}
+
+impl Ldlt4 {
+    /// Reads the lower triangle of `h`; `None` unless every pivot `d_j` is finite and
+    /// positive, i.e. `h` is positive definite.
+    pub fn new(h: &Matrix4<f64>) -> Option<Self> {
+        let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some(d);
+        let d0 = pivot(h[(0, 0)])?;
+        let (l10, l20, l30) = (h[(1, 0)] / d0, h[(2, 0)] / d0, h[(3, 0)] / d0);
+        let d1 = pivot(h[(1, 1)] - l10 * l10 * d0)?;
+        let l21 = (h[(2, 1)] - l20 * l10 * d0) / d1;
+        let l31 = (h[(3, 1)] - l30 * l10 * d0) / d1;
+        let d2 = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
+        let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) / d2;
+        let d3 = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
+        Some(Self {
+            l: [l10, l20, l21, l30, l31, l32],
+            d: [d0, d1, d2, d3],
+        })
+    }
+
+    /// `x` with `h x = b`: `L y = b`, then `L^T x = D^-1 y`.
+    pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
+        let [l10, l20, l21, l30, l31, l32] = self.l;
+        let [d0, d1, d2, d3] = self.d;
+        let y0 = b[0];
+        let y1 = b[1] - l10 * y0;
+        let y2 = b[2] - l20 * y0 - l21 * y1;
+        let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
+        let x3 = y3 / d3;
+        let x2 = y2 / d2 - l32 * x3;
+        let x1 = y1 / d1 - l21 * x2 - l31 * x3;
+        let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
+        Vector4::new(x0, x1, x2, x3)
+    }
+}
+
+/// `x` with `h x = b` for a symmetric positive definite `h` ([`Ldlt4`]), `None` if
+/// `h` is not positive definite.
 pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
-    let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some(d);
-    let d0 = pivot(h[(0, 0)])?;
-    let (l10, l20, l30) = (h[(1, 0)] / d0, h[(2, 0)] / d0, h[(3, 0)] / d0);
-    let d1 = pivot(h[(1, 1)] - l10 * l10 * d0)?;
-    let l21 = (h[(2, 1)] - l20 * l10 * d0) / d1;
-    let l31 = (h[(3, 1)] - l30 * l10 * d0) / d1;
-    let d2 = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
-    let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) / d2;
-    let d3 = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
-    // L y = b, then L^T x = D^-1 y
-    let y0 = b[0];
-    let y1 = b[1] - l10 * y0;
-    let y2 = b[2] - l20 * y0 - l21 * y1;
-    let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
-    let x3 = y3 / d3;
-    let x2 = y2 / d2 - l32 * x3;
-    let x1 = y1 / d1 - l21 * x2 - l31 * x3;
-    let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
-    Some(Vector4::new(x0, x1, x2, x3))
+    Ldlt4::new(h).map(|f| f.solve(b))
 }
 
 /// `E`: how motor torques enter the generalized forces on `nu`, `S^T Q = E tau`.
@@ -154,7 +179,8 @@ pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
 /// chassis yaw, which `phi' = r (dtheta_R - dtheta_L) / (2 b)` spreads over the
 /// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (SPEC section 1).
 pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
-    Matrix4::from_fn(|i, j| actuate(p, &Torques::from_fn(|r, _| f64::from(r == j)))[i])
+    let column = |j: usize| actuate(p, &Torques::from_fn(|r, _| f64::from(r == j)));
+    Matrix4::from_columns(&[column(0), column(1), column(2), column(3)])
 }
 
 /// `E tau` of [`actuation_matrix`] without building `E`: `tau_1` reacts on the wheels
