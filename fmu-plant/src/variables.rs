@@ -74,7 +74,7 @@ pub fn model_info() -> ModelInfo {
     variables.extend(fmu_common::parameter_declarations());
     let mut info = fmi_layer::model_info(
         "NhwmmPlant",
-        "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), RK4 with bounded internal steps",
+        "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), sixth-order Runge-Kutta with bounded internal steps",
         variables,
     );
     info.default_experiment.stop_time = 20.0;

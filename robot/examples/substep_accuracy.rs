@@ -17,7 +17,7 @@ fn main() {
         "x_c", "y_c", "phi", "theta_R", "theta_L", "theta_1", "theta_2", "dtheta_R", "dtheta_L",
         "dtheta_1", "dtheta_2",
     ];
-    for max_substep in [2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4] {
+    for max_substep in [1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5] {
         let integ = Integrator { max_substep };
         let p = Params::default();
         let mut s = State {

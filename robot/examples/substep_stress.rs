@@ -52,7 +52,7 @@ fn main() {
         ),
     ] {
         let truth = run(&p, 1e-5, 3.0);
-        for max_substep in [2e-3, 1e-3, 5e-4, 2.5e-4] {
+        for max_substep in [1e-3, 5e-4, 2.5e-4, 1e-4] {
             let s = run(&p, max_substep, 3.0);
             let err = (s.q - truth.q).amax().max((s.nu - truth.nu).amax());
             println!("{label:28} max_substep {max_substep:e}: max state error after 3 s {err:.2e}");

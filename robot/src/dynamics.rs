@@ -42,8 +42,19 @@ impl ReducedDynamics {
     /// the rotors, then mapped to `nu` by `v = r (w_R + w_L) / 2`,
     /// `omega = r (w_R - w_L) / (2 b)`.
     pub fn new(p: &Params, q_: &Coords, nu_: &Speeds) -> Self {
-        let (s1, c1) = (q_[q::THETA_1] - q_[q::PHI]).sin_cos();
-        let (s2, c2) = (q_[q::THETA_2] - q_[q::PHI]).sin_cos();
+        let link1 = (q_[q::THETA_1] - q_[q::PHI]).sin_cos();
+        let link2 = (q_[q::THETA_2] - q_[q::PHI]).sin_cos();
+        Self::at_link_angles(p, nu_, link1, link2)
+    }
+
+    /// [`ReducedDynamics::new`] from `(sin, cos)` of `theta_1 - phi` and of
+    /// `theta_2 - phi`, all it needs of `q`.
+    pub fn at_link_angles(
+        p: &Params,
+        nu_: &Speeds,
+        (s1, c1): (f64, f64),
+        (s2, c2): (f64, f64),
+    ) -> Self {
         let (dv, domega) = base_rate_rows(p);
         let (a, k) = (dv[nu::R], domega[nu::R]);
         let (v, w) = ((dv * nu_)[0], (domega * nu_)[0]);

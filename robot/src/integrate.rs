@@ -1,19 +1,17 @@
-//! Integration of one communication step: classical fourth-order Runge-Kutta on
-//! `(q, nu)` with `q' = S(q) nu` (paper (7)) and `nu'` from (10), over internal
-//! steps no longer than `max_substep`.
+//! Integration of one communication step: Butcher's seven-stage sixth-order
+//! Runge-Kutta method ([`A`], [`B`]) on `(q, nu)` with `q' = S(q) nu` (paper (7))
+//! and `nu'` from (10), over equal internal steps no longer than `max_substep`.
 //!
-//! Accuracy: the local error is O(h^5) per internal step. Against the public
-//! `rtol = atol = 1e-12` DOP853 reference (3 s, 3000 steps of 1 ms) the largest state
-//! error is 2.5e-13 at the default `max_substep = 2.5e-4 s`, 9e-14 at 5e-4 and
-//! 1.1e-12 at 1e-3 (`cargo run --release -p nhwmm-robot --example
-//! substep_accuracy`): four substeps per millisecond leave a wide margin for
-//! friction time constants and fast starts that the reference does not exercise,
-//! so the integrator is never the accuracy bottleneck.
-//! Integrating `q` from `S(q) nu` keeps the nonholonomic constraints exact at every
-//! instant.
+//! Accuracy: the local error is O(h^7) per internal step. At the default
+//! `max_substep = 1e-3 s`, one step of 7 evaluations per 1 ms communication step,
+//! the state error against the public DOP853 reference and on a fast, frictional
+//! stress case stays at the rounding level of the references (numbers and commands
+//! in docs/conventions.md, section 3): the integrator is never the accuracy
+//! bottleneck. Integrating `q` from `S(q) nu` keeps the nonholonomic constraints
+//! exact at every instant.
 
 use crate::dynamics::{accelerations_at, ReducedDynamics, Torques};
-use crate::kinematics::{BaseMotion, Coords, Speeds};
+use crate::kinematics::{q, BaseMotion, Coords, Speeds};
 use crate::params::Params;
 use nalgebra::Vector2;
 
@@ -91,12 +89,41 @@ fn state(x: &Flat) -> State {
     }
 }
 
-/// `(q', nu')`: one evaluation of (7) and (10), three `sin_cos` (heading and both
-/// links relative to it).
-fn derivative(p: &Params, x: &Flat, u: &Inputs) -> Result<Flat, StepError> {
+/// `(sin, cos)` of the heading `phi` and of the links relative to it,
+/// `theta_1 - phi` and `theta_2 - phi`: all the dynamics needs of the angles.
+type Angles = [(f64, f64); 3];
+
+fn angles(x: &Flat) -> [f64; 3] {
+    let phi = x[q::PHI];
+    [phi, x[q::THETA_1] - phi, x[q::THETA_2] - phi]
+}
+
+/// `(sin, cos)` of `a + delta` from those of `a`: by the angle-addition formulas
+/// with Taylor polynomials of `delta` (truncation below 1e-24 for `|delta| <= 1/16`,
+/// the size of a stage's increment), else directly from `a_delta = a + delta`.
+fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
+    if delta.abs() > 0.0625 {
+        return a_delta.sin_cos();
+    }
+    let d2 = delta * delta;
+    let sd = delta
+        * (1.0
+            - d2 / 6.0
+                * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))));
+    let cd = 1.0
+        - d2 / 2.0
+            * (1.0
+                - d2 / 12.0
+                    * (1.0
+                        - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))));
+    (s * cd + c * sd, c * cd - s * sd)
+}
+
+/// `(q', nu')`: one evaluation of (7) and (10) at `x` with its [`Angles`].
+fn derivative(p: &Params, x: &Flat, trig: &Angles, u: &Inputs) -> Result<Flat, StepError> {
     let s = state(x);
-    let base = BaseMotion::new(p, &s.q, &s.nu);
-    let dynamics = ReducedDynamics::new(p, &s.q, &s.nu);
+    let base = BaseMotion::with_heading(p, &s.q, &s.nu, trig[0]);
+    let dynamics = ReducedDynamics::at_link_angles(p, &s.nu, trig[1], trig[2]);
     let nu_dot = accelerations_at(p, &dynamics, &s.nu, &u.tau, &base.to_chassis(&u.force))
         .ok_or(StepError::SingularInertia)?;
     Ok(flat(&base.coordinate_rates(p, &s.nu), &nu_dot))
@@ -131,8 +158,11 @@ const B: [f64; 7] = [
     11.0 / 120.0,
 ];
 
-/// One step of the method of [`A`], [`B`] from `x` over `dt`.
+/// One step of the method of [`A`], [`B`] from `x` over `dt`: three `sin_cos` at
+/// `x`, the stages' angles by [`shifted`].
 fn rk_step(p: &Params, x: &Flat, u: &Inputs, dt: f64) -> Result<Flat, StepError> {
+    let at_x = angles(x);
+    let trig_x: Angles = at_x.map(f64::sin_cos);
     let mut k = [[0.0; 11]; 7];
     for i in 0..7 {
         let mut stage = *x;
@@ -142,7 +172,13 @@ fn rk_step(p: &Params, x: &Flat, u: &Inputs, dt: f64) -> Result<Flat, StepError>
                 stage.iter_mut().zip(kj).for_each(|(y, d)| *y += c * d);
             }
         }
-        k[i] = derivative(p, &stage, u)?;
+        let trig = if i == 0 {
+            trig_x
+        } else {
+            let at_stage = angles(&stage);
+            std::array::from_fn(|n| shifted(trig_x[n], at_stage[n] - at_x[n], at_stage[n]))
+        };
+        k[i] = derivative(p, &stage, &trig, u)?;
     }
     let mut next = *x;
     for (b, ki) in B.iter().zip(&k) {
@@ -186,6 +222,20 @@ impl Integrator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shifted_angles_match_sin_cos_to_rounding() {
+        let mut worst = 0.0f64;
+        for i in 0..200 {
+            let a = -7.0 + 0.07 * i as f64;
+            for delta in [0.0, 1e-12, -3e-7, 2e-4, -0.01, 0.0625, -0.0625, 0.07, 1.5] {
+                let (s, c) = shifted(a.sin_cos(), delta, a + delta);
+                let (s0, c0) = (a + delta).sin_cos();
+                worst = worst.max((s - s0).abs()).max((c - c0).abs());
+            }
+        }
+        assert!(worst < 1e-15, "{worst:e}");
+    }
 
     /// The tableau is sixth order: halving the internal step divides the error of a
     /// 0.2 s run (moving start, torques, force) by about 2^6 (2^4 for RK4).

@@ -76,8 +76,13 @@ pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
 
 impl BaseMotion {
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
+        Self::with_heading(p, q, nu, q[q::PHI].sin_cos())
+    }
+
+    /// [`BaseMotion::new`] with `(sin phi, cos phi)` given.
+    pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, (s, c): (f64, f64)) -> Self {
         let (dv, domega) = base_rate_rows(p);
-        let (e, n) = unit(q[q::PHI]);
+        let (e, n) = (Vector2::new(c, s), Vector2::new(-s, c));
         Self {
             dv,
             domega,

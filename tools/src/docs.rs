@@ -84,13 +84,13 @@ wheels (mass at the hubs, spin inertia <code>I_w</code>, yaw inertia <code>I_m</
 The initial state is set by the parameters <code>x_c0</code> ... <code>dtheta_20</code>; their defaults
 are the case-1 start of the case studies, so a run with default values is case 1.</p>
 <h3>Integrator and its accuracy</h3>
-<p>Classical fourth-order Runge-Kutta on <code>(q, nu)</code>. Each communication step <code>h</code> is
+<p>Butcher's seven-stage sixth-order Runge-Kutta method on <code>(q, nu)</code>. Each communication step <code>h</code> is
 split into <code>ceil(h / max_substep)</code> equal internal steps (parameter <code>max_substep</code>,
-default 2.5e-4 s). Because <code>q</code> is integrated from <code>S(q) nu</code>, the nonholonomic
+default 1e-3 s: one internal step, 7 evaluations of the dynamics, per 1 ms step). Because <code>q</code> is integrated from <code>S(q) nu</code>, the nonholonomic
 constraints hold exactly at every instant. Against an independent symbolic derivation integrated with
 DOP853 at rtol = atol = 1e-12 (constant torques, 3 s from rest, 1 ms steps) the largest error of any state
 is about 3e-13. Variable communication step sizes are supported; the result depends on <code>h</code> only
-through the integrator's O(max_substep^4) error.</p>
+through the integrator's O(max_substep^6) error.</p>
 <h3>Disturbance pulse</h3>
 <p>The force <code>(F_dist_x, F_dist_y)</code> is added to the inputs <code>F_x</code>, <code>F_y</code> over
 every communication step whose start time <code>t_k</code> (the master's
