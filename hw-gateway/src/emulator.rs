@@ -55,7 +55,7 @@ pub struct EmulatorConfig {
     pub initial: State,
     /// physics rate [Hz]
     pub rate: f64,
-    /// longest internal RK4 step of the physics [s] (default: the plant's)
+    /// longest internal Runge-Kutta step of the physics [s] (default: the plant's)
     pub max_substep: f64,
     pub watchdog: Duration,
     /// period of unsolicited heartbeats; zero = none

@@ -14,7 +14,7 @@ use NhwmmGateway::protocol::status;
 use NhwmmGateway::transport::Endpoint;
 use NhwmmGateway::variables::Var;
 
-/// The emulator's physics step in these tests: one RK4 step per 1 ms tick keeps
+/// The emulator's physics step in these tests: one Runge-Kutta step per 1 ms tick keeps
 /// an unoptimized (test-profile) emulator real-time.
 const MAX_SUBSTEP: f64 = 1e-3;
 

@@ -30,7 +30,7 @@ struct Args {
     /// Physics rate [Hz]
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
-    /// Longest internal RK4 step of the physics [s]
+    /// Longest internal Runge-Kutta step of the physics [s]
     #[arg(long, default_value_t = nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP)]
     max_substep: f64,
     /// Watchdog: zero current when no PWM command arrives for this long [s]
