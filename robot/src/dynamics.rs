@@ -188,16 +188,17 @@ pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
 ///
 /// `tau_1` acts on `q_1 = theta_1 - phi`, so it pushes `theta_1` and reacts on the
 /// chassis yaw, which `phi' = r (dtheta_R - dtheta_L) / (2 b)` spreads over the
-/// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (SPEC section 1).
+/// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (docs/model.md §1).
 pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
     let column = |j: usize| actuate(p, &Torques::from_fn(|r, _| f64::from(r == j)));
     Matrix4::from_columns(&[column(0), column(1), column(2), column(3)])
 }
 
 /// `E tau` of [`actuation_matrix`] without building `E`: `tau_1` reacts on the wheels
-/// through `phi' = k (dtheta_R - dtheta_L)`, `k = r / (2 b)`, and `tau_2` on link 1.
+/// through `phi' = k (dtheta_R - dtheta_L)`, `k = r / (2 b)`
+/// ([`Params::yaw_per_wheel_rate`]), and `tau_2` on link 1.
 pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
-    let k = base_rate_rows(p).1[nu::R];
+    let k = p.yaw_per_wheel_rate();
     Vector4::new(
         tau[0] - k * tau[2],
         tau[1] + k * tau[2],

@@ -1,4 +1,4 @@
-//! Kinematics of the NH-WMM in the independent velocities `nu` (SPEC section 1).
+//! Kinematics of the NH-WMM in the independent velocities `nu` (docs/model.md §1).
 //!
 //! Every point of interest moves as `p' = J(q) nu` and accelerates as
 //! `p'' = J(q) nu' + b(q, nu)`, where `b = J' nu` is the velocity-product ("bias")
@@ -67,7 +67,7 @@ pub struct BaseMotion {
 /// The rows `dv`, `domega` of [`BaseMotion`]: `v = r (dtheta_R + dtheta_L) / 2`,
 /// `phi' = r (dtheta_R - dtheta_L) / (2 b)` (rolling constraints (1)).
 pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
-    let k = p.r / (2.0 * p.b);
+    let k = p.yaw_per_wheel_rate();
     (
         RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0),
         RowVector4::new(k, -k, 0.0, 0.0),
@@ -197,7 +197,7 @@ pub fn coordinate_rates(p: &Params, q: &Coords, nu: &Speeds) -> Coords {
 pub fn look_ahead_jacobian(p: &Params, phi: f64) -> Matrix2<f64> {
     let (s, c) = phi.sin_cos();
     let (b, ld) = (p.b, p.l_d());
-    (p.r / (2.0 * b))
+    p.yaw_per_wheel_rate()
         * Matrix2::new(
             b * c - ld * s,
             b * c + ld * s,
@@ -206,14 +206,14 @@ pub fn look_ahead_jacobian(p: &Params, phi: f64) -> Matrix2<f64> {
         )
 }
 
-/// Relative joint angles `q_1 = theta_1 - phi`, `q_2 = theta_2 - theta_1` (SPEC section 1).
+/// Relative joint angles `q_1 = theta_1 - phi`, `q_2 = theta_2 - theta_1` (docs/model.md §1).
 pub fn relative_joint_angles(q: &Coords) -> (f64, f64) {
     (q[q::THETA_1] - q[q::PHI], q[q::THETA_2] - q[q::THETA_1])
 }
 
 /// Rates of the relative joint angles.
 pub fn relative_joint_rates(p: &Params, nu: &Speeds) -> (f64, f64) {
-    let omega = p.r / (2.0 * p.b) * (nu[nu::R] - nu[nu::L]);
+    let omega = p.yaw_rate(nu[nu::R], nu[nu::L]);
     (nu[nu::ARM_1] - omega, nu[nu::ARM_2] - nu[nu::ARM_1])
 }
 

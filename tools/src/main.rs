@@ -9,7 +9,7 @@ use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use nhwmm_tools::{figures, master_log, package, plot, results, ssp};
+use nhwmm_tools::{figures, master_log, model_md, package, plot, results, ssp};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -37,6 +37,16 @@ enum Command {
         #[arg(long)]
         no_build: bool,
     },
+    /// Regenerate the variable tables and Table I of docs/model.md from the FMUs'
+    /// declarations (their modelDescriptions in dist/).
+    Docs {
+        /// Only check: fail if docs/model.md is out of date, write nothing.
+        #[arg(long)]
+        check: bool,
+        /// Directory of the .fmu files [default: <workspace>/dist].
+        #[arg(long)]
+        dist: Option<PathBuf>,
+    },
     /// Run NhwmmPlant alone under a torque profile; write a CSV and a PNG.
     SimulatePlant {
         /// The FMU [default: <workspace>/dist/NhwmmPlant.fmu].
@@ -58,14 +68,14 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Reference trajectory to compare the states with [default with --profile
-        /// reference: $NHWMM_SHARED/reference/case_i_const_torque.csv, if it exists].
+        /// reference: data/reference/case_i_const_torque.csv].
         #[arg(long)]
         compare: Option<PathBuf>,
     },
     /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
     /// Gauss-Seidel master; write <variant>.csv, metrics.json and case<N>.png.
     Run {
-        /// The case study: 1, 2 or 3 (SPEC section 3).
+        /// The case study: 1, 2 or 3 (docs/model.md §3).
         #[arg(long)]
         case: i32,
         /// The null-space controller(s).
@@ -182,6 +192,27 @@ fn run(cli: Cli) -> Result<()> {
                 println!("SSP {}", p.display());
             }
         }
+        Command::Docs { check, dist } => {
+            let blocks = model_md::blocks_from_dist(&dist.unwrap_or_else(|| ws.root.join("dist")))?;
+            let path = ws.root.join(model_md::MODEL_MD);
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let stale = model_md::stale(&text, &blocks)?;
+            if check {
+                if !stale.is_empty() {
+                    bail!(
+                        "{} is out of date with the declarations ({}): run `nhwmm docs`",
+                        path.display(),
+                        stale.join(", ")
+                    );
+                }
+                println!("{} is up to date", path.display());
+            } else {
+                std::fs::write(&path, model_md::update(&text, &blocks)?)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+                println!("wrote {} ({} blocks changed)", path.display(), stale.len());
+            }
+        }
         Command::SimulatePlant {
             fmu,
             stop,
@@ -241,9 +272,8 @@ fn run(cli: Cli) -> Result<()> {
                 show("y_e")?
             );
             let reference = compare.or_else(|| {
-                let p = ws.shared_dir().join("reference/case_i_const_torque.csv");
-                (profile == Profile::Reference && set.is_empty() && step == 1e-3 && p.exists())
-                    .then_some(p)
+                (profile == Profile::Reference && set.is_empty() && step == 1e-3)
+                    .then(|| ws.reference_trajectory())
             });
             if let Some(r) = reference {
                 let r = r.canonicalize().unwrap_or(r);
