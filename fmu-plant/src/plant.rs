@@ -77,8 +77,7 @@ const OVERFLOWING: f64 = 1e100;
 /// (huge rates or lengths overflow the inertia matrix, the Coriolis terms or the
 /// kinetic energy long before any parameter is itself infinite).
 fn check_derived(p: &Params, s: &State) -> Result<(), String> {
-    let k = Kinematics::new(p, &s.q, &s.nu);
-    let rd = ReducedDynamics::new(p, &k);
+    let rd = ReducedDynamics::new(p, &s.q, &s.nu);
     if let Some(x) = rd.h.iter().find(|x| !x.is_finite()) {
         return Err(format!(
             "the reduced inertia matrix H has a non-finite entry ({x}): a length or mass is too large"

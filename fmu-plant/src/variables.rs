@@ -61,7 +61,7 @@ fmi_layer::variables! {
         T_dist = parameter_real("s", 0.0, "Duration of the pulse: steps with t_k < t_dist + T_dist").with_min(0.0),
 
         // numerics
-        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal RK4 step; a communication step is split into equal substeps no longer than this (at most MAX_SUBSTEPS_PER_CALL of them per fmi2DoStep)").with_min(MIN_SUBSTEP),
+        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal Runge-Kutta (sixth-order) step; a communication step is split into equal substeps no longer than this (a bounded number per fmi2DoStep: docs/conventions.md)").with_min(MIN_SUBSTEP),
     }
 }
 
@@ -85,7 +85,7 @@ pub fn model_info() -> ModelInfo {
     variables.extend(fmu_common::parameter_declarations());
     let mut info = fmi_layer::model_info(
         "NhwmmPlant",
-        "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), RK4 with bounded internal steps",
+        "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), sixth-order Runge-Kutta with bounded internal steps",
         variables,
     );
     info.default_experiment.stop_time = 20.0;

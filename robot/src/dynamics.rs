@@ -6,58 +6,182 @@
 //! `m J^T b` to `c`. Planar rotations have constant rate rows, so they add no
 //! bias; a wheel's spin about its axle (`I_w`) and yaw about a vertical diameter
 //! (`I_m`) are principal axes, so the axle's turning adds no term in the plane.
+//!
+//! `J^T J` and `J^T b` do not change when `J` and `b` are rotated together, so the
+//! points are taken in the chassis frame `(e, n)` (heading and its left normal):
+//! there they depend on the link angles relative to the heading only, and `H`,
+//! `c` cost two `sin_cos` and no rotation ([`crate::Kinematics`] builds the same points
+//! in the world frame; a test checks that both give the same `H` and `c`).
 
-use crate::kinematics::{nu, relative_joint_rates, Coords, Kinematics, PointMotion, Speeds};
+use crate::kinematics::{base_rate_rows, nu, q, relative_joint_rates, BaseMotion, Coords, Speeds};
 use crate::params::Params;
-use nalgebra::{Matrix4, RowVector4, Vector2, Vector4};
+use nalgebra::{Matrix2x4, Matrix4, Vector2, Vector4};
 
 /// Motor torques `[tau_R, tau_L, tau_1, tau_2]`, each acting on its physical joint.
 pub type Torques = Vector4<f64>;
 
-/// `H` and `c` of (10) at one state.
+/// `H` and `c` of (10) at one state, and the end-effector Jacobian (8) in the chassis frame.
 #[derive(Debug, Clone, Copy)]
 pub struct ReducedDynamics {
     pub h: Matrix4<f64>,
     pub c: Vector4<f64>,
-}
-
-fn add_point_mass(h: &mut Matrix4<f64>, c: &mut Vector4<f64>, m: f64, pm: &PointMotion) {
-    if m != 0.0 {
-        *h += m * pm.jac.transpose() * pm.jac;
-        *c += m * pm.jac.transpose() * pm.bias;
-    }
-}
-
-fn add_rotor(h: &mut Matrix4<f64>, inertia: f64, rate: &RowVector4<f64>) {
-    if inertia != 0.0 {
-        *h += inertia * rate.transpose() * rate;
-    }
-}
-
-fn unit_row(i: usize) -> RowVector4<f64> {
-    let mut r = RowVector4::zeros();
-    r[i] = 1.0;
-    r
+    /// `J_e` of (8) with rows along the heading `e` and its left normal `n`
+    /// (the world-frame `J_e` is `e * row 0 + n * row 1`).
+    pub ee_jac_chassis: Matrix2x4<f64>,
 }
 
 impl ReducedDynamics {
-    pub fn new(p: &Params, k: &Kinematics) -> Self {
-        let mut h = Matrix4::zeros();
-        let mut c = Vector4::zeros();
-        add_point_mass(&mut h, &mut c, p.m_c, &k.cm);
-        add_point_mass(&mut h, &mut c, p.m_w, &k.hub_right);
-        add_point_mass(&mut h, &mut c, p.m_w, &k.hub_left);
-        add_point_mass(&mut h, &mut c, p.m_1, &k.link1_cm);
-        add_point_mass(&mut h, &mut c, p.m_2, &k.link2_cm);
-        // chassis and both wheels yaw with the base
-        add_rotor(&mut h, p.i_c + 2.0 * p.i_m, &k.base.domega);
-        // wheel spin relative to the chassis (docs/model.md §1)
-        add_rotor(&mut h, p.i_w, &unit_row(nu::R));
-        add_rotor(&mut h, p.i_w, &unit_row(nu::L));
-        add_rotor(&mut h, p.i_1, &unit_row(nu::ARM_1));
-        add_rotor(&mut h, p.i_2, &unit_row(nu::ARM_2));
-        Self { h, c }
+    /// The Kane sums of the module docs in the chassis frame, in closed form. In
+    /// `s = (v, omega, dtheta_1, dtheta_2)` (forward speed, yaw rate, absolute link
+    /// rates) a chassis point `a` ahead of and `c` left of the CM moves as
+    /// `v e + omega ((d + a) n - c e)` (constraint (1)) with bias
+    /// `-omega^2 ((d + a) e + c n) + v omega n`; a point `l` along link `i` adds
+    /// `l dtheta_i n_i` and `-l dtheta_i^2 e_i`, with `e_i = cos(a_i) e + sin(a_i) n`,
+    /// `a_i = theta_i - phi`. Summed over the chassis CM (`a = c = 0`), the hubs
+    /// (`a = -d`, `c = -+b`: their lateral and cross terms cancel), both link CMs and
+    /// the rotors, then mapped to `nu` by `v = r (w_R + w_L) / 2`,
+    /// `omega = r (w_R - w_L) / (2 b)`.
+    pub fn new(p: &Params, q_: &Coords, nu_: &Speeds) -> Self {
+        let link1 = (q_[q::THETA_1] - q_[q::PHI]).sin_cos();
+        let link2 = (q_[q::THETA_2] - q_[q::PHI]).sin_cos();
+        Self::at_link_angles(p, nu_, link1, link2)
     }
+
+    /// [`ReducedDynamics::new`] from `(sin, cos)` of `theta_1 - phi` and of
+    /// `theta_2 - phi`, all it needs of `q`.
+    pub fn at_link_angles(
+        p: &Params,
+        nu_: &Speeds,
+        (s1, c1): (f64, f64),
+        (s2, c2): (f64, f64),
+    ) -> Self {
+        let (dv, domega) = base_rate_rows(p);
+        let (a, k) = (dv[nu::R], domega[nu::R]);
+        let (v, w) = ((dv * nu_)[0], (domega * nu_)[0]);
+        let (w1, w2) = (nu_[nu::ARM_1], nu_[nu::ARM_2]);
+        let ld = p.l_d();
+        let m_arm = p.m_1 + p.m_2;
+        // link moments: m_1 l_c1 + m_2 L_1 about joint 1, m_2 l_c2 about joint 2
+        let (g1, g2) = (p.m_1 * p.l_c1 + p.m_2 * p.l_1, p.m_2 * p.l_c2);
+
+        // H in s (its v-omega entry is zero)
+        let m_vv = p.m_c + 2.0 * p.m_w + m_arm;
+        let m_ww =
+            p.m_c * p.d * p.d + 2.0 * p.m_w * p.b * p.b + m_arm * ld * ld + p.i_c + 2.0 * p.i_m;
+        let (m_v1, m_w1) = (-g1 * s1, g1 * ld * c1);
+        let (m_v2, m_w2) = (-g2 * s2, g2 * ld * c2);
+        let m_11 = p.m_1 * p.l_c1 * p.l_c1 + p.m_2 * p.l_1 * p.l_1 + p.i_1;
+        let m_12 = g2 * p.l_1 * (c1 * c2 + s1 * s2);
+        let m_22 = g2 * p.l_c2 + p.i_2;
+
+        // c in s: chassis CM and both link CMs (the hubs' J^T b vanishes)
+        let w_sq = w * w;
+        let b1 = p.l_c1 * w1 * w1; // link 1 CM's centripetal term
+        let (r1, r2) = (p.l_1 * w1 * w1, p.l_c2 * w2 * w2); // link 2 CM's
+        let (be1, bn1) = (-w_sq * ld - b1 * c1, v * w - b1 * s1);
+        let (be2, bn2) = (-w_sq * ld - r1 * c1 - r2 * c2, v * w - r1 * s1 - r2 * s2);
+        let c_v = -p.m_c * p.d * w_sq + p.m_1 * be1 + p.m_2 * be2;
+        let c_w = p.m_c * p.d * v * w + ld * (p.m_1 * bn1 + p.m_2 * bn2);
+        let c_1 = p.m_1 * p.l_c1 * (c1 * bn1 - s1 * be1) + p.m_2 * p.l_1 * (c1 * bn2 - s1 * be2);
+        let c_2 = g2 * (c2 * bn2 - s2 * be2);
+
+        // to nu
+        let (aa, kk) = (a * a * m_vv, k * k * m_ww);
+        let (h_r1, h_l1) = (a * m_v1 + k * m_w1, a * m_v1 - k * m_w1);
+        let (h_r2, h_l2) = (a * m_v2 + k * m_w2, a * m_v2 - k * m_w2);
+        let d_rr = aa + kk + p.i_w;
+        let h = Matrix4::new(
+            d_rr,
+            aa - kk,
+            h_r1,
+            h_r2, //
+            aa - kk,
+            d_rr,
+            h_l1,
+            h_l2, //
+            h_r1,
+            h_l1,
+            m_11,
+            m_12, //
+            h_r2,
+            h_l2,
+            m_12,
+            m_22,
+        );
+        let c = Vector4::new(a * c_v + k * c_w, a * c_v - k * c_w, c_1, c_2);
+        let (je1, je2) = (-p.l_1 * s1, -p.l_2 * s2);
+        let (jn1, jn2) = (p.l_1 * c1, p.l_2 * c2);
+        let ee_jac_chassis = Matrix2x4::new(
+            a,
+            a,
+            je1,
+            je2, //
+            k * ld,
+            -k * ld,
+            jn1,
+            jn2,
+        );
+        Self {
+            h,
+            c,
+            ee_jac_chassis,
+        }
+    }
+
+    /// `nu'` from `H nu' = rhs`, or `None` where `H` is not positive definite.
+    pub fn solve(&self, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
+        solve_spd4(&self.h, rhs)
+    }
+}
+
+/// The `L D L^T` factorization of a symmetric positive definite 4x4 matrix, written
+/// out: no square roots, no loops, no allocation; factor once, solve many.
+#[derive(Debug, Clone, Copy)]
+pub struct Ldlt4 {
+    /// strictly lower part of `L`, row by row: `l10, l20, l21, l30, l31, l32`
+    l: [f64; 6],
+    d: [f64; 4],
+}
+
+impl Ldlt4 {
+    /// Reads the lower triangle of `h`; `None` unless every pivot `d_j` is finite and
+    /// positive, i.e. `h` is positive definite.
+    pub fn new(h: &Matrix4<f64>) -> Option<Self> {
+        let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some(d);
+        let d0 = pivot(h[(0, 0)])?;
+        let (l10, l20, l30) = (h[(1, 0)] / d0, h[(2, 0)] / d0, h[(3, 0)] / d0);
+        let d1 = pivot(h[(1, 1)] - l10 * l10 * d0)?;
+        let l21 = (h[(2, 1)] - l20 * l10 * d0) / d1;
+        let l31 = (h[(3, 1)] - l30 * l10 * d0) / d1;
+        let d2 = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
+        let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) / d2;
+        let d3 = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
+        Some(Self {
+            l: [l10, l20, l21, l30, l31, l32],
+            d: [d0, d1, d2, d3],
+        })
+    }
+
+    /// `x` with `h x = b`: `L y = b`, then `L^T x = D^-1 y`.
+    pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
+        let [l10, l20, l21, l30, l31, l32] = self.l;
+        let [d0, d1, d2, d3] = self.d;
+        let y0 = b[0];
+        let y1 = b[1] - l10 * y0;
+        let y2 = b[2] - l20 * y0 - l21 * y1;
+        let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
+        let x3 = y3 / d3;
+        let x2 = y2 / d2 - l32 * x3;
+        let x1 = y1 / d1 - l21 * x2 - l31 * x3;
+        let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
+        Vector4::new(x0, x1, x2, x3)
+    }
+}
+
+/// `x` with `h x = b` for a symmetric positive definite `h` ([`Ldlt4`]), `None` if
+/// `h` is not positive definite.
+pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
+    Ldlt4::new(h).map(|f| f.solve(b))
 }
 
 /// `E`: how motor torques enter the generalized forces on `nu`, `S^T Q = E tau`.
@@ -66,12 +190,20 @@ impl ReducedDynamics {
 /// chassis yaw, which `phi' = r (dtheta_R - dtheta_L) / (2 b)` spreads over the
 /// wheels; `tau_2` acts on `q_2 = theta_2 - theta_1` (docs/model.md §1).
 pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
+    let column = |j: usize| actuate(p, &Torques::from_fn(|r, _| f64::from(r == j)));
+    Matrix4::from_columns(&[column(0), column(1), column(2), column(3)])
+}
+
+/// `E tau` of [`actuation_matrix`] without building `E`: `tau_1` reacts on the wheels
+/// through `phi' = k (dtheta_R - dtheta_L)`, `k = r / (2 b)`
+/// ([`Params::yaw_per_wheel_rate`]), and `tau_2` on link 1.
+pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
     let k = p.yaw_per_wheel_rate();
-    Matrix4::new(
-        1.0, 0.0, -k, 0.0, //
-        0.0, 1.0, k, 0.0, //
-        0.0, 0.0, 1.0, -1.0, //
-        0.0, 0.0, 0.0, 1.0,
+    Vector4::new(
+        tau[0] - k * tau[2],
+        tau[1] + k * tau[2],
+        tau[2] - tau[3],
+        tau[3],
     )
 }
 
@@ -88,62 +220,65 @@ pub fn friction_torques(p: &Params, nu_: &Speeds) -> Torques {
 }
 
 /// Generalized forces on `nu`: `S^T Q = E (tau - friction) + J_e^T F` with the
-/// world-frame force `F` at the end-effector.
+/// force `F` at the end-effector given in the chassis frame (`F = e f.x + n f.y`,
+/// [`crate::kinematics::BaseMotion::to_chassis`]).
 pub fn generalized_forces(
     p: &Params,
-    k: &Kinematics,
+    d: &ReducedDynamics,
     nu_: &Speeds,
     tau: &Torques,
-    force: &Vector2<f64>,
+    force_chassis: &Vector2<f64>,
 ) -> Vector4<f64> {
-    actuation_matrix(p) * (tau - friction_torques(p, nu_)) + k.end_effector.jac.transpose() * force
+    actuate(p, &(tau - friction_torques(p, nu_))) + d.ee_jac_chassis.transpose() * force_chassis
 }
 
-/// `nu'` from (10), or `None` where `H` is not positive definite.
+/// `nu'` from (10) under the world-frame end-effector force `force`, or `None`
+/// where `H` is not positive definite.
 pub fn accelerations(
     p: &Params,
-    q: &Coords,
+    q_: &Coords,
     nu_: &Speeds,
     tau: &Torques,
     force: &Vector2<f64>,
 ) -> Option<Vector4<f64>> {
-    accelerations_at(p, &Kinematics::new(p, q, nu_), nu_, tau, force)
+    let f = BaseMotion::new(p, q_, nu_).to_chassis(force);
+    accelerations_at(p, &ReducedDynamics::new(p, q_, nu_), nu_, tau, &f)
 }
 
-/// [`accelerations`] with the kinematics of the state already built.
+/// [`accelerations`] with `H`, `c` of the state already built and the force in
+/// the chassis frame.
 pub fn accelerations_at(
     p: &Params,
-    k: &Kinematics,
+    d: &ReducedDynamics,
     nu_: &Speeds,
     tau: &Torques,
-    force: &Vector2<f64>,
+    force_chassis: &Vector2<f64>,
 ) -> Option<Vector4<f64>> {
-    let dynamics = ReducedDynamics::new(p, k);
-    let rhs = generalized_forces(p, k, nu_, tau, force) - dynamics.c;
-    dynamics.h.cholesky().map(|ch| ch.solve(&rhs))
+    d.solve(&(generalized_forces(p, d, nu_, tau, force_chassis) - d.c))
 }
 
 /// Kinetic energy of all bodies, `nu^T H nu / 2`.
-pub fn kinetic_energy(p: &Params, q: &Coords, nu_: &Speeds) -> f64 {
-    let k = Kinematics::new(p, q, nu_);
-    0.5 * nu_.dot(&(ReducedDynamics::new(p, &k).h * nu_))
+pub fn kinetic_energy(p: &Params, q_: &Coords, nu_: &Speeds) -> f64 {
+    0.5 * nu_.dot(&(ReducedDynamics::new(p, q_, nu_).h * nu_))
 }
 
-/// Power delivered by the motors and the external force, net of friction.
+/// Power delivered by the motors and the world-frame end-effector force, net of friction.
 pub fn input_power(
     p: &Params,
-    q: &Coords,
+    q_: &Coords,
     nu_: &Speeds,
     tau: &Torques,
     force: &Vector2<f64>,
 ) -> f64 {
-    let k = Kinematics::new(p, q, nu_);
-    generalized_forces(p, &k, nu_, tau, force).dot(nu_)
+    let f = BaseMotion::new(p, q_, nu_).to_chassis(force);
+    generalized_forces(p, &ReducedDynamics::new(p, q_, nu_), nu_, tau, &f).dot(nu_)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::{Kinematics, PointMotion};
+    use nalgebra::RowVector4;
 
     fn sample() -> (Params, Coords, Speeds) {
         let p = Params {
@@ -156,10 +291,83 @@ mod tests {
         (p, q, nu_)
     }
 
+    /// `H`, `c` and the world-frame `J_e^T F` summed body by body over the world-frame
+    /// points of [`Kinematics`] (the Kane sums of the module docs, written out).
+    fn kane_sums(
+        p: &Params,
+        k: &Kinematics,
+        force: &Vector2<f64>,
+    ) -> (Matrix4<f64>, Vector4<f64>, Vector4<f64>) {
+        let mut h = Matrix4::zeros();
+        let mut c = Vector4::zeros();
+        let points: [(f64, &PointMotion); 5] = [
+            (p.m_c, &k.cm),
+            (p.m_w, &k.hub_right),
+            (p.m_w, &k.hub_left),
+            (p.m_1, &k.link1_cm),
+            (p.m_2, &k.link2_cm),
+        ];
+        for (m, pm) in points {
+            h += m * pm.jac.transpose() * pm.jac;
+            c += m * pm.jac.transpose() * pm.bias;
+        }
+        let unit = |i: usize| {
+            let mut r = RowVector4::zeros();
+            r[i] = 1.0;
+            r
+        };
+        let rotors = [
+            (p.i_c + 2.0 * p.i_m, k.base.domega),
+            (p.i_w, unit(nu::R)),
+            (p.i_w, unit(nu::L)),
+            (p.i_1, unit(nu::ARM_1)),
+            (p.i_2, unit(nu::ARM_2)),
+        ];
+        for (inertia, rate) in rotors {
+            h += inertia * rate.transpose() * rate;
+        }
+        (h, c, k.end_effector.jac.transpose() * force)
+    }
+
+    #[test]
+    fn chassis_frame_sums_equal_world_frame_kane_sums() {
+        let (p, q, nu_) = sample();
+        let force = Vector2::new(0.7, -1.9);
+        for phi in [-2.5, 0.0, 0.7, 3.0] {
+            let mut q = q;
+            q[q::PHI] = phi;
+            let k = Kinematics::new(&p, &q, &nu_);
+            let (h, c, jtf) = kane_sums(&p, &k, &force);
+            let d = ReducedDynamics::new(&p, &q, &nu_);
+            let f = k.base.to_chassis(&force);
+            assert!((d.h - h).amax() < 1e-15 * h.amax(), "{} vs {h}", d.h);
+            assert!((d.c - c).amax() < 1e-14 * c.amax(), "{} vs {c}", d.c);
+            let ours = d.ee_jac_chassis.transpose() * f;
+            assert!((ours - jtf).amax() < 1e-14 * jtf.amax(), "{ours} vs {jtf}");
+        }
+    }
+
+    #[test]
+    fn ldlt_solve_matches_cholesky_and_refuses_indefinite() {
+        let (p, q, nu_) = sample();
+        let d = ReducedDynamics::new(&p, &q, &nu_);
+        let b = Vector4::new(0.3, -1.0, 2.0, 0.5);
+        let x = d.solve(&b).unwrap();
+        let y = d.h.cholesky().unwrap().solve(&b);
+        assert!((x - y).amax() < 1e-12 * y.amax(), "{x} vs {y}");
+        assert!((d.h * x - b).amax() < 1e-13);
+        let mut bad = d.h;
+        bad[(2, 2)] = -1.0;
+        assert!(solve_spd4(&bad, &b).is_none());
+        bad[(2, 2)] = f64::NAN;
+        assert!(solve_spd4(&bad, &b).is_none());
+        assert!(solve_spd4(&Matrix4::zeros(), &b).is_none());
+    }
+
     #[test]
     fn inertia_matrix_is_symmetric_positive_definite() {
         let (p, q, nu_) = sample();
-        let d = ReducedDynamics::new(&p, &Kinematics::new(&p, &q, &nu_));
+        let d = ReducedDynamics::new(&p, &q, &nu_);
         assert!((d.h - d.h.transpose()).norm() < 1e-15);
         assert!(d.h.cholesky().is_some());
     }
@@ -169,11 +377,10 @@ mod tests {
     #[test]
     fn bias_does_no_work() {
         let (p, q, nu_) = sample();
-        let k = Kinematics::new(&p, &q, &nu_);
-        let c = ReducedDynamics::new(&p, &k).c;
+        let c = ReducedDynamics::new(&p, &q, &nu_).c;
         let h = 1e-6;
         let qd = crate::kinematics::coordinate_rates(&p, &q, &nu_);
-        let hm = |q: &Coords| ReducedDynamics::new(&p, &Kinematics::new(&p, q, &nu_)).h;
+        let hm = |q: &Coords| ReducedDynamics::new(&p, q, &nu_).h;
         let hdot = (hm(&(q + h * qd)) - hm(&(q - h * qd))) / (2.0 * h);
         // dT/dt = nu.H nu' + nu.H' nu / 2 and H nu' = Q - c, so with Q = 0 energy is
         // conserved exactly when nu.c = nu.H' nu / 2.

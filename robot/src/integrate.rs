@@ -1,19 +1,17 @@
-//! Integration of one communication step: classical fourth-order Runge-Kutta on
-//! `(q, nu)` with `q' = S(q) nu` (paper (7)) and `nu'` from (10), over internal
-//! steps no longer than `max_substep`.
+//! Integration of one communication step: Butcher's seven-stage sixth-order
+//! Runge-Kutta method ([`A`], [`B`]) on `(q, nu)` with `q' = S(q) nu` (paper (7))
+//! and `nu'` from (10), over equal internal steps no longer than `max_substep`.
 //!
-//! Accuracy: the local error is O(h^5) per internal step. Against the public
-//! `rtol = atol = 1e-12` DOP853 reference (3 s, 3000 steps of 1 ms) the largest state
-//! error is 2.5e-13 at the default `max_substep = 2.5e-4 s`, 9e-14 at 5e-4 and
-//! 1.1e-12 at 1e-3 (`cargo run --release -p nhwmm-robot --example
-//! substep_accuracy`): four substeps per millisecond leave a wide margin for
-//! friction time constants and fast starts that the reference does not exercise,
-//! so the integrator is never the accuracy bottleneck.
-//! Integrating `q` from `S(q) nu` keeps the nonholonomic constraints exact at every
-//! instant.
+//! Accuracy: the local error is O(h^7) per internal step. At the default
+//! `max_substep = 1e-3 s`, one step of 7 evaluations per 1 ms communication step,
+//! the state error against the public DOP853 reference and on a fast, frictional
+//! stress case stays at the rounding level of the references (numbers and commands
+//! in docs/conventions.md, section 3): the integrator is never the accuracy
+//! bottleneck. Integrating `q` from `S(q) nu` keeps the nonholonomic constraints
+//! exact at every instant.
 
-use crate::dynamics::{accelerations_at, Torques};
-use crate::kinematics::{Coords, Kinematics, Speeds};
+use crate::dynamics::{accelerations_at, ReducedDynamics, Torques};
+use crate::kinematics::{q, BaseMotion, Coords, Speeds};
 use crate::params::Params;
 use nalgebra::Vector2;
 
@@ -59,10 +57,10 @@ impl std::fmt::Display for StepError {
 
 impl std::error::Error for StepError {}
 
-/// The default internal step: four RK4 steps per 1 ms communication step.
-pub const DEFAULT_MAX_SUBSTEP: f64 = 2.5e-4;
+/// The default internal step: one step of the method per 1 ms communication step.
+pub const DEFAULT_MAX_SUBSTEP: f64 = 1e-3;
 
-/// Fixed-step RK4 with a bounded internal step.
+/// Fixed-step sixth-order Runge-Kutta ([`A`], [`B`]) with a bounded internal step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Integrator {
@@ -77,21 +75,119 @@ impl Default for Integrator {
     }
 }
 
-type Deriv = (Coords, Speeds);
+/// `(q, nu)` or its rate, flat: the stage arithmetic runs on one array.
+type Flat = [f64; 11];
 
-/// `(q', nu')`, building the state's kinematics once for both.
-fn derivative(p: &Params, s: &State, u: &Inputs) -> Result<Deriv, StepError> {
-    let k = Kinematics::new(p, &s.q, &s.nu);
-    let nu_dot =
-        accelerations_at(p, &k, &s.nu, &u.tau, &u.force).ok_or(StepError::SingularInertia)?;
-    Ok((k.base.coordinate_rates(p, &s.nu), nu_dot))
+fn flat(q: &Coords, nu: &Speeds) -> Flat {
+    std::array::from_fn(|i| if i < 7 { q[i] } else { nu[i - 7] })
 }
 
-fn advance(s: &State, d: &Deriv, h: f64) -> State {
+fn state(x: &Flat) -> State {
     State {
-        q: s.q + h * d.0,
-        nu: s.nu + h * d.1,
+        q: Coords::from_fn(|i, _| x[i]),
+        nu: Speeds::from_fn(|i, _| x[7 + i]),
     }
+}
+
+/// `(sin, cos)` of the heading `phi` and of the links relative to it,
+/// `theta_1 - phi` and `theta_2 - phi`: all the dynamics needs of the angles.
+type Angles = [(f64, f64); 3];
+
+fn angles(x: &Flat) -> [f64; 3] {
+    let phi = x[q::PHI];
+    [phi, x[q::THETA_1] - phi, x[q::THETA_2] - phi]
+}
+
+/// `(sin, cos)` of `a + delta` from those of `a`: by the angle-addition formulas
+/// with Taylor polynomials of `delta` (truncation below 1e-24 for `|delta| <= 1/16`,
+/// the size of a stage's increment), else directly from `a_delta = a + delta`.
+fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
+    if delta.abs() > 0.0625 {
+        return a_delta.sin_cos();
+    }
+    let d2 = delta * delta;
+    let sd = delta
+        * (1.0
+            - d2 / 6.0
+                * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))));
+    let cd = 1.0
+        - d2 / 2.0
+            * (1.0
+                - d2 / 12.0
+                    * (1.0
+                        - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))));
+    (s * cd + c * sd, c * cd - s * sd)
+}
+
+/// `(q', nu')`: one evaluation of (7) and (10) at `x` with its [`Angles`].
+fn derivative(p: &Params, x: &Flat, trig: &Angles, u: &Inputs) -> Result<Flat, StepError> {
+    let s = state(x);
+    let base = BaseMotion::with_heading(p, &s.q, &s.nu, trig[0]);
+    let dynamics = ReducedDynamics::at_link_angles(p, &s.nu, trig[1], trig[2]);
+    let nu_dot = accelerations_at(p, &dynamics, &s.nu, &u.tau, &base.to_chassis(&u.force))
+        .ok_or(StepError::SingularInertia)?;
+    Ok(flat(&base.coordinate_rates(p, &s.nu), &nu_dot))
+}
+
+/// Butcher's seven-stage sixth-order explicit Runge-Kutta method (J. C. Butcher,
+/// J. Austral. Math. Soc. 4 (1964); order 6 checked by the test below): `A` below
+/// the diagonal, `B` the weights.
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [0.0, 2.0 / 3.0, 0.0, 0.0, 0.0, 0.0],
+    [1.0 / 12.0, 1.0 / 3.0, -1.0 / 12.0, 0.0, 0.0, 0.0],
+    [-1.0 / 16.0, 9.0 / 8.0, -3.0 / 16.0, -3.0 / 8.0, 0.0, 0.0],
+    [0.0, 9.0 / 8.0, -3.0 / 8.0, -3.0 / 4.0, 1.0 / 2.0, 0.0],
+    [
+        9.0 / 44.0,
+        -9.0 / 11.0,
+        63.0 / 44.0,
+        18.0 / 11.0,
+        0.0,
+        -16.0 / 11.0,
+    ],
+];
+const B: [f64; 7] = [
+    11.0 / 120.0,
+    0.0,
+    27.0 / 40.0,
+    27.0 / 40.0,
+    -4.0 / 15.0,
+    -4.0 / 15.0,
+    11.0 / 120.0,
+];
+
+/// One step of the method of [`A`], [`B`] from `x` over `dt`: three `sin_cos` at
+/// `x`, the stages' angles by [`shifted`].
+fn rk_step(p: &Params, x: &Flat, u: &Inputs, dt: f64) -> Result<Flat, StepError> {
+    let at_x = angles(x);
+    let trig_x: Angles = at_x.map(f64::sin_cos);
+    let mut k = [[0.0; 11]; 7];
+    for i in 0..7 {
+        let mut stage = *x;
+        for (a, kj) in A[i][..i].iter().zip(&k) {
+            if *a != 0.0 {
+                let c = dt * a;
+                stage.iter_mut().zip(kj).for_each(|(y, d)| *y += c * d);
+            }
+        }
+        let trig = if i == 0 {
+            trig_x
+        } else {
+            let at_stage = angles(&stage);
+            std::array::from_fn(|n| shifted(trig_x[n], at_stage[n] - at_x[n], at_stage[n]))
+        };
+        k[i] = derivative(p, &stage, &trig, u)?;
+    }
+    let mut next = *x;
+    for (b, ki) in B.iter().zip(&k) {
+        if *b != 0.0 {
+            let c = dt * b;
+            next.iter_mut().zip(ki).for_each(|(y, d)| *y += c * d);
+        }
+    }
+    Ok(next)
 }
 
 impl Integrator {
@@ -110,19 +206,62 @@ impl Integrator {
         }
         let n = self.substeps(h);
         let dt = h / n as f64;
-        let mut x = *s;
+        let mut x = flat(&s.q, &s.nu);
         for _ in 0..n {
-            let k1 = derivative(p, &x, u)?;
-            let k2 = derivative(p, &advance(&x, &k1, dt / 2.0), u)?;
-            let k3 = derivative(p, &advance(&x, &k2, dt / 2.0), u)?;
-            let k4 = derivative(p, &advance(&x, &k3, dt), u)?;
-            x.q += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
-            x.nu += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            x = rk_step(p, &x, u, dt)?;
         }
+        let x = state(&x);
         if x.q.iter().chain(x.nu.iter()).all(|v| v.is_finite()) {
             Ok(x)
         } else {
             Err(StepError::NonFinite)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shifted_angles_match_sin_cos_to_rounding() {
+        let mut worst = 0.0f64;
+        for i in 0..200 {
+            let a = -7.0 + 0.07 * i as f64;
+            for delta in [0.0, 1e-12, -3e-7, 2e-4, -0.01, 0.0625, -0.0625, 0.07, 1.5] {
+                let (s, c) = shifted(a.sin_cos(), delta, a + delta);
+                let (s0, c0) = (a + delta).sin_cos();
+                worst = worst.max((s - s0).abs()).max((c - c0).abs());
+            }
+        }
+        assert!(worst < 1e-15, "{worst:e}");
+    }
+
+    /// The tableau is sixth order: halving the internal step divides the error of a
+    /// 0.2 s run (moving start, torques, force) by about 2^6 (2^4 for RK4).
+    #[test]
+    fn error_falls_with_the_sixth_power_of_the_step() {
+        let p = Params::default();
+        let s0 = State {
+            q: Coords::from([-0.1, -0.05, 0.3, 0.0, 0.0, 1.0, -0.5]),
+            nu: Speeds::new(8.0, -3.0, 2.0, -4.0),
+        };
+        let u = Inputs {
+            tau: Torques::new(1.5, -1.0, 2.0, -1.5),
+            force: Vector2::new(2.0, -1.0),
+        };
+        let run = |max_substep: f64| Integrator { max_substep }.step(&p, &s0, &u, 0.2).unwrap();
+        let truth = run(1e-4);
+        let err = |s: State| (s.q - truth.q).amax().max((s.nu - truth.nu).amax());
+        let (coarse, fine) = (err(run(0.02)), err(run(0.01)));
+        let ratio = coarse / fine;
+        assert!(
+            fine > 1e-12,
+            "error {fine:e} too small to measure the order"
+        );
+        assert!(
+            (45.0..90.0).contains(&ratio),
+            "error ratio {ratio} ({coarse:e} / {fine:e})"
+        );
     }
 }

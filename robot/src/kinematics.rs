@@ -64,12 +64,25 @@ pub struct BaseMotion {
     pub cm: Vector2<f64>,
 }
 
+/// The rows `dv`, `domega` of [`BaseMotion`]: `v = r (dtheta_R + dtheta_L) / 2`,
+/// `phi' = r (dtheta_R - dtheta_L) / (2 b)` (rolling constraints (1)).
+pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
+    let k = p.yaw_per_wheel_rate();
+    (
+        RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0),
+        RowVector4::new(k, -k, 0.0, 0.0),
+    )
+}
+
 impl BaseMotion {
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
-        let dv = RowVector4::new(p.r / 2.0, p.r / 2.0, 0.0, 0.0);
-        let k = p.yaw_per_wheel_rate();
-        let domega = RowVector4::new(k, -k, 0.0, 0.0);
-        let (e, n) = unit(q[q::PHI]);
+        Self::with_heading(p, q, nu, q[q::PHI].sin_cos())
+    }
+
+    /// [`BaseMotion::new`] with `(sin phi, cos phi)` given.
+    pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, (s, c): (f64, f64)) -> Self {
+        let (dv, domega) = base_rate_rows(p);
+        let (e, n) = (Vector2::new(c, s), Vector2::new(-s, c));
         Self {
             dv,
             domega,
@@ -96,6 +109,11 @@ impl BaseMotion {
         ])
     }
 
+    /// A world-frame vector `f` in the chassis frame: `(f . e, f . n)`.
+    pub fn to_chassis(&self, f: &Vector2<f64>) -> Vector2<f64> {
+        Vector2::new(self.e.dot(f), self.n.dot(f))
+    }
+
     /// A point fixed on the chassis at `a` ahead of and `c` left of the CM.
     ///
     /// The CM moves laterally at `d phi'` (first constraint of (1)), so a point at
@@ -114,10 +132,16 @@ impl BaseMotion {
     }
 }
 
-/// A point at distance `len` along a link of absolute angle `theta` whose joint is
-/// at `base` and whose angular rate is `nu[col]`.
-fn along_link(base: &PointMotion, theta: f64, rate: f64, col: usize, len: f64) -> PointMotion {
-    let (e, n) = unit(theta);
+/// A point at distance `len` along a link whose unit vector and its left normal are
+/// `frame` (absolute angle `theta`, [`unit`]), whose joint is at `base` and whose
+/// angular rate is `nu[col]`.
+fn along_link(
+    base: &PointMotion,
+    (e, n): (Vector2<f64>, Vector2<f64>),
+    rate: f64,
+    col: usize,
+    len: f64,
+) -> PointMotion {
     let mut jac = base.jac;
     jac.set_column(col, &(jac.column(col) + len * n));
     PointMotion {
@@ -147,7 +171,7 @@ impl Kinematics {
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         let base = BaseMotion::new(p, q, nu);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
-        let (t1, t2) = (q[q::THETA_1], q[q::THETA_2]);
+        let (t1, t2) = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
         let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
         let elbow = along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_1);
         Self {
