@@ -1,10 +1,13 @@
-//! The master's view of an FMU, on top of rust-fmi (`fmi` crate, FMI 2.0 CS): load
-//! an `.fmu` as any outside tool does (unzip, read the modelDescription, load the
-//! binary), instantiate Co-Simulation slaves, and get/set variables by name.
+//! The imported-FMU backend, on top of rust-fmi (`fmi` crate, FMI 2.0 CS): load an
+//! `.fmu` as any outside tool does (unzip, read the modelDescription, load the
+//! binary), instantiate Co-Simulation slaves ([`FmuSlave`], a [`Slave`]), and get/set
+//! variables by name or value reference. The FMUs' log messages reach the `log`
+//! crate; install [`crate::log::init`] so a refused call's error carries the FMU's
+//! own message.
 //!
 //! ```no_run
-//! # fn main() -> anyhow::Result<()> {
-//! use nhwmm_tools::fmu::Fmu;
+//! # fn main() -> Result<(), nhwmm_cosim::Error> {
+//! use nhwmm_cosim::{fmu::Fmu, Slave};
 //! let plant = Fmu::load("dist/NhwmmPlant.fmu")?;
 //! let mut s = plant.instantiate("plant", false)?;
 //! s.setup(0.0, Some(1.0))?; // fmi2SetupExperiment + fmi2EnterInitializationMode
@@ -19,55 +22,17 @@
 //! # Ok(()) }
 //! ```
 
-use crate::master_log;
-use anyhow::{anyhow, bail, Context, Result};
+use crate::slave::{find, Causality, Kind, Slave, Value, Variable};
+use crate::{log as master_log, Error, Result};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::fmi2::schema::{Causality, ScalarVariableElement};
+use fmi::fmi2::schema::ScalarVariableElement;
 use fmi::fmi2::Fmi2Error;
 use fmi::traits::{FmiImport, FmiInstance, FmiStatus};
 use std::collections::HashMap;
 use std::ffi::CString;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-
-/// The type of a variable.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kind {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
-
-/// A variable of the modelDescription.
-#[derive(Debug, Clone)]
-pub struct Variable {
-    pub name: String,
-    pub vr: u32,
-    pub kind: Kind,
-    pub causality: Causality,
-    pub description: String,
-}
-
-/// A value of any FMI type.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Value {
-    Real(f64),
-    Integer(i32),
-    Boolean(bool),
-    String(String),
-}
-
-/// A value as text: numbers in their shortest exact form, strings quoted.
-pub fn value_text(v: &Value) -> String {
-    match v {
-        Value::Real(x) => crate::table::fmt_f64(*x),
-        Value::Integer(x) => x.to_string(),
-        Value::Boolean(x) => x.to_string(),
-        Value::String(x) => format!("{x:?}"),
-    }
-}
 
 struct Inner {
     path: PathBuf,
@@ -80,16 +45,79 @@ struct Inner {
 #[derive(Clone)]
 pub struct Fmu(Arc<Inner>);
 
+/// The parts of a modelDescription that rust-fmi's schema does not keep: the
+/// `unit` of Reals, on the variable or on its declared type.
+#[derive(serde::Deserialize)]
+struct Units {
+    #[serde(rename = "TypeDefinitions", default)]
+    types: TypeDefinitions,
+    #[serde(rename = "ModelVariables")]
+    variables: ModelVariables,
+}
+#[derive(serde::Deserialize, Default)]
+struct TypeDefinitions {
+    #[serde(rename = "SimpleType", default)]
+    types: Vec<Named>,
+}
+#[derive(serde::Deserialize)]
+struct ModelVariables {
+    #[serde(rename = "ScalarVariable", default)]
+    variables: Vec<Named>,
+}
+#[derive(serde::Deserialize)]
+struct Named {
+    #[serde(rename = "@name")]
+    name: String,
+    #[serde(rename = "Real")]
+    real: Option<RealUnit>,
+}
+#[derive(serde::Deserialize)]
+struct RealUnit {
+    #[serde(rename = "@unit")]
+    unit: Option<String>,
+    #[serde(rename = "@declaredType")]
+    declared_type: Option<String>,
+}
+
+/// The unit of every Real variable that has one, by name.
+fn real_units(xml: &str) -> Result<HashMap<String, String>> {
+    let md: Units = quick_xml::de::from_str(xml)
+        .map_err(|e| Error::Load(format!("modelDescription.xml: {e}")))?;
+    let types: HashMap<String, String> = md
+        .types
+        .types
+        .into_iter()
+        .filter_map(|t| Some((t.name, t.real?.unit?)))
+        .collect();
+    Ok(md
+        .variables
+        .variables
+        .into_iter()
+        .filter_map(|v| {
+            let r = v.real?;
+            let unit = r.unit.or_else(|| types.get(&r.declared_type?).cloned())?;
+            Some((v.name, unit))
+        })
+        .collect())
+}
+
 impl Fmu {
     /// Unzips and reads `path`.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref();
         let import: Fmi2Import = fmi::import::from_path(path)
-            .with_context(|| format!("cannot import {}", path.display()))?;
+            .map_err(|e| Error::Load(format!("cannot import {}: {e}", path.display())))?;
         let md = import.model_description();
         if md.co_simulation.is_none() {
-            bail!("{} has no Co-Simulation interface", path.display());
+            return Err(Error::Load(format!(
+                "{} has no Co-Simulation interface",
+                path.display()
+            )));
         }
+        let xml_path = import.archive_path().join("modelDescription.xml");
+        let xml = std::fs::read_to_string(&xml_path)
+            .map_err(|e| Error::Load(format!("{}: {e}", xml_path.display())))?;
+        let mut units = real_units(&xml)?;
         let variables: Vec<Variable> = md
             .model_variables
             .variables
@@ -106,6 +134,7 @@ impl Fmu {
                     ScalarVariableElement::String => Kind::String,
                 },
                 causality: v.causality.clone(),
+                unit: units.remove(&v.name),
                 description: v.description.clone().unwrap_or_default(),
             })
             .collect();
@@ -122,10 +151,12 @@ impl Fmu {
         })))
     }
 
+    /// Where it was loaded from.
     pub fn path(&self) -> &Path {
         &self.0.path
     }
 
+    /// The Co-Simulation model identifier.
     pub fn model_identifier(&self) -> &str {
         self.0
             .import
@@ -135,6 +166,7 @@ impl Fmu {
             .map_or("", |cs| cs.model_identifier.as_str())
     }
 
+    /// The GUID of its modelDescription.
     pub fn guid(&self) -> &str {
         &self.0.import.model_description().guid
     }
@@ -149,19 +181,22 @@ impl Fmu {
         self.0.variables.iter().filter(move |v| v.causality == c)
     }
 
+    /// The variable called `name`.
     pub fn variable(&self, name: &str) -> Result<&Variable> {
-        self.0
-            .by_name
-            .get(name)
-            .map(|i| &self.0.variables[*i])
-            .ok_or_else(|| anyhow!("{} has no variable {name}", self.model_identifier()))
+        match self.0.by_name.get(name) {
+            Some(i) => Ok(&self.0.variables[*i]),
+            None => find(&[], self.model_identifier(), name),
+        }
     }
 
     /// The value reference of Real variable `name`.
     pub fn vr(&self, name: &str) -> Result<u32> {
         let v = self.variable(name)?;
         if v.kind != Kind::Real {
-            bail!("{name} is a {:?}, not a Real", v.kind);
+            return Err(Error::Variable(format!(
+                "{name} is a {:?}, not a Real",
+                v.kind
+            )));
         }
         Ok(v.vr)
     }
@@ -173,40 +208,49 @@ impl Fmu {
 
     /// A new Co-Simulation instance called `name`; `logging_on` enables every log
     /// category (warnings and errors are always logged).
-    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<Slave> {
+    pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<FmuSlave> {
         let instance = self
             .0
             .import
             .instantiate_cs(name, false, logging_on)
             .map_err(|e| {
                 let why = master_log::take_last(name).map_or(String::new(), |m| format!(": {m}"));
-                anyhow!(
+                Error::Load(format!(
                     "fmi2Instantiate of {} as {name} failed ({e}){why}",
                     self.model_identifier()
-                )
+                ))
             })?;
-        Ok(Slave {
+        Ok(FmuSlave {
             fmu: self.clone(),
             name: name.to_owned(),
             instance,
             time: 0.0,
+            booleans: Vec::new(),
+            strings: Vec::new(),
         })
     }
 }
 
-/// One Co-Simulation instance.
-pub struct Slave {
+/// One Co-Simulation instance of an imported FMU.
+pub struct FmuSlave {
     fmu: Fmu,
     name: String,
     instance: InstanceCS,
     time: f64,
+    /// `fmi2Boolean` and C-string buffers, grown once to the largest call
+    booleans: Vec<i32>,
+    strings: Vec<CString>,
 }
 
-impl Slave {
+/// Implements the by-value-reference calls of [`Slave`] as inherent methods too, so
+/// code that holds an [`FmuSlave`] needs no trait import.
+impl FmuSlave {
+    /// The FMU it instantiates.
     pub fn fmu(&self) -> &Fmu {
         &self.fmu
     }
 
+    /// The instance name.
     pub fn name(&self) -> &str {
         &self.name
     }
@@ -217,9 +261,11 @@ impl Slave {
     }
 
     fn check<T>(&self, what: impl FnOnce() -> String, r: Result<T, Fmi2Error>) -> Result<T> {
-        r.map_err(|e| {
-            let why = master_log::take_last(&self.name).map_or(String::new(), |m| format!(": {m}"));
-            anyhow!("{}: {} returned {e}{why}", self.name, what())
+        r.map_err(|e| Error::Call {
+            instance: self.name.clone(),
+            call: what(),
+            status: e.to_string(),
+            why: master_log::take_last(&self.name),
         })
     }
 
@@ -249,6 +295,7 @@ impl Slave {
         Ok(())
     }
 
+    /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Result<()> {
         let r = FmiInstance::terminate(&mut self.instance);
         self.check(|| "fmi2Terminate".into(), r)?;
@@ -276,107 +323,29 @@ impl Slave {
         Ok(())
     }
 
-    /// Reads Booleans (as `fmi2Boolean`, 0 or 1) by value reference into `out`.
-    pub fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        let r = self.instance.get_boolean(vrs, out);
-        self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
-        Ok(())
-    }
-
-    /// Reads Integers by value reference into `out`.
-    pub fn get_integers_into(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        let r = self.instance.get_integer(vrs, out);
-        self.check(|| format!("fmi2GetInteger({vrs:?})"), r)?;
-        Ok(())
-    }
-
-    pub fn set_real(&mut self, name: &str, x: f64) -> Result<()> {
-        let vr = self.fmu.vr(name)?;
-        let r = self.instance.set_real(&[vr], &[x]);
-        self.check(|| format!("fmi2SetReal({name} = {x})"), r)?;
-        Ok(())
-    }
-
-    pub fn get_real(&mut self, name: &str) -> Result<f64> {
-        let vr = self.fmu.vr(name)?;
-        let mut x = [0.0];
-        let r = self.instance.get_real(&[vr], &mut x);
-        self.check(|| format!("fmi2GetReal({name})"), r)?;
-        Ok(x[0])
-    }
-
     /// Sets a variable of any type by name.
     pub fn set(&mut self, name: &str, value: &Value) -> Result<()> {
-        let v = self.fmu.variable(name)?.clone();
-        let r = match (v.kind, value) {
-            (Kind::Real, Value::Real(x)) => self.instance.set_real(&[v.vr], &[*x]).map(|_| ()),
-            (Kind::Integer, Value::Integer(x)) => {
-                self.instance.set_integer(&[v.vr], &[*x]).map(|_| ())
-            }
-            (Kind::Boolean, Value::Boolean(x)) => {
-                self.instance.set_boolean(&[v.vr], &[*x as i32]).map(|_| ())
-            }
-            (Kind::String, Value::String(x)) => {
-                let c = CString::new(x.as_str()).context("string with a NUL byte")?;
-                self.instance.set_string(&[v.vr], &[c])
-            }
-            (kind, value) => bail!("{name} is a {kind:?}; cannot set it to {value:?}"),
-        };
-        self.check(|| format!("fmi2Set{:?}({name} = {value:?})", v.kind), r)
+        Slave::set(self, name, value)
     }
 
     /// Reads a variable of any type by name.
     pub fn get(&mut self, name: &str) -> Result<Value> {
-        let v = self.fmu.variable(name)?.clone();
-        let what = || format!("fmi2Get{:?}({name})", v.kind);
-        Ok(match v.kind {
-            Kind::Real => {
-                let mut x = [0.0];
-                let r = self.instance.get_real(&[v.vr], &mut x);
-                self.check(what, r)?;
-                Value::Real(x[0])
-            }
-            Kind::Integer => {
-                let mut x = [0];
-                let r = self.instance.get_integer(&[v.vr], &mut x);
-                self.check(what, r)?;
-                Value::Integer(x[0])
-            }
-            Kind::Boolean => {
-                let mut x = [0];
-                let r = self.instance.get_boolean(&[v.vr], &mut x);
-                self.check(what, r)?;
-                Value::Boolean(x[0] != 0)
-            }
-            Kind::String => {
-                let mut x = [CString::default()];
-                let r = self.instance.get_string(&[v.vr], &mut x);
-                self.check(what, r)?;
-                Value::String(x[0].to_string_lossy().into_owned())
-            }
-        })
+        Slave::get(self, name)
     }
 
-    /// Sets `name` from text, parsed according to its type (`NAME=VALUE` arguments).
+    /// Sets `name` from text, parsed according to its type.
     pub fn set_from_str(&mut self, name: &str, text: &str) -> Result<()> {
-        let kind = self.fmu.variable(name)?.kind;
-        let value = match kind {
-            Kind::Real => Value::Real(
-                text.parse()
-                    .with_context(|| format!("{name}: {text:?} is not a number"))?,
-            ),
-            Kind::Integer => Value::Integer(
-                text.parse()
-                    .with_context(|| format!("{name}: {text:?} is not an integer"))?,
-            ),
-            Kind::Boolean => Value::Boolean(match text {
-                "1" | "true" => true,
-                "0" | "false" => false,
-                _ => bail!("{name}: {text:?} is not a Boolean (true/false/1/0)"),
-            }),
-            Kind::String => Value::String(text.to_owned()),
-        };
-        self.set(name, &value)
+        Slave::set_from_str(self, name, text)
+    }
+
+    /// Sets the Real `name`.
+    pub fn set_real(&mut self, name: &str, x: f64) -> Result<()> {
+        Slave::set_real(self, name, x)
+    }
+
+    /// Reads the Real `name`.
+    pub fn get_real(&mut self, name: &str) -> Result<f64> {
+        Slave::get_real(self, name)
     }
 
     /// The serialized FMU state (`fmi2GetFMUstate` + `fmi2SerializeFMUstate`).
@@ -404,8 +373,124 @@ impl Slave {
     }
 }
 
-impl std::fmt::Debug for Slave {
+impl Slave for FmuSlave {
+    fn instance_name(&self) -> &str {
+        &self.name
+    }
+    fn model_identifier(&self) -> &str {
+        self.fmu.model_identifier()
+    }
+    fn guid(&self) -> &str {
+        self.fmu.guid()
+    }
+    fn variables(&self) -> &[Variable] {
+        self.fmu.variables()
+    }
+    fn variable(&self, name: &str) -> Result<&Variable> {
+        self.fmu.variable(name)
+    }
+    fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
+        FmuSlave::setup(self, start, stop)
+    }
+    fn exit_init(&mut self) -> Result<()> {
+        FmuSlave::exit_init(self)
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+        FmuSlave::do_step(self, t, h)
+    }
+    fn terminate(&mut self) -> Result<()> {
+        FmuSlave::terminate(self)
+    }
+    fn reset(&mut self) -> Result<()> {
+        let r = Common::reset(&mut self.instance).map(|_| ());
+        self.check(|| "fmi2Reset".into(), r)?;
+        self.time = 0.0;
+        Ok(())
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn set_reals(&mut self, vrs: &[u32], xs: &[f64]) -> Result<()> {
+        FmuSlave::set_reals(self, vrs, xs)
+    }
+    fn get_reals_into(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
+        FmuSlave::get_reals_into(self, vrs, out)
+    }
+    fn set_integers(&mut self, vrs: &[u32], xs: &[i32]) -> Result<()> {
+        let r = self.instance.set_integer(vrs, xs);
+        self.check(|| format!("fmi2SetInteger({vrs:?})"), r)?;
+        Ok(())
+    }
+    fn get_integers_into(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
+        let r = self.instance.get_integer(vrs, out);
+        self.check(|| format!("fmi2GetInteger({vrs:?})"), r)?;
+        Ok(())
+    }
+    fn set_booleans(&mut self, vrs: &[u32], xs: &[bool]) -> Result<()> {
+        self.booleans.clear();
+        self.booleans.extend(xs.iter().map(|x| i32::from(*x)));
+        let r = self.instance.set_boolean(vrs, &self.booleans);
+        self.check(|| format!("fmi2SetBoolean({vrs:?})"), r)?;
+        Ok(())
+    }
+    fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
+        self.booleans.resize(vrs.len(), 0);
+        let r = self.instance.get_boolean(vrs, &mut self.booleans);
+        self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
+        for (o, b) in out.iter_mut().zip(&self.booleans) {
+            *o = *b != 0;
+        }
+        Ok(())
+    }
+    fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> Result<()> {
+        let cs = xs
+            .iter()
+            .map(|x| CString::new(*x))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|_| Error::Variable(format!("fmi2SetString({vrs:?}): a NUL byte")))?;
+        let r = self.instance.set_string(vrs, &cs);
+        self.check(|| format!("fmi2SetString({vrs:?})"), r)
+    }
+    fn get_strings_into(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
+        self.strings.resize(vrs.len(), CString::default());
+        let r = self.instance.get_string(vrs, &mut self.strings);
+        self.check(|| format!("fmi2GetString({vrs:?})"), r)?;
+        for (o, s) in out.iter_mut().zip(&self.strings) {
+            *o = s.to_string_lossy().into_owned();
+        }
+        Ok(())
+    }
+    fn save_state(&mut self) -> Result<Vec<u8>> {
+        FmuSlave::save_state(self)
+    }
+    fn restore_state(&mut self, bytes: &[u8], time: f64) -> Result<()> {
+        FmuSlave::restore_state(self, bytes, time)
+    }
+}
+
+impl std::fmt::Debug for FmuSlave {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Slave({} of {})", self.name, self.fmu.model_identifier())
+        write!(f, "FmuSlave({} of {})", self.name, self.fmu.model_identifier())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn units_come_from_the_variable_or_its_declared_type() {
+        let xml = r#"<fmiModelDescription><TypeDefinitions>
+            <SimpleType name="Torque"><Real unit="N.m"/></SimpleType></TypeDefinitions>
+            <ModelVariables>
+            <ScalarVariable name="x" valueReference="0"><Real unit="m"/></ScalarVariable>
+            <ScalarVariable name="tau" valueReference="1"><Real declaredType="Torque"/></ScalarVariable>
+            <ScalarVariable name="k" valueReference="2"><Real/></ScalarVariable>
+            <ScalarVariable name="n" valueReference="3"><Integer/></ScalarVariable>
+            </ModelVariables></fmiModelDescription>"#;
+        let u = real_units(xml).unwrap();
+        assert_eq!(u["x"], "m");
+        assert_eq!(u["tau"], "N.m");
+        assert!(!u.contains_key("k") && !u.contains_key("n"));
     }
 }

@@ -13,6 +13,7 @@ mod declare;
 mod export;
 pub mod ffi;
 pub mod instance;
+pub mod local;
 pub mod logger;
 pub mod machine;
 pub mod model;

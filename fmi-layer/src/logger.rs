@@ -3,6 +3,11 @@
 
 use crate::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
 use std::ffi::CString;
+use std::sync::Arc;
+
+/// A Rust receiver of log lines `(status, category, message)`, for instances run in
+/// this process ([`crate::local`]) instead of through a C callback.
+pub type Sink = Arc<dyn Fn(Status, &str, &str) + Send + Sync>;
 
 /// The layer's own category: one line per FMI call, for tracing a master.
 pub const LOG_CALLS: (&str, &str) = (
@@ -30,6 +35,7 @@ pub struct Logger {
     instance_name: CString,
     categories: Vec<&'static str>,
     enabled: Vec<bool>,
+    sink: Option<Sink>,
 }
 
 // SAFETY of Send: the environment pointer is only handed back to the master's own
@@ -59,7 +65,20 @@ impl Logger {
             instance_name: to_cstring(instance_name),
             categories,
             enabled,
+            sink: None,
         }
+    }
+
+    /// Like [`Logger::new`], delivering to `sink` instead of a C callback.
+    pub fn with_sink(
+        sink: Sink,
+        instance_name: &str,
+        categories: Vec<&'static str>,
+        debug: bool,
+    ) -> Self {
+        let mut l = Self::new(None, std::ptr::null_mut(), instance_name, categories, debug);
+        l.sink = Some(sink);
+        l
     }
 
     /// A logger that drops everything (used in Rust tests of models).
@@ -107,6 +126,12 @@ impl Logger {
 
     /// Logs `message` under `category` if that category (or `logAll`) is enabled.
     pub fn log(&self, status: Status, category: &str, message: &str) {
+        if let Some(sink) = &self.sink {
+            if self.is_enabled(category) {
+                sink(status, category, message);
+            }
+            return;
+        }
         let Some(callback) = self.callback else {
             return;
         };
@@ -145,7 +170,7 @@ impl Logger {
 
     /// A trace line under `logCalls`; the closure runs only when that is enabled.
     pub fn call(&self, line: impl FnOnce() -> String) {
-        if self.callback.is_some() && self.is_enabled(LOG_CALLS.0) {
+        if (self.callback.is_some() || self.sink.is_some()) && self.is_enabled(LOG_CALLS.0) {
             self.log(Status::Ok, LOG_CALLS.0, &line());
         }
     }

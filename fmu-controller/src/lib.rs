@@ -26,9 +26,6 @@ pub mod sensing;
 pub mod trajectory;
 pub mod variables;
 
-#[cfg(test)]
-mod closed_loop;
-
 pub use config::ControllerConfig;
 pub use controller::{ControlOutput, Controller};
 pub use rate_estimator::RateEstimator;

@@ -1,7 +1,9 @@
-//! Which FMU feeds which: the connections of the three topologies, as data, so that
-//! the Gauss-Seidel master ([`crate::master`]) and the SSP packages ([`crate::ssp`])
-//! wire the FMUs identically (SPEC section 2, hw-gateway/README.md "Timing").
+//! Which FMU feeds which: the step order, the timing and the connections of the
+//! three topologies, as data, so that `nhwmm run` ([`crate::master`], on
+//! nhwmm-cosim, through [`Boards::wire`]) and the SSP packages ([`crate::ssp`]) wire
+//! the FMUs identically (SPEC section 2, hw-gateway/README.md "Timing").
 
+use nhwmm_cosim::{SlaveId, System, Timing};
 use serde::Serialize;
 
 /// One of the three FMUs; its model identifier is also its instance, component and
@@ -30,8 +32,11 @@ impl Role {
 
     /// Plant outputs after `fmi2DoStep(t_k, h)` are the state at `t_{k+1}`; the
     /// controller's and the gateway's are sampled at `t_k` and held over the step.
-    pub fn outputs_are_state(self) -> bool {
-        self == Self::Plant
+    pub fn timing(self) -> Timing {
+        match self {
+            Self::Plant => Timing::Continuous,
+            Self::Controller | Self::Gateway => Timing::Sampled,
+        }
     }
 }
 
@@ -125,6 +130,19 @@ impl Boards {
             }
         }
         v
+    }
+
+    /// Makes [`Boards::connections`] in `system`, where `ids` gives each role's slave.
+    pub fn wire(self, system: &mut System, ids: &[(Role, SlaveId)]) -> nhwmm_cosim::Result<()> {
+        let id = |r: Role| {
+            ids.iter().find(|(x, _)| *x == r).map(|(_, i)| *i).ok_or_else(|| {
+                nhwmm_cosim::Error::Graph(format!("{} is not in the system", r.id()))
+            })
+        };
+        for x in self.connections() {
+            system.connect(id(x.from)?, x.output, id(x.to)?, x.input)?;
+        }
+        Ok(())
     }
 }
 

@@ -1,23 +1,21 @@
-//! The Gauss-Seidel co-simulation master: the packaged `.fmu` files loaded through
-//! rust-fmi ([`crate::fmu`]) as an outside tool loads them, wired by
-//! [`crate::coupling`], stepped at a fixed communication step (docs/cosimulation.md).
+//! `nhwmm run`'s co-simulation of a case variant: the packaged `.fmu` files loaded
+//! through rust-fmi as an outside tool loads them, wired by [`crate::coupling`]
+//! (step order, timing, connections), run by nhwmm-cosim's Gauss-Seidel master at
+//! the fixed communication step (docs/cosimulation.md).
 //!
-//! Per communication step `k` (`t_k = k h`), for each FMU in [`Boards::step_order`]
-//! (controller, [gateway,] plant): set its inputs from the latest outputs of their
-//! sources, `fmi2DoStep(t_k, h)`, read its outputs. So the controller samples the
-//! plant's state at `t_k` and the plant integrates `[t_k, t_{k+1})` under the torques
-//! the controller computed from it; no step of delay.
-//!
-//! The loop allocates nothing: value references, value buffers and the whole
-//! recording (one flat `Vec<f64>` of `(n + 1) x columns`) are sized before it starts.
+//! Per communication step `k` (`t_k = k h`), for each FMU in
+//! [`crate::coupling::Boards::step_order`] (controller, [gateway,] plant): set its
+//! inputs from the latest outputs of their sources, `fmi2DoStep(t_k, h)`, read its
+//! outputs. So the controller samples the plant's state at `t_k` and the plant
+//! integrates `[t_k, t_{k+1})` under the torques the controller computed from it;
+//! no step of delay. The loop allocates nothing.
 
 use crate::coupling::Role;
-use crate::fmu::{Fmu, Kind, Slave};
+use crate::fmu::{value_text, Fmu};
 use crate::scenario::{Variant, STEP};
-use crate::simulate::step_count;
 use crate::table::Table;
 use anyhow::{bail, Context, Result};
-use fmi::fmi2::schema::Causality;
+use nhwmm_cosim::{Algorithm, Recorder, System};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -37,71 +35,7 @@ impl FmuPaths {
         if !p.exists() {
             bail!("{} does not exist: run `nhwmm package` first", p.display());
         }
-        Fmu::load(&p)
-    }
-}
-
-/// One FMU of the run and its preallocated exchange buffers.
-struct Component {
-    role: Role,
-    slave: Slave,
-    /// connected inputs: value references, the values set before each step, and
-    /// where each comes from (an index into [`Master::reals`])
-    in_vrs: Vec<u32>,
-    in_vals: Vec<f64>,
-    in_src: Vec<usize>,
-    /// every Real output, read after each step into `Master::reals[real_at..]`
-    real_vrs: Vec<u32>,
-    real_at: usize,
-    /// Boolean and Integer outputs (recorded, not exchanged)
-    bool_vrs: Vec<u32>,
-    int_vrs: Vec<u32>,
-    discrete: Vec<i32>,
-    /// first CSV column of this component
-    col: usize,
-}
-
-impl Component {
-    fn width(&self) -> usize {
-        self.in_vrs.len() + self.real_vrs.len() + self.discrete.len()
-    }
-
-    fn read_outputs(&mut self, reals: &mut [f64]) -> Result<()> {
-        let n = self.real_vrs.len();
-        self.slave
-            .get_reals_into(&self.real_vrs, &mut reals[self.real_at..self.real_at + n])?;
-        let nb = self.bool_vrs.len();
-        if nb > 0 {
-            self.slave
-                .get_booleans_into(&self.bool_vrs, &mut self.discrete[..nb])?;
-        }
-        if !self.int_vrs.is_empty() {
-            self.slave
-                .get_integers_into(&self.int_vrs, &mut self.discrete[nb..])?;
-        }
-        Ok(())
-    }
-
-    fn set_inputs(&mut self, reals: &[f64]) -> Result<()> {
-        for (v, &s) in self.in_vals.iter_mut().zip(&self.in_src) {
-            *v = reals[s];
-        }
-        if !self.in_vrs.is_empty() {
-            self.slave.set_reals(&self.in_vrs, &self.in_vals)?;
-        }
-        Ok(())
-    }
-
-    /// Copies inputs, Real and discrete outputs into one row of the recording.
-    fn record(&self, reals: &[f64], row: &mut [f64]) {
-        let row = &mut row[self.col..self.col + self.width()];
-        let (ins, rest) = row.split_at_mut(self.in_vals.len());
-        ins.copy_from_slice(&self.in_vals);
-        let (outs, disc) = rest.split_at_mut(self.real_vrs.len());
-        outs.copy_from_slice(&reals[self.real_at..self.real_at + self.real_vrs.len()]);
-        for (d, &x) in disc.iter_mut().zip(&self.discrete) {
-            *d = f64::from(x);
-        }
+        Ok(Fmu::load(&p)?)
     }
 }
 
@@ -134,218 +68,106 @@ pub struct Run {
     pub faults: usize,
 }
 
-/// A set-up co-simulation, ready to step.
+/// A set-up co-simulation, ready to step: the variant's FMUs in an nhwmm-cosim
+/// Gauss-Seidel master, wired by [`crate::coupling`].
 pub struct Master {
     variant: Variant,
-    components: Vec<Component>,
-    /// every component's Real outputs, the values exchanged
-    reals: Vec<f64>,
-    columns: Vec<String>,
-    steps: usize,
-    data: Vec<f64>,
+    inner: nhwmm_cosim::Master,
+    /// each FMU of the run, in step order
+    fmus: Vec<(Role, Fmu)>,
     timing: Timing,
-}
-
-fn real_outputs(fmu: &Fmu) -> Vec<(String, u32, Kind)> {
-    fmu.with_causality(Causality::Output)
-        .map(|v| (v.name.clone(), v.vr, v.kind))
-        .collect()
 }
 
 impl Master {
     /// Loads and instantiates the FMUs of `variant.boards`, sets the variant's start
-    /// values and initializes them (see [`Master::initialize`]).
+    /// values and initializes them (nhwmm-cosim's initialization: plant, [gateway,]
+    /// controller, so the controller's initial-measurement check sees the plant's or
+    /// the gateway's initial outputs; the plant gets the stop time, the controller
+    /// and gateway take one more sample at `t_N`, the last CSV row, and get none).
     pub fn new(variant: &Variant, paths: &FmuPaths) -> Result<Self> {
         let started = Instant::now();
-        let order = variant.boards.step_order();
-        let connections = variant.boards.connections();
-        let mut components = Vec::with_capacity(order.len());
-        let mut reals_len = 0;
-        let mut columns = vec!["time".to_owned()];
-        for &role in order {
+        let mut system = System::new();
+        let mut ids = vec![];
+        let mut fmus = vec![];
+        for &role in variant.boards.step_order() {
             let fmu = paths.load(role)?;
-            let slave = fmu.instantiate(role.id(), false)?;
-            let outs = real_outputs(&fmu);
-            let mut c = Component {
-                role,
-                slave,
-                in_vrs: vec![],
-                in_vals: vec![],
-                in_src: vec![],
-                real_vrs: vec![],
-                real_at: reals_len,
-                bool_vrs: vec![],
-                int_vrs: vec![],
-                discrete: vec![],
-                col: 0,
-            };
-            let mut discrete_names = vec![];
-            for (name, vr, kind) in &outs {
-                match kind {
-                    Kind::Real => c.real_vrs.push(*vr),
-                    Kind::Boolean => {
-                        c.bool_vrs.push(*vr);
-                        discrete_names.push(name.clone());
-                    }
-                    Kind::Integer | Kind::String => {}
-                }
+            let id = system.add(Box::new(fmu.instantiate(role.id(), false)?), role.timing())?;
+            for (name, value) in variant.parameters(role) {
+                system
+                    .set_start(id, name, value)
+                    .with_context(|| format!("setting {}.{name}", role.id()))?;
             }
-            // Integers after Booleans, as `discrete` holds them
-            for (name, vr, kind) in &outs {
-                if *kind == Kind::Integer {
-                    c.int_vrs.push(*vr);
-                    discrete_names.push(name.clone());
-                }
+            for (name, text) in variant.overrides_of(role) {
+                system
+                    .set_start_str(id, name, text)
+                    .with_context(|| format!("setting {}.{name} = {text}", role.id()))?;
             }
-            reals_len += c.real_vrs.len();
-            c.discrete = vec![0; discrete_names.len()];
-            for x in connections.iter().filter(|x| x.to == role) {
-                c.in_vrs.push(fmu.vr(x.input)?);
-                columns.push(format!("{}.{}", role.id(), x.input));
-            }
-            c.in_vals = vec![0.0; c.in_vrs.len()];
-            columns.extend(
-                outs.iter()
-                    .filter(|o| o.2 == Kind::Real)
-                    .map(|o| format!("{}.{}", role.id(), o.0)),
-            );
-            columns.extend(discrete_names.iter().map(|n| format!("{}.{n}", role.id())));
-            components.push(c);
+            ids.push((role, id));
+            fmus.push((role, fmu));
         }
-        // sources: an output's index in `reals`
-        let mut col = 1;
-        for i in 0..components.len() {
-            let role = components[i].role;
-            let mut src = vec![];
-            for x in connections.iter().filter(|x| x.to == role) {
-                let from = components
-                    .iter()
-                    .find(|c| c.role == x.from)
-                    .context("connection from an FMU not in the run")?;
-                let vr = from.slave.fmu().vr(x.output)?;
-                let k = from
-                    .real_vrs
-                    .iter()
-                    .position(|v| *v == vr)
-                    .with_context(|| format!("{} is not an output of {}", x.output, x.from.id()))?;
-                src.push(from.real_at + k);
-            }
-            components[i].in_src = src;
-            components[i].col = col;
-            col += components[i].width();
-        }
-        debug_assert_eq!(col, columns.len());
-        let steps = step_count(variant.stop, STEP)?;
-        let mut m = Self {
-            variant: variant.clone(),
-            components,
-            reals: vec![0.0; reals_len],
-            data: vec![f64::NAN; (steps + 1) * columns.len()],
-            columns,
-            steps,
-            timing: Timing {
-                load_s: started.elapsed().as_secs_f64(),
-                steps,
-                ..Default::default()
-            },
-        };
+        variant.boards.wire(&mut system, &ids)?;
+        let mut inner = nhwmm_cosim::Master::new(
+            system,
+            Algorithm::GaussSeidel,
+            STEP,
+            variant.stop,
+            Recorder::all(),
+        )?;
+        let load_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
-        m.initialize()?;
-        m.timing.init_s = started.elapsed().as_secs_f64();
-        Ok(m)
-    }
-
-    /// Initialization in reverse step order (plant, [gateway,] controller): each FMU
-    /// gets its start values, then its inputs from the outputs of the FMUs already
-    /// initialized, then `fmi2ExitInitializationMode`, then its outputs are read. So
-    /// the controller's initial-measurement check sees the plant's (or the gateway's)
-    /// initial outputs. The plant gets the stop time; the controller and gateway take
-    /// one more sample at `t_N` (the last CSV row) and get none.
-    fn initialize(&mut self) -> Result<()> {
-        for i in (0..self.components.len()).rev() {
-            let stop = self.variant.stop;
-            let c = &mut self.components[i];
-            let is_plant = c.role == Role::Plant;
-            c.slave.setup(0.0, is_plant.then_some(stop))?;
-            for (name, value) in self.variant.parameters(c.role) {
-                c.slave
-                    .set(name, &value)
-                    .with_context(|| format!("setting {}.{name}", c.role.id()))?;
-            }
-            for (name, text) in self.variant.overrides_of(c.role) {
-                c.slave
-                    .set_from_str(name, text)
-                    .with_context(|| format!("setting {}.{name} = {text}", c.role.id()))?;
-            }
-            c.set_inputs(&self.reals)?;
-            c.slave.exit_init()?;
-            c.read_outputs(&mut self.reals)?;
-        }
-        Ok(())
+        inner.initialize()?;
+        let timing = Timing {
+            load_s,
+            init_s: started.elapsed().as_secs_f64(),
+            stepping_s: 0.0,
+            steps: inner.steps(),
+        };
+        Ok(Self {
+            variant: variant.clone(),
+            inner,
+            fmus,
+            timing,
+        })
     }
 
     pub fn columns(&self) -> &[String] {
-        &self.columns
+        self.inner.signals()
     }
 
     /// The number of communication steps `N`; [`Master::step`] takes `k = 0..=N`.
     pub fn steps(&self) -> usize {
-        self.steps
+        self.inner.steps()
     }
 
-    /// Communication step `k`: records row `k` = `t_k`, the inputs each FMU got for
-    /// `doStep(t_k)`, the controller's and gateway's outputs of that step and the
-    /// plant's state at `t_k`. At `k = N` the controller (and gateway) take a last
-    /// sample at the stop time; the plant is not stepped past it. Allocates nothing.
+    /// Communication step `k` (in order): records row `k` = `t_k`, the inputs each
+    /// FMU got for `doStep(t_k)`, the controller's and gateway's outputs of that step
+    /// and the plant's state at `t_k`. At `k = N` the controller (and gateway) take a
+    /// last sample at the stop time; the plant is not stepped past it. Allocates
+    /// nothing.
     pub fn step(&mut self, k: usize) -> Result<()> {
-        let width = self.columns.len();
-        let n = self.steps;
-        let t = k as f64 * STEP;
-        let row = &mut self.data[k * width..(k + 1) * width];
-        row[0] = t;
-        for c in self.components.iter_mut() {
-            c.set_inputs(&self.reals)?;
-            if c.role.outputs_are_state() {
-                c.record(&self.reals, row);
-                if k < n {
-                    c.slave.do_step(t, STEP)?;
-                    c.read_outputs(&mut self.reals)?;
-                }
-            } else {
-                c.slave.do_step(t, STEP)?;
-                c.read_outputs(&mut self.reals)?;
-                c.record(&self.reals, row);
-            }
+        if k != self.inner.next() {
+            bail!("step {k} out of order: the next is {}", self.inner.next());
         }
-        Ok(())
+        Ok(self.inner.step()?)
     }
 
     /// Steps `[0, stop]` ([`Master::step`] for `k = 0..=N`), then terminates the FMUs.
     pub fn run(mut self) -> Result<Run> {
         let started = Instant::now();
-        for k in 0..=self.steps {
-            self.step(k)?;
-        }
+        self.inner.run()?;
         self.timing.stepping_s = started.elapsed().as_secs_f64();
-        for c in self.components.iter_mut() {
-            c.slave.terminate()?;
-        }
-        let width = self.columns.len();
-        let faults = self.fault_index().map_or(0, |i| {
-            self.data
-                .chunks_exact(width)
-                .filter(|r| r[i] != 0.0)
-                .count()
-        });
         let comments = self.comments();
         let Master {
             variant,
-            columns,
-            data,
+            inner,
             timing,
             ..
         } = self;
-        let rows = data.chunks_exact(width).map(<[f64]>::to_vec).collect();
+        let (_, recording) = inner.terminate()?;
+        let faults = recording
+            .column(&format!("{}.fault", Role::Controller.id()))
+            .map_or(0, |i| recording.rows().filter(|r| r[i] != 0.0).count());
+        let (columns, rows) = recording.into_table();
         Ok(Run {
             variant,
             table: Table { columns, rows },
@@ -353,11 +175,6 @@ impl Master {
             timing,
             faults,
         })
-    }
-
-    fn fault_index(&self) -> Option<usize> {
-        let name = format!("{}.fault", Role::Controller.id());
-        self.columns.iter().position(|c| *c == name)
     }
 
     fn comments(&self) -> Vec<String> {
@@ -368,27 +185,26 @@ impl Master {
             ),
             format!(
                 "step order per communication step: {}",
-                self.components
+                self.fmus
                     .iter()
-                    .map(|c| c.role.id())
+                    .map(|(r, _)| r.id())
                     .collect::<Vec<_>>()
                     .join(" -> ")
             ),
         ];
-        for c in &self.components {
-            let f = c.slave.fmu();
+        for (role, f) in &self.fmus {
             v.push(format!(
                 "{}: {} (GUID {}); start values: {}",
-                c.role.id(),
+                role.id(),
                 f.path().display(),
                 f.guid(),
                 self.variant
-                    .parameters(c.role)
+                    .parameters(*role)
                     .iter()
-                    .map(|(n, x)| format!("{n}={}", crate::fmu::value_text(x)))
+                    .map(|(n, x)| format!("{n}={}", value_text(x)))
                     .chain(
                         self.variant
-                            .overrides_of(c.role)
+                            .overrides_of(*role)
                             .map(|(n, x)| format!("{n}={x}"))
                     )
                     .collect::<Vec<_>>()
@@ -421,8 +237,9 @@ mod tests {
 
     #[test]
     fn boards_without_a_plant_need_no_plant_fmu() {
+        use nhwmm_cosim::Timing;
         assert!(!Boards::Link.step_order().contains(&Role::Plant));
-        assert!(Role::Plant.outputs_are_state());
-        assert!(!Role::Gateway.outputs_are_state());
+        assert_eq!(Role::Plant.timing(), Timing::Continuous);
+        assert_eq!(Role::Gateway.timing(), Timing::Sampled);
     }
 }

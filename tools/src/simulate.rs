@@ -2,10 +2,10 @@
 //! `.fmu` as an outside master runs it (rust-fmi), recording every input and output
 //! at every communication point.
 
-use crate::fmu::{Fmu, Slave};
+use crate::fmu::{Causality, Fmu, Slave};
 use crate::table::Table;
-use anyhow::{bail, Context, Result};
-use fmi::fmi2::schema::Causality;
+use anyhow::{Context, Result};
+pub use nhwmm_cosim::step_count;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -86,7 +86,7 @@ pub struct Geometry {
 }
 
 impl Geometry {
-    pub fn read(s: &mut Slave) -> Result<Self> {
+    pub fn read(s: &mut dyn Slave) -> Result<Self> {
         Ok(Self {
             b: s.get_real("b")?,
             d: s.get_real("d")?,
@@ -103,18 +103,6 @@ pub struct PlantRun {
     pub geometry: Geometry,
     /// Header lines for the CSV: what was run.
     pub comments: Vec<String>,
-}
-
-/// The number of communication steps of `step` that make up `stop`.
-pub fn step_count(stop: f64, step: f64) -> Result<usize> {
-    if !(step > 0.0 && step.is_finite() && stop > 0.0 && stop.is_finite()) {
-        bail!("stop time {stop} and step {step} must be positive");
-    }
-    let n = (stop / step).round();
-    if (n * step - stop).abs() > 1e-9 * step {
-        bail!("stop time {stop} is not a whole number of steps of {step}");
-    }
-    Ok(n as usize)
 }
 
 /// Runs the plant: inputs of row k are those held over `[t_k, t_k+1)` (the last row's

@@ -1,0 +1,38 @@
+//! The one error type of the crate: every failure says which slave, which call or
+//! which connection, and why (the FMU's own logged message where there is one).
+
+/// What went wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// An FMI call returned a non-OK status; `why` is what the FMU logged, if anything.
+    #[error("{instance}: {call} returned {status}{}", why_suffix(.why))]
+    Call {
+        /// the instance name
+        instance: String,
+        /// the call and its arguments
+        call: String,
+        /// the status or the backend's error
+        status: String,
+        /// the FMU's last logged warning or error
+        why: Option<String>,
+    },
+    /// Loading or instantiating an FMU failed.
+    #[error("{0}")]
+    Load(String),
+    /// A variable does not exist, or has another type than the call needs.
+    #[error("{0}")]
+    Variable(String),
+    /// A connection or a step order was refused (causality, type, unit, fan-in).
+    #[error("{0}")]
+    Graph(String),
+    /// The experiment cannot be run as asked (step size, stop time, step index).
+    #[error("{0}")]
+    Experiment(String),
+}
+
+fn why_suffix(why: &Option<String>) -> String {
+    why.as_ref().map_or(String::new(), |w| format!(": {w}"))
+}
+
+/// `Result` with [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,33 @@
+//! `nhwmm-cosim`: a small FMI 2.0 Co-Simulation master library.
+//!
+//! - [`Slave`]: one Co-Simulation instance, by value reference or by name, with its
+//!   variables' metadata (name, causality, type, unit). Two backends:
+//!   [`fmu::Fmu`] / [`fmu::FmuSlave`], an imported `.fmu` through rust-fmi (unzip,
+//!   `dlopen`, as any outside tool), and [`local::LocalSlave`], an `fmi_layer` model
+//!   in this process (for tests and benchmarks: the same layer code, no shared
+//!   library).
+//! - [`System`]: the slaves in step order and their connections, checked as they
+//!   are made (output to input, same type and unit, one source per input).
+//! - [`Master`]: Gauss-Seidel or Jacobi ([`Algorithm`]) at a fixed communication
+//!   step, recording into a [`Recorder`] (all or selected signals, in memory; the
+//!   caller writes the CSV). The stepping loop allocates nothing.
+//!
+//! docs/cosimulation.md describes the timing conventions; `examples/couple.rs`
+//! couples a user's controller FMU to the NH-WMM plant:
+//!
+//! ```no_run
+#![doc = include_str!("../examples/couple.rs")]
+//! ```
+
+pub mod fmu;
+pub mod graph;
+pub mod local;
+pub mod log;
+pub mod master;
+mod error;
+mod slave;
+
+pub use error::{Error, Result};
+pub use graph::{Connection, SlaveId, System, Timing};
+pub use master::{step_count, Algorithm, Master, Recorder};
+pub use slave::{Causality, Kind, Slave, Value, Variable};

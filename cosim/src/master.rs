@@ -1,0 +1,496 @@
+//! The fixed-step masters and the recorder.
+//!
+//! Communication point `k` is `t_k = k h`, `k = 0..=N`, `N h` = the stop time.
+//! Initialization runs in reverse step order: each slave gets
+//! `fmi2SetupExperiment` (+ the stop time if it is [`Timing::Continuous`]) and
+//! `fmi2EnterInitializationMode`, its start values, its inputs from the slaves
+//! initialized before it, `fmi2ExitInitializationMode`; then its outputs are read.
+//!
+//! - [`Algorithm::GaussSeidel`]: per step, each slave in step order gets its inputs
+//!   from the latest outputs (of this step for the slaves before it), steps, and
+//!   its outputs are read at once.
+//! - [`Algorithm::Jacobi`]: per step, every slave gets its inputs from the outputs
+//!   of the previous exchange, all step, then all outputs are read.
+//!
+//! Row `k` of the recording holds `t_k`, each slave's connected inputs as set
+//! before `doStep(t_k)` and its outputs: a [`Timing::Continuous`] slave's at `t_k`
+//! (read before its step), a [`Timing::Sampled`] slave's of `doStep(t_k)`. At
+//! `k = N` only sampled slaves step. Booleans and Integers are recorded as numbers.
+//!
+//! Nothing allocates per step: value references, exchange buffers and the whole
+//! recording are sized before the first step.
+
+use crate::graph::{System, Timing};
+use crate::slave::{Causality, Kind, Slave};
+use crate::{Error, Result};
+
+/// How the slaves exchange values within one communication step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Algorithm {
+    /// In step order, each slave sees the outputs its predecessors produced in this step.
+    GaussSeidel,
+    /// All slaves see the outputs of the previous step.
+    Jacobi,
+}
+
+/// The number of communication steps of `step` that make up `stop`.
+pub fn step_count(stop: f64, step: f64) -> Result<usize> {
+    if !(step > 0.0 && step.is_finite() && stop > 0.0 && stop.is_finite()) {
+        return Err(Error::Experiment(format!(
+            "stop time {stop} and step {step} must be positive"
+        )));
+    }
+    let n = (stop / step).round();
+    if (n * step - stop).abs() > 1e-9 * step {
+        return Err(Error::Experiment(format!(
+            "stop time {stop} is not a whole number of steps of {step}"
+        )));
+    }
+    Ok(n as usize)
+}
+
+/// Inputs of one type of one slave: value references, the values set, and where
+/// each comes from (an index into [`Master`]'s exchanged values).
+#[derive(Default)]
+struct Inputs<T> {
+    vrs: Vec<u32>,
+    vals: Vec<T>,
+    src: Vec<usize>,
+}
+
+/// One slave's exchange buffers.
+struct Port {
+    reals: Inputs<f64>,
+    integers: Inputs<i32>,
+    booleans: Inputs<bool>,
+    /// connected inputs, in connection order: index into the three lists above
+    inputs: Vec<(Kind, usize)>,
+    /// every output, read after each step into `values[at..]`: Reals, Booleans, Integers
+    real_vrs: Vec<u32>,
+    bool_vrs: Vec<u32>,
+    int_vrs: Vec<u32>,
+    bools: Vec<bool>,
+    ints: Vec<i32>,
+    at: usize,
+    /// the first column of this slave in the full row
+    col: usize,
+}
+
+impl Port {
+    fn outputs(&self) -> usize {
+        self.real_vrs.len() + self.bool_vrs.len() + self.int_vrs.len()
+    }
+
+    fn width(&self) -> usize {
+        self.inputs.len() + self.outputs()
+    }
+
+    fn read(&mut self, slave: &mut dyn Slave, values: &mut [f64]) -> Result<()> {
+        let (nr, nb) = (self.real_vrs.len(), self.bool_vrs.len());
+        let out = &mut values[self.at..self.at + self.outputs()];
+        if nr > 0 {
+            slave.get_reals_into(&self.real_vrs, &mut out[..nr])?;
+        }
+        if nb > 0 {
+            slave.get_booleans_into(&self.bool_vrs, &mut self.bools)?;
+            for (o, b) in out[nr..nr + nb].iter_mut().zip(&self.bools) {
+                *o = f64::from(u8::from(*b));
+            }
+        }
+        if !self.int_vrs.is_empty() {
+            slave.get_integers_into(&self.int_vrs, &mut self.ints)?;
+            for (o, i) in out[nr + nb..].iter_mut().zip(&self.ints) {
+                *o = f64::from(*i);
+            }
+        }
+        Ok(())
+    }
+
+    fn write(&mut self, slave: &mut dyn Slave, values: &[f64]) -> Result<()> {
+        let r = &mut self.reals;
+        for (v, &s) in r.vals.iter_mut().zip(&r.src) {
+            *v = values[s];
+        }
+        if !r.vrs.is_empty() {
+            slave.set_reals(&r.vrs, &r.vals)?;
+        }
+        let i = &mut self.integers;
+        for (v, &s) in i.vals.iter_mut().zip(&i.src) {
+            // exact: the value came from an fmi2Integer
+            *v = values[s] as i32;
+        }
+        if !i.vrs.is_empty() {
+            slave.set_integers(&i.vrs, &i.vals)?;
+        }
+        let b = &mut self.booleans;
+        for (v, &s) in b.vals.iter_mut().zip(&b.src) {
+            *v = values[s] != 0.0;
+        }
+        if !b.vrs.is_empty() {
+            slave.set_booleans(&b.vrs, &b.vals)?;
+        }
+        Ok(())
+    }
+
+    /// Copies the inputs set and the outputs into this slave's part of `row`.
+    fn record(&self, values: &[f64], row: &mut [f64]) {
+        let row = &mut row[self.col..self.col + self.width()];
+        let (ins, outs) = row.split_at_mut(self.inputs.len());
+        for (x, &(kind, i)) in ins.iter_mut().zip(&self.inputs) {
+            *x = match kind {
+                Kind::Real => self.reals.vals[i],
+                Kind::Integer => f64::from(self.integers.vals[i]),
+                Kind::Boolean => f64::from(u8::from(self.booleans.vals[i])),
+                Kind::String => f64::NAN,
+            };
+        }
+        outs.copy_from_slice(&values[self.at..self.at + self.outputs()]);
+    }
+}
+
+/// The recording: selected columns of every row, in one preallocated block.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    columns: Vec<String>,
+    /// for each recorded column, its index in the master's full row
+    picks: Vec<usize>,
+    data: Vec<f64>,
+    /// `None`: every column
+    selection: Option<Vec<String>>,
+}
+
+impl Recorder {
+    /// Records every column: `time`, then per slave in step order its connected
+    /// inputs (`<instance>.<input>`, in connection order) and its outputs (Reals,
+    /// then Booleans, then Integers, each in modelDescription order).
+    pub fn all() -> Self {
+        Self {
+            columns: vec![],
+            picks: vec![],
+            data: vec![],
+            selection: None,
+        }
+    }
+
+    /// Records `time` and the named columns (`<instance>.<variable>`), in this order.
+    pub fn select<S: AsRef<str>>(names: &[S]) -> Self {
+        Self {
+            selection: Some(names.iter().map(|s| s.as_ref().to_owned()).collect()),
+            ..Self::all()
+        }
+    }
+
+    fn bind(&mut self, full: &[String], rows: usize) -> Result<()> {
+        let picks: Vec<usize> = match &self.selection {
+            None => (0..full.len()).collect(),
+            Some(names) => std::iter::once(Ok(0))
+                .chain(names.iter().map(|n| {
+                    full.iter().position(|c| c == n).ok_or_else(|| {
+                        Error::Variable(format!(
+                            "cannot record {n}: not an input or output of the system (columns are <instance>.<variable>)"
+                        ))
+                    })
+                }))
+                .collect::<Result<_>>()?,
+        };
+        self.columns = picks.iter().map(|&i| full[i].clone()).collect();
+        self.picks = picks;
+        self.data = Vec::with_capacity(rows * self.columns.len());
+        Ok(())
+    }
+
+    fn push(&mut self, row: &[f64]) {
+        self.data.extend(self.picks.iter().map(|&i| row[i]));
+    }
+
+    /// The column names (the first is `time`).
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// The index of column `name`.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// The rows recorded so far.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
+        self.data.chunks_exact(self.columns.len().max(1))
+    }
+
+    /// Row `k`.
+    pub fn row(&self, k: usize) -> Option<&[f64]> {
+        let w = self.columns.len();
+        self.data.get(k * w..(k + 1) * w)
+    }
+
+    /// The number of rows recorded.
+    pub fn len(&self) -> usize {
+        self.data.len() / self.columns.len().max(1)
+    }
+
+    /// Whether nothing was recorded yet.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// The column names and the rows, for a CSV writer.
+    pub fn into_table(self) -> (Vec<String>, Vec<Vec<f64>>) {
+        let w = self.columns.len().max(1);
+        let rows = self.data.chunks_exact(w).map(<[f64]>::to_vec).collect();
+        (self.columns, rows)
+    }
+}
+
+/// A system, initialized and ready to step at a fixed communication step.
+pub struct Master {
+    system: System,
+    ports: Vec<Port>,
+    algorithm: Algorithm,
+    step: f64,
+    steps: usize,
+    /// the next communication point
+    k: usize,
+    /// every slave's outputs, the values exchanged
+    values: Vec<f64>,
+    row: Vec<f64>,
+    full: Vec<String>,
+    recorder: Recorder,
+    initialized: bool,
+}
+
+fn inputs_of<T: Default + Clone>(list: &mut Inputs<T>, vr: u32, src: usize) -> usize {
+    list.vrs.push(vr);
+    list.vals.push(T::default());
+    list.src.push(src);
+    list.vrs.len() - 1
+}
+
+impl Master {
+    /// A master for `system` over `[0, stop]` at step `step`, recording into
+    /// `recorder`. Call [`Master::initialize`] before stepping.
+    pub fn new(
+        system: System,
+        algorithm: Algorithm,
+        step: f64,
+        stop: f64,
+        mut recorder: Recorder,
+    ) -> Result<Self> {
+        let steps = step_count(stop, step)?;
+        let mut ports = Vec::with_capacity(system.members.len());
+        let mut at = 0;
+        let mut full = vec!["time".to_owned()];
+        // outputs first: the inputs' sources are indices into `values`
+        for m in &system.members {
+            let outs = || {
+                m.slave
+                    .variables()
+                    .iter()
+                    .filter(|v| v.causality == Causality::Output)
+            };
+            let of = |k: Kind| outs().filter(move |v| v.kind == k);
+            let port = Port {
+                reals: Inputs::default(),
+                integers: Inputs::default(),
+                booleans: Inputs::default(),
+                inputs: vec![],
+                real_vrs: of(Kind::Real).map(|v| v.vr).collect(),
+                bool_vrs: of(Kind::Boolean).map(|v| v.vr).collect(),
+                int_vrs: of(Kind::Integer).map(|v| v.vr).collect(),
+                bools: vec![false; of(Kind::Boolean).count()],
+                ints: vec![0; of(Kind::Integer).count()],
+                at,
+                col: 0,
+            };
+            at += port.outputs();
+            ports.push(port);
+        }
+        for c in &system.connections {
+            let from = &ports[c.from.0];
+            let k = [&from.real_vrs, &from.bool_vrs, &from.int_vrs]
+                .iter()
+                .scan(0, |base, vrs| {
+                    let found = vrs.iter().position(|v| *v == c.output.vr).map(|i| *base + i);
+                    *base += vrs.len();
+                    Some(found)
+                })
+                .flatten()
+                .next()
+                .ok_or_else(|| Error::Graph(format!("{} is not an output", c.output.name)))?;
+            let src = from.at + k;
+            let to = &mut ports[c.to.0];
+            let i = match c.input.kind {
+                Kind::Real => inputs_of(&mut to.reals, c.input.vr, src),
+                Kind::Integer => inputs_of(&mut to.integers, c.input.vr, src),
+                Kind::Boolean => inputs_of(&mut to.booleans, c.input.vr, src),
+                Kind::String => return Err(Error::Graph("String connections are not supported".into())),
+            };
+            to.inputs.push((c.input.kind, i));
+        }
+        for (i, (p, m)) in ports.iter_mut().zip(&system.members).enumerate() {
+            let name = m.slave.instance_name();
+            p.col = full.len();
+            let col = |v: &str| format!("{name}.{v}");
+            for c in system.connections.iter().filter(|c| c.to.0 == i) {
+                full.push(col(&c.input.name));
+            }
+            let vars = m.slave.variables();
+            for vrs in [&p.real_vrs, &p.bool_vrs, &p.int_vrs] {
+                for vr in vrs {
+                    let v = vars.iter().find(|v| v.vr == *vr && v.causality == Causality::Output);
+                    full.push(col(v.map_or("?", |v| v.name.as_str())));
+                }
+            }
+        }
+        recorder.bind(&full, steps + 1)?;
+        Ok(Self {
+            row: vec![f64::NAN; full.len()],
+            values: vec![0.0; at],
+            full,
+            system,
+            ports,
+            algorithm,
+            step,
+            steps,
+            k: 0,
+            recorder,
+            initialized: false,
+        })
+    }
+
+    /// Initialization in reverse step order (module docs): so a slave's
+    /// initial-input check sees the initial outputs of the slaves after it.
+    pub fn initialize(&mut self) -> Result<()> {
+        if self.initialized {
+            return Err(Error::Experiment("the system is already initialized".into()));
+        }
+        let stop = self.steps as f64 * self.step;
+        for i in (0..self.ports.len()).rev() {
+            let m = &mut self.system.members[i];
+            let s = m.slave.as_mut();
+            s.setup(0.0, (m.timing == Timing::Continuous).then_some(stop))?;
+            for (name, value) in &m.starts {
+                s.set(name, value).map_err(|e| match e {
+                    Error::Variable(why) => Error::Variable(format!("setting {}.{name}: {why}", s.instance_name())),
+                    e => e,
+                })?;
+            }
+            self.ports[i].write(s, &self.values)?;
+            s.exit_init()?;
+            self.ports[i].read(s, &mut self.values)?;
+        }
+        self.initialized = true;
+        Ok(())
+    }
+
+    /// The names of every column of the full row (what [`Recorder::select`] picks from).
+    pub fn signals(&self) -> &[String] {
+        &self.full
+    }
+
+    /// The number of communication steps `N`; [`Master::step`] takes `k = 0..=N`.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// The next communication point's index `k`.
+    pub fn next(&self) -> usize {
+        self.k
+    }
+
+    /// The communication step size.
+    pub fn step_size(&self) -> f64 {
+        self.step
+    }
+
+    /// The system (slaves and connections).
+    pub fn system(&self) -> &System {
+        &self.system
+    }
+
+    /// The system, mutable: set inputs that no connection feeds before a step.
+    pub fn system_mut(&mut self) -> &mut System {
+        &mut self.system
+    }
+
+    /// The recording so far.
+    pub fn recorder(&self) -> &Recorder {
+        &self.recorder
+    }
+
+    /// Communication point `k` = [`Master::next`] (module docs); allocates nothing.
+    pub fn step(&mut self) -> Result<()> {
+        if !self.initialized {
+            return Err(Error::Experiment("initialize the system before stepping".into()));
+        }
+        let (k, n, h) = (self.k, self.steps, self.step);
+        if k > n {
+            return Err(Error::Experiment(format!(
+                "communication point {k} lies past the stop time (N = {n})"
+            )));
+        }
+        let t = k as f64 * h;
+        self.row[0] = t;
+        let members = &mut self.system.members;
+        match self.algorithm {
+            Algorithm::GaussSeidel => {
+                for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
+                    let s = m.slave.as_mut();
+                    p.write(s, &self.values)?;
+                    if m.timing == Timing::Continuous {
+                        p.record(&self.values, &mut self.row);
+                        if k < n {
+                            s.do_step(t, h)?;
+                            p.read(s, &mut self.values)?;
+                        }
+                    } else {
+                        s.do_step(t, h)?;
+                        p.read(s, &mut self.values)?;
+                        p.record(&self.values, &mut self.row);
+                    }
+                }
+            }
+            Algorithm::Jacobi => {
+                for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
+                    let s = m.slave.as_mut();
+                    p.write(s, &self.values)?;
+                    if m.timing == Timing::Continuous {
+                        p.record(&self.values, &mut self.row);
+                        if k < n {
+                            s.do_step(t, h)?;
+                        }
+                    } else {
+                        s.do_step(t, h)?;
+                    }
+                }
+                for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
+                    if m.timing == Timing::Sampled || k < n {
+                        p.read(m.slave.as_mut(), &mut self.values)?;
+                    }
+                    if m.timing == Timing::Sampled {
+                        p.record(&self.values, &mut self.row);
+                    }
+                }
+            }
+        }
+        self.recorder.push(&self.row);
+        self.k += 1;
+        Ok(())
+    }
+
+    /// Steps every remaining communication point up to and including `N`.
+    pub fn run(&mut self) -> Result<()> {
+        while self.k <= self.steps {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// `fmi2Terminate` on every slave; returns the system and the recording.
+    pub fn terminate(mut self) -> Result<(System, Recorder)> {
+        for m in &mut self.system.members {
+            m.slave.terminate()?;
+        }
+        Ok((self.system, self.recorder))
+    }
+}

@@ -1,0 +1,40 @@
+//! Instances of a [`Model`] in this process, without a shared library: the same
+//! [`Instance`] (state machine, checks, get/set dispatch, FMU state) that the C ABI
+//! drives, created from safe Rust. For masters that run a model in-process
+//! (`nhwmm-cosim`'s local backend, tests, benchmarks).
+
+use crate::instance::Instance;
+use crate::logger::{Logger, Sink};
+use crate::model::{Described, Model};
+use std::any::TypeId;
+use std::collections::HashMap;
+use std::sync::{Mutex, OnceLock};
+
+/// `M`'s validated declaration, built once per process and type (what
+/// `export_fmu!` keeps in a static for an exported model).
+pub fn described<M: Model>() -> Result<&'static Described, String> {
+    type Registry = Mutex<HashMap<TypeId, &'static Result<Described, String>>>;
+    static REGISTRY: OnceLock<Registry> = OnceLock::new();
+    let mut map = REGISTRY
+        .get_or_init(Default::default)
+        .lock()
+        .map_err(|_| "the declaration registry is poisoned".to_owned())?;
+    let entry = *map
+        .entry(TypeId::of::<M>())
+        .or_insert_with(|| Box::leak(Box::new(Described::new(M::model_info()))));
+    entry.as_ref().map_err(Clone::clone)
+}
+
+/// A new instance called `name` of `M`, logging to `sink` (every category if
+/// `debug`, else warnings and errors), as `fmi2Instantiate` would make it.
+pub fn instantiate<M: Model>(name: &str, sink: Sink, debug: bool) -> Result<Instance<M>, String> {
+    if name.is_empty() {
+        return Err("the instance name is empty".into());
+    }
+    let described = described::<M>()?;
+    let categories = described.info.log_categories.iter().map(|(n, _)| *n).collect();
+    Ok(Instance::new(
+        described,
+        Logger::with_sink(sink, name, categories, debug),
+    ))
+}
