@@ -470,7 +470,12 @@ impl Slave for FmuSlave {
 
 impl std::fmt::Debug for FmuSlave {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "FmuSlave({} of {})", self.name, self.fmu.model_identifier())
+        write!(
+            f,
+            "FmuSlave({} of {})",
+            self.name,
+            self.fmu.model_identifier()
+        )
     }
 }
 

@@ -70,11 +70,7 @@ impl System {
     /// slaves in this order. Instance names must be unique (they name the columns).
     pub fn add(&mut self, slave: Box<dyn Slave>, timing: Timing) -> Result<SlaveId> {
         let name = slave.instance_name();
-        if self
-            .members
-            .iter()
-            .any(|m| m.slave.instance_name() == name)
-        {
+        if self.members.iter().any(|m| m.slave.instance_name() == name) {
             return Err(Error::Graph(format!(
                 "two slaves are called {name}: instance names must be unique"
             )));

@@ -19,12 +19,12 @@
 #![doc = include_str!("../examples/couple.rs")]
 //! ```
 
+mod error;
 pub mod fmu;
 pub mod graph;
 pub mod local;
 pub mod log;
 pub mod master;
-mod error;
 mod slave;
 
 pub use error::{Error, Result};

@@ -310,7 +310,10 @@ impl Master {
             let k = [&from.real_vrs, &from.bool_vrs, &from.int_vrs]
                 .iter()
                 .scan(0, |base, vrs| {
-                    let found = vrs.iter().position(|v| *v == c.output.vr).map(|i| *base + i);
+                    let found = vrs
+                        .iter()
+                        .position(|v| *v == c.output.vr)
+                        .map(|i| *base + i);
                     *base += vrs.len();
                     Some(found)
                 })
@@ -323,7 +326,9 @@ impl Master {
                 Kind::Real => inputs_of(&mut to.reals, c.input.vr, src),
                 Kind::Integer => inputs_of(&mut to.integers, c.input.vr, src),
                 Kind::Boolean => inputs_of(&mut to.booleans, c.input.vr, src),
-                Kind::String => return Err(Error::Graph("String connections are not supported".into())),
+                Kind::String => {
+                    return Err(Error::Graph("String connections are not supported".into()))
+                }
             };
             to.inputs.push((c.input.kind, i));
         }
@@ -337,7 +342,9 @@ impl Master {
             let vars = m.slave.variables();
             for vrs in [&p.real_vrs, &p.bool_vrs, &p.int_vrs] {
                 for vr in vrs {
-                    let v = vars.iter().find(|v| v.vr == *vr && v.causality == Causality::Output);
+                    let v = vars
+                        .iter()
+                        .find(|v| v.vr == *vr && v.causality == Causality::Output);
                     full.push(col(v.map_or("?", |v| v.name.as_str())));
                 }
             }
@@ -362,7 +369,9 @@ impl Master {
     /// initial-input check sees the initial outputs of the slaves after it.
     pub fn initialize(&mut self) -> Result<()> {
         if self.initialized {
-            return Err(Error::Experiment("the system is already initialized".into()));
+            return Err(Error::Experiment(
+                "the system is already initialized".into(),
+            ));
         }
         let stop = self.steps as f64 * self.step;
         for i in (0..self.ports.len()).rev() {
@@ -371,7 +380,9 @@ impl Master {
             s.setup(0.0, (m.timing == Timing::Continuous).then_some(stop))?;
             for (name, value) in &m.starts {
                 s.set(name, value).map_err(|e| match e {
-                    Error::Variable(why) => Error::Variable(format!("setting {}.{name}: {why}", s.instance_name())),
+                    Error::Variable(why) => {
+                        Error::Variable(format!("setting {}.{name}: {why}", s.instance_name()))
+                    }
                     e => e,
                 })?;
             }
@@ -421,7 +432,9 @@ impl Master {
     /// Communication point `k` = [`Master::next`] (module docs); allocates nothing.
     pub fn step(&mut self) -> Result<()> {
         if !self.initialized {
-            return Err(Error::Experiment("initialize the system before stepping".into()));
+            return Err(Error::Experiment(
+                "initialize the system before stepping".into(),
+            ));
         }
         let (k, n, h) = (self.k, self.steps, self.step);
         if k > n {

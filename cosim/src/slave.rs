@@ -208,7 +208,8 @@ pub trait Slave {
     /// Sets `name` from text, parsed according to its type (`NAME=VALUE` arguments).
     fn set_from_str(&mut self, name: &str, text: &str) -> Result<()> {
         let kind = self.variable(name)?.kind;
-        let value = Value::parse(kind, text).map_err(|e| Error::Variable(format!("{name}: {e}")))?;
+        let value =
+            Value::parse(kind, text).map_err(|e| Error::Variable(format!("{name}: {e}")))?;
         self.set(name, &value)
     }
 

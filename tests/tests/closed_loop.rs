@@ -1,96 +1,172 @@
-//! Closed-loop tests: the controller against `nhwmm_robot`'s integrator as the
-//! plant, at the SPEC's 1 ms step, controller first and then plant, torques held
-//! over the step (Gauss-Seidel, SPEC section 2). The whole-case runs are
-//! ignored in unoptimized builds (minutes there, ~2 s optimized): use `--release`.
+//! Closed-loop tests: NhwmmController against NhwmmPlant, both in process through
+//! nhwmm-cosim's local backend (the fmi-layer instances, no shared library), wired
+//! and started exactly as `nhwmm run` wires and starts the packaged FMUs
+//! (`nhwmm_tools::master::system`: the case's start values, the ideal topology),
+//! at the SPEC's 1 ms step, controller first and then plant, torques held over the
+//! step (Gauss-Seidel, SPEC section 2). The case-2 pulse is the plant's own
+//! (`F_dist_*`, `t_dist`, `T_dist`). The whole-case runs are ignored in unoptimized
+//! builds (minutes there, seconds optimized): use `--release`.
 
-use crate::config::ControllerConfig;
-use crate::controller::{ControlOutput, Controller};
-use crate::sensing::ideal_measurements;
-use crate::trajectory::{Case, Desired, InitialPose, Reference};
-use nalgebra::Vector2;
-use nhwmm_robot::{Coords, Inputs, Integrator, Kinematics, Params, Speeds, State};
+use fmu_controller::fmu::ControllerFmu;
+use fmu_controller::trajectory::{Case, Desired, Reference};
+use fmu_controller::ControllerConfig;
+use fmu_plant::plant::Plant;
+use nalgebra::{Vector2, Vector3};
+use nhwmm_cosim::local::LocalSlave;
+use nhwmm_cosim::{Algorithm, Master, Recorder};
+use nhwmm_tools::coupling::{Boards, Role};
+use nhwmm_tools::scenario::{self, NullSpace, Sensing, Variant};
 
 const H: f64 = 1e-3;
+const PLANT: &str = "NhwmmPlant";
+const CONTROLLER: &str = "NhwmmController";
 
-fn initial_state(case: Case) -> State {
-    let s = InitialPose::of(case);
-    State {
-        q: Coords::from([s.x_c0, s.y_c0, s.phi0, 0.0, 0.0, s.theta_10, s.theta_20]),
-        nu: Speeds::zeros(),
-    }
+/// The plant's pose at `t`: `x_c, y_c, phi` and the absolute link angles.
+#[derive(Clone, Copy)]
+struct Pose {
+    q: Vector3<f64>,
+    theta_1: f64,
+    theta_2: f64,
+}
+
+/// What the controller did at `t`.
+#[derive(Clone, Copy, Debug)]
+struct Output {
+    tau: nalgebra::Vector4<f64>,
+    /// the estimated `x_c, y_c, phi`
+    q: Vector3<f64>,
+    arm_damped: bool,
 }
 
 /// One sample: the plant state at `t` and what the controller did with it.
 struct Sample {
     t: f64,
-    plant: State,
+    plant: Pose,
     x_e: Vector2<f64>,
     x_a: Vector2<f64>,
-    out: ControlOutput,
+    out: Output,
+}
+
+fn variant(case: Case, null_space: i32, sensing: Sensing, t_end: f64) -> Variant {
+    let ns = if null_space == 1 {
+        NullSpace::Kinematic
+    } else {
+        NullSpace::Dynamic
+    };
+    let case = scenario::Case::of(case.index()).expect("a case study");
+    Variant {
+        stop: t_end,
+        ..Variant::new(case, ns, Boards::Ideal, sensing).expect("a valid variant")
+    }
+}
+
+fn ideal_sensing(case: Case, null_space: i32, t_end: f64) -> Variant {
+    variant(case, null_space, Sensing::Ideal, t_end)
+}
+
+fn encoders(case: Case, null_space: i32, t_end: f64) -> Variant {
+    variant(case, null_space, Sensing::Encoders, t_end)
+}
+
+/// The variant's system with in-process models, initialized.
+fn master(v: &Variant) -> Master {
+    let (system, _) = nhwmm_tools::master::system(v, |role| {
+        Ok(match role {
+            Role::Controller => Box::new(LocalSlave::<ControllerFmu>::new(role.id())?),
+            Role::Plant => Box::new(LocalSlave::<Plant>::new(role.id())?),
+            Role::Gateway => unreachable!("ideal boards"),
+        })
+    })
+    .expect("the ideal topology");
+    let mut m = Master::new(system, Algorithm::GaussSeidel, H, v.stop, Recorder::all())
+        .expect("a fixed-step master");
+    m.initialize().expect("initialization");
+    m
 }
 
 /// Runs `[0, t_end)` and returns every sample.
-fn simulate(
-    config: ControllerConfig,
-    plant: &Params,
-    init: State,
-    t_end: f64,
-    force: impl Fn(f64) -> Vector2<f64>,
-) -> Vec<Sample> {
-    simulate_with(config, plant, init, t_end, force, |_| None)
+fn simulate(v: &Variant) -> Vec<Sample> {
+    simulate_with(v, |_| None)
 }
 
-/// [`simulate`] with reference inputs (case 0).
-fn simulate_with(
-    config: ControllerConfig,
-    plant: &Params,
-    init: State,
-    t_end: f64,
-    force: impl Fn(f64) -> Vector2<f64>,
-    reference: impl Fn(f64) -> Option<Reference>,
-) -> Vec<Sample> {
-    let mut ctrl = Controller::new(config).expect("valid config");
-    let integrator = Integrator::default();
-    let mut state = init;
-    let n = (t_end / H).round() as usize;
-    let mut samples = Vec::with_capacity(n);
+/// [`simulate`] with reference inputs (case 0), set before each controller step.
+fn simulate_with(v: &Variant, reference: impl Fn(f64) -> Option<Reference>) -> Vec<Sample> {
+    let mut m = master(v);
+    let ctrl = m.system().find(CONTROLLER).unwrap();
+    let ref_names = [
+        "x_e_ref",
+        "y_e_ref",
+        "dx_e_ref",
+        "dy_e_ref",
+        "ddx_e_ref",
+        "ddy_e_ref",
+        "x_a_ref",
+        "y_a_ref",
+        "dx_a_ref",
+        "dy_a_ref",
+        "ddx_a_ref",
+        "ddy_a_ref",
+    ];
+    let ref_vrs: Vec<u32> = {
+        let s = m.system().slave(ctrl).unwrap();
+        ref_names.iter().map(|n| s.vr(n).unwrap()).collect()
+    };
+    let n = m.steps();
     for k in 0..n {
-        let t = k as f64 * H;
-        let meas = ideal_measurements(plant, &state.q, &state.nu);
-        let out = ctrl.step(t, H, &meas, reference(t).as_ref());
-        assert!(
-            !out.fault && out.tau.iter().all(|v| v.is_finite()),
-            "t = {t}: {out:?}"
-        );
-        let kin = Kinematics::new(plant, &state.q, &state.nu);
-        samples.push(Sample {
-            t,
-            plant: state,
-            x_e: kin.end_effector.pos,
-            x_a: kin.look_ahead.pos,
-            out,
-        });
-        let inputs = Inputs {
-            tau: out.tau,
-            force: force(t),
-        };
-        state = integrator
-            .step(plant, &state, &inputs, H)
-            .expect("plant step");
+        if let Some(r) = reference(k as f64 * H) {
+            let (e, a) = (r.end_effector, r.look_ahead);
+            let x = [
+                e.pos.x, e.pos.y, e.vel.x, e.vel.y, e.acc.x, e.acc.y, a.pos.x, a.pos.y, a.vel.x,
+                a.vel.y, a.acc.x, a.acc.y,
+            ];
+            let s = m.system_mut().slave_mut(ctrl).unwrap();
+            s.set_reals(&ref_vrs, &x).unwrap();
+        }
+        m.step().unwrap();
     }
-    samples
+    let rec = m.recorder();
+    let col = |fmu: &str, v: &str| {
+        rec.column(&format!("{fmu}.{v}"))
+            .unwrap_or_else(|| panic!("no column {fmu}.{v}"))
+    };
+    let p = |v| col(PLANT, v);
+    let c = |v| col(CONTROLLER, v);
+    let (xe, ye, xa, ya) = (p("x_e"), p("y_e"), p("x_a"), p("y_a"));
+    let pose = [p("x_c"), p("y_c"), p("phi"), p("theta_1"), p("theta_2")];
+    let tau = [c("tau_R"), c("tau_L"), c("tau_1"), c("tau_2")];
+    let est = [c("x_c_est"), c("y_c_est"), c("phi_est")];
+    let (damped, fault) = (c("arm_damped"), c("fault"));
+    rec.rows()
+        .take(n)
+        .map(|r| {
+            let tk = r[0];
+            let out = Output {
+                tau: nalgebra::Vector4::from_fn(|i, _| r[tau[i]]),
+                q: Vector3::from_fn(|i, _| r[est[i]]),
+                arm_damped: r[damped] != 0.0,
+            };
+            assert!(
+                r[fault] == 0.0 && out.tau.iter().all(|v| v.is_finite()),
+                "t = {tk}: {out:?}"
+            );
+            Sample {
+                t: tk,
+                plant: Pose {
+                    q: Vector3::from_fn(|i, _| r[pose[i]]),
+                    theta_1: r[pose[3]],
+                    theta_2: r[pose[4]],
+                },
+                x_e: Vector2::new(r[xe], r[ye]),
+                x_a: Vector2::new(r[xa], r[ya]),
+                out,
+            }
+        })
+        .collect()
 }
 
-fn no_force(_: f64) -> Vector2<f64> {
-    Vector2::zeros()
-}
-
-fn ideal_sensing(case: Case, null_space: i32) -> ControllerConfig {
-    ControllerConfig {
-        pose_source: 1,
-        rate_source: 1,
-        ..ControllerConfig::for_case(case, null_space)
-    }
+/// `|sin q_2|` of the plant's arm (stretched or folded at 0).
+fn sin_q2(s: &Sample) -> f64 {
+    (s.plant.theta_2 - s.plant.theta_1).sin().abs()
 }
 
 fn max_over(samples: &[Sample], from: f64, f: impl Fn(&Sample) -> f64) -> f64 {
@@ -148,18 +224,11 @@ mod decoupling {
         ignore = "whole-case closed-loop runs take minutes unoptimized: run with --release"
     )]
     fn end_effector_error_obeys_equation_21_for_both_null_space_laws() {
-        let plant = Params::default();
         for case in [Case::Line, Case::Circles] {
             let mut tracks = Vec::new();
             for ns in [1, 2] {
-                let cfg = ideal_sensing(case, ns);
-                let run = simulate(
-                    cfg,
-                    &plant,
-                    initial_state(case),
-                    case.stop_time().unwrap(),
-                    no_force,
-                );
+                let cfg = ControllerConfig::for_case(case, ns);
+                let run = simulate(&ideal_sensing(case, ns, case.stop_time().unwrap()));
                 let r0 = case.reference(0.0).unwrap().end_effector;
                 let e0 = r0.pos - run[0].x_e;
                 let de0 = r0.vel; // the robot starts at rest
@@ -222,15 +291,6 @@ mod decoupling {
 mod null_space_task {
     use super::*;
 
-    /// SPEC section 3: the case-2 disturbance pulse on the plant, unknown to the controller.
-    fn case_2_pulse(t: f64) -> Vector2<f64> {
-        if (5.5 - 1e-9 * H..5.7 - 1e-9 * H).contains(&t) {
-            Vector2::new(-0.3, -0.2)
-        } else {
-            Vector2::zeros()
-        }
-    }
-
     fn report(case: Case, ns: i32, sensing: &str, run: &[Sample]) {
         let la_err = |s: &Sample| (case.reference(s.t).unwrap().look_ahead.pos - s.x_a).norm();
         let ee_err = |s: &Sample| (case.reference(s.t).unwrap().end_effector.pos - s.x_e).norm();
@@ -249,10 +309,7 @@ mod null_space_task {
             .collect();
         let peak_w = max_over(run, 0.0, |s| s.out.tau[0].abs().max(s.out.tau[1].abs()));
         let peak_a = max_over(run, 0.0, |s| s.out.tau[2].abs().max(s.out.tau[3].abs()));
-        let min_sin_q2 = run
-            .iter()
-            .map(|s| (s.plant.q[6] - s.plant.q[5]).sin().abs())
-            .fold(1.0, f64::min);
+        let min_sin_q2 = run.iter().map(sin_q2).fold(1.0, f64::min);
         assert!(
             run.iter().all(|s| !s.out.arm_damped),
             "the cases never need the damped arm inverse"
@@ -281,21 +338,10 @@ mod null_space_task {
         ignore = "whole-case closed-loop runs take minutes unoptimized: run with --release"
     )]
     fn look_ahead_converges_in_cases_1_and_2() {
-        let plant = Params::default();
         for case in [Case::Line, Case::Sinusoid] {
             for ns in [1, 2] {
-                let f = if case == Case::Sinusoid {
-                    case_2_pulse
-                } else {
-                    no_force
-                };
-                let run = simulate(
-                    ControllerConfig::for_case(case, ns),
-                    &plant,
-                    initial_state(case),
-                    20.0,
-                    f,
-                );
+                // case 2 carries its disturbance pulse, the plant's own (SPEC section 3)
+                let run = simulate(&encoders(case, ns, 20.0));
                 report(case, ns, "encoders", &run);
                 if case == Case::Sinusoid {
                     let before = max_over(&run, 5.0, |s| {
@@ -343,15 +389,8 @@ mod null_space_task {
         ignore = "whole-case closed-loop runs take minutes unoptimized: run with --release"
     )]
     fn look_ahead_converges_within_one_circle_in_case_3() {
-        let plant = Params::default();
         for ns in [1, 2] {
-            let run = simulate(
-                ControllerConfig::for_case(Case::Circles, ns),
-                &plant,
-                initial_state(Case::Circles),
-                40.0,
-                no_force,
-            );
+            let run = simulate(&encoders(Case::Circles, ns, 40.0));
             report(Case::Circles, ns, "encoders", &run);
             let e0 = look_ahead_error(Case::Circles, &run[0]);
             let second_lap = max_over(&run, 20.0, |s| look_ahead_error(Case::Circles, s));
@@ -375,15 +414,8 @@ mod odometry {
         ignore = "whole-case closed-loop runs take minutes unoptimized: run with --release"
     )]
     fn odometry_reproduces_the_plant_pose_over_cases_1_and_3() {
-        let plant = Params::default();
         for case in [Case::Line, Case::Circles] {
-            let run = simulate(
-                ControllerConfig::for_case(case, 2),
-                &plant,
-                initial_state(case),
-                case.stop_time().unwrap(),
-                no_force,
-            );
+            let run = simulate(&encoders(case, 2, case.stop_time().unwrap()));
             let pos = max_over(&run, 0.0, |s| {
                 ((s.out.q - s.plant.q).fixed_rows::<2>(0)).norm()
             });
@@ -417,10 +449,17 @@ mod degraded {
     /// null-space task. Torques must stay finite; the task keeps priority.
     #[test]
     fn stretching_the_arm_keeps_torques_finite_and_the_task_first() {
-        let plant = Params::default();
-        let init = initial_state(Case::Line);
-        let k0 = Kinematics::new(&plant, &init.q, &init.nu);
-        let (pa, pe0) = (k0.look_ahead.pos, k0.end_effector.pos);
+        let mut v = ideal_sensing(Case::Line, 2, 6.0);
+        v.overrides
+            .push((Role::Controller, "case".into(), "0".into()));
+        let (pa, pe0) = {
+            let mut m = master(&v);
+            let plant = m.system().find(PLANT).unwrap();
+            let s = m.system_mut().slave_mut(plant).unwrap();
+            let mut at =
+                |x: &str, y: &str| Vector2::new(s.get_real(x).unwrap(), s.get_real(y).unwrap());
+            (at("x_a", "y_a"), at("x_e", "y_e"))
+        };
         let target = pa + 1.0 * (pe0 - pa).normalize();
         let reference = |t: f64| {
             // smooth 3 s move: s(t) = 3 t^2 / T^2 - 2 t^3 / T^3
@@ -446,16 +485,9 @@ mod degraded {
                 force: Vector2::zeros(),
             })
         };
-        let cfg = ControllerConfig {
-            case: 0,
-            ..ideal_sensing(Case::Line, 2)
-        };
-        let run = simulate_with(cfg, &plant, init, 6.0, no_force, reference);
+        let run = simulate_with(&v, reference);
         let damped = run.iter().filter(|s| s.out.arm_damped).count();
-        let min_sin = run
-            .iter()
-            .map(|s| (s.plant.q[6] - s.plant.q[5]).sin().abs())
-            .fold(1.0, f64::min);
+        let min_sin = run.iter().map(sin_q2).fold(1.0, f64::min);
         let ee = max_over(&run, 0.0, |s| {
             (reference(s.t).unwrap().end_effector.pos - s.x_e).norm()
         });

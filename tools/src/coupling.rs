@@ -135,9 +135,12 @@ impl Boards {
     /// Makes [`Boards::connections`] in `system`, where `ids` gives each role's slave.
     pub fn wire(self, system: &mut System, ids: &[(Role, SlaveId)]) -> nhwmm_cosim::Result<()> {
         let id = |r: Role| {
-            ids.iter().find(|(x, _)| *x == r).map(|(_, i)| *i).ok_or_else(|| {
-                nhwmm_cosim::Error::Graph(format!("{} is not in the system", r.id()))
-            })
+            ids.iter()
+                .find(|(x, _)| *x == r)
+                .map(|(_, i)| *i)
+                .ok_or_else(|| {
+                    nhwmm_cosim::Error::Graph(format!("{} is not in the system", r.id()))
+                })
         };
         for x in self.connections() {
             system.connect(id(x.from)?, x.output, id(x.to)?, x.input)?;

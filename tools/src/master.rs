@@ -15,7 +15,7 @@ use crate::fmu::{value_text, Fmu};
 use crate::scenario::{Variant, STEP};
 use crate::table::Table;
 use anyhow::{bail, Context, Result};
-use nhwmm_cosim::{Algorithm, Recorder, System};
+use nhwmm_cosim::{Algorithm, Recorder, Slave, SlaveId, System};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -68,6 +68,34 @@ pub struct Run {
     pub faults: usize,
 }
 
+/// The system of `variant`: a slave per role of [`crate::coupling::Boards::step_order`]
+/// from `make` (called in step order, the instance named after the role), the
+/// variant's start values (then its overrides), wired by [`crate::coupling`]. The
+/// same for imported FMUs (`nhwmm run`) and in-process models (the closed-loop tests).
+pub fn system(
+    variant: &Variant,
+    mut make: impl FnMut(Role) -> Result<Box<dyn Slave>>,
+) -> Result<(System, Vec<(Role, SlaveId)>)> {
+    let mut system = System::new();
+    let mut ids = vec![];
+    for &role in variant.boards.step_order() {
+        let id = system.add(make(role)?, role.timing())?;
+        for (name, value) in variant.parameters(role) {
+            system
+                .set_start(id, name, value)
+                .with_context(|| format!("setting {}.{name}", role.id()))?;
+        }
+        for (name, text) in variant.overrides_of(role) {
+            system
+                .set_start_str(id, name, text)
+                .with_context(|| format!("setting {}.{name} = {text}", role.id()))?;
+        }
+        ids.push((role, id));
+    }
+    variant.boards.wire(&mut system, &ids)?;
+    Ok((system, ids))
+}
+
 /// A set-up co-simulation, ready to step: the variant's FMUs in an nhwmm-cosim
 /// Gauss-Seidel master, wired by [`crate::coupling`].
 pub struct Master {
@@ -86,26 +114,13 @@ impl Master {
     /// and gateway take one more sample at `t_N`, the last CSV row, and get none).
     pub fn new(variant: &Variant, paths: &FmuPaths) -> Result<Self> {
         let started = Instant::now();
-        let mut system = System::new();
-        let mut ids = vec![];
         let mut fmus = vec![];
-        for &role in variant.boards.step_order() {
+        let (system, _) = system(variant, |role| {
             let fmu = paths.load(role)?;
-            let id = system.add(Box::new(fmu.instantiate(role.id(), false)?), role.timing())?;
-            for (name, value) in variant.parameters(role) {
-                system
-                    .set_start(id, name, value)
-                    .with_context(|| format!("setting {}.{name}", role.id()))?;
-            }
-            for (name, text) in variant.overrides_of(role) {
-                system
-                    .set_start_str(id, name, text)
-                    .with_context(|| format!("setting {}.{name} = {text}", role.id()))?;
-            }
-            ids.push((role, id));
+            let slave = fmu.instantiate(role.id(), false)?;
             fmus.push((role, fmu));
-        }
-        variant.boards.wire(&mut system, &ids)?;
+            Ok(Box::new(slave))
+        })?;
         let mut inner = nhwmm_cosim::Master::new(
             system,
             Algorithm::GaussSeidel,
