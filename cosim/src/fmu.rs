@@ -22,7 +22,9 @@
 //! # Ok(()) }
 //! ```
 
-use crate::slave::{find, Causality, Kind, Slave, Value, Variable};
+use crate::slave::{
+    find, from_fmi2_booleans, real_vr, to_fmi2_booleans, Causality, Kind, Slave, Value, Variable,
+};
 use crate::{log as master_log, Error, Result};
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
@@ -191,14 +193,7 @@ impl Fmu {
 
     /// The value reference of Real variable `name`.
     pub fn vr(&self, name: &str) -> Result<u32> {
-        let v = self.variable(name)?;
-        if v.kind != Kind::Real {
-            return Err(Error::Variable(format!(
-                "{name} is a {:?}, not a Real",
-                v.kind
-            )));
-        }
-        Ok(v.vr)
+        real_vr(self.variable(name)?)
     }
 
     /// Value references of Real variables, in the given order.
@@ -427,9 +422,9 @@ impl Slave for FmuSlave {
         Ok(())
     }
     fn set_booleans(&mut self, vrs: &[u32], xs: &[bool]) -> Result<()> {
-        self.booleans.clear();
-        self.booleans.extend(xs.iter().map(|x| i32::from(*x)));
-        let r = self.instance.set_boolean(vrs, &self.booleans);
+        let r = self
+            .instance
+            .set_boolean(vrs, to_fmi2_booleans(&mut self.booleans, xs));
         self.check(|| format!("fmi2SetBoolean({vrs:?})"), r)?;
         Ok(())
     }
@@ -437,9 +432,7 @@ impl Slave for FmuSlave {
         self.booleans.resize(vrs.len(), 0);
         let r = self.instance.get_boolean(vrs, &mut self.booleans);
         self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
-        for (o, b) in out.iter_mut().zip(&self.booleans) {
-            *o = *b != 0;
-        }
+        from_fmi2_booleans(&self.booleans, out);
         Ok(())
     }
     fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> Result<()> {

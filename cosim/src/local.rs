@@ -18,7 +18,7 @@
 //! # Ok(()) }
 //! ```
 
-use crate::slave::{Causality, Kind, Slave, Variable};
+use crate::slave::{from_fmi2_booleans, to_fmi2_booleans, Causality, Kind, Slave, Variable};
 use crate::{Error, Result};
 use fmi_layer::instance::CallResult;
 use fmi_layer::{Instance, Model, Status};
@@ -194,18 +194,16 @@ impl<M: Model> Slave for LocalSlave<M> {
         self.check(|| format!("fmi2GetInteger({vrs:?})"), r)
     }
     fn set_booleans(&mut self, vrs: &[u32], xs: &[bool]) -> Result<()> {
-        self.booleans.clear();
-        self.booleans.extend(xs.iter().map(|x| i32::from(*x)));
-        let r = self.instance.set_boolean(vrs, &self.booleans);
+        let r = self
+            .instance
+            .set_boolean(vrs, to_fmi2_booleans(&mut self.booleans, xs));
         self.check(|| format!("fmi2SetBoolean({vrs:?})"), r)
     }
     fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
         self.booleans.resize(vrs.len(), 0);
         let r = self.instance.get_boolean(vrs, &mut self.booleans);
         self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
-        for (o, b) in out.iter_mut().zip(&self.booleans) {
-            *o = *b != 0;
-        }
+        from_fmi2_booleans(&self.booleans, out);
         Ok(())
     }
     fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> Result<()> {

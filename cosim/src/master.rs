@@ -445,44 +445,35 @@ impl Master {
         let t = k as f64 * h;
         self.row[0] = t;
         let members = &mut self.system.members;
-        match self.algorithm {
-            Algorithm::GaussSeidel => {
-                for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
-                    let s = m.slave.as_mut();
-                    p.write(s, &self.values)?;
-                    if m.timing == Timing::Continuous {
-                        p.record(&self.values, &mut self.row);
-                        if k < n {
-                            s.do_step(t, h)?;
-                            p.read(s, &mut self.values)?;
-                        }
-                    } else {
-                        s.do_step(t, h)?;
-                        p.read(s, &mut self.values)?;
-                        p.record(&self.values, &mut self.row);
-                    }
+        // Gauss-Seidel reads each slave's outputs right after its step, Jacobi
+        // after all stepped; both record a sampled slave after its read and a
+        // continuous one before its step
+        let gauss_seidel = self.algorithm == Algorithm::GaussSeidel;
+        for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
+            let s = m.slave.as_mut();
+            let sampled = m.timing == Timing::Sampled;
+            p.write(s, &self.values)?;
+            if !sampled {
+                p.record(&self.values, &mut self.row);
+            }
+            if sampled || k < n {
+                s.do_step(t, h)?;
+                if gauss_seidel {
+                    p.read(s, &mut self.values)?;
                 }
             }
-            Algorithm::Jacobi => {
-                for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
-                    let s = m.slave.as_mut();
-                    p.write(s, &self.values)?;
-                    if m.timing == Timing::Continuous {
-                        p.record(&self.values, &mut self.row);
-                        if k < n {
-                            s.do_step(t, h)?;
-                        }
-                    } else {
-                        s.do_step(t, h)?;
-                    }
+            if sampled && gauss_seidel {
+                p.record(&self.values, &mut self.row);
+            }
+        }
+        if !gauss_seidel {
+            for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
+                let sampled = m.timing == Timing::Sampled;
+                if sampled || k < n {
+                    p.read(m.slave.as_mut(), &mut self.values)?;
                 }
-                for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
-                    if m.timing == Timing::Sampled || k < n {
-                        p.read(m.slave.as_mut(), &mut self.values)?;
-                    }
-                    if m.timing == Timing::Sampled {
-                        p.record(&self.values, &mut self.row);
-                    }
+                if sampled {
+                    p.record(&self.values, &mut self.row);
                 }
             }
         }
@@ -505,5 +496,18 @@ impl Master {
             m.slave.terminate()?;
         }
         Ok((self.system, self.recorder))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_counts() {
+        assert_eq!(step_count(3.0, 1e-3).unwrap(), 3000);
+        assert_eq!(step_count(0.3, 0.1).unwrap(), 3);
+        assert!(step_count(1.0, 0.3).is_err());
+        assert!(step_count(1.0, 0.0).is_err());
     }
 }

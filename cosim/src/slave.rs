@@ -91,6 +91,31 @@ pub(crate) fn find<'a>(variables: &'a [Variable], model: &str, name: &str) -> Re
         .ok_or_else(|| Error::Variable(format!("{model} has no variable {name}")))
 }
 
+/// The value reference of `v`, which must be a Real.
+pub(crate) fn real_vr(v: &Variable) -> Result<u32> {
+    if v.kind != Kind::Real {
+        return Err(Error::Variable(format!(
+            "{} is a {:?}, not a Real",
+            v.name, v.kind
+        )));
+    }
+    Ok(v.vr)
+}
+
+/// `xs` as `fmi2Boolean`s in `buf` (kept by the slave: no allocation once grown).
+pub(crate) fn to_fmi2_booleans<'a>(buf: &'a mut Vec<i32>, xs: &[bool]) -> &'a [i32] {
+    buf.clear();
+    buf.extend(xs.iter().map(|x| i32::from(*x)));
+    buf
+}
+
+/// Copies `fmi2Boolean`s read into `buf` to `out`.
+pub(crate) fn from_fmi2_booleans(buf: &[i32], out: &mut [bool]) {
+    for (o, b) in out.iter_mut().zip(buf) {
+        *o = *b != 0;
+    }
+}
+
 /// One FMI 2.0 Co-Simulation instance. The array calls take value references and
 /// allocate nothing (what the masters use per step); the by-name calls look the
 /// variable up first (for setup and tests).
@@ -116,14 +141,7 @@ pub trait Slave {
 
     /// The value reference of the Real variable `name`.
     fn vr(&self, name: &str) -> Result<u32> {
-        let v = self.variable(name)?;
-        if v.kind != Kind::Real {
-            return Err(Error::Variable(format!(
-                "{name} is a {:?}, not a Real",
-                v.kind
-            )));
-        }
-        Ok(v.vr)
+        real_vr(self.variable(name)?)
     }
 
     /// `fmi2SetupExperiment(start, stop)` then `fmi2EnterInitializationMode`.

@@ -16,12 +16,11 @@
 //! `nhwmm package` (`tools/bench.sh criterion` does both).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use fmi::fmi2::schema::Causality;
 use fmi_layer::{Logger, Model, Values};
 use fmu_controller::fmu::ControllerFmu;
 use fmu_controller::variables::Var;
 use nhwmm_tools::coupling::{Boards, Role, ANGLES, IDEAL_SENSORS};
-use nhwmm_tools::fmu::{Fmu, Kind, Value};
+use nhwmm_tools::fmu::{Causality, Fmu, Kind, Value};
 use nhwmm_tools::master::{self, FmuPaths};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
 use nhwmm_tools::workspace::{default_manifest, Workspace};

@@ -6,6 +6,9 @@
 //! - `c_abi_floor/set6_do_step_get20`: the same loop on the NhwmmFloor FMU (the plant's
 //!   interface, no physics; `target/bench-fmus/NhwmmFloor.fmu` or `$NHWMM_FLOOR_FMU`,
 //!   skipped if absent): what the C ABI, the FMI layer and rust-fmi cost.
+//! - `local/set6_do_step_get20`: the same loop on an in-process instance
+//!   (nhwmm-cosim's `LocalSlave`: the FMI layer's state machine and checks, no C ABI,
+//!   no rust-fmi).
 //! - `model/do_step`: `fmu_plant::Plant` through the `fmi_layer::Model` trait, in
 //!   process, without the C ABI and the FMI state machine: what the physics costs.
 //!
@@ -13,11 +16,11 @@
 //! (`tools/bench.sh` does both).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use fmi::fmi2::schema::Causality;
 use fmi_layer::{Logger, Model, Values};
 use fmu_plant::variables::Var;
 use fmu_plant::Plant;
-use nhwmm_tools::fmu::Fmu;
+use nhwmm_cosim::local::LocalSlave;
+use nhwmm_tools::fmu::{Causality, Fmu, Slave};
 use nhwmm_tools::simulate::INPUTS;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
 use std::hint::black_box;
@@ -55,12 +58,18 @@ fn floor_path() -> PathBuf {
 /// set 6 inputs, doStep, get every output, on the FMU at `path`
 fn master_loop(c: &mut Criterion, name: &str, path: &std::path::Path) {
     let fmu = Fmu::load(path).unwrap();
-    let inputs = fmu.vrs(&INPUTS).unwrap();
-    let outputs: Vec<u32> = fmu
-        .with_causality(Causality::Output)
+    slave_loop(c, name, &mut fmu.instantiate("bench", false).unwrap());
+}
+
+/// set 6 inputs, doStep, get every output, on `s`
+fn slave_loop(c: &mut Criterion, name: &str, s: &mut dyn Slave) {
+    let inputs: Vec<u32> = INPUTS.iter().map(|n| s.vr(n).unwrap()).collect();
+    let outputs: Vec<u32> = s
+        .variables()
+        .iter()
+        .filter(|v| v.causality == Causality::Output)
         .map(|v| v.vr)
         .collect();
-    let mut s = fmu.instantiate("bench", false).unwrap();
     s.setup(0.0, None).unwrap();
     s.exit_init().unwrap();
     let mut k = 0u64;
@@ -109,6 +118,8 @@ fn c_abi(c: &mut Criterion) {
 }
 
 fn model(c: &mut Criterion) {
+    let mut local = LocalSlave::<Plant>::new("bench").unwrap();
+    slave_loop(c, "local/set6_do_step_get20", &mut local);
     let info = <Plant as Model>::model_info();
     let mut values = Values::from_starts(&info);
     let log = Logger::silent();

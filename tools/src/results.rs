@@ -460,7 +460,7 @@ fn claims(
     }
     let _ = writeln!(
         md,
-        "\n**Agrees.** The two null-space controllers move the base differently (last column) while the end-effector paths stay within {} m of each other, and the error follows the continuous solution of (21) from the initial error to within {} m. That remainder is the 1 ms zero-order hold, not coupling: the torques of the sample at `t_k` are held over the step, which acts like a half-step delay in the feedback; the controller crate's closed-loop test (`fmu-controller/src/closed_loop.rs`) models the held feedback exactly and matches the simulation to about 2e-6 m. Cases 1 and 3 (case 2's disturbance is an external force, outside (21)).",
+        "\n**Agrees.** The two null-space controllers move the base differently (last column) while the end-effector paths stay within {} m of each other, and the error follows the continuous solution of (21) from the initial error to within {} m. That remainder is the 1 ms zero-order hold, not coupling: the torques of the sample at `t_k` are held over the step, which acts like a half-step delay in the feedback; the closed-loop test (`tests/tests/closed_loop.rs`) models the held feedback exactly and matches the simulation to about 2e-6 m. Cases 1 and 3 (case 2's disturbance is an external force, outside (21)).",
         e(apart),
         e(worst)
     );

@@ -203,14 +203,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn step_counts() {
-        assert_eq!(step_count(3.0, 1e-3).unwrap(), 3000);
-        assert_eq!(step_count(0.3, 0.1).unwrap(), 3);
-        assert!(step_count(1.0, 0.3).is_err());
-        assert!(step_count(1.0, 0.0).is_err());
-    }
-
-    #[test]
     fn smooth_profile_starts_at_rest_and_stays_bounded() {
         let u0 = Profile::Smooth.inputs(0.0);
         assert!(u0.iter().all(|x| *x == 0.0));

@@ -1,0 +1,288 @@
+//! The library on two toy models run in process: a sampled gain `u = k (r - y)`
+//! and an exact integrator `y' = u`. Checks the connection refusals, the step
+//! semantics of both masters against hand-computed sequences, the recorder, the
+//! FMU state and reset, and that the stepping loop allocates nothing.
+
+use fmi_layer::{Logger, Model, Values};
+use model_description::{ModelInfo, VarDecl};
+use nhwmm_cosim::local::LocalSlave;
+use nhwmm_cosim::{Algorithm, Error, Master, Recorder, Slave, System, Timing, Value};
+use serde::{Deserialize, Serialize};
+use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
+use std::cell::Cell;
+
+/// `u = k (r - y)`, sampled at the start of each step and held.
+#[derive(Clone, Serialize, Deserialize)]
+struct Gain;
+
+impl Model for Gain {
+    fn model_info() -> ModelInfo {
+        fmi_layer::model_info(
+            "Gain",
+            "u = k (r - y)",
+            vec![
+                VarDecl::input_real("y", "m", 0.0, "measured"),
+                VarDecl::input_real("r", "m", 1.0, "reference"),
+                VarDecl::parameter_real("k", "1/s", 2.0, "gain"),
+                VarDecl::output_real("u", "m/s", "command").with_initial_deps(&[]),
+                VarDecl::input_real("w", "s", 0.0, "a time, to test units"),
+            ],
+        )
+    }
+    fn initialize(_: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
+        Ok(Self)
+    }
+    fn do_step(&mut self, v: &mut Values, _: f64, _: f64, _: &Logger) -> Result<(), String> {
+        v.set_real(3u32, v.real(2u32) * (v.real(1u32) - v.real(0u32)));
+        Ok(())
+    }
+}
+
+/// `y' = u`, exact for a held `u`.
+#[derive(Clone, Serialize, Deserialize)]
+struct Integrator;
+
+impl Model for Integrator {
+    fn model_info() -> ModelInfo {
+        fmi_layer::model_info(
+            "Integrator",
+            "y' = u",
+            vec![
+                VarDecl::input_real("u", "m/s", 0.0, "rate"),
+                VarDecl::parameter_real("y0", "m", 0.0, "initial y"),
+                VarDecl::output_real("y", "m", "position").with_initial_deps(&["y0"]),
+            ],
+        )
+    }
+    fn initialize(v: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
+        v.set_real(2u32, v.real(1u32));
+        Ok(Self)
+    }
+    fn do_step(&mut self, v: &mut Values, _: f64, h: f64, _: &Logger) -> Result<(), String> {
+        v.set_real(2u32, v.real(2u32) + h * v.real(0u32));
+        Ok(())
+    }
+}
+
+fn system() -> System {
+    let mut s = System::new();
+    let g = s
+        .add(
+            Box::new(LocalSlave::<Gain>::new("gain").unwrap()),
+            Timing::Sampled,
+        )
+        .unwrap();
+    let p = s
+        .add(
+            Box::new(LocalSlave::<Integrator>::new("plant").unwrap()),
+            Timing::Continuous,
+        )
+        .unwrap();
+    s.connect(p, "y", g, "y").unwrap();
+    s.connect(g, "u", p, "u").unwrap();
+    s
+}
+
+fn run(algorithm: Algorithm, recorder: Recorder) -> Recorder {
+    let mut m = Master::new(system(), algorithm, 0.1, 0.3, recorder).unwrap();
+    m.initialize().unwrap();
+    m.run().unwrap();
+    m.terminate().unwrap().1
+}
+
+fn graph_error(r: nhwmm_cosim::Result<()>) -> String {
+    match r {
+        Err(Error::Graph(e)) => e,
+        other => panic!("expected a graph error, got {other:?}"),
+    }
+}
+
+#[test]
+fn connections_are_checked() {
+    let mut s = system();
+    let (g, p) = (s.find("gain").unwrap(), s.find("plant").unwrap());
+    let e = graph_error(s.connect(g, "r", p, "u"));
+    assert!(e.contains("gain.r is not an output"), "{e}");
+    let e = graph_error(s.connect(p, "y", g, "k"));
+    assert!(e.contains("gain.k is not an input"), "{e}");
+    let e = graph_error(s.connect(p, "y", g, "w"));
+    assert!(e.contains("units differ: m output, s input"), "{e}");
+    let mut s = system();
+    let (g, p) = (s.find("gain").unwrap(), s.find("plant").unwrap());
+    let e = graph_error(s.connect(g, "u", p, "u"));
+    assert!(e.contains("already fed by gain.u"), "{e}");
+    assert!(matches!(
+        s.connect(p, "nope", g, "y"),
+        Err(Error::Variable(_))
+    ));
+    assert!(s.set_start(g, "k", Value::Integer(3)).is_err());
+    let twin = LocalSlave::<Gain>::new("gain").unwrap();
+    assert!(matches!(
+        s.add(Box::new(twin), Timing::Sampled),
+        Err(Error::Graph(_))
+    ));
+}
+
+#[test]
+fn an_output_may_feed_inputs_of_other_names() {
+    // y (m) into r (m): same type and unit
+    let mut s = System::new();
+    let g = s
+        .add(
+            Box::new(LocalSlave::<Gain>::new("g").unwrap()),
+            Timing::Sampled,
+        )
+        .unwrap();
+    let p = s
+        .add(
+            Box::new(LocalSlave::<Integrator>::new("p").unwrap()),
+            Timing::Continuous,
+        )
+        .unwrap();
+    s.connect(p, "y", g, "r").unwrap();
+    assert_eq!(s.connections().len(), 1);
+}
+
+/// h = 0.1, k = 2, r = 1, y(0) = 0. Gauss-Seidel: u_k = 2 (1 - y_k), y_{k+1} = y_k + 0.1 u_k.
+/// Jacobi: the plant integrates the previous step's u (u = 0 at initialization).
+#[test]
+fn gauss_seidel_and_jacobi_step_as_documented() {
+    let gs = run(Algorithm::GaussSeidel, Recorder::all());
+    assert_eq!(
+        gs.columns(),
+        ["time", "gain.y", "gain.u", "plant.u", "plant.y"]
+    );
+    let y: Vec<f64> = gs.rows().map(|r| r[4]).collect();
+    let u: Vec<f64> = gs.rows().map(|r| r[2]).collect();
+    let mut yy = 0.0;
+    for k in 0..4 {
+        assert_eq!(y[k], yy, "row {k}");
+        assert_eq!(u[k], 2.0 * (1.0 - yy), "row {k}");
+        yy += 0.1 * u[k];
+    }
+    let j = run(Algorithm::Jacobi, Recorder::all());
+    let (mut y, mut held) = (0.0, 0.0);
+    for (k, r) in j.rows().enumerate() {
+        assert_eq!(r[4], y, "row {k}");
+        assert_eq!(r[3], held, "row {k}: the plant's input is last step's u");
+        held = 2.0 * (1.0 - y);
+        assert_eq!(r[2], held, "row {k}");
+        y += 0.1 * r[3];
+    }
+    assert_eq!(
+        gs.rows().map(|r| r[0]).collect::<Vec<_>>(),
+        [0.0, 0.1, 0.2, 0.30000000000000004]
+    );
+}
+
+#[test]
+fn recorder_selects_columns_and_refuses_unknown_ones() {
+    let r = run(Algorithm::GaussSeidel, Recorder::select(&["plant.y"]));
+    assert_eq!(r.columns(), ["time", "plant.y"]);
+    assert_eq!(r.len(), 4);
+    let all = run(Algorithm::GaussSeidel, Recorder::all());
+    for (a, b) in r.rows().zip(all.rows()) {
+        assert_eq!(a, [b[0], b[4]]);
+    }
+    let e = Master::new(
+        system(),
+        Algorithm::GaussSeidel,
+        0.1,
+        0.3,
+        Recorder::select(&["plant.nope"]),
+    );
+    assert!(matches!(e, Err(Error::Variable(m)) if m.contains("plant.nope")));
+    assert!(Master::new(system(), Algorithm::Jacobi, 0.1, 0.25, Recorder::all()).is_err());
+}
+
+#[test]
+fn start_values_apply_and_refusals_carry_the_layer_message() {
+    let mut s = system();
+    let p = s.find("plant").unwrap();
+    s.set_start(p, "y0", Value::Real(0.5)).unwrap();
+    let mut m = Master::new(s, Algorithm::GaussSeidel, 0.1, 0.3, Recorder::all()).unwrap();
+    m.initialize().unwrap();
+    m.step().unwrap();
+    assert_eq!(m.recorder().row(0).unwrap()[4], 0.5);
+    let slave = m.system_mut().slave_mut(p).unwrap();
+    let e = slave.set_real("y0", 1.0).unwrap_err().to_string();
+    assert!(e.contains("fixed parameter"), "{e}");
+    let e = slave.set_real("u", f64::NAN).unwrap_err().to_string();
+    assert!(e.contains("not a finite number"), "{e}");
+    let e = slave.do_step(5.0, 0.1).unwrap_err().to_string();
+    assert!(e.contains("does not continue"), "{e}");
+}
+
+#[test]
+fn state_round_trips_and_reset_returns_to_instantiated() {
+    let mut a = LocalSlave::<Integrator>::new("a").unwrap();
+    assert_eq!(a.variable("y").unwrap().unit.as_deref(), Some("m"));
+    a.setup(0.0, None).unwrap();
+    a.exit_init().unwrap();
+    a.set_real("u", 1.0).unwrap();
+    a.do_step(0.0, 0.5).unwrap();
+    let blob = a.save_state().unwrap();
+    let mut b = LocalSlave::<Integrator>::new("b").unwrap();
+    b.restore_state(&blob, a.time()).unwrap();
+    a.do_step(0.5, 0.5).unwrap();
+    b.do_step(0.5, 0.5).unwrap();
+    assert_eq!(a.get("y").unwrap(), Value::Real(1.0));
+    assert_eq!(b.get("y").unwrap(), Value::Real(1.0));
+    a.reset().unwrap();
+    assert!(a.do_step(0.0, 0.1).is_err(), "reset: not initialized");
+    a.setup(0.0, None).unwrap();
+    a.exit_init().unwrap();
+    assert_eq!(a.get_real("y").unwrap(), 0.0);
+}
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { SystemAlloc.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { SystemAlloc.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        ALLOCATIONS.with(|c| c.set(c.get() + 1));
+        unsafe { SystemAlloc.realloc(p, l, n) }
+    }
+}
+
+#[global_allocator]
+static COUNTING: Counting = Counting;
+
+/// In process the models run on this thread, so this counts the master, the
+/// layer and the models together: nothing allocates per step, for both masters.
+#[test]
+fn the_stepping_loop_does_not_allocate() {
+    let a = ALLOCATIONS.with(Cell::get);
+    std::hint::black_box(vec![0u8; 16]);
+    assert!(
+        ALLOCATIONS.with(Cell::get) > a,
+        "the counting allocator counts"
+    );
+    for algorithm in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
+        let mut m = Master::new(system(), algorithm, 1e-3, 2.0, Recorder::all()).unwrap();
+        m.initialize().unwrap();
+        for _ in 0..10 {
+            m.step().unwrap();
+        }
+        let before = ALLOCATIONS.with(Cell::get);
+        m.run().unwrap();
+        let n = ALLOCATIONS.with(Cell::get) - before;
+        assert_eq!(
+            n,
+            0,
+            "{algorithm:?}: {n} allocations in {} steps",
+            m.steps() - 9
+        );
+        assert_eq!(m.recorder().len(), m.steps() + 1);
+    }
+}
