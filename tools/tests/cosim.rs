@@ -1,6 +1,7 @@
-//! The Gauss-Seidel master on the packaged FMUs (`dist/`, or `$NHWMM_DIST`, which
-//! `tools/test.sh` writes before `cargo test`): the case studies track, the timing
-//! convention holds row by row, and the stepping loop allocates nothing.
+//! The Gauss-Seidel master (nhwmm-cosim, through `nhwmm_tools::master`) on the
+//! packaged FMUs (`dist/`, or `$NHWMM_DIST`, which `tools/test.sh` writes before
+//! `cargo test`): the case studies track, the timing convention holds row by row,
+//! connections are checked, and the stepping loop allocates nothing.
 
 use nhwmm_tools::coupling::{Boards, Role};
 use nhwmm_tools::master::{self, FmuPaths, Master};
@@ -295,4 +296,40 @@ fn ssp_system_structures_connect_every_input() {
         assert_eq!(connections, spec.boards.connections().len());
         assert!(xml.contains("source=\"resources/NhwmmPlant.fmu\""));
     }
+}
+
+/// nhwmm-cosim's connection checks on the packaged FMUs: the units come from each
+/// modelDescription, and a connection across units or against causality is refused.
+#[test]
+fn connections_of_the_packaged_fmus_are_checked() {
+    use nhwmm_cosim::{System, Timing};
+    use nhwmm_tools::fmu::Fmu;
+    let f = fmus();
+    let plant = Fmu::load(f.path(Role::Plant)).unwrap();
+    let ctrl = Fmu::load(f.path(Role::Controller)).unwrap();
+    assert_eq!(
+        plant.variable("tau_R").unwrap().unit.as_deref(),
+        Some("N.m")
+    );
+    assert_eq!(ctrl.variable("phi").unwrap().unit.as_deref(), Some("rad"));
+    let mut s = System::new();
+    let c = s
+        .add(
+            Box::new(ctrl.instantiate("c", false).unwrap()),
+            Timing::Sampled,
+        )
+        .unwrap();
+    let p = s
+        .add(
+            Box::new(plant.instantiate("p", false).unwrap()),
+            Timing::Continuous,
+        )
+        .unwrap();
+    let e = s.connect(p, "x_c", c, "phi").unwrap_err().to_string();
+    assert!(e.contains("units differ: m output, rad input"), "{e}");
+    let e = s.connect(c, "x_c", p, "tau_R").unwrap_err().to_string();
+    assert!(e.contains("c.x_c is not an output"), "{e}");
+    s.connect(p, "x_c", c, "x_c").unwrap();
+    let e = s.connect(p, "y_c", c, "x_c").unwrap_err().to_string();
+    assert!(e.contains("already fed by p.x_c"), "{e}");
 }
