@@ -19,6 +19,9 @@
 #![doc = include_str!("../examples/couple.rs")]
 //! ```
 
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
 mod error;
 pub mod fmu;
 pub mod graph;
