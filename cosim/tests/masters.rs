@@ -29,7 +29,7 @@ impl Model for Gain {
             ],
         )
     }
-    fn initialize(_: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
+    fn configure(_: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
         Ok(Self)
     }
     fn do_step(&mut self, v: &mut Values, _: f64, _: f64, _: &Logger) -> Result<(), String> {
@@ -54,7 +54,7 @@ impl Model for Integrator {
             ],
         )
     }
-    fn initialize(v: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
+    fn configure(v: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
         v.set_real(2u32, v.real(1u32));
         Ok(Self)
     }

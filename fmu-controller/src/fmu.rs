@@ -1,13 +1,13 @@
 //! NhwmmController as a co-simulation model: the FMU's values in, one sample of
 //! [`Controller`] per communication step, torques out (SPEC section 2, timing).
 
-use crate::config::ControllerConfig;
+use crate::config::{ControllerConfig, NullSpace};
 use crate::controller::{ControlOutput, Controller};
 use crate::rate_estimator::RateEstimator;
-use crate::sensing::Measurements;
-use crate::trajectory::{Desired, Reference};
+use crate::sensing::{Measurements, PoseSource, RateSource};
+use crate::trajectory::{Case, Desired, Reference};
 use crate::variables::{Var, FIRST_PARAMETER};
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::{BoolVar, Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -17,10 +17,12 @@ pub struct ControllerFmu {
     controller: Controller,
 }
 
-fn read_config(v: &Values) -> ControllerConfig {
-    ControllerConfig {
-        null_space: v.integer(Var::null_space),
-        case: v.integer(Var::case),
+/// The configuration, with every enumerated Integer parsed (once, here) into its
+/// enum; an undeclared code is refused naming the variable and its values.
+pub(crate) fn read_config(v: &Values) -> Result<ControllerConfig, String> {
+    Ok(ControllerConfig {
+        null_space: NullSpace::try_from(v.integer(Var::null_space))?,
+        case: Case::try_from(v.integer(Var::case))?,
         kp: v.real(Var::Kp),
         kv: v.real(Var::Kv),
         k_pb: v.real(Var::K_PB),
@@ -29,12 +31,9 @@ fn read_config(v: &Values) -> ControllerConfig {
         kv_b: v.real(Var::Kv_B),
         k_f: v.real(Var::K_F),
         model: fmu_common::read_params(v, FIRST_PARAMETER),
-        pose_source: v.integer(Var::pose_source),
-        rate_source: v.integer(Var::rate_source),
-        rate_estimator: match v.integer(Var::rate_estimator) {
-            1 => RateEstimator::BackwardDifference,
-            _ => RateEstimator::SecondOrder,
-        },
+        pose_source: PoseSource::try_from(v.integer(Var::pose_source))?,
+        rate_source: RateSource::try_from(v.integer(Var::rate_source))?,
+        rate_estimator: RateEstimator::try_from(v.integer(Var::rate_estimator))?,
         x_c0: v.real(Var::x_c0),
         y_c0: v.real(Var::y_c0),
         phi0: v.real(Var::phi0),
@@ -42,7 +41,7 @@ fn read_config(v: &Values) -> ControllerConfig {
         tau_max_w: v.real(Var::tau_max_w),
         tau_max_1: v.real(Var::tau_max_1),
         tau_max_2: v.real(Var::tau_max_2),
-    }
+    })
 }
 
 fn read_measurements(v: &Values) -> Measurements {
@@ -64,7 +63,7 @@ fn read_measurements(v: &Values) -> Measurements {
 
 /// The `*_ref` inputs (used in case 0) and the desired force `F_E^d` (every case).
 fn read_reference(v: &Values) -> Reference {
-    let point = |p: [Var; 6]| Desired {
+    let point = |p: [RealVar; 6]| Desired {
         pos: Vector2::new(v.real(p[0]), v.real(p[1])),
         vel: Vector2::new(v.real(p[2]), v.real(p[3])),
         acc: Vector2::new(v.real(p[4]), v.real(p[5])),
@@ -111,8 +110,8 @@ fn write_estimates(v: &mut Values, out: &ControlOutput) {
     v.set_boolean(Var::arm_damped, out.arm_damped);
 }
 
-const TORQUES: [Var; 4] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
-const LIMITS: [Var; 4] = [Var::limit_R, Var::limit_L, Var::limit_1, Var::limit_2];
+const TORQUES: [RealVar; 4] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
+const LIMITS: [BoolVar; 4] = [Var::limit_R, Var::limit_L, Var::limit_1, Var::limit_2];
 
 impl Model for ControllerFmu {
     fn model_info() -> ModelInfo {
@@ -122,8 +121,8 @@ impl Model for ControllerFmu {
     /// Validates the configuration and the initial measurement (a stretched or
     /// folded arm is refused); the initial outputs are what a sample at the start
     /// time would estimate, on a scratch copy, with zero torques until the first step.
-    fn initialize(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
-        let config = read_config(values);
+    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
+        let config = read_config(values)?;
         let controller = Controller::new(config)?;
         let meas = read_measurements(values);
         config.validate_initial_measurement(&meas)?;

@@ -7,6 +7,7 @@
 //! (`F_dist_*`, `t_dist`, `T_dist`). The whole-case runs are ignored in unoptimized
 //! builds (minutes there, seconds optimized): use `--release`.
 
+use fmu_controller::config::NullSpace as Law;
 use fmu_controller::fmu::ControllerFmu;
 use fmu_controller::trajectory::{Case, Desired, Reference};
 use fmu_controller::ControllerConfig;
@@ -227,7 +228,12 @@ mod decoupling {
         for case in [Case::Line, Case::Circles] {
             let mut tracks = Vec::new();
             for ns in [1, 2] {
-                let cfg = ControllerConfig::for_case(case, ns);
+                let law = if ns == 1 {
+                    Law::Kinematic
+                } else {
+                    Law::Dynamic
+                };
+                let cfg = ControllerConfig::for_case(case, law);
                 let run = simulate(&ideal_sensing(case, ns, case.stop_time().unwrap()));
                 let r0 = case.reference(0.0).unwrap().end_effector;
                 let e0 = r0.pos - run[0].x_e;

@@ -5,7 +5,6 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
-use serde::Deserialize;
 use std::collections::HashSet;
 use std::str::FromStr;
 
@@ -44,39 +43,21 @@ pub struct ModelDoc {
     pub variables: Vec<VarDoc>,
 }
 
-#[derive(Deserialize)]
-struct Raw {
-    #[serde(rename = "ModelVariables")]
-    vars: RawVars,
-}
-#[derive(Deserialize)]
-struct RawVars {
-    #[serde(rename = "ScalarVariable", default)]
-    vars: Vec<RawVar>,
-}
-#[derive(Deserialize)]
-struct RawVar {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "Real")]
-    real: Option<RawTyped>,
-    #[serde(rename = "Integer")]
-    integer: Option<RawTyped>,
-    #[serde(rename = "Boolean")]
-    boolean: Option<RawTyped>,
-    #[serde(rename = "String")]
-    string: Option<RawTyped>,
-}
-#[derive(Deserialize, Default, Clone)]
-struct RawTyped {
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@start")]
-    start: Option<String>,
-    #[serde(rename = "@min")]
-    min: Option<String>,
-    #[serde(rename = "@max")]
-    max: Option<String>,
+impl ModelDoc {
+    /// The variables as the documentation lists them: inputs, outputs, parameters,
+    /// then the rest, each group in declaration order.
+    pub fn by_causality(&self) -> Vec<&VarDoc> {
+        let rank = |c: &str| match c {
+            "input" => 0,
+            "output" => 1,
+            "parameter" => 2,
+            "calculatedParameter" => 3,
+            _ => 4,
+        };
+        let mut vars: Vec<&VarDoc> = self.variables.iter().collect();
+        vars.sort_by_key(|v| rank(&v.causality));
+        vars
+    }
 }
 
 /// Parses `xml` and checks it is an FMI 2.0 Co-Simulation description of `expected_id`
@@ -85,7 +66,7 @@ struct RawTyped {
 pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
     let md = Fmi2ModelDescription::from_str(xml)
         .map_err(|e| anyhow!("fmi-schema cannot read the modelDescription: {e}"))?;
-    let raw: Raw = quick_xml::de::from_str(xml).context("cannot read ModelVariables")?;
+    let raw = model_description::read::raw(xml).context("cannot read ModelVariables")?;
 
     let mut problems = Vec::new();
     if md.fmi_version != "2.0" {
@@ -183,6 +164,53 @@ pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
             .unwrap_or_default(),
         variables: docs,
     })
+}
+
+/// Small descriptions for the tests of the documentation writers.
+#[cfg(test)]
+pub(crate) mod fixture {
+    use super::{ModelDoc, VarDoc};
+
+    /// A Real variable with a lower bound 0.
+    pub fn var(name: &str, causality: &str, unit: &str, start: &str, description: &str) -> VarDoc {
+        VarDoc {
+            name: name.into(),
+            value_reference: 0,
+            type_name: "Real",
+            causality: causality.into(),
+            variability: if causality == "parameter" {
+                "fixed"
+            } else {
+                "continuous"
+            }
+            .into(),
+            initial: None,
+            unit: Some(unit.into()),
+            start: Some(start.into()),
+            min: Some("0".into()),
+            max: None,
+            description: description.into(),
+        }
+    }
+
+    /// NhwmmPlant with `variables` and the model description `description`.
+    pub fn doc(description: &str, variables: Vec<VarDoc>) -> ModelDoc {
+        ModelDoc {
+            model_identifier: "NhwmmPlant".into(),
+            model_name: "NhwmmPlant".into(),
+            guid: "{g}".into(),
+            description: description.into(),
+            generation_tool: "t".into(),
+            version: "0".into(),
+            can_handle_variable_step: true,
+            can_get_and_set_state: true,
+            can_serialize_state: true,
+            default_step: Some(1e-3),
+            default_stop: Some(20.0),
+            log_categories: vec![("logCalls".into(), "trace".into())],
+            variables,
+        }
+    }
 }
 
 #[cfg(test)]
