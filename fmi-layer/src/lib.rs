@@ -14,6 +14,7 @@ pub mod enumerated;
 mod export;
 pub mod ffi;
 pub mod instance;
+pub mod local;
 pub mod logger;
 pub mod machine;
 pub mod model;

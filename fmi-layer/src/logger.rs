@@ -4,6 +4,11 @@
 use crate::ffi::{fmi2CallbackLogger, fmi2ComponentEnvironment, Status};
 use std::cell::{Cell, RefCell};
 use std::ffi::CString;
+use std::sync::Arc;
+
+/// A Rust receiver of log lines `(status, category, message)`, for instances run in
+/// this process ([`crate::local`]) instead of through a C callback.
+pub type Sink = Arc<dyn Fn(Status, &str, &str) + Send + Sync>;
 
 /// The layer's own category: one line per FMI call, for tracing a master.
 pub const LOG_CALLS: (&str, &str) = (
@@ -31,6 +36,7 @@ pub struct Logger {
     instance_name: CString,
     categories: Vec<&'static str>,
     enabled: Vec<bool>,
+    sink: Option<Sink>,
     /// whether a warning was logged since [`Self::begin_call`], so the call returns
     /// `fmi2Warning` (set whether or not the warning category is enabled)
     warned: Cell<bool>,
@@ -65,9 +71,22 @@ impl Logger {
             instance_name: to_cstring(instance_name),
             categories,
             enabled,
+            sink: None,
             warned: Cell::new(false),
             pending_call: RefCell::new(None),
         }
+    }
+
+    /// Like [`Logger::new`], delivering to `sink` instead of a C callback.
+    pub fn with_sink(
+        sink: Sink,
+        instance_name: &str,
+        categories: Vec<&'static str>,
+        debug: bool,
+    ) -> Self {
+        let mut l = Self::new(None, std::ptr::null_mut(), instance_name, categories, debug);
+        l.sink = Some(sink);
+        l
     }
 
     /// A logger that drops everything (used in Rust tests of models).
@@ -115,6 +134,12 @@ impl Logger {
 
     /// Logs `message` under `category` if that category (or `logAll`) is enabled.
     pub fn log(&self, status: Status, category: &str, message: &str) {
+        if let Some(sink) = &self.sink {
+            if self.is_enabled(category) {
+                sink(status, category, message);
+            }
+            return;
+        }
         let Some(callback) = self.callback else {
             return;
         };
@@ -158,9 +183,14 @@ impl Logger {
     /// when that is enabled). Inside a call made through [`crate::abi`] it is held
     /// and logged by [`Self::end_call`] with the status the call returns.
     pub fn call(&self, line: impl FnOnce() -> String) {
-        if self.callback.is_some() && self.is_enabled(LOG_CALLS.0) {
+        if self.has_receiver() && self.is_enabled(LOG_CALLS.0) {
             *self.pending_call.borrow_mut() = Some(line());
         }
+    }
+
+    /// Whether anything receives the log lines (a C callback or a Rust sink).
+    fn has_receiver(&self) -> bool {
+        self.callback.is_some() || self.sink.is_some()
     }
 
     /// A call starts: no warning yet, no trace line yet.
@@ -188,7 +218,7 @@ impl Logger {
     /// Logs a trace line at once (calls outside an instance's call bracket:
     /// `fmi2Instantiate`, `fmi2FreeInstance`).
     pub(crate) fn call_now(&self, line: impl FnOnce() -> String) {
-        if self.callback.is_some() && self.is_enabled(LOG_CALLS.0) {
+        if self.has_receiver() && self.is_enabled(LOG_CALLS.0) {
             self.log(Status::Ok, LOG_CALLS.0, &line());
         }
     }

@@ -2,10 +2,10 @@
 //! `.fmu` as an outside master runs it (rust-fmi), recording every input and output
 //! at every communication point.
 
-use crate::fmu::{Fmu, Slave};
+use crate::fmu::{Causality, Fmu, Slave};
 use crate::table::Table;
-use anyhow::{bail, Context, Result};
-use fmi::fmi2::schema::Causality;
+use anyhow::{Context, Result};
+pub use nhwmm_cosim::step_count;
 use std::f64::consts::PI;
 use std::path::PathBuf;
 
@@ -100,7 +100,7 @@ impl Geometry {
         }
     }
 
-    pub fn read(s: &mut Slave) -> Result<Self> {
+    pub fn read(s: &mut dyn Slave) -> Result<Self> {
         Ok(Self {
             b: s.get_real("b")?,
             d: s.get_real("d")?,
@@ -117,18 +117,6 @@ pub struct PlantRun {
     pub geometry: Geometry,
     /// Header lines for the CSV: what was run.
     pub comments: Vec<String>,
-}
-
-/// The number of communication steps of `step` that make up `stop`.
-pub fn step_count(stop: f64, step: f64) -> Result<usize> {
-    if !(step > 0.0 && step.is_finite() && stop > 0.0 && stop.is_finite()) {
-        bail!("stop time {stop} and step {step} must be positive");
-    }
-    let n = (stop / step).round();
-    if (n * step - stop).abs() > 1e-9 * step {
-        bail!("stop time {stop} is not a whole number of steps of {step}");
-    }
-    Ok(n as usize)
 }
 
 /// Runs the plant: inputs of row k are those held over `[t_k, t_k+1)` (the last row's
@@ -227,14 +215,6 @@ pub fn compare(run: &Table, reference: &Table) -> Result<(f64, String, f64, usiz
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn step_counts() {
-        assert_eq!(step_count(3.0, 1e-3).unwrap(), 3000);
-        assert_eq!(step_count(0.3, 0.1).unwrap(), 3);
-        assert!(step_count(1.0, 0.3).is_err());
-        assert!(step_count(1.0, 0.0).is_err());
-    }
 
     #[test]
     fn smooth_profile_starts_at_rest_and_stays_bounded() {
