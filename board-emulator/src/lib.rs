@@ -16,12 +16,12 @@
 //! - A PWM command repeated with the same sequence number (a gateway's resend) is
 //!   answered again; one older than the last is ignored.
 
-use crate::boards::{Amplifier, BoardConfig, JOINTS};
-use crate::protocol::{
+use nalgebra::Vector2;
+use nhwmm_boards::boards::{Amplifier, BoardConfig, JOINTS};
+use nhwmm_boards::protocol::{
     encode, fault, seq_after, status, Deframer, Frame, Message, PROTOCOL_VERSION,
 };
-use crate::transport::{make_raw, Transport, TransportError};
-use nalgebra::Vector2;
+use nhwmm_boards::transport::{make_raw, Transport, TransportError};
 use nhwmm_robot::kinematics::relative_joint_angles;
 use nhwmm_robot::{Coords, Inputs, Integrator, Params, Speeds, State};
 use parking_lot::{Mutex, MutexGuard};

@@ -5,14 +5,14 @@
 mod common;
 
 use common::{link_values, Driver, EmulatorProcess};
+use nhwmm_board_emulator::{encoder_angles, EmulatorConfig};
+use nhwmm_boards::boards::JOINTS;
+use nhwmm_boards::link::{Link, LinkConfig, LinkError};
+use nhwmm_boards::protocol::status;
+use nhwmm_boards::transport::Endpoint;
+use nhwmm_boards::variables::Var;
 use nhwmm_robot::{Inputs, Integrator, State};
 use std::time::{Duration, Instant};
-use NhwmmGateway::boards::JOINTS;
-use NhwmmGateway::emulator::{encoder_angles, EmulatorConfig};
-use NhwmmGateway::link::{Link, LinkConfig, LinkError};
-use NhwmmGateway::protocol::status;
-use NhwmmGateway::transport::Endpoint;
-use NhwmmGateway::variables::Var;
 
 /// The emulator's physics step in these tests: one RK4 step per 1 ms tick keeps
 /// an unoptimized (test-profile) emulator real-time.
@@ -316,7 +316,7 @@ fn watchdog_zeroes_the_motors_when_the_gateway_goes_silent() {
         std::thread::sleep(Duration::from_millis(120));
         match link.heartbeat() {
             Err(LinkError::Fault { code, detail }) => {
-                assert_eq!(code, NhwmmGateway::protocol::fault::WATCHDOG);
+                assert_eq!(code, nhwmm_boards::protocol::fault::WATCHDOG);
                 assert!(detail >= 50, "silent for {detail} ms");
             }
             other => panic!("expected the watchdog fault frame first, got {other:?}"),

@@ -5,11 +5,11 @@
 mod common;
 
 use common::{link_values, Driver};
+use nhwmm_boards::protocol::{encode, fault, status, Deframer, Frame, Message};
 use std::io::{Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-use NhwmmGateway::protocol::{encode, fault, status, Deframer, Frame, Message};
 
 #[derive(Clone, Copy)]
 enum Behaviour {

@@ -13,6 +13,7 @@ use std::f64::consts::TAU;
 
 /// The joints in the order of every array here: right wheel, left wheel, joint 1, joint 2.
 pub const JOINTS: usize = 4;
+/// One letter or digit per joint, in the order of [`JOINTS`], for variable names.
 pub const JOINT_NAMES: [&str; JOINTS] = ["R", "L", "1", "2"];
 
 /// The electrical and sensing constants of the boards (SPEC section 2 defaults).
@@ -164,6 +165,7 @@ pub struct Unwrapper {
 }
 
 impl Unwrapper {
+    /// Takes the next 32-bit count and returns the unwrapped count.
     pub fn update(&mut self, count: i32) -> i64 {
         self.total = match self.last {
             None => i64::from(count),
@@ -173,6 +175,7 @@ impl Unwrapper {
         self.total
     }
 
+    /// The unwrapped count so far.
     pub fn total(&self) -> i64 {
         self.total
     }
@@ -188,6 +191,7 @@ pub struct SampleDelay {
 }
 
 impl SampleDelay {
+    /// A delay of `delay` communication steps (0: none).
     pub fn new(delay: usize) -> Self {
         Self {
             delay,
@@ -234,6 +238,7 @@ impl Amplifier {
         mean
     }
 
+    /// The current at the start of the next step [A].
     pub fn current(&self) -> f64 {
         self.current
     }

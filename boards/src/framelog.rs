@@ -20,6 +20,7 @@ struct Record {
     bytes: Vec<u8>,
 }
 
+/// A frame log: every frame sent and received, written by a background thread.
 pub struct FrameLog {
     origin: Instant,
     tx: Option<Sender<Record>>,
@@ -79,6 +80,7 @@ impl FrameLog {
         }
     }
 
+    /// The instant the log's timestamps count from.
     pub fn origin(&self) -> Instant {
         self.origin
     }

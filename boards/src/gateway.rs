@@ -51,8 +51,11 @@ const DUTY: [Var; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2]
 const OVERRUNS_LOGGED: u64 = 10;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// How the gateway reaches the boards (parameter `mode`).
 pub enum Mode {
+    /// `mode = 0`: the boards are emulated inside the model.
     Emulated,
+    /// `mode = 1`: real or emulated boards over the byte link.
     Link,
 }
 
@@ -86,6 +89,7 @@ struct StepOutputs {
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
+/// The NhwmmGateway model: boards, counters, amplifiers and, in link mode, the link.
 pub struct Gateway {
     boards: BoardConfig,
     mode: Mode,
@@ -133,6 +137,7 @@ impl Gateway {
         self.link.0.as_deref()
     }
 
+    /// How this instance reaches its boards.
     pub fn mode(&self) -> Mode {
         self.mode
     }

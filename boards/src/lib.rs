@@ -1,16 +1,18 @@
-//! NhwmmGateway: the prototype's encoder counter, PWM motor-controller and
-//! current-amplifier boards (paper section V.B, SPEC section 2) as an FMI 2.0
-//! Co-Simulation FMU, emulated in the FMU or reached over a byte link; and the
-//! board emulator that serves that link with the NH-WMM physics in real time.
+//! The NhwmmGateway model: the prototype's encoder counter, PWM motor-controller and
+//! current-amplifier boards (paper section V.B, SPEC section 2), emulated in the
+//! model or reached over a byte link, and the link protocol both sides speak.
 //!
 //! Modules: [`boards`] (the SPEC formulas), [`protocol`] (frames, see
 //! `PROTOCOL.md`), [`transport`] (TCP / serial with deadlines), [`link`] (the
 //! gateway's side of a session), [`framelog`], [`realtime`] (wall-clock pacing),
-//! [`gateway`] (the model), [`variables`] (its declaration), [`emulator`] (the
-//! board emulator's side).
+//! [`gateway`] (the model), [`variables`] (its declaration).
+//!
+//! Plain Rust: the exported C ABI is the `hw-gateway` cdylib and the board emulator
+//! (the other side of the link) is `nhwmm-board-emulator`. The serial transport
+//! (termios, `poll(2)` through `nix`) is unix-only; elsewhere the link is TCP only.
 
-// The library is named after the FMI modelIdentifier, as the .fmu layout requires.
-#![allow(non_snake_case)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
 // No panics on the paths a master reaches: checked in CI by clippy.
 #![cfg_attr(
     not(test),
@@ -18,15 +20,14 @@
 )]
 
 pub mod boards;
-pub mod emulator;
 pub mod framelog;
 pub mod gateway;
 pub mod link;
 pub mod protocol;
 pub mod realtime;
 pub mod transport;
+// The variants are the FMI variable names; each one's description is its declaration.
+#[allow(missing_docs)]
 pub mod variables;
 
 pub use gateway::Gateway;
-
-fmi_layer::export_fmu!(gateway::Gateway);

@@ -23,9 +23,13 @@ use std::time::{Duration, Instant};
 /// What a report (or the handshake) says about the boards.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct BoardSample {
+    /// the encoder counts, modulo 2^32
     pub counts: [i32; JOINTS],
+    /// board time, in board ticks
     pub tick: u32,
+    /// the board status byte (see `protocol::status`)
     pub status: u8,
+    /// the duty codes the boards apply
     pub applied: [i16; JOINTS],
 }
 
@@ -48,11 +52,25 @@ pub struct LinkStats {
 /// Why a link operation failed; the message says what to do.
 #[derive(Debug, Clone, PartialEq)]
 pub enum LinkError {
-    Timeout { waited: Duration },
+    /// no answer within the timeout
+    Timeout {
+        /// how long the link waited
+        waited: Duration,
+    },
+    /// the other end closed the link
     Closed(String),
+    /// an I/O error of the transport
     Io(String),
-    Fault { code: u8, detail: u32 },
+    /// the boards reported a fault
+    Fault {
+        /// the fault code (see `protocol::fault`)
+        code: u8,
+        /// what the fault code says it carries
+        detail: u32,
+    },
+    /// the boards are in their safe state (watchdog tripped)
     SafeState,
+    /// the version handshake failed
     Handshake(String),
 }
 
@@ -95,11 +113,13 @@ impl From<TransportError> for LinkError {
 /// Settings of a link.
 #[derive(Debug, Clone)]
 pub struct LinkConfig {
+    /// where the boards are
     pub endpoint: Endpoint,
     /// the longest any open or exchange may wait
     pub timeout: Duration,
     /// the gateway's `pwm_bits`; the boards must agree
     pub pwm_bits: u8,
+    /// where to write the frame log, if anywhere
     pub frame_log: Option<std::path::PathBuf>,
 }
 
@@ -127,6 +147,7 @@ pub struct Link {
     tx_seq: u32,
     board_seq: Option<u32>,
     log: Option<FrameLog>,
+    /// counters since the link was opened
     pub stats: LinkStats,
     /// round trip of the last exchange
     pub last_rtt: Duration,
@@ -479,6 +500,7 @@ impl Link {
         }
     }
 
+    /// Where the boards of this link are.
     pub fn endpoint(&self) -> &Endpoint {
         &self.cfg.endpoint
     }

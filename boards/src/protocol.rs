@@ -19,15 +19,22 @@ const HEADER: usize = 5;
 const TRAILER: usize = 4;
 /// The longest body (an encoder report) and its longest COBS encoding.
 pub const MAX_BODY: usize = HEADER + 33 + TRAILER;
+/// The longest COBS encoding of a body, without the delimiter.
 pub const MAX_ENCODED: usize = MAX_BODY + MAX_BODY / 254 + 1;
 
 /// Message type codes.
 pub mod kind {
+    /// [`Message::Hello`]
     pub const HELLO: u8 = 0x01;
+    /// [`Message::HelloAck`]
     pub const HELLO_ACK: u8 = 0x02;
+    /// [`Message::Pwm`]
     pub const PWM: u8 = 0x10;
+    /// [`Message::Report`]
     pub const REPORT: u8 = 0x11;
+    /// [`Message::Heartbeat`]
     pub const HEARTBEAT: u8 = 0x20;
+    /// [`Message::Fault`]
     pub const FAULT: u8 = 0x30;
 }
 
@@ -72,46 +79,74 @@ pub enum Message {
     /// gateway -> board: opens a session. `nonce` is echoed so a stale answer of an
     /// earlier session on the same line is not taken for this one.
     Hello {
+        /// echoed by the answer
         nonce: u32,
+        /// the protocol version the gateway speaks
         version: u16,
+        /// the number of channels the gateway drives
         channels: u8,
     },
     /// board -> gateway: accepts a session and says what it is.
     HelloAck {
+        /// the hello's nonce
         nonce: u32,
+        /// the protocol version the board speaks
         version: u16,
+        /// the number of channels the board has
         channels: u8,
+        /// the board's PWM resolution, bits
         pwm_bits: u8,
+        /// the board status byte ([`status`])
         status: u8,
+        /// board time, in board ticks
         tick: u32,
+        /// the encoder counts
         counts: [i32; JOINTS],
     },
     /// gateway -> board: the duty codes to apply now (feeds the watchdog).
-    Pwm { duties: [i16; JOINTS] },
+    Pwm {
+        /// the signed duty codes, one per joint
+        duties: [i16; JOINTS],
+    },
     /// board -> gateway: the answer to the PWM command `ack`: the counters, sampled
     /// when the command was applied, at board time `tick`.
     Report {
+        /// the sequence number of the PWM command answered
         ack: u32,
+        /// board time, in board ticks
         tick: u32,
+        /// the board status byte ([`status`])
         status: u8,
+        /// the encoder counts
         counts: [i32; JOINTS],
+        /// the duty codes applied
         applied: [i16; JOINTS],
     },
     /// either way: liveness. A board answers a gateway's heartbeat with its own.
     Heartbeat {
+        /// the board status byte ([`status`])
         status: u8,
+        /// board time, in board ticks
         tick: u32,
+        /// the duty codes applied
         applied: [i16; JOINTS],
     },
     /// either way: something is wrong; see [`fault`].
-    Fault { code: u8, detail: u32 },
+    Fault {
+        /// the fault code ([`fault`])
+        code: u8,
+        /// what the fault code says it carries
+        detail: u32,
+    },
 }
 
 /// A message with its sender's sequence number (one counter per sender, +1 per
 /// frame sent, wrapping).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Frame {
+    /// the sender's sequence number
     pub seq: u32,
+    /// the message
     pub msg: Message,
 }
 
@@ -129,7 +164,12 @@ pub enum FrameError {
     /// a message type this protocol does not have
     UnknownType(u8),
     /// the right type with the wrong length
-    Length { kind: u8, len: usize },
+    Length {
+        /// the message type
+        kind: u8,
+        /// the payload length found
+        len: usize,
+    },
 }
 
 impl std::fmt::Display for FrameError {
@@ -148,6 +188,7 @@ impl std::fmt::Display for FrameError {
 }
 
 impl Message {
+    /// The message's type code ([`kind`]).
     pub fn kind(&self) -> u8 {
         match self {
             Self::Hello { .. } => kind::HELLO,
@@ -159,6 +200,7 @@ impl Message {
         }
     }
 
+    /// The message's name, for logs.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Hello { .. } => "hello",
@@ -396,10 +438,12 @@ impl Default for Deframer {
 }
 
 impl Deframer {
+    /// A parser with nothing buffered.
     pub fn new() -> Self {
         Self::default()
     }
 
+    /// Takes one byte; at a delimiter, returns the frame (or why it is none) that ended.
     pub fn push(&mut self, byte: u8) -> Option<Result<Frame, FrameError>> {
         if byte != 0 {
             if self.buf.len() < MAX_ENCODED {

@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 pub const SPIN_MARGIN: Duration = Duration::from_micros(150);
 
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
+/// Paces steps against the wall clock: one slot of length `h` per step, anchored at the first.
 pub struct Pacer {
     /// wall clock and simulated time of the anchor; not part of an FMU state (a
     /// restored instance re-anchors at its next step)
@@ -30,7 +31,9 @@ pub struct Pacer {
 /// Where one step stands against its slot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Slot {
+    /// when the step may start
     pub opens: Instant,
+    /// when the step must be done
     pub closes: Instant,
 }
 
@@ -94,10 +97,12 @@ impl Pacer {
         Some(now - slot.closes)
     }
 
+    /// Steps that ended after their slot closed, so far.
     pub fn overruns(&self) -> u64 {
         self.overruns
     }
 
+    /// How late the last step started after its slot opened.
     pub fn last_start_lateness(&self) -> Duration {
         self.last_start_lateness
     }

@@ -16,11 +16,19 @@ use std::time::{Duration, Instant};
 /// `path@baud` for a real serial port (a pty needs no baud rate).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Endpoint {
+    /// TCP, `host:port`
     Tcp(String),
-    Serial { path: PathBuf, baud: Option<u32> },
+    /// a serial device, `path` or `path@baud`
+    Serial {
+        /// the device
+        path: PathBuf,
+        /// the baud rate to set (a pty needs none)
+        baud: Option<u32>,
+    },
 }
 
 impl Endpoint {
+    /// Parses `host:port`, `/dev/...` or `/dev/...@baud`.
     pub fn parse(s: &str) -> Result<Self, String> {
         let s = s.trim();
         if s.is_empty() {
@@ -71,6 +79,7 @@ pub enum TransportError {
     Timeout,
     /// the other end closed the link (EOF, hang-up, reset)
     Closed(String),
+    /// any other I/O error
     Io(io::Error),
 }
 

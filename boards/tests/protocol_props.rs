@@ -2,9 +2,9 @@
 //! never accepts a frame that was not sent, and is back in step at the next
 //! delimiter.
 
+use nhwmm_boards::protocol::{encode, Deframer, Frame, Message};
 use proptest::collection::vec;
 use proptest::prelude::*;
-use NhwmmGateway::protocol::{encode, Deframer, Frame, Message};
 
 fn message() -> impl Strategy<Value = Message> {
     prop_oneof![

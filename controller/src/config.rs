@@ -16,11 +16,17 @@ pub struct ControllerConfig {
     pub null_space: i32,
     /// 0 trajectories from inputs, 1..3 the case studies
     pub case: i32,
+    /// task stiffness `Kp` of (20) [1/s^2]
     pub kp: f64,
+    /// task damping `Kv` of (20) [1/s]
     pub kv: f64,
+    /// kinematic null-space position gain `k_pb` of (23)
     pub k_pb: f64,
+    /// kinematic null-space rate gain `k_vb`
     pub k_vb: f64,
+    /// dynamic null-space stiffness `Kp_B`
     pub kp_b: f64,
+    /// dynamic null-space damping `Kv_B`
     pub kv_b: f64,
     /// force gain of (20); 0 = pure motion control (default: no force sensor)
     pub k_f: f64,
@@ -30,14 +36,21 @@ pub struct ControllerConfig {
     pub pose_source: i32,
     /// 0 estimated from encoder angles, 1 rate inputs
     pub rate_source: i32,
+    /// how rates are estimated from the encoder angles
     pub rate_estimator: RateEstimator,
     /// odometry start pose
     pub x_c0: f64,
+    /// odometry start `y_c`
     pub y_c0: f64,
+    /// odometry start heading `phi`
     pub phi0: f64,
+    /// clip the motor torques at the limits below
     pub limit_torque: bool,
+    /// torque limit of each wheel motor [N.m]
     pub tau_max_w: f64,
+    /// torque limit of joint 1 [N.m]
     pub tau_max_1: f64,
+    /// torque limit of joint 2 [N.m]
     pub tau_max_2: f64,
 }
 
@@ -83,6 +96,7 @@ impl ControllerConfig {
         }
     }
 
+    /// Checks every parameter; the message names the first bad one and what to use.
     pub fn validate(&self) -> Result<(), String> {
         Case::from_index(self.case)
             .ok_or_else(|| format!("case = {} is unknown: use 0 (inputs), 1, 2 or 3", self.case))?;

@@ -25,9 +25,13 @@ use nhwmm_robot::{Coords, Kinematics, Speeds, Torques};
 pub struct ControlOutput {
     /// motor torques `[tau_R, tau_L, tau_1, tau_2]`, held over `[t_k, t_k + h)`
     pub tau: Torques,
+    /// desired end-effector position
     pub x_e_d: Vector2<f64>,
+    /// desired look-ahead point position
     pub x_a_d: Vector2<f64>,
+    /// end-effector position from the state estimate
     pub x_e_est: Vector2<f64>,
+    /// look-ahead point position from the state estimate
     pub x_a_est: Vector2<f64>,
     /// which torque limit clipped `[tau_R, tau_L, tau_1, tau_2]`
     pub limit_active: [bool; 4],
@@ -42,6 +46,7 @@ pub struct ControlOutput {
     pub rates_restarted: bool,
     /// the controller's state estimate
     pub q: Coords,
+    /// the controller's rate estimate
     pub nu: Speeds,
 }
 
@@ -59,6 +64,7 @@ pub struct Controller {
 }
 
 impl Controller {
+    /// A controller for `config`, after [`ControllerConfig::validate`].
     pub fn new(config: ControllerConfig) -> Result<Self, String> {
         config.validate()?;
         let p = &config.model;
@@ -84,6 +90,7 @@ impl Controller {
         })
     }
 
+    /// The configuration it was built with.
     pub fn config(&self) -> &ControllerConfig {
         &self.config
     }

@@ -73,8 +73,11 @@ impl TaskSpace {
 
 /// Everything the law needs at one state.
 pub struct LawInputs<'a> {
+    /// the inertia matrix `H` of the reduced dynamics
     pub h: &'a Matrix4<f64>,
+    /// the velocity-product and friction terms `c`
     pub c: &'a Vector4<f64>,
+    /// the end-effector Jacobian `J`
     pub j: &'a Matrix2x4<f64>,
     /// `Jdot nu`: the end-effector's velocity-product acceleration
     pub jdot_nu: &'a Vector2<f64>,

@@ -13,6 +13,7 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
+/// The NhwmmController model: the [`Controller`] behind the FMU's variables.
 pub struct ControllerFmu {
     controller: Controller,
 }

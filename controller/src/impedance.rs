@@ -8,6 +8,7 @@ use crate::trajectory::Desired;
 use nalgebra::Vector2;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
+/// The gains of the task impedance law (20).
 pub struct ImpedanceGains {
     /// stiffness `Kp` [1/s^2]
     pub kp: f64,

@@ -10,9 +10,12 @@
 //! - [`decoupling`]: `Jbar`, `N`, `M`, the decoupling law (14)-(18)
 //! - [`config`]: parameters with SPEC defaults, validation
 //! - [`controller`]: the sampled-data step, outputs, state (serde)
+//! - [`variables`], [`fmu`]: the FMU's declaration and its [`fmi_layer::Model`]
+//!
+//! This crate is the model; the exported C ABI is the `fmu-controller` cdylib.
 
-// The library is named after the FMI modelIdentifier, which must be `NhwmmController`.
-#![allow(non_snake_case)]
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 pub mod config;
 pub mod controller;
@@ -24,15 +27,12 @@ pub mod odometry;
 pub mod rate_estimator;
 pub mod sensing;
 pub mod trajectory;
+// The variants are the FMI variable names; each one's description is its declaration.
+#[allow(missing_docs)]
 pub mod variables;
-
-#[cfg(test)]
-mod closed_loop;
 
 pub use config::ControllerConfig;
 pub use controller::{ControlOutput, Controller};
 pub use rate_estimator::RateEstimator;
 pub use sensing::{Measurements, PoseSource, RateSource};
 pub use trajectory::{Case, Desired, InitialPose, Reference};
-
-fmi_layer::export_fmu!(fmu::ControllerFmu);

@@ -40,9 +40,19 @@ pub const ARM_LAMBDA_MAX: f64 = 0.04;
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum NullSpaceLaw {
     /// `null_space = 1`: (23) backstepped through a rate servo
-    Kinematic { k_pb: f64, k_vb: f64 },
+    Kinematic {
+        /// position gain `k_pb`
+        k_pb: f64,
+        /// rate-servo gain `k_vb`
+        k_vb: f64,
+    },
     /// `null_space = 2`: input-output linearization of the look-ahead point
-    Dynamic { kp_b: f64, kv_b: f64 },
+    Dynamic {
+        /// stiffness `Kp_B`
+        kp_b: f64,
+        /// damping `Kv_B`
+        kv_b: f64,
+    },
 }
 
 /// `J_B^-1(phi) = (1/r) [[1, b/L_d], [1, -b/L_d]] R(-phi)` (inverse of (4)):

@@ -17,17 +17,25 @@ use nhwmm_robot::{Coords, Params, Speeds};
 pub struct Measurements {
     /// encoder angles (rad)
     pub theta_r: f64,
+    /// left wheel encoder angle
     pub theta_l: f64,
+    /// joint 1 encoder angle
     pub q_1: f64,
+    /// joint 2 encoder angle
     pub q_2: f64,
     /// ideal rates (rad/s), used only with `rate_source = 1`
     pub dtheta_r: f64,
+    /// ideal left wheel rate
     pub dtheta_l: f64,
+    /// ideal joint 1 rate
     pub dq_1: f64,
+    /// ideal joint 2 rate
     pub dq_2: f64,
     /// ideal base pose, used only with `pose_source = 1`
     pub x_c: f64,
+    /// ideal base `y_c`
     pub y_c: f64,
+    /// ideal base heading
     pub phi: f64,
     /// measured end-effector force `F_E` (N) for (18), (20); the prototype has no
     /// force sensor (the paper's disturbance is unknown to it), so normally zero
@@ -53,6 +61,7 @@ pub enum RateSource {
 }
 
 impl PoseSource {
+    /// `pose_source` as declared: 0 or 1.
     pub fn from_index(i: i32) -> Option<Self> {
         match i {
             0 => Some(Self::Odometry),
@@ -63,6 +72,7 @@ impl PoseSource {
 }
 
 impl RateSource {
+    /// `rate_source` as declared: 0 or 1.
     pub fn from_index(i: i32) -> Option<Self> {
         match i {
             0 => Some(Self::Estimated),
@@ -76,11 +86,14 @@ impl RateSource {
 /// switching a source never starts from a stale state.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sensing {
+    /// wheel odometry
     pub odometry: Odometry,
+    /// the rate estimator's history
     pub rates: RateEstimatorState,
 }
 
 impl Sensing {
+    /// Odometry starting at the base pose `(x_c0, y_c0, phi0)`, no rate history.
     pub fn new(p: &Params, x_c0: f64, y_c0: f64, phi0: f64) -> Self {
         Self {
             odometry: Odometry::new(p, x_c0, y_c0, phi0),

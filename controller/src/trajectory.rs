@@ -10,8 +10,11 @@ use std::f64::consts::PI;
 /// Desired motion of one point at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Desired {
+    /// position
     pub pos: Vector2<f64>,
+    /// velocity
     pub vel: Vector2<f64>,
+    /// acceleration
     pub acc: Vector2<f64>,
 }
 
@@ -50,6 +53,7 @@ pub enum Case {
 }
 
 impl Case {
+    /// The case of parameter `case`: 0 to 3.
     pub fn from_index(i: i32) -> Option<Self> {
         match i {
             0 => Some(Self::FromInputs),
@@ -60,6 +64,7 @@ impl Case {
         }
     }
 
+    /// The value of parameter `case` for this case.
     pub fn index(self) -> i32 {
         match self {
             Self::FromInputs => 0,
@@ -112,11 +117,15 @@ impl Case {
 /// Initial configuration of a case (SPEC section 3), all velocities zero.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InitialPose {
+    /// base CM x
     pub x_c0: f64,
+    /// base CM y
     pub y_c0: f64,
+    /// base heading
     pub phi0: f64,
     /// absolute link angles (rad)
     pub theta_10: f64,
+    /// link 2 absolute angle (rad)
     pub theta_20: f64,
 }
 

@@ -6,16 +6,6 @@
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
-        impl $crate::Exported for $model {
-            fn described(
-            ) -> &'static ::std::result::Result<$crate::Described, ::std::string::String> {
-                static DESCRIBED: ::std::sync::OnceLock<
-                    ::std::result::Result<$crate::Described, ::std::string::String>,
-                > = ::std::sync::OnceLock::new();
-                $crate::describe_once::<$model>(&DESCRIBED)
-            }
-        }
-
         #[allow(non_snake_case, clippy::missing_safety_doc)]
         mod __fmi2_exports {
             use super::*;

@@ -22,6 +22,6 @@ pub mod values;
 pub use ffi::Status;
 pub use instance::Instance;
 pub use logger::Logger;
-pub use model::{describe_once, model_info, Described, Exported, Model};
+pub use model::{model_info, Described, Exported, Model};
 pub use model_description;
 pub use values::Values;

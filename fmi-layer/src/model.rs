@@ -5,7 +5,8 @@ use crate::logger::{Logger, LOG_CALLS};
 use crate::values::Values;
 use model_description::ModelInfo;
 use serde::{de::DeserializeOwned, Serialize};
-use std::sync::OnceLock;
+use std::any::TypeId;
+use std::sync::Mutex;
 
 /// A co-simulation model: plain Rust, no FFI. The layer owns the values of all
 /// variables; the model reads parameters and inputs from them and writes outputs.
@@ -73,14 +74,29 @@ impl Described {
     }
 }
 
-/// Implemented by [`crate::export_fmu!`]: the model's process-wide declaration.
+/// The model's process-wide declaration, for the C ABI ([`crate::abi`]).
 pub trait Exported: Model {
+    /// The model's declaration, validated and described once per process.
     fn described() -> &'static Result<Described, String>;
 }
 
-/// Helper for [`crate::export_fmu!`].
-pub fn describe_once<M: Model>(
-    cell: &'static OnceLock<Result<Described, String>>,
-) -> &'static Result<Described, String> {
-    cell.get_or_init(|| Described::new(M::model_info()))
+/// For every model, so that [`crate::export_fmu!`] can export a model type defined in
+/// another crate (the FMU crates are thin cdylibs over the model crates, and a local
+/// `impl` of this trait for a foreign type would break the orphan rule). A Rust static
+/// cannot be generic, so the declarations sit in one registry keyed by type; it is
+/// read at `fmi2Instantiate` and by `nhwmmModelDescription`, not per step.
+impl<M: Model> Exported for M {
+    fn described() -> &'static Result<Described, String> {
+        type Registry = Vec<(TypeId, &'static Result<Described, String>)>;
+        static REGISTRY: Mutex<Registry> = Mutex::new(Vec::new());
+        let id = TypeId::of::<M>();
+        // a poisoned lock only means a model_info() panicked: the entries are whole
+        let mut registry = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, d)) = registry.iter().find(|(t, _)| *t == id) {
+            return d;
+        }
+        let d: &'static _ = Box::leak(Box::new(Described::new(M::model_info())));
+        registry.push((id, d));
+        d
+    }
 }

@@ -5,6 +5,9 @@
 //! An FMU appends [`parameter_declarations`] after its own table and reads them
 //! back with [`read_params`], given the value reference of the first one.
 
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
 use fmi_layer::Values;
 use model_description::VarDecl;
 use nhwmm_robot::Params;

@@ -34,6 +34,7 @@ impl Pulse {
     }
 }
 
+/// The NhwmmPlant model: the robot's parameters, integrator and state between steps.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Plant {
     params: Params,

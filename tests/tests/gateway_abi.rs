@@ -1,7 +1,7 @@
 //! NhwmmGateway driven through its C ABI (the built release .so): the emulated
 //! boards, the FMU state in both modes, link-mode failures reported as fmi2Error
 //! with their message logged. Link mode uses the release `nhwmm-board-emulator`
-//! next to the library (`cargo build --release -p hw-gateway` builds both).
+//! next to the library (`cargo build --release -p hw-gateway -p nhwmm-board-emulator` builds both).
 
 use fmi_layer::ffi::*;
 use nhwmm_tests::{lib_dir, Api, Description, Instance};
@@ -111,7 +111,7 @@ impl Emulator {
         let path = lib_dir().join("nhwmm-board-emulator");
         assert!(
             path.exists(),
-            "{} is missing: cargo build --release -p hw-gateway",
+            "{} is missing: cargo build --release -p nhwmm-board-emulator",
             path.display()
         );
         let mut child = Command::new(path)

@@ -9,7 +9,7 @@
 //! - `c_abi/<law>/set11_do_step_get15`: through the packaged `dist/NhwmmController.fmu`
 //!   (rust-fmi, C ABI): set the 11 sensor inputs, `fmi2DoStep`, get the 15 Real
 //!   outputs, as the master does; `<law>` = kinematic, dynamic.
-//! - `model/dynamic/do_step`: `fmu_controller`'s model through the `fmi_layer::Model`
+//! - `model/dynamic/do_step`: `nhwmm_controller`'s model through the `fmi_layer::Model`
 //!   trait, in process: what the control law costs without the C ABI.
 //!
 //! Run with `cargo bench -p nhwmm-tools --bench controller_step` after
@@ -18,8 +18,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi::fmi2::schema::Causality;
 use fmi_layer::{Logger, Model, Values};
-use fmu_controller::fmu::ControllerFmu;
-use fmu_controller::variables::Var;
+use nhwmm_controller::fmu::ControllerFmu;
+use nhwmm_controller::variables::Var;
 use nhwmm_tools::coupling::{Boards, Role, ANGLES, IDEAL_SENSORS};
 use nhwmm_tools::fmu::{Fmu, Kind, Value};
 use nhwmm_tools::master::{self, FmuPaths};

@@ -6,7 +6,7 @@
 //! - `c_abi_floor/set6_do_step_get20`: the same loop on the NhwmmFloor FMU (the plant's
 //!   interface, no physics; `target/bench-fmus/NhwmmFloor.fmu` or `$NHWMM_FLOOR_FMU`,
 //!   skipped if absent): what the C ABI, the FMI layer and rust-fmi cost.
-//! - `model/do_step`: `fmu_plant::Plant` through the `fmi_layer::Model` trait, in
+//! - `model/do_step`: `nhwmm_plant::Plant` through the `fmi_layer::Model` trait, in
 //!   process, without the C ABI and the FMI state machine: what the physics costs.
 //!
 //! Run with `cargo bench -p nhwmm-tools --bench plant_step` after `nhwmm package`
@@ -15,8 +15,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi::fmi2::schema::Causality;
 use fmi_layer::{Logger, Model, Values};
-use fmu_plant::variables::Var;
-use fmu_plant::Plant;
+use nhwmm_plant::variables::Var;
+use nhwmm_plant::Plant;
 use nhwmm_tools::fmu::Fmu;
 use nhwmm_tools::simulate::INPUTS;
 use nhwmm_tools::workspace::{default_manifest, Workspace};

@@ -1,4 +1,4 @@
-//! The board emulator process (`nhwmm-board-emulator`, hw-gateway) for link-mode
+//! The board emulator process (`nhwmm-board-emulator`, crate board-emulator/) for link-mode
 //! runs: started on a free loopback port, killed when dropped.
 
 use crate::scenario::InitialPose;
@@ -22,7 +22,7 @@ impl BoardEmulator {
     pub fn start(binary: &Path, pose: &InitialPose, timeout: Duration) -> Result<Self> {
         if !binary.exists() {
             bail!(
-                "{} does not exist: build it with `cargo build --release -p hw-gateway` (`nhwmm package` does)",
+                "{} does not exist: build it with `cargo build --release -p nhwmm-board-emulator` (`nhwmm package` does)",
                 binary.display()
             );
         }

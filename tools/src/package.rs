@@ -75,6 +75,8 @@ pub enum Probe {
 
 /// Loads `lib` and reads its modelDescription; checks that every FMI 2.0 CS function
 /// is exported and that the types platform and version are the standard's.
+// The one unsafe block of the tools (the workspace denies unsafe_code): dlopen.
+#[allow(unsafe_code)]
 pub fn probe(lib: &Path) -> Result<Probe> {
     // SAFETY: the library is one of this workspace's own FMU crates; loading it runs no
     // initialisers beyond Rust's, and the symbols are called with their declared types.
@@ -201,14 +203,22 @@ pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
     if !opts.no_build {
         let mut cmd = cargo();
         cmd.current_dir(&ws.root).args(["build", "--release"]);
+        let mut packages: Vec<&str> = Vec::new();
         for c in &crates {
-            cmd.args(["-p", &c.package]);
+            for p in std::iter::once(&c.package).chain(&c.build_with) {
+                if !packages.contains(&p.as_str()) {
+                    packages.push(p);
+                }
+            }
+        }
+        for p in &packages {
+            cmd.args(["-p", p]);
         }
         eprintln!(
             "nhwmm package: cargo build --release {}",
-            crates
+            packages
                 .iter()
-                .map(|c| format!("-p {}", c.package))
+                .map(|p| format!("-p {p}"))
                 .collect::<Vec<_>>()
                 .join(" ")
         );

@@ -16,6 +16,9 @@ pub struct FmuCrate {
     pub lib_name: String,
     /// `[package.metadata.nhwmm] bench-only = true`: packaged only when asked for by name.
     pub bench_only: bool,
+    /// `[package.metadata.nhwmm] build-with = [...]`: packages built along with this
+    /// one (the gateway's board emulator, for link mode).
+    pub build_with: Vec<String>,
 }
 
 #[derive(Debug, Clone)]
@@ -85,18 +88,27 @@ impl Workspace {
             if !meta.workspace_members.contains(&p.id) {
                 continue;
             }
-            let bench_only = p
-                .metadata
-                .as_ref()
-                .and_then(|m| m.pointer("/nhwmm/bench-only"))
+            let nhwmm = p.metadata.as_ref().and_then(|m| m.get("nhwmm"));
+            let bench_only = nhwmm
+                .and_then(|m| m.get("bench-only"))
                 .and_then(|v| v.as_bool())
                 .unwrap_or(false);
+            let build_with: Vec<String> = nhwmm
+                .and_then(|m| m.get("build-with"))
+                .and_then(|v| v.as_array())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|v| v.as_str().map(str::to_owned))
+                        .collect()
+                })
+                .unwrap_or_default();
             for t in &p.targets {
                 if t.crate_types.iter().any(|c| c == "cdylib") {
                     fmu_crates.push(FmuCrate {
                         package: p.name.clone(),
                         lib_name: t.name.clone(),
                         bench_only,
+                        build_with: build_with.clone(),
                     });
                 }
             }

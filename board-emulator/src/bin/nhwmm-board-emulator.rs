@@ -11,9 +11,8 @@ use hw_gateway_emulator::{Emulator, EmulatorConfig};
 use std::io::Write;
 use std::time::Duration;
 
-// the library's crate name is the FMI modelIdentifier
+use nhwmm_board_emulator as hw_gateway_emulator;
 use nhwmm_robot::State;
-use NhwmmGateway::emulator as hw_gateway_emulator;
 
 #[derive(Parser, Debug)]
 #[command(

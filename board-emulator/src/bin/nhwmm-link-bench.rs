@@ -11,12 +11,12 @@
 
 use clap::Parser;
 use fmi_layer::{Logger, Model, Values};
+use nhwmm_board_emulator::{Emulator, EmulatorConfig};
+use nhwmm_boards::link::{Link, LinkConfig};
+use nhwmm_boards::transport::Endpoint;
+use nhwmm_boards::variables::{model_info, Var};
+use nhwmm_boards::Gateway;
 use std::time::{Duration, Instant};
-use NhwmmGateway::emulator::{Emulator, EmulatorConfig};
-use NhwmmGateway::link::{Link, LinkConfig};
-use NhwmmGateway::transport::Endpoint;
-use NhwmmGateway::variables::{model_info, Var};
-use NhwmmGateway::Gateway;
 
 #[derive(Parser, Debug)]
 #[command(about = "Link round-trip latency and real-time step jitter on loopback")]

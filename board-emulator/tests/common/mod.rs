@@ -4,12 +4,12 @@
 #![allow(dead_code)]
 
 use fmi_layer::{Logger, Model, Values};
+use nhwmm_boards::variables::{model_info, Var};
+use nhwmm_boards::Gateway;
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
-use NhwmmGateway::variables::{model_info, Var};
-use NhwmmGateway::Gateway;
 
 pub struct EmulatorProcess {
     pub child: Child,

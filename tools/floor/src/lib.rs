@@ -2,21 +2,18 @@
 //!
 //! The per-step cost of an FMU seen by a master is the cost of its physics plus the cost
 //! of the FMI layer and the master's own calls. This FMU declares exactly NhwmmPlant's
-//! variables (the plant's declaration file is compiled into this crate, so the two
-//! tables cannot drift apart) but its `do_step` only copies the inputs' sum into one
+//! variables (it reuses the plant model crate's declaration, `nhwmm_plant::variables`,
+//! so the two tables cannot drift apart) but its `do_step` only copies the inputs' sum into one
 //! output, so the same master loop run on both FMUs separates the two costs.
-//!
-//! The plant's declaration is included by path rather than by depending on the
-//! `fmu-plant` crate: that crate's `export_fmu!` symbols would clash with this one's.
+//! It depends on the model crate `nhwmm-plant`, not on the `fmu-plant` cdylib, so
+//! no other FMU's `fmi2*` symbols end up in this library.
 
 // The library is named after the FMI modelIdentifier, as the .fmu layout requires.
 #![allow(non_snake_case)]
 
-#[path = "../../../fmu-plant/src/variables.rs"]
-pub mod plant_variables;
-
 use fmi_layer::{Logger, Model, Values};
 use model_description::ModelInfo;
+pub use nhwmm_plant::variables as plant_variables;
 use plant_variables::Var;
 use serde::{Deserialize, Serialize};
 
