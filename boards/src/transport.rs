@@ -1,13 +1,22 @@
 //! Byte transports with deadlines: a TCP stream or a serial device (a real port or
 //! the pseudo-terminal of the board emulator), both non-blocking and driven by
 //! `poll(2)`, so no read or write ever waits past the deadline it is given.
+//!
+//! Serial devices and `poll(2)` are unix-only (`cfg(unix)`, through `nix`). On other
+//! hosts the link is TCP only, non-blocking, and waits by short sleeps up to the
+//! deadline; a serial endpoint is refused when the link opens.
 
+#[cfg(unix)]
 use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+#[cfg(unix)]
 use nix::sys::termios::{self, SetArg};
+#[cfg(unix)]
 use std::fs::{File, OpenOptions};
 use std::io::{self, Read, Write};
 use std::net::{TcpStream, ToSocketAddrs};
+#[cfg(unix)]
 use std::os::fd::{AsFd, BorrowedFd};
+#[cfg(unix)]
 use std::os::unix::fs::OpenOptionsExt;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -100,6 +109,7 @@ fn classify(e: io::Error) -> TransportError {
             TransportError::Closed(e.to_string())
         }
         // a pty whose other side is gone reads EIO
+        #[cfg(unix)]
         _ if e.raw_os_error() == Some(nix::libc::EIO) => TransportError::Closed(e.to_string()),
         _ => TransportError::Io(e),
     }
@@ -107,7 +117,15 @@ fn classify(e: io::Error) -> TransportError {
 
 enum Stream {
     Tcp(TcpStream),
+    #[cfg(unix)]
     Serial(File),
+}
+
+/// What a blocked read or write waits for.
+#[derive(Clone, Copy)]
+enum Ready {
+    Read,
+    Write,
 }
 
 /// An open, non-blocking byte stream.
@@ -116,6 +134,7 @@ pub struct Transport {
 }
 
 /// Milliseconds until `deadline`, rounded up, for `poll(2)`.
+#[cfg(unix)]
 fn poll_timeout(deadline: Instant) -> Option<PollTimeout> {
     let left = deadline.checked_duration_since(Instant::now())?;
     if left.is_zero() {
@@ -153,6 +172,12 @@ impl Transport {
                 }
                 Err(last)
             }
+            #[cfg(not(unix))]
+            Endpoint::Serial { path, .. } => Err(format!(
+                "cannot open {}: serial devices are supported on unix hosts only; use host:port",
+                path.display()
+            )),
+            #[cfg(unix)]
             Endpoint::Serial { path, baud } => {
                 let file = OpenOptions::new()
                     .read(true)
@@ -179,6 +204,7 @@ impl Transport {
     }
 
     /// Wraps an open device (board emulator side: the pty master).
+    #[cfg(unix)]
     pub fn from_file(f: File) -> io::Result<Self> {
         set_nonblocking(f.as_fd())?;
         Ok(Self {
@@ -186,6 +212,7 @@ impl Transport {
         })
     }
 
+    #[cfg(unix)]
     fn fd(&self) -> BorrowedFd<'_> {
         match &self.stream {
             Stream::Tcp(s) => s.as_fd(),
@@ -193,7 +220,12 @@ impl Transport {
         }
     }
 
-    fn wait(&self, flags: PollFlags, deadline: Instant) -> Result<(), TransportError> {
+    #[cfg(unix)]
+    fn wait(&self, ready: Ready, deadline: Instant) -> Result<(), TransportError> {
+        let flags = match ready {
+            Ready::Read => PollFlags::POLLIN,
+            Ready::Write => PollFlags::POLLOUT,
+        };
         loop {
             let Some(timeout) = poll_timeout(deadline) else {
                 return Err(TransportError::Timeout);
@@ -208,18 +240,30 @@ impl Transport {
         }
     }
 
+    /// Without `poll(2)`: a short sleep, the caller retries; the deadline still holds.
+    #[cfg(not(unix))]
+    fn wait(&self, _ready: Ready, deadline: Instant) -> Result<(), TransportError> {
+        let left = deadline
+            .checked_duration_since(Instant::now())
+            .filter(|d| !d.is_zero())
+            .ok_or(TransportError::Timeout)?;
+        std::thread::sleep(left.min(Duration::from_micros(100)));
+        Ok(())
+    }
+
     /// Writes all of `bytes` before `deadline`.
     pub fn write_all(&mut self, mut bytes: &[u8], deadline: Instant) -> Result<(), TransportError> {
         while !bytes.is_empty() {
             let r = match &mut self.stream {
                 Stream::Tcp(s) => s.write(bytes),
+                #[cfg(unix)]
                 Stream::Serial(f) => f.write(bytes),
             };
             match r {
                 Ok(0) => return Err(TransportError::Closed("write returned 0".into())),
                 Ok(n) => bytes = bytes.get(n..).unwrap_or_default(),
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
-                    self.wait(PollFlags::POLLOUT, deadline)?
+                    self.wait(Ready::Write, deadline)?
                 }
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(classify(e)),
@@ -232,6 +276,7 @@ impl Transport {
     pub fn write_now(&mut self, bytes: &[u8]) {
         let _ = match &mut self.stream {
             Stream::Tcp(s) => s.write(bytes),
+            #[cfg(unix)]
             Stream::Serial(f) => f.write(bytes),
         };
     }
@@ -241,13 +286,14 @@ impl Transport {
         loop {
             let r = match &mut self.stream {
                 Stream::Tcp(s) => s.read(buf),
+                #[cfg(unix)]
                 Stream::Serial(f) => f.read(buf),
             };
             match r {
                 Ok(0) => return Err(TransportError::Closed("end of stream".into())),
                 Ok(n) => return Ok(n),
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
-                    self.wait(PollFlags::POLLIN, deadline)?
+                    self.wait(Ready::Read, deadline)?
                 }
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(classify(e)),
@@ -256,6 +302,7 @@ impl Transport {
     }
 }
 
+#[cfg(unix)]
 fn set_nonblocking(fd: BorrowedFd<'_>) -> io::Result<()> {
     use nix::fcntl::{fcntl, FcntlArg, OFlag};
     let flags = fcntl(fd, FcntlArg::F_GETFL).map_err(io::Error::from)?;
@@ -266,6 +313,7 @@ fn set_nonblocking(fd: BorrowedFd<'_>) -> io::Result<()> {
 
 /// Raw 8-bit mode (no echo, no line editing, no CR/LF mapping, no flow control);
 /// a no-op for something that is not a terminal.
+#[cfg(unix)]
 pub fn make_raw(fd: BorrowedFd<'_>, baud: Option<u32>) -> io::Result<()> {
     if !nix::unistd::isatty(fd).unwrap_or(false) {
         return Ok(());
@@ -285,6 +333,7 @@ pub fn make_raw(fd: BorrowedFd<'_>, baud: Option<u32>) -> io::Result<()> {
     Ok(())
 }
 
+#[cfg(unix)]
 fn baud_rate(b: u32) -> Option<termios::BaudRate> {
     use termios::BaudRate::*;
     Some(match b {
