@@ -1,5 +1,5 @@
 //! `nhwmm-board-emulator`: the prototype's boards and the NH-WMM physics in real
-//! time, served over the gateway's link protocol (PROTOCOL.md) on TCP and/or a
+//! time, served over the gateway's link protocol (boards/PROTOCOL.md) on TCP and/or a
 //! pseudo-terminal, so controller -> gateway -> link -> boards + robot runs
 //! without hardware.
 //!
