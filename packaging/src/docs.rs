@@ -3,21 +3,8 @@
 //! variables read back from the modelDescription that is in the same archive.
 
 use crate::describe::{ModelDoc, VarDoc};
+use quick_xml::escape::escape as esc;
 use std::fmt::Write;
-
-fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            _ => out.push(c),
-        }
-    }
-    out
-}
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em;line-height:1.4}\
 table{border-collapse:collapse;font-size:90%}th,td{border:1px solid #bbb;padding:.2em .5em;text-align:left;vertical-align:top}\
@@ -134,7 +121,9 @@ fn model_notes(id: &str) -> &'static str {
 }
 
 fn opt(s: &Option<String>) -> String {
-    s.as_deref().map(esc).unwrap_or_default()
+    s.as_deref()
+        .map(|s| esc(s).into_owned())
+        .unwrap_or_default()
 }
 
 fn range(v: &VarDoc) -> String {

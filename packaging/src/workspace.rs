@@ -56,9 +56,47 @@ pub fn cargo() -> Command {
     Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
 }
 
-/// The workspace this binary was built from.
+/// The environment variable naming the workspace directory (`--workspace` wins).
+pub const WORKSPACE_ENV: &str = "NHWMM_WORKSPACE";
+
+/// The workspace's `Cargo.toml`: in `dir` if given (`nhwmm --workspace DIR`), else in
+/// `$NHWMM_WORKSPACE`, else the nearest one at or above the current directory that
+/// declares `[workspace]`. Never where the binary was built, so an installed copy
+/// (`cargo install --path tools`) works on any checkout.
+pub fn find_manifest(dir: Option<&Path>) -> Result<PathBuf> {
+    let given = dir
+        .map(Path::to_path_buf)
+        .or_else(|| std::env::var_os(WORKSPACE_ENV).map(PathBuf::from));
+    if let Some(d) = given {
+        let m = d.join("Cargo.toml");
+        if !m.is_file() {
+            bail!(
+                "{} has no Cargo.toml: --workspace (or ${WORKSPACE_ENV}) must name the nhwmm-fmi checkout",
+                d.display()
+            );
+        }
+        return Ok(m);
+    }
+    let cwd = std::env::current_dir().context("cannot read the current directory")?;
+    for d in cwd.ancestors() {
+        let m = d.join("Cargo.toml");
+        let Ok(text) = std::fs::read_to_string(&m) else {
+            continue;
+        };
+        if text.lines().any(|l| l.trim() == "[workspace]") {
+            return Ok(m);
+        }
+    }
+    bail!(
+        "no Cargo.toml with [workspace] at or above {}: run nhwmm inside the nhwmm-fmi checkout or give --workspace DIR (or ${WORKSPACE_ENV})",
+        cwd.display()
+    )
+}
+
+/// [`find_manifest`] without a flag (tests, benches, helper binaries run inside the
+/// checkout); if nothing is found, `Cargo.toml`, which `cargo metadata` then reports.
 pub fn default_manifest() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../Cargo.toml")
+    find_manifest(None).unwrap_or_else(|_| PathBuf::from("Cargo.toml"))
 }
 
 impl Workspace {

@@ -1,9 +1,9 @@
-//! The project's tools: the packager of the FMUs and the co-simulation masters that
-//! run them through rust-fmi, as an outside tool would.
+//! The project's tools: the co-simulation masters that run the FMUs through rust-fmi,
+//! as an outside tool would, the case studies and their report; the packager is the
+//! crate `nhwmm-package` (re-exported here as [`workspace`], [`package`], [`describe`],
+//! [`docs`], [`archive`]).
 //!
-//! - [`workspace`]: where the workspace, its target directory and its FMU crates are
-//! - [`package`], [`describe`], [`docs`], [`ssp`]: `nhwmm package` (build, check,
-//!   `.fmu`, `.ssp`)
+//! - [`ssp`]: the `.ssp` systems of `nhwmm package` (from the master's wiring)
 //! - [`fmu`], [`master_log`]: the master's wrapper of a rust-fmi CS instance
 //! - [`simulate`], [`table`], [`plot`]: the plant alone, its CSV and its PNG
 //! - [`coupling`], [`scenario`], [`master`]: the Gauss-Seidel co-simulation of the
@@ -11,17 +11,15 @@
 //! - [`metrics`], [`figures`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
 
-pub mod archive;
+pub use nhwmm_package::{archive, describe, docs, package, workspace};
+
 pub mod board_emulator;
 pub mod coupling;
-pub mod describe;
-pub mod docs;
 pub mod figures;
 pub mod fmu;
 pub mod master;
 pub mod master_log;
 pub mod metrics;
-pub mod package;
 pub mod plot;
 pub mod results;
 pub mod scenario;
@@ -29,4 +27,3 @@ pub mod simulate;
 pub mod ssp;
 pub mod study;
 pub mod table;
-pub mod workspace;

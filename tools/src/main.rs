@@ -8,7 +8,7 @@ use nhwmm_tools::scenario::{NullSpace, Sensing};
 use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
-use nhwmm_tools::workspace::{default_manifest, Workspace};
+use nhwmm_tools::workspace::{find_manifest, Workspace};
 use nhwmm_tools::{figures, master_log, package, plot, results, ssp};
 use std::path::PathBuf;
 
@@ -18,6 +18,10 @@ struct Cli {
     /// Echo the FMUs' info messages and the master's debug output to stderr.
     #[arg(short, long, global = true)]
     verbose: bool,
+    /// The nhwmm-fmi checkout to work on [default: $NHWMM_WORKSPACE, else the
+    /// nearest directory at or above the current one with a workspace Cargo.toml].
+    #[arg(long, global = true, value_name = "DIR")]
+    workspace: Option<PathBuf>,
     #[command(subcommand)]
     command: Command,
 }
@@ -159,7 +163,7 @@ fn parse_set(set: &[String]) -> Result<Vec<(String, String)>> {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let ws = Workspace::discover(&default_manifest())?;
+    let ws = Workspace::discover(&find_manifest(cli.workspace.as_deref())?)?;
     match cli.command {
         Command::Package {
             out,
