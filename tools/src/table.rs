@@ -1,8 +1,8 @@
 //! A recorded time series: named columns of `f64`, one row per communication point,
 //! written and read as CSV (`#` lines are comments, as in the shared reference files).
 
-use anyhow::{bail, Context, Result};
-use std::io::{BufRead, BufWriter, Write};
+use anyhow::{Context, Result};
+use std::io::{BufWriter, Write};
 use std::path::Path;
 
 #[derive(Debug, Clone, Default)]
@@ -58,59 +58,50 @@ impl Table {
         for c in comments {
             writeln!(w, "# {c}")?;
         }
-        writeln!(w, "{}", self.columns.join(","))?;
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(&self.columns)?;
         for r in &self.rows {
-            let line: Vec<String> = r.iter().map(|x| fmt_f64(*x)).collect();
-            writeln!(w, "{}", line.join(","))?;
+            csv.write_record(r.iter().map(|x| fmt_f64(*x)))?;
         }
-        w.flush()?;
+        csv.flush()?;
         Ok(())
     }
 
     /// Reads CSV with a header line; `#` lines are skipped and returned.
     pub fn read_csv(path: &Path) -> Result<(Self, Vec<String>)> {
-        let f =
-            std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-        let mut comments = Vec::new();
-        let mut table: Option<Table> = None;
-        for (n, line) in std::io::BufReader::new(f).lines().enumerate() {
-            let line = line?;
-            if let Some(c) = line.strip_prefix('#') {
-                comments.push(c.trim().to_owned());
-                continue;
-            }
-            if line.trim().is_empty() {
-                continue;
-            }
-            match table.as_mut() {
-                None => {
-                    table = Some(Table::new(
-                        line.split(',').map(|s| s.trim().to_owned()).collect(),
-                    ))
-                }
-                Some(t) => {
-                    let row = line
-                        .split(',')
-                        .map(|s| s.trim().parse::<f64>())
-                        .collect::<Result<Vec<_>, _>>()
-                        .with_context(|| format!("{}:{}: not a number", path.display(), n + 1))?;
-                    if row.len() != t.columns.len() {
-                        bail!(
-                            "{}:{}: {} values for {} columns",
-                            path.display(),
-                            n + 1,
-                            row.len(),
-                            t.columns.len()
-                        );
-                    }
-                    t.rows.push(row);
-                }
-            }
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot open {}", path.display()))?;
+        let comments = text
+            .lines()
+            .filter_map(|l| l.strip_prefix('#'))
+            .map(|c| c.trim().to_owned())
+            .collect();
+        let mut reader = csv::ReaderBuilder::new()
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
+        let columns: Vec<String> = reader
+            .headers()
+            .with_context(|| format!("{}: no header", path.display()))?
+            .iter()
+            .map(str::to_owned)
+            .collect();
+        if columns.is_empty() {
+            anyhow::bail!("{} has no header", path.display());
         }
-        Ok((
-            table.with_context(|| format!("{} has no header", path.display()))?,
-            comments,
-        ))
+        let mut table = Table::new(columns);
+        for record in reader.records() {
+            // the csv error names the line and the field count when a row is short
+            let record = record.with_context(|| format!("{}", path.display()))?;
+            let line = record.position().map_or(0, |p| p.line());
+            let row = record
+                .iter()
+                .map(str::parse::<f64>)
+                .collect::<Result<Vec<_>, _>>()
+                .with_context(|| format!("{}:{line}: not a number", path.display()))?;
+            table.rows.push(row);
+        }
+        Ok((table, comments))
     }
 }
 
