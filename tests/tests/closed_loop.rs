@@ -7,14 +7,14 @@
 //! (`F_dist_*`, `t_dist`, `T_dist`). The whole-case runs are ignored in unoptimized
 //! builds (minutes there, seconds optimized): use `--release`.
 
-use fmu_controller::config::NullSpace as Law;
-use fmu_controller::fmu::ControllerFmu;
-use fmu_controller::trajectory::{Case, Desired, Reference};
-use fmu_controller::ControllerConfig;
-use fmu_plant::plant::Plant;
 use nalgebra::{Vector2, Vector3};
+use nhwmm_controller::config::NullSpace as Law;
+use nhwmm_controller::fmu::ControllerFmu;
+use nhwmm_controller::trajectory::{Case, Desired, Reference};
+use nhwmm_controller::ControllerConfig;
 use nhwmm_cosim::local::LocalSlave;
 use nhwmm_cosim::{Algorithm, Master, Recorder};
+use nhwmm_plant::plant::Plant;
 use nhwmm_tools::coupling::{Boards, Role};
 use nhwmm_tools::scenario::{self, NullSpace, Sensing, Variant};
 

@@ -9,7 +9,7 @@
 //! - `local/set6_do_step_get20`: the same loop on an in-process instance
 //!   (nhwmm-cosim's `LocalSlave`: the FMI layer's state machine and checks, no C ABI,
 //!   no rust-fmi).
-//! - `model/do_step`: `fmu_plant::Plant` through the `fmi_layer::Model` trait, in
+//! - `model/do_step`: `nhwmm_plant::Plant` through the `fmi_layer::Model` trait, in
 //!   process, without the C ABI and the FMI state machine: what the physics costs.
 //!
 //! Run with `cargo bench -p nhwmm-tools --bench plant_step` after `nhwmm package`
@@ -17,9 +17,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi_layer::{Logger, Model, Values};
-use fmu_plant::variables::Var;
-use fmu_plant::Plant;
 use nhwmm_cosim::local::LocalSlave;
+use nhwmm_plant::variables::Var;
+use nhwmm_plant::Plant;
 use nhwmm_tools::fmu::{Causality, Fmu, Slave};
 use nhwmm_tools::simulate::INPUTS;
 use nhwmm_tools::workspace::{default_manifest, Workspace};

@@ -1,0 +1,322 @@
+//! NhwmmPlant as a co-simulation model: reads parameters, inputs and the initial
+//! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
+//! communication step, writes the outputs.
+
+use crate::variables::{Var, FIRST_PARAMETER, MAX_SUBSTEPS_PER_CALL, MIN_SUBSTEP};
+use fmi_layer::{Logger, Model, RealVar, Values};
+use model_description::ModelInfo;
+use nalgebra::Vector2;
+use nhwmm_robot::kinematics::{relative_joint_angles, relative_joint_rates, Kinematics};
+use nhwmm_robot::{
+    accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, Speeds,
+    State,
+};
+use serde::{Deserialize, Serialize};
+
+/// The built-in disturbance pulse of SPEC section 2.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
+struct Pulse {
+    force: [f64; 2],
+    start: f64,
+    duration: f64,
+}
+
+impl Pulse {
+    /// Active over a step starting at the master's `t_k` if `t_dist <= t_k < t_dist + T_dist`,
+    /// compared with a micro-step tolerance so `k h` rounding moves no edge by a step.
+    fn force_at(&self, t_k: f64, h: f64) -> Vector2<f64> {
+        let eps = 1e-9 * h;
+        if self.duration > 0.0 && t_k >= self.start - eps && t_k < self.start + self.duration - eps
+        {
+            Vector2::from(self.force)
+        } else {
+            Vector2::zeros()
+        }
+    }
+}
+
+/// The NhwmmPlant model: the robot's parameters, integrator and state between steps.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Plant {
+    params: Params,
+    integrator: Integrator,
+    pulse: Pulse,
+    state: State,
+}
+
+const COORDS: [RealVar; 7] = [
+    Var::x_c,
+    Var::y_c,
+    Var::phi,
+    Var::theta_R,
+    Var::theta_L,
+    Var::theta_1,
+    Var::theta_2,
+];
+const SPEEDS: [RealVar; 4] = [Var::dtheta_R, Var::dtheta_L, Var::dtheta_1, Var::dtheta_2];
+const COORDS0: [RealVar; 7] = [
+    Var::x_c0,
+    Var::y_c0,
+    Var::phi0,
+    Var::theta_R0,
+    Var::theta_L0,
+    Var::theta_10,
+    Var::theta_20,
+];
+const SPEEDS0: [RealVar; 4] = [
+    Var::dtheta_R0,
+    Var::dtheta_L0,
+    Var::dtheta_10,
+    Var::dtheta_20,
+];
+
+/// A state component this large has overflowed in all but name: the dynamics
+/// square the rates, and the squares of 1e154 and more are infinite.
+const OVERFLOWING: f64 = 1e100;
+
+/// Refuses parameters and an initial state whose derived quantities are not finite
+/// (huge rates or lengths overflow the inertia matrix, the Coriolis terms or the
+/// kinetic energy long before any parameter is itself infinite).
+fn check_derived(p: &Params, s: &State) -> Result<(), String> {
+    let rd = ReducedDynamics::new(p, &s.q, &s.nu);
+    if let Some(x) = rd.h.iter().find(|x| !x.is_finite()) {
+        return Err(format!(
+            "the reduced inertia matrix H has a non-finite entry ({x}): a length or mass is too large"
+        ));
+    }
+    if let Some(x) = rd.c.iter().find(|x| !x.is_finite()) {
+        return Err(format!(
+            "the velocity terms c of the dynamics are not finite ({x}): the initial rates are too large"
+        ));
+    }
+    let ke = kinetic_energy(p, &s.q, &s.nu);
+    if !ke.is_finite() {
+        return Err(format!(
+            "the initial kinetic energy is {ke}: the initial rates are too large"
+        ));
+    }
+    Ok(())
+}
+
+impl Plant {
+    /// Why a step failed, in terms a user can act on: replays it one internal step
+    /// at a time (on the failure path only) and names the state component that ran
+    /// away, rather than the symptom the integrator saw (a non-finite state or an
+    /// inertia matrix that is no longer positive definite, both from overflow).
+    fn explain_failure(&self, inputs: &Inputs, h: f64, cause: &str) -> String {
+        let n = self.integrator.substeps(h);
+        let dt = h / n as f64;
+        let one = Integrator { max_substep: dt };
+        let mut s = self.state;
+        let mut failed_at = n;
+        for k in 0..n {
+            match one.step(&self.params, &s, inputs, dt) {
+                Ok(next) => s = next,
+                Err(_) => {
+                    failed_at = k;
+                    break;
+                }
+            }
+        }
+        // H depends on the configuration only: if it is fine where the failing
+        // internal step starts, the step failed because the state ran away in it
+        let Some(acc) = accelerations(&self.params, &s.q, &s.nu, &inputs.tau, &inputs.force) else {
+            return cause.to_owned();
+        };
+        let (i, x) =
+            s.q.iter()
+                .chain(s.nu.iter())
+                .copied()
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .unwrap_or((0, 0.0));
+        let what = if x.abs() >= OVERFLOWING {
+            let name = COORDS
+                .iter()
+                .chain(&SPEEDS)
+                .nth(i)
+                .and_then(|v| Var::name(*v))
+                .unwrap_or("?");
+            format!("{name} reached {x:e}")
+        } else {
+            let (j, dv) = acc
+                .iter()
+                .map(|a| a * dt)
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .unwrap_or((0, 0.0));
+            format!(
+                "{} would change by {dv:e} rad/s within one internal step of {dt:e} s",
+                Var::name(SPEEDS[j]).unwrap_or("?")
+            )
+        };
+        format!(
+            "the state overflowed in internal step {} of {n}: {what}; the torques, forces or friction are too large for max_substep = {} s",
+            failed_at + 1,
+            self.integrator.max_substep
+        )
+    }
+
+    fn write_outputs(&self, v: &mut Values) {
+        let (p, s) = (&self.params, &self.state);
+        for (var, x) in COORDS.iter().zip(s.q.iter()) {
+            v.set_real(*var, *x);
+        }
+        for (var, x) in SPEEDS.iter().zip(s.nu.iter()) {
+            v.set_real(*var, *x);
+        }
+        let k = Kinematics::new(p, &s.q, &s.nu);
+        let (q1, q2) = relative_joint_angles(&s.q);
+        let (dq1, dq2) = relative_joint_rates(p, &s.nu);
+        let pairs = [
+            (Var::q_1, q1),
+            (Var::q_2, q2),
+            (Var::dq_1, dq1),
+            (Var::dq_2, dq2),
+            (Var::x_e, k.end_effector.pos.x),
+            (Var::y_e, k.end_effector.pos.y),
+            (Var::x_a, k.look_ahead.pos.x),
+            (Var::y_a, k.look_ahead.pos.y),
+            (Var::kinetic_energy, kinetic_energy(p, &s.q, &s.nu)),
+        ];
+        for (var, x) in pairs {
+            v.set_real(var, x);
+        }
+    }
+}
+
+impl Model for Plant {
+    fn model_info() -> ModelInfo {
+        crate::variables::model_info()
+    }
+
+    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
+        let params = fmu_common::read_params(values, FIRST_PARAMETER);
+        params.validate()?;
+        let state = State {
+            q: Coords::from_fn(|i, _| values.real(COORDS0[i])),
+            nu: Speeds::from_fn(|i, _| values.real(SPEEDS0[i])),
+        };
+        check_derived(&params, &state)?;
+        if accelerations(
+            &params,
+            &state.q,
+            &state.nu,
+            &Default::default(),
+            &Vector2::zeros(),
+        )
+        .is_none()
+        {
+            return Err("the reduced inertia matrix H is singular for these parameters (a body with neither mass nor inertia?)".into());
+        }
+        let plant = Self {
+            params,
+            integrator: Integrator {
+                max_substep: values.real(Var::max_substep),
+            },
+            pulse: Pulse {
+                force: [values.real(Var::F_dist_x), values.real(Var::F_dist_y)],
+                start: values.real(Var::t_dist),
+                duration: values.real(Var::T_dist),
+            },
+            state,
+        };
+        plant.write_outputs(values);
+        Ok(plant)
+    }
+
+    /// Bounded work per call: a step needing more than [`MAX_SUBSTEPS_PER_CALL`]
+    /// internal steps is refused before anything runs.
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        let substeps = (h / self.integrator.max_substep).ceil();
+        if substeps <= MAX_SUBSTEPS_PER_CALL {
+            return Ok(());
+        }
+        Err(format!(
+            "a step of h = {h} s needs {substeps:e} internal steps of max_substep = {} s; at most {MAX_SUBSTEPS_PER_CALL} are taken per fmi2DoStep, so h may be at most {} s: split the step",
+            self.integrator.max_substep,
+            MAX_SUBSTEPS_PER_CALL * self.integrator.max_substep
+        ))
+    }
+
+    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        self.params.validate()?;
+        let m = self.integrator.max_substep;
+        if !(m.is_finite() && m >= MIN_SUBSTEP) {
+            return Err(format!(
+                "max_substep = {m} s: it must be at least {MIN_SUBSTEP} s"
+            ));
+        }
+        let p = &self.pulse;
+        if !(p.force.iter().all(|f| f.is_finite())
+            && p.start.is_finite()
+            && p.duration.is_finite()
+            && p.duration >= 0.0)
+        {
+            return Err(format!("the disturbance pulse {p:?} is not finite"));
+        }
+        if let Some(x) = self
+            .state
+            .q
+            .iter()
+            .chain(self.state.nu.iter())
+            .find(|x| !x.is_finite())
+        {
+            return Err(format!("the robot's state holds a non-finite value ({x})"));
+        }
+        check_derived(&self.params, &self.state)
+    }
+
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        _log: &Logger,
+    ) -> Result<(), String> {
+        let inputs = Inputs {
+            tau: [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2]
+                .map(|v| values.real(v))
+                .into(),
+            force: Vector2::new(values.real(Var::F_x), values.real(Var::F_y))
+                + self.pulse.force_at(t, h),
+        };
+        self.state = self
+            .integrator
+            .step(&self.params, &self.state, &inputs, h)
+            .map_err(|e| self.explain_failure(&inputs, h, &e.to_string()))?;
+        self.write_outputs(values);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pulse_edges_tolerate_rounding() {
+        let p = Pulse {
+            force: [1.0, 0.0],
+            start: 5.5,
+            duration: 0.2,
+        };
+        let h = 1e-3;
+        let active: Vec<usize> = (0..10_000)
+            .filter(|k| p.force_at(*k as f64 * h, h).x != 0.0)
+            .collect();
+        assert_eq!(active.first(), Some(&5500));
+        assert_eq!(active.last(), Some(&5699));
+        assert_eq!(active.len(), 200);
+        // a time accumulated by summing h rounds differently but hits the same steps
+        let mut t = 0.0;
+        let mut n = 0;
+        for _ in 0..10_000 {
+            if p.force_at(t, h).x != 0.0 {
+                n += 1;
+            }
+            t += h;
+        }
+        assert_eq!(n, 200);
+    }
+}
