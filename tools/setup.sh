@@ -2,14 +2,16 @@
 # Prepares a machine (Debian 12) for the build, the main job and the tests; safe to
 # run again (it only installs what is missing).
 #   - Debian packages: a C toolchain and libclang (fmi-sys runs bindgen and cc),
-#     python3 with venv; with --bench also valgrind (docs/benchmarks.md)
+#     binutils (objcopy strips the FMU binaries), python3 with venv; with --bench
+#     also valgrind (docs/benchmarks.md)
 #   - .venv: a Python virtual environment with the pinned packages of
-#     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest)
+#     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest, and
+#     cargo-zigbuild + ziglang, which build the FMU binaries for glibc 2.17)
 # Rust itself (cargo, rustc >= 1.85, clippy, rustfmt) must already be installed.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-packages=(build-essential pkg-config libclang-dev python3 python3-venv python3-pip)
+packages=(build-essential binutils pkg-config libclang-dev python3 python3-venv python3-pip)
 if [[ "${1:-}" == "--bench" ]]; then
     packages+=(valgrind)
 fi
@@ -58,3 +60,4 @@ else
     echo "setup: Python packages in $venv up to date"
 fi
 "$venv/bin/python" -c 'import fmpy, fmu_manipulation_toolbox, numpy, pytest; print("setup: fmpy", fmpy.__version__, "| numpy", numpy.__version__, "| pytest", pytest.__version__)'
+echo "setup: $("$venv/bin/cargo-zigbuild" --version) | zig $("$venv/bin/python" -m ziglang version)"

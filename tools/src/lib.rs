@@ -2,8 +2,8 @@
 //! run them through rust-fmi, as an outside tool would.
 //!
 //! - [`workspace`]: where the workspace, its target directory and its FMU crates are
-//! - [`package`], [`describe`], [`docs`], [`ssp`]: `nhwmm package` (build, check,
-//!   `.fmu`, `.ssp`)
+//! - [`package`], [`portable`], [`describe`], [`docs`], [`ssp`]: `nhwmm package`
+//!   (build, strip, check, `.fmu`, `.ssp`)
 //! - [`fmu`], [`master_log`]: the master's wrapper of a rust-fmi CS instance
 //! - [`simulate`], [`table`], [`plot`]: the plant alone, its CSV and its PNG
 //! - [`coupling`], [`scenario`], [`master`]: the Gauss-Seidel co-simulation of the
@@ -23,6 +23,7 @@ pub mod master_log;
 pub mod metrics;
 pub mod package;
 pub mod plot;
+pub mod portable;
 pub mod results;
 pub mod scenario;
 pub mod simulate;

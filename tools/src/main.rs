@@ -24,8 +24,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Build the FMU crates (cargo build --release) and write dist/<Id>.fmu for each,
-    /// then dist/NhwmmVP.ssp and dist/NhwmmHIL.ssp (SSP 1.0) from those FMUs.
+    /// Build the FMU crates (cargo build --release for the host, cargo zigbuild for
+    /// glibc 2.17) and write dist/<Id>.fmu for each with the stripped zig build (its
+    /// debug info in dist/debug/), then dist/NhwmmVP.ssp and dist/NhwmmHIL.ssp (SSP
+    /// 1.0) from those FMUs.
     Package {
         /// Output directory [default: <workspace>/dist].
         #[arg(long)]
@@ -33,7 +35,8 @@ enum Command {
         /// Package only this model identifier (repeatable), e.g. NhwmmPlant.
         #[arg(long = "fmu", value_name = "ID")]
         fmus: Vec<String>,
-        /// Use the binaries already built in target/release.
+        /// Use the binaries already built (target/release, and the zig build in
+        /// target/x86_64-unknown-linux-gnu/release).
         #[arg(long)]
         no_build: bool,
     },

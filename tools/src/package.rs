@@ -1,12 +1,15 @@
-//! `nhwmm package`: builds the FMU crates, takes each binary's own modelDescription
-//! from its `nhwmmModelDescription` symbol (so the XML and the binary cannot come from
-//! different builds), checks it, and writes `<out>/<id>.fmu`.
+//! `nhwmm package`: builds the FMU crates (for the host, and for the glibc floor with
+//! zig: [`crate::portable`]), strips the zig-built binary (its debug info goes to
+//! `<out>/debug/<id>.so.debug`), checks its glibc needs, exports and size, takes its
+//! own modelDescription from its `nhwmmModelDescription` symbol (so the XML and the
+//! binary cannot come from different builds), checks it, and writes `<out>/<id>.fmu`.
 //!
 //! The archive is deterministic: fixed entry order, fixed timestamps (1980-01-01, the
 //! zip epoch) and fixed permissions, so the same binary gives the same bytes.
 
 use crate::describe::{self, ModelDoc};
 use crate::docs;
+use crate::portable;
 use crate::workspace::{cargo, FmuCrate, Workspace};
 use anyhow::{bail, Context, Result};
 use std::ffi::{c_char, CStr};
@@ -164,7 +167,8 @@ pub struct PackageOptions {
     pub out: PathBuf,
     /// Model identifiers; empty: every FMU crate that is not bench-only.
     pub only: Vec<String>,
-    /// Skip `cargo build` (use the binaries already in the target directory).
+    /// Skip `cargo build` and `cargo zigbuild` (use the binaries already in the target
+    /// directory).
     pub no_build: bool,
 }
 
@@ -216,10 +220,27 @@ pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
         if !status.success() {
             bail!("cargo build failed ({status})");
         }
+        // The host build above is what the ABI tests load; the FMU gets the zig build.
+        let packages: Vec<&str> = crates.iter().map(|c| c.package.as_str()).collect();
+        portable::build(&mut cargo(), &ws.root, &ws.target_dir, &packages)?;
     }
     let mut done = Vec::new();
     for c in crates {
-        let lib = ws.release_lib(&c.lib_name);
+        let built = portable::built_lib(&ws.target_dir, &c.lib_name);
+        if !built.exists() {
+            bail!(
+                "{} is missing: run `nhwmm package` without --no-build",
+                built.display()
+            );
+        }
+        // <out>/debug/<Id>.so is the FMU's binary, <Id>.so.debug beside it (where gdb
+        // looks for the `.gnu_debuglink` file)
+        let lib = opts.out.join("debug").join(format!("{}.so", c.lib_name));
+        let debug = lib.with_extension("so.debug");
+        portable::split_debug(&built, &lib, &debug)?;
+        let bytes =
+            std::fs::read(&lib).with_context(|| format!("cannot read {}", lib.display()))?;
+        portable::check(&bytes, &lib.display().to_string())?;
         let xml = match probe(&lib)? {
             Probe::Fmu { xml } => xml,
             Probe::NotAnFmu if opts.only.is_empty() => {
