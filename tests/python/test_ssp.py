@@ -2,7 +2,7 @@
 fmpy's SSP master, as an outside user runs them.
 
 fmpy.ssp.simulation.simulate_ssp is a Jacobi master: every FMU steps on the others'
-outputs of the previous step (one step of delay on each connection, SPEC section 2),
+outputs of the previous step (one step of delay on each connection, docs/model.md §2),
 its SSD parameter bindings are ignored (start values go in ``parameter_set``), and
 every connector starts at 0.0: the first doStep of every FMU gets all-zero inputs,
 not the others' initial outputs. For the controller that is a stretched arm at the
@@ -20,6 +20,10 @@ import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import ParameterSet, Parameter, read_ssd
+
+import fmpy_master  # its CASES and H: the cases table (cases.json)
+
+CASE_1 = fmpy_master.CASES[1]
 
 
 def parameters(**values):
@@ -48,7 +52,7 @@ def test_vp_runs_case_1_and_tracks(vp_ssp):
     """All default parameters (case 1, dynamic null space, odometry and estimated
     rates), so also fmpy's all-zero first inputs: the controller's rate estimator
     sees the jump to the real angles and restarts instead of spiking."""
-    r = simulate_ssp(vp_ssp, stop_time=20.0, step_size=1e-3)
+    r = simulate_ssp(vp_ssp, stop_time=CASE_1["stop"], step_size=fmpy_master.H)
     assert len(r) == 20000
     assert not r["NhwmmController.fault"].any()
     t, ee, la = errors(r)
@@ -61,7 +65,7 @@ def test_hil_runs_case_1_and_tracks(hil_ssp):
     """Default parameters: the emulated boards (quantization, one sample of encoder
     delay) and the Jacobi delays. Measured: end-effector 2.2e-4 m RMS after 2 s (the
     lag of encoder samples two steps old at 0.1 m/s), look-ahead 2.8e-4 m at 20 s."""
-    r = simulate_ssp(hil_ssp, stop_time=20.0, step_size=1e-3)
+    r = simulate_ssp(hil_ssp, stop_time=CASE_1["stop"], step_size=fmpy_master.H)
     assert not r["NhwmmController.fault"].any()
     t, ee, la = errors(r)
     assert np.sqrt(np.mean(ee[t >= 2] ** 2)) < 1e-3
@@ -76,14 +80,26 @@ def test_vp_case_3_with_start_values(vp_ssp):
     the odometry, 5 s. The end-effector starts on its circle with the desired speed
     0.094 m/s still to reach (a transient of 3.5 mm at 0.1 s, as (21) says), then
     follows it; the look-ahead point starts 0.15 m outside its circle."""
-    import math
-    pose = {"x_c0": -0.10, "y_c0": 1.55, "phi0": 0.0}
-    values = {f"NhwmmPlant.{k}": v for k, v in pose.items()}
-    values.update({f"NhwmmController.{k}": v for k, v in pose.items()})
-    values.update({"NhwmmPlant.theta_10": math.radians(-50.4006),
-                   "NhwmmPlant.theta_20": math.radians(-154.8314),
-                   "NhwmmController.case": 3, "NhwmmController.limit_torque": True})
-    r = simulate_ssp(vp_ssp, stop_time=5.0, step_size=1e-3, parameter_set=parameters(**values))
+    plant, controller = fmpy_master.parameters(3, "dynamic")
+    values = {f"NhwmmPlant.{k}": v for k, v in plant.items()}
+    values.update({f"NhwmmController.{k}": controller[k] for k in ("x_c0", "y_c0", "phi0", "case")})
+    values.update({"NhwmmController.limit_torque": True})
+    r = simulate_ssp(vp_ssp, stop_time=5.0, step_size=fmpy_master.H, parameter_set=parameters(**values))
     t, ee, la = errors(r)
     assert ee.max() < 0.01 and ee[t >= 2].max() < 1e-5, (ee.max(), ee[t >= 2].max())
     assert abs(la[0] - 0.15) < 1e-3 and la[-1] < 0.01, (la[0], la[-1])
+
+
+@pytest.mark.parametrize("ssp", ["vp_ssp", "hil_ssp"])
+def test_the_base_pose_is_recorded(ssp, request):
+    """Both systems expose the plant's x_c, y_c, phi as connectors, so simulate_ssp
+    records the base (in the HIL system no connection carries it). It starts at the
+    case-1 pose, moves, and is the pose the look-ahead point follows from:
+    (x_a, y_a) = (x_c, y_c) + L_a (cos phi, sin phi), L_a = 0.1 m, in every row."""
+    r = simulate_ssp(request.getfixturevalue(ssp), stop_time=2.0, step_size=1e-3)
+    p = "NhwmmPlant."
+    x, y, phi = r[p + "x_c"], r[p + "y_c"], r[p + "phi"]
+    assert abs(x[0] + 0.10) < 1e-4 and abs(y[0] + 0.05) < 1e-4 and abs(phi[0]) < 1e-3
+    assert x[-1] - x[0] > 0.05, (x[0], x[-1])  # case 1 drives forward
+    assert np.abs(r[p + "x_a"] - (x + 0.1 * np.cos(phi))).max() < 1e-12
+    assert np.abs(r[p + "y_a"] - (y + 0.1 * np.sin(phi))).max() < 1e-12

@@ -1,5 +1,5 @@
 //! `documentation/index.html` of an FMU: what the model is, the conventions every
-//! user must know (SPEC section 1, briefly), the model's own notes, and a table of all
+//! user must know (docs/model.md §1, briefly), the model's own notes, and a table of all
 //! variables read back from the modelDescription that is in the same archive.
 
 use crate::describe::{ModelDoc, VarDoc};
@@ -23,7 +23,7 @@ const STYLE: &str = "body{font-family:sans-serif;max-width:72em;margin:2em auto;
 table{border-collapse:collapse;font-size:90%}th,td{border:1px solid #bbb;padding:.2em .5em;text-align:left;vertical-align:top}\
 th{background:#eee}code{background:#f4f4f4}td.num{font-family:monospace}h2{margin-top:1.6em}";
 
-/// SPEC section 1 in brief: the same for every FMU of the project.
+/// docs/model.md §1 in brief: the same for every FMU of the project.
 const CONVENTIONS: &str = r#"
 <h2>Conventions (shared by all NH-WMM FMUs)</h2>
 <ul>
@@ -149,17 +149,7 @@ fn range(v: &VarDoc) -> String {
 fn variable_table(doc: &ModelDoc) -> String {
     let mut s = String::new();
     s.push_str("<table>\n<tr><th>name</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>range</th><th>vr</th><th>description</th></tr>\n");
-    // inputs, outputs, parameters, then the rest, each in declaration order
-    let rank = |c: &str| match c {
-        "input" => 0,
-        "output" => 1,
-        "parameter" => 2,
-        "calculatedParameter" => 3,
-        _ => 4,
-    };
-    let mut vars: Vec<&VarDoc> = doc.variables.iter().collect();
-    vars.sort_by_key(|v| rank(&v.causality));
-    for v in vars {
+    for v in doc.by_causality() {
         let _ = writeln!(
             s,
             "<tr id=\"{n}\"><td><code>{n}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td></tr>",
@@ -237,36 +227,14 @@ fn yes_no(b: bool) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::describe::fixture;
 
     #[test]
     fn escapes_and_lists_every_variable() {
-        let doc = ModelDoc {
-            model_identifier: "NhwmmPlant".into(),
-            model_name: "NhwmmPlant".into(),
-            guid: "{g}".into(),
-            description: "a <b> & c".into(),
-            generation_tool: "t".into(),
-            version: "0".into(),
-            can_handle_variable_step: true,
-            can_get_and_set_state: true,
-            can_serialize_state: true,
-            default_step: Some(1e-3),
-            default_stop: Some(20.0),
-            log_categories: vec![("logCalls".into(), "trace".into())],
-            variables: vec![VarDoc {
-                name: "tau_R".into(),
-                value_reference: 0,
-                type_name: "Real",
-                causality: "input".into(),
-                variability: "continuous".into(),
-                initial: None,
-                unit: Some("N.m".into()),
-                start: Some("0".into()),
-                min: Some("0".into()),
-                max: None,
-                description: "torque".into(),
-            }],
-        };
+        let doc = fixture::doc(
+            "a <b> & c",
+            vec![fixture::var("tau_R", "input", "N.m", "0", "torque")],
+        );
         let html = index_html(&doc);
         assert!(html.contains("a &lt;b&gt; &amp; c"));
         assert!(html.contains("<code>tau_R</code>"));

@@ -9,7 +9,7 @@ use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use nhwmm_tools::{figures, master_log, package, plot, results, ssp};
+use nhwmm_tools::{animate, figures, master_log, model_md, package, plot, results, ssp};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -40,6 +40,16 @@ enum Command {
         #[arg(long)]
         no_build: bool,
     },
+    /// Regenerate the variable tables and Table I of docs/model.md from the FMUs'
+    /// declarations (their modelDescriptions in dist/).
+    Docs {
+        /// Only check: fail if docs/model.md is out of date, write nothing.
+        #[arg(long)]
+        check: bool,
+        /// Directory of the .fmu files [default: <workspace>/dist].
+        #[arg(long)]
+        dist: Option<PathBuf>,
+    },
     /// Run NhwmmPlant alone under a torque profile; write a CSV and a PNG.
     SimulatePlant {
         /// The FMU [default: <workspace>/dist/NhwmmPlant.fmu].
@@ -61,14 +71,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Reference trajectory to compare the states with [default with --profile
-        /// reference: $NHWMM_SHARED/reference/case_i_const_torque.csv, if it exists].
+        /// reference: data/reference/case_i_const_torque.csv].
         #[arg(long)]
         compare: Option<PathBuf>,
     },
     /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
-    /// Gauss-Seidel master; write <variant>.csv, metrics.json and case<N>.png.
+    /// Gauss-Seidel master; write <variant>.csv, <variant>.gif (the animation),
+    /// metrics.json and case<N>.png.
     Run {
-        /// The case study: 1, 2 or 3 (SPEC section 3).
+        /// The case study: 1, 2 or 3 (docs/model.md §3).
         #[arg(long)]
         case: i32,
         /// The null-space controller(s).
@@ -102,6 +113,25 @@ enum Command {
         /// The board emulator binary [default: <target>/release/nhwmm-board-emulator].
         #[arg(long)]
         emulator: Option<PathBuf>,
+    },
+    /// Render the animated GIF of a run: the robot from above, the end-effector and
+    /// look-ahead points with their desired paths and traces, the time and the errors.
+    Animate {
+        /// A CSV written by `nhwmm run` (results/case<N>/<variant>.csv).
+        csv: PathBuf,
+        /// The GIF [default: the CSV's path with .gif].
+        #[arg(short, long)]
+        out: Option<PathBuf>,
+        /// Frames per second of playback (a divisor of 100: GIF delays are centiseconds).
+        #[arg(long, default_value_t = animate::FPS)]
+        fps: u32,
+        /// Sim seconds per second of playback [default: 1, or the whole factor that
+        /// plays the run in about 10 s].
+        #[arg(long)]
+        speed: Option<u32>,
+        /// Width of the GIF [px].
+        #[arg(long, default_value_t = animate::WIDTH)]
+        width: u32,
     },
     /// Run every case study (and case 1 on emulated boards) and write docs/results.md
     /// with the metrics tables, the figures (docs/img/) and the comparison with the
@@ -185,6 +215,27 @@ fn run(cli: Cli) -> Result<()> {
                 println!("SSP {}", p.display());
             }
         }
+        Command::Docs { check, dist } => {
+            let blocks = model_md::blocks_from_dist(&dist.unwrap_or_else(|| ws.root.join("dist")))?;
+            let path = ws.root.join(model_md::MODEL_MD);
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            let stale = model_md::stale(&text, &blocks)?;
+            if check {
+                if !stale.is_empty() {
+                    bail!(
+                        "{} is out of date with the declarations ({}): run `nhwmm docs`",
+                        path.display(),
+                        stale.join(", ")
+                    );
+                }
+                println!("{} is up to date", path.display());
+            } else {
+                std::fs::write(&path, model_md::update(&text, &blocks)?)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+                println!("wrote {} ({} blocks changed)", path.display(), stale.len());
+            }
+        }
         Command::SimulatePlant {
             fmu,
             stop,
@@ -226,6 +277,9 @@ fn run(cli: Cli) -> Result<()> {
                 step * 1e3
             );
             plot::plot_plant(&run.table, &run.geometry, &png, &title)?;
+            let gif = out.join("plant.gif");
+            let track = animate::Track::with_params(&run.table, run.geometry.params())?;
+            let w = animate::write_gif(&track, &title, &gif, &animate::Options::default())?;
             let n = run.table.rows.len() - 1;
             println!(
                 "simulated {n} steps in {:.3} s ({:.2} us per step incl. recording)",
@@ -244,9 +298,8 @@ fn run(cli: Cli) -> Result<()> {
                 show("y_e")?
             );
             let reference = compare.or_else(|| {
-                let p = ws.shared_dir().join("reference/case_i_const_torque.csv");
-                (profile == Profile::Reference && set.is_empty() && step == 1e-3 && p.exists())
-                    .then_some(p)
+                (profile == Profile::Reference && set.is_empty() && step == 1e-3)
+                    .then(|| ws.reference_trajectory())
             });
             if let Some(r) = reference {
                 let r = r.canonicalize().unwrap_or(r);
@@ -259,6 +312,7 @@ fn run(cli: Cli) -> Result<()> {
             }
             println!("wrote {}", csv.display());
             println!("wrote {}", png.display());
+            print_animation(&gif, &w);
         }
         Command::Run {
             case,
@@ -302,7 +356,23 @@ fn run(cli: Cli) -> Result<()> {
                 let png = out.join(figures::file_name(&outcomes[0].run.variant));
                 figures::plot_study(&outcomes, &png, figures::Size::Full)?;
                 println!("wrote {}", png.display());
+                for o in &outcomes {
+                    let gif = out.join(animate::file_name(&o.run.variant.name()));
+                    let w = animate::animate_run(&o.run, &gif, &animate::Options::default())?;
+                    print_animation(&gif, &w);
+                }
             }
+        }
+        Command::Animate {
+            csv,
+            out,
+            fps,
+            speed,
+            width,
+        } => {
+            let opts = animate::Options { fps, speed, width };
+            let (w, gif) = animate::animate_csv(&csv, out.as_deref(), &opts)?;
+            print_animation(&gif, &w);
         }
         Command::Results { out, link, dist } => {
             let out = out.unwrap_or_else(|| ws.root.join("docs/results.md"));
@@ -315,6 +385,16 @@ fn run(cli: Cli) -> Result<()> {
         }
     }
     Ok(())
+}
+
+fn print_animation(gif: &std::path::Path, w: &animate::Written) {
+    println!(
+        "wrote {} ({} frames, {}x real time, {:.0} kB)",
+        gif.display(),
+        w.frames,
+        w.speed,
+        w.bytes as f64 / 1e3
+    );
 }
 
 fn print_outcome(o: &study::Outcome) {

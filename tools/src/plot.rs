@@ -2,9 +2,12 @@
 //! is drawn with DejaVu Sans embedded from the `dejavu` crate (plotters' `ab_glyph`
 //! font path).
 
+use crate::animate::{outline, Drawing};
 use crate::simulate::Geometry;
 use crate::table::Table;
 use anyhow::{anyhow, Result};
+use nhwmm_robot::kinematics::q as kq;
+use nhwmm_robot::Coords;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -21,6 +24,83 @@ pub fn register_fonts() {
         );
         let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
     });
+}
+
+/// The largest font size up to `px` (down to 8) at which `text` is at most `width`
+/// pixels wide, measured with the font the figures draw with.
+pub fn fitting_size(text: &str, px: u32, width: u32) -> u32 {
+    register_fonts();
+    let mut s = px;
+    while s > 8 {
+        match ("sans-serif", s).into_font().box_size(text) {
+            Ok((w, _)) if w > width => s -= 1,
+            _ => break,
+        }
+    }
+    s
+}
+
+/// A heading that fits its width: one line at `px` if it fits, else broken in two
+/// (at " — " if there is one, else at the space that balances the lines), shrunk
+/// only if two lines at `px` do not fit either.
+pub struct Heading {
+    pub lines: Vec<String>,
+    pub px: u32,
+}
+
+impl Heading {
+    pub fn new(text: &str, px: u32, width: u32) -> Self {
+        let fits = |t: &str| fitting_size(t, px, width) == px;
+        if fits(text) {
+            return Self {
+                lines: vec![text.to_owned()],
+                px,
+            };
+        }
+        let wide = |t: &str| {
+            ("sans-serif", px)
+                .into_font()
+                .box_size(t)
+                .map_or(0, |s| s.0)
+        };
+        let (a, b) = match text.split_once(" — ") {
+            Some((a, b)) => (a.to_owned(), b.to_owned()),
+            None => text
+                .match_indices(' ')
+                .map(|(i, _)| (text[..i].to_owned(), text[i + 1..].to_owned()))
+                .min_by_key(|(a, b)| wide(a).max(wide(b)))
+                .unwrap_or((text.to_owned(), String::new())),
+        };
+        let px = fitting_size(&a, px, width).min(fitting_size(&b, px, width));
+        Self {
+            lines: vec![a, b],
+            px,
+        }
+    }
+
+    /// Pixels the heading takes.
+    pub fn height(&self) -> u32 {
+        self.lines.len() as u32 * self.px * 4 / 3
+    }
+
+    /// Draws the heading centred at the top of `area`; returns the area below it.
+    pub fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<DrawingArea<DB, plotters::coord::Shift>> {
+        use plotters::style::text_anchor::{HPos, Pos, VPos};
+        let (w, _) = area.dim_in_pixel();
+        let font = ("sans-serif", self.px)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Top));
+        let step = (self.px * 4 / 3) as i32;
+        for (k, line) in self.lines.iter().enumerate() {
+            area.draw_text(line, &font, (w as i32 / 2, k as i32 * step + step / 8))
+                .map_err(err)?;
+        }
+        Ok(area.split_vertically(self.height()).1)
+    }
 }
 
 pub(crate) fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
@@ -47,38 +127,15 @@ pub(crate) fn thin(x: &[f64], y: &[f64], n: usize) -> Vec<P> {
     v
 }
 
-/// The segments that draw the robot at one row: chassis outline, wheels, arm.
-struct Sketch {
-    chassis: Vec<P>,
-    wheels: [[P; 2]; 2],
-    arm: [P; 3],
-}
-
-fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Sketch {
-    let (u, n) = ((phi.cos(), phi.sin()), (-phi.sin(), phi.cos()));
-    let at = |p: P, a: f64, v: P| (p.0 + a * v.0, p.1 + a * v.1);
-    let p0 = at((x, y), -g.d, u);
-    let pa = at((x, y), g.l_a, u);
-    let w = 0.8 * g.b;
-    let rear = at(p0, -0.5 * g.d.abs().max(0.05), u);
-    let front = if g.l_a > -g.d { pa } else { at(p0, 0.1, u) };
-    let chassis = vec![
-        at(rear, w, n),
-        at(front, w, n),
-        at(front, -w, n),
-        at(rear, -w, n),
-        at(rear, w, n),
-    ];
-    let hub_l = at(p0, g.b, n);
-    let hub_r = at(p0, -g.b, n);
-    let wheel = |h: P| [at(h, -g.r, u), at(h, g.r, u)];
-    let elbow = at(pa, g.l_1, (th1.cos(), th1.sin()));
-    let tip = at(elbow, g.l_2, (th2.cos(), th2.sin()));
-    Sketch {
-        chassis,
-        wheels: [wheel(hub_l), wheel(hub_r)],
-        arm: [pa, elbow, tip],
-    }
+/// The robot at one row, drawn as in the animations ([`crate::animate::outline`]).
+fn sketch(g: &Geometry, x: f64, y: f64, phi: f64, th1: f64, th2: f64) -> Drawing {
+    let mut q = Coords::zeros();
+    q[kq::X_C] = x;
+    q[kq::Y_C] = y;
+    q[kq::PHI] = phi;
+    q[kq::THETA_1] = th1;
+    q[kq::THETA_2] = th2;
+    outline(&g.params(), &q)
 }
 
 pub(crate) fn bounds(points: impl Iterator<Item = P>) -> (f64, f64, f64, f64) {
@@ -158,9 +215,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
     let (width, height) = (1600u32, 1000u32);
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
-    let root = root
-        .titled(title, ("sans-serif", 26).into_font())
-        .map_err(err)?;
+    let root = Heading::new(title, 26, width - 20).draw(&root)?;
     let (left, right) = root.split_horizontally(900);
 
     // the plane
@@ -171,7 +226,7 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         .chain(xe.iter().zip(&ye))
         .map(|(x, y)| (*x, *y))
         .chain(sketches.iter().flat_map(|s| {
-            s.chassis
+            s.body
                 .iter()
                 .copied()
                 .chain(s.wheels.iter().flatten().copied())
@@ -193,14 +248,21 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         } else {
             RGBColor(40, 40, 40)
         };
+        let mut body = s.body.to_vec();
+        body.push(s.body[0]);
         plane
-            .draw_series(LineSeries::new(s.chassis.clone(), shade.stroke_width(2)))
+            .draw_series(LineSeries::new(body, shade.stroke_width(2)))
             .map_err(err)?;
-        for w in &s.wheels {
-            plane
-                .draw_series(LineSeries::new(w.to_vec(), shade.stroke_width(6)))
-                .map_err(err)?;
-        }
+        plane
+            .draw_series(LineSeries::new(s.axle.to_vec(), shade.stroke_width(1)))
+            .map_err(err)?;
+        plane
+            .draw_series(
+                s.wheels
+                    .iter()
+                    .map(|w| Polygon::new(w.to_vec(), shade.filled())),
+            )
+            .map_err(err)?;
         plane
             .draw_series(LineSeries::new(s.arm.to_vec(), shade.stroke_width(4)))
             .map_err(err)?;
@@ -302,4 +364,33 @@ pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Resu
         .map_err(err)?;
     root.present().map_err(err)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn width(text: &str, px: u32) -> u32 {
+        register_fonts();
+        ("sans-serif", px).into_font().box_size(text).unwrap().0
+    }
+
+    #[test]
+    fn headings_fit_their_width() {
+        let short = Heading::new("Kinetic energy", 22, 600);
+        assert_eq!((short.lines.len(), short.px), (1, 22));
+        // the link figure's title on one 900 px column was cut at both edges
+        let title = "Case 3: concentric circles, look-ahead 0.15 m outside — boards over the link (emulator, real time)";
+        assert!(width(title, 30) > 880);
+        let h = Heading::new(title, 30, 880);
+        assert_eq!(h.lines.len(), 2);
+        assert_eq!(h.lines[1], "boards over the link (emulator, real time)");
+        assert!(h.lines.iter().all(|l| width(l, h.px) <= 880));
+        assert_eq!(h.height(), 2 * h.px * 4 / 3);
+        // no dash: broken at a space; too long even in two lines: shrunk
+        let h = Heading::new("word ".repeat(14).trim_end(), 20, 300);
+        assert_eq!(h.lines.len(), 2);
+        assert!(h.px < 20 && h.lines.iter().all(|l| width(l, h.px) <= 300));
+        assert_eq!(fitting_size("x", 20, 1000), 20);
+    }
 }

@@ -1,7 +1,8 @@
 //! `nhwmm results`: runs every case study through the FMUs and writes
 //! docs/results.md (tables of [`crate::metrics`], the figures in `img/` beside it,
-//! and a section per claim of SPEC section 4 saying whether our numbers agree).
+//! and a section per claim of docs/model.md §4 saying whether our numbers agree).
 
+use crate::animate;
 use crate::coupling::{Boards, Role};
 use crate::figures::{self, Size};
 use crate::master::FmuPaths;
@@ -153,6 +154,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
         images.push((name, caption.to_owned()));
         Ok(())
     };
+    let mut animations: Vec<(String, String)> = vec![];
     for s in &sections {
         let caption = match s.case.index {
             1 => "Case 1 (paper figure 5 (a), (b), (e), (f))",
@@ -162,6 +164,27 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
             _ => "Case 3 (paper figure 7 (a), (b), (e), (f))",
         };
         plot(&s.ideal, caption)?;
+        // one animation per case: the first variant's (kinematic null space)
+        let run = &s.ideal[0].run;
+        let name = format!(
+            "case{}-{}",
+            s.case.index,
+            animate::file_name(&run.variant.name())
+        );
+        let opts = animate::Options::default();
+        let w = animate::animate_run(run, &img_dir.join(&name), &opts)?;
+        animations.push((
+            name,
+            format!(
+                "Case {}, {} null-space controller: {} frames at {} per second, {}x real time, {:.0} kB",
+                s.case.index,
+                run.variant.null_space.name(),
+                w.frames,
+                opts.fps,
+                w.speed,
+                w.bytes as f64 / 1e3
+            ),
+        ));
     }
     plot(
         &emulated,
@@ -188,9 +211,13 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
     for (name, caption) in &images {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
+    md.push_str("\n### Animations\n\nThe robot from above (`nhwmm run` writes one per variant beside its CSV; `nhwmm animate RUN.csv` renders one from any run): the base footprint (green, centred on the CM), both wheels and the axle `d` behind the CM, the arm's two links from the look-ahead point (joint 1, blue) to the end-effector (red); the desired paths dashed, the traces so far solid, the desired points as rings; the time and both errors at the top. Geometry from nhwmm-robot's `Params` and kinematics; the footprint's length and the wheels' width are drawing constants (tools/src/animate.rs).\n\n");
+    for (name, caption) in &animations {
+        let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
+    }
     claims(&mut md, &sections, &equivalent, &emulated, link.as_deref());
     std::fs::write(out, md).with_context(|| format!("cannot write {}", out.display()))?;
-    for (name, _) in &images {
+    for (name, _) in images.iter().chain(&animations) {
         eprintln!("nhwmm results: wrote {}", img_dir.join(name).display());
     }
     Ok(())
@@ -224,7 +251,7 @@ figure under `results/case<N>/` (README.md).
   (and `dist/NhwmmGateway.fmu`), loaded through rust-fmi and coupled by the
   Gauss-Seidel master at the 1 ms communication step (docs/cosimulation.md):
   controller first, on the plant's state at `t_k`, then the plant over
-  `[t_k, t_k+1)` under the controller's torques. Default gains (SPEC section 3):
+  `[t_k, t_k+1)` under the controller's torques. Default gains (docs/model.md §3):
   task `Kp = 100 1/s2`, `Kv = 20 1/s`; kinematic null space `K_PB = 1 1/s`,
   `K_VB = 10 1/s`; dynamic null space `Kp_B = 4 1/s2`, `Kv_B = 4 1/s`. Exact model
   (the controller's copy of the parameters equals the plant's).
@@ -428,7 +455,7 @@ fn claims(
     emulated: &[Outcome],
     link: Option<&[Outcome]>,
 ) {
-    md.push_str("\n## 6. The paper's claims (SPEC section 4) against these numbers\n");
+    md.push_str("\n## 6. The paper's claims (docs/model.md §4) against these numbers\n");
 
     // 6.1 decoupling
     md.push_str("\n### 6.1 \"The task space is decoupled and feedback-linearized: the end-effector error obeys (21) whichever null-space controller runs\"\n\n");
@@ -665,7 +692,7 @@ fn claims(
     };
     let _ = writeln!(
         md,
-        "\n**{verdict}** The difference is in the start-up, while the null-space controllers correct the initial look-ahead error: the larger it is (0.15 m in case 3), the larger the difference; in case 1 (0.05 m) the dynamic controller's right-wheel peak is {c1r:.0} % lower and its left-wheel peak {c1l:.0} % lower, because there the start-up torques are dominated by the task controller removing the 0.11 m end-effector error, which both variants share. After the transient both controllers follow the same trajectories with the same torques (ratios near 1 in the last two columns; in case 3 the residual rates are below 0.01 N.m/s, so their ratios mean little).\n\n**This is a comparison of gains, not of laws.** With its feed-forward, the kinematic law equals a dynamic one with `Kp_B = K_PB K_VB = 10 1/s2`, `Kv_B = K_PB + K_VB = 11 1/s` (SPEC section 3), against the dynamic defaults 4 and 4. Running the dynamic controller with 10 and 11 reproduces the kinematic run: {}. So \"smoother and lower\" here means \"softer null-space gains\"; neither law is inherently smoother.",
+        "\n**{verdict}** The difference is in the start-up, while the null-space controllers correct the initial look-ahead error: the larger it is (0.15 m in case 3), the larger the difference; in case 1 (0.05 m) the dynamic controller's right-wheel peak is {c1r:.0} % lower and its left-wheel peak {c1l:.0} % lower, because there the start-up torques are dominated by the task controller removing the 0.11 m end-effector error, which both variants share. After the transient both controllers follow the same trajectories with the same torques (ratios near 1 in the last two columns; in case 3 the residual rates are below 0.01 N.m/s, so their ratios mean little).\n\n**This is a comparison of gains, not of laws.** With its feed-forward, the kinematic law equals a dynamic one with `Kp_B = K_PB K_VB = 10 1/s2`, `Kv_B = K_PB + K_VB = 11 1/s` (docs/model.md §3), against the dynamic defaults 4 and 4. Running the dynamic controller with 10 and 11 reproduces the kinematic run: {}. So \"smoother and lower\" here means \"softer null-space gains\"; neither law is inherently smoother.",
         eq.join("; "),
         c1r = c1_drop[0],
         c1l = c1_drop[1],

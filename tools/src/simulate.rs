@@ -22,7 +22,7 @@ pub const STATES: [&str; 11] = [
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum Profile {
     /// The public reference case: constant tau_R = 0.3, tau_L = 0.1, tau_1 = 0.05,
-    /// tau_2 = -0.02 N.m, no force (shared/reference/case_i_const_torque.csv).
+    /// tau_2 = -0.02 N.m, no force (data/reference/case_i_const_torque.csv).
     Reference,
     /// Smooth and time-varying: the wheels drive forward and steer left then right,
     /// the arm joints swing; no force.
@@ -86,6 +86,20 @@ pub struct Geometry {
 }
 
 impl Geometry {
+    /// The robot's parameters with these lengths (the rest at their defaults: the
+    /// drawing needs no more).
+    pub fn params(&self) -> nhwmm_robot::Params {
+        nhwmm_robot::Params {
+            b: self.b,
+            d: self.d,
+            r: self.r,
+            l_a: self.l_a,
+            l_1: self.l_1,
+            l_2: self.l_2,
+            ..Default::default()
+        }
+    }
+
     pub fn read(s: &mut Slave) -> Result<Self> {
         Ok(Self {
             b: s.get_real("b")?,
