@@ -4,6 +4,7 @@
 //! - [`workspace`]: where the workspace, its target directory and its FMU crates are
 //!   (`--workspace DIR`, `$NHWMM_WORKSPACE` or the current directory)
 //! - [`package`]: build, probe the binaries, write `dist/<Id>.fmu`
+//! - [`portable`]: the glibc-2.17 build with cargo-zigbuild, stripping, the binary check
 //! - [`describe`]: the modelDescription read back for the documentation
 //! - [`docs`]: writes `documentation/index.html`
 //! - [`archive`]: the deterministic zip writer of the `.fmu` and `.ssp` archives
@@ -12,4 +13,5 @@ pub mod archive;
 pub mod describe;
 pub mod docs;
 pub mod package;
+pub mod portable;
 pub mod workspace;

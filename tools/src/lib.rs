@@ -1,9 +1,10 @@
 //! The project's tools: the co-simulation masters that run the FMUs through rust-fmi,
 //! as an outside tool would, the case studies and their report; the packager is the
-//! crate `nhwmm-package` (re-exported here as [`workspace`], [`package`], [`describe`],
-//! [`docs`], [`archive`]).
+//! crate `nhwmm-package` (re-exported here as [`workspace`], [`package`], [`portable`],
+//! [`describe`], [`docs`], [`archive`]).
 //!
-//! - [`workspace`], [`package`], [`describe`], [`docs`]: the packager (`nhwmm-package`);
+//! - [`workspace`], [`package`], [`portable`], [`describe`], [`docs`]: the packager
+//!   (`nhwmm-package`: build, strip, check);
 //!   [`ssp`]: the `.ssp` systems of `nhwmm package` (from the master's wiring);
 //!   [`model_md`]: `nhwmm docs` (the generated tables of docs/model.md)
 //! - [`fmu`], [`master_log`]: the master's wrapper of a rust-fmi CS instance
@@ -13,7 +14,7 @@
 //! - [`metrics`], [`figures`], [`animate`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
 
-pub use nhwmm_package::{archive, describe, docs, package, workspace};
+pub use nhwmm_package::{archive, describe, docs, package, portable, workspace};
 
 pub mod animate;
 pub mod board_emulator;
