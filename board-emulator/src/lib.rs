@@ -33,7 +33,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-/// The robot's initial state of SPEC section 3, case 1 (also the plant's default).
+/// The robot's initial state of docs/model.md §3, case 1 (also the plant's default).
 pub fn case1_state() -> State {
     nhwmm_robot::cases::CASES[0].pose.state()
 }

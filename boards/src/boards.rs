@@ -1,4 +1,4 @@
-//! The prototype's boards, per joint, as SPEC section 2 models them: the PWM
+//! The prototype's boards, per joint, as docs/model.md §2 models them: the PWM
 //! motor-controller board (torque command -> duty code), the current amplifiers
 //! (duty code -> current -> torque, optionally with a first-order current lag), and
 //! the encoder counter board (joint angle -> signed 32-bit count, delayed; count ->
@@ -16,7 +16,7 @@ pub const JOINTS: usize = 4;
 /// One letter or digit per joint, in the order of [`JOINTS`], for variable names.
 pub const JOINT_NAMES: [&str; JOINTS] = ["R", "L", "1", "2"];
 
-/// The electrical and sensing constants of the boards (SPEC section 2 defaults).
+/// The electrical and sensing constants of the boards (docs/model.md §2 defaults).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct BoardConfig {
     /// motor torque constant [N.m/A]

@@ -1,8 +1,8 @@
 //! The NhwmmGateway model: the prototype's encoder counter, PWM motor-controller and
-//! current-amplifier boards (paper section V.B, SPEC section 2), emulated in the
+//! current-amplifier boards (paper section V.B, docs/model.md §2), emulated in the
 //! model or reached over a byte link, and the link protocol both sides speak.
 //!
-//! Modules: [`boards`] (the SPEC formulas), [`protocol`] (frames, see
+//! Modules: [`boards`] (the formulas of docs/model.md §2), [`protocol`] (frames, see
 //! `PROTOCOL.md`), [`transport`] (TCP / serial with deadlines), [`link`] (the
 //! gateway's side of a session), [`framelog`], [`realtime`] (wall-clock pacing),
 //! [`gateway`] (the model), [`variables`] (its declaration).

@@ -1,4 +1,4 @@
-//! The interface of NhwmmGateway (SPEC section 2), declared once: the
+//! The interface of NhwmmGateway (docs/model.md §2), declared once: the
 //! modelDescription and the get/set dispatch are both generated from this table.
 
 use crate::boards::BoardConfig;
@@ -50,7 +50,7 @@ fmi_layer::variables! {
         frame_errors = output_integer("Received frames rejected: corrupted, truncated, duplicated, reordered (link mode)"),
         link_rtt = output_real("s", "Round trip of the last PWM command and its encoder report (link mode; 0 emulated)"),
 
-        // parameters (SPEC section 2)
+        // parameters (docs/model.md §2)
         mode = parameter_integer(0, "0 = emulated boards (co-simulation with NhwmmPlant), 1 = boards over the byte link").with_min(f64::from(Mode::MIN)).with_max(f64::from(Mode::MAX)),
         link = parameter_string(crate::transport::DEFAULT_TCP, "Link mode: host:port (TCP) or a serial device path, e.g. the pty the board emulator prints (path@baud for a real port)"),
         k_t = parameter_real("N.m/A", b().k_t, "Motor torque constant").with_min(0.0),

@@ -1,4 +1,4 @@
-//! The controller FMU's parameters (SPEC section 2) and their validation.
+//! The controller FMU's parameters (docs/model.md §2) and their validation.
 
 use crate::rate_estimator::RateEstimator;
 use crate::sensing::{Measurements, PoseSource, RateSource};
@@ -19,7 +19,7 @@ fmi_layer::enumerated! {
     }
 }
 
-/// Every parameter of the controller FMU (SPEC section 2), with its defaults.
+/// Every parameter of the controller FMU (docs/model.md §2), with its defaults.
 /// The enumerated Integers are parsed once, where the FMU reads its values.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerConfig {

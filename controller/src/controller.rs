@@ -1,4 +1,4 @@
-//! The sampled-data controller (SPEC section 2): run-time state, one step. The state
+//! The sampled-data controller (docs/model.md §2): run-time state, one step. The state
 //! derives serde, which is how the FMU saves it in its FMU state.
 //!
 //! `step(t_k, ...)` samples the measurements at `t_k`, evaluates the desired
@@ -346,7 +346,7 @@ mod tests {
         assert!(out.fault && out.tau == Torques::zeros(), "{out:?}");
     }
 
-    /// Sampled data (SPEC section 2): the torques at `t_k` use the sample at `t_k`
+    /// Sampled data (docs/model.md §2): the torques at `t_k` use the sample at `t_k`
     /// and the desired trajectory at `t_k`.
     #[test]
     fn step_uses_the_current_sample_and_the_trajectory_at_t_k() {

@@ -1,5 +1,5 @@
 //! NhwmmController as a co-simulation model: the FMU's values in, one sample of
-//! [`Controller`] per communication step, torques out (SPEC section 2, timing).
+//! [`Controller`] per communication step, torques out (docs/model.md §2, timing).
 
 use crate::config::{ControllerConfig, NullSpace};
 use crate::controller::{ControlOutput, Controller};

@@ -2,7 +2,7 @@
 //!
 //! With the decoupling of [`crate::decoupling`] making `x'' = u`, the error
 //! `e = x^d - x` obeys (21), `e'' + Kv e' + Kp e = -K_F (F_E^d - F_E)`. Scalar gains
-//! act on both axes (SPEC section 2).
+//! act on both axes (docs/model.md §2).
 
 use crate::trajectory::Desired;
 use nalgebra::Vector2;

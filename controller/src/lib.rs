@@ -8,7 +8,7 @@
 //! - [`impedance`]: task law (20)
 //! - [`null_space`]: look-ahead controllers (22)-(23) and the dynamic variant
 //! - [`decoupling`]: `Jbar`, `N`, `M`, the decoupling law (14)-(18)
-//! - [`config`]: parameters with SPEC defaults, validation
+//! - [`config`]: parameters with the defaults of docs/model.md §2, validation
 //! - [`controller`]: the sampled-data step, outputs, state (serde)
 //! - [`variables`], [`fmu`]: the FMU's declaration and its [`fmi_layer::Model`]
 //!

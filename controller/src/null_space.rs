@@ -13,7 +13,7 @@
 //! Multiplying the kinematic law by `J_B` gives
 //! `x_a'' = x_a''^d + (K_PB + K_VB) e_a' + K_PB K_VB e_a - phi' Omega (e_a' + K_PB e_a)`:
 //! the dynamic law with `Kp_B = K_PB K_VB`, `Kv_B = K_PB + K_VB` plus a term that is
-//! small where the base turns slowly (SPEC section 3).
+//! small where the base turns slowly (docs/model.md §3).
 //!
 //! Completion of `a0`: `a0 = [eta_B; a_arm]` with
 //! `a_arm = J_M^-1 (u - Jdot nu - J_B eta_B)`, so that `J a0 = u - Jdot nu`. Then
@@ -187,7 +187,7 @@ mod tests {
         assert!((acc - xi).norm() < 1e-12);
     }
 
-    /// SPEC section 3: kinematic = dynamic with `Kp_B = K_PB K_VB`, `Kv_B = K_PB + K_VB`,
+    /// docs/model.md §3: kinematic = dynamic with `Kp_B = K_PB K_VB`, `Kv_B = K_PB + K_VB`,
     /// plus exactly `-phi' Omega (e_a' + K_PB e_a)`.
     #[test]
     fn kinematic_law_is_dynamic_law_plus_turning_term() {

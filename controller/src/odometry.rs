@@ -1,4 +1,4 @@
-//! Wheel odometry: the base pose from the wheel encoders alone (SPEC section 1).
+//! Wheel odometry: the base pose from the wheel encoders alone (docs/model.md §1).
 //!
 //! The rolling constraints (1) make the axle midpoint `P0 = CM - d e(phi)` move
 //! along the heading, `P0' = v e(phi)`, with `v = r (dtheta_R + dtheta_L) / 2` and

@@ -8,7 +8,7 @@
 //! instead of `sqrt(2) / h`. [`RateEstimator::BackwardDifference`],
 //! `(a_k - a_{k-1}) / h`, is the quieter alternative with a lag of `h / 2`.
 //!
-//! Start-up (no spike): the first sample gives 0 (SPEC section 3 starts every case
+//! Start-up (no spike): the first sample gives 0 (docs/model.md §3 starts every case
 //! at rest), the second a backward difference, later ones the full formula.
 //! Unequal sample spacing is handled exactly (the formulas use the sample times).
 //! A sample at the same time as the previous one (a repeated `doStep` at `t_k`)

@@ -1,4 +1,4 @@
-//! From what the robot measures to the controller's `q` and `nu` (SPEC section 2).
+//! From what the robot measures to the controller's `q` and `nu` (docs/model.md §2).
 //!
 //! Encoders see the wheel angles and the RELATIVE arm angles `q_1 = theta_1 - phi`,
 //! `q_2 = theta_2 - theta_1`; the model works in ABSOLUTE link angles (paper (8)),

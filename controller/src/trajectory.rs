@@ -1,5 +1,5 @@
 //! Which desired trajectories drive the controller: the case studies of
-//! `nhwmm_robot::cases` (SPEC section 3, paper section VI), or, in case 0, the same
+//! `nhwmm_robot::cases` (docs/model.md §3, paper section VI), or, in case 0, the same
 //! [`Reference`] value from the FMU's inputs.
 
 use nhwmm_robot::cases::{case, CaseStudy};
@@ -25,12 +25,12 @@ impl Case {
         self.code()
     }
 
-    /// The case study of SPEC section 3 (`None` for case 0).
+    /// The case study of docs/model.md §3 (`None` for case 0).
     pub fn study(self) -> Option<&'static CaseStudy> {
         case(self.index())
     }
 
-    /// The stop time of SPEC section 3 (`None` for case 0).
+    /// The stop time of docs/model.md §3 (`None` for case 0).
     pub fn stop_time(self) -> Option<f64> {
         self.study().map(|c| c.stop)
     }
@@ -40,7 +40,7 @@ impl Case {
         self.study().map(|c| c.reference(t))
     }
 
-    /// Initial configuration (SPEC section 3): case 0 starts where case 1 does.
+    /// Initial configuration (docs/model.md §3): case 0 starts where case 1 does.
     pub fn initial_pose(self) -> InitialPose {
         self.study().unwrap_or(&nhwmm_robot::cases::CASES[0]).pose
     }
@@ -104,7 +104,7 @@ mod tests {
         let r = Case::Circles.reference(0.0).unwrap();
         assert!((r.end_effector.pos - Vector2::new(0.0, 1.0)).norm() < 1e-15);
         assert!((r.look_ahead.pos - Vector2::new(0.0, 1.4)).norm() < 1e-15);
-        // the initial pose puts the end-effector on its nominal start (SPEC section 3)
+        // the initial pose puts the end-effector on its nominal start (docs/model.md §3)
         let p = nhwmm_robot::Params::default();
         let ip = Case::Circles.initial_pose();
         let pa = Vector2::new(ip.x_c0 + p.l_a, ip.y_c0);

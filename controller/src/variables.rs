@@ -1,6 +1,6 @@
-//! The interface of NhwmmController (SPEC section 2), declared once: the
+//! The interface of NhwmmController (docs/model.md §2), declared once: the
 //! modelDescription and the get/set dispatch are both generated from this table.
-//! Input starts are the case-1 initial measurement (SPEC section 3); parameter
+//! Input starts are the case-1 initial measurement (docs/model.md §3); parameter
 //! starts are [`ControllerConfig::default`]'s, so the two cannot disagree.
 
 use crate::config::{ControllerConfig, NullSpace};
@@ -14,7 +14,7 @@ fn d() -> ControllerConfig {
     ControllerConfig::default()
 }
 
-/// The case-1 initial measurement (SPEC section 3), for the input starts.
+/// The case-1 initial measurement (docs/model.md §3), for the input starts.
 fn start() -> nhwmm_robot::cases::InitialPose {
     crate::trajectory::Case::Line.initial_pose()
 }

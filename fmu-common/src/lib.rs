@@ -1,4 +1,4 @@
-//! The robot's physical parameters as FMU variables (SPEC section 1, paper Table I),
+//! The robot's physical parameters as FMU variables (docs/model.md §1, paper Table I),
 //! declared once for both the plant and the controller's own model copy, so the
 //! two FMUs cannot disagree on a name, unit or default.
 //!

@@ -1,4 +1,4 @@
-//! NhwmmPlant: the NH-WMM dynamics of SPEC section 1 as an FMI 2.0 Co-Simulation FMU.
+//! NhwmmPlant: the NH-WMM dynamics of docs/model.md §1 as an FMI 2.0 Co-Simulation FMU.
 //! The model and its declaration live in `nhwmm-plant`; this crate only exports them.
 
 // The library is named after the FMI modelIdentifier, as the .fmu layout requires.

@@ -1,5 +1,5 @@
 //! NhwmmGateway: the prototype's encoder counter, PWM motor-controller and
-//! current-amplifier boards (paper section V.B, SPEC section 2) as an FMI 2.0
+//! current-amplifier boards (paper section V.B, docs/model.md §2) as an FMI 2.0
 //! Co-Simulation FMU. The model and its declaration live in `nhwmm-boards`; this
 //! crate only exports them.
 

@@ -1,4 +1,4 @@
-//! The NhwmmPlant model: the NH-WMM dynamics of SPEC section 1 (in `nhwmm-robot`)
+//! The NhwmmPlant model: the NH-WMM dynamics of docs/model.md §1 (in `nhwmm-robot`)
 //! behind the FMU's interface. [`variables`] declares the interface once (the
 //! modelDescription and the get/set dispatch come from it); [`plant`] maps it onto
 //! the physics as an [`fmi_layer::Model`]. Plain Rust: the exported C ABI is the

@@ -13,7 +13,7 @@ use nhwmm_robot::{
 };
 use serde::{Deserialize, Serialize};
 
-/// The built-in disturbance pulse of SPEC section 2.
+/// The built-in disturbance pulse of docs/model.md §2.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 struct Pulse {
     force: [f64; 2],

@@ -1,9 +1,9 @@
-//! The interface of NhwmmPlant (SPEC section 2), declared once: the modelDescription
+//! The interface of NhwmmPlant (docs/model.md §2), declared once: the modelDescription
 //! and the get/set dispatch are both generated from this table.
 
 use model_description::ModelInfo;
 
-/// The default initial pose: case 1 of SPEC section 3.
+/// The default initial pose: case 1 of docs/model.md §3.
 const START: nhwmm_robot::cases::InitialPose = nhwmm_robot::cases::CASES[0].pose;
 const ALL_POSE: &[&str] = &[
     "x_c0", "y_c0", "phi0", "theta_10", "theta_20", "L_a", "L_1", "L_2",
@@ -41,7 +41,7 @@ fmi_layer::variables! {
         dq_2 = output_real("rad/s", "Joint 2 relative rate").with_initial_deps(&["dtheta_10", "dtheta_20"]),
         kinetic_energy = output_real("J", "Kinetic energy of all bodies"),
 
-        // initial state (default: case 1 of SPEC section 3)
+        // initial state (default: case 1 of docs/model.md §3)
         x_c0 = parameter_real("m", START.x_c0, "Initial base CM x"),
         y_c0 = parameter_real("m", START.y_c0, "Initial base CM y"),
         phi0 = parameter_real("rad", START.phi0, "Initial heading"),
@@ -54,7 +54,7 @@ fmi_layer::variables! {
         dtheta_10 = parameter_real("rad/s", 0.0, "Initial link 1 absolute rate"),
         dtheta_20 = parameter_real("rad/s", 0.0, "Initial link 2 absolute rate"),
 
-        // built-in disturbance pulse on the end-effector (SPEC section 2)
+        // built-in disturbance pulse on the end-effector (docs/model.md §2)
         F_dist_x = parameter_real("N", 0.0, "Disturbance force x, added to F_x during the pulse"),
         F_dist_y = parameter_real("N", 0.0, "Disturbance force y, added to F_y during the pulse"),
         t_dist = parameter_real("s", 0.0, "Start of the pulse: steps whose start time t_k >= t_dist"),

@@ -1,4 +1,4 @@
-//! The paper's case studies (SPEC section 3, paper section VI), the one table of
+//! The paper's case studies (docs/model.md §3, paper section VI), the one table of
 //! them: desired trajectories, initial poses, the case-2 disturbance and the stop
 //! times. The controller follows [`CaseStudy::reference`], the masters and the board
 //! emulator start from [`CaseStudy::pose`]; the Python tests read the same table as
@@ -12,7 +12,7 @@ use crate::{Coords, Speeds, State};
 use nalgebra::Vector2;
 use std::f64::consts::PI;
 
-/// SPEC section 2: the communication step of every case [s].
+/// docs/model.md §2: the communication step of every case [s].
 pub const STEP: f64 = 1e-3;
 
 /// Desired motion of one point at one instant.
@@ -46,7 +46,7 @@ pub struct Reference {
     pub force: Vector2<f64>,
 }
 
-/// Initial configuration of a case (SPEC section 3), all velocities zero; the
+/// Initial configuration of a case (docs/model.md §3), all velocities zero; the
 /// fields are named as the FMUs' start-value parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
@@ -131,7 +131,7 @@ impl Path {
     }
 }
 
-/// One case study of SPEC section 3.
+/// One case study of docs/model.md §3.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct CaseStudy {
@@ -288,7 +288,7 @@ mod tests {
             assert_eq!(case(i), Some(c));
         }
         assert!(case(0).is_none() && case(4).is_none());
-        // the degrees of SPEC section 3, as `to_radians` gives them
+        // the degrees of docs/model.md §3, as `to_radians` gives them
         assert_eq!(LINE_POSE.theta_10, 60f64.to_radians());
         assert_eq!(LINE_POSE.theta_20, (-30f64).to_radians());
         assert_eq!(CASES[2].pose.theta_10, (-50.4006f64).to_radians());

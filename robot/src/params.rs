@@ -109,11 +109,11 @@ impl Params {
     }
 }
 
-/// One field of [`Params`] as the outside world names it (SPEC section 1): the
+/// One field of [`Params`] as the outside world names it (docs/model.md §1): the
 /// FMUs declare their parameters from this table, [`Params::validate`] names them.
 #[derive(Debug, Clone, Copy)]
 pub struct ParamInfo {
-    /// the SPEC's (and the FMUs') name
+    /// the FMU variable name (docs/model.md §1)
     pub name: &'static str,
     pub unit: &'static str,
     pub description: &'static str,

@@ -9,7 +9,7 @@ use std::path::Path;
 
 fn table() -> String {
     let json = serde_json::json!({
-        "about": "generated from robot/src/cases.rs (SPEC section 3) by robot/tests/cases_json.rs; do not edit",
+        "about": "generated from robot/src/cases.rs (docs/model.md §3) by robot/tests/cases_json.rs; do not edit",
         "step": STEP,
         "cases": CASES,
     });

@@ -2,8 +2,8 @@
 //! nhwmm-cosim's local backend (the fmi-layer instances, no shared library), wired
 //! and started exactly as `nhwmm run` wires and starts the packaged FMUs
 //! (`nhwmm_tools::master::system`: the case's start values, the ideal topology),
-//! at the SPEC's 1 ms step, controller first and then plant, torques held over the
-//! step (Gauss-Seidel, SPEC section 2). The case-2 pulse is the plant's own
+//! at the 1 ms step of docs/model.md §3, controller first and then plant, torques held over the
+//! step (Gauss-Seidel, docs/model.md §2). The case-2 pulse is the plant's own
 //! (`F_dist_*`, `t_dist`, `T_dist`). The whole-case runs are ignored in unoptimized
 //! builds (minutes there, seconds optimized): use `--release`.
 
@@ -346,7 +346,7 @@ mod null_space_task {
     fn look_ahead_converges_in_cases_1_and_2() {
         for case in [Case::Line, Case::Sinusoid] {
             for ns in [1, 2] {
-                // case 2 carries its disturbance pulse, the plant's own (SPEC section 3)
+                // case 2 carries its disturbance pulse, the plant's own (docs/model.md §3)
                 let run = simulate(&encoders(case, ns, 20.0));
                 report(case, ns, "encoders", &run);
                 if case == Case::Sinusoid {

@@ -1,7 +1,7 @@
 //! Which FMU feeds which: the step order, the timing and the connections of the
 //! three topologies, as data, so that `nhwmm run` ([`crate::master`], on
 //! nhwmm-cosim, through [`Boards::wire`]) and the SSP packages ([`crate::ssp`]) wire
-//! the FMUs identically (SPEC section 2, hw-gateway/README.md "Timing").
+//! the FMUs identically (docs/model.md §2, hw-gateway/README.md "Timing").
 
 use nhwmm_cosim::{SlaveId, System, Timing};
 use serde::Serialize;

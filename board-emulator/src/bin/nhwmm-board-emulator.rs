@@ -62,7 +62,7 @@ struct Args {
     /// Added to every encoder counter (e.g. 2147483000 to exercise the wrap-around)
     #[arg(long, default_value_t = EmulatorConfig::default().count_offset, allow_hyphen_values = true)]
     count_offset: i32,
-    /// Initial base CM x [m]; the initial pose defaults to the case-1 start of SPEC
+    /// Initial base CM x [m]; the initial pose defaults to the case-1 start of docs/model.md §3
     /// section 3 (`emulator::case1_state`)
     #[arg(long, allow_hyphen_values = true)]
     x_c0: Option<f64>,
