@@ -250,6 +250,8 @@ fn plant_work_per_call_is_bounded() {
     let inst = Instance::new(api, d, "p");
     // the declared minimum of max_substep
     assert_eq!(set_reals(&inst, d, &[("max_substep", 1e-7)]), ERROR);
+    // the bound below is 20,000 internal steps: 5 s at this max_substep
+    assert_eq!(set_reals(&inst, d, &[("max_substep", 2.5e-4)]), OK);
     inst.initialize();
     for h in [1000.0, 1e9, 1e300] {
         assert_eq!(inst.step(0.0, h), ERROR, "h = {h}");
@@ -270,6 +272,8 @@ fn plant_work_per_call_is_bounded() {
 fn restored_states_are_validated_as_at_initialization() {
     let (api, d) = fmu("NhwmmPlant");
     let inst = Instance::new(api, d, "p");
+    // a max_substep other than the default, to find it in the blob below
+    assert_eq!(set_reals(&inst, d, &[("max_substep", 2.5e-4)]), OK);
     inst.initialize();
     assert_eq!(inst.step(0.0, 1e-3), OK);
     let good = inst.serialize();
