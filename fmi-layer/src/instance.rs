@@ -41,9 +41,10 @@ pub struct Instance<M: Model> {
     model: Option<M>,
     /// outputs computed for reads in initialization mode are stale after a set
     init_outputs_stale: bool,
-    /// the values and model before the running step, to undo a non-finite one;
-    /// reused from step to step (`clone_from`), so a step allocates nothing here
-    backup_values: Values,
+    /// the values a step can write ([`Described::step_written`]) and the model
+    /// before the running step, to undo a non-finite one; reused from step to step
+    /// (`clone_from`), so a step allocates nothing here
+    backup_values: Vec<Value>,
     backup_model: Option<M>,
 }
 
@@ -54,7 +55,7 @@ impl<M: Model> Instance<M> {
     pub fn new(described: &'static Described, logger: Logger) -> Self {
         let values = Values::from_starts(&described.info);
         Self {
-            backup_values: values.clone(),
+            backup_values: Vec::new(),
             backup_model: None,
             values,
             described,
@@ -134,9 +135,10 @@ impl<M: Model> Instance<M> {
         let info = &self.described.info;
         let mut values = self.values.clone();
         let mut model = M::configure(&mut values, self.start_time, &self.logger).map_err(err)?;
-        non_finite(info, &values, "the parameters give").map_err(err)?;
+        let all = 0..info.variables.len();
+        non_finite(info, &values, all.clone(), "the parameters give").map_err(err)?;
         model.start(&mut values, &self.logger).map_err(err)?;
-        non_finite(info, &values, "the start gives").map_err(err)?;
+        non_finite(info, &values, all, "the start gives").map_err(err)?;
         self.values = values;
         self.model = Some(model);
         self.time = self.start_time;
@@ -321,10 +323,19 @@ impl<M: Model> Instance<M> {
             Some(b) => b.clone_from(model),
             None => self.backup_model = Some(model.clone()),
         }
-        self.backup_values.clone_from(&self.values);
+        let written = &self.described.step_written;
+        self.values.save_into(written, &mut self.backup_values);
         let result = model
             .do_step(&mut self.values, t, h, &self.logger)
-            .and_then(|()| non_finite(&self.described.info, &self.values, "the step gives"));
+            .and_then(|()| {
+                let scanned = written.iter().map(|vr| *vr as usize);
+                non_finite(
+                    &self.described.info,
+                    &self.values,
+                    scanned,
+                    "the step gives",
+                )
+            });
         match result {
             Ok(()) => {
                 self.time = t + h;
@@ -336,7 +347,7 @@ impl<M: Model> Instance<M> {
                 if let Some(b) = &self.backup_model {
                     model.clone_from(b);
                 }
-                self.values.clone_from(&self.backup_values);
+                self.values.restore_from(written, &self.backup_values);
                 self.phase = Phase::Error;
                 Err(format!(
                     "fmi2DoStep at t = {t}, h = {h}: {e}; the state is kept as it was before the step"
@@ -423,16 +434,18 @@ impl<M: Model> Instance<M> {
     }
 }
 
-/// Refuses a non-finite Real in `values`, naming it (and how many more there are).
-fn non_finite(info: &ModelInfo, values: &Values, what: &str) -> CallResult {
-    let mut bad = info
-        .variables
-        .iter()
-        .zip(values.iter())
-        .filter_map(|(d, v)| match v {
-            Value::Real(x) if !x.is_finite() => Some((d.name, *x)),
-            _ => None,
-        });
+/// Refuses a non-finite Real among `values` at the (ascending) indices `vrs`,
+/// naming the first (and how many more there are).
+fn non_finite(
+    info: &ModelInfo,
+    values: &Values,
+    vrs: impl Iterator<Item = usize>,
+    what: &str,
+) -> CallResult {
+    let mut bad = vrs.filter_map(|vr| match values.get(vr as u32) {
+        Some(Value::Real(x)) if !x.is_finite() => Some((info.variables[vr].name, *x)),
+        _ => None,
+    });
     let Some((name, x)) = bad.next() else {
         return Ok(());
     };

@@ -42,6 +42,9 @@ pub struct Logger {
     warned: Cell<bool>,
     /// the `logCalls` line of the running call, logged with the status it returns
     pending_call: RefCell<Option<String>>,
+    /// whether `logCalls` lines reach anyone: kept in step with `enabled`, `callback`
+    /// and `sink`, so the per-call check is one load instead of two category searches
+    trace_calls: bool,
 }
 
 // SAFETY of Send: the environment pointer is only handed back to the master's own
@@ -65,7 +68,7 @@ impl Logger {
                 debug || matches!(*c, "logStatusError" | "logStatusFatal" | "logStatusWarning")
             })
             .collect();
-        Self {
+        let mut l = Self {
             callback,
             environment,
             instance_name: to_cstring(instance_name),
@@ -74,7 +77,14 @@ impl Logger {
             sink: None,
             warned: Cell::new(false),
             pending_call: RefCell::new(None),
-        }
+            trace_calls: false,
+        };
+        l.update_trace_calls();
+        l
+    }
+
+    fn update_trace_calls(&mut self) {
+        self.trace_calls = self.has_receiver() && self.is_enabled(LOG_CALLS.0);
     }
 
     /// Like [`Logger::new`], delivering to `sink` instead of a C callback.
@@ -86,6 +96,7 @@ impl Logger {
     ) -> Self {
         let mut l = Self::new(None, std::ptr::null_mut(), instance_name, categories, debug);
         l.sink = Some(sink);
+        l.update_trace_calls();
         l
     }
 
@@ -102,6 +113,7 @@ impl Logger {
     pub fn set_debug_logging(&mut self, on: bool, names: &[&str]) -> Result<(), String> {
         if names.is_empty() {
             self.enabled.iter_mut().for_each(|e| *e = on);
+            self.update_trace_calls();
             return Ok(());
         }
         let mut indices = Vec::with_capacity(names.len());
@@ -119,6 +131,7 @@ impl Logger {
         for i in indices {
             self.enabled[i] = on;
         }
+        self.update_trace_calls();
         Ok(())
     }
 
@@ -183,7 +196,7 @@ impl Logger {
     /// when that is enabled). Inside a call made through [`crate::abi`] it is held
     /// and logged by [`Self::end_call`] with the status the call returns.
     pub fn call(&self, line: impl FnOnce() -> String) {
-        if self.has_receiver() && self.is_enabled(LOG_CALLS.0) {
+        if self.trace_calls {
             *self.pending_call.borrow_mut() = Some(line());
         }
     }
@@ -218,7 +231,7 @@ impl Logger {
     /// Logs a trace line at once (calls outside an instance's call bracket:
     /// `fmi2Instantiate`, `fmi2FreeInstance`).
     pub(crate) fn call_now(&self, line: impl FnOnce() -> String) {
-        if self.has_receiver() && self.is_enabled(LOG_CALLS.0) {
+        if self.trace_calls {
             self.log(Status::Ok, LOG_CALLS.0, &line());
         }
     }

@@ -83,6 +83,8 @@ pub struct Described {
     pub xml: String,
     /// `xml` NUL-terminated, for the exported `nhwmmModelDescription` symbol
     pub xml_c: std::ffi::CString,
+    /// [`crate::values::step_written`] of `info`
+    pub step_written: Vec<u32>,
 }
 
 impl Described {
@@ -95,6 +97,7 @@ impl Described {
         let guid = info.guid().map_err(|e| e.to_string())?;
         let xml_c = std::ffi::CString::new(xml.clone()).map_err(|e| e.to_string())?;
         Ok(Self {
+            step_written: crate::values::step_written(&info),
             info,
             guid,
             xml,

@@ -27,8 +27,13 @@ impl Clone for Value {
     }
 
     /// Reuses a String's buffer, so the layer's per-step backup allocates nothing.
+    #[inline]
     fn clone_from(&mut self, source: &Self) {
         match (self, source) {
+            // same type (every step): a plain copy, no drop of the old value
+            (Self::Real(a), Self::Real(b)) => *a = *b,
+            (Self::Integer(a), Self::Integer(b)) => *a = *b,
+            (Self::Boolean(a), Self::Boolean(b)) => *a = *b,
             (Self::String(a), Self::String(b)) => a.clone_from(b),
             (a, b) => *a = b.clone(),
         }
@@ -170,12 +175,43 @@ impl Values {
     pub(crate) fn iter(&self) -> impl Iterator<Item = &Value> {
         self.0.iter()
     }
+
+    /// Copies the values at `vrs` (in range, from [`step_written`]) into `out`,
+    /// reusing its elements' buffers.
+    pub(crate) fn save_into(&self, vrs: &[u32], out: &mut Vec<Value>) {
+        if out.len() != vrs.len() {
+            *out = vrs.iter().map(|vr| self.0[*vr as usize].clone()).collect();
+            return;
+        }
+        for (o, vr) in out.iter_mut().zip(vrs) {
+            o.clone_from(&self.0[*vr as usize]);
+        }
+    }
+
+    /// Puts back what [`Self::save_into`] saved from the same `vrs`.
+    pub(crate) fn restore_from(&mut self, vrs: &[u32], saved: &[Value]) {
+        for (vr, v) in vrs.iter().zip(saved) {
+            self.0[*vr as usize].clone_from(v);
+        }
+    }
+}
+
+/// The value references a step can change: all but inputs and parameters, which
+/// only the master sets (FMI 2.0 section 4.2.4), each checked finite and in bounds
+/// when set. The layer backs up and scans just these around `fmi2DoStep`.
+pub fn step_written(info: &ModelInfo) -> Vec<u32> {
+    (0..)
+        .zip(&info.variables)
+        .filter(|(_, d)| !matches!(d.causality, Causality::Input | Causality::Parameter))
+        .map(|(vr, _)| vr)
+        .collect()
 }
 
 /// Checks that the variable at `vr` exists, has type `ty` and may be set in `phase`
 /// (FMI 2.0 section 4.2.4: before initialization, any variable with a start value
 /// that is not constant; in initialization mode the same; when stepping, only
 /// inputs and tunable parameters).
+#[inline]
 pub fn check_set(info: &ModelInfo, vr: u32, ty: VarType, phase: Phase) -> Result<&VarDecl, String> {
     let decl = lookup(info, vr, ty)?;
     if decl.variability == Variability::Constant {
@@ -216,6 +252,7 @@ pub fn check_set(info: &ModelInfo, vr: u32, ty: VarType, phase: Phase) -> Result
 }
 
 /// The declaration at `vr`, which must have type `ty`.
+#[inline]
 pub fn lookup(info: &ModelInfo, vr: u32, ty: VarType) -> Result<&VarDecl, String> {
     let decl = info.variables.get(vr as usize).ok_or_else(|| {
         format!(
@@ -233,6 +270,7 @@ pub fn lookup(info: &ModelInfo, vr: u32, ty: VarType) -> Result<&VarDecl, String
 }
 
 /// Checks a Real or Integer against the declared bounds; Reals must be finite.
+#[inline]
 pub fn check_bounds(decl: &VarDecl, x: f64) -> Result<(), String> {
     if !x.is_finite() {
         return Err(format!("{} = {x} is not a finite number", decl.name));
