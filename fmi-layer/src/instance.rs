@@ -241,8 +241,14 @@ impl<M: Model> Instance<M> {
     ) -> CallResult {
         self.require(Call::Set)?;
         let info = &self.described.info;
+        let stepping = self.phase == Phase::StepComplete;
         for (vr, x) in vrs.iter().zip(xs) {
-            let decl = check_set(info, *vr, ty, self.phase)?;
+            let i = *vr as usize;
+            let decl = match info.variables.get(i) {
+                // the per-step path: the verdict of check_set, precomputed
+                Some(d) if stepping && d.ty == ty && self.described.settable_when_stepping[i] => d,
+                _ => check_set(info, *vr, ty, self.phase)?,
+            };
             check(decl, *x)?;
         }
         for (vr, x) in vrs.iter().zip(xs) {

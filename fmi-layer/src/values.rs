@@ -272,18 +272,34 @@ pub fn lookup(info: &ModelInfo, vr: u32, ty: VarType) -> Result<&VarDecl, String
 /// Checks a Real or Integer against the declared bounds; Reals must be finite.
 #[inline]
 pub fn check_bounds(decl: &VarDecl, x: f64) -> Result<(), String> {
+    if x.is_finite() && !decl.min.is_some_and(|m| x < m) && !decl.max.is_some_and(|m| x > m) {
+        Ok(())
+    } else {
+        bounds_error(decl, x)
+    }
+}
+
+/// Why [`check_bounds`] refuses `x` (out of line: the per-call path stays small).
+#[cold]
+fn bounds_error(decl: &VarDecl, x: f64) -> Result<(), String> {
     if !x.is_finite() {
         return Err(format!("{} = {x} is not a finite number", decl.name));
     }
-    if decl.min.is_some_and(|m| x < m) || decl.max.is_some_and(|m| x > m) {
-        return Err(format!(
-            "{} = {x} lies outside its declared range [{}, {}]",
-            decl.name,
-            decl.min.map_or("-inf".into(), |m| m.to_string()),
-            decl.max.map_or("inf".into(), |m| m.to_string()),
-        ));
-    }
-    Ok(())
+    Err(format!(
+        "{} = {x} lies outside its declared range [{}, {}]",
+        decl.name,
+        decl.min.map_or("-inf".into(), |m| m.to_string()),
+        decl.max.map_or("inf".into(), |m| m.to_string()),
+    ))
+}
+
+/// Per value reference: whether [`check_set`] accepts it when stepping (with its
+/// declared type), so `fmi2SetReal` & co. skip the search on their per-step path.
+pub fn settable_when_stepping(info: &ModelInfo) -> Vec<bool> {
+    (0..)
+        .zip(&info.variables)
+        .map(|(vr, d)| check_set(info, vr, d.ty, Phase::StepComplete).is_ok())
+        .collect()
 }
 
 #[cfg(test)]
