@@ -353,6 +353,25 @@ mod tests {
     }
 
     #[test]
+    fn per_vr_tables_follow_the_declaration() {
+        let i = info();
+        // u (input) and g (tunable) may be set when stepping; k, y, n may not
+        assert_eq!(
+            settable_when_stepping(&i),
+            [true, false, true, false, false]
+        );
+        // a step writes only y: inputs and parameters are the master's
+        assert_eq!(step_written(&i), [3]);
+        let mut v = Values::from_starts(&i);
+        let mut saved = Vec::new();
+        v.set_real(3u32, 7.0);
+        v.save_into(&step_written(&i), &mut saved);
+        v.set_real(3u32, f64::NAN);
+        v.restore_from(&step_written(&i), &saved);
+        assert_eq!(v.real(3u32), 7.0);
+    }
+
+    #[test]
     fn bounds_and_non_finite() {
         let i = info();
         let n = &i.variables[4];
