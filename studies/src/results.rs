@@ -211,7 +211,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
     for (name, caption) in &images {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
-    md.push_str("\n### Animations\n\nThe robot from above (`nhwmm run` writes one per variant beside its CSV; `nhwmm animate RUN.csv` renders one from any run): the base footprint (green, centred on the CM), both wheels and the axle `d` behind the CM, the arm's two links from the look-ahead point (joint 1, blue) to the end-effector (red); the desired paths dashed, the traces so far solid, the desired points as rings; the time and both errors at the top. Geometry from nhwmm-robot's `Params` and kinematics; the footprint's length and the wheels' width are drawing constants (tools/src/animate.rs).\n\n");
+    md.push_str("\n### Animations\n\nThe robot from above (`nhwmm run` writes one per variant beside its CSV; `nhwmm animate RUN.csv` renders one from any run): the base footprint (green, centred on the CM), both wheels and the axle `d` behind the CM, the arm's two links from the look-ahead point (joint 1, blue) to the end-effector (red); the desired paths dashed, the traces so far solid, the desired points as rings; the time and both errors at the top. Geometry from nhwmm-robot's `Params` and kinematics; the footprint's length and the wheels' width are drawing constants (studies/src/animate.rs).\n\n");
     for (name, caption) in &animations {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }

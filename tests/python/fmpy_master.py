@@ -1,5 +1,5 @@
 """A Gauss-Seidel co-simulation master over fmpy's FMU2Slave: the Python twin of the
-Rust master (`nhwmm run`, tools/src/master.rs, docs/cosimulation.md), written
+Rust master (`nhwmm run`, studies/src/master.rs, docs/cosimulation.md), written
 independently from docs/model.md so that the two can check each other.
 
 Per communication step k (t_k = k h): controller inputs <- plant outputs (the state

@@ -1,34 +1,21 @@
-//! The project's tools: the co-simulation masters that run the FMUs through rust-fmi,
-//! as an outside tool would, the case studies and their report; the packager is the
-//! crate `nhwmm-package` (re-exported here as [`workspace`], [`package`], [`portable`],
-//! [`describe`], [`docs`], [`archive`]).
+//! The project's tools behind the `nhwmm` CLI: what needs both the packager
+//! (`nhwmm-package`) and the case studies (`nhwmm-studies`), and both re-exported, so
+//! that `nhwmm_tools::<module>` names every module of the CLI.
 //!
-//! - [`workspace`], [`package`], [`portable`], [`describe`], [`docs`]: the packager
-//!   (`nhwmm-package`: build, strip, check);
-//!   [`ssp`]: the `.ssp` systems of `nhwmm package` (from the master's wiring);
-//!   [`model_md`]: `nhwmm docs` (the generated tables of docs/model.md)
-//! - [`fmu`], [`master_log`]: the master's wrapper of a rust-fmi CS instance
-//! - [`simulate`], [`table`], [`plot`]: the plant alone, its CSV and its PNG
-//! - [`coupling`], [`scenario`], [`master`]: the Gauss-Seidel co-simulation of the
-//!   case studies; [`board_emulator`]: the emulator process for link mode
-//! - [`metrics`], [`figures`], [`animate`], [`study`], [`results`]: `nhwmm run` and
-//!   `nhwmm results` (docs/results.md)
+//! - [`ssp`]: the `.ssp` systems of `nhwmm package` (the studies' wiring, the
+//!   packager's zip)
+//! - [`model_md`]: `nhwmm docs` (the generated tables of docs/model.md)
+//! - re-exported from nhwmm-package: [`workspace`], [`package`], [`portable`],
+//!   [`describe`], [`docs`], [`archive`] (build, strip, check)
+//! - re-exported from nhwmm-studies: [`fmu`], [`master_log`], [`simulate`], [`table`],
+//!   [`plot`], [`coupling`], [`scenario`], [`master`], [`board_emulator`], [`metrics`],
+//!   [`figures`], [`animate`], [`study`], [`results`]
 
 pub use nhwmm_package::{archive, describe, docs, package, portable, workspace};
+pub use nhwmm_studies::{
+    animate, board_emulator, coupling, figures, fmu, master, master_log, metrics, plot, results,
+    scenario, simulate, study, table,
+};
 
-pub mod animate;
-pub mod board_emulator;
-pub mod coupling;
-pub mod figures;
-pub mod fmu;
-pub mod master;
-pub mod master_log;
-pub mod metrics;
 pub mod model_md;
-pub mod plot;
-pub mod results;
-pub mod scenario;
-pub mod simulate;
 pub mod ssp;
-pub mod study;
-pub mod table;

@@ -11,6 +11,11 @@
 //! No parameter bindings: the FMUs' defaults are case 1 (dynamic null space,
 //! odometry and estimated rates, emulated boards), and fmpy's `simulate_ssp` would
 //! ignore bindings anyway; a tool sets other start values itself (README.md).
+//!
+//! Here, in the CLI's crate, because it is the one crate above both of its sources:
+//! the wiring is the studies' ([`crate::coupling`], from nhwmm-studies) and the zip the
+//! packager's ([`crate::archive`], from nhwmm-package); in either of those it would make
+//! one depend on the other.
 
 use crate::coupling::{Boards, Role};
 use crate::fmu::{Fmu, Kind};
