@@ -2,7 +2,7 @@
 //! permissions, deflate by default, written through a temporary file so a failed
 //! run never leaves a half-written package behind.
 
-use anyhow::{Context, Result};
+use crate::error::{Error, Result};
 use std::fs::File;
 use std::path::Path;
 use zip::write::SimpleFileOptions;
@@ -22,17 +22,25 @@ pub fn dir_options() -> SimpleFileOptions {
 }
 
 /// Writes the archive that `fill` builds to `path`, through `<path>.partial`.
-pub fn write_zip(path: &Path, fill: impl FnOnce(&mut ZipWriter<File>) -> Result<()>) -> Result<()> {
+pub fn write_zip<E: From<Error>>(
+    path: &Path,
+    fill: impl FnOnce(&mut ZipWriter<File>) -> Result<(), E>,
+) -> Result<(), E> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".partial");
     let tmp = std::path::PathBuf::from(tmp);
     {
         let file =
-            File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+            File::create(&tmp).map_err(Error::io(format!("cannot create {}", tmp.display())))?;
         let mut zip = ZipWriter::new(file);
         fill(&mut zip)?;
-        zip.finish()?;
+        zip.finish().map_err(Error::from)?;
     }
     std::fs::rename(&tmp, path)
-        .with_context(|| format!("cannot move {} to {}", tmp.display(), path.display()))
+        .map_err(Error::io(format!(
+            "cannot move {} to {}",
+            tmp.display(),
+            path.display()
+        )))
+        .map_err(E::from)
 }

@@ -3,7 +3,7 @@
 //! mirror for the attributes `fmi-schema` does not keep (`unit`, `min`, `max`, the
 //! `start` of Strings). The result feeds the checks and the documentation.
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{bail, Error, Result};
 use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
 use std::collections::HashSet;
 use std::str::FromStr;
@@ -65,8 +65,11 @@ impl ModelDoc {
 /// references per type, inputs with start values, a GUID.
 pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
     let md = Fmi2ModelDescription::from_str(xml)
-        .map_err(|e| anyhow!("fmi-schema cannot read the modelDescription: {e}"))?;
-    let raw = model_description::read::raw(xml).context("cannot read ModelVariables")?;
+        .map_err(|e| Error::Invalid(format!("fmi-schema cannot read the modelDescription: {e}")))?;
+    let raw = model_description::read::raw(xml).map_err(|source| Error::Xml {
+        what: "cannot read ModelVariables".into(),
+        source,
+    })?;
 
     let mut problems = Vec::new();
     if md.fmi_version != "2.0" {

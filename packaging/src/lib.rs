@@ -8,10 +8,14 @@
 //! - [`describe`]: the modelDescription read back for the documentation
 //! - [`docs`]: writes `documentation/index.html`
 //! - [`archive`]: the deterministic zip writer of the `.fmu` and `.ssp` archives
+//! - [`error`]: the packager's [`Error`]
 
 pub mod archive;
 pub mod describe;
 pub mod docs;
+pub mod error;
 pub mod package;
 pub mod portable;
 pub mod workspace;
+
+pub use error::{Error, Result};

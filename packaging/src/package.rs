@@ -9,9 +9,9 @@
 
 use crate::describe::{self, ModelDoc};
 use crate::docs;
+use crate::error::{bail, Error, Result};
 use crate::portable;
 use crate::workspace::{cargo, FmuCrate, Workspace};
-use anyhow::{bail, Context, Result};
 use std::ffi::{c_char, CStr};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -84,8 +84,10 @@ pub fn probe(lib: &Path) -> Result<Probe> {
     // SAFETY: the library is one of this workspace's own FMU crates; loading it runs no
     // initialisers beyond Rust's, and the symbols are called with their declared types.
     unsafe {
-        let library = libloading::Library::new(lib)
-            .with_context(|| format!("cannot load {}", lib.display()))?;
+        let library = libloading::Library::new(lib).map_err(|source| Error::Load {
+            what: format!("cannot load {}", lib.display()),
+            source,
+        })?;
         let Ok(describe) = library.get::<unsafe extern "C" fn() -> *const c_char>(
             format!("{DESCRIPTION_SYMBOL}\0").as_bytes(),
         ) else {
@@ -136,10 +138,10 @@ pub fn probe(lib: &Path) -> Result<Probe> {
 /// Writes the `.fmu` archive for `id` to `path` (through a temporary file).
 pub fn write_fmu(path: &Path, id: &str, xml: &str, lib: &Path, doc: &ModelDoc) -> Result<()> {
     use crate::archive::{dir_options, file_options, write_zip};
-    let binary = std::fs::read(lib).with_context(|| format!("cannot read {}", lib.display()))?;
+    let binary = std::fs::read(lib).map_err(Error::io(format!("cannot read {}", lib.display())))?;
     let platform = platform_folder()?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(Error::io(format!("cannot create {}", dir.display())))?;
     write_zip(path, |zip| {
         zip.start_file("modelDescription.xml", file_options())?;
         zip.write_all(xml.as_bytes())?;
@@ -183,15 +185,15 @@ fn select<'a>(ws: &'a Workspace, only: &[String]) -> Result<Vec<&'a FmuCrate>> {
             ws.fmu_crates
                 .iter()
                 .find(|c| &c.lib_name == id)
-                .with_context(|| {
-                    format!(
+                .ok_or_else(|| {
+                    Error::Invalid(format!(
                         "no workspace crate builds a library named {id}; FMU crates: {}",
                         ws.fmu_crates
                             .iter()
                             .map(|c| format!("{} ({})", c.lib_name, c.package))
                             .collect::<Vec<_>>()
                             .join(", ")
-                    )
+                    ))
                 })
         })
         .collect()
@@ -226,7 +228,7 @@ pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
                 .collect::<Vec<_>>()
                 .join(" ")
         );
-        let status = cmd.status().context("cannot run cargo build")?;
+        let status = cmd.status().map_err(Error::io("cannot run cargo build"))?;
         if !status.success() {
             bail!("cargo build failed ({status})");
         }
@@ -249,7 +251,7 @@ pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
         let debug = lib.with_extension("so.debug");
         portable::split_debug(&built, &lib, &debug)?;
         let bytes =
-            std::fs::read(&lib).with_context(|| format!("cannot read {}", lib.display()))?;
+            std::fs::read(&lib).map_err(Error::io(format!("cannot read {}", lib.display())))?;
         portable::check(&bytes, &lib.display().to_string())?;
         let xml = match probe(&lib)? {
             Probe::Fmu { xml } => xml,

@@ -3,8 +3,8 @@
 //! beside `dist/`, and checked (glibc versions, exported symbols, size).
 //! docs/platforms.md says why and what other platforms need.
 
+use crate::error::{bail, Error, Result};
 use crate::package::{DESCRIPTION_SYMBOL, FMI2_CS_FUNCTIONS};
-use anyhow::{bail, Context, Result};
 use object::read::elf::{ElfFile64, FileHeader};
 use object::{Object, ObjectSymbol};
 use std::ffi::OsString;
@@ -74,7 +74,9 @@ pub fn build(cargo: &mut Command, root: &Path, target_dir: &Path, packages: &[&s
     );
     let status = cargo
         .status()
-        .context("cannot run cargo zigbuild (run tools/setup.sh: it installs cargo-zigbuild and zig into .venv)")?;
+        .map_err(Error::io(
+            "cannot run cargo zigbuild (run tools/setup.sh: it installs cargo-zigbuild and zig into .venv)",
+        ))?;
     if !status.success() {
         bail!("cargo zigbuild failed ({status}); is cargo-zigbuild installed (tools/setup.sh)?");
     }
@@ -99,7 +101,7 @@ fn remap_flags(root: &Path) -> Result<String> {
         let from = from.canonicalize().unwrap_or_else(|_| from.to_owned());
         let from = from
             .to_str()
-            .with_context(|| format!("{} is not UTF-8", from.display()))?;
+            .ok_or_else(|| Error::Invalid(format!("{} is not UTF-8", from.display())))?;
         flags.push(format!("--remap-path-prefix={from}={to}"));
         Ok(())
     };
@@ -114,13 +116,16 @@ fn remap_flags(root: &Path) -> Result<String> {
 /// `debug`) and `debug` (the debug info), with binutils' objcopy.
 pub fn split_debug(lib: &Path, stripped: &Path, debug: &Path) -> Result<()> {
     for dir in [stripped.parent(), debug.parent()].into_iter().flatten() {
-        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .map_err(Error::io(format!("cannot create {}", dir.display())))?;
     }
     let objcopy = |args: &[&std::ffi::OsStr]| -> Result<()> {
         let status = Command::new("objcopy")
             .args(args)
             .status()
-            .context("cannot run objcopy (binutils; tools/setup.sh installs it)")?;
+            .map_err(Error::io(
+                "cannot run objcopy (binutils; tools/setup.sh installs it)",
+            ))?;
         if !status.success() {
             bail!("objcopy {args:?} failed ({status})");
         }
@@ -154,8 +159,10 @@ pub struct Findings {
 /// unnumbered one, such as `GLIBC_PRIVATE`), an exported symbol other than the FMI
 /// 2.0 functions and [`DESCRIPTION_SYMBOL`], a size above [`MAX_BINARY_BYTES`].
 pub fn inspect(bytes: &[u8]) -> Result<Findings> {
-    let file = ElfFile64::<object::Endianness>::parse(bytes)
-        .context("not a 64-bit ELF file (an x86_64 Linux shared object)")?;
+    let file = ElfFile64::<object::Endianness>::parse(bytes).map_err(|source| Error::Elf {
+        what: "not a 64-bit ELF file (an x86_64 Linux shared object)".into(),
+        source,
+    })?;
     let mut found = Findings::default();
     if file.elf_header().e_machine(file.endian()) != object::elf::EM_X86_64 {
         found.problems.push("not an x86_64 binary".into());
@@ -229,7 +236,10 @@ fn parse_version(v: &str) -> Option<(u32, u32)> {
 
 /// [`inspect`] as a pass/fail: an error that lists every problem of `what`.
 pub fn check(bytes: &[u8], what: &str) -> Result<Findings> {
-    let found = inspect(bytes).with_context(|| what.to_owned())?;
+    let found = inspect(bytes).map_err(|e| Error::In {
+        what: what.to_owned(),
+        source: Box::new(e),
+    })?;
     if !found.problems.is_empty() {
         bail!(
             "{what} is not a portable FMU binary:\n  {}",

@@ -1,7 +1,7 @@
 //! Where things are: the workspace root, the target directory, and which workspace
 //! crates build an FMU (from `cargo metadata`, so a new FMU crate needs no change here).
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Error, Result};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -77,7 +77,7 @@ pub fn find_manifest(dir: Option<&Path>) -> Result<PathBuf> {
         }
         return Ok(m);
     }
-    let cwd = std::env::current_dir().context("cannot read the current directory")?;
+    let cwd = std::env::current_dir().map_err(Error::io("cannot read the current directory"))?;
     for d in cwd.ancestors() {
         let m = d.join("Cargo.toml");
         let Ok(text) = std::fs::read_to_string(&m) else {
@@ -112,15 +112,17 @@ impl Workspace {
             ])
             .arg(manifest)
             .output()
-            .context("cannot run `cargo metadata`")?;
+            .map_err(Error::io("cannot run `cargo metadata`"))?;
         if !out.status.success() {
             bail!(
                 "`cargo metadata` failed:\n{}",
                 String::from_utf8_lossy(&out.stderr)
             );
         }
-        let meta: Metadata =
-            serde_json::from_slice(&out.stdout).context("cannot read `cargo metadata` output")?;
+        let meta: Metadata = serde_json::from_slice(&out.stdout).map_err(|source| Error::Json {
+            what: "cannot read `cargo metadata` output".into(),
+            source,
+        })?;
         let mut fmu_crates = Vec::new();
         for p in &meta.packages {
             if !meta.workspace_members.contains(&p.id) {

@@ -41,7 +41,7 @@ pub fn read_fmu(path: &Path, id: &str) -> Result<ModelDoc> {
     zip.by_name("modelDescription.xml")
         .with_context(|| format!("{} has no modelDescription.xml", path.display()))?
         .read_to_string(&mut xml)?;
-    describe::read(&xml, id)
+    Ok(describe::read(&xml, id)?)
 }
 
 /// A table cell: pipes and asterisks escaped, so that descriptions stay plain text.
