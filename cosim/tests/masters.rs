@@ -241,6 +241,8 @@ thread_local! {
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
 }
 
+// the allocation counter must wrap the system allocator (the workspace denies unsafe_code)
+#[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
         ALLOCATIONS.with(|c| c.set(c.get() + 1));

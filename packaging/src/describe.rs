@@ -11,35 +11,58 @@ use std::str::FromStr;
 /// One variable as the documentation shows it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VarDoc {
+    /// The FMI name.
     pub name: String,
+    /// The value reference, unique per type.
     pub value_reference: u32,
     /// `Real`, `Integer`, `Boolean`, `String`
     pub type_name: &'static str,
+    /// The FMI causality (`parameter`, `input`, `output`, `local`, ...).
     pub causality: String,
+    /// The FMI variability (`fixed`, `tunable`, `continuous`, ...).
     pub variability: String,
+    /// The FMI `initial` attribute, if declared.
     pub initial: Option<String>,
+    /// The unit, if declared.
     pub unit: Option<String>,
+    /// The start value as written in the XML.
     pub start: Option<String>,
+    /// The declared minimum.
     pub min: Option<String>,
+    /// The declared maximum.
     pub max: Option<String>,
+    /// The declared description (empty if none).
     pub description: String,
 }
 
 /// What the packager needs to know about one FMU.
 #[derive(Debug, Clone)]
 pub struct ModelDoc {
+    /// The CoSimulation `modelIdentifier` (the binary's name).
     pub model_identifier: String,
+    /// The `modelName`.
     pub model_name: String,
+    /// The GUID.
     pub guid: String,
+    /// The model's description.
     pub description: String,
+    /// The `generationTool`.
     pub generation_tool: String,
+    /// The model's `version`.
     pub version: String,
+    /// `canHandleVariableCommunicationStepSize`.
     pub can_handle_variable_step: bool,
+    /// `canGetAndSetFMUstate`.
     pub can_get_and_set_state: bool,
+    /// `canSerializeFMUstate`.
     pub can_serialize_state: bool,
+    /// The DefaultExperiment's `stepSize`.
     pub default_step: Option<f64>,
+    /// The DefaultExperiment's `stopTime`.
     pub default_stop: Option<f64>,
+    /// The log categories: name and description.
     pub log_categories: Vec<(String, String)>,
+    /// The ModelVariables, in declaration order.
     pub variables: Vec<VarDoc>,
 }
 

@@ -10,6 +10,8 @@
 //! - [`archive`]: the deterministic zip writer of the `.fmu` and `.ssp` archives
 //! - [`error`]: the packager's [`Error`]
 
+#![deny(missing_docs)]
+
 pub mod archive;
 pub mod describe;
 pub mod docs;

@@ -71,7 +71,10 @@ pub fn platform_folder() -> Result<&'static str> {
 /// What a built library turned out to be.
 pub enum Probe {
     /// An FMU binary: its modelDescription.xml.
-    Fmu { xml: String },
+    Fmu {
+        /// What the binary's `nhwmmModelDescription` returned.
+        xml: String,
+    },
     /// A cdylib without the `nhwmmModelDescription` symbol (not an FMU yet).
     NotAnFmu,
 }
@@ -161,13 +164,17 @@ pub fn write_fmu(path: &Path, id: &str, xml: &str, lib: &Path, doc: &ModelDoc) -
 
 /// What one packaging run produced.
 pub struct Packaged {
+    /// The model identifier.
     pub id: String,
+    /// The `.fmu` written.
     pub path: PathBuf,
+    /// How many variables its modelDescription declares.
     pub variables: usize,
 }
 
 /// Options of `nhwmm package`.
 pub struct PackageOptions {
+    /// The directory the `.fmu` files go to.
     pub out: PathBuf,
     /// Model identifiers; empty: every FMU crate that is not bench-only.
     pub only: Vec<String>,

@@ -21,10 +21,14 @@ pub struct FmuCrate {
     pub build_with: Vec<String>,
 }
 
+/// A cargo workspace as `cargo metadata` describes it.
 #[derive(Debug, Clone)]
 pub struct Workspace {
+    /// The workspace root.
     pub root: PathBuf,
+    /// Its target directory.
     pub target_dir: PathBuf,
+    /// Its FMU crates.
     pub fmu_crates: Vec<FmuCrate>,
 }
 
