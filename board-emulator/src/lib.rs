@@ -16,6 +16,8 @@
 //! - A PWM command repeated with the same sequence number (a gateway's resend) is
 //!   answered again; one older than the last is ignored.
 
+#![deny(missing_docs)]
+
 use nalgebra::Vector2;
 use nhwmm_boards::boards::{Amplifier, BoardConfig, JOINTS};
 use nhwmm_boards::protocol::{
@@ -44,20 +46,26 @@ pub fn encoder_angles(s: &State) -> [f64; JOINTS] {
     [s.q[3], s.q[4], q1, q2]
 }
 
+/// What the emulator emulates and how fast.
 #[derive(Debug, Clone)]
 pub struct EmulatorConfig {
+    /// the boards: encoders, amplifiers, link timing
     pub boards: BoardConfig,
+    /// the robot's physical parameters
     pub params: Params,
+    /// the robot's state at start (default: case 1's initial pose)
     pub initial: State,
     /// physics rate [Hz]
     pub rate: f64,
     /// longest internal Runge-Kutta step of the physics [s] (default: the plant's)
     pub max_substep: f64,
+    /// the amplifiers go to zero current when no PWM command arrives for this long
     pub watchdog: Duration,
     /// period of unsolicited heartbeats; zero = none
     pub heartbeat: Duration,
     /// added to every counter (to start near the 32-bit wrap-around)
     pub count_offset: i32,
+    /// log watchdog trips, ended connections and rejected frames to stderr
     pub verbose: bool,
 }
 
@@ -78,6 +86,7 @@ impl Default for EmulatorConfig {
 }
 
 impl EmulatorConfig {
+    /// Checks every value; the error says which one is out of range.
     pub fn validate(&self) -> Result<(), String> {
         self.boards.validate()?;
         self.params.validate()?;
@@ -113,10 +122,15 @@ struct BoardState {
 /// What a report carries.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoardSnapshot {
+    /// the encoder counters, `[theta_R, theta_L, q_1, q_2]`
     pub counts: [i32; JOINTS],
+    /// the physics tick
     pub tick: u32,
+    /// the status bits (`status::SAFE`, `status::SESSION`)
     pub status: u8,
+    /// the amplifier commands in effect
     pub applied: [i16; JOINTS],
+    /// the emulated robot's state
     pub robot: State,
 }
 
@@ -124,11 +138,14 @@ pub struct BoardSnapshot {
 pub struct Board {
     cfg: EmulatorConfig,
     state: Mutex<BoardState>,
+    /// frames received that failed to decode
     pub frame_errors: AtomicU64,
+    /// PWM commands received
     pub commands: AtomicU64,
 }
 
 impl Board {
+    /// The boards at `cfg.initial`, safe, with no session open.
     pub fn new(cfg: EmulatorConfig) -> Self {
         let counts = Self::counts_of(&cfg, &cfg.initial);
         Self {
@@ -159,6 +176,7 @@ impl Board {
         self.state.lock()
     }
 
+    /// The configuration it runs with.
     pub fn config(&self) -> &EmulatorConfig {
         &self.cfg
     }
@@ -184,6 +202,7 @@ impl Board {
         }
     }
 
+    /// What a report would carry now.
     pub fn snapshot(&self) -> BoardSnapshot {
         Self::snapshot_of(&self.lock())
     }
@@ -475,7 +494,9 @@ pub struct Emulator {
     board: Arc<Board>,
     stop: Arc<AtomicBool>,
     threads: Vec<JoinHandle<()>>,
+    /// the TCP address it listens on, if any
     pub tcp_addr: Option<SocketAddr>,
+    /// the pseudo-terminal a client opens as its serial device, if any
     pub pty_path: Option<PathBuf>,
 }
 
@@ -541,6 +562,7 @@ impl Emulator {
         })
     }
 
+    /// The emulated boards.
     pub fn board(&self) -> &Board {
         &self.board
     }
