@@ -76,6 +76,7 @@ impl BoardEmulator {
         }
     }
 
+    /// The emulator's process id.
     pub fn id(&self) -> u32 {
         self.child.id()
     }

@@ -10,12 +10,16 @@ use serde::Serialize;
 /// CSV-column prefix (`NhwmmPlant.x_c`, as fmpy names SSP results).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 pub enum Role {
+    /// NhwmmController
     Controller,
+    /// NhwmmGateway (the boards)
     Gateway,
+    /// NhwmmPlant (the robot)
     Plant,
 }
 
 impl Role {
+    /// The model identifier.
     pub fn id(self) -> &'static str {
         match self {
             Self::Controller => "NhwmmController",
@@ -24,6 +28,7 @@ impl Role {
         }
     }
 
+    /// The role of a model identifier.
     pub fn from_id(id: &str) -> Option<Self> {
         [Self::Controller, Self::Gateway, Self::Plant]
             .into_iter()
@@ -43,9 +48,13 @@ impl Role {
 /// `from.output -> to.input`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Connection {
+    /// the FMU whose output it is
     pub from: Role,
+    /// the output variable
     pub output: &'static str,
+    /// the FMU whose input it sets
     pub to: Role,
+    /// the input variable
     pub input: &'static str,
 }
 
@@ -62,6 +71,7 @@ const fn c(from: Role, output: &'static str, to: Role, input: &'static str) -> C
 pub const ANGLES: [&str; 4] = ["theta_R", "theta_L", "q_1", "q_2"];
 /// What ideal sensing adds: rates and pose (used with `rate_source = pose_source = 1`).
 pub const IDEAL_SENSORS: [&str; 7] = ["dtheta_R", "dtheta_L", "dq_1", "dq_2", "x_c", "y_c", "phi"];
+/// The actuator torques, as plant inputs.
 pub const TORQUES: [&str; 4] = ["tau_R", "tau_L", "tau_1", "tau_2"];
 const COMMANDS: [&str; 4] = ["tau_R_cmd", "tau_L_cmd", "tau_1_cmd", "tau_2_cmd"];
 const ENCODERS: [&str; 4] = ["theta_R_enc", "theta_L_enc", "q_1_enc", "q_2_enc"];
@@ -80,6 +90,7 @@ pub enum Boards {
 }
 
 impl Boards {
+    /// The name on the command line and in file names.
     pub fn name(self) -> &'static str {
         match self {
             Self::Ideal => "ideal",

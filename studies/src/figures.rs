@@ -16,7 +16,9 @@ use std::path::Path;
 /// Pixel size: `Full` for results/, `Small` for the PNGs kept in git (docs/img/).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Size {
+    /// for results/
     Full,
+    /// for docs/img/
     Small,
 }
 

@@ -9,6 +9,9 @@
 //! - [`metrics`], [`figures`], [`animate`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
 
+#![deny(missing_docs)]
+
+#[allow(missing_docs)] // public items not documented yet
 pub mod animate;
 pub mod board_emulator;
 pub mod coupling;
@@ -16,10 +19,13 @@ pub mod figures;
 pub mod fmu;
 pub mod master;
 pub mod master_log;
+#[allow(missing_docs)] // public items not documented yet
 pub mod metrics;
 pub mod plot;
 pub mod results;
+#[allow(missing_docs)] // public items not documented yet
 pub mod scenario;
+#[allow(missing_docs)] // public items not documented yet
 pub mod simulate;
 pub mod study;
 pub mod table;

@@ -22,14 +22,17 @@ use std::time::Instant;
 /// Where the `.fmu` files are.
 #[derive(Debug, Clone)]
 pub struct FmuPaths {
+    /// the directory of `<Id>.fmu` (`dist/`)
     pub dist: PathBuf,
 }
 
 impl FmuPaths {
+    /// The `.fmu` of `role`.
     pub fn path(&self, role: Role) -> PathBuf {
         self.dist.join(format!("{}.fmu", role.id()))
     }
 
+    /// Loads the `.fmu` of `role`; an error if it was not packaged.
     pub fn load(&self, role: Role) -> Result<Fmu> {
         let p = self.path(role);
         if !p.exists() {
@@ -48,6 +51,7 @@ pub struct Timing {
     pub init_s: f64,
     /// the stepping loop alone (exchange, doSteps, recording into memory)
     pub stepping_s: f64,
+    /// communication steps taken
     pub steps: usize,
 }
 
@@ -60,9 +64,13 @@ impl Timing {
 
 /// A finished run: the recording and what it cost.
 pub struct Run {
+    /// what was run
     pub variant: Variant,
+    /// the recording, one row per communication point
     pub table: Table,
+    /// the CSV's `#` lines (what was run, by whom, and the FMUs' start values)
     pub comments: Vec<String>,
+    /// what it cost
     pub timing: Timing,
     /// steps on which the controller reported `fault` (torques zeroed)
     pub faults: usize,
@@ -145,6 +153,7 @@ impl Master {
         })
     }
 
+    /// The recorded columns.
     pub fn columns(&self) -> &[String] {
         self.inner.signals()
     }

@@ -44,11 +44,14 @@ pub fn fitting_size(text: &str, px: u32, width: u32) -> u32 {
 /// (at " — " if there is one, else at the space that balances the lines), shrunk
 /// only if two lines at `px` do not fit either.
 pub struct Heading {
+    /// one or two lines
     pub lines: Vec<String>,
+    /// the font size [px]
     pub px: u32,
 }
 
 impl Heading {
+    /// `text` at `px`, fitted to `width` [px].
     pub fn new(text: &str, px: u32, width: u32) -> Self {
         let fits = |t: &str| fitting_size(t, px, width) == px;
         if fits(text) {
@@ -193,6 +196,8 @@ where
         .map_err(err)
 }
 
+/// The PNG of a plant run (`nhwmm simulate-plant`): the robot's path in the plane,
+/// its rates and its kinetic energy, titled `title`.
 pub fn plot_plant(table: &Table, g: &Geometry, path: &Path, title: &str) -> Result<()> {
     register_fonts();
     if let Some(dir) = path.parent() {

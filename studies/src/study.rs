@@ -13,12 +13,17 @@ use std::time::Duration;
 /// What to run.
 #[derive(Debug, Clone)]
 pub struct StudyOptions {
+    /// the case study (1, 2 or 3)
     pub case: i32,
+    /// one variant per null-space controller
     pub null_spaces: Vec<NullSpace>,
+    /// how the controller reaches the robot
     pub boards: Boards,
+    /// default: [`Sensing::default_for`] the boards
     pub sensing: Option<Sensing>,
     /// default: the case's stop time
     pub stop: Option<f64>,
+    /// where the `.fmu` files are
     pub fmus: FmuPaths,
     /// the board emulator binary, for link mode
     pub emulator: PathBuf,
@@ -42,8 +47,11 @@ pub fn parse_override(text: &str) -> Result<(Role, String, String)> {
 
 /// One variant's result.
 pub struct Outcome {
+    /// the run
     pub run: Run,
+    /// its signals, as the metrics read them
     pub signals: Signals,
+    /// its metrics
     pub metrics: Metrics,
     /// case 2: the undisturbed reference run
     pub reference: Option<Run>,

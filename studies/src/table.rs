@@ -5,9 +5,12 @@ use anyhow::{Context, Result};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
+/// Columns of `f64`, one row per communication point.
 #[derive(Debug, Clone, Default)]
 pub struct Table {
+    /// the column names (`time` first in a run)
     pub columns: Vec<String>,
+    /// the rows, each as long as `columns`
     pub rows: Vec<Vec<f64>>,
 }
 
@@ -15,6 +18,7 @@ pub struct Table {
 pub use model_description::format_real as fmt_f64;
 
 impl Table {
+    /// An empty table of `columns`.
     pub fn new(columns: Vec<String>) -> Self {
         Self {
             columns,
@@ -22,11 +26,13 @@ impl Table {
         }
     }
 
+    /// Appends a row (as long as the columns).
     pub fn push(&mut self, row: Vec<f64>) {
         debug_assert_eq!(row.len(), self.columns.len());
         self.rows.push(row);
     }
 
+    /// The index of the column `name`.
     pub fn col(&self, name: &str) -> Result<usize> {
         self.columns
             .iter()

@@ -11,6 +11,8 @@
 //!   [`plot`], [`coupling`], [`scenario`], [`master`], [`board_emulator`], [`metrics`],
 //!   [`figures`], [`animate`], [`study`], [`results`]
 
+#![deny(missing_docs)]
+
 pub use nhwmm_package::{archive, describe, docs, package, portable, workspace};
 pub use nhwmm_studies::{
     animate, board_emulator, coupling, figures, fmu, master, master_log, metrics, plot, results,

@@ -19,7 +19,9 @@ pub const FMUS: [&str; 3] = ["NhwmmPlant", "NhwmmController", "NhwmmGateway"];
 /// One generated block: its name (in the markers) and its Markdown.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Block {
+    /// the name in the markers
     pub name: String,
+    /// the Markdown between them
     pub body: String,
 }
 

@@ -215,10 +215,13 @@ struct DefaultExperiment {
 pub struct SystemSpec {
     /// `NhwmmVP`, `NhwmmHIL`
     pub name: &'static str,
+    /// the topology (its connections are [`Boards::connections`])
     pub boards: Boards,
+    /// the system's description in the `.ssd`
     pub description: &'static str,
 }
 
+/// The systems `nhwmm package` writes.
 pub const SYSTEMS: [SystemSpec; 2] = [
     SystemSpec {
         name: "NhwmmVP",
