@@ -23,9 +23,7 @@ pub mod master_log;
 pub mod metrics;
 pub mod plot;
 pub mod results;
-#[allow(missing_docs)] // public items not documented yet
 pub mod scenario;
-#[allow(missing_docs)] // public items not documented yet
 pub mod simulate;
 pub mod study;
 pub mod table;

@@ -12,13 +12,18 @@ pub use nhwmm_robot::cases::{InitialPose, Pulse, STEP};
 /// One case study of docs/model.md §3 (the table is `nhwmm_robot::cases`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Case {
+    /// 1, 2 or 3
     pub index: i32,
+    /// its stop time [s]
     pub stop: f64,
+    /// the robot's initial pose
     pub pose: InitialPose,
+    /// case 2's torque pulse
     pub disturbance: Option<Pulse>,
 }
 
 impl Case {
+    /// Case `index` of the table; an error for an unknown index.
     pub fn of(index: i32) -> Result<Self> {
         let Some(c) = nhwmm_robot::cases::case(index) else {
             bail!("case {index} is unknown: the paper's cases are 1, 2 and 3")
@@ -52,6 +57,7 @@ pub enum NullSpace {
 }
 
 impl NullSpace {
+    /// The value of the controller's `null_space` parameter.
     pub fn index(self) -> i32 {
         match self {
             Self::Kinematic => 1,
@@ -59,6 +65,7 @@ impl NullSpace {
         }
     }
 
+    /// The name on the command line and in file names.
     pub fn name(self) -> &'static str {
         match self {
             Self::Kinematic => "kinematic",
@@ -79,6 +86,7 @@ pub enum Sensing {
 }
 
 impl Sensing {
+    /// The name on the command line and in file names.
     pub fn name(self) -> &'static str {
         match self {
             Self::Ideal => "ideal",
@@ -99,9 +107,13 @@ impl Sensing {
 /// One co-simulation run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Variant {
+    /// the case study
     pub case: Case,
+    /// the null-space controller
     pub null_space: NullSpace,
+    /// how the controller reaches the robot
     pub boards: Boards,
+    /// where the controller's pose and rates come from
     pub sensing: Sensing,
     /// Case 2 without its pulse: the reference run the disturbance response is
     /// measured against.
@@ -109,6 +121,7 @@ pub struct Variant {
     /// Link mode: the board emulator's `host:port`.
     #[serde(skip)]
     pub link: Option<String>,
+    /// the stop time [s] (default: the case's)
     pub stop: f64,
     /// Further start values `(FMU, name, text)`, set after the variant's own and
     /// parsed by the variable's type (`--set`, gain studies).
@@ -117,6 +130,8 @@ pub struct Variant {
 }
 
 impl Variant {
+    /// A variant at the case's stop time; an error if the boards cannot deliver
+    /// `sensing`, or for link mode with a disturbance pulse (case 2).
     pub fn new(
         case: Case,
         null_space: NullSpace,

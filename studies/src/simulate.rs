@@ -50,6 +50,7 @@ impl Profile {
         }
     }
 
+    /// The inputs in words, for the CSV header.
     pub fn describe(self) -> &'static str {
         match self {
             Self::Reference => {
@@ -65,23 +66,34 @@ impl Profile {
 /// What a plant run needs.
 #[derive(Debug, Clone)]
 pub struct PlantRunOptions {
+    /// the NhwmmPlant `.fmu`
     pub fmu: PathBuf,
+    /// the stop time [s]
     pub stop: f64,
+    /// the communication step [s]
     pub step: f64,
+    /// the input signals
     pub profile: Profile,
     /// `NAME=VALUE` start values set before initialization.
     pub set: Vec<(String, String)>,
+    /// the FMU's `loggingOn`
     pub logging_on: bool,
 }
 
 /// The geometry needed to draw the robot.
 #[derive(Debug, Clone, Copy)]
 pub struct Geometry {
+    /// the plant's `b` [m]
     pub b: f64,
+    /// the plant's `d` [m]
     pub d: f64,
+    /// the plant's `r` [m]
     pub r: f64,
+    /// the plant's `L_a` [m]
     pub l_a: f64,
+    /// the plant's `L_1` [m]
     pub l_1: f64,
+    /// the plant's `L_2` [m]
     pub l_2: f64,
 }
 
@@ -100,6 +112,7 @@ impl Geometry {
         }
     }
 
+    /// Reads the lengths from an instantiated plant.
     pub fn read(s: &mut dyn Slave) -> Result<Self> {
         Ok(Self {
             b: s.get_real("b")?,
@@ -112,8 +125,11 @@ impl Geometry {
     }
 }
 
+/// A finished plant run.
 pub struct PlantRun {
+    /// the recording, one row per communication point
     pub table: Table,
+    /// the robot's lengths, for the drawing
     pub geometry: Geometry,
     /// Header lines for the CSV: what was run.
     pub comments: Vec<String>,
