@@ -27,6 +27,7 @@ use std::path::Path;
 /// the footprint is a rectangle centred on the CM, this long, and as wide as the
 /// track leaves inside the wheels; wheels are `2 r` long and this wide.
 pub const BODY_LENGTH: f64 = 0.40;
+/// The wheels' drawn width [m] (see [`BODY_LENGTH`]).
 pub const WHEEL_WIDTH: f64 = 0.035;
 /// Clearance between the footprint and a wheel [m].
 const WHEEL_GAP: f64 = 0.01;
@@ -72,10 +73,12 @@ const TRANSPARENT_INDEX: u8 = PALETTE.len() as u8;
 /// How to render.
 #[derive(Debug, Clone, Copy)]
 pub struct Options {
+    /// frames per second of playback
     pub fps: u32,
     /// sim seconds per second of playback; `None`: 1, or the whole factor that plays
     /// the run in about [`MAX_PLAYBACK`]
     pub speed: Option<u32>,
+    /// the canvas width [px]
     pub width: u32,
 }
 
@@ -90,6 +93,7 @@ impl Default for Options {
 }
 
 impl Options {
+    /// The playback speed for a run of `duration` sim seconds.
     pub fn speed_for(&self, duration: f64) -> u32 {
         self.speed
             .unwrap_or_else(|| (duration / MAX_PLAYBACK - 1e-9).ceil().max(1.0) as u32)
@@ -122,16 +126,21 @@ impl Options {
 
 /// What a run's CSV says about the robot, row by row.
 pub struct Track {
+    /// the times [s]
     pub t: Vec<f64>,
     /// `q` with the wheel angles left at 0 (they do not show from above)
     pub pose: Vec<Coords>,
+    /// the end-effector's positions
     pub ee: Vec<P>,
+    /// the look-ahead point's positions
     pub la: Vec<P>,
     /// empty for the plant alone (`nhwmm simulate-plant`): no desired paths
     pub ee_d: Vec<P>,
+    /// the look-ahead point's desired positions (empty likewise)
     pub la_d: Vec<P>,
     /// `"actual"` (the plant's) or `"estimated"` (the controller's, without a plant)
     pub source: &'static str,
+    /// the robot's parameters (its lengths)
     pub params: Params,
 }
 
@@ -286,10 +295,12 @@ impl Track {
         Ok(())
     }
 
+    /// The robot's kinematics at `row` (at rest: positions only).
     pub fn kinematics(&self, row: usize) -> Kinematics {
         Kinematics::new(&self.params, &self.pose[row], &Speeds::zeros())
     }
 
+    /// The run's length [s].
     pub fn duration(&self) -> f64 {
         self.t[self.t.len() - 1] - self.t[0]
     }
@@ -297,8 +308,11 @@ impl Track {
 
 /// The outline of the robot at one row, in world coordinates.
 pub struct Drawing {
+    /// the footprint's corners
     pub body: [P; 4],
+    /// each wheel's corners
     pub wheels: [[P; 4]; 2],
+    /// the axle's ends
     pub axle: [P; 2],
     /// look-ahead point (joint 1), elbow, end-effector
     pub arm: [P; 3],
@@ -314,6 +328,7 @@ fn rect(m: P, e: P, n: P, a: f64, c: f64) -> [P; 4] {
     [at(a, c), at(a, -c), at(-a, -c), at(-a, c)]
 }
 
+/// The robot's outline at `row` of `track`.
 pub fn drawing(track: &Track, row: usize) -> Drawing {
     outline(&track.params, &track.pose[row])
 }
@@ -338,7 +353,9 @@ pub fn outline(p: &Params, q: &Coords) -> Drawing {
 
 /// The fixed frame layout: canvas size and the world-to-pixel map of the plan view.
 pub struct Layout {
+    /// the canvas width [px]
     pub width: u32,
+    /// the canvas height [px]
     pub height: u32,
     x: std::ops::Range<f64>,
     y: std::ops::Range<f64>,
@@ -349,6 +366,7 @@ const X_LABELS: u32 = 36;
 const Y_LABELS: u32 = 54;
 
 impl Layout {
+    /// A layout `width` px wide that holds the whole run of `track`.
     pub fn new(track: &Track, width: u32) -> Self {
         let rows = (0..track.t.len()).step_by((track.t.len() / 400).max(1));
         let robot: Vec<P> = rows
@@ -569,8 +587,11 @@ impl Quantizer {
 /// What was written.
 #[derive(Debug, Clone, Copy)]
 pub struct Written {
+    /// frames in the GIF
     pub frames: usize,
+    /// sim seconds per second of playback
     pub speed: u32,
+    /// the file's size
     pub bytes: u64,
 }
 

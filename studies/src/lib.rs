@@ -11,7 +11,6 @@
 
 #![deny(missing_docs)]
 
-#[allow(missing_docs)] // public items not documented yet
 pub mod animate;
 pub mod board_emulator;
 pub mod coupling;
