@@ -18,7 +18,6 @@ pub mod figures;
 pub mod fmu;
 pub mod master;
 pub mod master_log;
-#[allow(missing_docs)] // public items not documented yet
 pub mod metrics;
 pub mod plot;
 pub mod results;

@@ -24,6 +24,7 @@ pub const RECOVERED: f64 = 0.1;
 /// Look-ahead error checkpoints [s] (those past the stop time are left out).
 pub const CHECKPOINTS: [f64; 9] = [0.0, 1.0, 2.0, 5.0, 10.0, 15.0, 20.0, 30.0, 40.0];
 
+/// Root mean square (0 for no samples).
 pub fn rms(x: &[f64]) -> f64 {
     if x.is_empty() {
         return 0.0;
@@ -31,6 +32,7 @@ pub fn rms(x: &[f64]) -> f64 {
     (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
 }
 
+/// Largest `|x|` (0 for no samples).
 pub fn max_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |m, v| m.max(v.abs()))
 }
@@ -70,17 +72,23 @@ fn distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> Vec<f64> {
 /// The signals the metrics use, taken from a run's CSV columns.
 #[derive(Debug, Clone)]
 pub struct Signals {
+    /// the times [s]
     pub t: Vec<f64>,
+    /// the communication step [s]
     pub h: f64,
+    /// the end-effector's desired path
     pub ee_d: Vec<[f64; 2]>,
+    /// the look-ahead point's desired path
     pub la_d: Vec<[f64; 2]>,
     /// the plant's points, or the controller's estimates without a plant
     pub ee: Vec<[f64; 2]>,
+    /// the look-ahead point, from the same source
     pub la: Vec<[f64; 2]>,
     /// `"plant"` or `"estimate"`
     pub source: &'static str,
     /// the controller's estimates (always there)
     pub ee_est: Vec<[f64; 2]>,
+    /// the controller's look-ahead estimate
     pub la_est: Vec<[f64; 2]>,
     /// relative arm angles (the internal configuration)
     pub q: [Vec<f64>; 2],
@@ -94,6 +102,7 @@ fn pairs(t: &Table, x: &str, y: &str) -> Result<Vec<[f64; 2]>> {
 }
 
 impl Signals {
+    /// The signals of a run's columns; an error names a missing column.
     pub fn from_table(t: &Table) -> Result<Self> {
         let has = |c: &str| t.col(c).is_ok();
         let ctrl = |n: &str| format!("NhwmmController.{n}");
@@ -146,18 +155,23 @@ impl Signals {
         })
     }
 
+    /// The end-effector's tracking error `|x_e_d - x_e|` [m].
     pub fn ee_error(&self) -> Vec<f64> {
         distance(&self.ee_d, &self.ee)
     }
 
+    /// The look-ahead point's tracking error `|x_a_d - x_a|` [m].
     pub fn la_error(&self) -> Vec<f64> {
         distance(&self.la_d, &self.la)
     }
 }
 
+/// The look-ahead error at one of the [`CHECKPOINTS`].
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Checkpoint {
+    /// the time [s]
     pub t: f64,
+    /// the error [m]
     pub error: f64,
 }
 
@@ -166,17 +180,25 @@ pub struct Checkpoint {
 pub struct Tracking {
     /// `"plant"` (true points) or `"estimate"` (the controller's estimates)
     pub source: &'static str,
+    /// end-effector error at t = 0 [m]
     pub ee_initial: f64,
     /// over `t >= TRANSIENT`
     pub ee_rms_after_transient: f64,
+    /// over `t >= TRANSIENT`
     pub ee_max_after_transient: f64,
+    /// look-ahead error at t = 0 [m]
     pub la_initial: f64,
+    /// look-ahead error at the stop time [m]
     pub la_final: f64,
+    /// over `t >= TRANSIENT`
     pub la_rms_after_transient: f64,
+    /// over `t >= TRANSIENT`
     pub la_max_after_transient: f64,
+    /// at the [`CHECKPOINTS`] up to the stop time
     pub la_at: Vec<Checkpoint>,
     /// first time from which the look-ahead error stays below 1 cm, 1 mm
     pub la_settles_1cm: Option<f64>,
+    /// see `la_settles_1cm`
     pub la_settles_1mm: Option<f64>,
 }
 
@@ -210,14 +232,18 @@ impl Tracking {
 /// One torque channel.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct TorqueStats {
+    /// largest `|tau|` [N.m]
     pub peak: f64,
+    /// RMS [N.m]
     pub rms: f64,
     /// of `d tau / dt` by forward differences over one step [N.m/s]
     pub rate_rms: f64,
+    /// largest `|d tau / dt|` [N.m/s]
     pub rate_peak: f64,
 }
 
 impl TorqueStats {
+    /// The statistics of `tau` sampled every `h` [s].
     pub fn of(tau: &[f64], h: f64) -> Self {
         let r = rate(tau, h);
         Self {
@@ -232,31 +258,40 @@ impl TorqueStats {
 /// Torques over the whole run and after the transient, per joint R, L, 1, 2.
 #[derive(Debug, Clone, Serialize)]
 pub struct Torques {
+    /// from t = 0
     pub whole_run: [TorqueStats; 4],
+    /// from `TRANSIENT`
     pub after_transient: [TorqueStats; 4],
 }
 
 /// The case-2 response: deviations of the disturbed run from the undisturbed one.
 #[derive(Debug, Clone, Serialize)]
 pub struct Disturbance {
+    /// the pulse's start [s]
     pub t_start: f64,
+    /// peak end-effector deviation [m]
     pub ee_peak_deviation: f64,
+    /// peak look-ahead deviation [m]
     pub la_peak_deviation: f64,
     /// the internal configuration change: peak |delta q_1|, |delta q_2| [rad]
     pub q1_peak_deviation: f64,
+    /// see `q1_peak_deviation`
     pub q2_peak_deviation: f64,
     /// time after `t_start` of the largest look-ahead deviation
     pub la_peak_after: f64,
     /// seconds after `t_start` until the deviation stays below [`RECOVERED`] of its peak
     pub ee_recovers_after: Option<f64>,
+    /// the same for the look-ahead point
     pub la_recovers_after: Option<f64>,
     /// wheel torque change from the undisturbed run, both wheels, from `t_start`
     /// to the end: peak and RMS [N.m]
     pub wheel_torque_peak_deviation: f64,
+    /// see `wheel_torque_peak_deviation`
     pub wheel_torque_rms_deviation: f64,
 }
 
 impl Disturbance {
+    /// The deviations of `run` from `reference` after `t_start`.
     pub fn of(run: &Signals, reference: &Signals, t_start: f64) -> Self {
         let i = index_at(&run.t, t_start);
         let n = run.t.len().min(reference.t.len());
@@ -305,7 +340,9 @@ pub struct Metrics {
     pub tracking: Tracking,
     /// against the controller's own estimates (what the robot believes)
     pub tracking_estimated: Tracking,
+    /// the applied torques
     pub torques: Torques,
+    /// case 2: the response to the pulse
     pub disturbance: Option<Disturbance>,
 }
 
