@@ -45,21 +45,16 @@ impl Value {
     }
 
     /// Parses `text` as a value of type `kind` (`NAME=VALUE` arguments); Booleans
-    /// are `true`/`false`/`1`/`0`.
-    pub fn parse(kind: Kind, text: &str) -> Result<Self, String> {
+    /// are `true`/`false`/`1`/`0`; an [`Error::Variable`] says why `text` is not one.
+    pub fn parse(kind: Kind, text: &str) -> Result<Self> {
+        let bad = |what: &str| Error::Variable(format!("{text:?} is not {what}"));
         Ok(match kind {
-            Kind::Real => Self::Real(
-                text.parse()
-                    .map_err(|_| format!("{text:?} is not a number"))?,
-            ),
-            Kind::Integer => Self::Integer(
-                text.parse()
-                    .map_err(|_| format!("{text:?} is not an integer"))?,
-            ),
+            Kind::Real => Self::Real(text.parse().map_err(|_| bad("a number"))?),
+            Kind::Integer => Self::Integer(text.parse().map_err(|_| bad("an integer"))?),
             Kind::Boolean => Self::Boolean(match text {
                 "1" | "true" => true,
                 "0" | "false" => false,
-                _ => return Err(format!("{text:?} is not a Boolean (true/false/1/0)")),
+                _ => return Err(bad("a Boolean (true/false/1/0)")),
             }),
             Kind::String => Self::String(text.to_owned()),
         })
