@@ -19,7 +19,9 @@ pub const FMUS: [&str; 3] = ["NhwmmPlant", "NhwmmController", "NhwmmGateway"];
 /// One generated block: its name (in the markers) and its Markdown.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Block {
+    /// the name in the markers
     pub name: String,
+    /// the Markdown between them
     pub body: String,
 }
 
@@ -41,7 +43,7 @@ pub fn read_fmu(path: &Path, id: &str) -> Result<ModelDoc> {
     zip.by_name("modelDescription.xml")
         .with_context(|| format!("{} has no modelDescription.xml", path.display()))?
         .read_to_string(&mut xml)?;
-    describe::read(&xml, id)
+    Ok(describe::read(&xml, id)?)
 }
 
 /// A table cell: pipes and asterisks escaped, so that descriptions stay plain text.
