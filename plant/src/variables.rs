@@ -70,9 +70,9 @@ fmi_layer::variables! {
 pub const MIN_SUBSTEP: f64 = 1e-6;
 
 /// The most internal steps one `fmi2DoStep` may take; a longer step is refused at
-/// once, so no call blocks the master for long: about 50 ms on a loaded machine
-/// (`cargo run --release -p nhwmm-plant --example longest_step`, docs/conventions.md).
-/// At the default `max_substep` it allows steps up to 5 s.
+/// once, so no call blocks the master for long (`cargo run --release -p nhwmm-plant
+/// --example longest_step`, docs/conventions.md). At the default `max_substep`
+/// (1 ms) it allows steps up to 20 s.
 pub const MAX_SUBSTEPS_PER_CALL: f64 = 20_000.0;
 
 /// Value reference of the first physical parameter, declared after [`Var`]'s table.
