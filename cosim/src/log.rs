@@ -23,19 +23,19 @@ impl Log for MasterLogger {
 
     fn log(&self, record: &Record) {
         let from_fmu = record.module_path() == Some("logger");
+        let text = if from_fmu {
+            unescape(&record.args().to_string())
+        } else {
+            record.args().to_string()
+        };
         if from_fmu && record.level() <= Level::Warn {
             if let Ok(mut map) = last().lock() {
-                map.insert(record.target().to_owned(), record.args().to_string());
+                map.insert(record.target().to_owned(), text.clone());
             }
         }
         if record.level() <= self.echo {
             if from_fmu {
-                eprintln!(
-                    "[{}] FMU {}: {}",
-                    record.level(),
-                    record.target(),
-                    record.args()
-                );
+                eprintln!("[{}] FMU {}: {}", record.level(), record.target(), text);
             } else {
                 eprintln!(
                     "[{}] {}: {}",
@@ -48,6 +48,13 @@ impl Log for MasterLogger {
     }
 
     fn flush(&self) {}
+}
+
+/// An FMU's message as a person reads it: FMI 2.0 section 2.1.5 has FMUs write a
+/// literal `#` as `##` (a single `#` opens a variable reference, which our FMUs do
+/// not use).
+fn unescape(message: &str) -> String {
+    message.replace("##", "#")
 }
 
 /// Installs the logger (once per process; later calls only change nothing). `echo`
@@ -65,4 +72,18 @@ pub fn init(echo: LevelFilter) {
 /// The last warning or error instance `name` logged, removed from the store.
 pub fn take_last(name: &str) -> Option<String> {
     last().lock().ok()?.remove(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::unescape;
+
+    #[test]
+    fn a_doubled_hash_reads_as_one() {
+        assert_eq!(
+            unescape("real-time overrun ##8 on board##7"),
+            "real-time overrun #8 on board#7"
+        );
+        assert_eq!(unescape("no hash"), "no hash");
+    }
 }
