@@ -74,8 +74,10 @@ pub fn model_info() -> ModelInfo {
         "NhwmmGateway",
         "The NH-WMM prototype's encoder counter, PWM motor-controller and current-amplifier boards: emulated (co-simulation with NhwmmPlant) or reached over a byte link (TCP or serial, hardware or the board emulator)",
         Var::declarations(),
+        nhwmm_robot::cases::STEP,
+        // the default experiment is case 1 (docs/model.md §3)
+        nhwmm_robot::cases::CASES[0].stop,
     );
-    info.default_experiment.stop_time = 20.0;
     info.log_categories.push(LOG_LINK);
     info.log_categories.push(LOG_REAL_TIME);
     info

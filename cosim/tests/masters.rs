@@ -27,6 +27,8 @@ impl Model for Gain {
                 VarDecl::output_real("u", "m/s", "command").with_initial_deps(&[]),
                 VarDecl::input_real("w", "s", 0.0, "a time, to test units"),
             ],
+            1e-3,
+            10.0,
         )
     }
     fn configure(_: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
@@ -52,6 +54,8 @@ impl Model for Integrator {
                 VarDecl::parameter_real("y0", "m", 0.0, "initial y"),
                 VarDecl::output_real("y", "m", "position").with_initial_deps(&["y0"]),
             ],
+            1e-3,
+            10.0,
         )
     }
     fn configure(v: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {

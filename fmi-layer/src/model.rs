@@ -58,16 +58,20 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
 
 /// A declaration with what this layer implements for every model written into the
 /// capability flags (variable step sizes, FMU state get/set and serialization, its
-/// own memory management; no interpolation, derivatives or asynchronous steps), a
-/// 1 ms default step (the prototype's controller rate) and the project as author.
+/// own memory management; no interpolation, derivatives or asynchronous steps), the
+/// default experiment `step_size` / `stop_time` the model gives, and the project as
+/// author.
 pub fn model_info(
     model_identifier: &'static str,
     description: &'static str,
     variables: Vec<model_description::VarDecl>,
+    step_size: f64,
+    stop_time: f64,
 ) -> ModelInfo {
     let mut info = ModelInfo::new(model_identifier, description, variables);
     info.author = "nhwmm-fmi";
-    info.default_experiment.step_size = 1e-3;
+    info.default_experiment.step_size = step_size;
+    info.default_experiment.stop_time = stop_time;
     let caps = &mut info.capabilities;
     caps.can_handle_variable_communication_step_size = true;
     caps.can_get_and_set_fmu_state = true;

@@ -21,6 +21,8 @@ impl Model for Panicky {
                 VarDecl::input_real("u", "", 0.0, "trigger"),
                 VarDecl::output_real("y", "", "copy of u"),
             ],
+            1e-3,
+            10.0,
         )
     }
     fn configure(values: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
