@@ -11,10 +11,10 @@
 //! rectangle that changed since the previous frame (unchanged pixels transparent), so
 //! a 20 s run stays far below 1 MB.
 
+use crate::error::{bail, Error, Result};
 use crate::metrics::index_at;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, P};
 use crate::table::Table;
-use anyhow::{bail, Context, Result};
 use nhwmm_robot::kinematics::q;
 use nhwmm_robot::{Coords, Kinematics, Params, Speeds};
 use plotters::coord::types::RangedCoordf64;
@@ -171,9 +171,10 @@ fn geometry(comments: &[String], fmu: &str) -> Result<Params> {
             "L_2" => &mut p.l_2,
             _ => continue,
         };
-        *field = text
-            .parse()
-            .with_context(|| format!("start value {name}={text} of {fmu} is not a number"))?;
+        *field = text.parse().map_err(|source| Error::Number {
+            what: format!("start value {name}={text} of {fmu} is not a number"),
+            source,
+        })?;
     }
     Ok(p)
 }
@@ -602,14 +603,14 @@ pub fn write_gif(track: &Track, title: &str, path: &Path, opts: &Options) -> Res
     let layout = Layout::new(track, opts.width);
     let (w, h) = (layout.width, layout.height);
     let (w16, h16) = (
-        u16::try_from(w).context("canvas too wide")?,
-        u16::try_from(h).context("canvas too tall")?,
+        u16::try_from(w).map_err(|e| Error::Invalid(format!("canvas too wide: {e}")))?,
+        u16::try_from(h).map_err(|e| Error::Invalid(format!("canvas too tall: {e}")))?,
     );
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let file = std::fs::File::create(path)
+        .map_err(Error::io(format!("cannot create {}", path.display())))?;
     let palette: Vec<u8> = PALETTE
         .iter()
         .flat_map(|c| [c.0, c.1, c.2])
@@ -713,8 +714,10 @@ pub fn animate_csv(
     opts: &Options,
 ) -> Result<(Written, std::path::PathBuf)> {
     let (table, comments) = Table::read_csv(csv)?;
-    let track = Track::from_table(&table, &comments)
-        .with_context(|| format!("{} is not a run of `nhwmm run`", csv.display()))?;
+    let track = Track::from_table(&table, &comments).map_err(Error::context(format!(
+        "{} is not a run of `nhwmm run`",
+        csv.display()
+    )))?;
     let out = out
         .map(Path::to_owned)
         .unwrap_or_else(|| csv.with_extension("gif"));

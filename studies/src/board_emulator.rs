@@ -1,8 +1,8 @@
 //! The board emulator process (`nhwmm-board-emulator`, crate board-emulator/) for link-mode
 //! runs: started on a free loopback port, killed when dropped.
 
+use crate::error::{bail, Error, Result};
 use crate::scenario::InitialPose;
-use anyhow::{bail, Context, Result};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -37,8 +37,11 @@ impl BoardEmulator {
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
             .spawn()
-            .with_context(|| format!("cannot start {}", binary.display()))?;
-        let stdout = child.stdout.take().context("no stdout")?;
+            .map_err(Error::io(format!("cannot start {}", binary.display())))?;
+        let stdout = child
+            .stdout
+            .take()
+            .ok_or_else(|| Error::Invalid("no stdout".into()))?;
         // the emulator is killed on every path out of here (Drop)
         let mut emulator = Self {
             child,

@@ -4,11 +4,11 @@
 //! on shared axes so the columns compare at a glance.
 
 use crate::coupling::Boards;
+use crate::error::{bail, Error, Result};
 use crate::metrics::TRANSIENT;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, Heading, P};
 use crate::scenario::{Sensing, Variant};
 use crate::study::Outcome;
-use anyhow::{bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -167,7 +167,7 @@ pub fn plot_study(outcomes: &[Outcome], path: &Path, size: Size) -> Result<()> {
 /// bitmap backend's own encoding for these line plots.
 fn write_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
     let file = std::fs::File::create(path)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", path.display()))?;
+        .map_err(|e| Error::Invalid(format!("cannot create {}: {e}", path.display())))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);

@@ -8,12 +8,14 @@
 //!   case studies; [`board_emulator`]: the emulator process for link mode
 //! - [`metrics`], [`figures`], [`animate`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
+//! - [`error`]: the crate's [`Error`]
 
 #![deny(missing_docs)]
 
 pub mod animate;
 pub mod board_emulator;
 pub mod coupling;
+pub mod error;
 pub mod figures;
 pub mod fmu;
 pub mod master;
@@ -25,3 +27,5 @@ pub mod scenario;
 pub mod simulate;
 pub mod study;
 pub mod table;
+
+pub use error::{Error, Result};

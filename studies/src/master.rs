@@ -11,10 +11,10 @@
 //! no step of delay. The loop allocates nothing.
 
 use crate::coupling::Role;
+use crate::error::{bail, Error, Result};
 use crate::fmu::{value_text, Fmu};
 use crate::scenario::{Variant, STEP};
 use crate::table::Table;
-use anyhow::{bail, Context, Result};
 use nhwmm_cosim::{Algorithm, Recorder, Slave, SlaveId, System};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -91,12 +91,15 @@ pub fn system(
         for (name, value) in variant.parameters(role) {
             system
                 .set_start(id, name, value)
-                .with_context(|| format!("setting {}.{name}", role.id()))?;
+                .map_err(Error::context(format!("setting {}.{name}", role.id())))?;
         }
         for (name, text) in variant.overrides_of(role) {
             system
                 .set_start_str(id, name, text)
-                .with_context(|| format!("setting {}.{name} = {text}", role.id()))?;
+                .map_err(Error::context(format!(
+                    "setting {}.{name} = {text}",
+                    role.id()
+                )))?;
         }
         ids.push((role, id));
     }

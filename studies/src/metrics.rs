@@ -6,8 +6,8 @@
 //! before its step): one CSV row. Without a plant (link mode) the controller's own
 //! estimates (`x_e_est`, `x_a_est`, from odometry and encoders) stand in for it.
 
+use crate::error::{Error, Result};
 use crate::table::Table;
-use anyhow::{Context, Result};
 use serde::Serialize;
 
 /// End of the initial transient [s]. The task error obeys
@@ -375,7 +375,7 @@ pub fn write_json(path: &std::path::Path, entries: &[(String, &Metrics)]) -> Res
         .map(|(k, m)| Ok((k.clone(), serde_json::to_value(m)?)))
         .collect::<Result<_>>()?;
     let text = serde_json::to_string_pretty(&map)?;
-    std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))
+    std::fs::write(path, text + "\n").map_err(Error::io(format!("cannot write {}", path.display())))
 }
 
 #[cfg(test)]

@@ -3,9 +3,9 @@
 //! font path).
 
 use crate::animate::{outline, Drawing};
+use crate::error::{Error, Result};
 use crate::simulate::Geometry;
 use crate::table::Table;
-use anyhow::{anyhow, Result};
 use nhwmm_robot::kinematics::q as kq;
 use nhwmm_robot::Coords;
 use plotters::prelude::*;
@@ -106,8 +106,8 @@ impl Heading {
     }
 }
 
-pub(crate) fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("plotting failed: {e}")
+pub(crate) fn err<E: std::fmt::Display>(e: E) -> Error {
+    Error::plot(e)
 }
 
 pub(crate) type P = (f64, f64);

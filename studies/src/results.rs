@@ -4,12 +4,12 @@
 
 use crate::animate;
 use crate::coupling::{Boards, Role};
+use crate::error::{Error, Result};
 use crate::figures::{self, Size};
 use crate::master::FmuPaths;
 use crate::metrics::{index_at, max_abs, Metrics, Signals, CONVERGED, RECOVERED, TRANSIENT};
 use crate::scenario::{Case, NullSpace, Sensing};
 use crate::study::{self, Outcome, StudyOptions};
-use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -216,7 +216,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
     claims(&mut md, &sections, &equivalent, &emulated, link.as_deref());
-    std::fs::write(out, md).with_context(|| format!("cannot write {}", out.display()))?;
+    std::fs::write(out, md).map_err(Error::io(format!("cannot write {}", out.display())))?;
     for (name, _) in images.iter().chain(&animations) {
         eprintln!("nhwmm results: wrote {}", img_dir.join(name).display());
     }

@@ -3,8 +3,8 @@
 //! run (case x null-space controller x boards x sensing).
 
 use crate::coupling::{Boards, Role};
+use crate::error::{bail, Result};
 use crate::fmu::Value;
-use anyhow::{bail, Result};
 use serde::Serialize;
 
 pub use nhwmm_robot::cases::{InitialPose, Pulse, STEP};

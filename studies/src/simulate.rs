@@ -2,9 +2,9 @@
 //! `.fmu` as an outside master runs it (rust-fmi), recording every input and output
 //! at every communication point.
 
+use crate::error::{Error, Result};
 use crate::fmu::{Causality, Fmu, Slave};
 use crate::table::Table;
-use anyhow::{Context, Result};
 pub use nhwmm_cosim::step_count;
 use std::f64::consts::PI;
 use std::path::PathBuf;
@@ -146,7 +146,7 @@ pub fn run_plant(opts: &PlantRunOptions) -> Result<PlantRun> {
     s.setup(0.0, Some(opts.stop))?;
     for (name, value) in &opts.set {
         s.set_from_str(name, value)
-            .with_context(|| format!("setting {name} = {value}"))?;
+            .map_err(Error::context(format!("setting {name} = {value}")))?;
     }
     let inputs = fmu.vrs(&INPUTS)?;
     let outputs: Vec<String> = fmu

@@ -3,10 +3,10 @@
 
 use crate::board_emulator::BoardEmulator;
 use crate::coupling::{Boards, Role};
+use crate::error::{Error, Result};
 use crate::master::{self, FmuPaths, Run};
 use crate::metrics::{Metrics, Signals};
 use crate::scenario::{Case, NullSpace, Sensing, Variant};
-use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -35,12 +35,16 @@ pub struct StudyOptions {
 pub fn parse_override(text: &str) -> Result<(Role, String, String)> {
     let (target, value) = text
         .split_once('=')
-        .with_context(|| format!("--set {text}: expected FMU.NAME=VALUE"))?;
-    let (fmu, name) = target.trim().split_once('.').with_context(|| {
-        format!("--set {text}: expected FMU.NAME=VALUE, e.g. NhwmmController.Kp_B=10")
+        .ok_or_else(|| Error::Invalid(format!("--set {text}: expected FMU.NAME=VALUE")))?;
+    let (fmu, name) = target.trim().split_once('.').ok_or_else(|| {
+        Error::Invalid(format!(
+            "--set {text}: expected FMU.NAME=VALUE, e.g. NhwmmController.Kp_B=10"
+        ))
     })?;
-    let role = Role::from_id(fmu).with_context(|| {
-        format!("--set {text}: {fmu} is not NhwmmController, NhwmmGateway or NhwmmPlant")
+    let role = Role::from_id(fmu).ok_or_else(|| {
+        Error::Invalid(format!(
+            "--set {text}: {fmu} is not NhwmmController, NhwmmGateway or NhwmmPlant"
+        ))
     })?;
     Ok((role, name.to_owned(), value.trim().to_owned()))
 }
@@ -107,7 +111,7 @@ pub fn run_variant(v: &Variant, o: &StudyOptions) -> Result<Outcome> {
 
 /// Writes `<dir>/<variant>.csv` (and the reference run's), `<dir>/metrics.json`.
 pub fn write_outputs(outcomes: &[Outcome], dir: &Path) -> Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(Error::io(format!("cannot create {}", dir.display())))?;
     let mut written = vec![];
     for o in outcomes {
         written.push(master::write_csv(&o.run, dir)?);

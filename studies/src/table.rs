@@ -1,7 +1,7 @@
 //! A recorded time series: named columns of `f64`, one row per communication point,
 //! written and read as CSV (`#` lines are comments, as in data/reference/).
 
-use anyhow::{Context, Result};
+use crate::error::{bail, Error, Result};
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
@@ -37,7 +37,7 @@ impl Table {
         self.columns
             .iter()
             .position(|c| c == name)
-            .with_context(|| format!("no column {name}"))
+            .ok_or_else(|| Error::Invalid(format!("no column {name}")))
     }
 
     /// One column's values.
@@ -53,7 +53,7 @@ impl Table {
         }
         let mut w = BufWriter::new(
             std::fs::File::create(path)
-                .with_context(|| format!("cannot create {}", path.display()))?,
+                .map_err(Error::io(format!("cannot create {}", path.display())))?,
         );
         for c in comments {
             writeln!(w, "# {c}")?;
@@ -70,7 +70,7 @@ impl Table {
     /// Reads CSV with a header line; `#` lines are skipped and returned.
     pub fn read_csv(path: &Path) -> Result<(Self, Vec<String>)> {
         let text = std::fs::read_to_string(path)
-            .with_context(|| format!("cannot open {}", path.display()))?;
+            .map_err(Error::io(format!("cannot open {}", path.display())))?;
         let comments = text
             .lines()
             .filter_map(|l| l.strip_prefix('#'))
@@ -82,23 +82,32 @@ impl Table {
             .from_reader(text.as_bytes());
         let columns: Vec<String> = reader
             .headers()
-            .with_context(|| format!("{}: no header", path.display()))?
+            .map_err(|source| Error::Csv {
+                what: format!("{}: no header", path.display()),
+                source,
+            })?
             .iter()
             .map(str::to_owned)
             .collect();
         if columns.is_empty() {
-            anyhow::bail!("{} has no header", path.display());
+            bail!("{} has no header", path.display());
         }
         let mut table = Table::new(columns);
         for record in reader.records() {
             // the csv error names the line and the field count when a row is short
-            let record = record.with_context(|| format!("{}", path.display()))?;
+            let record = record.map_err(|source| Error::Csv {
+                what: path.display().to_string(),
+                source,
+            })?;
             let line = record.position().map_or(0, |p| p.line());
             let row = record
                 .iter()
                 .map(str::parse::<f64>)
                 .collect::<Result<Vec<_>, _>>()
-                .with_context(|| format!("{}:{line}: not a number", path.display()))?;
+                .map_err(|source| Error::Number {
+                    what: format!("{}:{line}: not a number", path.display()),
+                    source,
+                })?;
             table.rows.push(row);
         }
         Ok((table, comments))

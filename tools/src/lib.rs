@@ -5,6 +5,7 @@
 //! - [`ssp`]: the `.ssp` systems of `nhwmm package` (the studies' wiring, the
 //!   packager's zip)
 //! - [`model_md`]: `nhwmm docs` (the generated tables of docs/model.md)
+//! - [`error`]: the library's [`Error`] (the binary alone uses anyhow)
 //! - re-exported from nhwmm-package: [`workspace`], [`package`], [`portable`],
 //!   [`describe`], [`docs`], [`archive`] (build, strip, check)
 //! - re-exported from nhwmm-studies: [`fmu`], [`master_log`], [`simulate`], [`table`],
@@ -19,5 +20,8 @@ pub use nhwmm_studies::{
     scenario, simulate, study, table,
 };
 
+pub mod error;
 pub mod model_md;
 pub mod ssp;
+
+pub use error::{Error, Result};

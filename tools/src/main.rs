@@ -344,7 +344,7 @@ fn run(cli: Cli) -> Result<()> {
                 overrides: set
                     .iter()
                     .map(|s| study::parse_override(s))
-                    .collect::<Result<_>>()?,
+                    .collect::<Result<_, _>>()?,
             };
             let mut outcomes = vec![];
             for v in study::variants(&opts)? {

@@ -5,7 +5,7 @@
 //! cannot drift from the code (`tools/tests/model_md.rs` fails when they do).
 
 use crate::describe::{self, ModelDoc, VarDoc};
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Error, Result};
 use std::fmt::Write;
 use std::io::Read;
 use std::path::Path;
@@ -35,13 +35,20 @@ fn end_marker(name: &str) -> String {
 
 /// The modelDescription of a packaged FMU, read and checked like the packager does.
 pub fn read_fmu(path: &Path, id: &str) -> Result<ModelDoc> {
-    let file = std::fs::File::open(path)
-        .with_context(|| format!("cannot open {}: run `nhwmm package` first", path.display()))?;
-    let mut zip = zip::ZipArchive::new(file)
-        .with_context(|| format!("{} is not a zip archive", path.display()))?;
+    let file = std::fs::File::open(path).map_err(Error::io(format!(
+        "cannot open {}: run `nhwmm package` first",
+        path.display()
+    )))?;
+    let mut zip = zip::ZipArchive::new(file).map_err(Error::zip(format!(
+        "{} is not a zip archive",
+        path.display()
+    )))?;
     let mut xml = String::new();
     zip.by_name("modelDescription.xml")
-        .with_context(|| format!("{} has no modelDescription.xml", path.display()))?
+        .map_err(Error::zip(format!(
+            "{} has no modelDescription.xml",
+            path.display()
+        )))?
         .read_to_string(&mut xml)?;
     Ok(describe::read(&xml, id)?)
 }
@@ -94,7 +101,12 @@ fn table_one(plant: &ModelDoc, names: &[&str]) -> Result<String> {
             .variables
             .iter()
             .find(|v| v.name == *n)
-            .with_context(|| format!("{} declares no parameter {n}", plant.model_identifier))?;
+            .ok_or_else(|| {
+                Error::Invalid(format!(
+                    "{} declares no parameter {n}",
+                    plant.model_identifier
+                ))
+            })?;
         let _ = writeln!(
             s,
             "| `{}` | {} | {} | {} |",
@@ -113,7 +125,7 @@ pub fn blocks(docs: &[ModelDoc], physical: &[&str]) -> Result<Vec<Block>> {
     let find = |id: &str| {
         docs.iter()
             .find(|d| d.model_identifier == id)
-            .with_context(|| format!("no modelDescription of {id}"))
+            .ok_or_else(|| Error::Invalid(format!("no modelDescription of {id}")))
     };
     let mut out = vec![Block {
         name: "Table I".into(),

@@ -18,9 +18,9 @@
 //! one depend on the other.
 
 use crate::coupling::{Boards, Role};
+use crate::error::{bail, Error, Result};
 use crate::fmu::{Fmu, Kind};
 use crate::scenario::STEP;
-use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -244,7 +244,7 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
             .iter()
             .find(|(r, _)| *r == role)
             .map(|(_, f)| *f)
-            .with_context(|| format!("{} is needed for {}", role.id(), spec.name))?;
+            .ok_or_else(|| Error::Invalid(format!("{} is needed for {}", role.id(), spec.name)))?;
         let mut names: Vec<(&str, &'static str)> = vec![];
         for c in &connections {
             if c.to == role {
@@ -311,7 +311,7 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let mut ser = quick_xml::se::Serializer::new(&mut out);
     ser.indent(' ', 2);
-    doc.serialize(ser).context("cannot serialize the SSD")?;
+    doc.serialize(ser).map_err(Error::Xml)?;
     out.push('\n');
     Ok(out)
 }
@@ -359,7 +359,8 @@ fn write_archive(path: &Path, ssd: &str, fmus: &[(Role, PathBuf)]) -> Result<()>
         zip.write_all(ssd.as_bytes())?;
         zip.add_directory("resources/", dir_options())?;
         for (role, p) in fmus {
-            let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
+            let bytes =
+                std::fs::read(p).map_err(Error::io(format!("cannot read {}", p.display())))?;
             // the .fmu is itself a deflated zip: store it
             let stored = file_options().compression_method(zip::CompressionMethod::Stored);
             zip.start_file(format!("resources/{}.fmu", role.id()), stored)?;
