@@ -47,52 +47,21 @@ struct Inner {
 #[derive(Clone)]
 pub struct Fmu(Arc<Inner>);
 
-/// The parts of a modelDescription that rust-fmi's schema does not keep: the
-/// `unit` of Reals, on the variable or on its declared type.
-#[derive(serde::Deserialize)]
-struct Units {
-    #[serde(rename = "TypeDefinitions", default)]
-    types: TypeDefinitions,
-    #[serde(rename = "ModelVariables")]
-    variables: ModelVariables,
-}
-#[derive(serde::Deserialize, Default)]
-struct TypeDefinitions {
-    #[serde(rename = "SimpleType", default)]
-    types: Vec<Named>,
-}
-#[derive(serde::Deserialize)]
-struct ModelVariables {
-    #[serde(rename = "ScalarVariable", default)]
-    variables: Vec<Named>,
-}
-#[derive(serde::Deserialize)]
-struct Named {
-    #[serde(rename = "@name")]
-    name: String,
-    #[serde(rename = "Real")]
-    real: Option<RealUnit>,
-}
-#[derive(serde::Deserialize)]
-struct RealUnit {
-    #[serde(rename = "@unit")]
-    unit: Option<String>,
-    #[serde(rename = "@declaredType")]
-    declared_type: Option<String>,
-}
-
-/// The unit of every Real variable that has one, by name.
+/// The unit of every Real variable that has one (on the variable or on its declared
+/// type), by name: rust-fmi's schema does not keep it; the workspace's serde model of
+/// the modelDescription ([`model_description::schema`]) does.
 fn real_units(xml: &str) -> Result<HashMap<String, String>> {
-    let md: Units = quick_xml::de::from_str(xml)
+    let md = model_description::schema::Document::from_xml(xml)
         .map_err(|e| Error::Load(format!("modelDescription.xml: {e}")))?;
     let types: HashMap<String, String> = md
-        .types
+        .type_definitions
+        .unwrap_or_default()
         .types
         .into_iter()
         .filter_map(|t| Some((t.name, t.real?.unit?)))
         .collect();
     Ok(md
-        .variables
+        .model_variables
         .variables
         .into_iter()
         .filter_map(|v| {

@@ -7,9 +7,8 @@ use fmi_layer::{Logger, Model, Values};
 use model_description::{ModelInfo, VarDecl};
 use nhwmm_cosim::local::LocalSlave;
 use nhwmm_cosim::{Algorithm, Error, Master, Recorder, Slave, System, Timing, Value};
+use nhwmm_test_support::allocations;
 use serde::{Deserialize, Serialize};
-use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
-use std::cell::Cell;
 
 /// `u = k (r - y)`, sampled at the start of each step and held.
 #[derive(Clone, Serialize, Deserialize)]
@@ -239,50 +238,25 @@ fn state_round_trips_and_reset_returns_to_instantiated() {
     assert_eq!(a.get_real("y").unwrap(), 0.0);
 }
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-// the allocation counter must wrap the system allocator (the workspace denies unsafe_code)
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { SystemAlloc.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { SystemAlloc.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { SystemAlloc.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static COUNTING: Counting = Counting;
+static COUNTING: nhwmm_test_support::Counting = nhwmm_test_support::Counting;
 
 /// In process the models run on this thread, so this counts the master, the
 /// layer and the models together: nothing allocates per step, for both masters.
 #[test]
 fn the_stepping_loop_does_not_allocate() {
-    let a = ALLOCATIONS.with(Cell::get);
+    let a = allocations();
     std::hint::black_box(vec![0u8; 16]);
-    assert!(
-        ALLOCATIONS.with(Cell::get) > a,
-        "the counting allocator counts"
-    );
+    assert!(allocations() > a, "the counting allocator counts");
     for algorithm in [Algorithm::GaussSeidel, Algorithm::Jacobi] {
         let mut m = Master::new(system(), algorithm, 1e-3, 2.0, Recorder::all()).unwrap();
         m.initialize().unwrap();
         for _ in 0..10 {
             m.step().unwrap();
         }
-        let before = ALLOCATIONS.with(Cell::get);
+        let before = allocations();
         m.run().unwrap();
-        let n = ALLOCATIONS.with(Cell::get) - before;
+        let n = allocations() - before;
         assert_eq!(
             n,
             0,

@@ -161,17 +161,11 @@ pub unsafe fn instantiate<M: Exported>(
                 return std::ptr::null_mut();
             }
         };
-        let categories = described
-            .info
-            .log_categories
-            .iter()
-            .map(|(n, _)| *n)
-            .collect();
         let logger = Logger::new(
             functions.logger,
             functions.componentEnvironment,
             name.unwrap_or(""),
-            categories,
+            described.log_category_names(),
             logging_on != fmi2False,
         );
         let refuse = |why: String| {

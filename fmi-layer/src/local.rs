@@ -32,14 +32,8 @@ pub fn instantiate<M: Model>(name: &str, sink: Sink, debug: bool) -> Result<Inst
         return Err("the instance name is empty".into());
     }
     let described = described::<M>()?;
-    let categories = described
-        .info
-        .log_categories
-        .iter()
-        .map(|(n, _)| *n)
-        .collect();
     Ok(Instance::new(
         described,
-        Logger::with_sink(sink, name, categories, debug),
+        Logger::with_sink(sink, name, described.log_category_names(), debug),
     ))
 }

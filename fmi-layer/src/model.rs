@@ -111,6 +111,12 @@ impl Described {
             xml_c,
         })
     }
+
+    /// The names of the model's log categories (the layer's own included), the ones an
+    /// instance's logger knows.
+    pub fn log_category_names(&self) -> Vec<&'static str> {
+        self.info.log_categories.iter().map(|(n, _)| *n).collect()
+    }
 }
 
 /// The model's process-wide declaration, for the C ABI ([`crate::abi`]).

@@ -6,47 +6,69 @@ use std::fmt;
 /// FMI 2.0 `causality` of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Causality {
+    /// set by the environment before initialization (Table I, gains)
     Parameter,
+    /// computed by the FMU from parameters
     CalculatedParameter,
+    /// set by the master at each communication step
     Input,
+    /// read by the master after each step
     Output,
+    /// internal, exposed for inspection only
     Local,
+    /// the independent variable (time); not used by Co-Simulation FMUs here
     Independent,
 }
 
 /// FMI 2.0 `variability` of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Variability {
+    /// never changes
     Constant,
+    /// fixed after initialization
     Fixed,
+    /// may change between communication steps (a tunable gain)
     Tunable,
+    /// changes only at communication points (sampled signals)
     Discrete,
+    /// changes continuously in time (the plant's state)
     Continuous,
 }
 
 /// FMI 2.0 `initial` attribute of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Initial {
+    /// initialized with the start value
     Exact,
+    /// the start value is an iteration guess
     Approx,
+    /// computed from other variables during initialization
     Calculated,
 }
 
 /// The FMI 2.0 base type of a variable (enumerations are not used by this project).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum VarType {
+    /// `fmi2Real` (f64)
     Real,
+    /// `fmi2Integer` (i32)
     Integer,
+    /// `fmi2Boolean`
     Boolean,
+    /// `fmi2String`
     String,
 }
 
 /// A start value; its variant must match the variable's [`VarType`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Start {
+    /// of a Real
     Real(f64),
+    /// of an Integer
     Integer(i32),
+    /// of a Boolean
     Boolean(bool),
+    /// of a String
     String(&'static str),
 }
 
@@ -129,18 +151,24 @@ impl_display_as_str!(Causality, Variability, Initial, VarType);
 /// `vr` = position, which keeps value references dense and the FMU's lookup a plain index.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VarDecl {
+    /// The variable's name, as docs/model.md §4 lists it.
     pub name: &'static str,
     /// Value reference.
     pub vr: u32,
+    /// The base type.
     pub ty: VarType,
+    /// `causality`.
     pub causality: Causality,
+    /// `variability`.
     pub variability: Variability,
     /// `None` = attribute omitted, the FMI default for the causality/variability applies
     /// (see [`VarDecl::effective_initial`]).
     pub initial: Option<Initial>,
+    /// The start value (required for inputs and parameters).
     pub start: Option<Start>,
     /// Real only; must name a unit in [`crate::ModelInfo::units`].
     pub unit: Option<&'static str>,
+    /// One line for the XML's `description` and the tables of docs/model.md.
     pub description: &'static str,
     /// ModelStructure/Outputs dependencies for outputs: `None` = attribute omitted (depends on
     /// all inputs), `Some(&[])` = no direct feedthrough, `Some(names)` = those inputs.
@@ -327,11 +355,13 @@ impl VarDecl {
         self
     }
 
+    /// Declares `initial` explicitly (otherwise the FMI default applies).
     pub const fn with_initial(mut self, initial: Initial) -> Self {
         self.initial = Some(initial);
         self
     }
 
+    /// Sets the start value (its variant must match the type).
     pub const fn with_start(mut self, start: Start) -> Self {
         self.start = Some(start);
         self
@@ -343,21 +373,25 @@ impl VarDecl {
         self
     }
 
+    /// The inputs an output depends on directly (`&[]`: no direct feedthrough).
     pub const fn with_output_deps(mut self, deps: &'static [&'static str]) -> Self {
         self.output_deps = Some(deps);
         self
     }
 
+    /// The knowns an initial unknown depends on.
     pub const fn with_initial_deps(mut self, deps: &'static [&'static str]) -> Self {
         self.initial_deps = Some(deps);
         self
     }
 
+    /// Lower bound (Real or Integer).
     pub const fn with_min(mut self, min: f64) -> Self {
         self.min = Some(min);
         self
     }
 
+    /// Upper bound (Real or Integer).
     pub const fn with_max(mut self, max: f64) -> Self {
         self.max = Some(max);
         self

@@ -21,11 +21,12 @@
 //! ```
 
 #![forbid(unsafe_code)]
+#![deny(missing_docs)]
 
 mod decl;
 mod guid;
 mod model;
-pub mod read;
+pub mod schema;
 mod units;
 mod validate;
 mod xml;

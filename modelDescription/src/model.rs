@@ -19,10 +19,13 @@ pub const STANDARD_LOG_CATEGORIES: &[(&str, &str)] = &[
 /// `DefaultExperiment`; `step_size` is the preferred communication step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DefaultExperiment {
+    /// `startTime` [s]
     pub start_time: f64,
+    /// `stopTime` [s]
     pub stop_time: f64,
     /// `None` = attribute omitted.
     pub tolerance: Option<f64>,
+    /// `stepSize`: the preferred communication step [s]
     pub step_size: f64,
 }
 
@@ -41,33 +44,50 @@ impl Default for DefaultExperiment {
 /// nothing", so an FMU states each capability it really implements.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Capabilities {
+    /// `needsExecutionTool`
     pub needs_execution_tool: bool,
+    /// `canHandleVariableCommunicationStepSize`
     pub can_handle_variable_communication_step_size: bool,
+    /// `canInterpolateInputs`
     pub can_interpolate_inputs: bool,
+    /// `maxOutputDerivativeOrder`
     pub max_output_derivative_order: u32,
-    /// Spelled as in the FMI 2.0 standard.
+    /// `canRunAsynchronuously`, spelled as in the FMI 2.0 standard.
     pub can_run_asynchronuously: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`
     pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`
     pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`
     pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`
     pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`
     pub provides_directional_derivative: bool,
 }
 
 /// Everything modelDescription.xml says about one Co-Simulation FMU.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelInfo {
+    /// `modelName`.
     pub model_name: &'static str,
     /// Also the binary's name and the `CoSimulation/@modelIdentifier`; must be a C identifier.
     pub model_identifier: &'static str,
+    /// `description`: one line on what the FMU computes.
     pub description: &'static str,
+    /// `author`.
     pub author: &'static str,
+    /// `version`.
     pub version: &'static str,
+    /// `generationTool` ([`GENERATION_TOOL`] by default).
     pub generation_tool: &'static str,
     /// `(name, description)` of each log category.
     pub log_categories: Vec<(&'static str, &'static str)>,
+    /// `DefaultExperiment`.
     pub default_experiment: DefaultExperiment,
+    /// The `CoSimulation` flags.
     pub capabilities: Capabilities,
+    /// `UnitDefinitions`: every unit a variable names.
     pub units: Vec<UnitDef>,
     /// In `ModelVariables` order; the 1-based position is the ModelStructure index.
     pub variables: Vec<VarDecl>,

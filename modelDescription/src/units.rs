@@ -4,12 +4,19 @@
 /// Only nonzero exponents, and `factor` only when it differs from 1, are written to XML.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UnitDef {
+    /// The name variables' `unit` attributes use (`N.m`, `rad/s`).
     pub name: &'static str,
+    /// kilogram exponent
     pub kg: i32,
+    /// metre exponent
     pub m: i32,
+    /// second exponent
     pub s: i32,
+    /// ampere exponent
     pub a: i32,
+    /// radian exponent
     pub rad: i32,
+    /// `value_in_base_units = factor * value`
     pub factor: f64,
 }
 

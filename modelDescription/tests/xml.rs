@@ -1,5 +1,6 @@
 //! `ModelInfo::to_xml` read back by rust-fmi's `fmi-schema` (an independent FMI 2.0 reader)
-//! and by a minimal serde mirror for the attributes `fmi-schema` does not keep; GUID rules.
+//! and by the writer's own serde model (`schema`) for the attributes `fmi-schema` does not
+//! keep; GUID rules.
 //!
 //! Set `MODEL_DESCRIPTION_DUMP=<path>` to write the sample's XML there (for XSD checks).
 
@@ -9,7 +10,7 @@ use std::str::FromStr;
 
 use common::{sample, with_var};
 use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
-use model_description::read::Raw;
+use model_description::schema::Document;
 use model_description::{
     Capabilities, DefaultExperiment, Initial, ModelInfo, Start, VarDecl, VarType,
 };
@@ -20,8 +21,8 @@ fn parse(xml: &str) -> Fmi2ModelDescription {
 
 /// What fmi-schema drops: `unit`, `min`, `max`, String `start`, and whether `dependencies`
 /// is absent or empty.
-fn raw(xml: &str) -> Raw {
-    model_description::read::raw(xml).expect("raw parse")
+fn raw(xml: &str) -> Document {
+    Document::from_xml(xml).expect("raw parse")
 }
 
 /// 1-based indices of `names`, ascending, space separated: the expected `dependencies`.
@@ -134,8 +135,12 @@ fn variables_read_back() {
     let raw = raw(&xml);
     let vars = &md.model_variables.variables;
     assert_eq!(vars.len(), m.variables.len());
-    assert_eq!(raw.vars.vars.len(), m.variables.len());
-    for ((sv, rv), d) in vars.iter().zip(&raw.vars.vars).zip(&m.variables) {
+    assert_eq!(raw.model_variables.variables.len(), m.variables.len());
+    for ((sv, rv), d) in vars
+        .iter()
+        .zip(&raw.model_variables.variables)
+        .zip(&m.variables)
+    {
         assert_eq!(sv.name, d.name);
         assert_eq!(sv.value_reference, d.vr);
         assert_eq!(sv.description.as_deref(), Some(d.description));
@@ -205,7 +210,7 @@ fn model_structure_read_back() {
     let m = sample();
     let xml = m.to_xml().unwrap();
     let ms = parse(&xml).model_structure;
-    let raw = raw(&xml).structure;
+    let raw = raw(&xml).model_structure;
 
     // Outputs: every output, in order, 1-based index, dependencies written exactly as declared.
     let outputs: Vec<&VarDecl> = m.outputs().collect();
@@ -298,7 +303,7 @@ fn output_with_omitted_dependencies_writes_none() {
     let m = with_var("x_c", |v| v.output_deps = None);
     let raw = raw(&m.to_xml().unwrap());
     let i = m.index_of("x_c").unwrap();
-    let u = raw.structure.outputs.unwrap().unknowns;
+    let u = raw.model_structure.outputs.unwrap().unknowns;
     assert_eq!(u.iter().find(|u| u.index == i).unwrap().dependencies, None);
 }
 

@@ -1,7 +1,8 @@
 //! Reading a modelDescription.xml back: with rust-fmi's `fmi-schema` (an independent
-//! FMI 2.0 reader, the check that outside tools can read it) and with a minimal serde
-//! mirror for the attributes `fmi-schema` does not keep (`unit`, `min`, `max`, the
-//! `start` of Strings). The result feeds the checks and the documentation.
+//! FMI 2.0 reader, the check that outside tools can read it) and with the writer's own
+//! serde model ([`model_description::schema`]) for the attributes `fmi-schema` does not
+//! keep (`unit`, `min`, `max`, the `start` of Strings). The result feeds the checks and
+//! the documentation.
 
 use crate::error::{bail, Error, Result};
 use fmi_schema::fmi2::{Fmi2ModelDescription, ScalarVariableElement};
@@ -89,7 +90,7 @@ impl ModelDoc {
 pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
     let md = Fmi2ModelDescription::from_str(xml)
         .map_err(|e| Error::Invalid(format!("fmi-schema cannot read the modelDescription: {e}")))?;
-    let raw = model_description::read::raw(xml).map_err(|source| Error::Xml {
+    let raw = model_description::schema::Document::from_xml(xml).map_err(|source| Error::Xml {
         what: "cannot read ModelVariables".into(),
         source,
     })?;
@@ -114,13 +115,13 @@ pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
         problems.push(format!("GUID {:?} is not of the form {{...}}", md.guid));
     }
     let vars = &md.model_variables.variables;
-    if raw.vars.vars.len() != vars.len() {
+    if raw.model_variables.variables.len() != vars.len() {
         problems.push("the two readers disagree on the number of variables".into());
     }
     let mut names = HashSet::new();
     let mut refs = HashSet::new();
     let mut docs = Vec::with_capacity(vars.len());
-    for (v, r) in vars.iter().zip(&raw.vars.vars) {
+    for (v, r) in vars.iter().zip(&raw.model_variables.variables) {
         if v.name != r.name {
             problems.push(format!("variable order differs: {} vs {}", v.name, r.name));
         }

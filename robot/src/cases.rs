@@ -19,8 +19,11 @@ pub const STEP: f64 = 1e-3;
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Desired {
+    /// position `x^d` [m]
     pub pos: Vector2<f64>,
+    /// velocity `dx^d/dt` [m/s], the feed-forward of paper (20), (23)
     pub vel: Vector2<f64>,
+    /// acceleration `d²x^d/dt²` [m/s²], the feed-forward of paper (20), (23)
     pub acc: Vector2<f64>,
 }
 
@@ -51,11 +54,15 @@ pub struct Reference {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct InitialPose {
+    /// chassis centre `x_c` [m]
     pub x_c0: f64,
+    /// chassis centre `y_c` [m]
     pub y_c0: f64,
+    /// heading `phi` [rad]
     pub phi0: f64,
-    /// absolute link angles [rad]
+    /// absolute angle of link 1 [rad]
     pub theta_10: f64,
+    /// absolute angle of link 2 [rad]
     pub theta_20: f64,
 }
 
@@ -82,12 +89,16 @@ impl InitialPose {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Pulse {
+    /// force on the end effector, `x` [N] (`F_dist_x`)
     #[cfg_attr(feature = "serde", serde(rename = "F_dist_x"))]
     pub f_x: f64,
+    /// force on the end effector, `y` [N] (`F_dist_y`)
     #[cfg_attr(feature = "serde", serde(rename = "F_dist_y"))]
     pub f_y: f64,
+    /// start time [s] (`t_dist`)
     #[cfg_attr(feature = "serde", serde(rename = "t_dist"))]
     pub t: f64,
+    /// length [s] (`T_dist`)
     #[cfg_attr(feature = "serde", serde(rename = "T_dist"))]
     pub duration: f64,
 }
@@ -99,14 +110,20 @@ pub struct Pulse {
 pub enum Path {
     /// `start + vel t`, plus `(0, a sin(w t))` if `sine_y = Some((a, w))`
     Line {
+        /// the point at `t = 0` [m]
         start: [f64; 2],
+        /// constant velocity [m/s]
         vel: [f64; 2],
+        /// amplitude [m] and angular frequency [rad/s] of a sine added to `y`
         sine_y: Option<(f64, f64)>,
     },
     /// `center + radius (sin(w t), cos(w t))`: starts at the top, turns clockwise
     ClockwiseCircle {
+        /// centre [m]
         center: [f64; 2],
+        /// radius [m]
         radius: f64,
+        /// angular rate [rad/s]
         omega: f64,
     },
 }
@@ -139,10 +156,13 @@ pub struct CaseStudy {
     pub index: i32,
     /// stop time [s]
     pub stop: f64,
+    /// where the robot starts, at rest
     pub pose: InitialPose,
     /// the pulse on the plant (case 2 only)
     pub disturbance: Option<Pulse>,
+    /// the primary task's path, of the end effector `(x_e, y_e)`
     pub end_effector: Path,
+    /// the secondary task's path, of the look-ahead point `(x_a, y_a)`
     pub look_ahead: Path,
 }
 

@@ -23,7 +23,9 @@ pub type Torques = Vector4<f64>;
 /// `H` and `c` of (10) at one state, and the end-effector Jacobian (8) in the chassis frame.
 #[derive(Debug, Clone, Copy)]
 pub struct ReducedDynamics {
+    /// the reduced inertia matrix `H` of (10), symmetric positive definite
     pub h: Matrix4<f64>,
+    /// the velocity-product terms `c` of (10)
     pub c: Vector4<f64>,
     /// `J_e` of (8) with rows along the heading `e` and its left normal `n`
     /// (the world-frame `J_e` is `e * row 0 + n * row 1`).

@@ -19,7 +19,9 @@ use nalgebra::Vector2;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct State {
+    /// the configuration `q` (docs/model.md §1)
     pub q: Coords,
+    /// the independent speeds `nu`, the unknowns of (10)
     pub nu: Speeds,
 }
 
@@ -64,6 +66,8 @@ pub const DEFAULT_MAX_SUBSTEP: f64 = 1e-3;
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Integrator {
+    /// the longest internal step [s]; a communication step is split into equal
+    /// substeps no longer than this
     pub max_substep: f64,
 }
 

@@ -15,20 +15,31 @@ pub type Speeds = Vector4<f64>;
 
 /// Indices into `q`.
 pub mod q {
+    /// chassis centre `x_c` [m]
     pub const X_C: usize = 0;
+    /// chassis centre `y_c` [m]
     pub const Y_C: usize = 1;
+    /// heading `phi` [rad]
     pub const PHI: usize = 2;
+    /// right wheel angle [rad]
     pub const THETA_R: usize = 3;
+    /// left wheel angle [rad]
     pub const THETA_L: usize = 4;
+    /// absolute angle of link 1 [rad]
     pub const THETA_1: usize = 5;
+    /// absolute angle of link 2 [rad]
     pub const THETA_2: usize = 6;
 }
 
 /// Indices into `nu`.
 pub mod nu {
+    /// right wheel rate `dtheta_R` [rad/s]
     pub const R: usize = 0;
+    /// left wheel rate `dtheta_L` [rad/s]
     pub const L: usize = 1;
+    /// link 1 absolute rate `dtheta_1` [rad/s]
     pub const ARM_1: usize = 2;
+    /// link 2 absolute rate `dtheta_2` [rad/s]
     pub const ARM_2: usize = 3;
 }
 
@@ -41,6 +52,7 @@ fn unit(a: f64) -> (Vector2<f64>, Vector2<f64>) {
 /// Position, Jacobian and bias acceleration of one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PointMotion {
+    /// world-frame position [m]
     pub pos: Vector2<f64>,
     /// `p' = jac nu`
     pub jac: Matrix2x4<f64>,
@@ -56,11 +68,15 @@ pub struct BaseMotion {
     pub dv: RowVector4<f64>,
     /// `phi' = domega nu = r (dtheta_R - dtheta_L) / (2 b)`
     pub domega: RowVector4<f64>,
+    /// forward speed `v` [m/s]
     pub v: f64,
+    /// yaw rate `omega = phi'` [rad/s]
     pub omega: f64,
-    /// heading `(cos phi, sin phi)` and its left normal `(-sin phi, cos phi)`
+    /// heading `(cos phi, sin phi)`
     pub e: Vector2<f64>,
+    /// the heading's left normal `(-sin phi, cos phi)`
     pub n: Vector2<f64>,
+    /// chassis centre `(x_c, y_c)` [m]
     pub cm: Vector2<f64>,
 }
 
@@ -75,6 +91,7 @@ pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
 }
 
 impl BaseMotion {
+    /// The base's rates and heading frame at `(q, nu)`.
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         Self::with_heading(p, q, nu, q[q::PHI].sin_cos())
     }
@@ -154,20 +171,28 @@ fn along_link(
 /// Every body point the dynamics and the controller need.
 #[derive(Debug, Clone, Copy)]
 pub struct Kinematics {
+    /// the base's rates and heading frame
     pub base: BaseMotion,
+    /// chassis centre of mass
     pub cm: PointMotion,
+    /// right wheel hub
     pub hub_right: PointMotion,
+    /// left wheel hub
     pub hub_left: PointMotion,
     /// look-ahead point `P_a` (3), where joint 1 sits
     pub look_ahead: PointMotion,
+    /// centre of mass of link 1
     pub link1_cm: PointMotion,
+    /// joint 2, at the end of link 1
     pub elbow: PointMotion,
+    /// centre of mass of link 2
     pub link2_cm: PointMotion,
     /// end-effector `P_e` (8)
     pub end_effector: PointMotion,
 }
 
 impl Kinematics {
+    /// Every point's motion at `(q, nu)` (docs/model.md §1).
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         let base = BaseMotion::new(p, q, nu);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);

@@ -2,6 +2,9 @@
 //! kinematics, projected reduced dynamics (paper (10)) and their integration.
 //! Plain Rust: no FFI, no `unsafe`; the plant and the controller FMUs both use it.
 
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
 pub mod cases;
 pub mod dynamics;
 pub mod integrate;

@@ -1,28 +1,49 @@
 //! Physical parameters of the NH-WMM (paper Table I, docs/model.md §1).
 
-/// Every physical parameter of docs/model.md §1, in SI units.
+/// Every physical parameter of docs/model.md §1, in SI units (units, bounds and the
+/// FMU parameter names: [`PARAMETERS`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Params {
+    /// `m_w`: mass of each wheel
     pub m_w: f64,
+    /// `m_c`: mass of the mobile base
     pub m_c: f64,
+    /// `m_1`: mass of link 1
     pub m_1: f64,
+    /// `m_2`: mass of link 2
     pub m_2: f64,
+    /// `I_w`: spin inertia of each wheel
     pub i_w: f64,
+    /// `I_c`: inertia of the base about its CM
     pub i_c: f64,
+    /// `I_1`: inertia of link 1 about its CM
     pub i_1: f64,
+    /// `I_2`: inertia of link 2 about its CM
     pub i_2: f64,
+    /// `I_m`: inertia of each wheel about a vertical diameter
     pub i_m: f64,
+    /// `b`: half the wheel track
     pub b: f64,
+    /// `r`: wheel radius
     pub r: f64,
+    /// `d`: axle behind the base CM
     pub d: f64,
+    /// `L_a`: look-ahead point (joint 1) ahead of the base CM
     pub l_a: f64,
+    /// `L_1`: length of link 1
     pub l_1: f64,
+    /// `L_2`: length of link 2
     pub l_2: f64,
+    /// `l_c1`: joint 1 to the CM of link 1
     pub l_c1: f64,
+    /// `l_c2`: joint 2 to the CM of link 2
     pub l_c2: f64,
+    /// `c_w`: viscous friction of each wheel
     pub c_w: f64,
+    /// `c_1`: viscous friction of joint 1
     pub c_1: f64,
+    /// `c_2`: viscous friction of joint 2
     pub c_2: f64,
 }
 
@@ -115,7 +136,9 @@ impl Params {
 pub struct ParamInfo {
     /// the FMU variable name (docs/model.md §1)
     pub name: &'static str,
+    /// the SI unit, as the modelDescription's `UnitDefinitions` name it
     pub unit: &'static str,
+    /// one line for the modelDescription and docs/model.md's Table I
     pub description: &'static str,
     /// masses, inertias and friction: declared with `min = 0`
     pub non_negative: bool,

@@ -3,45 +3,18 @@
 //! `cargo test`): the case studies track, the timing convention holds row by row,
 //! connections are checked, and the stepping loop allocates nothing.
 
+use nhwmm_test_support::allocations;
 use nhwmm_tools::coupling::{Boards, Role};
 use nhwmm_tools::master::{self, FmuPaths, Master};
 use nhwmm_tools::metrics::{Metrics, Signals};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::PathBuf;
 
 /// Counts the allocations of the current thread (the FMUs' own allocations go
 /// through their own Rust runtime inside the `.so`, not through this one).
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-// the allocation counter must wrap the system allocator (the workspace denies unsafe_code)
-#[allow(unsafe_code)]
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCATIONS.with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
 #[global_allocator]
-static COUNTING: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
+static COUNTING: nhwmm_test_support::Counting = nhwmm_test_support::Counting;
 
 fn fmus() -> FmuPaths {
     let dist = std::env::var_os("NHWMM_DIST")
