@@ -50,8 +50,9 @@ pub struct ControlOutput {
     pub nu: Speeds,
 }
 
-/// The controller: configuration plus its (Clone) run-time state.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+/// The controller: configuration plus its run-time state, plain data (`Copy`: the
+/// FMI layer's backup of the model before each step is one copy).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Controller {
     config: ControllerConfig,
     case: Case,

@@ -12,7 +12,7 @@ use model_description::ModelInfo;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 /// The NhwmmController model: the [`Controller`] behind the FMU's variables.
 pub struct ControllerFmu {
     controller: Controller,

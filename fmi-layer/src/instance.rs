@@ -14,7 +14,7 @@ use crate::logger::Logger;
 use crate::machine::{Call, Phase};
 use crate::model::{Described, Model};
 use crate::snapshot;
-use crate::values::{check_bounds, check_set, lookup, Value, Values};
+use crate::values::{check_bounds, check_set, lookup, StepSettable, Value, Values};
 use model_description::ModelInfo;
 use model_description::{Causality, VarType};
 use serde::{Deserialize, Serialize};
@@ -187,7 +187,10 @@ impl<M: Model> Instance<M> {
     ) -> CallResult {
         self.require(Call::Get)?;
         for vr in vrs {
-            lookup(&self.described.info, *vr, ty)?;
+            // the values' own types first (a compact scan); the declaration says why not
+            if !self.values.has_type(*vr, ty) {
+                lookup(&self.described.info, *vr, ty)?;
+            }
         }
         // only once the call is known to be valid, so a refused read changes nothing
         self.refresh_initial_outputs();
@@ -230,26 +233,33 @@ impl<M: Model> Instance<M> {
     }
 
     /// Checks every pair first and writes only if all pass, so a refused call
-    /// changes nothing.
+    /// changes nothing. When stepping, `fast` may accept a value from the
+    /// precomputed [`StepSettable`] (the verdicts of `check_set` and `check`);
+    /// whatever it does not accept goes through `check_set` and `check`.
     fn set<T: Copy>(
         &mut self,
         vrs: &[u32],
         xs: &[T],
         ty: VarType,
+        fast: impl Fn(&StepSettable, T) -> bool,
         check: impl Fn(&model_description::VarDecl, T) -> CallResult,
         write: impl Fn(&mut Values, u32, T),
     ) -> CallResult {
         self.require(Call::Set)?;
         let info = &self.described.info;
-        let stepping = self.phase == Phase::StepComplete;
+        let table: &[Option<StepSettable>] = if self.phase == Phase::StepComplete {
+            &self.described.step_settable
+        } else {
+            &[]
+        };
         for (vr, x) in vrs.iter().zip(xs) {
-            let i = *vr as usize;
-            let decl = match info.variables.get(i) {
-                // the per-step path: the verdict of check_set, precomputed
-                Some(d) if stepping && d.ty == ty && self.described.settable_when_stepping[i] => d,
-                _ => check_set(info, *vr, ty, self.phase)?,
-            };
-            check(decl, *x)?;
+            let accepted = matches!(
+                table.get(*vr as usize),
+                Some(Some(s)) if s.ty == ty && fast(s, *x)
+            );
+            if !accepted {
+                check(check_set(info, *vr, ty, self.phase)?, *x)?;
+            }
         }
         for (vr, x) in vrs.iter().zip(xs) {
             write(&mut self.values, *vr, *x);
@@ -259,9 +269,14 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn set_real(&mut self, vrs: &[u32], xs: &[f64]) -> CallResult {
-        self.set(vrs, xs, VarType::Real, check_bounds, |v, vr, x| {
-            v.set_real(vr, x)
-        })
+        self.set(
+            vrs,
+            xs,
+            VarType::Real,
+            StepSettable::in_bounds,
+            check_bounds,
+            |v, vr, x| v.set_real(vr, x),
+        )
     }
 
     pub fn set_integer(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
@@ -269,6 +284,7 @@ impl<M: Model> Instance<M> {
             vrs,
             xs,
             VarType::Integer,
+            |s, x| s.in_bounds(f64::from(x)),
             |d, x| check_bounds(d, f64::from(x)),
             |v, vr, x| v.set_integer(vr, x),
         )
@@ -280,6 +296,7 @@ impl<M: Model> Instance<M> {
             vrs,
             xs,
             VarType::Boolean,
+            |_, _| true,
             |_, _| Ok(()),
             |v, vr, x| v.set_boolean(vr, x != 0),
         )
@@ -290,6 +307,7 @@ impl<M: Model> Instance<M> {
             vrs,
             xs,
             VarType::String,
+            |_, _| true,
             |_, _| Ok(()),
             |v, vr, x| v.set_string(vr, x),
         )
@@ -334,6 +352,9 @@ impl<M: Model> Instance<M> {
         let result = model
             .do_step(&mut self.values, t, h, &self.logger)
             .and_then(|()| {
+                if self.values.all_finite(written) {
+                    return Ok(());
+                }
                 let scanned = written.iter().map(|vr| *vr as usize);
                 non_finite(
                     &self.described.info,

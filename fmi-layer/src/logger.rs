@@ -207,9 +207,15 @@ impl Logger {
     }
 
     /// A call starts: no warning yet, no trace line yet.
+    ///
+    /// A line is pending only under `logCalls` ([`Self::call`]), and the only call
+    /// that switches it (`fmi2SetDebugLogging`) holds none, so without it there is
+    /// nothing to clear or log here.
     pub(crate) fn begin_call(&self) {
         self.warned.set(false);
-        self.pending_call.borrow_mut().take();
+        if self.trace_calls {
+            self.pending_call.borrow_mut().take();
+        }
     }
 
     /// A call ends with `status` (raised to `fmi2Warning` if it logged a warning and
@@ -222,6 +228,9 @@ impl Logger {
             status
         };
         self.warned.set(false);
+        if !self.trace_calls {
+            return status;
+        }
         if let Some(line) = self.pending_call.borrow_mut().take() {
             self.log(status, LOG_CALLS.0, &format!("{line} -> {}", status.name()));
         }

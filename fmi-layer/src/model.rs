@@ -89,8 +89,8 @@ pub struct Described {
     pub xml_c: std::ffi::CString,
     /// [`crate::values::step_written`] of `info`
     pub step_written: Vec<u32>,
-    /// [`crate::values::settable_when_stepping`] of `info`
-    pub settable_when_stepping: Vec<bool>,
+    /// [`crate::values::step_settable`] of `info`
+    pub step_settable: Vec<Option<crate::values::StepSettable>>,
 }
 
 impl Described {
@@ -104,7 +104,7 @@ impl Described {
         let xml_c = std::ffi::CString::new(xml.clone()).map_err(|e| e.to_string())?;
         Ok(Self {
             step_written: crate::values::step_written(&info),
-            settable_when_stepping: crate::values::settable_when_stepping(&info),
+            step_settable: crate::values::step_settable(&info),
             info,
             guid,
             xml,

@@ -8,7 +8,12 @@ use model_description::{Causality, Initial, ModelInfo, Start, VarDecl, VarType, 
 use serde::{Deserialize, Serialize};
 
 /// One variable's current value.
+///
+/// `repr(u8)`: an explicit tag byte. Without it the tag hides in the niche of the
+/// String's capacity, and every read, write, backup and scan of a value decodes
+/// it first (several instructions per value on the per-step path).
 #[derive(Debug, PartialEq, Serialize, Deserialize)]
+#[repr(u8)]
 pub enum Value {
     Real(f64),
     Integer(i32),
@@ -54,6 +59,7 @@ impl Value {
         }
     }
 
+    #[inline]
     fn var_type(&self) -> VarType {
         match self {
             Self::Real(_) => VarType::Real,
@@ -168,6 +174,14 @@ impl Values {
         }
     }
 
+    /// Whether `vr` exists and holds a value of type `ty`; the same as its
+    /// declaration having that type (the values are built from the declaration and
+    /// keep their types: [`Self::matches`] guards restored states).
+    #[inline]
+    pub(crate) fn has_type(&self, vr: u32, ty: VarType) -> bool {
+        self.0.get(vr as usize).is_some_and(|v| v.var_type() == ty)
+    }
+
     pub(crate) fn get(&self, vr: u32) -> Option<&Value> {
         self.0.get(vr as usize)
     }
@@ -184,16 +198,71 @@ impl Values {
             return;
         }
         for (o, vr) in out.iter_mut().zip(vrs) {
-            o.clone_from(&self.0[*vr as usize]);
+            copy_value(o, &self.0[*vr as usize]);
         }
     }
 
     /// Puts back what [`Self::save_into`] saved from the same `vrs`.
     pub(crate) fn restore_from(&mut self, vrs: &[u32], saved: &[Value]) {
         for (vr, v) in vrs.iter().zip(saved) {
-            self.0[*vr as usize].clone_from(v);
+            copy_value(&mut self.0[*vr as usize], v);
         }
     }
+
+    /// Whether every Real at `vrs` is finite: the per-step scan, in one tight loop
+    /// (the layer's `non_finite` then says which is not).
+    pub(crate) fn all_finite(&self, vrs: &[u32]) -> bool {
+        vrs.iter().all(|vr| match self.0.get(*vr as usize) {
+            Some(Value::Real(x)) => x.is_finite(),
+            _ => true,
+        })
+    }
+}
+
+/// `dst.clone_from(src)` with the case of every step, a Real onto a Real, first.
+#[inline]
+fn copy_value(dst: &mut Value, src: &Value) {
+    match (dst, src) {
+        (Value::Real(a), Value::Real(b)) => *a = *b,
+        (dst, src) => dst.clone_from(src),
+    }
+}
+
+/// What `fmi2SetReal` & co. need to accept a value when stepping without
+/// [`check_set`]'s search: the declared type of a variable [`settable_when_stepping`]
+/// and its bounds (`-inf`/`inf` where none is declared).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepSettable {
+    pub ty: VarType,
+    min: f64,
+    max: f64,
+}
+
+impl StepSettable {
+    /// Finite and within the bounds: then [`check_bounds`] accepts `x` too. Where
+    /// this says no, the caller asks [`check_bounds`], which decides and says why.
+    #[inline]
+    pub fn in_bounds(&self, x: f64) -> bool {
+        x.is_finite() && x >= self.min && x <= self.max
+    }
+}
+
+/// Per value reference: [`StepSettable`] where [`settable_when_stepping`] says yes.
+pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
+    info.variables
+        .iter()
+        .zip(settable_when_stepping(info))
+        .map(|(d, ok)| {
+            ok.then(|| StepSettable {
+                ty: d.ty,
+                min: d.min.unwrap_or(f64::NEG_INFINITY),
+                max: d.max.unwrap_or(f64::INFINITY),
+            })
+        })
+        .collect()
+}
+
+impl Values {
 }
 
 /// The value references a step can change: all but inputs and parameters, which
@@ -369,6 +438,31 @@ mod tests {
         v.set_real(3u32, f64::NAN);
         v.restore_from(&step_written(&i), &saved);
         assert_eq!(v.real(3u32), 7.0);
+    }
+
+    #[test]
+    fn step_settable_agrees_with_check_set_and_check_bounds() {
+        let i = info();
+        let table = step_settable(&i);
+        for (vr, d) in (0..).zip(&i.variables) {
+            let slow_ok = |x: f64| {
+                check_set(&i, vr, d.ty, Phase::StepComplete).is_ok() && check_bounds(d, x).is_ok()
+            };
+            for x in [-1.0, 0.0, 1.0, 3.0, 5.0, 6.0, f64::NAN, f64::INFINITY] {
+                if let Some(s) = table[vr as usize] {
+                    assert_eq!(s.ty, d.ty);
+                    // the fast verdict never accepts what the slow path refuses
+                    assert!(!s.in_bounds(x) || slow_ok(x), "vr {vr}, x {x}");
+                    assert_eq!(s.in_bounds(x), slow_ok(x), "vr {vr}, x {x}");
+                } else {
+                    assert!(check_set(&i, vr, d.ty, Phase::StepComplete).is_err());
+                }
+            }
+        }
+        let mut v = Values::from_starts(&i);
+        assert!(v.all_finite(&[0, 1, 3, 4]));
+        v.set_real(3u32, f64::INFINITY);
+        assert!(!v.all_finite(&[0, 3]) && v.all_finite(&[0, 4]));
     }
 
     #[test]

@@ -9,6 +9,9 @@
 //! - `c_abi/<law>/set11_do_step_get15`: through the packaged `dist/NhwmmController.fmu`
 //!   (rust-fmi, C ABI): set the 11 sensor inputs, `fmi2DoStep`, get the 15 Real
 //!   outputs, as the master does; `<law>` = kinematic, dynamic.
+//! - `c_abi/<law>/do_step`: `fmi2DoStep` alone (the target), the inputs held
+//!   at one recorded sample (ideal sensing: the law's work does not depend on
+//!   whether they move).
 //! - `model/dynamic/do_step`: `nhwmm_controller`'s model through the `fmi_layer::Model`
 //!   trait, in process: what the control law costs without the C ABI.
 //!
@@ -87,6 +90,14 @@ fn c_abi(c: &mut Criterion) {
                 s.do_step(k as f64 * H, H).unwrap();
                 s.get_reals_into(&out_vrs, &mut y).unwrap();
                 black_box(&y);
+                k += 1;
+            })
+        });
+        // fmi2DoStep alone, continuing the same instance's time
+        let name = format!("c_abi/{}/do_step", ns.name());
+        c.bench_function(&name, |b| {
+            b.iter(|| {
+                s.do_step(k as f64 * H, H).unwrap();
                 k += 1;
             })
         });
