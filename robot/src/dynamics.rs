@@ -41,6 +41,7 @@ impl ReducedDynamics {
     /// (`a = -d`, `c = -+b`: their lateral and cross terms cancel), both link CMs and
     /// the rotors, then mapped to `nu` by `v = r (w_R + w_L) / 2`,
     /// `omega = r (w_R - w_L) / (2 b)`.
+    #[inline]
     pub fn new(p: &Params, q_: &Coords, nu_: &Speeds) -> Self {
         let link1 = (q_[q::THETA_1] - q_[q::PHI]).sin_cos();
         let link2 = (q_[q::THETA_2] - q_[q::PHI]).sin_cos();
@@ -49,6 +50,7 @@ impl ReducedDynamics {
 
     /// [`ReducedDynamics::new`] from `(sin, cos)` of `theta_1 - phi` and of
     /// `theta_2 - phi`, all it needs of `q`.
+    #[inline]
     pub fn at_link_angles(
         p: &Params,
         nu_: &Speeds,
@@ -129,6 +131,7 @@ impl ReducedDynamics {
     }
 
     /// `nu'` from `H nu' = rhs`, or `None` where `H` is not positive definite.
+    #[inline]
     pub fn solve(&self, rhs: &Vector4<f64>) -> Option<Vector4<f64>> {
         solve_spd4(&self.h, rhs)
     }
@@ -146,6 +149,7 @@ pub struct Ldlt4 {
 impl Ldlt4 {
     /// Reads the lower triangle of `h`; `None` unless every pivot `d_j` is finite and
     /// positive, i.e. `h` is positive definite.
+    #[inline]
     pub fn new(h: &Matrix4<f64>) -> Option<Self> {
         let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some(d);
         let d0 = pivot(h[(0, 0)])?;
@@ -163,6 +167,7 @@ impl Ldlt4 {
     }
 
     /// `x` with `h x = b`: `L y = b`, then `L^T x = D^-1 y`.
+    #[inline]
     pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
         let [l10, l20, l21, l30, l31, l32] = self.l;
         let [d0, d1, d2, d3] = self.d;
@@ -180,6 +185,7 @@ impl Ldlt4 {
 
 /// `x` with `h x = b` for a symmetric positive definite `h` ([`Ldlt4`]), `None` if
 /// `h` is not positive definite.
+#[inline]
 pub fn solve_spd4(h: &Matrix4<f64>, b: &Vector4<f64>) -> Option<Vector4<f64>> {
     Ldlt4::new(h).map(|f| f.solve(b))
 }
@@ -197,6 +203,7 @@ pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
 /// `E tau` of [`actuation_matrix`] without building `E`: `tau_1` reacts on the wheels
 /// through `phi' = k (dtheta_R - dtheta_L)`, `k = r / (2 b)`
 /// ([`Params::yaw_per_wheel_rate`]), and `tau_2` on link 1.
+#[inline]
 pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
     let k = p.yaw_per_wheel_rate();
     Vector4::new(
@@ -209,6 +216,7 @@ pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
 
 /// Viscous friction torques on each joint's relative rate, in the motor-torque
 /// convention: they enter as `E (tau - friction)`.
+#[inline]
 pub fn friction_torques(p: &Params, nu_: &Speeds) -> Torques {
     let (dq1, dq2) = relative_joint_rates(p, nu_);
     Torques::new(
@@ -222,6 +230,7 @@ pub fn friction_torques(p: &Params, nu_: &Speeds) -> Torques {
 /// Generalized forces on `nu`: `S^T Q = E (tau - friction) + J_e^T F` with the
 /// force `F` at the end-effector given in the chassis frame (`F = e f.x + n f.y`,
 /// [`crate::kinematics::BaseMotion::to_chassis`]).
+#[inline]
 pub fn generalized_forces(
     p: &Params,
     d: &ReducedDynamics,
@@ -247,6 +256,7 @@ pub fn accelerations(
 
 /// [`accelerations`] with `H`, `c` of the state already built and the force in
 /// the chassis frame.
+#[inline]
 pub fn accelerations_at(
     p: &Params,
     d: &ReducedDynamics,
@@ -258,6 +268,7 @@ pub fn accelerations_at(
 }
 
 /// Kinetic energy of all bodies, `nu^T H nu / 2`.
+#[inline]
 pub fn kinetic_energy(p: &Params, q_: &Coords, nu_: &Speeds) -> f64 {
     0.5 * nu_.dot(&(ReducedDynamics::new(p, q_, nu_).h * nu_))
 }

@@ -33,6 +33,7 @@ pub mod nu {
 }
 
 /// Unit vector at angle `a` and its left normal.
+#[inline]
 fn unit(a: f64) -> (Vector2<f64>, Vector2<f64>) {
     let (s, c) = a.sin_cos();
     (Vector2::new(c, s), Vector2::new(-s, c))
@@ -66,6 +67,7 @@ pub struct BaseMotion {
 
 /// The rows `dv`, `domega` of [`BaseMotion`]: `v = r (dtheta_R + dtheta_L) / 2`,
 /// `phi' = r (dtheta_R - dtheta_L) / (2 b)` (rolling constraints (1)).
+#[inline]
 pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
     let k = p.yaw_per_wheel_rate();
     (
@@ -75,11 +77,13 @@ pub fn base_rate_rows(p: &Params) -> (RowVector4<f64>, RowVector4<f64>) {
 }
 
 impl BaseMotion {
+    #[inline]
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         Self::with_heading(p, q, nu, q[q::PHI].sin_cos())
     }
 
     /// [`BaseMotion::new`] with `(sin phi, cos phi)` given.
+    #[inline]
     pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, (s, c): (f64, f64)) -> Self {
         let (dv, domega) = base_rate_rows(p);
         let (e, n) = (Vector2::new(c, s), Vector2::new(-s, c));
@@ -95,6 +99,7 @@ impl BaseMotion {
     }
 
     /// `qdot = S(q) nu` (paper (7)) at the state this motion was built for.
+    #[inline]
     pub fn coordinate_rates(&self, p: &Params, nu: &Speeds) -> Coords {
         // CM velocity: forward v along the heading, lateral d phi' (constraint 1).
         let cm = self.v * self.e + p.d * self.omega * self.n;
@@ -110,6 +115,7 @@ impl BaseMotion {
     }
 
     /// A world-frame vector `f` in the chassis frame: `(f . e, f . n)`.
+    #[inline]
     pub fn to_chassis(&self, f: &Vector2<f64>) -> Vector2<f64> {
         Vector2::new(self.e.dot(f), self.n.dot(f))
     }
@@ -118,6 +124,7 @@ impl BaseMotion {
     ///
     /// The CM moves laterally at `d phi'` (first constraint of (1)), so a point at
     /// `(a, c)` moves as `v e + omega ((d + a) n - c e)`.
+    #[inline]
     pub fn chassis_point(&self, p: &Params, a: f64, c: f64) -> PointMotion {
         let lever = (p.d + a) * self.n - c * self.e;
         let jac = self.e * self.dv + lever * self.domega;
@@ -135,6 +142,7 @@ impl BaseMotion {
 /// A point at distance `len` along a link whose unit vector and its left normal are
 /// `frame` (absolute angle `theta`, [`unit`]), whose joint is at `base` and whose
 /// angular rate is `nu[col]`.
+#[inline]
 fn along_link(
     base: &PointMotion,
     (e, n): (Vector2<f64>, Vector2<f64>),
@@ -168,6 +176,7 @@ pub struct Kinematics {
 }
 
 impl Kinematics {
+    #[inline]
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
         let base = BaseMotion::new(p, q, nu);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
@@ -207,11 +216,13 @@ pub fn look_ahead_jacobian(p: &Params, phi: f64) -> Matrix2<f64> {
 }
 
 /// Relative joint angles `q_1 = theta_1 - phi`, `q_2 = theta_2 - theta_1` (docs/model.md §1).
+#[inline]
 pub fn relative_joint_angles(q: &Coords) -> (f64, f64) {
     (q[q::THETA_1] - q[q::PHI], q[q::THETA_2] - q[q::THETA_1])
 }
 
 /// Rates of the relative joint angles.
+#[inline]
 pub fn relative_joint_rates(p: &Params, nu: &Speeds) -> (f64, f64) {
     let omega = p.yaw_rate(nu[nu::R], nu[nu::L]);
     (nu[nu::ARM_1] - omega, nu[nu::ARM_2] - nu[nu::ARM_1])

@@ -56,17 +56,20 @@ impl Default for Params {
 
 impl Params {
     /// `L_d = d + L_a`, the axle-to-look-ahead distance of paper (4).
+    #[inline]
     pub fn l_d(&self) -> f64 {
         self.d + self.l_a
     }
 
     /// `r / (2 b)`: the heading rate per unit of wheel-rate difference, from the
     /// rolling constraints (paper (1)): `phi' = r (dtheta_R - dtheta_L) / (2 b)`.
+    #[inline]
     pub fn yaw_per_wheel_rate(&self) -> f64 {
         self.r / (2.0 * self.b)
     }
 
     /// The heading rate `phi'` of the wheel rates (or angle increments) `(w_r, w_l)`.
+    #[inline]
     pub fn yaw_rate(&self, w_r: f64, w_l: f64) -> f64 {
         self.yaw_per_wheel_rate() * (w_r - w_l)
     }
