@@ -157,6 +157,8 @@ pub struct Recorder {
     data: Vec<f64>,
     /// `None`: every column
     selection: Option<Vec<String>>,
+    /// `picks` is `0..` the full row's width: a row is copied whole
+    whole_rows: bool,
 }
 
 impl Recorder {
@@ -169,6 +171,7 @@ impl Recorder {
             picks: vec![],
             data: vec![],
             selection: None,
+            whole_rows: false,
         }
     }
 
@@ -194,13 +197,19 @@ impl Recorder {
                 .collect::<Result<_>>()?,
         };
         self.columns = picks.iter().map(|&i| full[i].clone()).collect();
+        self.whole_rows =
+            picks.len() == full.len() && picks.iter().enumerate().all(|(k, &i)| k == i);
         self.picks = picks;
         self.data = Vec::with_capacity(rows * self.columns.len());
         Ok(())
     }
 
     fn push(&mut self, row: &[f64]) {
-        self.data.extend(self.picks.iter().map(|&i| row[i]));
+        if self.whole_rows {
+            self.data.extend_from_slice(row);
+        } else {
+            self.data.extend(self.picks.iter().map(|&i| row[i]));
+        }
     }
 
     /// The column names (the first is `time`).

@@ -262,8 +262,7 @@ pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
         .collect()
 }
 
-impl Values {
-}
+impl Values {}
 
 /// The value references a step can change: all but inputs and parameters, which
 /// only the master sets (FMI 2.0 section 4.2.4), each checked finite and in bounds
