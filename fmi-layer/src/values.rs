@@ -233,6 +233,7 @@ fn copy_value(dst: &mut Value, src: &Value) {
 /// and its bounds (`-inf`/`inf` where none is declared).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepSettable {
+    /// the declared type
     pub ty: VarType,
     min: f64,
     max: f64,
