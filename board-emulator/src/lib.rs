@@ -3,12 +3,21 @@
 //! the link protocol on TCP and/or a pseudo-terminal. The binary
 //! `nhwmm-board-emulator` is a command line around [`Emulator::start`].
 //!
-//! - Physics: a thread integrates the robot at a fixed rate (`rate` Hz), paced by
-//!   the wall clock, with the torques the amplifiers deliver for the applied duty
-//!   codes (held over each physics tick), then updates the counters. Tick `n`
-//!   integrates `[n, n+1)/rate`; a command received during a tick applies from the
-//!   next one. If the thread falls behind it runs the missed ticks back to back,
-//!   so physics time keeps up with the wall clock.
+//! - Physics: the robot is integrated one tick (`1/rate` s) at a time with the
+//!   torques the amplifiers deliver for the applied duty codes (held over the tick),
+//!   then the counters are updated. When the ticks happen is the [`Clock`]:
+//!   - [`Clock::Triggered`] (default), like a board sampled by its host: each new
+//!     PWM command is answered with the counters as they are (the sample), its duty
+//!     codes are applied, and the physics advances exactly one tick. The robot's
+//!     time is then the number of commands, whatever the scheduling of either
+//!     process: no step sees 0 or 2 ticks.
+//!   - [`Clock::FreeRunning`]: a thread ticks at `rate` Hz on its own clock
+//!     (absolute-time sleeps); a command received during a tick applies from the
+//!     next one. If the thread falls behind it runs the missed ticks back to back.
+//!     Its drift from the commands is measured ([`Board::clock_stats`]).
+//! - Disturbance: with a [`Pulse`] (case 2), the force acts on the end-effector
+//!   over the ticks whose start time, counted from the first PWM command, lies in
+//!   the pulse (docs/model.md §2, [`Pulse::force_at`]).
 //! - Watchdog: after the first PWM command of a session, if no PWM command arrives
 //!   for longer than `watchdog`, the amplifiers are put in their safe state (zero
 //!   current), a fault frame is sent, and every later report/heartbeat carries the
@@ -23,7 +32,9 @@ use nhwmm_boards::boards::{Amplifier, BoardConfig, JOINTS};
 use nhwmm_boards::protocol::{
     encode, fault, seq_after, status, Deframer, Frame, Message, PROTOCOL_VERSION,
 };
+use nhwmm_boards::realtime::{make_current_thread_realtime, wait_until, Mono, RtRequest};
 use nhwmm_boards::transport::{make_raw, Transport, TransportError};
+pub use nhwmm_robot::cases::Pulse;
 use nhwmm_robot::kinematics::relative_joint_angles;
 use nhwmm_robot::{Inputs, Integrator, Params, State};
 use parking_lot::{Mutex, MutexGuard};
@@ -44,6 +55,16 @@ pub fn case1_state() -> State {
 pub fn encoder_angles(s: &State) -> [f64; JOINTS] {
     let (q1, q2) = relative_joint_angles(&s.q);
     [s.q[3], s.q[4], q1, q2]
+}
+
+/// When the physics ticks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Clock {
+    /// one tick per new PWM command, right after its report (a board sampled by its host)
+    #[default]
+    Triggered,
+    /// `rate` ticks a second on the emulator's own clock
+    FreeRunning,
 }
 
 /// What the emulator emulates and how fast.
@@ -67,6 +88,12 @@ pub struct EmulatorConfig {
     pub count_offset: i32,
     /// log watchdog trips, ended connections and rejected frames to stderr
     pub verbose: bool,
+    /// when the physics ticks
+    pub clock: Clock,
+    /// a disturbance force on the end-effector (case 2)
+    pub pulse: Option<Pulse>,
+    /// real-time treatment of the physics and link threads
+    pub rt: RtRequest,
 }
 
 impl Default for EmulatorConfig {
@@ -81,6 +108,9 @@ impl Default for EmulatorConfig {
             heartbeat: Duration::from_millis(100),
             count_offset: 0,
             verbose: false,
+            clock: Clock::default(),
+            pulse: None,
+            rt: RtRequest::default(),
         }
     }
 }
@@ -102,6 +132,23 @@ impl EmulatorConfig {
         if self.watchdog.is_zero() {
             return Err("the watchdog timeout must be positive".into());
         }
+        if let Some(p) = &self.pulse {
+            if ![p.f_x, p.f_y, p.t, p.duration]
+                .iter()
+                .all(|x| x.is_finite())
+                || p.duration < 0.0
+            {
+                return Err(format!(
+                    "the disturbance pulse {p:?} must be finite with a duration >= 0"
+                ));
+            }
+        }
+        if self.rt.priority > 99 {
+            return Err(format!(
+                "the real-time priority {} must lie in 0..=99",
+                self.rt.priority
+            ));
+        }
         Ok(())
     }
 }
@@ -117,6 +164,53 @@ struct BoardState {
     safe: bool,
     faults: u64,
     last_fault: (u8, u32),
+    /// the tick of the first PWM command (time zero of the pulse) and of the last
+    first_command_tick: Option<u32>,
+    last_command_tick: Option<u32>,
+    /// commands after the first, by the ticks since the one before: 0, 1, 2, 3 or more
+    ticks_between_commands: [u64; 4],
+}
+
+/// How the physics clock kept up with the commands (see [`Board::clock_stats`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ClockStats {
+    /// new PWM commands applied
+    pub commands: u64,
+    /// physics ticks from the first command to the last
+    pub ticks: u64,
+    /// commands after the first, by the ticks since the one before: 0, 1, 2, 3 or more
+    pub ticks_between_commands: [u64; 4],
+}
+
+impl ClockStats {
+    /// Ticks the physics ran ahead of the commands (negative: behind): zero in
+    /// triggered mode.
+    pub fn drift_ticks(&self) -> i64 {
+        let ticks = i64::try_from(self.ticks).unwrap_or(i64::MAX);
+        let intervals = i64::try_from(self.commands.saturating_sub(1)).unwrap_or(i64::MAX);
+        ticks - intervals
+    }
+
+    /// The drift per command interval, in parts per million.
+    pub fn drift_ppm(&self) -> f64 {
+        let intervals = self.commands.saturating_sub(1);
+        if intervals == 0 {
+            0.0
+        } else {
+            self.drift_ticks() as f64 / intervals as f64 * 1e6
+        }
+    }
+
+    /// One line: commands, drift and the histogram.
+    pub fn describe(&self) -> String {
+        let [a, b, c, d] = self.ticks_between_commands;
+        format!(
+            "{} commands, physics {:+} ticks ahead of them ({:+.1} ppm); ticks between commands: 0: {a}, 1: {b}, 2: {c}, 3+: {d}",
+            self.commands,
+            self.drift_ticks(),
+            self.drift_ppm()
+        )
+    }
 }
 
 /// What a report carries.
@@ -160,6 +254,9 @@ impl Board {
                 safe: false,
                 faults: 0,
                 last_fault: (0, 0),
+                first_command_tick: None,
+                last_command_tick: None,
+                ticks_between_commands: [0; 4],
             }),
             cfg,
             frame_errors: AtomicU64::new(0),
@@ -228,8 +325,9 @@ impl Board {
         Self::snapshot_of(&s)
     }
 
-    /// Applies a PWM command (ignored in the safe state) and feeds the watchdog;
-    /// returns the sample the report carries.
+    /// Applies a new PWM command (ignored in the safe state) and feeds the
+    /// watchdog; returns the sample the report carries: the counters before the
+    /// command acts. In triggered mode the caller then runs [`Self::trigger`].
     pub fn command(&self, duties: [i16; JOINTS]) -> BoardSnapshot {
         let mut s = self.lock();
         self.commands.fetch_add(1, Ordering::Relaxed);
@@ -237,26 +335,76 @@ impl Board {
             s.applied = duties;
             s.last_command = Some(Instant::now());
         }
+        let tick = s.tick;
+        if let Some(last) = s.last_command_tick {
+            let n = usize::try_from(tick.wrapping_sub(last)).unwrap_or(usize::MAX);
+            if let Some(bin) = s.ticks_between_commands.get_mut(n.min(3)) {
+                *bin += 1;
+            }
+        }
+        s.first_command_tick.get_or_insert(tick);
+        s.last_command_tick = Some(tick);
         Self::snapshot_of(&s)
     }
 
-    /// One physics tick of `dt`, all under the lock: a command is applied either
-    /// before a tick starts or after it ended, so the tick a report carries says
-    /// exactly from when its duty codes act.
-    fn tick(&self, dt: f64) {
+    /// Triggered mode: the physics advances exactly one period, after a new
+    /// command's report has gone out.
+    pub fn trigger(&self) {
         let mut s = self.lock();
+        self.advance(&mut s, 1.0 / self.cfg.rate);
+    }
+
+    /// How the physics clock kept up with the commands, so far.
+    pub fn clock_stats(&self) -> ClockStats {
+        let s = self.lock();
+        let ticks = match (s.first_command_tick, s.last_command_tick) {
+            (Some(a), Some(b)) => u64::from(b.wrapping_sub(a)),
+            _ => 0,
+        };
+        let bins = s.ticks_between_commands;
+        ClockStats {
+            commands: bins.iter().sum::<u64>() + u64::from(s.first_command_tick.is_some()),
+            ticks,
+            ticks_between_commands: bins,
+        }
+    }
+
+    /// Trips the watchdog if no PWM command came for longer than its timeout.
+    fn check_watchdog(&self) {
+        let mut s = self.lock();
+        self.watchdog(&mut s);
+    }
+
+    fn watchdog(&self, s: &mut BoardState) {
         if let Some(last) = s.last_command {
             let silent = last.elapsed();
             if !s.safe && silent > self.cfg.watchdog {
                 s.safe = true;
                 s.applied = [0; JOINTS];
                 let ms = u32::try_from(silent.as_millis()).unwrap_or(u32::MAX);
-                Self::raise(&mut s, fault::WATCHDOG, ms);
+                Self::raise(s, fault::WATCHDOG, ms);
                 if self.cfg.verbose {
                     eprintln!("watchdog: no PWM command for {ms} ms, amplifiers at zero current");
                 }
             }
         }
+    }
+
+    /// One free-running physics tick of `dt`, all under the lock: a command is
+    /// applied either before a tick starts or after it ended, so the tick a report
+    /// carries says exactly from when its duty codes act.
+    fn tick(&self, dt: f64) {
+        let mut s = self.lock();
+        self.watchdog(&mut s);
+        self.advance(&mut s, dt);
+        // hand the lock to a waiting link server: a physics thread running ticks
+        // back to back (catching up) must not starve the replies
+        MutexGuard::unlock_fair(s);
+    }
+
+    /// The physics over one tick of `dt` from `s.tick`, with the pulse's force
+    /// if the tick starts within it (time zero: the first command's tick).
+    fn advance(&self, s: &mut BoardState, dt: f64) {
         let b = &self.cfg.boards;
         let applied = s.applied;
         let tau = std::array::from_fn::<f64, JOINTS, _>(|j| {
@@ -267,9 +415,13 @@ impl Board {
             );
             b.torque_per_amp(j) * i
         });
+        let force = match (&self.cfg.pulse, s.first_command_tick) {
+            (Some(p), Some(first)) => p.force_at(f64::from(s.tick.wrapping_sub(first)) * dt, dt),
+            _ => Vector2::zeros(),
+        };
         let inputs = Inputs {
             tau: tau.into(),
-            force: Vector2::zeros(),
+            force,
         };
         let integrator = Integrator {
             max_substep: self.cfg.max_substep,
@@ -283,38 +435,60 @@ impl Board {
                 if !s.safe {
                     s.safe = true;
                     s.applied = [0; JOINTS];
-                    Self::raise(&mut s, fault::PHYSICS, 0);
+                    Self::raise(s, fault::PHYSICS, 0);
                     eprintln!("physics failed ({e}): amplifiers at zero current");
                 }
             }
         }
         s.tick = s.tick.wrapping_add(1);
-        // hand the lock to a waiting link server: a physics thread running ticks
-        // back to back (catching up) must not starve the replies
-        MutexGuard::unlock_fair(s);
     }
 }
 
-/// Runs the physics at `cfg.rate` until `stop`.
+/// Applies the configured real-time treatment to the calling thread; says so once
+/// (on stderr) if any of it was refused.
+fn realtime_thread(board: &Board, name: &str) {
+    let rt = &board.cfg.rt;
+    if rt.priority == 0 && rt.cpu.is_none() {
+        return;
+    }
+    let outcome = make_current_thread_realtime(rt);
+    if outcome.is_degraded() || board.cfg.verbose {
+        eprintln!("{name} thread: {}", outcome.describe());
+    }
+}
+
+/// The period of the watchdog check in triggered mode.
+const WATCHDOG_CHECK: Duration = Duration::from_millis(1);
+
+/// Free-running: runs the physics at `cfg.rate` until `stop`, each tick at its
+/// absolute deadline. Triggered: the link servers tick; this thread only checks the
+/// watchdog.
 fn physics_loop(board: &Board, stop: &AtomicBool) {
+    realtime_thread(board, "physics");
+    if board.cfg.clock == Clock::Triggered {
+        while !stop.load(Ordering::Relaxed) {
+            board.check_watchdog();
+            std::thread::sleep(WATCHDOG_CHECK);
+        }
+        return;
+    }
     let dt = 1.0 / board.cfg.rate;
-    let period = Duration::from_secs_f64(dt);
-    let mut anchor = Instant::now();
+    let mut anchor = Mono::now();
     let mut n: u32 = 0;
     while !stop.load(Ordering::Relaxed) {
-        let target = anchor + period * n;
-        let now = Instant::now();
+        let target = anchor.offset(f64::from(n) * dt);
+        let now = Mono::now();
         if target > now {
-            std::thread::sleep(target - now);
-        } else if now - target > period * 100 {
+            wait_until(target);
+        } else if now.since(target).as_secs_f64() > 100.0 * dt {
             // more than 100 ticks behind (the process was stopped): slip
             anchor = now;
             n = 0;
         }
         board.tick(dt);
         n = n.wrapping_add(1);
-        if n == u32::MAX {
-            anchor += period * n;
+        if n == 1 << 30 {
+            anchor = anchor.offset(f64::from(n) * dt);
             n = 0;
         }
     }
@@ -328,6 +502,8 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
     let mut deframer = Deframer::new();
     let mut seq: u32 = 0;
     let mut last_cmd: Option<u32> = None;
+    // the last report, for a resend of its command (answered again, not applied twice)
+    let mut last_report: Option<(u32, BoardSnapshot)> = None;
     let mut in_session = false;
     let mut seen_faults = board.faults().0;
     let mut next_heartbeat = Instant::now() + cfg.heartbeat;
@@ -385,6 +561,8 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                     continue;
                 }
             };
+            // a new command: the physics advances one tick once its report is out
+            let mut triggered = false;
             let reply = match frame.msg {
                 Message::Hello { nonce, version, .. } => {
                     if version != PROTOCOL_VERSION {
@@ -395,6 +573,7 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                     } else {
                         in_session = true;
                         last_cmd = Some(frame.seq);
+                        last_report = None;
                         let snap = board.open_session();
                         seen_faults = board.faults().0;
                         if verbose {
@@ -432,7 +611,15 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                         })
                     } else {
                         last_cmd = Some(frame.seq);
-                        let snap = board.command(duties);
+                        let snap = match last_report {
+                            Some((seq, snap)) if seq == frame.seq => snap,
+                            _ => {
+                                let snap = board.command(duties);
+                                last_report = Some((frame.seq, snap));
+                                triggered = cfg.clock == Clock::Triggered;
+                                snap
+                            }
+                        };
                         Some(Message::Report {
                             ack: frame.seq,
                             tick: snap.tick,
@@ -459,6 +646,9 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                     return;
                 }
             }
+            if triggered {
+                board.trigger();
+            }
         }
     }
 }
@@ -479,7 +669,12 @@ fn tcp_loop(board: &Board, listener: TcpListener, stop: &AtomicBool) {
                     eprintln!("tcp connection from {peer}");
                 }
                 match Transport::from_tcp(stream) {
-                    Ok(t) => serve(board, t, stop),
+                    Ok(t) => {
+                        serve(board, t, stop);
+                        if board.cfg.verbose {
+                            eprintln!("tcp connection ended: {}", board.clock_stats().describe());
+                        }
+                    }
                     Err(e) => eprintln!("cannot use the connection from {peer}: {e}"),
                 }
             }
@@ -524,7 +719,13 @@ impl Emulator {
                 .map_err(|e| format!("cannot listen on {addr}: {e}"))?;
             tcp_addr = Some(listener.local_addr().map_err(|e| e.to_string())?);
             let (b, s) = (board.clone(), stop.clone());
-            threads.push(spawn("tcp", Box::new(move || tcp_loop(&b, listener, &s)))?);
+            threads.push(spawn(
+                "tcp",
+                Box::new(move || {
+                    realtime_thread(&b, "tcp");
+                    tcp_loop(&b, listener, &s)
+                }),
+            )?);
         }
         let mut pty_path = None;
         if pty {
@@ -541,6 +742,7 @@ impl Emulator {
                 "pty",
                 Box::new(move || {
                     let _keep = slave;
+                    realtime_thread(&b, "pty");
                     let Ok(master) = master.try_clone() else {
                         return;
                     };
@@ -603,6 +805,158 @@ mod tests {
         assert_eq!(board.command([7; JOINTS]).applied, [0; JOINTS]);
         board.open_session();
         assert_eq!(board.command([7; JOINTS]).applied, [7; JOINTS]);
+    }
+
+    /// Triggered mode, end to end over TCP with the gateway's link: 10,000 frames
+    /// as fast as they go, and every report is exactly one physics period after the
+    /// one before (the physics advanced once per frame, never 0 or 2 times).
+    #[test]
+    fn triggered_physics_advances_exactly_one_period_per_frame() {
+        use nhwmm_boards::link::{Link, LinkConfig};
+        use nhwmm_boards::transport::Endpoint;
+        let emu = Emulator::start(EmulatorConfig::default(), Some("127.0.0.1:0"), false).unwrap();
+        let addr = emu.tcp_addr.unwrap().to_string();
+        let (mut link, hello) = Link::open(LinkConfig {
+            endpoint: Endpoint::Tcp(addr),
+            timeout: Duration::from_secs(5),
+            pwm_bits: 11,
+            frame_log: None,
+        })
+        .unwrap();
+        let frames = 10_000u32;
+        let mut ticks = Vec::with_capacity(frames as usize);
+        for k in 0..frames {
+            let d = i16::try_from(k % 200).unwrap() - 100;
+            ticks.push(link.exchange([d, -d, d / 2, 0]).unwrap().tick);
+        }
+        assert_eq!(
+            ticks[0], hello.tick,
+            "the first report samples before any tick"
+        );
+        for (k, w) in ticks.windows(2).enumerate() {
+            assert_eq!(w[1].wrapping_sub(w[0]), 1, "frames {k} and {}", k + 1);
+        }
+        // the last command's tick has run too, once its report went out
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while emu.board().snapshot().tick != hello.tick + frames && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert_eq!(emu.board().snapshot().tick, hello.tick + frames);
+        let stats = emu.board().clock_stats();
+        assert_eq!(stats.commands, u64::from(frames));
+        assert_eq!(
+            stats.ticks_between_commands,
+            [0, u64::from(frames) - 1, 0, 0]
+        );
+        assert_eq!(stats.drift_ticks(), 0);
+        assert_eq!(link.stats.frame_errors, 0);
+    }
+
+    /// A resent command (same sequence number) is answered with the same report
+    /// and moves the physics no further.
+    #[test]
+    fn a_resent_command_is_answered_again_without_a_second_tick() {
+        use std::io::{Read, Write};
+        let emu = Emulator::start(EmulatorConfig::default(), Some("127.0.0.1:0"), false).unwrap();
+        let mut tcp = std::net::TcpStream::connect(emu.tcp_addr.unwrap()).unwrap();
+        tcp.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+        let mut deframer = Deframer::new();
+        let mut next = |tcp: &mut std::net::TcpStream| -> Frame {
+            let mut b = [0u8; 1];
+            loop {
+                tcp.read_exact(&mut b).unwrap();
+                if let Some(f) = deframer.push(b[0]) {
+                    return f.unwrap();
+                }
+            }
+        };
+        let hello = Message::Hello {
+            nonce: 7,
+            version: PROTOCOL_VERSION,
+            channels: JOINTS as u8,
+        };
+        tcp.write_all(&encode(&Frame { seq: 1, msg: hello }))
+            .unwrap();
+        assert!(matches!(next(&mut tcp).msg, Message::HelloAck { .. }));
+        let pwm = encode(&Frame {
+            seq: 2,
+            msg: Message::Pwm {
+                duties: [300, 300, 0, 0],
+            },
+        });
+        tcp.write_all(&pwm).unwrap();
+        let first = next(&mut tcp).msg;
+        tcp.write_all(&pwm).unwrap();
+        let again = next(&mut tcp).msg;
+        assert_eq!(first, again);
+        let Message::Report { tick, .. } = first else {
+            panic!("{first:?}")
+        };
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while emu.board().snapshot().tick == tick && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+        assert_eq!(emu.board().snapshot().tick, tick + 1);
+        assert_eq!(emu.board().clock_stats().commands, 1);
+    }
+
+    /// The case-2 pulse acts on the ticks whose start time (from the first command)
+    /// lies in it, by the rule the plant uses.
+    #[test]
+    fn the_pulse_pushes_over_its_ticks_only() {
+        let pulse = Pulse {
+            f_x: -30.0,
+            f_y: 20.0,
+            t: 0.005,
+            duration: 0.003,
+        };
+        let run = |pulse: Option<Pulse>| {
+            let board = Board::new(EmulatorConfig {
+                pulse,
+                ..Default::default()
+            });
+            board.open_session();
+            let mut states = vec![];
+            for _ in 0..12 {
+                board.command([0; JOINTS]);
+                board.trigger();
+                states.push(board.snapshot().robot);
+            }
+            states
+        };
+        let (pushed, free) = (run(Some(pulse)), run(None));
+        // ticks 0..4 start before the pulse: identical; tick 5 starts at 5 ms
+        assert_eq!(pushed[..5], free[..5]);
+        assert_ne!(pushed[5], free[5]);
+    }
+
+    /// Free-running: the physics ticks on its own clock, and the statistics say
+    /// how the commands fell between its ticks.
+    #[test]
+    fn free_running_physics_ticks_by_itself_and_its_drift_is_counted() {
+        let board = Arc::new(Board::new(EmulatorConfig {
+            clock: Clock::FreeRunning,
+            ..Default::default()
+        }));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (b, st) = (board.clone(), stop.clone());
+        let physics = std::thread::spawn(move || physics_loop(&b, &st));
+        board.open_session();
+        let t0 = board.command([0; JOINTS]).tick;
+        let deadline = Instant::now() + Duration::from_secs(10);
+        while board.snapshot().tick < t0 + 5 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let t1 = board.command([0; JOINTS]).tick;
+        stop.store(true, Ordering::Relaxed);
+        physics.join().unwrap();
+        assert!(t1 >= t0 + 5, "{t0} -> {t1}");
+        let stats = board.clock_stats();
+        assert_eq!(stats.commands, 2);
+        assert_eq!(stats.ticks, u64::from(t1 - t0));
+        assert_eq!(stats.drift_ticks(), i64::from(t1 - t0) - 1);
+        assert_eq!(stats.ticks_between_commands[3], 1);
     }
 
     #[test]

@@ -22,7 +22,7 @@
 
 use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS, JOINT_NAMES};
 use crate::link::{BoardSample, Link, LinkConfig};
-use crate::realtime::Pacer;
+use crate::realtime::{make_current_thread_realtime, Pacer, RtRequest};
 use crate::transport::Endpoint;
 use crate::variables::{Var, LOG_LINK, LOG_REAL_TIME};
 use fmi_layer::{IntVar, Logger, Model, RealVar, Status, Values};
@@ -49,6 +49,10 @@ const DUTY: [IntVar; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty
 
 /// The longest step `real_time` paces (one call waits up to this long).
 pub const MAX_PACED_STEP: f64 = 1.0;
+
+/// The default `rt_priority`: above the kernel's threaded interrupt handlers (50),
+/// below its own real-time threads (99).
+pub const DEFAULT_RT_PRIORITY: i32 = 80;
 
 /// Overruns logged one by one before the log thins out to every 1000th.
 const OVERRUNS_LOGGED: u64 = 10;
@@ -109,6 +113,12 @@ pub struct Gateway {
     amps: [Amplifier; JOINTS],
     pacer: Pacer,
     frame_errors: u64,
+    /// link mode with real_time: what the stepping thread asks for
+    rt: RtRequest,
+    /// whether [`Self::rt`] was applied (at the first paced link step); a restored
+    /// instance applies it again
+    #[serde(skip)]
+    rt_applied: bool,
     #[serde(skip)]
     link: LinkSlot,
 }
@@ -126,6 +136,8 @@ impl Clone for Gateway {
             amps: self.amps,
             pacer: self.pacer.clone(),
             frame_errors: self.frame_errors,
+            rt: self.rt,
+            rt_applied: self.rt_applied,
             link: LinkSlot(None),
         };
         g.clone_from(self);
@@ -145,6 +157,8 @@ impl Clone for Gateway {
         self.amps = s.amps;
         self.pacer.clone_from(&s.pacer);
         self.frame_errors = s.frame_errors;
+        self.rt = s.rt;
+        self.rt_applied = s.rt_applied;
         self.link.clone_from(&s.link);
     }
 }
@@ -259,6 +273,22 @@ impl Gateway {
     }
 }
 
+fn rt_request(v: &Values) -> Result<RtRequest, String> {
+    let p = v.integer(Var::rt_priority);
+    let priority = u8::try_from(p)
+        .ok()
+        .filter(|p| *p <= 99)
+        .ok_or_else(|| format!("rt_priority = {p} must lie in 0..=99"))?;
+    let c = v.integer(Var::rt_cpu);
+    let cpu = match c {
+        -1 => None,
+        c => Some(
+            usize::try_from(c).map_err(|_| format!("rt_cpu = {c} must be -1 or a CPU number"))?,
+        ),
+    };
+    Ok(RtRequest { priority, cpu })
+}
+
 fn link_config(v: &Values, boards: &BoardConfig, timeout: f64) -> Result<LinkConfig, String> {
     let endpoint = Endpoint::parse(v.string(Var::link))?;
     let frame_log = match v.string(Var::frame_log).trim() {
@@ -293,6 +323,7 @@ impl Model for Gateway {
         let delay =
             usize::try_from(delay).map_err(|_| format!("encoder_delay = {delay} must be >= 0"))?;
         let real_time = values.boolean(Var::real_time);
+        let rt = rt_request(values)?;
         let mut gw = Self {
             boards,
             mode,
@@ -304,6 +335,8 @@ impl Model for Gateway {
             amps: [Amplifier::default(); JOINTS],
             pacer: Pacer::default(),
             frame_errors: 0,
+            rt,
+            rt_applied: false,
             link: LinkSlot(None),
         };
         let duties = gw.duties(values);
@@ -390,6 +423,10 @@ impl Model for Gateway {
                 "this instance was restored from an FMU state in link mode (fmi2SetFMUstate): the byte link to the boards cannot be saved or restored. Use fmi2Reset and initialize again, or mode = 0 (emulated boards) for runs that need FMU states",
             ));
         }
+        if self.real_time && self.mode == Mode::Link && !self.rt_applied {
+            self.rt_applied = true;
+            self.apply_rt(log);
+        }
         let slot = self.real_time.then(|| self.pacer.start(t, h));
         let mut rtt = 0.0;
         match self.mode {
@@ -441,6 +478,21 @@ impl Model for Gateway {
 }
 
 impl Gateway {
+    /// Gives the stepping thread its real-time treatment (once, before the first
+    /// paced link step: not on the periodic path) and says what it got.
+    fn apply_rt(&self, log: &Logger) {
+        let outcome = make_current_thread_realtime(&self.rt);
+        let msg = format!(
+            "real-time treatment of the stepping thread: {}",
+            outcome.describe()
+        );
+        if outcome.is_degraded() {
+            log.warning(&format!("{msg}; carrying on without it"));
+        } else {
+            log.log(Status::Ok, LOG_REAL_TIME.0, &msg);
+        }
+    }
+
     fn finish_step(&mut self, slot: Option<crate::realtime::Slot>, t: f64, h: f64, log: &Logger) {
         let Some(slot) = slot else { return };
         if let Some(late) = self.pacer.finish(slot, t + h) {

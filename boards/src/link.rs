@@ -11,7 +11,7 @@
 //! a board in its safe state, a handshake refused or mismatched.
 
 use crate::boards::JOINTS;
-use crate::framelog::FrameLog;
+use crate::framelog::{Direction, FrameLog, Note};
 use crate::protocol::{
     self, encode, fault, seq_after, status, Deframer, Frame, FrameError, Message, PROTOCOL_VERSION,
 };
@@ -205,20 +205,24 @@ impl Link {
 
     fn send(&mut self, frame: &Frame, deadline: Instant) -> Result<(), LinkError> {
         let wire = encode(frame);
-        if let Some(log) = &self.log {
+        if let Some(log) = &mut self.log {
             let inner = wire
                 .get(1..wire.len().saturating_sub(1))
                 .unwrap_or_default();
-            log.record("tx", describe(frame), inner);
+            log.record(Direction::Tx, Note::Plain, inner);
         }
         self.transport.write_all(&wire, deadline)?;
         Ok(())
     }
 
-    fn log_rx(&self, accepted: bool, what: String) {
-        if let Some(log) = &self.log {
-            let dir = if accepted { "rx" } else { "rx-rejected" };
-            log.record(dir, what, self.deframer.last_chunk());
+    fn log_rx(&mut self, accepted: bool, note: Note) {
+        if let Some(log) = &mut self.log {
+            let dir = if accepted {
+                Direction::Rx
+            } else {
+                Direction::RxRejected
+            };
+            log.record(dir, note, self.deframer.last_chunk());
         }
     }
 
@@ -253,9 +257,9 @@ impl Link {
         }
     }
 
-    fn reject(&mut self, what: String) {
+    fn reject(&mut self, note: Note) {
         self.stats.frame_errors += 1;
-        self.log_rx(false, what);
+        self.log_rx(false, note);
     }
 
     fn handshake(&mut self, deadline: Instant) -> Result<BoardSample, LinkError> {
@@ -286,7 +290,7 @@ impl Link {
                         next_resend = Instant::now() + resend;
                     }
                 }
-                Event::Bad(e) => self.reject(format!("rejected: {e}")),
+                Event::Bad(e) => self.reject(Note::Damaged(e)),
                 Event::Frame(f) => match f.msg {
                     Message::HelloAck {
                         nonce: n,
@@ -297,7 +301,7 @@ impl Link {
                         tick,
                         counts,
                     } if n == nonce => {
-                        self.log_rx(true, describe(&f));
+                        self.log_rx(true, Note::Plain);
                         if version != PROTOCOL_VERSION {
                             return Err(LinkError::Handshake(format!(
                                 "the boards speak protocol version {version}, this gateway {PROTOCOL_VERSION}"
@@ -329,7 +333,7 @@ impl Link {
                         return Ok(sample);
                     }
                     Message::Fault { code, detail } => {
-                        self.log_rx(true, describe(&f));
+                        self.log_rx(true, Note::Plain);
                         if code == fault::VERSION {
                             return Err(LinkError::Handshake(format!(
                                 "the boards refused protocol version {PROTOCOL_VERSION} (they speak version {detail})"
@@ -338,7 +342,7 @@ impl Link {
                         return Err(LinkError::Fault { code, detail });
                     }
                     // anything else is left over from an earlier session on this line
-                    _ => self.log_rx(true, format!("{} (stale, ignored)", describe(&f))),
+                    _ => self.log_rx(true, Note::Stale),
                 },
             }
         }
@@ -372,7 +376,7 @@ impl Link {
                     }
                 }
                 Event::Bad(e) => {
-                    self.reject(format!("rejected: {e}"));
+                    self.reject(Note::Damaged(e));
                     // the damaged frame may have been our answer: ask again, once
                     if !resent_after_damage {
                         resent_after_damage = true;
@@ -383,10 +387,7 @@ impl Link {
                 }
                 Event::Frame(f) => {
                     if !self.fresh(f.seq) {
-                        self.reject(format!(
-                            "rejected: {} duplicated or reordered",
-                            describe(&f)
-                        ));
+                        self.reject(Note::Duplicate);
                         continue;
                     }
                     match f.msg {
@@ -398,7 +399,7 @@ impl Link {
                             applied,
                         } => {
                             if ack == cmd.seq {
-                                self.log_rx(true, describe(&f));
+                                self.log_rx(true, Note::Plain);
                                 if st & status::SAFE != 0 {
                                     return Err(LinkError::SafeState);
                                 }
@@ -413,33 +414,28 @@ impl Link {
                                 self.last_sample = Some(sample);
                                 return Ok(sample);
                             } else if seq_after(ack, cmd.seq) {
-                                self.reject(format!(
-                                    "rejected: {} answers a command never sent",
-                                    describe(&f)
-                                ));
+                                self.reject(Note::NeverSent);
                             } else {
                                 self.stats.late_replies += 1;
-                                self.log_rx(true, format!("{} (late, ignored)", describe(&f)));
+                                self.log_rx(true, Note::Late);
                             }
                         }
                         Message::Heartbeat { status: st, .. } => {
-                            self.log_rx(true, describe(&f));
+                            self.log_rx(true, Note::Plain);
                             self.stats.heartbeats += 1;
                             if st & status::SAFE != 0 {
                                 return Err(LinkError::SafeState);
                             }
                         }
                         Message::Fault { code, detail } => {
-                            self.log_rx(true, describe(&f));
+                            self.log_rx(true, Note::Plain);
                             return Err(LinkError::Fault { code, detail });
                         }
                         Message::HelloAck { .. } => {
                             self.stats.late_replies += 1;
-                            self.log_rx(true, format!("{} (late, ignored)", describe(&f)));
+                            self.log_rx(true, Note::Late);
                         }
-                        Message::Hello { .. } | Message::Pwm { .. } => {
-                            self.reject(format!("rejected: {} travels the other way", describe(&f)))
-                        }
+                        Message::Hello { .. } | Message::Pwm { .. } => self.reject(Note::WrongWay),
                     }
                 }
             }
@@ -466,16 +462,13 @@ impl Link {
                         waited: start.elapsed(),
                     })
                 }
-                Event::Bad(e) => self.reject(format!("rejected: {e}")),
+                Event::Bad(e) => self.reject(Note::Damaged(e)),
                 Event::Frame(f) => {
                     if !self.fresh(f.seq) {
-                        self.reject(format!(
-                            "rejected: {} duplicated or reordered",
-                            describe(&f)
-                        ));
+                        self.reject(Note::Duplicate);
                         continue;
                     }
-                    self.log_rx(true, describe(&f));
+                    self.log_rx(true, Note::Plain);
                     match f.msg {
                         Message::Heartbeat {
                             status: st,
@@ -521,11 +514,11 @@ impl Drop for Link {
             },
         };
         let wire = encode(&stop);
-        if let Some(log) = &self.log {
+        if let Some(log) = &mut self.log {
             let inner = wire
                 .get(1..wire.len().saturating_sub(1))
                 .unwrap_or_default();
-            log.record("tx", format!("{} (closing)", describe(&stop)), inner);
+            log.record(Direction::Tx, Note::Closing, inner);
         }
         self.transport.write_now(&wire);
     }

@@ -65,6 +65,8 @@ fmi_layer::variables! {
         timeout = parameter_real("s", 0.1, "Link mode: the longest a handshake or a step waits for the boards").with_min(0.0),
         amp_bandwidth = parameter_real("rad/s", b().amp_bandwidth, "Emulated mode: current-loop bandwidth of the amplifiers (first-order lag); 0 = ideal").with_min(0.0),
         frame_log = parameter_string("", "Link mode: a file recording every frame sent and received; empty = none"),
+        rt_priority = parameter_integer(crate::gateway::DEFAULT_RT_PRIORITY, "Link mode with real_time: SCHED_FIFO priority of the thread that steps, and the process's memory locked (best effort, logged once); 0 = normal scheduling").with_min(0.0).with_max(99.0),
+        rt_cpu = parameter_integer(-1, "Link mode with real_time: pin the thread that steps to this CPU (best effort, logged once); -1 = any").with_min(-1.0),
     }
 }
 
@@ -140,6 +142,8 @@ mod tests {
             "i_max",
             "real_time",
             "timeout",
+            "rt_priority",
+            "rt_cpu",
         ] {
             assert!(info.find(name).is_some(), "{name} missing");
         }

@@ -22,16 +22,16 @@ struct Pulse {
 }
 
 impl Pulse {
-    /// Active over a step starting at the master's `t_k` if `t_dist <= t_k < t_dist + T_dist`,
-    /// compared with a micro-step tolerance so `k h` rounding moves no edge by a step.
+    /// The force over the step starting at the master's `t_k`: the rule of
+    /// docs/model.md §2, [`nhwmm_robot::cases::Pulse::force_at`].
     fn force_at(&self, t_k: f64, h: f64) -> Vector2<f64> {
-        let eps = 1e-9 * h;
-        if self.duration > 0.0 && t_k >= self.start - eps && t_k < self.start + self.duration - eps
-        {
-            Vector2::from(self.force)
-        } else {
-            Vector2::zeros()
+        nhwmm_robot::cases::Pulse {
+            f_x: self.force[0],
+            f_y: self.force[1],
+            t: self.start,
+            duration: self.duration,
         }
+        .force_at(t_k, h)
     }
 }
 
@@ -287,36 +287,5 @@ impl Model for Plant {
             .map_err(|e| self.explain_failure(&inputs, h, &e.to_string()))?;
         self.write_outputs(values);
         Ok(())
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn pulse_edges_tolerate_rounding() {
-        let p = Pulse {
-            force: [1.0, 0.0],
-            start: 5.5,
-            duration: 0.2,
-        };
-        let h = 1e-3;
-        let active: Vec<usize> = (0..10_000)
-            .filter(|k| p.force_at(*k as f64 * h, h).x != 0.0)
-            .collect();
-        assert_eq!(active.first(), Some(&5500));
-        assert_eq!(active.last(), Some(&5699));
-        assert_eq!(active.len(), 200);
-        // a time accumulated by summing h rounds differently but hits the same steps
-        let mut t = 0.0;
-        let mut n = 0;
-        for _ in 0..10_000 {
-            if p.force_at(t, h).x != 0.0 {
-                n += 1;
-            }
-            t += h;
-        }
-        assert_eq!(n, 200);
     }
 }

@@ -92,6 +92,21 @@ pub struct Pulse {
     pub duration: f64,
 }
 
+impl Pulse {
+    /// docs/model.md §2: the force over the step starting at `t_k` (length `h`):
+    /// `(f_x, f_y)` if `t_dist <= t_k < t_dist + T_dist`, else zero, the edges
+    /// compared with a tolerance of `1e-9 h` so that the rounding of `k h` moves no
+    /// edge by a step. The plant and the board emulator both apply it.
+    pub fn force_at(&self, t_k: f64, h: f64) -> Vector2<f64> {
+        let eps = 1e-9 * h;
+        if self.duration > 0.0 && t_k >= self.t - eps && t_k < self.t + self.duration - eps {
+            Vector2::new(self.f_x, self.f_y)
+        } else {
+            Vector2::zeros()
+        }
+    }
+}
+
 /// A desired path of one point, analytic in `t`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
@@ -280,6 +295,33 @@ fn add(a: Desired, b: Desired) -> Desired {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pulse_edges_tolerate_rounding() {
+        let p = Pulse {
+            f_x: 1.0,
+            f_y: 0.0,
+            t: 5.5,
+            duration: 0.2,
+        };
+        let h = 1e-3;
+        let active: Vec<usize> = (0..10_000)
+            .filter(|k| p.force_at(*k as f64 * h, h).x != 0.0)
+            .collect();
+        assert_eq!(active.first(), Some(&5500));
+        assert_eq!(active.last(), Some(&5699));
+        assert_eq!(active.len(), 200);
+        // a time accumulated by summing h rounds differently but hits the same steps
+        let mut t = 0.0;
+        let mut n = 0;
+        for _ in 0..10_000 {
+            if p.force_at(t, h).x != 0.0 {
+                n += 1;
+            }
+            t += h;
+        }
+        assert_eq!(n, 200);
+    }
 
     #[test]
     fn indices_and_poses_match_the_spec_table() {

@@ -1,7 +1,7 @@
 //! The board emulator process (`nhwmm-board-emulator`, crate board-emulator/) for link-mode
 //! runs: started on a free loopback port, killed when dropped.
 
-use crate::scenario::InitialPose;
+use crate::scenario::{InitialPose, Pulse};
 use anyhow::{bail, Context, Result};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -17,22 +17,36 @@ pub struct BoardEmulator {
 }
 
 impl BoardEmulator {
-    /// Starts `binary --tcp 127.0.0.1:0` with the robot at `pose` and waits (at most
-    /// `timeout`) for it to print `tcp ADDR` and `ready`.
-    pub fn start(binary: &Path, pose: &InitialPose, timeout: Duration) -> Result<Self> {
+    /// Starts `binary --tcp 127.0.0.1:0` with the robot at `pose` (and `pulse` on
+    /// its end-effector, time counted from the first PWM command) and waits (at
+    /// most `timeout`) for it to print `tcp ADDR` and `ready`. Its physics is
+    /// triggered by the gateway's commands (the emulator's default clock).
+    pub fn start(
+        binary: &Path,
+        pose: &InitialPose,
+        pulse: Option<&Pulse>,
+        timeout: Duration,
+    ) -> Result<Self> {
         if !binary.exists() {
             bail!(
                 "{} does not exist: build it with `cargo build --release -p nhwmm-board-emulator` (`nhwmm package` does)",
                 binary.display()
             );
         }
-        let mut child = Command::new(binary)
-            .args(["--tcp", "127.0.0.1:0"])
+        let mut cmd = Command::new(binary);
+        cmd.args(["--tcp", "127.0.0.1:0"])
             .arg(format!("--x-c0={}", pose.x_c0))
             .arg(format!("--y-c0={}", pose.y_c0))
             .arg(format!("--phi0={}", pose.phi0))
             .arg(format!("--theta-10={}", pose.theta_10))
-            .arg(format!("--theta-20={}", pose.theta_20))
+            .arg(format!("--theta-20={}", pose.theta_20));
+        if let Some(p) = pulse {
+            cmd.arg(format!("--f-dist-x={}", p.f_x))
+                .arg(format!("--f-dist-y={}", p.f_y))
+                .arg(format!("--t-dist={}", p.t))
+                .arg(format!("--T-dist={}", p.duration));
+        }
+        let mut child = cmd
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())

@@ -131,7 +131,8 @@ pub struct Variant {
 
 impl Variant {
     /// A variant at the case's stop time; an error if the boards cannot deliver
-    /// `sensing`, or for link mode with a disturbance pulse (case 2).
+    /// `sensing`. Over the link, case 2's pulse acts on the board emulator's robot
+    /// ([`Variant::pulse`], passed on its command line).
     pub fn new(
         case: Case,
         null_space: NullSpace,
@@ -142,12 +143,6 @@ impl Variant {
             bail!(
                 "--sensing ideal needs --boards ideal: the {} boards deliver encoder angles only",
                 boards.name()
-            );
-        }
-        if boards == Boards::Link && case.disturbance.is_some() {
-            bail!(
-                "--boards link runs cases 1 and 3: the board emulator's robot has no input for case {}'s disturbance pulse",
-                case.index
             );
         }
         Ok(Self {
@@ -182,6 +177,11 @@ impl Variant {
         s
     }
 
+    /// The pulse this run applies: the case's, unless it is the undisturbed reference.
+    pub fn pulse(&self) -> Option<Pulse> {
+        self.case.disturbance.filter(|_| !self.undisturbed)
+    }
+
     /// The same run without the case-2 pulse.
     pub fn without_disturbance(&self) -> Self {
         Self {
@@ -212,7 +212,7 @@ impl Variant {
                     real("theta_10", p.theta_10),
                     real("theta_20", p.theta_20),
                 ];
-                if let (Some(d), false) = (self.case.disturbance, self.undisturbed) {
+                if let Some(d) = self.pulse() {
                     v.extend([
                         real("F_dist_x", d.f_x),
                         real("F_dist_y", d.f_y),
@@ -258,7 +258,7 @@ impl Variant {
             self.boards.name(),
             self.sensing.name()
         );
-        if let (Some(d), false) = (self.case.disturbance, self.undisturbed) {
+        if let Some(d) = self.pulse() {
             s += &format!(
                 ", disturbance ({}, {}) N over [{}, {}) s",
                 d.f_x,
@@ -314,12 +314,14 @@ mod tests {
         let v = Variant::new(c1, NullSpace::Kinematic, Boards::Ideal, Sensing::Encoders);
         assert_eq!(v.unwrap().name(), "kinematic-encoders");
         assert!(Variant::new(c1, NullSpace::Dynamic, Boards::Emulated, Sensing::Ideal).is_err());
-        // the emulator starts at any case's pose, but has no input for case 2's pulse
+        // the emulator starts at any case's pose and takes case 2's pulse
         let c3 = Case::of(3).unwrap();
         assert!(Variant::new(c3, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).is_ok());
         assert!(Case::of(4).is_err());
         let c2 = Case::of(2).unwrap();
-        assert!(Variant::new(c2, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).is_err());
+        let l = Variant::new(c2, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).unwrap();
+        assert_eq!(l.pulse(), c2.disturbance);
+        assert_eq!(l.without_disturbance().pulse(), None);
         let v = Variant::new(c2, NullSpace::Dynamic, Boards::Ideal, Sensing::Ideal).unwrap();
         assert_eq!(v.parameters(Role::Plant).len(), 9);
         let u = v.without_disturbance();

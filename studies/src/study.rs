@@ -74,23 +74,39 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
         .collect()
 }
 
+/// Runs `v`: over the link, against a board emulator started for it (with the
+/// variant's pulse), on a thread of its own, which the gateway may make
+/// `SCHED_FIFO` (the treatment ends with the thread, not with the caller's).
+fn run_one(v: &Variant, o: &StudyOptions) -> Result<Run> {
+    if v.boards != Boards::Link {
+        return master::run(v, &o.fmus);
+    }
+    let pulse = v.pulse();
+    let emulator = BoardEmulator::start(
+        &o.emulator,
+        &v.case.pose,
+        pulse.as_ref(),
+        Duration::from_secs(10),
+    )?;
+    let mut linked = v.clone();
+    linked.link = Some(emulator.addr.clone());
+    let run = std::thread::scope(|s| {
+        s.spawn(|| master::run(&linked, &o.fmus))
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("the link run panicked")))
+    });
+    drop(emulator);
+    run
+}
+
 /// Runs one variant (starting the board emulator for link mode) and measures it;
 /// a disturbed case also runs without its pulse, as the reference of the response.
 pub fn run_variant(v: &Variant, o: &StudyOptions) -> Result<Outcome> {
-    let run = if v.boards == Boards::Link {
-        let emulator = BoardEmulator::start(&o.emulator, &v.case.pose, Duration::from_secs(10))?;
-        let mut linked = v.clone();
-        linked.link = Some(emulator.addr.clone());
-        let run = master::run(&linked, &o.fmus);
-        drop(emulator);
-        run?
-    } else {
-        master::run(v, &o.fmus)?
-    };
+    let run = run_one(v, o)?;
     let signals = Signals::from_table(&run.table)?;
-    let (reference, metrics) = match (v.case.disturbance, v.boards) {
-        (Some(d), b) if b != Boards::Link => {
-            let r = master::run(&v.without_disturbance(), &o.fmus)?;
+    let (reference, metrics) = match v.pulse() {
+        Some(d) => {
+            let r = run_one(&v.without_disturbance(), o)?;
             let rs = Signals::from_table(&r.table)?;
             let m = Metrics::of(&signals, Some((&rs, d.t)));
             (Some(r), m)

@@ -7,14 +7,24 @@
 //! `tcp 127.0.0.1:5555`, `pty /dev/pts/7`.
 
 use clap::Parser;
-use hw_gateway_emulator::{Emulator, EmulatorConfig};
+use hw_gateway_emulator::{Clock, Emulator, EmulatorConfig, Pulse};
 use std::io::Write;
 use std::time::Duration;
 
 use nhwmm_board_emulator as hw_gateway_emulator;
 use nhwmm_boards::boards::BoardConfig;
+use nhwmm_boards::realtime::RtRequest;
 use nhwmm_boards::transport::DEFAULT_TCP;
 use nhwmm_robot::State;
+
+/// When the physics ticks.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum ClockArg {
+    /// one tick per new PWM command, right after its report (a board sampled by its host)
+    Triggered,
+    /// `--rate` ticks a second on the emulator's own clock (drift reported at exit)
+    FreeRunning,
+}
 
 #[derive(Parser, Debug)]
 #[command(
@@ -28,7 +38,10 @@ struct Args {
     /// Serve on a new pseudo-terminal (its path is printed)
     #[arg(long)]
     pty: bool,
-    /// Physics rate [Hz]
+    /// When the physics ticks
+    #[arg(long, value_enum, default_value_t = ClockArg::Triggered)]
+    clock: ClockArg,
+    /// Physics rate [Hz]: the tick is 1/rate s (free-running: also how often it ticks)
     #[arg(long, default_value_t = EmulatorConfig::default().rate)]
     rate: f64,
     /// Longest internal Runge-Kutta step of the physics [s]
@@ -78,6 +91,27 @@ struct Args {
     /// Initial absolute angle of link 2 [rad]
     #[arg(long, allow_hyphen_values = true)]
     theta_20: Option<f64>,
+    /// Disturbance pulse (case 2): force on the end-effector, world x [N]
+    #[arg(long, allow_hyphen_values = true, requires = "t_dist")]
+    f_dist_x: Option<f64>,
+    /// Disturbance pulse: force, world y [N]
+    #[arg(long, allow_hyphen_values = true, requires = "t_dist")]
+    f_dist_y: Option<f64>,
+    /// Disturbance pulse: start [s], counted from the first PWM command; the ticks
+    /// whose start time t_k satisfies t_dist <= t_k < t_dist + T_dist (docs/model.md §2)
+    #[arg(long)]
+    t_dist: Option<f64>,
+    /// Disturbance pulse: duration [s]
+    #[arg(long = "T-dist", requires = "t_dist")]
+    duration_dist: Option<f64>,
+    /// SCHED_FIFO priority of the physics and link threads (1..99; with it the
+    /// process's memory is locked); 0 = normal scheduling. Best effort: a refusal is
+    /// printed and the emulator carries on
+    #[arg(long, default_value_t = DEFAULT_RT_PRIORITY)]
+    rt_priority: u8,
+    /// Pin the physics and link threads to this CPU
+    #[arg(long)]
+    cpu: Option<usize>,
     /// Exit after this many seconds (0 = run until killed)
     #[arg(long, default_value_t = 0.0)]
     exit_after: f64,
@@ -106,6 +140,20 @@ fn initial_state(args: &Args) -> State {
     s
 }
 
+/// Below the gateway's default (`nhwmm_boards::gateway::DEFAULT_RT_PRIORITY`): on a
+/// machine with one core to spare the host's loop goes first.
+const DEFAULT_RT_PRIORITY: u8 = 70;
+
+/// The pulse the command line gives, if any.
+fn pulse(args: &Args) -> Option<Pulse> {
+    args.t_dist.map(|t| Pulse {
+        f_x: args.f_dist_x.unwrap_or(0.0),
+        f_y: args.f_dist_y.unwrap_or(0.0),
+        t,
+        duration: args.duration_dist.unwrap_or(0.0),
+    })
+}
+
 fn seconds(name: &str, s: f64) -> Result<Duration, String> {
     Duration::try_from_secs_f64(s).map_err(|_| format!("--{name} {s}: not a duration"))
 }
@@ -127,6 +175,15 @@ fn run(args: Args) -> Result<(), String> {
         count_offset: args.count_offset,
         verbose: args.verbose,
         initial: initial_state(&args),
+        clock: match args.clock {
+            ClockArg::Triggered => Clock::Triggered,
+            ClockArg::FreeRunning => Clock::FreeRunning,
+        },
+        pulse: pulse(&args),
+        rt: RtRequest {
+            priority: args.rt_priority,
+            cpu: args.cpu,
+        },
         ..Default::default()
     };
     let b = &mut cfg.boards;
@@ -155,12 +212,13 @@ fn run(args: Args) -> Result<(), String> {
         std::thread::sleep(seconds("exit-after", args.exit_after)?);
         let board = emu.board();
         eprintln!(
-            "exiting after {} s: {} commands, {} frames rejected",
+            "exiting after {} s: {} commands, {} frames rejected; clock: {}",
             args.exit_after,
             board.commands.load(std::sync::atomic::Ordering::Relaxed),
             board
                 .frame_errors
-                .load(std::sync::atomic::Ordering::Relaxed)
+                .load(std::sync::atomic::Ordering::Relaxed),
+            board.clock_stats().describe()
         );
         drop(emu);
         return Ok(());

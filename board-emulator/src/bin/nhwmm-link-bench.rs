@@ -3,20 +3,30 @@
 //! 1. Round trip: back-to-back PWM command / encoder report exchanges (no pacing):
 //!    p50, p99, max.
 //! 2. Real time: the gateway model in link mode with `real_time = true` at a fixed
-//!    communication step for `--seconds`: step start jitter (how late each step
-//!    starts after its wall-clock slot opens), round trip, overruns.
+//!    communication step for `--seconds`: step-start jitter (how late each step
+//!    starts after its wall-clock slot opens) p50 / p99 / p99.9 / max, round trip
+//!    p50 / p99, overruns, and the physics ticks between consecutive reports (a
+//!    histogram: all 1 when the board's physics is locked to the steps).
 //!
 //! The boards are an in-process board emulator on 127.0.0.1 (TCP, or `--pty`),
-//! unless `--link` names running ones.
+//! unless `--link` names running ones. `--markdown LABEL` prints one table row
+//! (tools/bench_link.sh collects them into hw-gateway/README.md's table).
 
 use clap::Parser;
 use fmi_layer::{Logger, Model, Values};
-use nhwmm_board_emulator::{Emulator, EmulatorConfig};
+use nhwmm_board_emulator::{Clock, Emulator, EmulatorConfig};
 use nhwmm_boards::link::{Link, LinkConfig};
+use nhwmm_boards::realtime::RtRequest;
 use nhwmm_boards::transport::Endpoint;
 use nhwmm_boards::variables::{model_info, Var};
 use nhwmm_boards::Gateway;
 use std::time::{Duration, Instant};
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum ClockArg {
+    Triggered,
+    FreeRunning,
+}
 
 #[derive(Parser, Debug)]
 #[command(about = "Link round-trip latency and real-time step jitter on loopback")]
@@ -36,11 +46,30 @@ struct Args {
     /// In-process emulator over a pseudo-terminal instead of TCP
     #[arg(long)]
     pty: bool,
+    /// The in-process emulator's physics clock
+    #[arg(long, value_enum, default_value_t = ClockArg::Triggered)]
+    clock: ClockArg,
+    /// SCHED_FIFO priority of the gateway's stepping thread (its `rt_priority`); 0 = normal
+    #[arg(long, default_value_t = nhwmm_boards::gateway::DEFAULT_RT_PRIORITY)]
+    rt_priority: i32,
+    /// SCHED_FIFO priority of the in-process emulator's threads; 0 = normal
+    #[arg(long, default_value_t = 70)]
+    emulator_rt_priority: u8,
+    /// Pin the gateway's stepping thread to this CPU (its `rt_cpu`)
+    #[arg(long)]
+    cpu: Option<i32>,
+    /// Pin the in-process emulator's threads to this CPU
+    #[arg(long)]
+    emulator_cpu: Option<usize>,
+    /// Print the results as one markdown table row, first cell LABEL
+    #[arg(long)]
+    markdown: Option<String>,
 }
 
 struct Percentiles {
     p50: Duration,
     p99: Duration,
+    p999: Duration,
     max: Duration,
 }
 
@@ -53,6 +82,7 @@ fn percentiles(mut xs: Vec<Duration>) -> Percentiles {
     Percentiles {
         p50: at(0.5),
         p99: at(0.99),
+        p999: at(0.999),
         max: xs.last().copied().unwrap_or_default(),
     }
 }
@@ -68,16 +98,34 @@ fn main() {
     }
 }
 
+/// Ticks between consecutive reports: counts of 0, 1, 2, 3 or more.
+fn histogram(ticks: &[u32]) -> [u64; 4] {
+    let mut h = [0u64; 4];
+    for w in ticks.windows(2) {
+        let n = usize::try_from(w[1].wrapping_sub(w[0])).unwrap_or(usize::MAX);
+        h[n.min(3)] += 1;
+    }
+    h
+}
+
 fn run(args: Args) -> Result<(), String> {
     let _emulator;
     let link = match &args.link {
         Some(l) => l.clone(),
         None => {
-            let emu = Emulator::start(
-                EmulatorConfig::default(),
-                (!args.pty).then_some("127.0.0.1:0"),
-                args.pty,
-            )?;
+            let cfg = EmulatorConfig {
+                clock: match args.clock {
+                    ClockArg::Triggered => Clock::Triggered,
+                    ClockArg::FreeRunning => Clock::FreeRunning,
+                },
+                rt: RtRequest {
+                    priority: args.emulator_rt_priority,
+                    cpu: args.emulator_cpu,
+                },
+                // the benchmark's steps never leave the watchdog silent
+                ..EmulatorConfig::default()
+            };
+            let emu = Emulator::start(cfg, (!args.pty).then_some("127.0.0.1:0"), args.pty)?;
             let l = match (&emu.tcp_addr, &emu.pty_path) {
                 (Some(a), _) => a.to_string(),
                 (None, Some(p)) => p.display().to_string(),
@@ -112,7 +160,8 @@ fn run(args: Args) -> Result<(), String> {
         us(p.max)
     );
 
-    // 2. real-time steps through the gateway model
+    // 2. real-time steps through the gateway model, on a thread of their own (the
+    // gateway makes its stepping thread SCHED_FIFO)
     let h = 1.0 / args.rate;
     let steps = (args.seconds * args.rate).round() as usize;
     let mut v = Values::from_starts(&model_info());
@@ -120,29 +169,42 @@ fn run(args: Args) -> Result<(), String> {
     v.set_string(Var::link, &link);
     v.set_boolean(Var::real_time, true);
     v.set_real(Var::timeout, 0.1);
-    let log = Logger::silent();
-    let mut g = Gateway::configure(&mut v, 0.0, &log)?;
-    g.start(&mut v, &log)?;
-    let mut lateness = Vec::with_capacity(steps);
-    let mut rtts = Vec::with_capacity(steps);
-    let wall = Instant::now();
-    for k in 0..steps {
-        g.do_step(&mut v, k as f64 * h, h, &log)?;
-        lateness.push(g.last_start_lateness());
-        rtts.push(Duration::from_secs_f64(v.real(Var::link_rtt)));
-    }
-    let took = wall.elapsed().as_secs_f64();
+    v.set_integer(Var::rt_priority, args.rt_priority);
+    v.set_integer(Var::rt_cpu, args.cpu.unwrap_or(-1));
+    let stepping = std::thread::spawn(move || -> Result<_, String> {
+        let log = Logger::silent();
+        let mut g = Gateway::configure(&mut v, 0.0, &log)?;
+        g.start(&mut v, &log)?;
+        let mut lateness = Vec::with_capacity(steps);
+        let mut rtts = Vec::with_capacity(steps);
+        let mut ticks = Vec::with_capacity(steps);
+        let wall = Instant::now();
+        for k in 0..steps {
+            g.do_step(&mut v, k as f64 * h, h, &log)?;
+            lateness.push(g.last_start_lateness());
+            rtts.push(Duration::from_secs_f64(v.real(Var::link_rtt)));
+            ticks.push(g.link().and_then(|l| l.last_sample).map_or(0, |s| s.tick));
+        }
+        let took = wall.elapsed().as_secs_f64();
+        Ok((lateness, rtts, ticks, took, v))
+    });
+    let (lateness, rtts, ticks, took, v) = stepping
+        .join()
+        .map_err(|_| "the stepping thread panicked".to_string())??;
     let p = percentiles(lateness);
     let r = percentiles(rtts);
+    let hist = histogram(&ticks);
+    let overruns = v.integer(Var::overruns);
     println!(
         "real time ({steps} steps of {:.3} ms, {:.2} s simulated in {took:.2} s wall):",
         h * 1e3,
         steps as f64 * h
     );
     println!(
-        "  step start jitter: p50 {}, p99 {}, max {}",
+        "  step start jitter: p50 {}, p99 {}, p99.9 {}, max {}",
         us(p.p50),
         us(p.p99),
+        us(p.p999),
         us(p.max)
     );
     println!(
@@ -152,9 +214,28 @@ fn run(args: Args) -> Result<(), String> {
         us(r.max)
     );
     println!(
-        "  overruns {}, frame errors {}",
-        v.integer(Var::overruns),
+        "  physics ticks between consecutive reports: 0: {}, 1: {}, 2: {}, 3+: {}",
+        hist[0], hist[1], hist[2], hist[3]
+    );
+    println!(
+        "  overruns {overruns}, frame errors {}",
         v.integer(Var::frame_errors)
     );
+    if let Some(label) = &args.markdown {
+        let u = |d: Duration| format!("{:.0}", d.as_secs_f64() * 1e6);
+        println!(
+            "| {label} | {overruns} | {} / {} / {} / {} | {} / {} | {} / {} / {} / {} |",
+            u(p.p50),
+            u(p.p99),
+            u(p.p999),
+            u(p.max),
+            u(r.p50),
+            u(r.p99),
+            hist[0],
+            hist[1],
+            hist[2],
+            hist[3]
+        );
+    }
     Ok(())
 }
