@@ -65,7 +65,7 @@ impl Replay {
 }
 
 /// Steps `d` until the emulator's physics has advanced `ticks` ticks (1 ms each)
-/// past the handshake (at most `5 ticks` steps), with `control` choosing the
+/// past the handshake (triggered: `ticks` steps; at most `5 ticks`), with `control` choosing the
 /// torques from the encoder angles and the physics time since the last sample;
 /// checks at every step that the counts are exactly those of the replayed physics.
 fn run_and_replay(
@@ -142,29 +142,23 @@ fn tcp_pd_control_encoder_angles_follow_the_emulator_physics_exactly() {
             20.0 * (target[1] - a[3]) - 3.0 * rate[1],
         ]
     });
-    // A sampled loop is only as good as its sampling: the convergence check holds
-    // the test to it when the run kept real time (the exact replay above always).
+    // The emulator's physics is triggered by the commands (one tick per step):
+    // the sampled loop converges whatever the scheduling did to the steps.
     let end = history.last().unwrap();
-    let overruns = d.v.integer(Var::overruns) as usize;
-    if overruns * 20 > history.len() {
-        eprintln!(
-            "convergence not checked: {overruns} overruns in {} steps, the machine did not keep real time",
-            history.len()
-        );
-    } else {
-        assert!(
-            (end[2] - target[0]).abs() < 0.03,
-            "q_1 went from {} to {}, target {} ({overruns} overruns)",
-            start[2],
-            end[2],
-            target[0]
-        );
-        assert!(
-            (end[3] - target[1]).abs() < 0.03,
-            "q_2 held near {}",
-            target[1]
-        );
-    }
+    // step k reports tick k (sampled before its own tick): 1001 steps reach tick 1000
+    assert_eq!(history.len(), 1001, "one physics tick per step");
+    assert!(
+        (end[2] - target[0]).abs() < 0.03,
+        "q_1 went from {} to {}, target {}",
+        start[2],
+        end[2],
+        target[0]
+    );
+    assert!(
+        (end[3] - target[1]).abs() < 0.03,
+        "q_2 held near {}",
+        target[1]
+    );
     assert_eq!(d.frame_errors(), 0);
     let rtt = d.v.real(Var::link_rtt);
     assert!(rtt > 0.0 && rtt < 0.5, "rtt {rtt} within the timeout");

@@ -372,7 +372,7 @@ impl Model for Gateway {
         let cfg = link_config(values, &self.boards, self.timeout)?;
         if !self.real_time {
             log.warning(
-                "link mode without real_time: the boards run on the wall clock, so simulated time and the robot's time drift apart unless the master paces the steps",
+                "link mode without real_time: the steps go out as fast as the master makes them; boards triggered by the commands (the board emulator's default) follow them, boards on their own clock drift from simulated time",
             );
         }
         let (link, sample) = Link::open(cfg)?;

@@ -91,7 +91,7 @@ enum Command {
         null_space: NullSpaceChoice,
         /// ideal: controller <-> plant; emulated: controller -> gateway (emulated
         /// boards) -> plant; link: controller -> gateway -> TCP -> board emulator
-        /// process (real time; cases 1 and 3).
+        /// process (real time; its physics triggered by the commands; any case).
         #[arg(long, value_enum, default_value_t = Boards::Ideal)]
         boards: Boards,
         /// Pose and rates: ideal (the plant's, ideal boards only) or encoders

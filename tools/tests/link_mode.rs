@@ -1,17 +1,18 @@
-//! Hardware execution on loopback: NhwmmController -> NhwmmGateway (mode 1, real
-//! time) -> TCP -> the board emulator process, which integrates its own robot
-//! (case-1 initial state) on the wall clock. Its own test binary, so that no other
-//! test of this crate competes for the 2 cores while it keeps its 1 ms slots.
+//! Hardware execution on loopback: NhwmmController -> NhwmmGateway (mode 1) -> TCP ->
+//! the board emulator process, which integrates its own robot. Its physics is
+//! triggered by the gateway's commands (one tick per new PWM frame), so a link run
+//! does not depend on scheduling: paced or not, loaded machine or not, it computes
+//! the same numbers, and they are those of the emulated-boards co-simulation without
+//! the encoder delay (the same physics, sampled at the same instants). Its own test
+//! binary, so that no other test of this crate competes for the 2 cores.
 //!
-//! Bounded: the run (20 s of simulated = wall-clock time) happens on a worker thread;
-//! if it has not finished within 90 s the emulator is killed (which fails the
-//! gateway's next step at once) and the test fails. The emulator is killed and
-//! reaped when its guard drops, on every path.
+//! Bounded: each run happens on a worker thread; if it has not finished within
+//! 120 s the emulator is killed (which fails the gateway's next step at once) and the
+//! test fails. The emulator is killed and reaped when its guard drops, on every path.
 
 use nhwmm_tools::board_emulator::BoardEmulator;
-use nhwmm_tools::coupling::Boards;
-use nhwmm_tools::master::{self, FmuPaths};
-use nhwmm_tools::metrics::{Metrics, Signals};
+use nhwmm_tools::coupling::{Boards, Role};
+use nhwmm_tools::master::{self, FmuPaths, Run};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
 use nhwmm_tools::workspace::{default_manifest, Workspace};
 use std::path::PathBuf;
@@ -29,83 +30,143 @@ fn fmus() -> FmuPaths {
     }
 }
 
-fn metrics(run: &master::Run) -> Metrics {
-    Metrics::of(&Signals::from_table(&run.table).unwrap(), None)
-}
-
-/// Case 1, dynamic null space, 20 s in real time. The only errors known are the
-/// controller's estimates (there is no plant FMU), so they are compared with the
-/// emulated-boards run's estimates. Measured on the project's machine: estimated
-/// end-effector RMS after 2 s 2.4e-4 to 3.6e-4 m over the link against 2.2e-5 m with
-/// the emulated boards (the emulator's physics clock is not phase-locked to the
-/// gateway's pacing, so some steps see zero or two physics ticks:
-/// docs/results.md 6.6); look-ahead at 20 s 0.8e-3 to 3.5e-3 m from 0.05 m. Bounds:
-/// end-effector 1.5e-3 m (over 4x the worst seen, 1 % of the initial error), the
-/// look-ahead error at 20 s below a fifth of its initial value.
-#[test]
-fn case_1_over_the_link_tracks_like_the_emulated_boards() {
-    let ws = workspace();
-    let binary = ws.target_dir.join("release/nhwmm-board-emulator");
-    let case = Case::of(1).unwrap();
-    let mut linked =
-        Variant::new(case, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).unwrap();
-    let emulated = Variant::new(
-        case,
+fn variant(case: i32, boards: Boards, stop: f64) -> Variant {
+    let mut v = Variant::new(
+        Case::of(case).unwrap(),
         NullSpace::Dynamic,
-        Boards::Emulated,
+        boards,
         Sensing::Encoders,
     )
     .unwrap();
-    let reference = metrics(&master::run(&emulated, &fmus()).unwrap());
+    v.stop = stop;
+    v
+}
 
-    let emulator = BoardEmulator::start(&binary, &case.pose, Duration::from_secs(10)).unwrap();
+fn set(v: &mut Variant, role: Role, name: &str, value: &str) {
+    v.overrides.push((role, name.into(), value.into()));
+}
+
+/// Runs `v` over the link against a fresh board emulator (with the variant's pulse).
+fn link_run(v: &Variant) -> Run {
+    let binary = workspace().target_dir.join("release/nhwmm-board-emulator");
+    let emulator = BoardEmulator::start(
+        &binary,
+        &v.case.pose,
+        v.pulse().as_ref(),
+        Duration::from_secs(10),
+    )
+    .unwrap();
     let pid = emulator.id();
+    let mut linked = v.clone();
     linked.link = Some(emulator.addr.clone());
     let (tx, rx) = std::sync::mpsc::channel();
     let worker = std::thread::spawn(move || {
         let _ = tx.send(master::run(&linked, &fmus()));
     });
-    let result = rx.recv_timeout(Duration::from_secs(90));
+    let result = rx.recv_timeout(Duration::from_secs(120));
     drop(emulator); // kills and reaps it, also when the run hung
     let run = match result {
         Ok(r) => r.unwrap(),
-        Err(e) => panic!("the link run did not finish within 90 s ({e}); emulator killed"),
+        Err(e) => panic!("the link run did not finish within 120 s ({e}); emulator killed"),
     };
     worker.join().unwrap();
     assert!(
         !std::path::Path::new(&format!("/proc/{pid}")).exists(),
         "the emulator process {pid} is still there"
     );
+    run
+}
 
-    let m = metrics(&run);
-    assert_eq!(m.tracking.source, "estimate");
-    let (l, e) = (&m.tracking, &reference.tracking_estimated);
-    let overruns = run.table.column("NhwmmGateway.overruns").unwrap();
-    eprintln!(
-        "case 1 dynamic, link vs emulated boards (controller estimates): end-effector RMS after 2 s {:.3e} vs {:.3e} m, \
-         max {:.3e} vs {:.3e} m; look-ahead at 20 s {:.3e} vs {:.3e} m; {} overruns; stepping {:.2} s",
-        l.ee_rms_after_transient,
-        e.ee_rms_after_transient,
-        l.ee_max_after_transient,
-        e.ee_max_after_transient,
-        l.la_final,
-        e.la_final,
-        overruns.last().unwrap(),
-        run.timing.stepping_s
-    );
-    assert!(run.timing.stepping_s >= 19.9, "paced to the wall clock");
-    // A machine that stalls the master for tens of ms (overruns) lets the emulator's
-    // robot run on under held torques: then only "still tracks" (4.5 % of the
-    // initial 0.11 m error) is asserted, not the real-time bound.
-    let missed = *overruns.last().unwrap();
-    let bound = if missed <= 100.0 { 1.5e-3 } else { 5e-3 };
-    if missed > 100.0 {
-        eprintln!("{missed} overruns (> 0.5 % of the steps): the machine did not keep real time; bound {bound} m");
+/// The controller's outputs (every `NhwmmController.*` column), by name.
+fn controller_columns(run: &Run) -> Vec<(String, Vec<f64>)> {
+    let cols: Vec<(String, Vec<f64>)> = run
+        .table
+        .columns
+        .iter()
+        .filter(|c| c.starts_with("NhwmmController."))
+        .map(|c| (c.clone(), run.table.column(c).unwrap()))
+        .collect();
+    assert!(cols.len() >= 8, "{:?}", run.table.columns);
+    cols
+}
+
+/// `a` and `b` hold bit for bit the same controller outputs, on the same rows.
+fn assert_same_controller_outputs(a: &Run, b: &Run, what: &str) {
+    let (ca, cb) = (controller_columns(a), controller_columns(b));
+    assert_eq!(ca.len(), cb.len(), "{what}: the columns");
+    for ((name, x), (name_b, y)) in ca.iter().zip(&cb) {
+        assert_eq!(name, name_b);
+        assert_eq!(x.len(), y.len(), "{what}: {name} rows");
+        if let Some(k) = (0..x.len()).find(|&k| x[k].to_bits() != y[k].to_bits()) {
+            panic!(
+                "{what}: {name} differs first at row {k} (t = {}): {} vs {}",
+                a.table.column("time").map_or(f64::NAN, |t| t[k]),
+                x[k],
+                y[k]
+            );
+        }
     }
-    assert!(
-        l.ee_rms_after_transient < bound,
-        "{} (bound {bound} m, {missed} overruns)",
-        l.ee_rms_after_transient
+}
+
+/// Case 1 over the link, 2 s: paced to the wall clock (with whatever overruns the
+/// machine causes) and as fast as the master goes, the controller computes the same
+/// numbers, bit for bit, and they are the emulated-boards co-simulation's without
+/// the encoder delay (whose physics is the plant FMU's, sampled at the same steps).
+#[test]
+fn link_runs_do_not_depend_on_scheduling_and_equal_the_emulated_boards() {
+    let paced = variant(1, Boards::Link, 2.0);
+    let mut unpaced = paced.clone();
+    set(&mut unpaced, Role::Gateway, "real_time", "false");
+    let a = link_run(&paced);
+    let b = link_run(&unpaced);
+    let overruns = a.table.column("NhwmmGateway.overruns").unwrap();
+    eprintln!(
+        "case 1 over the link, 2 s: paced {:.2} s ({} overruns), unpaced {:.2} s",
+        a.timing.stepping_s,
+        overruns.last().unwrap(),
+        b.timing.stepping_s
     );
-    assert!(l.la_final < 0.2 * l.la_initial, "{}", l.la_final);
+    assert!(a.timing.stepping_s >= 1.99, "paced to the wall clock");
+    assert_same_controller_outputs(&a, &b, "paced vs unpaced link runs");
+
+    let mut emulated = variant(1, Boards::Emulated, 2.0);
+    set(&mut emulated, Role::Gateway, "encoder_delay", "0");
+    let e = master::run(&emulated, &fmus()).unwrap();
+    assert_same_controller_outputs(&a, &e, "link vs emulated boards (encoder_delay = 0)");
+    for c in ["count_R", "count_L", "count_1", "count_2"] {
+        let name = format!("NhwmmGateway.{c}");
+        assert_eq!(
+            a.table.column(&name).unwrap(),
+            e.table.column(&name).unwrap(),
+            "{name}"
+        );
+    }
+}
+
+/// Case 2 over the link (unpaced, to just past the pulse): the emulator's robot takes
+/// the pulse, at the same steps as the plant does in the emulated-boards run.
+#[test]
+fn case_2_over_the_link_takes_the_pulse_like_the_plant() {
+    let stop = 6.0;
+    let mut linked = variant(2, Boards::Link, stop);
+    set(&mut linked, Role::Gateway, "real_time", "false");
+    let disturbed = link_run(&linked);
+    let undisturbed = link_run(&linked.without_disturbance());
+    let t = disturbed.table.column("time").unwrap();
+    let tau = disturbed.table.column("NhwmmController.tau_1").unwrap();
+    let tau0 = undisturbed.table.column("NhwmmController.tau_1").unwrap();
+    let first = (0..t.len()).find(|&k| tau[k] != tau0[k]);
+    let pulse = linked.case.disturbance.unwrap();
+    // the pulse acts over [t_dist, t_dist + T_dist): nothing changes before
+    let first = first.expect("the pulse changed nothing");
+    assert!(t[first] > pulse.t, "changed at t = {} before the pulse", t[first]);
+    eprintln!(
+        "case 2 over the link: the controller's output first differs at t = {}",
+        t[first]
+    );
+
+    let mut emulated = variant(2, Boards::Emulated, stop);
+    set(&mut emulated, Role::Gateway, "encoder_delay", "0");
+    let e = master::run(&emulated, &fmus()).unwrap();
+    assert_same_controller_outputs(&disturbed, &e, "case 2: link vs emulated boards");
 }
