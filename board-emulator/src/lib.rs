@@ -9,20 +9,20 @@
 //!   integrates `[n, n+1)/rate`; a command received during a tick applies from the
 //!   next one. If the thread falls behind it runs the missed ticks back to back,
 //!   so physics time keeps up with the wall clock.
-//! - Watchdog: after the first PWM command of a session, if no PWM command arrives
-//!   for longer than `watchdog`, the amplifiers are put in their safe state (zero
-//!   current), a fault frame is sent, and every later report/heartbeat carries the
-//!   SAFE status bit. Only a new handshake (hello) clears it.
-//! - A PWM command repeated with the same sequence number (a gateway's resend) is
-//!   answered again; one older than the last is ignored.
+//! - The link: each connection runs the protocol's board-side state machine
+//!   (`nhwmm_protocol::board::BoardLink`, the code a firmware runs): handshake,
+//!   sequence numbers, PWM checks, heartbeats and the watchdog (after the first PWM
+//!   command of a session, a silence longer than `watchdog` puts the amplifiers at
+//!   zero current, sends a fault frame and sets SAFE until the next hello). A
+//!   resend (same sequence number) is answered again, not applied twice; an older
+//!   command is ignored. [`Board`] is its [`Hardware`].
 
 #![deny(missing_docs)]
 
 use nalgebra::Vector2;
 use nhwmm_boards::boards::{Amplifier, BoardConfig, JOINTS};
-use nhwmm_boards::protocol::{
-    encode, fault, seq_after, status, Deframer, Frame, Message, PROTOCOL_VERSION,
-};
+use nhwmm_boards::protocol::board::{BoardLink, Event, Hardware, Sample, Settings};
+use nhwmm_boards::protocol::fault;
 use nhwmm_boards::transport::{make_raw, Transport, TransportError};
 use nhwmm_robot::kinematics::relative_joint_angles;
 use nhwmm_robot::{Inputs, Integrator, Params, State};
@@ -112,9 +112,6 @@ struct BoardState {
     applied: [i16; JOINTS],
     amps: [Amplifier; JOINTS],
     counts: [i32; JOINTS],
-    session_open: bool,
-    last_command: Option<Instant>,
-    safe: bool,
     faults: u64,
     last_fault: (u8, u32),
 }
@@ -126,8 +123,6 @@ pub struct BoardSnapshot {
     pub counts: [i32; JOINTS],
     /// the physics tick
     pub tick: u32,
-    /// the status bits (`status::SAFE`, `status::SESSION`)
-    pub status: u8,
     /// the amplifier commands in effect
     pub applied: [i16; JOINTS],
     /// the emulated robot's state
@@ -155,9 +150,6 @@ impl Board {
                 applied: [0; JOINTS],
                 amps: [Amplifier::default(); JOINTS],
                 counts,
-                session_open: false,
-                last_command: None,
-                safe: false,
                 faults: 0,
                 last_fault: (0, 0),
             }),
@@ -181,22 +173,10 @@ impl Board {
         &self.cfg
     }
 
-    fn status_of(s: &BoardState) -> u8 {
-        let mut st = 0;
-        if s.safe {
-            st |= status::SAFE;
-        }
-        if s.session_open {
-            st |= status::SESSION;
-        }
-        st
-    }
-
     fn snapshot_of(s: &BoardState) -> BoardSnapshot {
         BoardSnapshot {
             counts: s.counts,
             tick: s.tick,
-            status: Self::status_of(s),
             applied: s.applied,
             robot: s.robot,
         }
@@ -207,7 +187,7 @@ impl Board {
         Self::snapshot_of(&self.lock())
     }
 
-    /// Number of faults raised so far and the last one.
+    /// Number of hardware faults (physics failures) raised so far and the last one.
     pub fn faults(&self) -> (u64, (u8, u32)) {
         let s = self.lock();
         (s.faults, s.last_fault)
@@ -218,25 +198,16 @@ impl Board {
         s.last_fault = (code, detail);
     }
 
-    /// A handshake: opens a session, clears the safe state, zeroes the duties.
-    pub fn open_session(&self) -> BoardSnapshot {
-        let mut s = self.lock();
-        s.session_open = true;
-        s.safe = false;
-        s.applied = [0; JOINTS];
-        s.last_command = None;
-        Self::snapshot_of(&s)
+    /// Zero current on every channel (a handshake, the safe state).
+    pub fn stop(&self) {
+        self.lock().applied = [0; JOINTS];
     }
 
-    /// Applies a PWM command (ignored in the safe state) and feeds the watchdog;
-    /// returns the sample the report carries.
+    /// Applies a PWM command; returns the sample the report carries.
     pub fn command(&self, duties: [i16; JOINTS]) -> BoardSnapshot {
         let mut s = self.lock();
         self.commands.fetch_add(1, Ordering::Relaxed);
-        if !s.safe {
-            s.applied = duties;
-            s.last_command = Some(Instant::now());
-        }
+        s.applied = duties;
         Self::snapshot_of(&s)
     }
 
@@ -245,18 +216,6 @@ impl Board {
     /// exactly from when its duty codes act.
     fn tick(&self, dt: f64) {
         let mut s = self.lock();
-        if let Some(last) = s.last_command {
-            let silent = last.elapsed();
-            if !s.safe && silent > self.cfg.watchdog {
-                s.safe = true;
-                s.applied = [0; JOINTS];
-                let ms = u32::try_from(silent.as_millis()).unwrap_or(u32::MAX);
-                Self::raise(&mut s, fault::WATCHDOG, ms);
-                if self.cfg.verbose {
-                    eprintln!("watchdog: no PWM command for {ms} ms, amplifiers at zero current");
-                }
-            }
-        }
         let b = &self.cfg.boards;
         let applied = s.applied;
         let tau = std::array::from_fn::<f64, JOINTS, _>(|j| {
@@ -280,8 +239,8 @@ impl Board {
                 s.counts = Self::counts_of(&self.cfg, &state);
             }
             Err(e) => {
-                if !s.safe {
-                    s.safe = true;
+                // the connections' state machines see the fault and go safe
+                if s.applied != [0; JOINTS] || s.faults == 0 {
                     s.applied = [0; JOINTS];
                     Self::raise(&mut s, fault::PHYSICS, 0);
                     eprintln!("physics failed ({e}): amplifiers at zero current");
@@ -320,142 +279,101 @@ fn physics_loop(board: &Board, stop: &AtomicBool) {
     }
 }
 
-/// One connection's protocol handler; returns when the peer closes or on `stop`.
+/// One connection's view of the boards, for the protocol's state machine: PWM
+/// commands go to the shared [`Board`], and its physics failures come back as faults.
+struct Connection<'a> {
+    board: &'a Board,
+    seen_faults: u64,
+}
+
+impl Hardware for Connection<'_> {
+    fn command(&mut self, duties: [i16; JOINTS]) -> Sample {
+        let s = self.board.command(duties);
+        Sample {
+            counts: s.counts,
+            tick: s.tick,
+        }
+    }
+    fn stop(&mut self) {
+        self.board.stop();
+    }
+    fn sample(&mut self) -> Sample {
+        let s = self.board.snapshot();
+        Sample {
+            counts: s.counts,
+            tick: s.tick,
+        }
+    }
+    fn fault(&mut self) -> Option<(u8, u32)> {
+        let (n, last) = self.board.faults();
+        (n != std::mem::replace(&mut self.seen_faults, n)).then_some(last)
+    }
+}
+
+/// The longest a connection waits for bytes before it runs the watchdog and the
+/// heartbeat again.
+const POLL: Duration = Duration::from_millis(2);
+
+/// One connection: the protocol's board-side state machine over `link`; returns
+/// when the peer closes or on `stop`.
 fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
     let cfg = &board.cfg;
-    let verbose = cfg.verbose;
-    let n_max = cfg.boards.duty_max();
-    let mut deframer = Deframer::new();
-    let mut seq: u32 = 0;
-    let mut last_cmd: Option<u32> = None;
-    let mut in_session = false;
-    let mut seen_faults = board.faults().0;
-    let mut next_heartbeat = Instant::now() + cfg.heartbeat;
-    let mut send = |link: &mut Transport, msg: Message| -> bool {
-        seq = seq.wrapping_add(1);
-        let wire = encode(&Frame { seq, msg });
-        link.write_all(&wire, Instant::now() + Duration::from_millis(200))
-            .is_ok()
+    let micros = |d: Duration| u64::try_from(d.as_micros()).unwrap_or(u64::MAX);
+    let settings = Settings {
+        pwm_bits: u8::try_from(cfg.boards.pwm_bits).unwrap_or(0),
+        watchdog_us: micros(cfg.watchdog),
+        heartbeat_us: micros(cfg.heartbeat),
     };
-    let heartbeat = |snap: &BoardSnapshot| Message::Heartbeat {
-        status: snap.status,
-        tick: snap.tick,
-        applied: snap.applied,
+    let origin = Instant::now();
+    let mut proto = BoardLink::new(settings, 0);
+    let mut hw = Connection {
+        board,
+        seen_faults: board.faults().0,
+    };
+    // what an event means for the counters and the log; false: the link is gone
+    let emit = |link: &mut Transport, event: &Event, bytes: &[u8]| -> bool {
+        if event.is_rejection() {
+            board.frame_errors.fetch_add(1, Ordering::Relaxed);
+        }
+        if cfg.verbose {
+            match event {
+                Event::Rejected(e) => eprintln!("rejected frame: {e}"),
+                Event::SessionOpened { nonce } => eprintln!("session opened (nonce {nonce:08x})"),
+                Event::PeerFault { code, detail } => {
+                    eprintln!("the gateway reports fault {code} ({detail})")
+                }
+                Event::WatchdogTripped { silent_ms } => eprintln!(
+                    "watchdog: no PWM command for {silent_ms} ms, amplifiers at zero current"
+                ),
+                _ => {}
+            }
+        }
+        bytes.is_empty()
+            || link
+                .write_all(bytes, Instant::now() + Duration::from_millis(200))
+                .is_ok()
     };
     let mut buf = [0u8; 512];
     while !stop.load(Ordering::Relaxed) {
-        let (faults, (code, detail)) = board.faults();
-        if faults != seen_faults {
-            seen_faults = faults;
-            if in_session && !send(&mut link, Message::Fault { code, detail }) {
+        while let Some(out) = proto.poll(micros(origin.elapsed()), &mut hw) {
+            if !emit(&mut link, &out.event, out.bytes()) {
                 return;
             }
         }
-        let now = Instant::now();
-        if !cfg.heartbeat.is_zero() && now >= next_heartbeat {
-            next_heartbeat = now + cfg.heartbeat;
-            if in_session && !send(&mut link, heartbeat(&board.snapshot())) {
-                return;
-            }
-        }
-        let until = (now + Duration::from_millis(5)).min(if cfg.heartbeat.is_zero() {
-            now + Duration::from_millis(5)
-        } else {
-            next_heartbeat
-        });
-        let n = match link.read(&mut buf, until) {
+        let n = match link.read(&mut buf, Instant::now() + POLL) {
             Ok(n) => n,
             Err(TransportError::Timeout) => continue,
             Err(e) => {
-                if verbose {
+                if cfg.verbose {
                     eprintln!("connection ended: {e}");
                 }
                 return;
             }
         };
+        let now = micros(origin.elapsed());
         for &byte in buf.iter().take(n) {
-            let frame = match deframer.push(byte) {
-                None => continue,
-                Some(Ok(f)) => f,
-                Some(Err(e)) => {
-                    board.frame_errors.fetch_add(1, Ordering::Relaxed);
-                    if verbose {
-                        eprintln!("rejected frame: {e}");
-                    }
-                    continue;
-                }
-            };
-            let reply = match frame.msg {
-                Message::Hello { nonce, version, .. } => {
-                    if version != PROTOCOL_VERSION {
-                        Some(Message::Fault {
-                            code: fault::VERSION,
-                            detail: u32::from(PROTOCOL_VERSION),
-                        })
-                    } else {
-                        in_session = true;
-                        last_cmd = Some(frame.seq);
-                        let snap = board.open_session();
-                        seen_faults = board.faults().0;
-                        if verbose {
-                            eprintln!("session opened (nonce {nonce:08x})");
-                        }
-                        Some(Message::HelloAck {
-                            nonce,
-                            version: PROTOCOL_VERSION,
-                            channels: JOINTS as u8,
-                            pwm_bits: u8::try_from(cfg.boards.pwm_bits).unwrap_or(0),
-                            status: snap.status,
-                            tick: snap.tick,
-                            counts: snap.counts,
-                        })
-                    }
-                }
-                Message::Pwm { duties } => {
-                    let fresh = match last_cmd {
-                        Some(l) => frame.seq == l || seq_after(frame.seq, l),
-                        None => true,
-                    };
-                    if !in_session {
-                        Some(Message::Fault {
-                            code: fault::NO_SESSION,
-                            detail: 0,
-                        })
-                    } else if !fresh {
-                        board.frame_errors.fetch_add(1, Ordering::Relaxed);
-                        None
-                    } else if let Some(ch) = duties.iter().position(|d| i32::from(*d).abs() > n_max)
-                    {
-                        Some(Message::Fault {
-                            code: fault::BAD_COMMAND,
-                            detail: ch as u32,
-                        })
-                    } else {
-                        last_cmd = Some(frame.seq);
-                        let snap = board.command(duties);
-                        Some(Message::Report {
-                            ack: frame.seq,
-                            tick: snap.tick,
-                            status: snap.status,
-                            counts: snap.counts,
-                            applied: snap.applied,
-                        })
-                    }
-                }
-                Message::Heartbeat { .. } => Some(heartbeat(&board.snapshot())),
-                Message::Fault { code, detail } => {
-                    if verbose {
-                        eprintln!("the gateway reports fault {code} ({detail})");
-                    }
-                    None
-                }
-                Message::HelloAck { .. } | Message::Report { .. } => {
-                    board.frame_errors.fetch_add(1, Ordering::Relaxed);
-                    None
-                }
-            };
-            if let Some(msg) = reply {
-                if !send(&mut link, msg) {
+            if let Some(out) = proto.receive(byte, now, &mut hw) {
+                if !emit(&mut link, &out.event, out.bytes()) {
                     return;
                 }
             }
@@ -582,27 +500,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn watchdog_trips_and_zeroes_the_amplifiers() {
-        let cfg = EmulatorConfig {
-            watchdog: Duration::from_millis(20),
-            ..Default::default()
+    fn a_physics_failure_reaches_the_connection_once_as_a_fault() {
+        let board = Board::new(EmulatorConfig::default());
+        let mut c = Connection {
+            board: &board,
+            seen_faults: 0,
         };
-        let board = Board::new(cfg);
-        board.open_session();
-        let snap = board.command([100, -100, 5, 0]);
-        assert_eq!(snap.applied, [100, -100, 5, 0]);
+        assert_eq!(c.command([100, -100, 5, 0]).tick, 0);
+        assert_eq!(board.snapshot().applied, [100, -100, 5, 0]);
+        assert_eq!(c.fault(), None);
+        {
+            let mut s = board.lock();
+            s.robot.q[0] = f64::NAN;
+        }
         board.tick(1e-3);
-        assert_eq!(board.snapshot().status & status::SAFE, 0);
-        std::thread::sleep(Duration::from_millis(30));
-        board.tick(1e-3);
-        let snap = board.snapshot();
-        assert_ne!(snap.status & status::SAFE, 0);
-        assert_eq!(snap.applied, [0; JOINTS]);
-        assert_eq!(board.faults().1 .0, fault::WATCHDOG);
-        // commands are ignored until a new handshake
-        assert_eq!(board.command([7; JOINTS]).applied, [0; JOINTS]);
-        board.open_session();
-        assert_eq!(board.command([7; JOINTS]).applied, [7; JOINTS]);
+        assert_eq!(board.snapshot().applied, [0; JOINTS]);
+        assert_eq!(c.fault(), Some((fault::PHYSICS, 0)));
+        assert_eq!(c.fault(), None);
     }
 
     #[test]

@@ -67,7 +67,7 @@ fn fake_board(b: Behaviour) -> (String, JoinHandle<()>) {
                 Ok(n) => n,
                 Err(_) => continue,
             };
-            for f in d.push_all(&buf[..n]).into_iter().filter_map(Result::ok) {
+            for f in d.feed(&buf[..n]).filter_map(Result::ok).collect::<Vec<_>>() {
                 match f.msg {
                     Message::Hello { nonce, .. } => {
                         let ack = Frame {
@@ -111,22 +111,23 @@ fn batch(b: Behaviour, cmd: u32, k: i32) -> Vec<u8> {
     let mut out = Vec::new();
     match b {
         Behaviour::Inject => {
-            out.extend(corrupt(encode(&valid)));
+            out.extend(corrupt(encode(&valid).to_vec()));
             let other = encode(&report(base + 2, cmd, k + 100));
             out.extend_from_slice(&other[..other.len() / 2]); // truncated, no end delimiter
             if k > 0 {
-                out.extend(encode(&report(base - 3, cmd - 1, k - 1))); // the last good one again
+                out.extend_from_slice(&encode(&report(base - 3, cmd - 1, k - 1)));
+                // the last good one again
             }
-            out.extend(encode(&report(base, cmd.wrapping_add(7), k + 200))); // never asked for
-            out.extend(encode(&valid));
-            out.extend(encode(&report(base - 1, cmd, k + 300))); // older seq, arrives later
+            out.extend_from_slice(&encode(&report(base, cmd.wrapping_add(7), k + 200))); // never asked for
+            out.extend_from_slice(&encode(&valid));
+            out.extend_from_slice(&encode(&report(base - 1, cmd, k + 300))); // older seq, arrives later
         }
         Behaviour::CorruptOnly => {
             for _ in 0..3 {
-                out.extend(corrupt(encode(&valid)));
+                out.extend(corrupt(encode(&valid).to_vec()));
             }
         }
-        Behaviour::Fault => out.extend(encode(&Frame {
+        Behaviour::Fault => out.extend_from_slice(&encode(&Frame {
             seq: base,
             msg: Message::Fault {
                 code: fault::BAD_COMMAND,

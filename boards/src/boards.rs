@@ -11,8 +11,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::f64::consts::TAU;
 
-/// The joints in the order of every array here: right wheel, left wheel, joint 1, joint 2.
-pub const JOINTS: usize = 4;
+/// The joints in the order of every array here: right wheel, left wheel, joint 1,
+/// joint 2; one link-protocol channel each.
+pub const JOINTS: usize = nhwmm_protocol::CHANNELS;
 /// One letter or digit per joint, in the order of [`JOINTS`], for variable names.
 pub const JOINT_NAMES: [&str; JOINTS] = ["R", "L", "1", "2"];
 

@@ -15,10 +15,11 @@
 //!   counts of the report answering it, sampled by the boards when they applied it
 //!   (so `encoder_delay` is not used: the link's own latency is real).
 //!
-//! FMU state: in emulated mode everything is saved and restored. In link mode the
-//! link (a socket or a device) cannot be serialized: the layer saves the rest, the
-//! link handle is skipped, and the first `fmi2DoStep` after a restore fails with a
-//! message saying so.
+//! FMU state: in emulated mode everything is saved and restored. In link mode
+//! `fmi2GetFMUstate` and `fmi2SetFMUstate` are refused (fmi2Error, logged): the
+//! boards and the robot behind them cannot be rewound, and the link (a socket or a
+//! device) cannot be serialized ([`Gateway::check_fmu_state`]). A state saved
+//! before `fmi2ExitInitializationMode` holds no link and restores in either mode.
 
 use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS, JOINT_NAMES};
 use crate::link::{BoardSample, Link, LinkConfig};
@@ -49,6 +50,9 @@ const DUTY: [IntVar; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty
 
 /// The longest step `real_time` paces (one call waits up to this long).
 pub const MAX_PACED_STEP: f64 = 1.0;
+
+/// Why FMU states are refused in link mode.
+pub const LINK_MODE_STATE: &str = "FMU states are not supported in link mode (mode = 1): the boards and the robot behind them cannot be rewound, and the byte link cannot be saved. Use fmi2Reset and initialize again, or mode = 0 (emulated boards) for runs that need FMU states";
 
 /// Overruns logged one by one before the log thins out to every 1000th.
 const OVERRUNS_LOGGED: u64 = 10;
@@ -374,6 +378,9 @@ impl Model for Gateway {
     }
 
     fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        if self.mode == Mode::Link {
+            return Err(LINK_MODE_STATE.into());
+        }
         self.boards.validate()?;
         if !(self.timeout.is_finite() && self.timeout > 0.0 && self.timeout <= 3600.0) {
             return Err(format!(
@@ -384,12 +391,15 @@ impl Model for Gateway {
         Ok(())
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
-        if self.mode == Mode::Link && self.link.0.is_none() {
-            return Err(self.link_error(
-                "this instance was restored from an FMU state in link mode (fmi2SetFMUstate): the byte link to the boards cannot be saved or restored. Use fmi2Reset and initialize again, or mode = 0 (emulated boards) for runs that need FMU states",
-            ));
+    /// Link mode: refused, see [`LINK_MODE_STATE`].
+    fn check_fmu_state(&self) -> Result<(), String> {
+        match self.mode {
+            Mode::Emulated => Ok(()),
+            Mode::Link => Err(self.link_error(LINK_MODE_STATE)),
         }
+    }
+
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
         let slot = self.real_time.then(|| self.pacer.start(t, h));
         let mut rtt = 0.0;
         match self.mode {
@@ -403,7 +413,7 @@ impl Model for Gateway {
                 let codes: [i16; JOINTS] =
                     std::array::from_fn(|j| i16::try_from(duties[j]).unwrap_or(0));
                 let Some(link) = self.link.0.as_mut() else {
-                    return Err("the link is not open".into());
+                    return Err(self.link_error("the link to the boards is not open"));
                 };
                 let before = link.stats;
                 let result = link.exchange(codes);
@@ -542,15 +552,24 @@ mod tests {
     }
 
     #[test]
-    fn a_restored_link_mode_state_fails_its_next_step_clearly() {
-        // a link-mode model as the layer restores it: no link handle
+    fn link_mode_refuses_fmu_states_and_emulated_mode_allows_them() {
         let mut v = values();
         let mut g = init(&mut v);
+        assert_eq!(g.check_fmu_state(), Ok(()));
+        assert_eq!(g.check_restored(&v), Ok(()));
+        // a link-mode model (the link itself is not needed for the refusal)
         g.mode = Mode::Link;
         g.endpoint = Some("tcp 127.0.0.1:1".into());
-        let restored: Gateway = g.clone();
-        let mut r = restored;
-        let e = r.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap_err();
-        assert!(e.contains("restored from an FMU state in link mode"), "{e}");
+        let e = g.check_fmu_state().unwrap_err();
+        assert!(
+            e.contains("not supported in link mode") && e.contains("tcp 127.0.0.1:1"),
+            "{e}"
+        );
+        // a blob holding a link-mode model is refused as it is restored
+        let e = g.check_restored(&v).unwrap_err();
+        assert!(e.contains("not supported in link mode"), "{e}");
+        // and a link-mode model without its link fails its step, saying so
+        let e = g.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap_err();
+        assert!(e.contains("link to the boards is not open"), "{e}");
     }
 }

@@ -2,8 +2,9 @@
 //! current-amplifier boards (paper section V.B, docs/model.md §2), emulated in the
 //! model or reached over a byte link, and the link protocol both sides speak.
 //!
-//! Modules: [`boards`] (the formulas of docs/model.md §2), [`protocol`] (frames, see
-//! `PROTOCOL.md`), [`transport`] (TCP / serial with deadlines), [`link`] (the
+//! Modules: [`boards`] (the formulas of docs/model.md §2), [`protocol`] (the
+//! `nhwmm-protocol` crate: frames and the board side, see `protocol/PROTOCOL.md`),
+//! [`transport`] (TCP / serial with deadlines), [`link`] (the
 //! gateway's side of a session), [`framelog`], [`realtime`] (wall-clock pacing),
 //! [`gateway`] (the model), [`variables`] (its declaration).
 //!
@@ -23,7 +24,6 @@ pub mod boards;
 pub mod framelog;
 pub mod gateway;
 pub mod link;
-pub mod protocol;
 pub mod realtime;
 pub mod transport;
 // The variants are the FMI variable names; each one's description is its declaration.
@@ -31,3 +31,15 @@ pub mod transport;
 pub mod variables;
 
 pub use gateway::Gateway;
+
+/// The link protocol: the `no_std` crate `nhwmm-protocol` (frames, parser, the
+/// board-side state machine), shared with the board emulator and a board's
+/// firmware, and a host-side helper.
+pub mod protocol {
+    pub use nhwmm_protocol::*;
+
+    /// Lower-case hex of `bytes`, for frame logs and messages.
+    pub fn hex(bytes: &[u8]) -> String {
+        Hex(bytes).to_string()
+    }
+}

@@ -98,6 +98,19 @@ impl std::fmt::Display for LinkError {
     }
 }
 
+impl LinkError {
+    /// A timeout of the transport (a write that could not finish) says how long
+    /// the whole call waited, from `start`.
+    fn since(self, start: Instant) -> Self {
+        match self {
+            Self::Timeout { waited } if waited.is_zero() => Self::Timeout {
+                waited: start.elapsed(),
+            },
+            e => e,
+        }
+    }
+}
+
 impl From<TransportError> for LinkError {
     fn from(e: TransportError) -> Self {
         match e {
@@ -131,9 +144,14 @@ impl LinkConfig {
     }
 }
 
+/// Bytes read at most per `read(2)`: the most the link scans between two looks at
+/// the clock.
+const RX_CHUNK: usize = 512;
+
 enum Event {
     Frame(Frame),
     Bad(FrameError),
+    /// `until` passed (quiet link, or bytes that made no frame)
     Silence,
 }
 
@@ -192,8 +210,10 @@ impl Link {
             last_sample: None,
             cfg,
         };
+        let start = Instant::now();
         let sample = link
             .handshake(deadline)
+            .map_err(|e| e.since(start))
             .map_err(|e| format!("{} ({})", e, link.cfg.endpoint))?;
         Ok((link, sample))
     }
@@ -222,7 +242,11 @@ impl Link {
         }
     }
 
-    /// The next parsed chunk, reading as needed, or `Silence` at `until`.
+    /// The next parsed chunk, reading as needed, or `Silence` once `until` has
+    /// passed, whatever arrives: a peer streaming bytes that never complete a frame
+    /// (no delimiter, or only delimiters) does not hold the call past `until`. The
+    /// clock is read after every read of at most [`RX_CHUNK`] bytes, so at most that
+    /// many bytes are scanned past `until`.
     fn next_event(&mut self, until: Instant) -> Result<Event, LinkError> {
         loop {
             while let Some(b) = self.rx.pop_front() {
@@ -232,7 +256,10 @@ impl Link {
                     None => {}
                 }
             }
-            let mut buf = [0u8; 512];
+            if Instant::now() >= until {
+                return Ok(Event::Silence);
+            }
+            let mut buf = [0u8; RX_CHUNK];
             match self.transport.read(&mut buf, until) {
                 Ok(n) => self.rx.extend(buf.iter().take(n)),
                 Err(TransportError::Timeout) => return Ok(Event::Silence),
@@ -348,6 +375,15 @@ impl Link {
     /// `cfg.timeout` in all.
     pub fn exchange(&mut self, duties: [i16; JOINTS]) -> Result<BoardSample, LinkError> {
         let start = Instant::now();
+        self.exchange_from(start, duties)
+            .map_err(|e| e.since(start))
+    }
+
+    fn exchange_from(
+        &mut self,
+        start: Instant,
+        duties: [i16; JOINTS],
+    ) -> Result<BoardSample, LinkError> {
         let deadline = start + self.cfg.timeout;
         let cmd = Frame {
             seq: self.next_seq(),
@@ -449,6 +485,10 @@ impl Link {
     /// Sends a heartbeat and waits for the board's, within `cfg.timeout`.
     pub fn heartbeat(&mut self) -> Result<BoardSample, LinkError> {
         let start = Instant::now();
+        self.heartbeat_from(start).map_err(|e| e.since(start))
+    }
+
+    fn heartbeat_from(&mut self, start: Instant) -> Result<BoardSample, LinkError> {
         let deadline = start + self.cfg.timeout;
         let hb = Frame {
             seq: self.next_seq(),

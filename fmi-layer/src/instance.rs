@@ -378,9 +378,18 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// The model's own refusal of FMU states ([`Model::check_fmu_state`]).
+    fn fmu_state_allowed(&self) -> CallResult {
+        match &self.model {
+            Some(m) => m.check_fmu_state(),
+            None => Ok(()),
+        }
+    }
+
     /// The serialized FMU state (also what `fmi2GetFMUstate` keeps).
     pub fn serialize_state(&self) -> CallResult<Vec<u8>> {
         self.require(Call::GetFmuState)?;
+        self.fmu_state_allowed()?;
         let info = &self.described.info;
         snapshot::encode(info.model_identifier, &self.described.guid, &self.saved())
     }
@@ -389,6 +398,7 @@ impl<M: Model> Instance<M> {
     /// instance of any process; refuses anything else and then changes nothing.
     pub fn restore_state(&mut self, bytes: &[u8]) -> CallResult {
         self.require(Call::SetFmuState)?;
+        self.fmu_state_allowed()?;
         let info = &self.described.info;
         let saved: Saved<M> = snapshot::decode(info.model_identifier, &self.described.guid, bytes)?;
         if !saved.values.matches(info) {

@@ -54,6 +54,15 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     fn check_restored(&self, _values: &Values) -> Result<(), String> {
         Ok(())
     }
+
+    /// Whether this model's state can be saved now, and replaced by a restored one
+    /// (`fmi2GetFMUstate`, `fmi2SetFMUstate`): `Err` says why not (e.g. the gateway
+    /// in link mode, whose boards cannot be rewound). The layer refuses both calls
+    /// with `fmi2Error` and this message, and changes nothing. The capability flags
+    /// are static per FMU, so a model whose mode decides it refuses here.
+    fn check_fmu_state(&self) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// A declaration with what this layer implements for every model written into the

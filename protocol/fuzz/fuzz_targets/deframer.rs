@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use nhwmm_boards::protocol::{encode, Deframer};
+use nhwmm_protocol::{encode, Deframer};
 
 fuzz_target!(|data: &[u8]| {
     let mut d = Deframer::new();

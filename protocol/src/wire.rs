@@ -1,12 +1,17 @@
-//! The byte-link protocol between the gateway and the boards (see `PROTOCOL.md`):
-//! messages, their encoding into frames, and a streaming parser that survives any
-//! byte sequence.
+//! The wire format (see `PROTOCOL.md` sections 1, 2 and 4): messages, their encoding
+//! into frames, and a streaming parser that survives any byte sequence. Fixed-size
+//! buffers only: nothing here allocates.
 //!
 //! A frame on the wire is `0x00, COBS(body), 0x00` with
 //! `body = type (u8) | seq (u32 LE) | payload | CRC-32C (u32 LE) of type..payload`.
 //! Every multi-byte field is little-endian; each message type has one exact length.
 
-use crate::boards::JOINTS;
+use core::fmt;
+use core::ops::Deref;
+
+/// Channels of the boards, always in the order right wheel, left wheel, joint 1,
+/// joint 2 (the gateway's joints).
+pub const CHANNELS: usize = 4;
 
 /// Protocol version carried by the handshake.
 pub const PROTOCOL_VERSION: u16 = 1;
@@ -14,13 +19,16 @@ pub const PROTOCOL_VERSION: u16 = 1;
 /// The CRC of every frame: CRC-32C (Castagnoli, as in iSCSI/ext4/SCTP).
 pub const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
 
-/// Bytes of `type | seq` before the payload, and of the CRC after it.
-const HEADER: usize = 5;
-const TRAILER: usize = 4;
+/// Bytes of `type | seq` before the payload.
+pub const HEADER: usize = 5;
+/// Bytes of the CRC after the payload.
+pub const TRAILER: usize = 4;
 /// The longest body (an encoder report) and its longest COBS encoding.
 pub const MAX_BODY: usize = HEADER + 33 + TRAILER;
 /// The longest COBS encoding of a body, without the delimiter.
 pub const MAX_ENCODED: usize = MAX_BODY + MAX_BODY / 254 + 1;
+/// The longest frame on the wire: the longest encoding and its two delimiters.
+pub const MAX_WIRE: usize = MAX_ENCODED + 2;
 
 /// Message type codes.
 pub mod kind {
@@ -101,12 +109,12 @@ pub enum Message {
         /// board time, in board ticks
         tick: u32,
         /// the encoder counts
-        counts: [i32; JOINTS],
+        counts: [i32; CHANNELS],
     },
     /// gateway -> board: the duty codes to apply now (feeds the watchdog).
     Pwm {
         /// the signed duty codes, one per joint
-        duties: [i16; JOINTS],
+        duties: [i16; CHANNELS],
     },
     /// board -> gateway: the answer to the PWM command `ack`: the counters, sampled
     /// when the command was applied, at board time `tick`.
@@ -118,9 +126,9 @@ pub enum Message {
         /// the board status byte ([`status`])
         status: u8,
         /// the encoder counts
-        counts: [i32; JOINTS],
+        counts: [i32; CHANNELS],
         /// the duty codes applied
-        applied: [i16; JOINTS],
+        applied: [i16; CHANNELS],
     },
     /// either way: liveness. A board answers a gateway's heartbeat with its own.
     Heartbeat {
@@ -129,7 +137,7 @@ pub enum Message {
         /// board time, in board ticks
         tick: u32,
         /// the duty codes applied
-        applied: [i16; JOINTS],
+        applied: [i16; CHANNELS],
     },
     /// either way: something is wrong; see [`fault`].
     Fault {
@@ -172,8 +180,8 @@ pub enum FrameError {
     },
 }
 
-impl std::fmt::Display for FrameError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+impl fmt::Display for FrameError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Self::Oversize => write!(f, "more than {MAX_ENCODED} bytes without a delimiter"),
             Self::Cobs => write!(f, "invalid COBS encoding"),
@@ -212,7 +220,7 @@ impl Message {
         }
     }
 
-    fn write_payload(&self, out: &mut Vec<u8>) {
+    fn write_payload(&self, out: &mut Body) {
         match *self {
             Self::Hello {
                 nonce,
@@ -360,9 +368,72 @@ impl Reader<'_> {
     }
 }
 
+/// Up to `N` bytes in a fixed array (no allocation): a frame body ([`Body`]) or a
+/// frame as it goes on the wire ([`Wire`]). The bytes are the slice it derefs to.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct Bytes<const N: usize> {
+    buf: [u8; N],
+    len: usize,
+}
+
+/// A frame body: `type | seq | payload | CRC`.
+pub type Body = Bytes<MAX_BODY>;
+/// A frame on the wire: `0x00, COBS(body), 0x00`.
+pub type Wire = Bytes<MAX_WIRE>;
+
+impl<const N: usize> Bytes<N> {
+    /// No bytes.
+    pub const fn new() -> Self {
+        Self {
+            buf: [0; N],
+            len: 0,
+        }
+    }
+
+    /// Appends `bytes`; what does not fit is dropped (never the case for the
+    /// messages of this protocol, whose lengths are fixed).
+    fn extend_from_slice(&mut self, bytes: &[u8]) {
+        let end = (self.len + bytes.len()).min(N);
+        let n = end - self.len;
+        if let (Some(dst), Some(src)) = (self.buf.get_mut(self.len..end), bytes.get(..n)) {
+            dst.copy_from_slice(src);
+            self.len = end;
+        }
+    }
+
+    fn push(&mut self, byte: u8) {
+        self.extend_from_slice(&[byte]);
+    }
+}
+
+impl<const N: usize> Default for Bytes<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> Deref for Bytes<N> {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        self.buf.get(..self.len).unwrap_or_default()
+    }
+}
+
+impl<const N: usize> AsRef<[u8]> for Bytes<N> {
+    fn as_ref(&self) -> &[u8] {
+        self
+    }
+}
+
+impl<const N: usize> fmt::Debug for Bytes<N> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", Hex(self))
+    }
+}
+
 /// The body of a frame: `type | seq | payload | CRC`.
-pub fn body(frame: &Frame) -> Vec<u8> {
-    let mut out = Vec::with_capacity(MAX_BODY);
+pub fn body(frame: &Frame) -> Body {
+    let mut out = Body::new();
     out.push(frame.msg.kind());
     out.extend_from_slice(&frame.seq.to_le_bytes());
     frame.msg.write_payload(&mut out);
@@ -374,26 +445,23 @@ pub fn body(frame: &Frame) -> Vec<u8> {
 /// The bytes of a frame on the wire: `0x00, COBS(body), 0x00`. The leading
 /// delimiter ends whatever partial frame line noise left in the receiver, so a
 /// good frame is never glued to garbage.
-pub fn encode(frame: &Frame) -> Vec<u8> {
+pub fn encode(frame: &Frame) -> Wire {
     let body = body(frame);
-    let mut out = vec![0u8; cobs::max_encoding_length(body.len()) + 2];
-    let n = cobs::try_encode(&body, out.get_mut(1..).unwrap_or_default()).unwrap_or(0);
-    out.truncate(n + 2);
-    if let Some(last) = out.last_mut() {
-        *last = 0;
-    }
+    // the buffer is zeroed: both delimiters are in place once the length is set
+    let mut out = Wire::new();
+    let inner = out.buf.get_mut(1..MAX_WIRE - 1).unwrap_or_default();
+    let n = cobs::try_encode(&body, inner).unwrap_or(0);
+    out.len = n + 2;
     out
 }
 
 /// Parses the body of one frame (after COBS decoding).
 pub fn parse_body(body: &[u8]) -> Result<Frame, FrameError> {
-    if body.len() < HEADER + TRAILER {
+    let Some(split) = body.len().checked_sub(TRAILER).filter(|n| *n >= HEADER) else {
         return Err(FrameError::TooShort(body.len()));
-    }
-    let (data, crc) = body.split_at(body.len() - TRAILER);
-    let mut crc_bytes = [0u8; 4];
-    crc_bytes.copy_from_slice(crc);
-    if CRC.checksum(data) != u32::from_le_bytes(crc_bytes) {
+    };
+    let (data, crc) = body.split_at(split);
+    if CRC.checksum(data) != u32::from_le_bytes(Reader(crc).take()) {
         return Err(FrameError::Crc);
     }
     let (header, payload) = data.split_at(HEADER);
@@ -416,22 +484,26 @@ pub fn decode_chunk(chunk: &[u8]) -> Result<Frame, FrameError> {
 
 /// A streaming frame parser: feed it bytes as they arrive, one at a time; at every
 /// delimiter it yields the frame or the reason the chunk is not one. Empty chunks
-/// (the `00 00` between two frames) are not reported. Memory is bounded: a chunk
-/// growing past [`MAX_ENCODED`] is dropped and reported once, at its delimiter,
-/// as [`FrameError::Oversize`]; the parser is back in step at the next delimiter
-/// whatever came before.
+/// (the `00 00` between two frames) are not reported. Memory is fixed (two chunks
+/// of [`MAX_ENCODED`] bytes, no allocation): a chunk growing past [`MAX_ENCODED`]
+/// is dropped and reported once, at its delimiter, as [`FrameError::Oversize`];
+/// the parser is back in step at the next delimiter whatever came before.
 #[derive(Debug, Clone)]
 pub struct Deframer {
-    buf: Vec<u8>,
-    last: Vec<u8>,
+    buf: [u8; MAX_ENCODED],
+    len: usize,
+    last: [u8; MAX_ENCODED],
+    last_len: usize,
     oversize: bool,
 }
 
 impl Default for Deframer {
     fn default() -> Self {
         Self {
-            buf: Vec::with_capacity(MAX_ENCODED),
-            last: Vec::with_capacity(MAX_ENCODED),
+            buf: [0; MAX_ENCODED],
+            len: 0,
+            last: [0; MAX_ENCODED],
+            last_len: 0,
             oversize: false,
         }
     }
@@ -446,44 +518,54 @@ impl Deframer {
     /// Takes one byte; at a delimiter, returns the frame (or why it is none) that ended.
     pub fn push(&mut self, byte: u8) -> Option<Result<Frame, FrameError>> {
         if byte != 0 {
-            if self.buf.len() < MAX_ENCODED {
-                self.buf.push(byte);
-            } else {
-                self.oversize = true;
-                self.buf.clear();
+            match self.buf.get_mut(self.len) {
+                Some(slot) => {
+                    *slot = byte;
+                    self.len += 1;
+                }
+                None => {
+                    self.oversize = true;
+                    self.len = 0;
+                }
             }
             return None;
         }
-        std::mem::swap(&mut self.buf, &mut self.last);
-        self.buf.clear();
-        if std::mem::take(&mut self.oversize) {
+        core::mem::swap(&mut self.buf, &mut self.last);
+        self.last_len = core::mem::take(&mut self.len);
+        if core::mem::take(&mut self.oversize) {
+            self.last_len = 0;
             return Some(Err(FrameError::Oversize));
         }
-        if self.last.is_empty() {
+        if self.last_len == 0 {
             return None;
         }
-        Some(decode_chunk(&self.last))
+        Some(decode_chunk(self.last_chunk()))
     }
 
-    /// The bytes of the chunk behind the last reported result (for frame logs).
+    /// The bytes of the chunk behind the last reported result (for frame logs;
+    /// empty after an oversize chunk).
     pub fn last_chunk(&self) -> &[u8] {
-        &self.last
+        self.last.get(..self.last_len).unwrap_or_default()
     }
 
-    /// Bytes of an unfinished chunk (they belong to the next report).
+    /// Bytes of an unfinished chunk (they belong to the next frame).
     pub fn pending(&self) -> usize {
-        self.buf.len()
+        self.len
     }
 
     /// Forgets an unfinished chunk.
     pub fn clear(&mut self) {
-        self.buf.clear();
+        self.len = 0;
         self.oversize = false;
     }
 
-    /// Every result in `bytes`, in order (convenience for tests and tools).
-    pub fn push_all(&mut self, bytes: &[u8]) -> Vec<Result<Frame, FrameError>> {
-        bytes.iter().filter_map(|b| self.push(*b)).collect()
+    /// Every result in `bytes`, in order, as an iterator (it borrows the parser;
+    /// bytes after the last delimiter stay pending).
+    pub fn feed<'a>(
+        &'a mut self,
+        bytes: &'a [u8],
+    ) -> impl Iterator<Item = Result<Frame, FrameError>> + 'a {
+        bytes.iter().filter_map(move |b| self.push(*b))
     }
 }
 
@@ -494,19 +576,29 @@ pub fn seq_after(a: u32, b: u32) -> bool {
     d != 0 && d < 0x8000_0000
 }
 
-/// Lower-case hex of `bytes`, for frame logs and messages.
-pub fn hex(bytes: &[u8]) -> String {
-    use std::fmt::Write;
-    let mut s = String::with_capacity(bytes.len() * 2);
-    for b in bytes {
-        let _ = write!(s, "{b:02x}");
+/// Lower-case hex of bytes, as `Display` (for frame logs and messages; no
+/// allocation: `format!("{}", Hex(bytes))` where a `String` is wanted).
+#[derive(Clone, Copy)]
+pub struct Hex<'a>(pub &'a [u8]);
+
+impl fmt::Display for Hex<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.0.iter().try_for_each(|b| write!(f, "{b:02x}"))
     }
-    s
 }
+
+impl core::error::Error for FrameError {}
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    extern crate std;
+    use std::vec;
+    use std::vec::Vec;
+
+    fn all(d: &mut Deframer, bytes: &[u8]) -> Vec<Result<Frame, FrameError>> {
+        d.feed(bytes).collect()
+    }
 
     pub(crate) fn samples() -> Vec<Frame> {
         let msgs = [
@@ -562,7 +654,7 @@ mod tests {
             assert_eq!(wire.last(), Some(&0));
             assert!(!wire[1..wire.len() - 1].contains(&0));
             assert!(wire.len() <= MAX_ENCODED + 2);
-            assert_eq!(d.push_all(&wire), vec![Ok(f)]);
+            assert_eq!(all(&mut d, &wire), vec![Ok(f)]);
         }
     }
 
@@ -588,7 +680,7 @@ mod tests {
     #[test]
     fn rejects_each_kind_of_bad_chunk() {
         let good = body(&samples()[2]);
-        let mut flipped = good.clone();
+        let mut flipped = good.to_vec();
         flipped[6] ^= 0x10;
         assert_eq!(parse_body(&flipped), Err(FrameError::Crc));
         assert_eq!(parse_body(&good[..8]), Err(FrameError::TooShort(8)));
@@ -613,9 +705,9 @@ mod tests {
         let mut long = vec![0u8];
         long.extend(std::iter::repeat_n(7u8, 3 * MAX_ENCODED));
         long.push(0);
-        assert_eq!(d.push_all(&long), vec![Err(FrameError::Oversize)]);
+        assert_eq!(all(&mut d, &long), vec![Err(FrameError::Oversize)]);
         // and is in step right after
-        assert_eq!(d.push_all(&encode(&samples()[0])), vec![Ok(samples()[0])]);
+        assert_eq!(all(&mut d, &encode(&samples()[0])), vec![Ok(samples()[0])]);
     }
 
     #[test]
@@ -624,7 +716,7 @@ mod tests {
         let b = encode(&samples()[4]);
         let mut stream = a[..a.len() / 2].to_vec(); // no trailing delimiter
         stream.extend_from_slice(&b);
-        let got = Deframer::new().push_all(&stream);
+        let got = all(&mut Deframer::new(), &stream);
         assert_eq!(got.len(), 2);
         assert!(got[0].is_err());
         assert_eq!(got[1], Ok(samples()[4]));

@@ -2,7 +2,7 @@
 //! never accepts a frame that was not sent, and is back in step at the next
 //! delimiter.
 
-use nhwmm_boards::protocol::{encode, Deframer, Frame, Message, MAX_ENCODED};
+use nhwmm_protocol::{encode, Deframer, Frame, Message, MAX_ENCODED};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
@@ -78,11 +78,7 @@ fn cases() -> u32 {
 }
 
 fn accepted(bytes: &[u8]) -> Vec<Frame> {
-    Deframer::new()
-        .push_all(bytes)
-        .into_iter()
-        .filter_map(Result::ok)
-        .collect()
+    Deframer::new().feed(bytes).filter_map(Result::ok).collect()
 }
 
 fn is_subsequence(sub: &[Frame], of: &[Frame]) -> bool {
@@ -167,7 +163,7 @@ proptest! {
         let k = which.index(fs.len());
         let mut stream = Vec::new();
         for (i, f) in fs.iter().enumerate() {
-            let mut w = encode(f);
+            let mut w = encode(f).to_vec();
             if i == k {
                 let body = w.len() - 2;
                 let before = w.clone();
