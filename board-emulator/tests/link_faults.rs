@@ -214,3 +214,152 @@ fn nobody_answering_the_handshake_fails_initialization_at_the_timeout() {
     assert!(took < Duration::from_millis(150), "{took:?}");
     drop(listener);
 }
+
+/// What a hostile peer streams once it turns hostile.
+#[derive(Clone, Copy, Debug)]
+enum Hostile {
+    /// 'A' forever: no frame delimiter, ever
+    Letters,
+    /// zero bytes forever: only delimiters, empty chunks
+    Zeros,
+    /// one byte per millisecond of frames with a bad CRC (valid COBS, plausible length)
+    Trickle,
+    /// valid heartbeat frames, fresh sequence numbers, as fast as the link takes them
+    Heartbeats,
+}
+
+/// A peer on 127.0.0.1 that answers the handshake and `answered` commands like a
+/// board (if `answered` is `None` it does not even answer the hello), then streams
+/// `h` until the gateway closes or 20 s pass.
+fn hostile_board(h: Hostile, answered: Option<u32>) -> (String, JoinHandle<()>) {
+    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap().to_string();
+    let handle = std::thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        let end = Instant::now() + Duration::from_secs(20);
+        if let Some(n) = answered {
+            s.set_read_timeout(Some(Duration::from_millis(100)))
+                .unwrap();
+            let mut d = Deframer::new();
+            let (mut buf, mut k, mut seq) = ([0u8; 256], 0u32, 1u32);
+            while k < n && Instant::now() < end {
+                let got = match s.read(&mut buf) {
+                    Ok(0) => return,
+                    Ok(got) => got,
+                    Err(_) => continue,
+                };
+                let frames: Vec<Frame> = d.feed(&buf[..got]).filter_map(Result::ok).collect();
+                for f in frames {
+                    seq += 1;
+                    let reply = match f.msg {
+                        Message::Hello { nonce, .. } => Message::HelloAck {
+                            nonce,
+                            version: 1,
+                            channels: 4,
+                            pwm_bits: 11,
+                            status: status::SESSION,
+                            tick: 0,
+                            counts: [0; 4],
+                        },
+                        Message::Pwm { .. } => {
+                            k += 1;
+                            report(seq, f.seq, k as i32).msg
+                        }
+                        _ => continue,
+                    };
+                    write(&mut s, &encode(&Frame { seq, msg: reply }));
+                }
+            }
+        }
+        let garbage = corrupt(encode(&report(7, 7, 7)).to_vec());
+        let mut i = 0usize;
+        while Instant::now() < end {
+            let ok = match h {
+                Hostile::Letters => s.write_all(&[b'A'; 4096]).is_ok(),
+                Hostile::Zeros => s.write_all(&[0u8; 4096]).is_ok(),
+                Hostile::Trickle => {
+                    std::thread::sleep(Duration::from_millis(1));
+                    i += 1;
+                    s.write_all(&garbage[i % garbage.len()..][..1]).is_ok()
+                }
+                Hostile::Heartbeats => {
+                    let mut burst = Vec::new();
+                    for _ in 0..64 {
+                        i += 1;
+                        burst.extend_from_slice(&encode(&Frame {
+                            seq: 1000 + i as u32,
+                            msg: Message::Heartbeat {
+                                status: status::SESSION,
+                                tick: 0,
+                                applied: [0; 4],
+                            },
+                        }));
+                    }
+                    s.write_all(&burst).is_ok()
+                }
+            };
+            if !ok {
+                return; // the gateway closed the link
+            }
+        }
+    });
+    (addr, handle)
+}
+
+/// The bound the hostile-peer tests assert: the timeout plus a generous margin for
+/// a loaded machine (a timed bound, but 5x the timeout wide; before the fix these
+/// calls took 1.4 s to 121 s, or forever).
+const TIMEOUT: f64 = 0.2;
+const MARGIN: f64 = 1.0;
+
+fn check_bound(what: &str, took: Duration) {
+    eprintln!(
+        "{what}: failed after {:.1} ms (timeout {:.0} ms)",
+        took.as_secs_f64() * 1e3,
+        TIMEOUT * 1e3
+    );
+    assert!(
+        took >= Duration::from_secs_f64(TIMEOUT),
+        "{what}: gave up early, {took:?}"
+    );
+    assert!(
+        took < Duration::from_secs_f64(TIMEOUT + MARGIN),
+        "{what}: took {took:?}"
+    );
+}
+
+#[test]
+fn a_hostile_peer_cannot_hold_the_handshake_past_its_timeout() {
+    for h in [Hostile::Letters, Hostile::Zeros, Hostile::Trickle] {
+        let (addr, board) = hostile_board(h, None);
+        let start = Instant::now();
+        let err = Driver::new(link_values(&addr, false, TIMEOUT))
+            .err()
+            .unwrap();
+        check_bound(&format!("handshake, {h:?}"), start.elapsed());
+        assert!(err.contains("no valid answer"), "{h:?}: {err}");
+        board.join().unwrap();
+    }
+}
+
+#[test]
+fn a_hostile_peer_cannot_hold_a_step_past_its_timeout() {
+    for h in [
+        Hostile::Letters,
+        Hostile::Zeros,
+        Hostile::Trickle,
+        Hostile::Heartbeats,
+    ] {
+        let (addr, board) = hostile_board(h, Some(5));
+        let mut d = Driver::new(link_values(&addr, false, TIMEOUT)).unwrap();
+        for k in 0..5 {
+            d.step().unwrap_or_else(|e| panic!("{h:?}, step {k}: {e}"));
+        }
+        let start = Instant::now();
+        let err = d.step().unwrap_err();
+        check_bound(&format!("step, {h:?}"), start.elapsed());
+        assert!(err.contains("no valid answer"), "{h:?}: {err}");
+        drop(d);
+        board.join().unwrap();
+    }
+}

@@ -1,5 +1,6 @@
 //! NhwmmGateway driven through its C ABI (the built release .so): the emulated
-//! boards, the FMU state in both modes, link-mode failures reported as fmi2Error
+//! boards, the FMU state in both modes (link mode refuses it), link-mode failures
+//! (a lost board, a peer streaming garbage) reported as fmi2Error
 //! with their message logged. Link mode uses the release `nhwmm-board-emulator`
 //! next to the library (`cargo build --release -p hw-gateway -p nhwmm-board-emulator` builds both).
 
@@ -148,43 +149,118 @@ impl Drop for Emulator {
     }
 }
 
+/// fmi2GetFMUstate's status (the state, if any, is freed).
+fn get_state_status(i: &Instance) -> fmi2Status {
+    unsafe {
+        let mut s: fmi2FMUstate = std::ptr::null_mut();
+        let st = (i.api.fmi2GetFMUstate)(i.c, &mut s);
+        if !s.is_null() {
+            (i.api.fmi2FreeFMUstate)(i.c, &mut s);
+        }
+        st
+    }
+}
+
+fn link_instance<'a>(api: &'a Api, desc: &Description, link: &str, name: &str) -> Instance<'a> {
+    let i = Instance::new(api, desc, name);
+    set_int(&i, desc, "mode", 1);
+    set_str(&i, desc, "link", link);
+    set_bool(&i, desc, "real_time", true);
+    i
+}
+
 #[test]
-fn link_mode_restored_state_fails_the_next_step_with_a_clear_message() {
+fn link_mode_refuses_fmu_states_and_the_session_goes_on() {
     let (api, desc) = gateway();
     let emu = Emulator::start();
-    let i = Instance::new(api, desc, "gw");
-    set_int(&i, desc, "mode", 1);
-    set_str(&i, desc, "link", &emu.1);
-    set_bool(&i, desc, "real_time", true);
+    let i = link_instance(api, desc, &emu.1, "gw");
     assert_eq!(i.setup(0.0), OK);
     assert_eq!(i.enter(), OK);
     // read in initialization mode: a preview that opens no link (issue 7), so no
     // counts yet; after exit, the counts the boards hold (q_1 = 60 deg)
     assert_eq!(real(&i, desc, "q_1_enc"), 0.0);
+    // before the link opens, a state holds no link: it can be saved
+    let before_exit = i.serialize();
     assert_eq!(i.exit(), OK, "{:?}", i.log.lines());
     let per_count = std::f64::consts::TAU / (2000.0 * 66.0);
     let q1 = real(&i, desc, "q_1_enc");
     assert!((q1 - 60f64.to_radians()).abs() <= per_count + 1e-12, "{q1}");
-    for k in 0..20 {
-        assert!(
-            completed(i.step(k as f64 * 1e-3, 1e-3)),
-            "{:?}",
-            i.log.lines()
-        );
-    }
+    let run = |from: usize, to: usize| {
+        for k in from..to {
+            assert!(
+                completed(i.step(k as f64 * 1e-3, 1e-3)),
+                "{:?}",
+                i.log.lines()
+            );
+        }
+    };
+    run(0, 20);
     assert!(real(&i, desc, "link_rtt") > 0.0);
-    let saved = i.serialize();
-    assert_eq!(i.deserialize(&saved), OK, "{:?}", i.log.lines());
+    // fmi2GetFMUstate and fmi2SetFMUstate are refused, saying why ...
     i.log.clear();
-    assert_eq!(i.step(0.02, 1e-3), ERROR);
+    assert_eq!(get_state_status(&i), ERROR);
     assert!(
-        i.log.has(&[
-            "restored from an FMU state in link mode",
-            "cannot be saved or restored"
-        ]),
+        i.log
+            .has(&["fmi2GetFMUstate", "not supported in link mode", "fmi2Reset"]),
         "{:?}",
         i.log.lines()
     );
+    i.log.clear();
+    assert_eq!(i.deserialize(&before_exit), ERROR);
+    assert!(
+        i.log
+            .has(&["fmi2SetFMUstate", "not supported in link mode"]),
+        "{:?}",
+        i.log.lines()
+    );
+    // ... and change nothing: the session goes on
+    run(20, 40);
+    // the state saved before the link opened restores into a new instance, which
+    // then makes its own handshake (the emulator serves one connection at a time)
+    drop(i);
+    let j = Instance::new(api, desc, "restored");
+    assert_eq!(j.deserialize(&before_exit), OK, "{:?}", j.log.lines());
+    assert_eq!(j.exit(), OK, "{:?}", j.log.lines());
+    assert!(completed(j.step(0.0, 1e-3)), "{:?}", j.log.lines());
+    assert!(real(&j, desc, "link_rtt") > 0.0);
+}
+
+/// A peer that streams 'A' (never a frame delimiter) at whoever connects, until
+/// they close or 20 s pass.
+fn streaming_peer() -> (String, std::thread::JoinHandle<()>) {
+    use std::io::Write;
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let addr = listener.local_addr().unwrap().to_string();
+    let t = std::thread::spawn(move || {
+        let (mut s, _) = listener.accept().unwrap();
+        let end = std::time::Instant::now() + std::time::Duration::from_secs(20);
+        while std::time::Instant::now() < end && s.write_all(&[b'A'; 4096]).is_ok() {}
+    });
+    (addr, t)
+}
+
+#[test]
+fn link_mode_exit_initialization_holds_its_timeout_against_a_streaming_peer() {
+    let (api, desc) = gateway();
+    let (addr, peer) = streaming_peer();
+    let i = link_instance(api, desc, &addr, "gw");
+    set_real(&i, desc, "timeout", 0.2);
+    assert_eq!(i.setup(0.0), OK);
+    assert_eq!(i.enter(), OK);
+    let start = std::time::Instant::now();
+    assert_eq!(i.exit(), ERROR);
+    let took = start.elapsed();
+    eprintln!("fmi2ExitInitializationMode against a peer streaming 'A': fmi2Error after {took:?}");
+    // generous against a loaded machine; before the fix: 22 s to 121 s
+    assert!(took.as_secs_f64() < 0.2 + 1.0, "{took:?}");
+    assert!(
+        i.log
+            .has(&["fmi2ExitInitializationMode", "no valid answer"]),
+        "{:?}",
+        i.log.lines()
+    );
+    drop(i);
+    peer.join().unwrap();
 }
 
 #[test]
