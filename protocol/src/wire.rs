@@ -762,7 +762,7 @@ mod tests {
     }
 
     /// Weight 5 (6.2 million triples against 56 thousand pairs): a few seconds
-    /// unoptimized, so on demand: `cargo test --release -p nhwmm-boards -- --ignored`.
+    /// unoptimized, so on demand: `cargo test --release -p nhwmm-protocol -- --ignored`.
     #[test]
     #[ignore]
     fn crc_detects_every_error_of_five_bits_in_the_longest_body() {
