@@ -32,8 +32,8 @@ pub struct Sample {
 /// The boards' hardware as the state machine drives it.
 pub trait Hardware {
     /// A PWM command: drive the amplifiers with `duties` from now on and sample the
-    /// counters at that moment (the report carries the sample). Called once per
-    /// command accepted, never for a resend.
+    /// counters at that moment (the report carries the sample). Called once per new
+    /// command (with zero codes in the safe state), never for a resend.
     fn command(&mut self, duties: [i16; CHANNELS]) -> Sample;
     /// Zero current on every channel (a handshake, the watchdog, a fault).
     fn stop(&mut self);
@@ -358,13 +358,13 @@ impl BoardLink {
             return self.out(Event::OutOfRange { channel: ch as u8 }, Some(f));
         }
         self.last_cmd = Some(seq);
-        let sample = if self.safe {
-            hw.sample()
-        } else {
+        // in the safe state a command is taken (the board still samples on it) with
+        // zero current, and does not feed the watchdog
+        if !self.safe {
             self.applied = duties;
             self.last_command_us = Some(now_us);
-            hw.command(duties)
-        };
+        }
+        let sample = hw.command(self.applied);
         let report = Message::Report {
             ack: seq,
             tick: sample.tick,
@@ -665,7 +665,11 @@ mod tests {
         assert!(
             matches!(r[0].msg, Message::Report { status: st, applied: [0, 0, 0, 0], .. } if st & status::SAFE != 0)
         );
-        assert_eq!(hw.commands, 1);
+        assert_eq!(
+            (hw.commands, hw.duties),
+            (2, [0; 4]),
+            "taken with zero current"
+        );
         // a heartbeat says so too
         let (_, r) = send(
             &mut b,
