@@ -58,7 +58,9 @@ fn case_1_over_the_link_tracks_like_the_emulated_boards() {
     .unwrap();
     let reference = metrics(&master::run(&emulated, &fmus()).unwrap());
 
-    let emulator = BoardEmulator::start(&binary, &case.pose, Duration::from_secs(10)).unwrap();
+    // case 1: no disturbance pulse
+    let emulator =
+        BoardEmulator::start(&binary, &case.pose, None, Duration::from_secs(10)).unwrap();
     let pid = emulator.id();
     linked.link = Some(emulator.addr.clone());
     let (tx, rx) = std::sync::mpsc::channel();
