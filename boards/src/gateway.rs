@@ -15,14 +15,15 @@
 //!   counts of the report answering it, sampled by the boards when they applied it
 //!   (so `encoder_delay` is not used: the link's own latency is real).
 //!
-//! FMU state: in emulated mode everything is saved and restored. In link mode the
-//! link (a socket or a device) cannot be serialized: the layer saves the rest, the
-//! link handle is skipped, and the first `fmi2DoStep` after a restore fails with a
-//! message saying so.
+//! FMU state: in emulated mode everything is saved and restored. In link mode
+//! `fmi2GetFMUstate` and `fmi2SetFMUstate` are refused (fmi2Error, logged): the
+//! boards and the robot behind them cannot be rewound, and the link (a socket or a
+//! device) cannot be serialized ([`Gateway::check_fmu_state`]). A state saved
+//! before `fmi2ExitInitializationMode` holds no link and restores in either mode.
 
 use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS, JOINT_NAMES};
 use crate::link::{BoardSample, Link, LinkConfig};
-use crate::realtime::Pacer;
+use crate::realtime::{make_current_thread_realtime, Pacer, RtRequest};
 use crate::transport::Endpoint;
 use crate::variables::{Var, LOG_LINK, LOG_REAL_TIME};
 use fmi_layer::{IntVar, Logger, Model, RealVar, Status, Values};
@@ -49,6 +50,13 @@ const DUTY: [IntVar; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty
 
 /// The longest step `real_time` paces (one call waits up to this long).
 pub const MAX_PACED_STEP: f64 = 1.0;
+
+/// Why FMU states are refused in link mode.
+pub const LINK_MODE_STATE: &str = "FMU states are not supported in link mode (mode = 1): the boards and the robot behind them cannot be rewound, and the byte link cannot be saved. Use fmi2Reset and initialize again, or mode = 0 (emulated boards) for runs that need FMU states";
+
+/// The default `rt_priority`: above the kernel's threaded interrupt handlers (50),
+/// below its own real-time threads (99).
+pub const DEFAULT_RT_PRIORITY: i32 = 80;
 
 /// Overruns logged one by one before the log thins out to every 1000th.
 const OVERRUNS_LOGGED: u64 = 10;
@@ -109,6 +117,12 @@ pub struct Gateway {
     amps: [Amplifier; JOINTS],
     pacer: Pacer,
     frame_errors: u64,
+    /// link mode with real_time: what the stepping thread asks for
+    rt: RtRequest,
+    /// whether [`Self::rt`] was applied (at the first paced link step); a restored
+    /// instance applies it again
+    #[serde(skip)]
+    rt_applied: bool,
     #[serde(skip)]
     link: LinkSlot,
 }
@@ -126,6 +140,8 @@ impl Clone for Gateway {
             amps: self.amps,
             pacer: self.pacer.clone(),
             frame_errors: self.frame_errors,
+            rt: self.rt,
+            rt_applied: self.rt_applied,
             link: LinkSlot(None),
         };
         g.clone_from(self);
@@ -145,6 +161,8 @@ impl Clone for Gateway {
         self.amps = s.amps;
         self.pacer.clone_from(&s.pacer);
         self.frame_errors = s.frame_errors;
+        self.rt = s.rt;
+        self.rt_applied = s.rt_applied;
         self.link.clone_from(&s.link);
     }
 }
@@ -259,6 +277,22 @@ impl Gateway {
     }
 }
 
+fn rt_request(v: &Values) -> Result<RtRequest, String> {
+    let p = v.integer(Var::rt_priority);
+    let priority = u8::try_from(p)
+        .ok()
+        .filter(|p| *p <= 99)
+        .ok_or_else(|| format!("rt_priority = {p} must lie in 0..=99"))?;
+    let c = v.integer(Var::rt_cpu);
+    let cpu = match c {
+        -1 => None,
+        c => Some(
+            usize::try_from(c).map_err(|_| format!("rt_cpu = {c} must be -1 or a CPU number"))?,
+        ),
+    };
+    Ok(RtRequest { priority, cpu })
+}
+
 fn link_config(v: &Values, boards: &BoardConfig, timeout: f64) -> Result<LinkConfig, String> {
     let endpoint = Endpoint::parse(v.string(Var::link))?;
     let frame_log = match v.string(Var::frame_log).trim() {
@@ -293,6 +327,7 @@ impl Model for Gateway {
         let delay =
             usize::try_from(delay).map_err(|_| format!("encoder_delay = {delay} must be >= 0"))?;
         let real_time = values.boolean(Var::real_time);
+        let rt = rt_request(values)?;
         let mut gw = Self {
             boards,
             mode,
@@ -304,6 +339,8 @@ impl Model for Gateway {
             amps: [Amplifier::default(); JOINTS],
             pacer: Pacer::default(),
             frame_errors: 0,
+            rt,
+            rt_applied: false,
             link: LinkSlot(None),
         };
         let duties = gw.duties(values);
@@ -339,7 +376,7 @@ impl Model for Gateway {
         let cfg = link_config(values, &self.boards, self.timeout)?;
         if !self.real_time {
             log.warning(
-                "link mode without real_time: the boards run on the wall clock, so simulated time and the robot's time drift apart unless the master paces the steps",
+                "link mode without real_time: the steps go out as fast as the master makes them; boards triggered by the commands (the board emulator's default) follow them, boards on their own clock drift from simulated time",
             );
         }
         let (link, sample) = Link::open(cfg)?;
@@ -374,6 +411,9 @@ impl Model for Gateway {
     }
 
     fn check_restored(&self, _values: &Values) -> Result<(), String> {
+        if self.mode == Mode::Link {
+            return Err(LINK_MODE_STATE.into());
+        }
         self.boards.validate()?;
         if !(self.timeout.is_finite() && self.timeout > 0.0 && self.timeout <= 3600.0) {
             return Err(format!(
@@ -384,11 +424,18 @@ impl Model for Gateway {
         Ok(())
     }
 
+    /// Link mode: refused, see [`LINK_MODE_STATE`].
+    fn check_fmu_state(&self) -> Result<(), String> {
+        match self.mode {
+            Mode::Emulated => Ok(()),
+            Mode::Link => Err(self.link_error(LINK_MODE_STATE)),
+        }
+    }
+
     fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
-        if self.mode == Mode::Link && self.link.0.is_none() {
-            return Err(self.link_error(
-                "this instance was restored from an FMU state in link mode (fmi2SetFMUstate): the byte link to the boards cannot be saved or restored. Use fmi2Reset and initialize again, or mode = 0 (emulated boards) for runs that need FMU states",
-            ));
+        if self.real_time && self.mode == Mode::Link && !self.rt_applied {
+            self.rt_applied = true;
+            self.apply_rt(log);
         }
         let slot = self.real_time.then(|| self.pacer.start(t, h));
         let mut rtt = 0.0;
@@ -403,7 +450,7 @@ impl Model for Gateway {
                 let codes: [i16; JOINTS] =
                     std::array::from_fn(|j| i16::try_from(duties[j]).unwrap_or(0));
                 let Some(link) = self.link.0.as_mut() else {
-                    return Err("the link is not open".into());
+                    return Err(self.link_error("the link to the boards is not open"));
                 };
                 let before = link.stats;
                 let result = link.exchange(codes);
@@ -441,6 +488,21 @@ impl Model for Gateway {
 }
 
 impl Gateway {
+    /// Gives the stepping thread its real-time treatment (once, before the first
+    /// paced link step: not on the periodic path) and says what it got.
+    fn apply_rt(&self, log: &Logger) {
+        let outcome = make_current_thread_realtime(&self.rt);
+        let msg = format!(
+            "real-time treatment of the stepping thread: {}",
+            outcome.describe()
+        );
+        if outcome.is_degraded() {
+            log.warning(&format!("{msg}; carrying on without it"));
+        } else {
+            log.log(Status::Ok, LOG_REAL_TIME.0, &msg);
+        }
+    }
+
     fn finish_step(&mut self, slot: Option<crate::realtime::Slot>, t: f64, h: f64, log: &Logger) {
         let Some(slot) = slot else { return };
         if let Some(late) = self.pacer.finish(slot, t + h) {
@@ -542,15 +604,24 @@ mod tests {
     }
 
     #[test]
-    fn a_restored_link_mode_state_fails_its_next_step_clearly() {
-        // a link-mode model as the layer restores it: no link handle
+    fn link_mode_refuses_fmu_states_and_emulated_mode_allows_them() {
         let mut v = values();
         let mut g = init(&mut v);
+        assert_eq!(g.check_fmu_state(), Ok(()));
+        assert_eq!(g.check_restored(&v), Ok(()));
+        // a link-mode model (the link itself is not needed for the refusal)
         g.mode = Mode::Link;
         g.endpoint = Some("tcp 127.0.0.1:1".into());
-        let restored: Gateway = g.clone();
-        let mut r = restored;
-        let e = r.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap_err();
-        assert!(e.contains("restored from an FMU state in link mode"), "{e}");
+        let e = g.check_fmu_state().unwrap_err();
+        assert!(
+            e.contains("not supported in link mode") && e.contains("tcp 127.0.0.1:1"),
+            "{e}"
+        );
+        // a blob holding a link-mode model is refused as it is restored
+        let e = g.check_restored(&v).unwrap_err();
+        assert!(e.contains("not supported in link mode"), "{e}");
+        // and a link-mode model without its link fails its step, saying so
+        let e = g.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap_err();
+        assert!(e.contains("link to the boards is not open"), "{e}");
     }
 }
