@@ -52,7 +52,7 @@ SENSINGS = ("ideal", "encoders")
 #: the columns every row has besides the set variables and the metrics
 INPUT_COLUMNS = ("id", "study", "block", "sample", "case", "null_space", "boards", "sensing", "stop")
 #: columns that depend on the machine, not on the inputs (left out of comparisons)
-TIMING_COLUMNS = ("run_s", "worker")
+TIMING_COLUMNS = ("run_s", "worker", "run.stepping_s")
 
 #: A run has diverged when it failed, a metric is not finite, or the end-effector
 #: is more than this far from its path after the transient [m] (case 1 starts
@@ -525,10 +525,13 @@ def diverged(row: dict[str, Any]) -> bool:
 
 
 def default_runner(task: Task, dist: str | None) -> dict[str, Any]:
-    """One run through the Python package (``nhwmm.run``): its metrics entry."""
+    """One run through the Python package (``nhwmm.run``): its metrics entry, and
+    under ``run`` what the recording adds: the controller's ``faults``, the steps
+    on which a torque limit clipped (``limit_steps``), the end-effector error at the
+    stop time (``ee_final``) and the master's own timing (``stepping_s``)."""
     import nhwmm
 
-    result = nhwmm.run(
+    r = nhwmm.run(
         case=task.case,
         null_space=task.null_space,
         boards=task.boards,
@@ -537,8 +540,18 @@ def default_runner(task: Task, dist: str | None) -> dict[str, Any]:
         stop=task.stop,
         dist=dist,
     )
-    metrics = result["metrics"] if isinstance(result, dict) else result.metrics
-    return metrics
+    s = r.signals
+    extra: dict[str, Any] = {"faults": float(r.faults), "stepping_s": float(r.timing["stepping_s"])}
+    try:
+        ex = s["NhwmmController.x_e_d"][-1] - s["NhwmmPlant.x_e"][-1]
+        ey = s["NhwmmController.y_e_d"][-1] - s["NhwmmPlant.y_e"][-1]
+        extra["ee_final"] = float(math.hypot(ex, ey))
+    except KeyError:
+        pass
+    limits = [s[k] for k in ("NhwmmController.limit_R", "NhwmmController.limit_L", "NhwmmController.limit_1", "NhwmmController.limit_2") if k in s]
+    if limits:
+        extra["limit_steps"] = float(np.count_nonzero(np.any(np.array(limits) != 0, axis=0)))
+    return {**r.metrics, "run": extra}
 
 
 def run_task(task: Task, dist: str | None = None, runner: Callable | None = None) -> dict[str, Any]:
@@ -760,6 +773,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     p.add_argument("--limit", type=int, help="only the first N tasks (a quick look)")
     p.add_argument("--check", action="store_true", help="validate and expand only: print the task count")
+    p.add_argument("--batch", type=int, default=64, help="rows per Parquet part file [default: 64; also every 5 s]")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     try:
@@ -776,10 +790,10 @@ def main(argv: list[str] | None = None) -> int:
     table = Table(a.out or REPO / "results" / "sweeps" / study.name)
     t0 = time.perf_counter()
     if a.serial:
-        rows = run_serial(tasks, table, a.dist)
+        rows = run_serial(tasks, table, a.dist, batch=a.batch)
         counts = {"total": len(tasks), "skipped": len(tasks) - len(rows), "ran": len(rows)}
     else:
-        counts = run_sweep(tasks, table, a.dist, scheduler=a.scheduler, workers=a.workers, progress=not a.no_progress)
+        counts = run_sweep(tasks, table, a.dist, scheduler=a.scheduler, workers=a.workers, batch=a.batch, progress=not a.no_progress)
     wall = time.perf_counter() - t0
     print(
         f"nhwmm.sweep: {study.name}: {counts['total']} tasks, {counts['skipped']} already in {table.path}, "

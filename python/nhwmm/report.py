@@ -1,0 +1,576 @@
+"""docs/robustness.md from the sweeps' tables (issue 9).
+
+    python -m nhwmm.report [--tables results/sweeps] [--out docs/robustness.md]
+
+Reads the tables that ``python -m nhwmm.sweep data/studies/<name>.toml`` wrote
+(results/sweeps/<name>/), and writes the document, its tables and its figures
+(docs/img/robustness/*.png). Every number in it comes from those tables; rerun the
+sweeps and this command to regenerate it. A study whose table is missing is named
+as missing, not left out silently.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import pathlib
+import sys
+
+import numpy as np
+
+from nhwmm import sweep
+
+REPO = sweep.REPO
+LAWS = ("kinematic", "dynamic")
+COLORS = {"kinematic": "tab:orange", "dynamic": "tab:blue"}
+
+EE_RMS = "tracking.ee_rms_after_transient"
+EE_MAX = "tracking.ee_max_after_transient"
+LA_SETTLE = "tracking.la_settles_1cm"
+LA_FINAL = "tracking.la_final"
+
+
+def wheel_peak(df):
+    return np.maximum(df["torques.whole_run.R.peak"], df["torques.whole_run.L.peak"])
+
+
+def wheel_rate(df):
+    """Smoothness: the larger wheel's RMS d tau/dt over the whole run [N.m/s]
+    (docs/results.md §6.5)."""
+    return np.maximum(df["torques.whole_run.R.rate_rms"], df["torques.whole_run.L.rate_rms"])
+
+
+def g(x, digits=3) -> str:
+    """A number for a table: 3 significant digits, 'never' for NaN settling."""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    if x == 0:
+        return "0"
+    if abs(x) >= 1e4 or abs(x) < 1e-2:
+        return f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}"
+
+
+def settle(x) -> str:
+    return "never" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f} s"
+
+
+class Doc:
+    def __init__(self, out: pathlib.Path, img: pathlib.Path):
+        self.lines: list[str] = []
+        self.out = out
+        self.img = img
+        img.mkdir(parents=True, exist_ok=True)
+
+    def __call__(self, *text: str) -> None:
+        self.lines.extend(text)
+
+    def table(self, header: list[str], rows: list[list[str]]) -> None:
+        self.lines.append("| " + " | ".join(header) + " |")
+        self.lines.append("|" + "---|" * len(header))
+        for r in rows:
+            self.lines.append("| " + " | ".join(r) + " |")
+        self.lines.append("")
+
+    def figure(self, fig, name: str, alt: str) -> None:
+        path = self.img / f"{name}.png"
+        fig.savefig(path, dpi=90, bbox_inches="tight", metadata={"Software": None})
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+        rel = path.relative_to(self.out.parent)
+        self.lines.extend([f"![{alt}]({rel.as_posix()})", ""])
+
+
+def load(tables: pathlib.Path, name: str):
+    t = sweep.Table(tables / name)
+    if not t.parts():
+        return None
+    df = t.read()
+    return df.drop_duplicates("id")
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+# ---------------------------------------------------------------------------
+
+
+def mismatch(doc: Doc, df) -> list[str]:
+    plt = _plt()
+    findings = []
+    params = [b for b in dict.fromkeys(df["block"])]
+    doc(
+        "## 2. Model mismatch, one parameter at a time",
+        "",
+        "Study `data/studies/mismatch.toml`: one plant parameter at a time off the controller's model "
+        "(the controller keeps the nominal values of docs/model.md §1.8): masses, inertia and lengths by "
+        "-30 … +30 % of nominal, frictions (0 in the nominal model) as absolute values the controller does not know. "
+        "Case 1, ideal boards and sensing, 20 s.",
+        "",
+    )
+    fig, axes = plt.subplots(2, (len(params) + 1) // 2, figsize=(3.2 * ((len(params) + 1) // 2), 6), squeeze=False)
+    worst = []
+    for ax, p in zip(axes.flat, params):
+        d = df[df["block"] == p]
+        col = f"NhwmmPlant.{p}"
+        for law in LAWS:
+            e = d[d["null_space"] == law].sort_values(col)
+            x = e[col] if p.startswith("c_") else 100 * (e[col] / _nominal(p) - 1)
+            ax.semilogy(x, e[EE_RMS].clip(lower=1e-12), "o-", ms=3, color=COLORS[law], label=law)
+        ax.set_title(p)
+        ax.set_xlabel("N.m.s/rad" if p.startswith("c_") else "% off nominal")
+        ax.grid(True, which="both", alpha=0.3)
+    axes.flat[0].set_ylabel("end-effector RMS after 2 s [m]")
+    axes.flat[0].legend(fontsize=7)
+    for ax in list(axes.flat)[len(params):]:
+        ax.axis("off")
+    fig.tight_layout()
+    doc.figure(fig, "mismatch-ee", "end-effector RMS error after 2 s against each parameter's mismatch")
+
+    rows = []
+    for p in params:
+        d = df[df["block"] == p]
+        col = f"NhwmmPlant.{p}"
+        for law in LAWS:
+            e = d[d["null_space"] == law]
+            if e.empty:
+                continue
+            lo = e.loc[e[col].idxmin()]
+            hi = e.loc[e[col].idxmax()]
+            rows.append(
+                [
+                    f"`{p}`",
+                    law,
+                    f"{g(lo[col])} … {g(hi[col])}",
+                    f"{g(lo[EE_RMS])} / {g(hi[EE_RMS])}",
+                    f"{g(e[EE_RMS].max())}",
+                    f"{settle(lo[LA_SETTLE])} / {settle(hi[LA_SETTLE])}",
+                    f"{g(wheel_peak(e).max())}",
+                    str(int(e["diverged"].sum())),
+                ]
+            )
+            worst.append((e[EE_RMS].max(), p, law))
+    doc(
+        "At the two ends of each range (low / high value), per null-space law: end-effector RMS error after 2 s, "
+        "the first time from which the look-ahead error stays below 1 cm, the largest wheel torque peak over the "
+        "range, and the number of diverged runs (failed, not finite, or the end-effector more than "
+        f"{sweep.DIVERGED_EE_MAX} m off its path after 2 s).",
+        "",
+    )
+    doc.table(
+        ["parameter", "law", "range", "EE RMS after 2 s [m], low / high", "largest EE RMS [m]", "look-ahead < 1 cm from, low / high", "largest wheel peak [N.m]", "diverged"],
+        rows,
+    )
+    worst.sort(reverse=True)
+    if worst:
+        v, p, law = worst[0]
+        findings.append(
+            f"One parameter at a time (±30 %, frictions up to {g(df[df['block'].str.startswith('c_')][[c for c in df.columns if c.startswith('NhwmmPlant.c_')]].max().max())} N.m.s/rad), "
+            f"the largest end-effector RMS error after 2 s is {g(v)} m ({p}, {law}); "
+            f"{int(df['diverged'].sum())} of {len(df)} runs diverged."
+        )
+    return findings
+
+
+#: the FMUs' start values (filled in by main from dist/)
+NOMINAL: dict[str, float] = {}
+
+
+def _nominal(p: str) -> float:
+    return NOMINAL[f"NhwmmPlant.{p}"]
+
+
+def montecarlo(doc: Doc, df) -> list[str]:
+    plt = _plt()
+    findings = []
+    n = df.groupby("null_space")["id"].count()
+    params = [c for c in df.columns if c.startswith("NhwmmPlant.")]
+    doc(
+        "## 3. Model mismatch, all at once (Monte-Carlo)",
+        "",
+        f"Study `data/studies/montecarlo.toml`: {', '.join(f'{n.get(l, 0)} {l}' for l in LAWS)} runs on the same "
+        "plants: every mass, inertia and length of the plant uniform within ±30 % of the controller's value, the "
+        "three frictions uniform in [0, 0.1] N.m.s/rad (seeded, reproducible). Case 1, ideal boards and sensing, 20 s.",
+        "",
+    )
+    rows = []
+    for law in LAWS:
+        e = df[df["null_space"] == law]
+        if e.empty:
+            continue
+        ok = e[~e["diverged"]]
+        s = ok[LA_SETTLE]
+        rows.append(
+            [
+                law,
+                str(len(e)),
+                str(int(e["diverged"].sum())),
+                g(ok[EE_RMS].median()),
+                g(ok[EE_RMS].quantile(0.95)),
+                g(ok[EE_RMS].max()),
+                settle(s.median()),
+                settle(s.quantile(0.95)) if s.notna().all() else f"{int(s.isna().sum())} never",
+                g(wheel_peak(ok).median()),
+                g(wheel_peak(ok).max()),
+            ]
+        )
+    doc.table(
+        ["law", "runs", "diverged", "EE RMS after 2 s, median [m]", "95 %", "max", "look-ahead < 1 cm from, median", "95 %", "wheel peak, median [N.m]", "max"],
+        rows,
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
+    for law in LAWS:
+        e = df[(df["null_space"] == law) & ~df["diverged"]]
+        if e.empty:
+            continue
+        axes[0].hist(np.log10(e[EE_RMS].clip(lower=1e-12)), bins=40, alpha=0.5, color=COLORS[law], label=law)
+        axes[1].hist(e[LA_SETTLE].dropna(), bins=40, alpha=0.5, color=COLORS[law], label=law)
+        axes[2].hist(wheel_peak(e), bins=40, alpha=0.5, color=COLORS[law], label=law)
+    axes[0].set_xlabel("log10 end-effector RMS after 2 s [m]")
+    axes[1].set_xlabel("look-ahead error < 1 cm from [s]")
+    axes[2].set_xlabel("peak wheel torque [N.m]")
+    axes[0].set_ylabel("runs")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    doc.figure(fig, "montecarlo-hist", "distributions of the Monte-Carlo metrics, kinematic and dynamic")
+
+    # which parameter matters: rank correlation with the end-effector error
+    rows = []
+    corr = {}
+    for law in LAWS:
+        e = df[(df["null_space"] == law) & ~df["diverged"]]
+        if len(e) < 3:
+            continue
+        ranks = e[params + [EE_RMS, LA_SETTLE]].rank()
+        corr[law] = {p: ranks[p].corr(ranks[EE_RMS]) for p in params}
+        corr[law + "_la"] = {p: ranks[p].corr(ranks[LA_SETTLE]) for p in params}
+    for p in params:
+        rows.append([f"`{p.split('.', 1)[1]}`"] + [g(corr.get(k, {}).get(p, math.nan), 2) for k in ("kinematic", "dynamic", "kinematic_la", "dynamic_la")])
+    doc(
+        "Which parameter drives the error: Spearman rank correlation of each plant parameter with the end-effector "
+        "RMS error after 2 s and with the look-ahead settling time, over the Monte-Carlo runs (±1: the error grows "
+        "(or shrinks) steadily with the parameter; near 0: no monotone effect).",
+        "",
+    )
+    doc.table(["parameter", "EE RMS, kinematic", "EE RMS, dynamic", "look-ahead settling, kinematic", "dynamic"], rows)
+    if corr.get("dynamic"):
+        top = max(corr["dynamic"], key=lambda p: abs(corr["dynamic"][p]))
+        e = {law: df[(df["null_space"] == law) & ~df["diverged"]] for law in LAWS}
+        findings.append(
+            f"Monte-Carlo of all parameters at once ({len(df)} runs): median end-effector RMS after 2 s "
+            f"{g(e['kinematic'][EE_RMS].median())} m kinematic, {g(e['dynamic'][EE_RMS].median())} m dynamic "
+            f"(exact model: a few 1e-8 m); {int(df['diverged'].sum())} diverged; the end-effector error follows "
+            f"`{top.split('.', 1)[1]}` most (rank correlation {g(corr['dynamic'][top], 2)})."
+        )
+    return findings
+
+
+def gains(doc: Doc, df) -> list[str]:
+    plt = _plt()
+    findings = []
+    kin = df[df["null_space"] == "kinematic"].copy()
+    dyn = df[df["null_space"] == "dynamic"].copy()
+    doc(
+        "## 4. Null-space gains: where \"dynamic is smoother than kinematic\" holds",
+        "",
+        "Study `data/studies/gains.toml`: the kinematic law over a (K_PB, K_VB) grid, the dynamic law over a "
+        "(Kp_B, Kv_B) grid, exact model, case 1, 20 s. Smoothness is the larger wheel's RMS d tau/dt over the "
+        "whole run (docs/results.md §6.5). Each map's colour is the ratio to the other law at its default gains "
+        "(kinematic K_PB = 1, K_VB = 10; dynamic Kp_B = 4, Kv_B = 4): below 1 the law on the map is the smoother.",
+        "",
+    )
+    kin["rate"] = wheel_rate(kin)
+    dyn["rate"] = wheel_rate(dyn)
+    kin["peak"] = wheel_peak(kin)
+    dyn["peak"] = wheel_peak(dyn)
+    kd = kin[(kin["NhwmmController.K_PB"] == 1.0) & (kin["NhwmmController.K_VB"] == 10.0)]
+    dd = dyn[(dyn["NhwmmController.Kp_B"] == 4.0) & (dyn["NhwmmController.Kv_B"] == 4.0)]
+    if kd.empty or dd.empty:
+        doc("(the grids lack a law's default point: no comparison)", "")
+        return findings
+    k0, d0 = float(kd["rate"].iloc[0]), float(dd["rate"].iloc[0])
+    kp0, dp0 = float(kd["peak"].iloc[0]), float(dd["peak"].iloc[0])
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, d, x, y, ref, title in (
+        (axes[0], dyn, "NhwmmController.Kp_B", "NhwmmController.Kv_B", k0, "dynamic / kinematic at its default"),
+        (axes[1], kin, "NhwmmController.K_PB", "NhwmmController.K_VB", d0, "kinematic / dynamic at its default"),
+    ):
+        xs, ys = sorted(d[x].unique()), sorted(d[y].unique())
+        m = np.full((len(ys), len(xs)), np.nan)
+        for _, r in d.iterrows():
+            m[ys.index(r[y]), xs.index(r[x])] = r["rate"] / ref
+        im = ax.imshow(np.log2(m), origin="lower", cmap="RdBu_r", vmin=-4, vmax=4, aspect="auto")
+        for i in range(len(ys)):
+            for j in range(len(xs)):
+                if np.isfinite(m[i, j]):
+                    ax.text(j, i, f"{m[i, j]:.2g}", ha="center", va="center", fontsize=7)
+        ax.set_xticks(range(len(xs)), [f"{v:g}" for v in xs])
+        ax.set_yticks(range(len(ys)), [f"{v:g}" for v in ys])
+        ax.set_xlabel(x.split(".")[1])
+        ax.set_ylabel(y.split(".")[1])
+        ax.set_title(f"wheel RMS d tau/dt: {title}", fontsize=9)
+    fig.colorbar(im, ax=axes, label="log2 ratio (blue: smoother)")
+    doc.figure(fig, "gains-smoothness", "ratio of the wheel torque rate RMS against the other law at its default")
+
+    smoother = dyn[dyn["rate"] < k0]
+    rows = []
+    for _, r in dyn.sort_values(["NhwmmController.Kp_B", "NhwmmController.Kv_B"]).iterrows():
+        rows.append(
+            [
+                g(r["NhwmmController.Kp_B"]),
+                g(r["NhwmmController.Kv_B"]),
+                g(r["rate"] / k0, 3),
+                g(r["peak"] / kp0, 3),
+                g(r[EE_RMS]),
+                settle(r[LA_SETTLE]),
+                "yes" if r["rate"] < k0 and r["peak"] < kp0 else ("smoother" if r["rate"] < k0 else "no"),
+            ]
+        )
+    doc(
+        f"The dynamic law against the kinematic one at its defaults (wheel RMS d tau/dt {g(k0)} N.m/s, wheel peak "
+        f"{g(kp0)} N.m): ratios below 1 favour the dynamic law.",
+        "",
+    )
+    doc.table(["Kp_B", "Kv_B", "rate RMS ratio", "peak ratio", "EE RMS after 2 s [m]", "look-ahead < 1 cm from", "smoother and lower"], rows)
+    ksm = kin[kin["rate"] < d0]
+    findings.append(
+        f"Gains: the dynamic law is smoother than the kinematic one at its defaults at {len(smoother)} of "
+        f"{len(dyn)} (Kp_B, Kv_B) points, and the kinematic law is smoother than the dynamic one at its defaults at "
+        f"{len(ksm)} of {len(kin)} (K_PB, K_VB) points: smoothness follows the gains, not the law "
+        "(docs/results.md §6.5)."
+    )
+    return findings
+
+
+def hardware(doc: Doc, df) -> list[str]:
+    plt = _plt()
+    findings = []
+    doc(
+        "## 5. Hardware: encoder lines, PWM bits, encoder delay",
+        "",
+        "Study `data/studies/hardware.toml`: the emulated boards (docs/model.md §2.3) with encoder sensing "
+        "(odometry, rates estimated from the encoder angles), one board parameter at a time around the prototype's "
+        "(500 lines, 11 bits, 1 step of delay). Case 1, 20 s.",
+        "",
+        "**The sample period.** The co-simulation master's communication step is fixed at 1 ms "
+        "(`nhwmm_studies::scenario::STEP`, docs/model.md §3.4): neither `nhwmm run` nor `nhwmm.run` takes another, "
+        "and the controller's rate estimator assumes that step. A slower sample is therefore not in this study; "
+        "the nearest thing the FMUs have is `encoder_delay` (measurements 1–10 ms old at a 1 ms control rate), "
+        "shown below.",
+        "",
+    )
+    blocks = list(dict.fromkeys(df["block"]))
+    fig, axes = plt.subplots(1, len(blocks), figsize=(4 * len(blocks), 3.4), squeeze=False)
+    for ax, b in zip(axes.flat, blocks):
+        col = f"NhwmmGateway.{b}"
+        d = df[df["block"] == b]
+        rows = []
+        for law in LAWS:
+            e = d[d["null_space"] == law].sort_values(col)
+            ax.plot(e[col], e[EE_RMS], "o-", ms=3, color=COLORS[law], label=law)
+        ax.set_xlabel(b)
+        if b == "encoder_lines":
+            ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.grid(True, which="both", alpha=0.3)
+        for v in sorted(d[col].unique()):
+            r = [f"{v:g}"]
+            for law in LAWS:
+                e = d[(d["null_space"] == law) & (d[col] == v)]
+                if e.empty:
+                    r += ["—"] * 3
+                    continue
+                x = e.iloc[0]
+                r += [g(x[EE_RMS]), g(float(wheel_rate(e).iloc[0])), "diverged" if x["diverged"] else settle(x[LA_SETTLE])]
+            rows.append(r)
+        doc(f"**`{b}`** (EE RMS after 2 s [m], larger wheel RMS d tau/dt [N.m/s], look-ahead < 1 cm from):", "")
+        doc.table([b, "kinematic EE RMS", "rate RMS", "settling", "dynamic EE RMS", "rate RMS", "settling"], rows)
+    axes.flat[0].set_ylabel("end-effector RMS after 2 s [m]")
+    axes.flat[0].legend(fontsize=8)
+    fig.tight_layout()
+    doc.figure(fig, "hardware-ee", "end-effector RMS error after 2 s against each board parameter")
+    delay = df[df["block"] == "encoder_delay"]
+    if not delay.empty:
+        dd = delay[delay["null_space"] == "dynamic"].sort_values("NhwmmGateway.encoder_delay")
+        bad = dd[dd["diverged"]]
+        findings.append(
+            "Boards: the end-effector error after the transient grows with the encoder delay "
+            f"({g(dd[EE_RMS].iloc[0])} m at {dd['NhwmmGateway.encoder_delay'].iloc[0]} steps to "
+            f"{g(dd[EE_RMS].iloc[-1])} m at {dd['NhwmmGateway.encoder_delay'].iloc[-1]}, dynamic)"
+            + (f"; the dynamic law diverges from {bad['NhwmmGateway.encoder_delay'].min()} steps" if len(bad) else "")
+            + f"; {int(df['diverged'].sum())} of {len(df)} board runs diverged."
+        )
+    return findings
+
+
+def saturation(doc: Doc, df) -> list[str]:
+    plt = _plt()
+    findings = []
+    y, p = "NhwmmPlant.y_c0", "NhwmmPlant.phi0"
+    doc(
+        "## 6. Saturation: which initial errors still recover",
+        "",
+        "Study `data/studies/saturation.toml`: `limit_torque` on (wheel 2.114, joint 1 9.966, joint 2 6.493 N.m), "
+        "the plant started off case 1's initial pose by a sideways offset of the base (`y_c0`) and a heading error "
+        "(`phi0`), ideal sensing (the controller sees the true pose). A run *recovers* when it has not diverged and "
+        "its look-ahead error is below 1 cm from some time on to the end (20 s).",
+        "",
+    )
+    df = df.copy()
+    df["recovered"] = ~df["diverged"] & df[LA_SETTLE].notna()
+    ys, ps = sorted(df[y].unique()), sorted(df[p].unique())
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, law in zip(axes, LAWS):
+        e = df[df["null_space"] == law]
+        m = np.full((len(ps), len(ys)), np.nan)
+        txt = {}
+        for _, r in e.iterrows():
+            i, j = ps.index(r[p]), ys.index(r[y])
+            m[i, j] = r[LA_SETTLE] if r["recovered"] else np.nan
+            txt[(i, j)] = f"{r[LA_SETTLE]:.1f}" if r["recovered"] else "x"
+        ax.imshow(m, origin="lower", cmap="viridis", aspect="auto", vmin=0, vmax=20)
+        for (i, j), t in txt.items():
+            ax.text(j, i, t, ha="center", va="center", fontsize=7, color="w" if t != "x" else "r")
+        ax.set_xticks(range(len(ys)), [f"{v - ys[len(ys) // 2]:+.2f}" for v in ys], fontsize=7)
+        ax.set_yticks(range(len(ps)), [f"{math.degrees(v):+.0f}" for v in ps], fontsize=7)
+        ax.set_xlabel("y_c0 offset [m]")
+        ax.set_ylabel("phi0 [deg]")
+        ax.set_title(f"{law}: look-ahead < 1 cm from [s] (x: not recovered)", fontsize=9)
+    fig.tight_layout()
+    doc.figure(fig, "saturation", "settling time over the initial pose offsets with torque limits, x where the run did not recover")
+    rows = []
+    for law in LAWS:
+        e = df[df["null_space"] == law]
+        rec = e[e["recovered"]]
+        rows.append(
+            [
+                law,
+                f"{len(rec)} / {len(e)}",
+                g(rec["tracking.ee_initial"].max()) if len(rec) else "—",
+                g(rec["tracking.la_initial"].max()) if len(rec) else "—",
+                g(e[~e["recovered"]]["tracking.la_initial"].min()) if (~e["recovered"]).any() else "—",
+                settle(rec[LA_SETTLE].max()) if len(rec) else "—",
+            ]
+        )
+    doc.table(["law", "recovered", "largest initial EE error recovered [m]", "largest initial look-ahead error recovered [m]", "smallest look-ahead error not recovered [m]", "slowest recovery"], rows)
+    findings.append(
+        "Saturation: with the torque limits on, "
+        + ", ".join(f"{r[0]} recovers from {r[1]} initial poses" for r in rows)
+        + f" (offsets up to ±{max(abs(v - ys[len(ys) // 2]) for v in ys):.2f} m sideways and ±{math.degrees(max(abs(v) for v in ps)):.0f} deg of heading)."
+    )
+    return findings
+
+
+SECTIONS = (
+    ("mismatch", mismatch),
+    ("montecarlo", montecarlo),
+    ("gains", gains),
+    ("hardware", hardware),
+    ("saturation", saturation),
+)
+
+
+HEAD = """# Robustness: model mismatch, gains, boards, saturation
+
+<!-- generated by `python -m nhwmm.report` from the tables of `python -m nhwmm.sweep data/studies/*.toml`; do not edit -->
+
+The case studies (docs/results.md) run with an exact model: the controller knows the plant's parameters to the
+last digit. This document runs case 1 thousands of times with the model wrong, the gains changed, the boards
+coarser and the torques limited, kinematic null-space law beside dynamic. Each section is one shipped study file
+in `data/studies/`, run by `nhwmm.sweep` on Dask (section 1), and every number and figure below is read from the
+sweeps' tables by `python -m nhwmm.report`. The cost of the sweeps is in [benchmarks.md](benchmarks.md)
+(section "Sweeps").
+
+Metrics (docs/results.md, `studies/src/metrics.rs`): *EE RMS after 2 s*, the end-effector's RMS distance from its
+desired path from t = 2 s on; *look-ahead < 1 cm from*, the first time from which the look-ahead error stays below
+1 cm to the end ("never": not by 20 s); *wheel peak*, the larger wheel's largest |tau|; *rate RMS*, the larger
+wheel's RMS d tau/dt; *diverged*: the run failed, a metric is not finite, or the end-effector is more than
+{div} m off its path after 2 s.
+
+## 1. Running a study
+
+```sh
+tools/setup.sh                                   # dask, distributed, pyarrow, tqdm, matplotlib (tools/requirements.txt)
+target/release/nhwmm package                     # dist/*.fmu
+python -m nhwmm.sweep data/studies/montecarlo.toml               # LocalCluster: one worker per core
+python -m nhwmm.sweep data/studies/montecarlo.toml --scheduler tcp://HOST:8786   # an existing cluster
+python -m nhwmm.sweep data/studies/montecarlo.toml --check       # validate and count the tasks only
+python -m nhwmm.report                           # this document
+```
+
+(with `PYTHONPATH=python` when the package is not installed). A study file is TOML: the top level gives `case`,
+`stop`, `null_space` (a law or a list), `boards` (`ideal` or `emulated`, or a list), `sensing`, and a `[set]`
+table of start values for every task; then any number of blocks, whose tasks are added up:
+
+```toml
+[[grid]]                      # the cartesian product of its axes
+label = "m_c"
+null_space = "dynamic"        # optional: overrides the top level for this block
+"NhwmmPlant.m_c" = {{ relative = true, linspace = [-0.3, 0.3, 13] }}   # default x (1 + x)
+"NhwmmPlant.c_w" = [0.0, 0.1]                                        # absolute values
+"NhwmmPlant.y_c0" = {{ offset = true, values = [-0.1, 0.1] }}          # default + x
+
+[[monte_carlo]]               # samples draws of all its axes at once
+samples = 1000
+seed = 20261217               # required: the same file gives the same sample
+"NhwmmPlant.m_c" = {{ relative = true, uniform = [-0.3, 0.3] }}        # also normal, loguniform, values
+```
+
+Every task is one `nhwmm.run` (the Rust master on the packaged FMUs, in the worker's process); its id is a hash
+of its inputs, so the same run has the same id in every sweep. Before any task runs, each name and value is
+checked against the FMUs' modelDescription.xml: an unknown variable, a variable that is not a parameter or
+input, a gateway variable without the emulated boards, a value of the wrong type or outside the variable's
+`min`/`max` is refused with the study file's line, e.g.
+`data/studies/x.toml:7: NhwmmPlant.m_c = -5.175 (relative -1.3 of the default 17.25) is below the minimum 0 of NhwmmPlant.m_c`.
+
+The sweep runs on `dask.distributed`: a `LocalCluster` of one single-threaded worker process per core, or the
+scheduler given. A worker plugin carries the `.fmu` files to every worker, which writes them once into its local
+directory. The client writes the rows as they arrive to `results/sweeps/<study>/part-*.parquet` (one file per
+batch, written under a temporary name and renamed), each task id once: a worker killed mid-task (Dask reruns its
+task on another) loses and duplicates no row, and a sweep restarted after an interruption runs only the ids the
+table does not hold (`tests/python/test_sweep.py` tests all three).
+
+"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    a = argparse.ArgumentParser(prog="python -m nhwmm.report", description=__doc__.split("\n\n")[0])
+    a.add_argument("--tables", default=str(REPO / "results" / "sweeps"))
+    a.add_argument("--out", default=str(REPO / "docs" / "robustness.md"))
+    a.add_argument("--dist", default=str(REPO / "dist"))
+    args = a.parse_args(argv)
+    out = pathlib.Path(args.out)
+    doc = Doc(out, out.parent / "img" / "robustness")
+    for name, v in sweep.read_variables(args.dist).items():
+        if isinstance(v.start, float):
+            NOMINAL[name] = v.start
+    doc(HEAD.format(div=sweep.DIVERGED_EE_MAX))
+    findings: list[str] = []
+    missing = []
+    tables = pathlib.Path(args.tables)
+    for name, section in SECTIONS:
+        df = load(tables, name)
+        if df is None:
+            missing.append(name)
+            continue
+        findings += section(doc, df)
+    if missing:
+        doc(f"**Not run yet:** {', '.join(f'`data/studies/{m}.toml`' for m in missing)} (no table in {tables}).", "")
+    doc("## 7. Headline findings", "")
+    doc(*[f"- {f}" for f in findings], "")
+    out.write_text("\n".join(doc.lines).rstrip() + "\n")
+    print(f"nhwmm.report: wrote {out}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
