@@ -96,7 +96,7 @@ def cluster():
             "NhwmmPlant.m_c" = { relative = true, values = [0.0, 0.1] }
             "NhwmmPlant.m_cc" = [1.0, 2.0]
             """,
-            6,
+            7,
             "no such variable",
         ),
         (
