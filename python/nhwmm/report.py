@@ -35,9 +35,9 @@ def wheel_peak(df):
 
 
 def wheel_rate(df):
-    """Smoothness: the larger wheel's RMS d tau/dt over the whole run [N.m/s]
-    (docs/results.md §6.5)."""
-    return np.maximum(df["torques.whole_run.R.rate_rms"], df["torques.whole_run.L.rate_rms"])
+    """Smoothness: the RMS of d tau/dt over both wheels and the whole run [N.m/s]
+    (docs/results.md §6.5 gives it per wheel)."""
+    return np.sqrt((df["torques.whole_run.R.rate_rms"] ** 2 + df["torques.whole_run.L.rate_rms"] ** 2) / 2)
 
 
 def g(x, digits=3) -> str:
@@ -283,7 +283,7 @@ def gains(doc: Doc, df) -> list[str]:
         "## 4. Null-space gains: where \"dynamic is smoother than kinematic\" holds",
         "",
         "Study `data/studies/gains.toml`: the kinematic law over a (K_PB, K_VB) grid, the dynamic law over a "
-        "(Kp_B, Kv_B) grid, exact model, case 1, 20 s. Smoothness is the larger wheel's RMS d tau/dt over the "
+        "(Kp_B, Kv_B) grid, exact model, case 1, 20 s. Smoothness is the RMS of d tau/dt over both wheels and the "
         "whole run (docs/results.md §6.5). Each map's colour is the ratio to the other law at its default gains "
         "(kinematic K_PB = 1, K_VB = 10; dynamic Kp_B = 4, Kv_B = 4): below 1 the law on the map is the smoother.",
         "",
@@ -392,7 +392,7 @@ def hardware(doc: Doc, df) -> list[str]:
                 x = e.iloc[0]
                 r += [g(x[EE_RMS]), g(float(wheel_rate(e).iloc[0])), "diverged" if x["diverged"] else settle(x[LA_SETTLE])]
             rows.append(r)
-        doc(f"**`{b}`** (EE RMS after 2 s [m], larger wheel RMS d tau/dt [N.m/s], look-ahead < 1 cm from):", "")
+        doc(f"**`{b}`** (EE RMS after 2 s [m], both wheels' RMS d tau/dt [N.m/s], look-ahead < 1 cm from):", "")
         doc.table([b, "kinematic EE RMS", "rate RMS", "settling", "dynamic EE RMS", "rate RMS", "settling"], rows)
     axes.flat[0].set_ylabel("end-effector RMS after 2 s [m]")
     axes.flat[0].legend(fontsize=8)
@@ -492,8 +492,8 @@ sweeps' tables by `python -m nhwmm.report`. The cost of the sweeps is in [benchm
 
 Metrics (docs/results.md, `studies/src/metrics.rs`): *EE RMS after 2 s*, the end-effector's RMS distance from its
 desired path from t = 2 s on; *look-ahead < 1 cm from*, the first time from which the look-ahead error stays below
-1 cm to the end ("never": not by 20 s); *wheel peak*, the larger wheel's largest |tau|; *rate RMS*, the larger
-wheel's RMS d tau/dt; *diverged*: the run failed, a metric is not finite, or the end-effector is more than
+1 cm to the end ("never": not by 20 s); *wheel peak*, the larger wheel's largest |tau|; *rate RMS*, the RMS of
+d tau/dt over both wheels and the whole run; *diverged*: the run failed, a metric is not finite, or the end-effector is more than
 {div} m off its path after 2 s.
 
 ## 1. Running a study
