@@ -655,7 +655,10 @@ class ShipFmus:
                 tmp = d / f".{name}.{os.getpid()}.tmp"
                 tmp.write_bytes(data)
                 os.replace(tmp, target)
-        _WORKER_DIST[0] = str(d)
+        # the module's own global, not a copy pickled along with this plugin
+        from nhwmm import sweep as module
+
+        module._WORKER_DIST[0] = str(d)
 
     def teardown(self, worker):
         pass
@@ -666,7 +669,12 @@ _WORKER_DIST: list[str | None] = [None]
 
 
 def _dask_task(task: Task, runner: Callable | None = None) -> dict[str, Any]:
-    return run_task(task, _WORKER_DIST[0], runner)
+    from nhwmm import sweep as module  # where ShipFmus.setup wrote the worker's dist
+
+    dist = module._WORKER_DIST[0]
+    if dist is None:
+        raise RuntimeError(f"worker {os.getpid()}: the FMUs were not shipped to it (no {ShipFmus.name} plugin)")
+    return module.run_task(task, dist, runner)
 
 
 def _plugin_class():
@@ -803,4 +811,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # run as nhwmm.sweep, not __main__, so that what Dask pickles refers to the module
+    from nhwmm import sweep as _module
+
+    sys.exit(_module.main())
