@@ -153,7 +153,7 @@ def mismatch(doc: Doc, df) -> list[str]:
                     f"{g(lo[col])} … {g(hi[col])}",
                     f"{g(lo[EE_RMS])} / {g(hi[EE_RMS])}",
                     f"{g(e[EE_RMS].max())}",
-                    f"{settle(lo[LA_SETTLE])} / {settle(hi[LA_SETTLE])}",
+                    f"{g(lo[LA_FINAL])} / {g(hi[LA_FINAL])}",
                     f"{g(wheel_peak(e).max())}",
                     str(int(e["diverged"].sum())),
                 ]
@@ -161,13 +161,13 @@ def mismatch(doc: Doc, df) -> list[str]:
             worst.append((e[EE_RMS].max(), p, law))
     doc(
         "At the two ends of each range (low / high value), per null-space law: end-effector RMS error after 2 s, "
-        "the first time from which the look-ahead error stays below 1 cm, the largest wheel torque peak over the "
+        "the look-ahead error at the stop time, the largest wheel torque peak over the "
         "range, and the number of diverged runs (failed, not finite, or the end-effector more than "
         f"{sweep.DIVERGED_EE_MAX} m off its path after 2 s).",
         "",
     )
     doc.table(
-        ["parameter", "law", "range", "EE RMS after 2 s [m], low / high", "largest EE RMS [m]", "look-ahead < 1 cm from, low / high", "largest wheel peak [N.m]", "diverged"],
+        ["parameter", "law", "range", "EE RMS after 2 s [m], low / high", "largest EE RMS [m]", "look-ahead error at 20 s [m], low / high", "largest wheel peak [N.m]", "diverged"],
         rows,
     )
     worst.sort(reverse=True)
@@ -217,14 +217,15 @@ def montecarlo(doc: Doc, df) -> list[str]:
                 g(ok[EE_RMS].median()),
                 g(ok[EE_RMS].quantile(0.95)),
                 g(ok[EE_RMS].max()),
-                settle(s.median()),
-                settle(s.quantile(0.95)) if s.notna().all() else f"{int(s.isna().sum())} never",
+                g(ok[LA_FINAL].median()),
+                g(ok[LA_FINAL].max()),
+                f"{int(s.isna().sum())}",
                 g(wheel_peak(ok).median()),
                 g(wheel_peak(ok).max()),
             ]
         )
     doc.table(
-        ["law", "runs", "diverged", "EE RMS after 2 s, median [m]", "95 %", "max", "look-ahead < 1 cm from, median", "95 %", "wheel peak, median [N.m]", "max"],
+        ["law", "runs", "diverged", "EE RMS after 2 s, median [m]", "95 %", "max", "look-ahead error at 20 s, median [m]", "max", "look-ahead never < 1 cm for good", "wheel peak, median [N.m]", "max"],
         rows,
     )
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
@@ -233,43 +234,47 @@ def montecarlo(doc: Doc, df) -> list[str]:
         if e.empty:
             continue
         axes[0].hist(np.log10(e[EE_RMS].clip(lower=1e-12)), bins=40, alpha=0.5, color=COLORS[law], label=law)
-        axes[1].hist(e[LA_SETTLE].dropna(), bins=40, alpha=0.5, color=COLORS[law], label=law)
+        axes[1].hist(np.log10(e[LA_FINAL].clip(lower=1e-12)), bins=40, alpha=0.5, color=COLORS[law], label=law)
         axes[2].hist(wheel_peak(e), bins=40, alpha=0.5, color=COLORS[law], label=law)
     axes[0].set_xlabel("log10 end-effector RMS after 2 s [m]")
-    axes[1].set_xlabel("look-ahead error < 1 cm from [s]")
+    axes[1].set_xlabel("log10 look-ahead error at 20 s [m]")
     axes[2].set_xlabel("peak wheel torque [N.m]")
     axes[0].set_ylabel("runs")
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     doc.figure(fig, "montecarlo-hist", "distributions of the Monte-Carlo metrics, kinematic and dynamic")
 
-    # which parameter matters: rank correlation with the end-effector error
+    # which parameter matters: rank correlation of each parameter's distance from
+    # the controller's value with the errors (the error grows both ways: |x - x0|)
     rows = []
     corr = {}
     for law in LAWS:
         e = df[(df["null_space"] == law) & ~df["diverged"]]
         if len(e) < 3:
             continue
-        ranks = e[params + [EE_RMS, LA_SETTLE]].rank()
-        corr[law] = {p: ranks[p].corr(ranks[EE_RMS]) for p in params}
-        corr[law + "_la"] = {p: ranks[p].corr(ranks[LA_SETTLE]) for p in params}
+        dev = {p: (e[p] - NOMINAL.get(p, 0.0)).abs() for p in params}
+        r_ee = e[EE_RMS].rank()
+        r_la = e[LA_FINAL].rank()
+        corr[law] = {p: dev[p].rank().corr(r_ee) for p in params}
+        corr[law + "_la"] = {p: dev[p].rank().corr(r_la) for p in params}
     for p in params:
         rows.append([f"`{p.split('.', 1)[1]}`"] + [g(corr.get(k, {}).get(p, math.nan), 2) for k in ("kinematic", "dynamic", "kinematic_la", "dynamic_la")])
     doc(
-        "Which parameter drives the error: Spearman rank correlation of each plant parameter with the end-effector "
-        "RMS error after 2 s and with the look-ahead settling time, over the Monte-Carlo runs (±1: the error grows "
-        "(or shrinks) steadily with the parameter; near 0: no monotone effect).",
+        "Which parameter drives the error: Spearman rank correlation of each plant parameter's distance from the "
+        "controller's value (|x - x_nominal|; for the frictions, x) with the end-effector RMS error after 2 s and "
+        "with the look-ahead error at 20 s, over the Monte-Carlo runs (near 1: that parameter's error orders the "
+        "runs; near 0: it does not matter beside the others).",
         "",
     )
-    doc.table(["parameter", "EE RMS, kinematic", "EE RMS, dynamic", "look-ahead settling, kinematic", "dynamic"], rows)
+    doc.table(["parameter", "EE RMS, kinematic", "EE RMS, dynamic", "look-ahead at 20 s, kinematic", "dynamic"], rows)
     if corr.get("dynamic"):
         top = max(corr["dynamic"], key=lambda p: abs(corr["dynamic"][p]))
         e = {law: df[(df["null_space"] == law) & ~df["diverged"]] for law in LAWS}
         findings.append(
             f"Monte-Carlo of all parameters at once ({len(df)} runs): median end-effector RMS after 2 s "
             f"{g(e['kinematic'][EE_RMS].median())} m kinematic, {g(e['dynamic'][EE_RMS].median())} m dynamic "
-            f"(exact model: a few 1e-8 m); {int(df['diverged'].sum())} diverged; the end-effector error follows "
-            f"`{top.split('.', 1)[1]}` most (rank correlation {g(corr['dynamic'][top], 2)})."
+            f"(exact model: 3e-8 m); {int(df['diverged'].sum())} diverged; the error of `{top.split('.', 1)[1]}` orders "
+            f"the runs most (rank correlation {g(corr['dynamic'][top], 2)}, dynamic)."
         )
     return findings
 

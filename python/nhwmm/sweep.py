@@ -694,7 +694,7 @@ def run_sweep(
     scheduler: str | None = None,
     workers: int | None = None,
     batch: int = 64,
-    flush_s: float = 5.0,
+    flush_s: float = 30.0,
     runner: Callable | None = None,
     progress: bool = True,
     on_row: Callable[[dict[str, Any]], None] | None = None,
@@ -781,7 +781,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     p.add_argument("--limit", type=int, help="only the first N tasks (a quick look)")
     p.add_argument("--check", action="store_true", help="validate and expand only: print the task count")
-    p.add_argument("--batch", type=int, default=64, help="rows per Parquet part file [default: 64; also every 5 s]")
+    p.add_argument("--batch", type=int, default=64, help="rows per Parquet part file [default: 64; also every 30 s]")
     p.add_argument("--no-progress", action="store_true")
     a = p.parse_args(argv)
     try:
