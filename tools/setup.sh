@@ -6,7 +6,9 @@
 #     also valgrind (docs/benchmarks.md)
 #   - .venv: a Python virtual environment with the pinned packages of
 #     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest, and
-#     cargo-zigbuild + ziglang, which build the FMU binaries for glibc 2.17)
+#     cargo-zigbuild + ziglang, which build the FMU binaries for glibc 2.17; maturin)
+#   - the Python package nhwmm (python/), built by maturin and installed into .venv
+#     (tools/python-package.sh)
 # Rust itself (cargo, rustc >= 1.85, clippy, rustfmt) must already be installed.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -61,3 +63,5 @@ else
 fi
 "$venv/bin/python" -c 'import fmpy, fmu_manipulation_toolbox, numpy, pytest; print("setup: fmpy", fmpy.__version__, "| numpy", numpy.__version__, "| pytest", pytest.__version__)'
 echo "setup: $("$venv/bin/cargo-zigbuild" --version) | zig $("$venv/bin/python" -m ziglang version)"
+echo "setup: $("$venv/bin/maturin" --version)"
+NHWMM_PYTHON="$venv/bin/python" tools/python-package.sh

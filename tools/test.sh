@@ -3,8 +3,9 @@
 #   1. build and package every FMU into dist/          (nhwmm package)
 #   2. the Rust tests of the whole workspace            (cargo test --workspace --release)
 #   3. lints and formatting                             (cargo clippy -D warnings, cargo fmt --check)
-#   4. the Python tests, which load dist/*.fmu with fmpy and fmu-manipulation-toolbox
-#      as outside users do                              (pytest tests/python)
+#   4. the Python package nhwmm, rebuilt if its sources changed (tools/python-package.sh),
+#      then the Python tests, which load dist/*.fmu with fmpy and fmu-manipulation-toolbox
+#      as outside users do, and run them through nhwmm   (pytest tests/python)
 # Stops at the first failing step. Python: $NHWMM_PYTHON, default .venv/bin/python
 # (tools/setup.sh creates it).
 set -euo pipefail
@@ -29,6 +30,9 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "formatting: cargo fmt --all --check"
 cargo fmt --all --check
+
+step "the Python package nhwmm (python/): tools/python-package.sh"
+NHWMM_PYTHON="$python" tools/python-package.sh
 
 step "Python tests: $python -m pytest tests/python"
 set +e

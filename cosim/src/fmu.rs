@@ -158,6 +158,11 @@ impl Fmu {
         &self.0.path
     }
 
+    /// The directory it was unzipped into (`modelDescription.xml`, `binaries/`, ...).
+    pub fn archive_dir(&self) -> &Path {
+        self.0.import.archive_path()
+    }
+
     /// The Co-Simulation model identifier.
     pub fn model_identifier(&self) -> &str {
         self.0

@@ -206,4 +206,10 @@ impl System {
     pub fn connections(&self) -> &[Connection] {
         &self.connections
     }
+
+    /// The slaves, in step order, for reuse (`fmi2Reset` them first): the
+    /// connections and start values are dropped.
+    pub fn into_slaves(self) -> Vec<Box<dyn Slave>> {
+        self.members.into_iter().map(|m| m.slave).collect()
+    }
 }

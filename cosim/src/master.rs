@@ -490,6 +490,12 @@ impl Master {
         Ok(())
     }
 
+    /// The system, without terminating it: after a failed call, so the caller can
+    /// `fmi2Reset` and reuse (or free) its slaves.
+    pub fn into_system(self) -> System {
+        self.system
+    }
+
     /// `fmi2Terminate` on every slave; returns the system and the recording.
     pub fn terminate(mut self) -> Result<(System, Recorder)> {
         for m in &mut self.system.members {

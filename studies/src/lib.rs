@@ -8,6 +8,8 @@
 //!   case studies; [`board_emulator`]: the emulator process for link mode
 //! - [`metrics`], [`figures`], [`animate`], [`study`], [`results`]: `nhwmm run` and
 //!   `nhwmm results` (docs/results.md)
+//! - [`pool`]: FMUs loaded once per process and instances reset and reused, for
+//!   many runs in one process (the Python package `nhwmm`, python/)
 
 #![deny(missing_docs)]
 
@@ -20,6 +22,7 @@ pub mod master;
 pub mod master_log;
 pub mod metrics;
 pub mod plot;
+pub mod pool;
 pub mod results;
 pub mod scenario;
 pub mod simulate;

@@ -12,6 +12,7 @@
 
 use crate::coupling::Role;
 use crate::fmu::{value_text, Fmu};
+use crate::pool;
 use crate::scenario::{Variant, STEP};
 use crate::table::Table;
 use anyhow::{bail, Context, Result};
@@ -40,6 +41,18 @@ impl FmuPaths {
         }
         Ok(Fmu::load(&p)?)
     }
+}
+
+/// Where a run's FMU instances come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Instances {
+    /// Each run loads (unzips) its `.fmu` files and instantiates them, and frees
+    /// them at its end (`nhwmm run`).
+    #[default]
+    Fresh,
+    /// [`crate::pool`]: each `.fmu` loaded once per process, its instances reset
+    /// (`fmi2Reset`) after a run and reused by the next run on the same thread.
+    Pooled,
 }
 
 /// How long the parts of a run took.
@@ -111,6 +124,8 @@ pub struct Master {
     inner: nhwmm_cosim::Master,
     /// each FMU of the run, in step order
     fmus: Vec<(Role, Fmu)>,
+    /// [`Instances::Pooled`]: where each slave goes back to, in step order
+    pooled: Vec<pool::Loaded>,
     timing: Timing,
 }
 
@@ -121,24 +136,45 @@ impl Master {
     /// the gateway's initial outputs; the plant gets the stop time, the controller
     /// and gateway take one more sample at `t_N`, the last CSV row, and get none).
     pub fn new(variant: &Variant, paths: &FmuPaths) -> Result<Self> {
+        Self::with(variant, paths, Instances::Fresh)
+    }
+
+    /// [`Master::new`], with the instances from `instances`.
+    pub fn with(variant: &Variant, paths: &FmuPaths, instances: Instances) -> Result<Self> {
         let started = Instant::now();
         let mut fmus = vec![];
-        let (system, _) = system(variant, |role| {
-            let fmu = paths.load(role)?;
-            let slave = fmu.instantiate(role.id(), false)?;
-            fmus.push((role, fmu));
-            Ok(Box::new(slave))
-        })?;
-        let mut inner = nhwmm_cosim::Master::new(
+        let mut pooled = vec![];
+        let made = system(variant, |role| match instances {
+            Instances::Fresh => {
+                let fmu = paths.load(role)?;
+                let slave = fmu.instantiate(role.id(), false)?;
+                fmus.push((role, fmu));
+                Ok(Box::new(slave))
+            }
+            Instances::Pooled => {
+                let loaded = pool::fmu(&paths.path(role))?;
+                let slave = pool::take(&loaded, role)?;
+                fmus.push((role, loaded.fmu().clone()));
+                pooled.push(loaded);
+                Ok(slave)
+            }
+        });
+        // a refused start value or connection frees the instances made so far
+        let (system, _) = made?;
+        let inner = nhwmm_cosim::Master::new(
             system,
             Algorithm::GaussSeidel,
             STEP,
             variant.stop,
             Recorder::all(),
-        )?;
+        );
+        let mut inner = inner?;
         let load_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
-        inner.initialize()?;
+        if let Err(e) = inner.initialize() {
+            give_back(&fmus, &pooled, inner.into_system());
+            return Err(e.into());
+        }
         let timing = Timing {
             load_s,
             init_s: started.elapsed().as_secs_f64(),
@@ -149,6 +185,7 @@ impl Master {
             variant: variant.clone(),
             inner,
             fmus,
+            pooled,
             timing,
         })
     }
@@ -178,16 +215,22 @@ impl Master {
     /// Steps `[0, stop]` ([`Master::step`] for `k = 0..=N`), then terminates the FMUs.
     pub fn run(mut self) -> Result<Run> {
         let started = Instant::now();
-        self.inner.run()?;
+        let stepped = self.inner.run();
         self.timing.stepping_s = started.elapsed().as_secs_f64();
         let comments = self.comments();
         let Master {
             variant,
             inner,
+            fmus,
+            pooled,
             timing,
-            ..
         } = self;
-        let (_, recording) = inner.terminate()?;
+        if let Err(e) = stepped {
+            give_back(&fmus, &pooled, inner.into_system());
+            return Err(e.into());
+        }
+        let (system, recording) = inner.terminate()?;
+        give_back(&fmus, &pooled, system);
         let faults = recording
             .column(&format!("{}.fault", Role::Controller.id()))
             .map_or(0, |i| recording.rows().filter(|r| r[i] != 0.0).count());
@@ -242,9 +285,25 @@ impl Master {
     }
 }
 
+/// [`Instances::Pooled`]: resets the slaves of `system` and keeps them for the next
+/// run on this thread (nothing to do for fresh instances: dropping frees them).
+fn give_back(fmus: &[(Role, Fmu)], pooled: &[pool::Loaded], system: nhwmm_cosim::System) {
+    if pooled.is_empty() {
+        return;
+    }
+    for (((role, _), loaded), slave) in fmus.iter().zip(pooled).zip(system.into_slaves()) {
+        pool::give_back(loaded, *role, slave);
+    }
+}
+
 /// Loads, initializes and runs `variant`.
 pub fn run(variant: &Variant, paths: &FmuPaths) -> Result<Run> {
-    Master::new(variant, paths)?.run()
+    run_with(variant, paths, Instances::Fresh)
+}
+
+/// [`run`], with the instances from `instances`.
+pub fn run_with(variant: &Variant, paths: &FmuPaths, instances: Instances) -> Result<Run> {
+    Master::with(variant, paths, instances)?.run()
 }
 
 /// Writes the recording of `run` to `<dir>/<variant>.csv`.

@@ -293,8 +293,9 @@ pub struct Disturbance {
 impl Disturbance {
     /// The deviations of `run` from `reference` after `t_start`.
     pub fn of(run: &Signals, reference: &Signals, t_start: f64) -> Self {
-        let i = index_at(&run.t, t_start);
         let n = run.t.len().min(reference.t.len());
+        // a run that stops before the pulse has nothing after it (all zero, no recovery)
+        let i = index_at(&run.t, t_start).min(n);
         let t = &run.t[i..n];
         let ee = distance(&run.ee[i..n], &reference.ee[i..n]);
         let la = distance(&run.la[i..n], &reference.la[i..n]);
@@ -307,9 +308,10 @@ impl Disturbance {
         };
         let dtau: Vec<f64> = (0..2)
             .flat_map(|j| {
-                run.tau[j][i..n - 1]
+                let m = n.saturating_sub(1).max(i);
+                run.tau[j][i..m]
                     .iter()
-                    .zip(&reference.tau[j][i..n - 1])
+                    .zip(&reference.tau[j][i..m])
                     .map(|(a, b)| a - b)
             })
             .collect();
@@ -483,5 +485,15 @@ mod tests {
         let r = d.ee_recovers_after.unwrap();
         assert!((r - 10f64.ln()).abs() < 2e-3, "{r}");
         assert_eq!(d.wheel_torque_peak_deviation, 0.0);
+    }
+
+    #[test]
+    fn a_run_that_stops_before_the_pulse_has_no_deviation() {
+        // case 2 cut short (`nhwmm run --case 2 --stop 1`): the pulse would start at 5 s
+        let t = grid(1_001, 1e-3);
+        let s = signals(t.clone(), |t| 0.1 * (-10.0 * t).exp());
+        let d = Metrics::of(&s, Some((&s, 5.0))).disturbance.unwrap();
+        assert_eq!(d.ee_peak_deviation, 0.0);
+        assert_eq!(d.wheel_torque_rms_deviation, 0.0);
     }
 }

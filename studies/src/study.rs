@@ -3,7 +3,7 @@
 
 use crate::board_emulator::BoardEmulator;
 use crate::coupling::{Boards, Role};
-use crate::master::{self, FmuPaths, Run};
+use crate::master::{self, FmuPaths, Instances, Run};
 use crate::metrics::{Metrics, Signals};
 use crate::scenario::{Case, NullSpace, Sensing, Variant};
 use anyhow::{Context, Result};
@@ -77,20 +77,25 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
 /// Runs one variant (starting the board emulator for link mode) and measures it;
 /// a disturbed case also runs without its pulse, as the reference of the response.
 pub fn run_variant(v: &Variant, o: &StudyOptions) -> Result<Outcome> {
+    run_variant_with(v, o, Instances::Fresh)
+}
+
+/// [`run_variant`], with the FMU instances from `instances`.
+pub fn run_variant_with(v: &Variant, o: &StudyOptions, instances: Instances) -> Result<Outcome> {
     let run = if v.boards == Boards::Link {
         let emulator = BoardEmulator::start(&o.emulator, &v.case.pose, Duration::from_secs(10))?;
         let mut linked = v.clone();
         linked.link = Some(emulator.addr.clone());
-        let run = master::run(&linked, &o.fmus);
+        let run = master::run_with(&linked, &o.fmus, instances);
         drop(emulator);
         run?
     } else {
-        master::run(v, &o.fmus)?
+        master::run_with(v, &o.fmus, instances)?
     };
     let signals = Signals::from_table(&run.table)?;
     let (reference, metrics) = match (v.case.disturbance, v.boards) {
         (Some(d), b) if b != Boards::Link => {
-            let r = master::run(&v.without_disturbance(), &o.fmus)?;
+            let r = master::run_with(&v.without_disturbance(), &o.fmus, instances)?;
             let rs = Signals::from_table(&r.table)?;
             let m = Metrics::of(&signals, Some((&rs, d.t)));
             (Some(r), m)
