@@ -1,6 +1,6 @@
 """Throughput of nhwmm.sweep on Dask (docs/benchmarks.md, section "Sweeps").
 
-    PYTHONPATH=python .venv/bin/python tools/bench_sweep.py [--study data/studies/montecarlo.toml]
+.venv/bin/python tools/bench_sweep.py [--study data/studies/montecarlo.toml]
                                                            [--tasks 64] [--workers 1 2] [--repeat 3]
 
 Runs the first ``--tasks`` tasks of a study on a fresh LocalCluster of each worker
@@ -20,10 +20,9 @@ import sys
 import tempfile
 import time
 
-REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / "python"))
+from nhwmm import sweep
 
-from nhwmm import sweep  # noqa: E402
+REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
 def one(tasks, workers, dist):

@@ -20,7 +20,6 @@ import numpy as np
 
 from nhwmm import sweep
 
-REPO = sweep.REPO
 LAWS = ("kinematic", "dynamic")
 COLORS = {"kinematic": "tab:orange", "dynamic": "tab:blue"}
 
@@ -504,7 +503,7 @@ d tau/dt over both wheels and the whole run; *diverged*: the run failed, a metri
 ## 1. Running a study
 
 ```sh
-tools/setup.sh                                   # dask, distributed, pyarrow, tqdm, matplotlib (tools/requirements.txt)
+tools/setup.sh                                   # the package nhwmm; dask, distributed, pyarrow, tqdm, matplotlib
 target/release/nhwmm package                     # dist/*.fmu
 python -m nhwmm.sweep data/studies/montecarlo.toml               # LocalCluster: one worker per core
 python -m nhwmm.sweep data/studies/montecarlo.toml --scheduler tcp://HOST:8786   # an existing cluster
@@ -512,7 +511,7 @@ python -m nhwmm.sweep data/studies/montecarlo.toml --check       # validate and 
 python -m nhwmm.report                           # this document
 ```
 
-(with `PYTHONPATH=python` when the package is not installed). A study file is TOML: the top level gives `case`,
+(in the checkout; `tools/setup.sh` installs the package `nhwmm`, `nhwmm.sweep` and `nhwmm.report` with it). A study file is TOML: the top level gives `case`,
 `stop`, `null_space` (a law or a list), `boards` (`ideal` or `emulated`, or a list), `sensing`, and a `[set]`
 table of start values for every task; then any number of blocks, whose tasks are added up:
 
@@ -549,9 +548,10 @@ table does not hold (`tests/python/test_sweep.py` tests all three).
 
 def main(argv: list[str] | None = None) -> int:
     a = argparse.ArgumentParser(prog="python -m nhwmm.report", description=__doc__.split("\n\n")[0])
-    a.add_argument("--tables", default=str(REPO / "results" / "sweeps"))
-    a.add_argument("--out", default=str(REPO / "docs" / "robustness.md"))
-    a.add_argument("--dist", default=str(REPO / "dist"))
+    # paths relative to the checkout it is run in, like nhwmm.sweep's
+    a.add_argument("--tables", default="results/sweeps", help="the sweeps' tables [default: results/sweeps]")
+    a.add_argument("--out", default="docs/robustness.md", help="[default: docs/robustness.md]")
+    a.add_argument("--dist", default=sweep.default_dist(), help="the .fmu files (nominal values) [default: $NHWMM_DIST, else ./dist]")
     args = a.parse_args(argv)
     out = pathlib.Path(args.out)
     doc = Doc(out, out.parent / "img" / "robustness")

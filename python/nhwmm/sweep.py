@@ -59,7 +59,10 @@ TIMING_COLUMNS = ("run_s", "worker", "run.stepping_s")
 #: 0.11 m off; docs/robustness.md §1.4)
 DIVERGED_EE_MAX = 0.1
 
-REPO = pathlib.Path(__file__).resolve().parents[2]
+
+def default_dist() -> str:
+    """``$NHWMM_DIST``, else ``dist/`` of the current directory (as ``nhwmm.run``)."""
+    return os.environ.get("NHWMM_DIST", "dist")
 
 
 class StudyError(ValueError):
@@ -776,8 +779,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("study", help="a study file (data/studies/*.toml)")
     p.add_argument("--scheduler", help="an existing Dask scheduler, e.g. tcp://HOST:8786 [default: a LocalCluster]")
     p.add_argument("--workers", type=int, help="LocalCluster workers [default: one per core]")
-    p.add_argument("--out", help="the table: a directory of Parquet parts [default: results/sweeps/<study name>]")
-    p.add_argument("--dist", default=os.environ.get("NHWMM_DIST", str(REPO / "dist")), help="the .fmu files [default: dist/]")
+    p.add_argument("--out", help="the table: a directory of Parquet parts [default: ./results/sweeps/<study name>]")
+    p.add_argument("--dist", default=default_dist(), help="the .fmu files [default: $NHWMM_DIST, else ./dist]")
     p.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     p.add_argument("--limit", type=int, help="only the first N tasks (a quick look)")
     p.add_argument("--check", action="store_true", help="validate and expand only: print the task count")
@@ -795,7 +798,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.check:
         print(f"{study.path}: {len(tasks)} tasks")
         return 0
-    table = Table(a.out or REPO / "results" / "sweeps" / study.name)
+    table = Table(a.out or pathlib.Path("results") / "sweeps" / study.name)
     t0 = time.perf_counter()
     if a.serial:
         rows = run_serial(tasks, table, a.dist, batch=a.batch)

@@ -3,8 +3,9 @@ Dask runs equal to serial ones row for row, a killed worker and an interrupted
 sweep losing and duplicating no row.
 
 The runs are case 1 cut short (``stop`` below), on the packaged ``dist/*.fmu``
-through ``nhwmm.run``; Dask workers are separate processes, so they find the
-package through ``PYTHONPATH`` (set here to this checkout's ``python/``).
+through ``nhwmm.run``, with the package installed (tools/python-package.sh, as
+tools/test.sh does before pytest): the Dask workers are processes of their own and
+import it as any user's would.
 """
 
 import math
@@ -18,15 +19,8 @@ import time
 
 import pytest
 
-from conftest import REPO, dist_dir
-
-PYTHON_DIR = str(REPO / "python")
-if PYTHON_DIR not in sys.path:
-    sys.path.insert(0, PYTHON_DIR)
-os.environ["PYTHONPATH"] = os.pathsep.join([PYTHON_DIR] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])
-
-pytest.importorskip("distributed")
-from nhwmm import sweep  # noqa: E402
+from conftest import dist_dir
+from nhwmm import sweep
 
 #: short runs: the test is about the orchestration, not the physics
 STOP = 1.0
