@@ -116,24 +116,29 @@ def mismatch(doc: Doc, df) -> list[str]:
         "Case 1, ideal boards and sensing, 20 s.",
         "",
     )
-    fig, axes = plt.subplots(2, (len(params) + 1) // 2, figsize=(3.2 * ((len(params) + 1) // 2), 6), squeeze=False)
     worst = []
-    for ax, p in zip(axes.flat, params):
-        d = df[df["block"] == p]
-        col = f"NhwmmPlant.{p}"
-        for law in LAWS:
-            e = d[d["null_space"] == law].sort_values(col)
-            x = e[col] if p.startswith("c_") else 100 * (e[col] / _nominal(p) - 1)
-            ax.semilogy(x, e[EE_RMS].clip(lower=1e-12), "o-", ms=3, color=COLORS[law], label=law)
-        ax.set_title(p)
-        ax.set_xlabel("N.m.s/rad" if p.startswith("c_") else "% off nominal")
-        ax.grid(True, which="both", alpha=0.3)
-    axes.flat[0].set_ylabel("end-effector RMS after 2 s [m]")
-    axes.flat[0].legend(fontsize=7)
-    for ax in list(axes.flat)[len(params):]:
-        ax.axis("off")
-    fig.tight_layout()
-    doc.figure(fig, "mismatch-ee", "end-effector RMS error after 2 s against each parameter's mismatch")
+    for metric, label, name, alt in (
+        (EE_RMS, "end-effector RMS after 2 s [m]", "mismatch-ee", "end-effector RMS error after 2 s against each parameter's mismatch"),
+        (LA_FINAL, "look-ahead error at 20 s [m]", "mismatch-la", "look-ahead error at the stop time against each parameter's mismatch"),
+    ):
+        cols = (len(params) + 1) // 2
+        fig, axes = plt.subplots(2, cols, figsize=(3.2 * cols, 6), squeeze=False)
+        for ax, p in zip(axes.flat, params):
+            d = df[df["block"] == p]
+            col = f"NhwmmPlant.{p}"
+            for law in LAWS:
+                e = d[d["null_space"] == law].sort_values(col)
+                x = e[col] if p.startswith("c_") else 100 * (e[col] / _nominal(p) - 1)
+                ax.semilogy(x, e[metric].clip(lower=1e-12), "o-", ms=3, color=COLORS[law], label=law)
+            ax.set_title(p)
+            ax.set_xlabel("N.m.s/rad" if p.startswith("c_") else "% off nominal")
+            ax.grid(True, which="both", alpha=0.3)
+        axes.flat[0].set_ylabel(label)
+        axes.flat[0].legend(fontsize=7)
+        for ax in list(axes.flat)[len(params):]:
+            ax.axis("off")
+        fig.tight_layout()
+        doc.figure(fig, name, alt)
 
     rows = []
     for p in params:
@@ -312,7 +317,7 @@ def gains(doc: Doc, df) -> list[str]:
         m = np.full((len(ys), len(xs)), np.nan)
         for _, r in d.iterrows():
             m[ys.index(r[y]), xs.index(r[x])] = r["rate"] / ref
-        im = ax.imshow(np.log2(m), origin="lower", cmap="RdBu_r", vmin=-4, vmax=4, aspect="auto")
+        im = ax.imshow(np.log2(m), origin="lower", cmap="RdBu_r", vmin=-1.5, vmax=1.5, aspect="auto")
         for i in range(len(ys)):
             for j in range(len(xs)):
                 if np.isfinite(m[i, j]):
@@ -403,17 +408,38 @@ def hardware(doc: Doc, df) -> list[str]:
     fig.tight_layout()
     doc.figure(fig, "hardware-ee", "end-effector RMS error after 2 s against each board parameter")
     delay = df[df["block"] == "encoder_delay"]
-    if not delay.empty:
+    lines = df[df["block"] == "encoder_lines"]
+    if not delay.empty and not lines.empty:
         dd = delay[delay["null_space"] == "dynamic"].sort_values("NhwmmGateway.encoder_delay")
-        bad = dd[dd["diverged"]]
+        ln = {law: lines[lines["null_space"] == law].sort_values("NhwmmGateway.encoder_lines") for law in LAWS}
+        at500 = {law: ln[law][ln[law]["NhwmmGateway.encoder_lines"] == 500] for law in LAWS}
+        bad = delay[delay["diverged"]]
+        step = np.polyfit(dd["NhwmmGateway.encoder_delay"], dd[EE_RMS], 1)[0]
+        lo, hi = ln["dynamic"].iloc[0], ln["dynamic"].iloc[-1]
         findings.append(
-            "Boards: the end-effector error after the transient grows with the encoder delay "
-            f"({g(dd[EE_RMS].iloc[0])} m at {dd['NhwmmGateway.encoder_delay'].iloc[0]} steps to "
-            f"{g(dd[EE_RMS].iloc[-1])} m at {dd['NhwmmGateway.encoder_delay'].iloc[-1]}, dynamic)"
-            + (f"; the dynamic law diverges from {bad['NhwmmGateway.encoder_delay'].min()} steps" if len(bad) else "")
-            + f"; {int(df['diverged'].sum())} of {len(df)} board runs diverged."
+            "Boards: the end-effector error after the transient is a lag: it grows by "
+            f"{g(step)} m per step of encoder delay (dynamic; {g(dd[EE_RMS].iloc[0])} m at "
+            f"{dd['NhwmmGateway.encoder_delay'].iloc[0]:g} steps, {g(dd[EE_RMS].iloc[-1])} m at "
+            f"{dd['NhwmmGateway.encoder_delay'].iloc[-1]:g})"
+            + (f", and a run diverges from {bad['NhwmmGateway.encoder_delay'].min():g} steps on" if len(bad) else ", and no run diverges")
+            + "; the torque noise comes from the encoders: the wheels' RMS d tau/dt goes from "
+            f"{g(float(wheel_rate(ln['dynamic'].iloc[[0]]).iloc[0]))} N.m/s at {lo['NhwmmGateway.encoder_lines']:g} lines to "
+            f"{g(float(wheel_rate(ln['dynamic'].iloc[[-1]]).iloc[0]))} at {hi['NhwmmGateway.encoder_lines']:g} (dynamic); "
+            "at the prototype's 500 lines the dynamic law's is "
+            f"{g(float(wheel_rate(at500['dynamic']).iloc[0]) / float(wheel_rate(at500['kinematic']).iloc[0]), 2)} of the kinematic's. "
+            f"PWM resolution matters below {_knee(df, 'pwm_bits')} bits. "
+            f"{int(df['diverged'].sum())} of {len(df)} board runs diverged."
         )
     return findings
+
+
+def _knee(df, block: str) -> str:
+    """The smallest value of a board parameter from which the end-effector error is
+    within 10 % of its value at the finest setting (dynamic)."""
+    d = df[(df["block"] == block) & (df["null_space"] == "dynamic")].sort_values(f"NhwmmGateway.{block}")
+    best = d[EE_RMS].iloc[-1]
+    ok = d[d[EE_RMS] <= 1.1 * best]
+    return f"{ok[f'NhwmmGateway.{block}'].min():g}" if len(ok) else "—"
 
 
 def saturation(doc: Doc, df) -> list[str]:
