@@ -278,7 +278,10 @@ def montecarlo(doc: Doc, df) -> list[str]:
             f"Monte-Carlo of all parameters at once ({len(df)} runs): median end-effector RMS after 2 s "
             f"{g(e['kinematic'][EE_RMS].median())} m kinematic, {g(e['dynamic'][EE_RMS].median())} m dynamic "
             f"(exact model: 3e-8 m); {int(df['diverged'].sum())} diverged; the error of `{top.split('.', 1)[1]}` orders "
-            f"the runs most (rank correlation {g(corr['dynamic'][top], 2)}, dynamic)."
+            f"the runs most (rank correlation {g(corr['dynamic'][top], 2)}, dynamic). The look-ahead point, which "
+            f"the null-space law steers, ends 20 s {g(e['kinematic'][LA_FINAL].median())} m (kinematic) and "
+            f"{g(e['dynamic'][LA_FINAL].median())} m (dynamic) off its path (medians): the dynamic law's softer "
+            "default gains leave about twice the error."
         )
     return findings
 
@@ -451,12 +454,15 @@ def saturation(doc: Doc, df) -> list[str]:
         "",
         "Study `data/studies/saturation.toml`: `limit_torque` on (wheel 2.114, joint 1 9.966, joint 2 6.493 N.m), "
         "the plant started off case 1's initial pose by a sideways offset of the base (`y_c0`) and a heading error "
-        "(`phi0`), ideal sensing (the controller sees the true pose). A run *recovers* when it has not diverged and "
-        "its look-ahead error is below 1 cm from some time on to the end (20 s).",
+        "(`phi0`), ideal sensing (the controller sees the true pose). A run *recovers* when it ran to the end, its "
+        "look-ahead error is below 1 cm from some time on to the end (20 s) and its end-effector is within 1 cm of "
+        "its path at 20 s. (The `diverged` flag of the tables, end-effector more than 0.1 m off after 2 s, "
+        f"marks {int(df['diverged'].sum())} of these runs: with the torques clipped the start-up takes longer than 2 s.)",
         "",
     )
     df = df.copy()
-    df["recovered"] = ~df["diverged"] & df[LA_SETTLE].notna()
+    # not the `diverged` flag: under saturation the start-up outlasts its 2 s
+    df["recovered"] = (df["error"] == "") & df[LA_SETTLE].notna() & (df["run.ee_final"] < 0.01)
     ys, ps = sorted(df[y].unique()), sorted(df[p].unique())
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     for ax, law in zip(axes, LAWS):
