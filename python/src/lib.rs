@@ -32,9 +32,15 @@ fn error(e: impl Display) -> PyErr {
     NhwmmError::new_err(e.to_string())
 }
 
-/// The message of an `anyhow` error with its causes (`{:#}`: "outer: inner: root").
-fn chain(e: &anyhow::Error) -> PyErr {
-    error(format!("{e:#}"))
+/// The message of an error with its causes, as the CLI prints it: "outer: inner: root".
+fn chain(e: &dyn std::error::Error) -> PyErr {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        text += &format!(": {s}");
+        source = s.source();
+    }
+    error(text)
 }
 
 fn null_space(x: &Bound<'_, PyAny>) -> PyResult<NullSpace> {
@@ -186,7 +192,7 @@ fn run<'py>(
     let outcome = py.detach(|| {
         // a panic (a bug) is reported like any failure; the run's instances are
         // freed as it unwinds and the pool keeps serving
-        std::panic::catch_unwind(|| -> Result<Outcome, anyhow::Error> {
+        std::panic::catch_unwind(|| -> nhwmm_studies::Result<Outcome> {
             let variant = study::variants(&options)?.remove(0);
             study::run_variant_with(&variant, &options, Instances::Pooled)
         })

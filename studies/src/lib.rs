@@ -10,12 +10,14 @@
 //!   `nhwmm results` (docs/results.md)
 //! - [`pool`]: FMUs loaded once per process and instances reset and reused, for
 //!   many runs in one process (the Python package `nhwmm`, python/)
+//! - [`error`]: the crate's [`Error`]
 
 #![deny(missing_docs)]
 
 pub mod animate;
 pub mod board_emulator;
 pub mod coupling;
+pub mod error;
 pub mod figures;
 pub mod fmu;
 pub mod master;
@@ -28,3 +30,5 @@ pub mod scenario;
 pub mod simulate;
 pub mod study;
 pub mod table;
+
+pub use error::{Error, Result};
