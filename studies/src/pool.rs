@@ -12,8 +12,8 @@
 //!   waits for the next run on its thread; one whose reset fails is freed.
 
 use crate::coupling::Role;
+use crate::error::{bail, Error, Result};
 use crate::fmu::{Fmu, Slave};
-use anyhow::{bail, Context, Result};
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -39,9 +39,9 @@ impl FileKey {
         }
         let canonical = path
             .canonicalize()
-            .with_context(|| format!("cannot resolve {}", path.display()))?;
+            .map_err(Error::io(format!("cannot resolve {}", path.display())))?;
         let meta = std::fs::metadata(&canonical)
-            .with_context(|| format!("cannot read {}", canonical.display()))?;
+            .map_err(Error::io(format!("cannot read {}", canonical.display())))?;
         Ok(Self {
             path: canonical,
             len: meta.len(),
@@ -106,7 +106,7 @@ pub fn fmu(path: &Path) -> Result<Loaded> {
     // the lock is held while loading, so two threads never unzip the same file twice
     let mut map = loaded()
         .lock()
-        .map_err(|_| anyhow::anyhow!("the FMU cache is poisoned (a thread panicked)"))?;
+        .map_err(|_| Error::Invalid("the FMU cache is poisoned (a thread panicked)".into()))?;
     if let Some(fmu) = map.get(&file) {
         return Ok(Loaded {
             file,
