@@ -279,9 +279,10 @@ def montecarlo(doc: Doc, df) -> list[str]:
             f"{g(e['kinematic'][EE_RMS].median())} m kinematic, {g(e['dynamic'][EE_RMS].median())} m dynamic "
             f"(exact model: 3e-8 m); {int(df['diverged'].sum())} diverged; the error of `{top.split('.', 1)[1]}` orders "
             f"the runs most (rank correlation {g(corr['dynamic'][top], 2)}, dynamic). The look-ahead point, which "
-            f"the null-space law steers, ends 20 s {g(e['kinematic'][LA_FINAL].median())} m (kinematic) and "
-            f"{g(e['dynamic'][LA_FINAL].median())} m (dynamic) off its path (medians): the dynamic law's softer "
-            "default gains leave about twice the error."
+            f"the null-space law steers, is at 20 s {g(e['kinematic'][LA_FINAL].median())} m (kinematic) and "
+            f"{g(e['dynamic'][LA_FINAL].median())} m (dynamic) off its path (medians): with its softer default "
+            f"gains the dynamic law leaves {e['dynamic'][LA_FINAL].median() / e['kinematic'][LA_FINAL].median():.1f} "
+            "times the kinematic law's error."
         )
     return findings
 
