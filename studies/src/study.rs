@@ -4,7 +4,7 @@
 use crate::board_emulator::BoardEmulator;
 use crate::coupling::{Boards, Role};
 use crate::error::{Error, Result};
-use crate::master::{self, FmuPaths, Run};
+use crate::master::{self, FmuPaths, Instances, Run};
 use crate::metrics::{Metrics, Signals};
 use crate::scenario::{Case, NullSpace, Sensing, Variant};
 use std::path::{Path, PathBuf};
@@ -81,9 +81,9 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
 /// Runs `v`: over the link, against a board emulator started for it (with the
 /// variant's pulse), on a thread of its own, which the gateway may make
 /// `SCHED_FIFO` (the treatment ends with the thread, not with the caller's).
-fn run_one(v: &Variant, o: &StudyOptions) -> Result<Run> {
+fn run_one(v: &Variant, o: &StudyOptions, instances: Instances) -> Result<Run> {
     if v.boards != Boards::Link {
-        return master::run(v, &o.fmus);
+        return master::run_with(v, &o.fmus, instances);
     }
     let pulse = v.pulse();
     let emulator = BoardEmulator::start(
@@ -95,7 +95,7 @@ fn run_one(v: &Variant, o: &StudyOptions) -> Result<Run> {
     let mut linked = v.clone();
     linked.link = Some(emulator.addr.clone());
     let run = std::thread::scope(|s| {
-        s.spawn(|| master::run(&linked, &o.fmus))
+        s.spawn(|| master::run_with(&linked, &o.fmus, instances))
             .join()
             .unwrap_or_else(|_| Err(Error::Invalid("the link run panicked".into())))
     });
@@ -106,11 +106,16 @@ fn run_one(v: &Variant, o: &StudyOptions) -> Result<Run> {
 /// Runs one variant (starting the board emulator for link mode) and measures it;
 /// a disturbed case also runs without its pulse, as the reference of the response.
 pub fn run_variant(v: &Variant, o: &StudyOptions) -> Result<Outcome> {
-    let run = run_one(v, o)?;
+    run_variant_with(v, o, Instances::Fresh)
+}
+
+/// [`run_variant`], with the FMU instances from `instances`.
+pub fn run_variant_with(v: &Variant, o: &StudyOptions, instances: Instances) -> Result<Outcome> {
+    let run = run_one(v, o, instances)?;
     let signals = Signals::from_table(&run.table)?;
     let (reference, metrics) = match v.pulse() {
         Some(d) => {
-            let r = run_one(&v.without_disturbance(), o)?;
+            let r = run_one(&v.without_disturbance(), o, instances)?;
             let rs = Signals::from_table(&r.table)?;
             let m = Metrics::of(&signals, Some((&rs, d.t)));
             (Some(r), m)
