@@ -40,6 +40,8 @@ fn bits(run: &Run) -> Vec<Vec<u64>> {
 
 #[test]
 fn reset_instances_run_as_fresh_ones_and_each_fmu_loads_once() {
+    // keeps the FMUs' messages for the errors
+    nhwmm_studies::master_log::init(log::LevelFilter::Off);
     let paths = fmus();
     let mut v = Variant::new(
         Case::of(1).unwrap(),
