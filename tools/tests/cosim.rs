@@ -1,10 +1,11 @@
 //! The Gauss-Seidel master (nhwmm-cosim, through `nhwmm_tools::master`) on the
 //! packaged FMUs (`dist/`, or `$NHWMM_DIST`, which `tools/test.sh` writes before
 //! `cargo test`): the case studies track, the timing convention holds row by row,
-//! connections are checked, and the stepping loop allocates nothing.
+//! connections are checked, the stepping loop allocates nothing, and the FMU pool
+//! (`Instances::Pooled`) gives the results of fresh instances.
 
 use nhwmm_tools::coupling::{Boards, Role};
-use nhwmm_tools::master::{self, FmuPaths, Master};
+use nhwmm_tools::master::{self, FmuPaths, Instances, Master};
 use nhwmm_tools::metrics::{Metrics, Signals};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
 use nhwmm_tools::workspace::{default_manifest, Workspace};
@@ -343,4 +344,56 @@ fn connections_of_the_packaged_fmus_are_checked() {
     s.connect(p, "x_c", c, "x_c").unwrap();
     let e = s.connect(p, "y_c", c, "x_c").unwrap_err().to_string();
     assert!(e.contains("already fed by p.x_c"), "{e}");
+}
+
+/// The recording's values as bits, for comparisons that tell -0.0 and NaNs apart.
+fn bits(run: &master::Run) -> Vec<Vec<u64>> {
+    run.table
+        .rows
+        .iter()
+        .map(|r| r.iter().map(|x| x.to_bits()).collect())
+        .collect()
+}
+
+/// nhwmm-studies' FMU pool (`Instances::Pooled`, what the Python package runs on):
+/// runs on reset instances equal a fresh run bit for bit, each `.fmu` is loaded once,
+/// and a refused start value gives its instances back. The only test here that uses
+/// the pool, so its per-process counters are this test's.
+#[test]
+fn reset_instances_run_as_fresh_ones_and_each_fmu_loads_once() {
+    // keeps the FMUs' messages for the errors
+    nhwmm_studies::master_log::init(log::LevelFilter::Off);
+    let paths = fmus();
+    let mut v = Variant::new(
+        Case::of(1).unwrap(),
+        NullSpace::Dynamic,
+        Boards::Emulated,
+        Sensing::Encoders,
+    )
+    .unwrap();
+    v.stop = 1.0;
+    let fresh = master::run(&v, &paths).unwrap();
+    assert_eq!(nhwmm_studies::pool::counts(), nhwmm_studies::pool::Counts::default());
+    let first = master::run_with(&v, &paths, Instances::Pooled).unwrap();
+    let second = master::run_with(&v, &paths, Instances::Pooled).unwrap();
+    // controller, gateway, plant: loaded and instantiated once, then reset and reused
+    let c = nhwmm_studies::pool::counts();
+    assert_eq!((c.loads, c.instantiations, c.reuses), (3, 3, 3));
+    assert_eq!(first.table.columns, fresh.table.columns);
+    assert_eq!(bits(&first), bits(&fresh));
+    assert_eq!(bits(&second), bits(&fresh));
+
+    // a start value the plant refuses at initialization: the run fails with the FMU's
+    // message, its instances are reset and serve the next run
+    let mut bad = v.clone();
+    bad.overrides = vec![(Role::Plant, "m_c".into(), "-1".into())];
+    let e = master::run_with(&bad, &paths, Instances::Pooled)
+        .err()
+        .expect("m_c = -1 is out of range");
+    let text = format!("{e:#}");
+    assert!(text.contains("lies outside its declared range"), "{text}");
+    let third = master::run_with(&v, &paths, Instances::Pooled).unwrap();
+    assert_eq!(bits(&third), bits(&fresh));
+    let c = nhwmm_studies::pool::counts();
+    assert_eq!((c.loads, c.instantiations, c.reuses), (3, 3, 9));
 }
