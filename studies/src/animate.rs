@@ -11,6 +11,7 @@
 //! rectangle that changed since the previous frame (unchanged pixels transparent), so
 //! a 20 s run stays far below 1 MB.
 
+use crate::coupling::Plant;
 use crate::metrics::index_at;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, P};
 use crate::table::Table;
@@ -178,13 +179,18 @@ fn geometry(comments: &[String], fmu: &str) -> Result<Params> {
     Ok(p)
 }
 
+/// The plant FMU whose columns a co-simulation's recording has.
+fn plant_of(t: &Table) -> Option<Plant> {
+    Plant::of_columns(|c| t.col(c).is_ok())
+}
+
 /// The controller's desired point `x_<point>_d`, if the run had a controller.
 fn desired(t: &Table, point: &str) -> Result<Vec<P>> {
     let (x, y) = (
         format!("NhwmmController.x_{point}_d"),
         format!("NhwmmController.y_{point}_d"),
     );
-    if t.col(&x).is_err() && t.col("NhwmmPlant.x_c").is_err() && t.col("x_c").is_ok() {
+    if t.col(&x).is_err() && plant_of(t).is_none() && t.col("x_c").is_ok() {
         return Ok(vec![]);
     }
     pairs(t, &x, &y)
@@ -194,28 +200,27 @@ impl Track {
     /// From the columns `nhwmm run` writes: the plant's state, or (link mode, no
     /// plant) the controller's estimates.
     pub fn from_table(t: &Table, comments: &[String]) -> Result<Self> {
-        let fmu = if t.col("NhwmmController.x_c_est").is_ok() && t.col("NhwmmPlant.x_c").is_err() {
-            "NhwmmController"
-        } else {
-            "NhwmmPlant"
+        let fmu = match plant_of(t) {
+            None if t.col("NhwmmController.x_c_est").is_ok() => "NhwmmController",
+            p => p.unwrap_or_default().id(),
         };
         Self::with_params(t, geometry(comments, fmu)?)
     }
 
     /// As [`Track::from_table`], with the robot's parameters given.
     pub fn with_params(t: &Table, params: Params) -> Result<Self> {
-        // a co-simulation names the plant's columns NhwmmPlant.*; the plant alone
-        // (`nhwmm simulate-plant`) by the bare names
-        let prefix = if t.col("NhwmmPlant.x_c").is_ok() {
-            Some("NhwmmPlant.")
+        // a co-simulation names the plant's columns NhwmmPlant.* (or
+        // NhwmmContactPlant.*); the plant alone (`nhwmm simulate-plant`) by the bare names
+        let prefix = if let Some(p) = plant_of(t) {
+            Some(format!("{}.", p.id()))
         } else if t.col("x_c").is_ok() {
-            Some("")
+            Some(String::new())
         } else {
             None
         };
         let plant = prefix.is_some();
         let c = |n: &str| format!("NhwmmController.{n}");
-        let p = |n: &str| format!("{}{n}", prefix.unwrap_or_default());
+        let p = |n: &str| format!("{}{n}", prefix.as_deref().unwrap_or_default());
         let time = t.column("time")?;
         let (xc, yc, phi, th1, th2, ee, la) = if plant {
             (

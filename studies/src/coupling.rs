@@ -6,7 +6,50 @@
 use nhwmm_cosim::{SlaveId, System, Timing};
 use serde::Serialize;
 
-/// One of the three FMUs; its model identifier is also its instance, component and
+/// Which plant FMU plays [`Role::Plant`] (`nhwmm run --plant`): both have the same
+/// inputs, outputs and parameters of docs/model.md, so the connections are the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Plant {
+    /// NhwmmPlant: the ideal model (the nonholonomic constraints hold exactly).
+    #[default]
+    Ideal,
+    /// NhwmmContactPlant: MuJoCo, wheels on frictional contacts, a caster; adds
+    /// contact parameters (`mu`, ...) and outputs (slip, normal forces, `slipping`).
+    Contact,
+}
+
+impl Plant {
+    /// Both plants.
+    pub const ALL: [Self; 2] = [Self::Ideal, Self::Contact];
+
+    /// The model identifier (also its instance name and CSV-column prefix).
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::Ideal => "NhwmmPlant",
+            Self::Contact => "NhwmmContactPlant",
+        }
+    }
+
+    /// The name on the command line and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ideal => "ideal",
+            Self::Contact => "contact",
+        }
+    }
+
+    /// The plant whose columns (`<Id>.x_c`) a recording has, if any: `has` tells
+    /// whether a column exists.
+    pub fn of_columns(has: impl Fn(&str) -> bool) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|p| has(&format!("{}.x_c", p.id())))
+    }
+}
+
+/// One of the three FMUs of a run; its model identifier ([`Role::id`], which for the
+/// plant depends on the [`Plant`] in the run) is also its instance, component and
 /// CSV-column prefix (`NhwmmPlant.x_c`, as fmpy names SSP results).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 pub enum Role {
@@ -14,25 +57,26 @@ pub enum Role {
     Controller,
     /// NhwmmGateway (the boards)
     Gateway,
-    /// NhwmmPlant (the robot)
+    /// NhwmmPlant or NhwmmContactPlant (the robot)
     Plant,
 }
 
 impl Role {
-    /// The model identifier.
-    pub fn id(self) -> &'static str {
+    /// The model identifier of the role's FMU when `plant` plays the plant.
+    pub fn id(self, plant: Plant) -> &'static str {
         match self {
             Self::Controller => "NhwmmController",
             Self::Gateway => "NhwmmGateway",
-            Self::Plant => "NhwmmPlant",
+            Self::Plant => plant.id(),
         }
     }
 
-    /// The role of a model identifier.
-    pub fn from_id(id: &str) -> Option<Self> {
+    /// The role of a model identifier in a run with `plant` (so `NhwmmPlant` is no
+    /// role of a run on the contact plant).
+    pub fn from_id(id: &str, plant: Plant) -> Option<Self> {
         [Self::Controller, Self::Gateway, Self::Plant]
             .into_iter()
-            .find(|r| r.id() == id)
+            .find(|r| r.id(plant) == id)
     }
 
     /// Plant outputs after `fmi2DoStep(t_k, h)` are the state at `t_{k+1}`; the
@@ -149,9 +193,7 @@ impl Boards {
             ids.iter()
                 .find(|(x, _)| *x == r)
                 .map(|(_, i)| *i)
-                .ok_or_else(|| {
-                    nhwmm_cosim::Error::Graph(format!("{} is not in the system", r.id()))
-                })
+                .ok_or_else(|| nhwmm_cosim::Error::Graph(format!("the {r:?} is not in the system")))
         };
         for x in self.connections() {
             system.connect(id(x.from)?, x.output, id(x.to)?, x.input)?;
@@ -180,5 +222,31 @@ mod tests {
         assert_eq!(Boards::Ideal.connections().len(), 15);
         assert_eq!(Boards::Emulated.connections().len(), 16);
         assert_eq!(Boards::Link.connections().len(), 8);
+    }
+
+    #[test]
+    fn the_plant_role_is_named_after_the_plant_in_the_run() {
+        assert_eq!(Role::Plant.id(Plant::Ideal), "NhwmmPlant");
+        assert_eq!(Role::Plant.id(Plant::Contact), "NhwmmContactPlant");
+        assert_eq!(
+            Role::from_id("NhwmmContactPlant", Plant::Contact),
+            Some(Role::Plant)
+        );
+        assert_eq!(Role::from_id("NhwmmPlant", Plant::Contact), None);
+        assert_eq!(Role::from_id("NhwmmContactPlant", Plant::Ideal), None);
+        assert_eq!(
+            Role::from_id("NhwmmGateway", Plant::Contact),
+            Some(Role::Gateway)
+        );
+        let cols = ["time", "NhwmmContactPlant.x_c"];
+        assert_eq!(
+            Plant::of_columns(|c| cols.contains(&c)),
+            Some(Plant::Contact)
+        );
+        assert_eq!(
+            Plant::of_columns(|c| c == "NhwmmPlant.x_c"),
+            Some(Plant::Ideal)
+        );
+        assert_eq!(Plant::of_columns(|c| c == "x_c"), None);
     }
 }

@@ -3,7 +3,7 @@
 //! (desired dashed, actual solid), their errors over time, and the wheel torques,
 //! on shared axes so the columns compare at a glance.
 
-use crate::coupling::Boards;
+use crate::coupling::{Boards, Plant, Role};
 use crate::metrics::TRANSIENT;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, Heading, P};
 use crate::scenario::{Sensing, Variant};
@@ -47,7 +47,7 @@ impl Size {
     }
 }
 
-/// `case1.png`, `case1-emulated.png`, `case1-encoders.png`, ...
+/// `case1.png`, `case1-emulated.png`, `case1-encoders.png`, `case1-contact.png`, ...
 pub fn file_name(v: &Variant) -> String {
     let mut s = format!("case{}", v.case.index);
     if v.boards != Boards::Ideal {
@@ -56,6 +56,10 @@ pub fn file_name(v: &Variant) -> String {
     } else if v.sensing != Sensing::default_for(v.boards) {
         s += "-";
         s += v.sensing.name();
+    }
+    if v.plant != Plant::Ideal {
+        s += "-";
+        s += v.plant.name();
     }
     s + ".png"
 }
@@ -183,6 +187,16 @@ fn figure_title(v: &Variant) -> String {
     let setup = match v.boards {
         Boards::Link => "boards over the link (emulator, real time)".to_owned(),
         b => format!("{} boards, {} sensing", b.name(), v.sensing.name()),
+    };
+    let setup = match v.plant {
+        Plant::Ideal => setup,
+        p => {
+            let mu = v
+                .overrides_of(Role::Plant)
+                .find(|(n, _)| *n == "mu")
+                .map_or(String::new(), |(_, x)| format!(", mu = {x}"));
+            format!("{setup}, {}{mu}", p.id())
+        }
     };
     format!("{} — {setup}", case_title(v.case.index))
 }
@@ -500,4 +514,187 @@ fn plot_torques<DB: DrawingBackend>(
             });
     }
     legend(&mut chart, SeriesLabelPosition::UpperRight, size)
+}
+
+/// The contact plant's slip figure: per run (one column each, same axes) over
+/// `times`: each wheel's slip velocity, with the rows where `slipping` is set marked
+/// along the bottom, its normal force, and the wheel torques. `headings` name the
+/// columns; runs without contact outputs are refused.
+pub fn plot_slip(
+    runs: &[(&Outcome, String)],
+    times: std::ops::Range<f64>,
+    title: &str,
+    path: &Path,
+    size: Size,
+) -> Result<()> {
+    if runs.is_empty() {
+        bail!("nothing to plot");
+    }
+    let contact: Vec<&crate::metrics::ContactSignals> =
+        runs.iter()
+            .map(|(o, _)| {
+                o.signals.contact.as_ref().ok_or_else(|| {
+                    anyhow::anyhow!("{} has no contact outputs", o.run.variant.name())
+                })
+            })
+            .collect::<Result<_>>()?;
+    register_fonts();
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let (cw, eh, th) = size.column();
+    let n = runs.len() as u32;
+    let width = cw * n;
+    let title = Heading::new(title, size.font(30), width - 20);
+    let headings: Vec<Heading> = runs
+        .iter()
+        .map(|(_, h)| Heading::new(h, size.font(24), cw - 20))
+        .collect();
+    let column_header = headings.iter().map(Heading::height).max().unwrap_or(0);
+    let height = title.height() + column_header + size.font(2) + eh + 2 * th;
+    let mut pixels = vec![0u8; 3 * (width * height) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(err)?;
+        let root = title.draw(&root)?;
+        let columns = root.split_evenly((1, runs.len()));
+        let window = |o: &Outcome| {
+            let t = &o.signals.t;
+            let a = crate::metrics::index_at(t, times.start);
+            let m = (crate::metrics::index_at(t, times.end) + 1).min(t.len());
+            a..m
+        };
+        let range = |f: &dyn Fn(usize) -> Vec<f64>| {
+            let (_, _, lo, hi) =
+                bounds((0..runs.len()).flat_map(|k| f(k).into_iter().map(|y| (0.0, y))));
+            match (lo.is_finite(), hi > lo) {
+                (true, true) => pad(lo, hi, 0.08),
+                (true, false) => pad(lo, lo + 1e-6, 0.08),
+                _ => pad(0.0, 1e-6, 0.08),
+            }
+        };
+        let slip_range = range(&|k| {
+            let w = window(runs[k].0);
+            let c = contact[k];
+            c.slip_velocity[0][w.clone()]
+                .iter()
+                .chain(&c.slip_velocity[1][w])
+                .map(|v| v.abs())
+                .chain([0.0])
+                .collect()
+        });
+        let force_range = range(&|k| {
+            let w = window(runs[k].0);
+            let c = contact[k];
+            c.normal_force[0][w.clone()]
+                .iter()
+                .chain(&c.normal_force[1][w])
+                .copied()
+                .collect()
+        });
+        let tau_range = range(&|k| {
+            let s = &runs[k].0.signals;
+            let w = window(runs[k].0);
+            let w = w.start..w.end.min(s.t.len().saturating_sub(1));
+            s.tau[0][w.clone()]
+                .iter()
+                .chain(&s.tau[1][w])
+                .copied()
+                .collect()
+        });
+        for (k, ((o, _), area)) in runs.iter().zip(columns.iter()).enumerate() {
+            headings[k].draw(area)?;
+            let (_, area) = area.split_vertically(column_header + size.font(2));
+            let (slip_area, rest) = area.split_vertically(eh);
+            let (force_area, tau_area) = rest.split_vertically(th);
+            let w = window(o);
+            let c = contact[k];
+            let t = &o.signals.t[w.clone()];
+            let abs = |v: &[f64]| v[w.clone()].iter().map(|x| x.abs()).collect::<Vec<_>>();
+            let slipping: Vec<P> = t
+                .iter()
+                .zip(&c.slipping[w.clone()])
+                .filter(|(_, s)| **s)
+                .map(|(t, _)| (*t, slip_range.start))
+                .collect();
+            let mut chart = ChartBuilder::on(&slip_area)
+                .caption(
+                    "Wheel slip speed |v_slip| (slipping rows marked at the bottom)",
+                    caption(
+                        "Wheel slip speed |v_slip| (slipping rows marked at the bottom)",
+                        &slip_area,
+                        size,
+                    ),
+                )
+                .margin(10)
+                .margin_right(28)
+                .x_label_area_size(size.font(50))
+                .y_label_area_size(size.font(70))
+                .build_cartesian_2d(times.clone(), slip_range.clone())
+                .map_err(err)?;
+            mesh(&mut chart, "t [s]", "slip speed [m/s]", size)?;
+            let np = size.points();
+            for (v, color, label) in [
+                (abs(&c.slip_velocity[0]), GREEN, "right wheel"),
+                (abs(&c.slip_velocity[1]), ORANGE, "left wheel"),
+            ] {
+                chart
+                    .draw_series(LineSeries::new(envelope(t, &v, np), color.stroke_width(1)))
+                    .map_err(err)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 26, y)], color.stroke_width(3))
+                    });
+            }
+            chart
+                .draw_series(
+                    slipping
+                        .iter()
+                        .map(|p| Rectangle::new([*p, *p], RED.stroke_width(3))),
+                )
+                .map_err(err)?
+                .label("slipping")
+                .legend(|(x, y)| Rectangle::new([(x, y - 3), (x + 26, y + 3)], RED.filled()));
+            legend(&mut chart, SeriesLabelPosition::UpperRight, size)?;
+
+            let mut chart = ChartBuilder::on(&force_area)
+                .caption(
+                    "Wheel normal forces",
+                    caption("Wheel normal forces", &force_area, size),
+                )
+                .margin(10)
+                .margin_right(28)
+                .x_label_area_size(size.font(50))
+                .y_label_area_size(size.font(70))
+                .build_cartesian_2d(times.clone(), force_range.clone())
+                .map_err(err)?;
+            mesh(&mut chart, "t [s]", "normal force [N]", size)?;
+            for (v, color, label) in [
+                (&c.normal_force[0], GREEN, "right wheel"),
+                (&c.normal_force[1], ORANGE, "left wheel"),
+            ] {
+                chart
+                    .draw_series(LineSeries::new(
+                        envelope(t, &v[w.clone()], np),
+                        color.stroke_width(1),
+                    ))
+                    .map_err(err)?
+                    .label(label)
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 26, y)], color.stroke_width(3))
+                    });
+            }
+            legend(&mut chart, SeriesLabelPosition::UpperRight, size)?;
+            plot_torques(
+                o,
+                &tau_area,
+                times.clone(),
+                tau_range.clone(),
+                "Wheel torques",
+                size,
+            )?;
+        }
+        root.present().map_err(err)?;
+    }
+    write_png(path, &pixels, width, height)
 }

@@ -27,14 +27,14 @@ pub struct FmuPaths {
 }
 
 impl FmuPaths {
-    /// The `.fmu` of `role`.
-    pub fn path(&self, role: Role) -> PathBuf {
-        self.dist.join(format!("{}.fmu", role.id()))
+    /// The `.fmu` of the model identifier `id` (`Variant::id`, `Role::id`).
+    pub fn path(&self, id: &str) -> PathBuf {
+        self.dist.join(format!("{id}.fmu"))
     }
 
-    /// Loads the `.fmu` of `role`; an error if it was not packaged.
-    pub fn load(&self, role: Role) -> Result<Fmu> {
-        let p = self.path(role);
+    /// Loads the `.fmu` of `id`; an error if it was not packaged.
+    pub fn load(&self, id: &str) -> Result<Fmu> {
+        let p = self.path(id);
         if !p.exists() {
             bail!("{} does not exist: run `nhwmm package` first", p.display());
         }
@@ -77,7 +77,7 @@ pub struct Run {
 }
 
 /// The system of `variant`: a slave per role of [`crate::coupling::Boards::step_order`]
-/// from `make` (called in step order, the instance named after the role), the
+/// from `make` (called in step order; name the instance [`Variant::id`]), the
 /// variant's start values (then its overrides), wired by [`crate::coupling`]. The
 /// same for imported FMUs (`nhwmm run`) and in-process models (the closed-loop tests).
 pub fn system(
@@ -91,12 +91,12 @@ pub fn system(
         for (name, value) in variant.parameters(role) {
             system
                 .set_start(id, name, value)
-                .with_context(|| format!("setting {}.{name}", role.id()))?;
+                .with_context(|| format!("setting {}.{name}", variant.id(role)))?;
         }
         for (name, text) in variant.overrides_of(role) {
             system
                 .set_start_str(id, name, text)
-                .with_context(|| format!("setting {}.{name} = {text}", role.id()))?;
+                .with_context(|| format!("setting {}.{name} = {text}", variant.id(role)))?;
         }
         ids.push((role, id));
     }
@@ -124,8 +124,8 @@ impl Master {
         let started = Instant::now();
         let mut fmus = vec![];
         let (system, _) = system(variant, |role| {
-            let fmu = paths.load(role)?;
-            let slave = fmu.instantiate(role.id(), false)?;
+            let fmu = paths.load(variant.id(role))?;
+            let slave = fmu.instantiate(variant.id(role), false)?;
             fmus.push((role, fmu));
             Ok(Box::new(slave))
         })?;
@@ -189,7 +189,7 @@ impl Master {
         } = self;
         let (_, recording) = inner.terminate()?;
         let faults = recording
-            .column(&format!("{}.fault", Role::Controller.id()))
+            .column(&format!("{}.fault", variant.id(Role::Controller)))
             .map_or(0, |i| recording.rows().filter(|r| r[i] != 0.0).count());
         let (columns, rows) = recording.into_table();
         Ok(Run {
@@ -211,7 +211,7 @@ impl Master {
                 "step order per communication step: {}",
                 self.fmus
                     .iter()
-                    .map(|(r, _)| r.id())
+                    .map(|(r, _)| self.variant.id(*r))
                     .collect::<Vec<_>>()
                     .join(" -> ")
             ),
@@ -219,7 +219,7 @@ impl Master {
         for (role, f) in &self.fmus {
             v.push(format!(
                 "{}: {} (GUID {}); start values: {}",
-                role.id(),
+                self.variant.id(*role),
                 f.path().display(),
                 f.guid(),
                 self.variant

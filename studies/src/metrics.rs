@@ -6,6 +6,7 @@
 //! before its step): one CSV row. Without a plant (link mode) the controller's own
 //! estimates (`x_e_est`, `x_a_est`, from odometry and encoders) stand in for it.
 
+use crate::coupling::Plant;
 use crate::table::Table;
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -94,6 +95,57 @@ pub struct Signals {
     pub q: [Vec<f64>; 2],
     /// applied torques R, L, 1, 2: what the plant (or the link's amplifiers) got
     pub tau: [Vec<f64>; 4],
+    /// the contact plant's slip outputs (`None` on the ideal plant)
+    pub contact: Option<ContactSignals>,
+}
+
+/// The contact plant's outputs that [`Slip`] measures (NhwmmContactPlant,
+/// docs/model.md): the `slipping` flag, each wheel's slip velocity and normal force.
+pub const CONTACT_OUTPUTS: ContactOutputs = ContactOutputs {
+    slipping: "slipping",
+    slip_velocity: ["v_slip_R", "v_slip_L"],
+    normal_force: ["F_n_R", "F_n_L"],
+};
+
+/// Names of the contact plant's outputs (see [`CONTACT_OUTPUTS`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ContactOutputs {
+    /// Boolean: some wheel slips (its contact force is on the friction cone)
+    pub slipping: &'static str,
+    /// right, left wheel: slip velocity of the contact point [m/s]
+    pub slip_velocity: [&'static str; 2],
+    /// right, left wheel: normal force [N]
+    pub normal_force: [&'static str; 2],
+}
+
+/// The contact plant's slip signals, one sample per row.
+#[derive(Debug, Clone)]
+pub struct ContactSignals {
+    /// `slipping` (0/1 in the CSV)
+    pub slipping: Vec<bool>,
+    /// slip velocity, right and left wheel [m/s]
+    pub slip_velocity: [Vec<f64>; 2],
+    /// normal force, right and left wheel [N]
+    pub normal_force: [Vec<f64>; 2],
+}
+
+impl ContactSignals {
+    /// From the columns `<prefix>.<output>`; `None` if the run has no `slipping`
+    /// column (the ideal plant), an error if it has it but not the others.
+    fn from_table(t: &Table, prefix: &str) -> Result<Option<Self>> {
+        let o = CONTACT_OUTPUTS;
+        let col = |n: &str| t.column(&format!("{prefix}.{n}"));
+        if t.col(&format!("{prefix}.{}", o.slipping)).is_err() {
+            return Ok(None);
+        }
+        let [a, b] = o.slip_velocity.map(col);
+        let [c, d] = o.normal_force.map(col);
+        Ok(Some(Self {
+            slipping: col(o.slipping)?.into_iter().map(|x| x != 0.0).collect(),
+            slip_velocity: [a?, b?],
+            normal_force: [c?, d?],
+        }))
+    }
 }
 
 fn pairs(t: &Table, x: &str, y: &str) -> Result<Vec<[f64; 2]>> {
@@ -114,12 +166,13 @@ impl Signals {
         };
         let ee_est = pairs(t, &ctrl("x_e_est"), &ctrl("y_e_est"))?;
         let la_est = pairs(t, &ctrl("x_a_est"), &ctrl("y_a_est"))?;
-        let plant = has("NhwmmPlant.x_e");
-        let (ee, la, q, source) = if plant {
+        let plant = Plant::of_columns(has).map(Plant::id);
+        let (ee, la, q, source) = if let Some(id) = plant {
+            let p = |n: &str| format!("{id}.{n}");
             (
-                pairs(t, "NhwmmPlant.x_e", "NhwmmPlant.y_e")?,
-                pairs(t, "NhwmmPlant.x_a", "NhwmmPlant.y_a")?,
-                [t.column("NhwmmPlant.q_1")?, t.column("NhwmmPlant.q_2")?],
+                pairs(t, &p("x_e"), &p("y_e"))?,
+                pairs(t, &p("x_a"), &p("y_a"))?,
+                [t.column(&p("q_1"))?, t.column(&p("q_2"))?],
                 "plant",
             )
         } else {
@@ -130,8 +183,8 @@ impl Signals {
                 "estimate",
             )
         };
-        let torque_prefix = if has("NhwmmPlant.tau_R") {
-            "NhwmmPlant"
+        let torque_prefix = if let Some(id) = plant.filter(|id| has(&format!("{id}.tau_R"))) {
+            id
         } else if has("NhwmmGateway.tau_R") {
             "NhwmmGateway"
         } else {
@@ -152,6 +205,10 @@ impl Signals {
             la_est,
             q,
             tau: [a?, b?, c?, d?],
+            contact: match plant {
+                Some(id) => ContactSignals::from_table(t, id)?,
+                None => None,
+            },
         })
     }
 
@@ -344,6 +401,50 @@ pub struct Metrics {
     pub torques: Torques,
     /// case 2: the response to the pulse
     pub disturbance: Option<Disturbance>,
+    /// the contact plant: wheel slip
+    pub slip: Option<Slip>,
+}
+
+/// Wheel slip on the contact plant: the steps on which `slipping` is set, the
+/// largest slip velocities and the smallest normal forces (a wheel near lift-off).
+#[derive(Debug, Clone, Serialize)]
+pub struct Slip {
+    /// rows (communication points) with `slipping` set
+    pub slipping_steps: usize,
+    /// time of the first such row [s]
+    pub first_slip: Option<f64>,
+    /// time of the last such row [s]
+    pub last_slip: Option<f64>,
+    /// largest slip velocity, right and left wheel [m/s]
+    pub max_slip_velocity: [f64; 2],
+    /// when the larger of the two peaks happened [s]
+    pub max_slip_velocity_at: f64,
+    /// smallest normal force, right and left wheel [N]
+    pub min_normal_force: [f64; 2],
+}
+
+impl Slip {
+    /// The slip figures of one run's contact signals at the times `t`.
+    pub fn of(t: &[f64], c: &ContactSignals) -> Self {
+        let slipping: Vec<usize> = (0..c.slipping.len()).filter(|&k| c.slipping[k]).collect();
+        let peak = c.slip_velocity.each_ref().map(|v| max_abs(v));
+        let wheel = usize::from(peak[1] > peak[0]);
+        let at = c.slip_velocity[wheel]
+            .iter()
+            .position(|v| v.abs() == peak[wheel])
+            .map_or(0.0, |k| t[k]);
+        Self {
+            slipping_steps: slipping.len(),
+            first_slip: slipping.first().map(|&k| t[k]),
+            last_slip: slipping.last().map(|&k| t[k]),
+            max_slip_velocity: peak,
+            max_slip_velocity_at: at,
+            min_normal_force: c
+                .normal_force
+                .each_ref()
+                .map(|v| v.iter().copied().fold(f64::INFINITY, f64::min)),
+        }
+    }
 }
 
 impl Metrics {
@@ -364,6 +465,7 @@ impl Metrics {
                 after_transient: stats(i),
             },
             disturbance: reference.map(|(r, t0)| Disturbance::of(s, r, t0)),
+            slip: s.contact.as_ref().map(|c| Slip::of(&s.t, c)),
         }
     }
 }
@@ -446,6 +548,7 @@ mod tests {
             source: "plant",
             q: [vec![0.0; n], t.iter().map(|t| f(*t)).collect()],
             tau: [vec![1.0; n], vec![-2.0; n], vec![0.0; n], vec![0.0; n]],
+            contact: None,
             t,
         }
     }
@@ -483,5 +586,47 @@ mod tests {
         let r = d.ee_recovers_after.unwrap();
         assert!((r - 10f64.ln()).abs() < 2e-3, "{r}");
         assert_eq!(d.wheel_torque_peak_deviation, 0.0);
+        assert!(m.slip.is_none());
+    }
+
+    #[test]
+    fn slip_of_a_wheel_that_slips_for_a_while() {
+        let t = grid(1001, 1e-3);
+        // the right wheel slips on rows 100..200 ([0.1, 0.2) s), up to 3 mm/s at
+        // 0.15 s; the left wheel's load drops to 5 N
+        let v: Vec<f64> = (0..t.len())
+            .map(|k| {
+                if (100..200).contains(&k) {
+                    -3e-3 * (1.0 - (k as f64 - 150.0).abs() / 50.0)
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let c = ContactSignals {
+            slipping: (0..t.len()).map(|k| (100..200).contains(&k)).collect(),
+            slip_velocity: [v.clone(), vec![1e-6; t.len()]],
+            normal_force: [
+                vec![29.0; t.len()],
+                t.iter().map(|t| 30.0 - 25.0 * t).collect(),
+            ],
+        };
+        let s = Slip::of(&t, &c);
+        assert_eq!(s.slipping_steps, 100);
+        assert!(
+            (s.first_slip.unwrap() - 0.1).abs() < 1e-9,
+            "{:?}",
+            s.first_slip
+        );
+        assert!((s.last_slip.unwrap() - 0.199).abs() < 1e-9);
+        assert!((s.max_slip_velocity[0] - 3e-3).abs() < 1e-12);
+        assert!((s.max_slip_velocity_at - 0.15).abs() < 1e-9);
+        assert_eq!(s.min_normal_force, [29.0, 5.0]);
+        let none = ContactSignals {
+            slipping: vec![false; t.len()],
+            ..c
+        };
+        let s = Slip::of(&t, &none);
+        assert_eq!((s.slipping_steps, s.first_slip), (0, None));
     }
 }

@@ -3,7 +3,7 @@
 //! and a section per claim of docs/model.md §4 saying whether our numbers agree).
 
 use crate::animate;
-use crate::coupling::{Boards, Role};
+use crate::coupling::{Boards, Plant, Role};
 use crate::figures::{self, Size};
 use crate::master::FmuPaths;
 use crate::metrics::{index_at, max_abs, Metrics, Signals, CONVERGED, RECOVERED, TRANSIENT};
@@ -12,6 +12,9 @@ use crate::study::{self, Outcome, StudyOptions};
 use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::Path;
+
+mod contact;
+pub use contact::{choose_low_mu, HIGH_MU, SCAN_MU, SCAN_STOP};
 
 /// `1.23e-4`
 fn e(x: f64) -> String {
@@ -42,6 +45,7 @@ fn options(
         case,
         null_spaces: vec![NullSpace::Kinematic, NullSpace::Dynamic],
         boards,
+        plant: Plant::Ideal,
         sensing: Some(sensing),
         stop: None,
         fmus: fmus.clone(),
@@ -105,8 +109,9 @@ struct Section {
     ideal: Vec<Outcome>,
 }
 
-/// Runs everything and writes `out` and `img/*.png` beside it.
-pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()> {
+/// Runs everything and writes `out` and `img/*.png` beside it: with `emulator`, case
+/// 1 over the link too; with `contact`, section 7 (the contact plant).
+pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>, contact: bool) -> Result<()> {
     let img_dir = out.parent().unwrap_or(Path::new(".")).join("img");
     std::fs::create_dir_all(&img_dir)?;
     let em = emulator.map(Path::to_owned).unwrap_or_default();
@@ -136,6 +141,11 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
     let mut o = options(1, Boards::Emulated, Sensing::Encoders, fmus, &em);
     o.overrides = vec![(Role::Gateway, "encoder_delay".into(), "0".into())];
     let no_delay = run_all(&o)?;
+    let contact = if contact {
+        Some(contact::run(fmus)?)
+    } else {
+        None
+    };
     let link = match emulator {
         Some(_) => Some(run_all(&options(
             1,
@@ -216,6 +226,11 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>) -> Result<()>
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
     claims(&mut md, &sections, &equivalent, &emulated, link.as_deref());
+    if let Some(c) = &contact {
+        for name in contact::section(&mut md, c, &sections, &img_dir)? {
+            images.push((name, String::new()));
+        }
+    }
     std::fs::write(out, md).with_context(|| format!("cannot write {}", out.display()))?;
     for (name, _) in images.iter().chain(&animations) {
         eprintln!("nhwmm results: wrote {}", img_dir.join(name).display());

@@ -2,7 +2,7 @@
 //! parameters a master sets on the plant, the controller and the gateway for one
 //! run (case x null-space controller x boards x sensing).
 
-use crate::coupling::{Boards, Role};
+use crate::coupling::{Boards, Plant, Role};
 use crate::fmu::Value;
 use anyhow::{bail, Result};
 use serde::Serialize;
@@ -121,6 +121,8 @@ pub struct Variant {
     /// Link mode: the board emulator's `host:port`.
     #[serde(skip)]
     pub link: Option<String>,
+    /// which plant FMU plays the robot (default: the ideal NhwmmPlant)
+    pub plant: Plant,
     /// the stop time [s] (default: the case's)
     pub stop: f64,
     /// Further start values `(FMU, name, text)`, set after the variant's own and
@@ -157,13 +159,32 @@ impl Variant {
             sensing,
             undisturbed: false,
             link: None,
+            plant: Plant::Ideal,
             stop: case.stop,
             overrides: vec![],
         })
     }
 
+    /// The same run on `plant`; an error for link mode, whose robot is the board
+    /// emulator's (no plant FMU).
+    pub fn with_plant(self, plant: Plant) -> Result<Self> {
+        if self.boards == Boards::Link && plant != Plant::Ideal {
+            bail!(
+                "--plant {} needs --boards ideal or emulated: with --boards link the robot is the board emulator's, there is no plant FMU",
+                plant.name()
+            );
+        }
+        Ok(Self { plant, ..self })
+    }
+
+    /// The model identifier of `role`'s FMU in this run (its instance name, the
+    /// prefix of its CSV columns and of its `--set` overrides).
+    pub fn id(&self, role: Role) -> &'static str {
+        role.id(self.plant)
+    }
+
     /// The file stem: `dynamic`, `kinematic-emulated`, `dynamic-encoders`,
-    /// `kinematic-undisturbed`, ...
+    /// `dynamic-contact`, `kinematic-contact-mu0.3`, `kinematic-undisturbed`, ...
     pub fn name(&self) -> String {
         let mut s = self.null_space.name().to_owned();
         if self.boards != Boards::Ideal {
@@ -172,6 +193,10 @@ impl Variant {
         } else if self.sensing != Sensing::default_for(self.boards) {
             s += "-";
             s += self.sensing.name();
+        }
+        if self.plant != Plant::Ideal {
+            s += "-";
+            s += self.plant.name();
         }
         for (_, name, value) in &self.overrides {
             s += &format!("-{name}{value}");
@@ -258,6 +283,9 @@ impl Variant {
             self.boards.name(),
             self.sensing.name()
         );
+        if self.boards != Boards::Link {
+            s += &format!(", plant {}", self.plant.id());
+        }
         if let (Some(d), false) = (self.case.disturbance, self.undisturbed) {
             s += &format!(
                 ", disturbance ({}, {}) N over [{}, {}) s",
@@ -270,7 +298,7 @@ impl Variant {
             s += ", without the case-2 disturbance (reference run)";
         }
         for (r, n, x) in &self.overrides {
-            s += &format!(", {}.{n} = {x}", r.id());
+            s += &format!(", {}.{n} = {x}", self.id(*r));
         }
         s += &format!(", {} s at {} ms steps", self.stop, STEP * 1e3);
         s
@@ -325,5 +353,11 @@ mod tests {
         let u = v.without_disturbance();
         assert_eq!(u.parameters(Role::Plant).len(), 5);
         assert_eq!(u.name(), "dynamic-undisturbed");
+        let c = u.with_plant(Plant::Contact).unwrap();
+        assert_eq!(c.name(), "dynamic-contact-undisturbed");
+        assert_eq!(c.id(Role::Plant), "NhwmmContactPlant");
+        assert!(c.describe().contains("plant NhwmmContactPlant"));
+        let link = Variant::new(c3, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).unwrap();
+        assert!(link.with_plant(Plant::Contact).is_err());
     }
 }

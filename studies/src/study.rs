@@ -2,7 +2,7 @@
 //! of boards: the co-simulations, their metrics, CSVs and the figure.
 
 use crate::board_emulator::BoardEmulator;
-use crate::coupling::{Boards, Role};
+use crate::coupling::{Boards, Plant, Role};
 use crate::master::{self, FmuPaths, Run};
 use crate::metrics::{Metrics, Signals};
 use crate::scenario::{Case, NullSpace, Sensing, Variant};
@@ -19,6 +19,8 @@ pub struct StudyOptions {
     pub null_spaces: Vec<NullSpace>,
     /// how the controller reaches the robot
     pub boards: Boards,
+    /// which plant FMU plays the robot
+    pub plant: Plant,
     /// default: [`Sensing::default_for`] the boards
     pub sensing: Option<Sensing>,
     /// default: the case's stop time
@@ -31,16 +33,32 @@ pub struct StudyOptions {
     pub overrides: Vec<(Role, String, String)>,
 }
 
-/// Parses `--set NhwmmGateway.encoder_delay=0`.
-pub fn parse_override(text: &str) -> Result<(Role, String, String)> {
+/// Parses `--set NhwmmGateway.encoder_delay=0` for a run on `plant`. The prefix is
+/// the model identifier of an FMU in the run, so the contact plant's parameters are
+/// `NhwmmContactPlant.mu=0.5` (as its CSV columns and its SSP component are named),
+/// and `NhwmmPlant.*` is refused on the contact plant (and the reverse).
+pub fn parse_override(text: &str, plant: Plant) -> Result<(Role, String, String)> {
     let (target, value) = text
         .split_once('=')
         .with_context(|| format!("--set {text}: expected FMU.NAME=VALUE"))?;
     let (fmu, name) = target.trim().split_once('.').with_context(|| {
         format!("--set {text}: expected FMU.NAME=VALUE, e.g. NhwmmController.Kp_B=10")
     })?;
-    let role = Role::from_id(fmu).with_context(|| {
-        format!("--set {text}: {fmu} is not NhwmmController, NhwmmGateway or NhwmmPlant")
+    let role = Role::from_id(fmu, plant).with_context(|| {
+        let other = Plant::ALL
+            .into_iter()
+            .find(|p| p.id() == fmu)
+            .map_or(String::new(), |p| {
+                format!(
+                    " ({fmu} is the plant of --plant {}; this run's plant is {})",
+                    p.name(),
+                    plant.id()
+                )
+            });
+        format!(
+            "--set {text}: {fmu} is not NhwmmController, NhwmmGateway or {}{other}",
+            plant.id()
+        )
     })?;
     Ok((role, name.to_owned(), value.trim().to_owned()))
 }
@@ -64,7 +82,7 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
     o.null_spaces
         .iter()
         .map(|ns| {
-            let mut v = Variant::new(case, *ns, o.boards, sensing)?;
+            let mut v = Variant::new(case, *ns, o.boards, sensing)?.with_plant(o.plant)?;
             if let Some(s) = o.stop {
                 v.stop = s;
             }
@@ -123,4 +141,25 @@ pub fn write_outputs(outcomes: &[Outcome], dir: &Path) -> Result<Vec<PathBuf>> {
     crate::metrics::write_json(&json, &entries)?;
     written.push(json);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_are_prefixed_by_the_model_identifier_in_the_run() {
+        let (r, n, x) = parse_override("NhwmmContactPlant.mu = 0.5", Plant::Contact).unwrap();
+        assert_eq!((r, n.as_str(), x.as_str()), (Role::Plant, "mu", "0.5"));
+        let (r, ..) = parse_override("NhwmmPlant.m_c=20", Plant::Ideal).unwrap();
+        assert_eq!(r, Role::Plant);
+        let (r, ..) = parse_override("NhwmmController.Kp_B=10", Plant::Contact).unwrap();
+        assert_eq!(r, Role::Controller);
+        let e = parse_override("NhwmmPlant.mu=0.5", Plant::Contact).unwrap_err();
+        assert!(e.to_string().contains("--plant ideal"), "{e}");
+        let e = parse_override("NhwmmContactPlant.mu=0.5", Plant::Ideal).unwrap_err();
+        assert!(e.to_string().contains("--plant contact"), "{e}");
+        assert!(parse_override("mu=0.5", Plant::Contact).is_err());
+        assert!(parse_override("NhwmmContactPlant.mu", Plant::Contact).is_err());
+    }
 }

@@ -73,8 +73,8 @@ fn encoders(case: Case, null_space: i32, t_end: f64) -> Variant {
 fn master(v: &Variant) -> Master {
     let (system, _) = nhwmm_tools::master::system(v, |role| {
         Ok(match role {
-            Role::Controller => Box::new(LocalSlave::<ControllerFmu>::new(role.id())?),
-            Role::Plant => Box::new(LocalSlave::<Plant>::new(role.id())?),
+            Role::Controller => Box::new(LocalSlave::<ControllerFmu>::new(v.id(role))?),
+            Role::Plant => Box::new(LocalSlave::<Plant>::new(v.id(role))?),
             Role::Gateway => unreachable!("ideal boards"),
         })
     })

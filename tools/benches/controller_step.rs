@@ -19,7 +19,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use fmi_layer::{Logger, Model, Values};
 use nhwmm_controller::fmu::ControllerFmu;
 use nhwmm_controller::variables::Var;
-use nhwmm_tools::coupling::{Boards, Role, ANGLES, IDEAL_SENSORS};
+use nhwmm_tools::coupling::{Boards, Plant, Role, ANGLES, IDEAL_SENSORS};
 use nhwmm_tools::fmu::{Causality, Fmu, Kind, Value};
 use nhwmm_tools::master::{self, FmuPaths};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
@@ -59,7 +59,7 @@ fn c_abi(c: &mut Criterion) {
             .unwrap_or_else(|| ws.root.join("dist")),
     };
     let inputs = recorded_inputs(&paths);
-    let fmu = Fmu::load(paths.path(Role::Controller)).unwrap();
+    let fmu = Fmu::load(paths.path(Role::Controller.id(Plant::Ideal))).unwrap();
     let in_vrs = fmu.vrs(&sensors()).unwrap();
     let out_vrs: Vec<u32> = fmu
         .with_causality(Causality::Output)

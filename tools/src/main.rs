@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use nhwmm_tools::coupling::Boards;
+use nhwmm_tools::coupling::{Boards, Plant};
 use nhwmm_tools::master::FmuPaths;
 use nhwmm_tools::scenario::{NullSpace, Sensing};
 use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
@@ -94,6 +94,11 @@ enum Command {
         /// process (real time; cases 1 and 3).
         #[arg(long, value_enum, default_value_t = Boards::Ideal)]
         boards: Boards,
+        /// The plant FMU: ideal (dist/NhwmmPlant.fmu, the nonholonomic constraints
+        /// hold exactly) or contact (dist/NhwmmContactPlant.fmu, MuJoCo: frictional
+        /// wheel contacts, a caster, slip outputs in the CSV and metrics.json).
+        #[arg(long, value_enum, default_value_t = Plant::Ideal)]
+        plant: Plant,
         /// Pose and rates: ideal (the plant's, ideal boards only) or encoders
         /// (odometry, estimated rates) [default: ideal for ideal boards, else encoders].
         #[arg(long, value_enum)]
@@ -105,7 +110,8 @@ enum Command {
         #[arg(long)]
         stop: Option<f64>,
         /// A start value FMU.NAME=VALUE for every variant (repeatable), e.g.
-        /// NhwmmController.Kp_B=10 or NhwmmGateway.encoder_delay=0.
+        /// NhwmmController.Kp_B=10 or NhwmmGateway.encoder_delay=0. FMU is the model
+        /// identifier of an FMU in the run: NhwmmContactPlant.mu=0.5 with --plant contact.
         #[arg(long = "set", value_name = "FMU.NAME=VALUE")]
         set: Vec<String>,
         /// Write no files (CSV, JSON, PNG): for timing the master.
@@ -149,6 +155,10 @@ enum Command {
         /// wall clock).
         #[arg(long)]
         link: bool,
+        /// Leave out section 7, the case studies on the contact plant
+        /// (dist/NhwmmContactPlant.fmu; about 40 runs, included by default).
+        #[arg(long)]
+        no_contact: bool,
         /// Directory of the .fmu files [default: <workspace>/dist].
         #[arg(long)]
         dist: Option<PathBuf>,
@@ -322,6 +332,7 @@ fn run(cli: Cli) -> Result<()> {
             case,
             null_space,
             boards,
+            plant,
             sensing,
             out,
             stop,
@@ -334,6 +345,7 @@ fn run(cli: Cli) -> Result<()> {
                 case,
                 null_spaces: null_space.list(),
                 boards,
+                plant,
                 sensing,
                 stop,
                 fmus: FmuPaths {
@@ -343,7 +355,7 @@ fn run(cli: Cli) -> Result<()> {
                     .unwrap_or_else(|| ws.target_dir.join("release/nhwmm-board-emulator")),
                 overrides: set
                     .iter()
-                    .map(|s| study::parse_override(s))
+                    .map(|s| study::parse_override(s, plant))
                     .collect::<Result<_>>()?,
             };
             let mut outcomes = vec![];
@@ -378,13 +390,18 @@ fn run(cli: Cli) -> Result<()> {
             let (w, gif) = animate::animate_csv(&csv, out.as_deref(), &opts)?;
             print_animation(&gif, &w);
         }
-        Command::Results { out, link, dist } => {
+        Command::Results {
+            out,
+            link,
+            no_contact,
+            dist,
+        } => {
             let out = out.unwrap_or_else(|| ws.root.join("docs/results.md"));
             let fmus = FmuPaths {
                 dist: dist.unwrap_or_else(|| ws.root.join("dist")),
             };
             let emulator = ws.target_dir.join("release/nhwmm-board-emulator");
-            results::write(&out, &fmus, link.then_some(emulator.as_path()))?;
+            results::write(&out, &fmus, link.then_some(emulator.as_path()), !no_contact)?;
             println!("wrote {}", out.display());
         }
     }
@@ -447,6 +464,19 @@ fn print_outcome(o: &study::Outcome) {
             d.q2_peak_deviation,
             d.ee_recovers_after.map_or("never".into(), |t| format!("{t:.3} s")),
             d.la_recovers_after.map_or("never".into(), |t| format!("{t:.3} s")),
+        );
+    }
+    if let Some(s) = &m.slip {
+        println!(
+            "  slip: {} steps with slipping{}; peak slip velocity R/L {:.3e}/{:.3e} m/s (at {:.3} s); min normal force R/L {:.2}/{:.2} N",
+            s.slipping_steps,
+            s.first_slip
+                .map_or(String::new(), |t| format!(", the first at {t:.3} s")),
+            s.max_slip_velocity[0],
+            s.max_slip_velocity[1],
+            s.max_slip_velocity_at,
+            s.min_normal_force[0],
+            s.min_normal_force[1]
         );
     }
     if o.run.faults > 0 {

@@ -17,7 +17,7 @@
 //! packager's ([`crate::archive`], from nhwmm-package); in either of those it would make
 //! one depend on the other.
 
-use crate::coupling::{Boards, Role};
+use crate::coupling::{Boards, Plant, Role};
 use crate::fmu::{Fmu, Kind};
 use crate::scenario::STEP;
 use anyhow::{bail, Context, Result};
@@ -213,25 +213,49 @@ struct DefaultExperiment {
 
 /// An SSP of one topology.
 pub struct SystemSpec {
-    /// `NhwmmVP`, `NhwmmHIL`
+    /// `NhwmmVP`, `NhwmmHIL`, `NhwmmVP-contact`, `NhwmmHIL-contact`
     pub name: &'static str,
     /// the topology (its connections are [`Boards::connections`])
     pub boards: Boards,
+    /// the plant FMU (the contact variants: NhwmmContactPlant, same connections)
+    pub plant: Plant,
     /// the system's description in the `.ssd`
     pub description: &'static str,
 }
 
-/// The systems `nhwmm package` writes.
-pub const SYSTEMS: [SystemSpec; 2] = [
+impl SystemSpec {
+    /// The model identifier of `role`'s FMU: its component name and its
+    /// `resources/<Id>.fmu`.
+    pub fn id(&self, role: Role) -> &'static str {
+        role.id(self.plant)
+    }
+}
+
+/// The systems `nhwmm package` writes (each only if its FMUs are there).
+pub const SYSTEMS: [SystemSpec; 4] = [
     SystemSpec {
         name: "NhwmmVP",
         boards: Boards::Ideal,
+        plant: Plant::Ideal,
         description: "Virtual prototype: NhwmmController and NhwmmPlant, encoder angles (and ideal rates and pose) to the controller, torques to the plant; 1 ms communication step; FMU defaults = case 1",
     },
     SystemSpec {
         name: "NhwmmHIL",
         boards: Boards::Emulated,
+        plant: Plant::Ideal,
         description: "HIL in co-simulation: NhwmmController -> NhwmmGateway (emulated encoder, PWM and amplifier boards) -> NhwmmPlant; 1 ms communication step; FMU defaults = case 1",
+    },
+    SystemSpec {
+        name: "NhwmmVP-contact",
+        boards: Boards::Ideal,
+        plant: Plant::Contact,
+        description: "Virtual prototype on the contact plant: NhwmmController and NhwmmContactPlant (MuJoCo, frictional wheel contacts), encoder angles (and ideal rates and pose) to the controller, torques to the plant; 1 ms communication step; FMU defaults = case 1",
+    },
+    SystemSpec {
+        name: "NhwmmHIL-contact",
+        boards: Boards::Emulated,
+        plant: Plant::Contact,
+        description: "HIL in co-simulation on the contact plant: NhwmmController -> NhwmmGateway (emulated boards) -> NhwmmContactPlant (MuJoCo, frictional wheel contacts); 1 ms communication step; FMU defaults = case 1",
     },
 ];
 
@@ -244,7 +268,7 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
             .iter()
             .find(|(r, _)| *r == role)
             .map(|(_, f)| *f)
-            .with_context(|| format!("{} is needed for {}", role.id(), spec.name))?;
+            .with_context(|| format!("{} is needed for {}", spec.id(role), spec.name))?;
         let mut names: Vec<(&str, &'static str)> = vec![];
         for c in &connections {
             if c.to == role {
@@ -265,7 +289,10 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
             let ty = match v.kind {
                 Kind::Real => ConnectorType::Real,
                 Kind::Boolean => ConnectorType::Boolean,
-                k => bail!("{}.{name} is a {k:?}: no connector type for it", role.id()),
+                k => bail!(
+                    "{}.{name} is a {k:?}: no connector type for it",
+                    spec.id(role)
+                ),
             };
             list.push(Connector {
                 name: name.to_owned(),
@@ -274,9 +301,9 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
             });
         }
         components.push(Component {
-            name: role.id(),
+            name: spec.id(role),
             kind: "application/x-fmu-sharedlibrary",
-            source: format!("resources/{}.fmu", role.id()),
+            source: format!("resources/{}.fmu", spec.id(role)),
             connectors: Connectors { list },
         });
     }
@@ -294,9 +321,9 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
                 list: connections
                     .iter()
                     .map(|c| Connection {
-                        start_element: c.from.id(),
+                        start_element: spec.id(c.from),
                         start_connector: c.output,
-                        end_element: c.to.id(),
+                        end_element: spec.id(c.to),
                         end_connector: c.input,
                     })
                     .collect(),
@@ -324,10 +351,13 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
         let roles = spec.boards.step_order();
         let paths: Vec<(Role, PathBuf)> = roles
             .iter()
-            .map(|r| (*r, dir.join(format!("{}.fmu", r.id()))))
+            .map(|r| (*r, dir.join(format!("{}.fmu", spec.id(*r)))))
             .collect();
         if !paths.iter().any(|(_, p)| p.exists()) {
             continue; // e.g. a directory of benchmark-only FMUs
+        }
+        if spec.plant != Plant::Ideal && !dir.join(format!("{}.fmu", spec.plant.id())).exists() {
+            continue; // the contact variants, when only the other FMUs were packaged
         }
         if let Some((_, p)) = paths.iter().find(|(_, p)| !p.exists()) {
             eprintln!(
@@ -344,7 +374,8 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
         let refs: Vec<(Role, &Fmu)> = fmus.iter().map(|(r, f)| (*r, f)).collect();
         let ssd = system_structure(spec, &refs)?;
         let path = dir.join(format!("{}.ssp", spec.name));
-        write_archive(&path, &ssd, &paths)?;
+        let named: Vec<(&str, PathBuf)> = paths.into_iter().map(|(r, p)| (spec.id(r), p)).collect();
+        write_archive(&path, &ssd, &named)?;
         written.push(path);
     }
     Ok(written)
@@ -352,17 +383,17 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
 
 /// The zip: `SystemStructure.ssd`, then `resources/<Id>.fmu`; deterministic like the
 /// FMUs (fixed order, timestamps and permissions); written through a temporary file.
-fn write_archive(path: &Path, ssd: &str, fmus: &[(Role, PathBuf)]) -> Result<()> {
+fn write_archive(path: &Path, ssd: &str, fmus: &[(&str, PathBuf)]) -> Result<()> {
     use crate::archive::{dir_options, file_options, write_zip};
     write_zip(path, |zip| {
         zip.start_file("SystemStructure.ssd", file_options())?;
         zip.write_all(ssd.as_bytes())?;
         zip.add_directory("resources/", dir_options())?;
-        for (role, p) in fmus {
+        for (id, p) in fmus {
             let bytes = std::fs::read(p).with_context(|| format!("cannot read {}", p.display()))?;
             // the .fmu is itself a deflated zip: store it
             let stored = file_options().compression_method(zip::CompressionMethod::Stored);
-            zip.start_file(format!("resources/{}.fmu", role.id()), stored)?;
+            zip.start_file(format!("resources/{id}.fmu"), stored)?;
             zip.write_all(&bytes)?;
         }
         Ok(())

@@ -3,7 +3,7 @@
 //! `cargo test`): the case studies track, the timing convention holds row by row,
 //! connections are checked, and the stepping loop allocates nothing.
 
-use nhwmm_tools::coupling::{Boards, Role};
+use nhwmm_tools::coupling::{Boards, Plant, Role};
 use nhwmm_tools::master::{self, FmuPaths, Master};
 use nhwmm_tools::metrics::{Metrics, Signals};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
@@ -248,6 +248,7 @@ fn study_outputs_are_written() {
         case: 1,
         null_spaces: vec![NullSpace::Kinematic, NullSpace::Dynamic],
         boards: Boards::Ideal,
+        plant: Plant::Ideal,
         sensing: None,
         stop: Some(1.0),
         fmus: fmus(),
@@ -293,19 +294,32 @@ fn ssp_system_structures_connect_every_input() {
     use nhwmm_tools::fmu::Fmu;
     use nhwmm_tools::ssp::{system_structure, SYSTEMS};
     let f = fmus();
-    let loaded: Vec<(Role, Fmu)> = [Role::Controller, Role::Gateway, Role::Plant]
-        .into_iter()
-        .map(|r| (r, Fmu::load(f.path(r)).unwrap()))
-        .collect();
-    let refs: Vec<(Role, &Fmu)> = loaded.iter().map(|(r, x)| (*r, x)).collect();
+    // the ideal plant stands in for the contact plant if that is not packaged: the
+    // SSD needs only the interface, which the two share
+    let load = |r: Role, plant: Plant| {
+        let p = f.path(r.id(plant));
+        let p = if p.exists() {
+            p
+        } else {
+            f.path(r.id(Plant::Ideal))
+        };
+        (r, Fmu::load(p).unwrap())
+    };
     for spec in &SYSTEMS {
+        let loaded: Vec<(Role, Fmu)> = [Role::Controller, Role::Gateway, Role::Plant]
+            .into_iter()
+            .map(|r| load(r, spec.plant))
+            .collect();
+        let refs: Vec<(Role, &Fmu)> = loaded.iter().map(|(r, x)| (*r, x)).collect();
         let xml = system_structure(spec, &refs).unwrap();
         assert!(xml.starts_with("<?xml"));
         let inputs = xml.matches("kind=\"input\"").count();
         let connections = xml.matches("<ssd:Connection ").count();
         assert_eq!(inputs, connections, "{}", spec.name);
         assert_eq!(connections, spec.boards.connections().len());
-        assert!(xml.contains("source=\"resources/NhwmmPlant.fmu\""));
+        let plant = format!("source=\"resources/{}.fmu\"", spec.plant.id());
+        assert!(xml.contains(&plant), "{}", spec.name);
+        assert_eq!(spec.id(Role::Plant), spec.plant.id());
     }
 }
 
@@ -316,8 +330,8 @@ fn connections_of_the_packaged_fmus_are_checked() {
     use nhwmm_cosim::{System, Timing};
     use nhwmm_tools::fmu::Fmu;
     let f = fmus();
-    let plant = Fmu::load(f.path(Role::Plant)).unwrap();
-    let ctrl = Fmu::load(f.path(Role::Controller)).unwrap();
+    let plant = Fmu::load(f.path(Role::Plant.id(Plant::Ideal))).unwrap();
+    let ctrl = Fmu::load(f.path(Role::Controller.id(Plant::Ideal))).unwrap();
     assert_eq!(
         plant.variable("tau_R").unwrap().unit.as_deref(),
         Some("N.m")
