@@ -20,7 +20,7 @@ FMI2_XSD = FMPY / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
 SSD_NS = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
 SSC_NS = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
 OMS_NS = "{https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd}"
-SSPS = ["NhwmmVP.ssp", "NhwmmHIL.ssp"]
+SSPS = ["NhwmmVP.ssp", "NhwmmHIL.ssp", "NhwmmVP-contact.ssp", "NhwmmHIL-contact.ssp"]
 FMUS = ["NhwmmController.fmu", "NhwmmGateway.fmu", "NhwmmPlant.fmu"]
 
 

@@ -1,0 +1,173 @@
+//! `nhwmm run --plant contact` on the packaged `dist/NhwmmContactPlant.fmu` (or
+//! `$NHWMM_DIST`, which `tools/test.sh` writes with `nhwmm package`): the run end
+//! to end, the `--set` prefix of the plant in the run, and the slip metrics on a
+//! low-friction start-up against the same start-up at mu = 2. Short stops.
+
+use nhwmm_tools::coupling::{Boards, Plant, Role};
+use nhwmm_tools::master::FmuPaths;
+use nhwmm_tools::metrics::Slip;
+use nhwmm_tools::scenario::NullSpace;
+use nhwmm_tools::study::{self, StudyOptions};
+use nhwmm_tools::workspace::{default_manifest, Workspace};
+use std::path::PathBuf;
+use std::process::Command;
+
+fn dist() -> PathBuf {
+    let dist = std::env::var_os("NHWMM_DIST")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            Workspace::discover(&default_manifest())
+                .unwrap()
+                .root
+                .join("dist")
+        });
+    for id in ["NhwmmController", "NhwmmContactPlant", "NhwmmGateway"] {
+        let p = dist.join(format!("{id}.fmu"));
+        assert!(
+            p.exists(),
+            "{} is missing: run `cargo run --release -p nhwmm-tools -- package` first (tools/test.sh does)",
+            p.display()
+        );
+    }
+    dist
+}
+
+fn nhwmm(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_nhwmm"))
+        .args(args)
+        .output()
+        .expect("nhwmm runs")
+}
+
+#[test]
+fn run_on_the_contact_plant_end_to_end() {
+    let dist = dist();
+    let out = tempfile::tempdir().unwrap();
+    let (d, o) = (dist.to_str().unwrap(), out.path().to_str().unwrap());
+    let r = nhwmm(&[
+        "run", "--case", "1", "--plant", "contact", "--stop", "0.2", "--dist", d, "--out", o,
+    ]);
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(stdout.contains("slip:"), "{stdout}");
+    let csv = out.path().join("dynamic-contact.csv");
+    let (table, comments) = nhwmm_tools::table::Table::read_csv(&csv).unwrap();
+    assert_eq!(table.rows.len(), 201);
+    assert!(comments
+        .iter()
+        .any(|c| c.contains("NhwmmController -> NhwmmContactPlant")));
+    for c in ["x_e", "tau_R", "slipping"] {
+        table.col(&format!("NhwmmContactPlant.{c}")).unwrap();
+    }
+    assert!(table.col("NhwmmPlant.x_e").is_err());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("metrics.json")).unwrap())
+            .unwrap();
+    for v in ["kinematic-contact", "dynamic-contact"] {
+        assert!(json[v]["slip"]["slipping_steps"].is_number(), "{v}: {json}");
+        assert!(json[v]["tracking"]["ee_initial"].as_f64().unwrap() > 0.1);
+    }
+    assert!(out.path().join("case1-contact.png").exists());
+    assert!(out.path().join("dynamic-contact.gif").exists());
+    // the emulated boards drive the contact plant too
+    let r = nhwmm(&[
+        "run",
+        "--case",
+        "1",
+        "--plant",
+        "contact",
+        "--boards",
+        "emulated",
+        "--null-space",
+        "dynamic",
+        "--stop",
+        "0.1",
+        "--dist",
+        d,
+        "--no-output",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("dynamic-emulated-contact"));
+}
+
+#[test]
+fn overrides_name_the_plant_in_the_run() {
+    let dist = dist();
+    let d = dist.to_str().unwrap();
+    let run = |plant: &str, set: &str| {
+        nhwmm(&[
+            "run",
+            "--case",
+            "1",
+            "--null-space",
+            "dynamic",
+            "--plant",
+            plant,
+            "--stop",
+            "0.01",
+            "--dist",
+            d,
+            "--no-output",
+            "--set",
+            set,
+        ])
+    };
+    let r = run("contact", "NhwmmPlant.mu=0.5");
+    assert!(!r.status.success());
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("this run's plant is NhwmmContactPlant"),
+        "{err}"
+    );
+    let r = run("ideal", "NhwmmContactPlant.mu=0.5");
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--plant contact"));
+    let r = run("contact", "NhwmmContactPlant.mu=0.5");
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("dynamic-contact-mu0.5"));
+    // the link's robot is the emulator's: no plant FMU to choose
+    let r = nhwmm(&[
+        "run", "--case", "1", "--boards", "link", "--plant", "contact",
+    ]);
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--boards ideal or emulated"));
+}
+
+/// Case 1's start-up with the kinematic law (the larger wheel torques) at `mu`.
+fn start_up_slip(mu: f64) -> Slip {
+    let opts = StudyOptions {
+        case: 1,
+        null_spaces: vec![NullSpace::Kinematic],
+        boards: Boards::Ideal,
+        plant: Plant::Contact,
+        sensing: None,
+        stop: Some(START_UP),
+        fmus: FmuPaths { dist: dist() },
+        emulator: PathBuf::new(),
+        overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],
+    };
+    let v = &study::variants(&opts).unwrap()[0];
+    let o = study::run_variant(v, &opts).unwrap();
+    o.metrics.slip.expect("the contact plant's slip outputs")
+}
+
+/// The start-up the slip test runs [s].
+const START_UP: f64 = 0.3;
+/// A friction coefficient at which case 1's start-up slips.
+const LOW_MU: f64 = 0.1;
+
+#[test]
+fn slip_appears_at_low_friction_and_not_at_mu_2() {
+    let high = start_up_slip(2.0);
+    assert_eq!(high.slipping_steps, 0, "{high:?}");
+    assert_eq!(high.first_slip, None);
+    let low = start_up_slip(LOW_MU);
+    assert!(low.slipping_steps > 0, "{low:?}");
+    assert!(low.first_slip.is_some_and(|t| t <= START_UP));
+    let peak = |s: &Slip| s.max_slip_velocity[0].max(s.max_slip_velocity[1]);
+    assert!(peak(&low) > 10.0 * peak(&high), "{low:?} {high:?}");
+}
