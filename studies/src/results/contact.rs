@@ -195,7 +195,7 @@ pub fn section(
     );
     let _ = writeln!(
         md,
-        "\nThe kinematic law's wheels slip {}, the dynamic law's {}. {} The dynamic law's start-up wheel torques peak at {} / {} N.m against the kinematic law's {} / {} N.m (right / left, mu = {HIGH_MU}). The low friction of 7.2 is mu = {low}: {}.",
+        "\nThe kinematic law's wheels slip {}, the dynamic law's {}. {} The dynamic law's start-up wheel torques peak at {} / {} N.m against the kinematic law's {} / {} N.m (right / left, mu = {HIGH_MU}). The low friction of 7.2 is mu = {low}: the highest scanned mu at which the kinematic law slips and the dynamic one does not, else the highest at which either slips (`studies/src/results/contact.rs`).",
         say(fk),
         say(fd),
         if separating.is_empty() {
@@ -207,7 +207,6 @@ pub fn section(
         f3(dh[1].peak),
         f3(kh[0].peak),
         f3(kh[1].peak),
-        "the highest scanned mu at which the kinematic law slips and the dynamic one does not, else the highest at which either slips (`studies/src/results/contact.rs`)"
     );
 
     // 7.2 the cases against the ideal plant
