@@ -1,5 +1,8 @@
 """Microseconds per communication step of an fmpy FMU2Slave master loop.
 
+PLANT.fmu is NhwmmPlant.fmu or NhwmmContactPlant.fmu (the same interface, more
+outputs: every Real output is read).
+
 Each step sets the 6 inputs, calls fmi2DoStep(t_k, 1 ms) and reads every output, the
 loop a Python master runs. The same loop on NhwmmFloor.fmu (NhwmmPlant's interface,
 physics that do nothing) measures what fmpy, ctypes and the FMI layer cost; the
@@ -26,7 +29,8 @@ def loop_us_per_step(path, steps, unzipdir):
     md = fmpy.read_model_description(path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     ins = [vr[n] for n in INPUTS]
-    outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
+    outs = [v.valueReference for v in md.modelVariables
+            if v.causality == "output" and v.type == "Real"]
     s = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir,
                   modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
     s.instantiate()

@@ -6,7 +6,10 @@
 #     also valgrind (docs/benchmarks.md)
 #   - .venv: a Python virtual environment with the pinned packages of
 #     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest, and
-#     cargo-zigbuild + ziglang, which build the FMU binaries for glibc 2.17)
+#     cargo-zigbuild + ziglang, which build the FMU binaries for glibc 2.17, and
+#     mujoco, whose libmujoco.so.3.17.0 NhwmmContactPlant links and ships)
+#   - .venv/mujoco: libmujoco.so and libmujoco.so.3.17.0, links into the mujoco
+#     wheel; .cargo/config.toml points MUJOCO_DYNAMIC_LINK_DIR (mujoco-rs) at it
 # Rust itself (cargo, rustc >= 1.85, clippy, rustfmt) must already be installed.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -60,4 +63,12 @@ else
     echo "setup: Python packages in $venv up to date"
 fi
 "$venv/bin/python" -c 'import fmpy, fmu_manipulation_toolbox, numpy, pytest; print("setup: fmpy", fmpy.__version__, "| numpy", numpy.__version__, "| pytest", pytest.__version__)'
+# mujoco-rs links `-lmujoco` from MUJOCO_DYNAMIC_LINK_DIR (.cargo/config.toml): the
+# wheel ships only the versioned name, so give it both, under a path that does not
+# name the Python version
+wheel_lib=$("$venv/bin/python" -c 'import importlib.util, os; print(os.path.dirname(importlib.util.find_spec("mujoco").origin))')
+mkdir -p "$venv/mujoco"
+ln -sfn "$(realpath --relative-to="$venv/mujoco" "$wheel_lib")/libmujoco.so.3.17.0" "$venv/mujoco/libmujoco.so.3.17.0"
+ln -sfn libmujoco.so.3.17.0 "$venv/mujoco/libmujoco.so"
+test -f "$venv/mujoco/libmujoco.so" || { echo "setup: $venv/mujoco/libmujoco.so does not resolve" >&2; exit 1; }
 echo "setup: $("$venv/bin/cargo-zigbuild" --version) | zig $("$venv/bin/python" -m ziglang version)"

@@ -137,11 +137,34 @@ macro_rules! __handle_type {
 /// assert_eq!(values.real(Var::k), 0.5);
 /// assert_eq!(u32::from(Var::k), 1);
 /// ```
+///
+/// A table that continues another one (an FMU whose interface is another's plus
+/// more) names the first value reference after the colon, so its handles number on
+/// from there and the other table is reused, not copied:
+/// ```
+/// fmi_layer::variables! {
+///     pub enum Base {
+///         k = parameter_real("", 0.5, "A gain"),
+///     }
+/// }
+/// fmi_layer::variables! {
+///     pub enum More: Base::COUNT {
+///         mu = parameter_real("", 2.0, "A friction coefficient"),
+///     }
+/// }
+/// let mut decls = Base::declarations();
+/// decls.extend(More::declarations());
+/// let info = fmi_layer::model_description::ModelInfo::new("T", "t", decls);
+/// More::check_declaration(&info).unwrap();
+/// let values = fmi_layer::Values::from_starts(&info);
+/// assert_eq!(u32::from(More::mu), 1);
+/// assert_eq!(values.real(More::mu), 2.0);
+/// ```
 #[macro_export]
 macro_rules! variables {
     (
         $(#[$meta:meta])*
-        $vis:vis enum $enum:ident {
+        $vis:vis enum $enum:ident $( : $first:path )? {
             $( $name:ident = $ctor:ident ( $($arg:expr),* $(,)? ) $( . $method:ident ( $($marg:expr),* ) )* ),* $(,)?
         }
     ) => {
@@ -155,13 +178,17 @@ macro_rules! variables {
             #[repr(u32)]
             enum Index { $($name),* }
 
+            /// The value reference of the table's first variable.
+            pub const FIRST: u32 = 0 $( + $first )?;
+
             $( pub const $name: $crate::__handle_type!($ctor) =
-                <$crate::__handle_type!($ctor)>::new(Index::$name as u32); )*
+                <$crate::__handle_type!($ctor)>::new(FIRST + Index::$name as u32); )*
 
             /// Every variable's name, in declaration (value reference) order.
             pub const NAMES: &[&str] = &[$(stringify!($name)),*];
 
-            /// How many variables the table declares.
+            /// How many variables the table declares (the next table's `FIRST` is
+            /// `FIRST + COUNT`).
             pub const COUNT: u32 = NAMES.len() as u32;
 
             /// The declaration table, in handle order.
@@ -175,8 +202,8 @@ macro_rules! variables {
             /// handle at its own position under its own name (FMU tests call this).
             pub fn check_declaration(info: &$crate::model_description::ModelInfo) -> ::std::result::Result<(), ::std::string::String> {
                 info.validate().map_err(|e| e.join("; "))?;
-                for (vr, name) in NAMES.iter().enumerate() {
-                    let at = info.variables.get(vr).map(|d| d.name);
+                for (i, name) in NAMES.iter().enumerate() {
+                    let at = info.variables.get(FIRST as usize + i).map(|d| d.name);
                     if at != Some(*name) {
                         return Err(format!("handle {name} sits at {at:?} in the declaration"));
                     }
@@ -186,7 +213,8 @@ macro_rules! variables {
 
             /// The FMI name of value reference `vr` in this table.
             pub fn name(vr: impl Into<u32>) -> ::std::option::Option<&'static str> {
-                NAMES.get(vr.into() as usize).copied()
+                let i = vr.into().checked_sub(FIRST)?;
+                NAMES.get(i as usize).copied()
             }
         }
     };

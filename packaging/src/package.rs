@@ -138,8 +138,26 @@ pub fn probe(lib: &Path) -> Result<Probe> {
     }
 }
 
-/// Writes the `.fmu` archive for `id` to `path` (through a temporary file).
-pub fn write_fmu(path: &Path, id: &str, xml: &str, lib: &Path, doc: &ModelDoc) -> Result<()> {
+/// What an FMU carries beside its binary: libraries in `binaries/<platform>/`,
+/// files in `resources/` (each as file name, bytes).
+#[derive(Debug, Clone, Default)]
+pub struct Extras {
+    /// shared libraries the binary loads (rpath `$ORIGIN`)
+    pub libraries: Vec<(String, Vec<u8>)>,
+    /// files for `resources/`
+    pub resources: Vec<(String, Vec<u8>)>,
+}
+
+/// Writes the `.fmu` archive for `id` to `path` (through a temporary file), with the
+/// `extras` beside the binary and in `resources/`.
+pub fn write_fmu(
+    path: &Path,
+    id: &str,
+    xml: &str,
+    lib: &Path,
+    extras: &Extras,
+    doc: &ModelDoc,
+) -> Result<()> {
     use crate::archive::{dir_options, file_options, write_zip};
     let binary = std::fs::read(lib).map_err(Error::io(format!("cannot read {}", lib.display())))?;
     let platform = platform_folder()?;
@@ -155,6 +173,17 @@ pub fn write_fmu(path: &Path, id: &str, xml: &str, lib: &Path, doc: &ModelDoc) -
             dir_options(),
         )?;
         zip.write_all(&binary)?;
+        for (name, bytes) in &extras.libraries {
+            zip.start_file(format!("binaries/{platform}/{name}"), dir_options())?;
+            zip.write_all(bytes)?;
+        }
+        if !extras.resources.is_empty() {
+            zip.add_directory("resources/", dir_options())?;
+        }
+        for (name, bytes) in &extras.resources {
+            zip.start_file(format!("resources/{name}"), file_options())?;
+            zip.write_all(bytes)?;
+        }
         zip.add_directory("documentation/", dir_options())?;
         zip.start_file("documentation/index.html", file_options())?;
         zip.write_all(docs::index_html(doc).as_bytes())?;
@@ -260,6 +289,34 @@ pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
         let bytes =
             std::fs::read(&lib).map_err(Error::io(format!("cannot read {}", lib.display())))?;
         portable::check(&bytes, &lib.display().to_string())?;
+        // the bundled libraries go beside the binary here too, so that loading it
+        // below finds them as it will in the .fmu (rpath $ORIGIN)
+        let read = |rel: &Path| -> Result<(String, Vec<u8>)> {
+            let src = ws.root.join(rel);
+            let bytes = std::fs::read(&src).map_err(Error::io(format!(
+                "cannot read {}, which {} carries (run tools/setup.sh)",
+                src.display(),
+                c.package
+            )))?;
+            let name = src
+                .file_name()
+                .and_then(|n| n.to_str())
+                .ok_or_else(|| Error::Invalid(format!("{}: no file name", src.display())))?
+                .to_owned();
+            Ok((name, bytes))
+        };
+        let mut extras = Extras::default();
+        for rel in &c.bundle {
+            let (name, bytes) = read(rel)?;
+            portable::check_bundled(&bytes, c.glibc_floor, &rel.display().to_string())?;
+            let beside = lib.with_file_name(&name);
+            std::fs::write(&beside, &bytes)
+                .map_err(Error::io(format!("cannot write {}", beside.display())))?;
+            extras.libraries.push((name, bytes));
+        }
+        for rel in &c.resources {
+            extras.resources.push(read(rel)?);
+        }
         let xml = match probe(&lib)? {
             Probe::Fmu { xml } => xml,
             Probe::NotAnFmu if opts.only.is_empty() => {
@@ -277,7 +334,7 @@ pub fn run(ws: &Workspace, opts: &PackageOptions) -> Result<Vec<Packaged>> {
         };
         let doc = describe::read(&xml, &c.lib_name)?;
         let path = opts.out.join(format!("{}.fmu", c.lib_name));
-        write_fmu(&path, &c.lib_name, &xml, &lib, &doc)?;
+        write_fmu(&path, &c.lib_name, &xml, &lib, &extras, &doc)?;
         eprintln!(
             "nhwmm package: wrote {} ({} variables, GUID {})",
             path.display(),

@@ -159,6 +159,11 @@ pub struct Findings {
 /// unnumbered one, such as `GLIBC_PRIVATE`), an exported symbol other than the FMI
 /// 2.0 functions and [`DESCRIPTION_SYMBOL`], a size above [`MAX_BINARY_BYTES`].
 pub fn inspect(bytes: &[u8]) -> Result<Findings> {
+    inspect_for(bytes, GLIBC_FLOOR)
+}
+
+/// [`inspect`] against the glibc floor `floor`.
+fn inspect_for(bytes: &[u8], floor: (u32, u32)) -> Result<Findings> {
     let file = ElfFile64::<object::Endianness>::parse(bytes).map_err(|source| Error::Elf {
         what: "not a 64-bit ELF file (an x86_64 Linux shared object)".into(),
         source,
@@ -187,10 +192,10 @@ pub fn inspect(bytes: &[u8]) -> Result<Findings> {
                 };
                 match parse_version(version) {
                     Some(v) => {
-                        if v > GLIBC_FLOOR {
+                        if v > floor {
                             found.problems.push(format!(
                                 "requires {name} (from {lib}), above GLIBC_{}.{}",
-                                GLIBC_FLOOR.0, GLIBC_FLOOR.1
+                                floor.0, floor.1
                             ));
                         }
                         found.glibc.push(v);
@@ -225,7 +230,7 @@ pub fn inspect(bytes: &[u8]) -> Result<Findings> {
 }
 
 /// "2.17" -> (2, 17); "2.2.5" -> (2, 2) (a third part never decides against 2.17).
-fn parse_version(v: &str) -> Option<(u32, u32)> {
+pub fn parse_version(v: &str) -> Option<(u32, u32)> {
     let mut parts = v.split('.');
     let major = parts.next()?.parse().ok()?;
     let minor = parts.next().map_or(Some(0), |m| m.parse().ok())?;
@@ -273,4 +278,32 @@ mod tests {
         let e = inspect(b"not an ELF file").unwrap_err().to_string();
         assert!(e.contains("ELF"), "{e}");
     }
+}
+
+/// A library an FMU carries beside its binary (`[package.metadata.nhwmm] bundle`):
+/// an x86_64 ELF whose glibc needs are at most `floor`, the FMU's declared floor. Its
+/// exports and size are its own (MuJoCo exports its C API), so they are not checked.
+pub fn check_bundled(bytes: &[u8], floor: (u32, u32), what: &str) -> Result<Findings> {
+    let found = inspect_for(bytes, floor).map_err(|e| Error::In {
+        what: what.to_owned(),
+        source: Box::new(e),
+    })?;
+    let problems: Vec<&String> = found
+        .problems
+        .iter()
+        .filter(|p| p.starts_with("requires") || p.starts_with("not an x86_64"))
+        .collect();
+    if !problems.is_empty() {
+        bail!(
+            "{what} cannot go into an FMU with glibc floor {}.{}:\n  {}",
+            floor.0,
+            floor.1,
+            problems
+                .iter()
+                .map(|p| p.as_str())
+                .collect::<Vec<_>>()
+                .join("\n  ")
+        );
+    }
+    Ok(found)
 }

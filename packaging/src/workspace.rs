@@ -19,6 +19,18 @@ pub struct FmuCrate {
     /// `[package.metadata.nhwmm] build-with = [...]`: packages built along with this
     /// one (the gateway's board emulator, for link mode).
     pub build_with: Vec<String>,
+    /// `[package.metadata.nhwmm] bundle = [...]`: shared libraries (paths from the
+    /// workspace root) the FMU carries beside its binary in `binaries/<platform>/`,
+    /// which its binary finds through its rpath `$ORIGIN` (the contact plant's MuJoCo).
+    pub bundle: Vec<PathBuf>,
+    /// `[package.metadata.nhwmm] resources = [...]`: files (paths from the workspace
+    /// root) the FMU carries in `resources/`.
+    pub resources: Vec<PathBuf>,
+    /// `[package.metadata.nhwmm] glibc-floor = "2.27"`: the newest glibc the FMU as a
+    /// whole may need, if a bundled library needs more than
+    /// [`crate::portable::GLIBC_FLOOR`] (the FMU's own binary is still built and
+    /// checked for that floor).
+    pub glibc_floor: (u32, u32),
 }
 
 /// A cargo workspace as `cargo metadata` describes it.
@@ -146,6 +158,30 @@ impl Workspace {
                         .collect()
                 })
                 .unwrap_or_default();
+            let paths = |key: &str| -> Vec<PathBuf> {
+                nhwmm
+                    .and_then(|m| m.get(key))
+                    .and_then(|v| v.as_array())
+                    .map(|a| {
+                        a.iter()
+                            .filter_map(|v| v.as_str().map(PathBuf::from))
+                            .collect()
+                    })
+                    .unwrap_or_default()
+            };
+            let (bundle, resources) = (paths("bundle"), paths("resources"));
+            let glibc_floor = match nhwmm.and_then(|m| m.get("glibc-floor")) {
+                None => crate::portable::GLIBC_FLOOR,
+                Some(v) => v
+                    .as_str()
+                    .and_then(crate::portable::parse_version)
+                    .ok_or_else(|| {
+                        Error::Invalid(format!(
+                            "{}: [package.metadata.nhwmm] glibc-floor = {v} is not a version such as \"2.27\"",
+                            p.name
+                        ))
+                    })?,
+            };
             for t in &p.targets {
                 if t.crate_types.iter().any(|c| c == "cdylib") {
                     fmu_crates.push(FmuCrate {
@@ -153,6 +189,9 @@ impl Workspace {
                         lib_name: t.name.clone(),
                         bench_only,
                         build_with: build_with.clone(),
+                        bundle: bundle.clone(),
+                        resources: resources.clone(),
+                        glibc_floor,
                     });
                 }
             }

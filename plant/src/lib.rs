@@ -13,4 +13,4 @@ pub mod plant;
 #[allow(missing_docs)]
 pub mod variables;
 
-pub use plant::Plant;
+pub use plant::{Plant, Pulse};

@@ -13,18 +13,42 @@ use nhwmm_robot::{
 };
 use serde::{Deserialize, Serialize};
 
-/// The built-in disturbance pulse of docs/model.md §2.
+/// The built-in disturbance pulse of docs/model.md §2 (NhwmmContactPlant applies the
+/// same one).
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-struct Pulse {
+pub struct Pulse {
     force: [f64; 2],
     start: f64,
     duration: f64,
 }
 
 impl Pulse {
+    /// The pulse of the parameters `F_dist_x`, `F_dist_y`, `t_dist`, `T_dist`.
+    pub fn read(values: &Values) -> Self {
+        Self {
+            force: [values.real(Var::F_dist_x), values.real(Var::F_dist_y)],
+            start: values.real(Var::t_dist),
+            duration: values.real(Var::T_dist),
+        }
+    }
+
+    /// Whether every number is finite and the duration not negative (a restored FMU
+    /// state can hold anything).
+    pub fn check(&self) -> Result<(), String> {
+        if self.force.iter().all(|f| f.is_finite())
+            && self.start.is_finite()
+            && self.duration.is_finite()
+            && self.duration >= 0.0
+        {
+            Ok(())
+        } else {
+            Err(format!("the disturbance pulse {self:?} is not finite"))
+        }
+    }
+
     /// Active over a step starting at the master's `t_k` if `t_dist <= t_k < t_dist + T_dist`,
     /// compared with a micro-step tolerance so `k h` rounding moves no edge by a step.
-    fn force_at(&self, t_k: f64, h: f64) -> Vector2<f64> {
+    pub fn force_at(&self, t_k: f64, h: f64) -> Vector2<f64> {
         let eps = 1e-9 * h;
         if self.duration > 0.0 && t_k >= self.start - eps && t_k < self.start + self.duration - eps
         {
@@ -214,11 +238,7 @@ impl Model for Plant {
             integrator: Integrator {
                 max_substep: values.real(Var::max_substep),
             },
-            pulse: Pulse {
-                force: [values.real(Var::F_dist_x), values.real(Var::F_dist_y)],
-                start: values.real(Var::t_dist),
-                duration: values.real(Var::T_dist),
-            },
+            pulse: Pulse::read(values),
             state,
         };
         plant.write_outputs(values);
@@ -247,14 +267,7 @@ impl Model for Plant {
                 "max_substep = {m} s: it must be at least {MIN_SUBSTEP} s"
             ));
         }
-        let p = &self.pulse;
-        if !(p.force.iter().all(|f| f.is_finite())
-            && p.start.is_finite()
-            && p.duration.is_finite()
-            && p.duration >= 0.0)
-        {
-            return Err(format!("the disturbance pulse {p:?} is not finite"));
-        }
+        self.pulse.check()?;
         if let Some(x) = self
             .state
             .q

@@ -70,6 +70,20 @@ def plant(plant_fmu, tmp_path_factory) -> fmu_helpers.Unzipped:
 
 
 @pytest.fixture(scope="session")
+def contact_plant(tmp_path_factory) -> fmu_helpers.Unzipped:
+    """NhwmmContactPlant.fmu unzipped once for the session."""
+    return fmu_helpers.Unzipped(
+        dist_file("NhwmmContactPlant.fmu"), tmp_path_factory.mktemp("NhwmmContactPlant")
+    )
+
+
+@pytest.fixture(scope="session", params=["plant", "contact_plant"])
+def any_plant(request) -> fmu_helpers.Unzipped:
+    """Each plant FMU (NhwmmPlant and NhwmmContactPlant: the same interface)."""
+    return request.getfixturevalue(request.param)
+
+
+@pytest.fixture(scope="session")
 def reference_csv() -> pathlib.Path:
     if not REFERENCE_CSV.is_file():
         pytest.fail(f"{REFERENCE_CSV} is missing from the repository")

@@ -69,7 +69,9 @@ class Unzipped:
         self.md = fmpy.read_model_description(self.path)
         self.dir = fmpy.extract(self.path, unzipdir=str(directory))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.outputs = [v.name for v in self.md.modelVariables if v.causality == "output"]
+        # the Real outputs (NhwmmContactPlant also has a Boolean one, `slipping`)
+        self.outputs = [v.name for v in self.md.modelVariables
+                        if v.causality == "output" and v.type == "Real"]
 
     def slave(self, name="instance", guid=None, logging_on=False, log=None):
         """An instantiated FMU2Slave (its logger feeds ``log`` if given)."""

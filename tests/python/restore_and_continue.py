@@ -1,5 +1,6 @@
 """Helper of test_instances.py, run in a fresh Python process: restores a serialized
-FMU state into a new NhwmmPlant instance and continues it.
+FMU state into a new instance of a plant FMU (NhwmmPlant or NhwmmContactPlant)
+and continues it.
 
 usage: restore_and_continue.py FMU STATE_FILE T0 STEPS
 prints one line per step: the outputs as float.hex, comma separated

@@ -1,4 +1,5 @@
-"""Several instances in one process, and FMU states carried across processes."""
+"""Several instances in one process, and FMU states carried across processes, for
+each plant FMU (NhwmmPlant and NhwmmContactPlant)."""
 
 import math
 import pathlib
@@ -23,7 +24,8 @@ def run_alone(plant, params, steps):
     return ys
 
 
-def test_two_instances_interleaved_equal_each_alone(plant):
+def test_two_instances_interleaved_equal_each_alone(any_plant):
+    plant = any_plant
     pa, pb = {}, {"m_c": 25.0, "L_a": 0.2, "c_w": 0.01}
     steps = 400
     alone_a, alone_b = run_alone(plant, pa, steps), run_alone(plant, pb, steps)
@@ -38,7 +40,8 @@ def test_two_instances_interleaved_equal_each_alone(plant):
     b.close()
 
 
-def test_state_serialized_here_continues_bit_identically_in_another_process(plant, tmp_path):
+def test_state_serialized_here_continues_bit_identically_in_another_process(any_plant, tmp_path):
+    plant = any_plant
     r = Run(plant, "original", parameters={"m_c": 19.0, "c_1": 0.02})
     k_save, more = 300, 200
     for k in range(k_save):

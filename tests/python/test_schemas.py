@@ -21,7 +21,9 @@ SSD_NS = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
 SSC_NS = "{http://ssp-standard.org/SSP1/SystemStructureCommon}"
 OMS_NS = "{https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd}"
 SSPS = ["NhwmmVP.ssp", "NhwmmHIL.ssp"]
-FMUS = ["NhwmmController.fmu", "NhwmmGateway.fmu", "NhwmmPlant.fmu"]
+FMUS = [
+    "NhwmmContactPlant.fmu", "NhwmmController.fmu", "NhwmmGateway.fmu", "NhwmmPlant.fmu",
+]
 
 
 @pytest.fixture(scope="module")

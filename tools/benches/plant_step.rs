@@ -11,13 +11,18 @@
 //!   no rust-fmi).
 //! - `model/do_step`: `nhwmm_plant::Plant` through the `fmi_layer::Model` trait, in
 //!   process, without the C ABI and the FMI state machine: what the physics costs.
+//! - `contact/c_abi/set6_do_step_get26`, `contact/model/do_step`: the same two for
+//!   NhwmmContactPlant (`dist/NhwmmContactPlant.fmu`, skipped if absent; ten MuJoCo
+//!   steps of 0.1 ms per 1 ms step at the defaults), its 26 Real outputs read.
 //!
 //! Run with `cargo bench -p nhwmm-tools --bench plant_step` after `nhwmm package`
 //! (`tools/bench.sh` does both).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi_layer::{Logger, Model, Values};
+use nhwmm_contact_plant::ContactPlant;
 use nhwmm_cosim::local::LocalSlave;
+use nhwmm_cosim::Kind;
 use nhwmm_plant::variables::Var;
 use nhwmm_plant::Plant;
 use nhwmm_tools::fmu::{Causality, Fmu, Slave};
@@ -67,7 +72,7 @@ fn slave_loop(c: &mut Criterion, name: &str, s: &mut dyn Slave) {
     let outputs: Vec<u32> = s
         .variables()
         .iter()
-        .filter(|v| v.causality == Causality::Output)
+        .filter(|v| v.causality == Causality::Output && v.kind == Kind::Real)
         .map(|v| v.vr)
         .collect();
     s.setup(0.0, None).unwrap();
@@ -120,10 +125,15 @@ fn c_abi(c: &mut Criterion) {
 fn model(c: &mut Criterion) {
     let mut local = LocalSlave::<Plant>::new("bench").unwrap();
     slave_loop(c, "local/set6_do_step_get20", &mut local);
-    let info = <Plant as Model>::model_info();
+    model_loop::<Plant>(c, "model/do_step");
+}
+
+/// `M::do_step` with the plant's inputs set, in process
+fn model_loop<M: Model>(c: &mut Criterion, name: &str) {
+    let info = M::model_info();
     let mut values = Values::from_starts(&info);
     let log = Logger::silent();
-    let mut plant = Plant::configure(&mut values, 0.0, &log).unwrap();
+    let mut plant = M::configure(&mut values, 0.0, &log).unwrap();
     let inputs = [
         Var::tau_R,
         Var::tau_L,
@@ -133,7 +143,7 @@ fn model(c: &mut Criterion) {
         Var::F_y,
     ];
     let mut k = 0u64;
-    c.bench_function("model/do_step", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             for (v, x) in inputs.iter().zip(torques(k)) {
                 values.set_real(*v, x);
@@ -145,5 +155,17 @@ fn model(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, c_abi, model);
+fn contact(c: &mut Criterion) {
+    let path = Workspace::discover(&default_manifest())
+        .expect("cargo metadata")
+        .dist_fmu("NhwmmContactPlant");
+    if path.exists() {
+        master_loop(c, "contact/c_abi/set6_do_step_get26", &path);
+    } else {
+        eprintln!("skipping contact/c_abi: {} is missing", path.display());
+    }
+    model_loop::<ContactPlant>(c, "contact/model/do_step");
+}
+
+criterion_group!(benches, c_abi, model, contact);
 criterion_main!(benches);

@@ -16,6 +16,10 @@ pub const MODEL_MD: &str = "docs/model.md";
 /// The FMUs whose variables docs/model.md lists, in its order.
 pub const FMUS: [&str; 3] = ["NhwmmPlant", "NhwmmController", "NhwmmGateway"];
 
+/// The FMU with NhwmmPlant's interface and more: docs/model.md lists only what it
+/// adds to NhwmmPlant's or declares differently (block "NhwmmContactPlant variables").
+pub const CONTACT_PLANT: &str = "NhwmmContactPlant";
+
 /// One generated block: its name (in the markers) and its Markdown.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Block {
@@ -66,10 +70,22 @@ fn range(v: &VarDoc) -> String {
 
 /// Every variable of `doc`: inputs, outputs, parameters, in declaration order.
 fn variable_table(doc: &ModelDoc) -> String {
+    variable_rows(doc.by_causality())
+}
+
+/// The variables of `doc` that `base` does not declare, or declares otherwise.
+fn added_variables<'a>(doc: &'a ModelDoc, base: &ModelDoc) -> Vec<&'a VarDoc> {
+    doc.by_causality()
+        .into_iter()
+        .filter(|v| !base.variables.iter().any(|b| b == *v))
+        .collect()
+}
+
+fn variable_rows<'a>(vars: impl IntoIterator<Item = &'a VarDoc>) -> String {
     let mut s = String::from(
         "| name | causality | variability | type | unit | start | range | meaning |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for v in doc.by_causality() {
+    for v in vars {
         let _ = writeln!(
             s,
             "| `{}` | {} | {} | {} | {} | {} | {} | {} |",
@@ -125,6 +141,10 @@ pub fn blocks(docs: &[ModelDoc], physical: &[&str]) -> Result<Vec<Block>> {
             body: variable_table(find(id)?),
         });
     }
+    out.push(Block {
+        name: format!("{CONTACT_PLANT} variables"),
+        body: variable_rows(added_variables(find(CONTACT_PLANT)?, find("NhwmmPlant")?)),
+    });
     Ok(out)
 }
 
@@ -164,6 +184,7 @@ pub fn stale(text: &str, blocks: &[Block]) -> Result<Vec<String>> {
 pub fn blocks_from_dist(dist: &Path) -> Result<Vec<Block>> {
     let docs = FMUS
         .iter()
+        .chain([&CONTACT_PLANT])
         .map(|id| read_fmu(&dist.join(format!("{id}.fmu")), id))
         .collect::<Result<Vec<_>>>()?;
     let physical: Vec<&str> = fmu_common::parameter_names().collect();

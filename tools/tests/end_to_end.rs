@@ -162,8 +162,8 @@ fn fmu_archives_are_reproducible_and_carry_the_binary_s_own_description() {
     }
     let doc = describe::read(&xml, "NhwmmPlant").unwrap();
     let (a, b) = (dir.path().join("a.fmu"), dir.path().join("b.fmu"));
-    write_fmu(&a, "NhwmmPlant", &xml, &lib, &doc).unwrap();
-    write_fmu(&b, "NhwmmPlant", &xml, &lib, &doc).unwrap();
+    write_fmu(&a, "NhwmmPlant", &xml, &lib, &Default::default(), &doc).unwrap();
+    write_fmu(&b, "NhwmmPlant", &xml, &lib, &Default::default(), &doc).unwrap();
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     // and an importer loads the result
     let fmu = Fmu::load(&a).unwrap();

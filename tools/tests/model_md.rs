@@ -37,4 +37,30 @@ fn model_md_tables_match_the_declarations() {
             );
         }
     }
+    // the contact plant: every variable NhwmmPlant lacks, or declares otherwise
+    let contact = model_md::read_fmu(
+        &dist.join(format!("{}.fmu", model_md::CONTACT_PLANT)),
+        model_md::CONTACT_PLANT,
+    )
+    .unwrap();
+    let block = blocks
+        .iter()
+        .find(|b| b.name == format!("{} variables", model_md::CONTACT_PLANT))
+        .unwrap();
+    for name in [
+        "mu",
+        "solref_timeconst",
+        "caster_rr",
+        "slip_R",
+        "N_caster",
+        "slipping",
+        "max_substep",
+    ] {
+        assert!(contact.variables.iter().any(|v| v.name == name), "{name}");
+        assert!(block.body.contains(&format!("| `{name}` |")), "{name}");
+    }
+    assert!(
+        !block.body.contains("| `tau_R` |"),
+        "NhwmmPlant's own rows repeated"
+    );
 }

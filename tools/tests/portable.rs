@@ -1,7 +1,9 @@
-//! The shipped binaries: every `.so` in `dist/*.fmu` (or `$NHWMM_DIST`) loads on a
-//! glibc 2.17 system, exports only the FMI functions and `nhwmmModelDescription`, is
-//! stripped (its debug info beside it, in `dist/debug/`) and small; packaging twice
-//! gives the same bytes. `tools/test.sh` packages before it runs `cargo test`.
+//! The shipped binaries: every FMU binary `<Id>.so` in `dist/*.fmu` (or
+//! `$NHWMM_DIST`) loads on a glibc 2.17 system, exports only the FMI functions and
+//! `nhwmmModelDescription`, is stripped (its debug info beside it, in `dist/debug/`)
+//! and small; a library an FMU carries beside it (NhwmmContactPlant's MuJoCo) is the
+//! one its crate bundles, within the FMU's declared glibc floor (2.27); packaging
+//! twice gives the same bytes. `tools/test.sh` packages before it runs `cargo test`.
 
 use nhwmm_tools::package::{self, PackageOptions, DESCRIPTION_SYMBOL, FMI2_CS_FUNCTIONS};
 use nhwmm_tools::portable::{self, GLIBC_FLOOR};
@@ -36,7 +38,7 @@ fn packaged_binaries(dir: &Path) -> Vec<(String, String, Vec<u8>)> {
             let mut entry = zip.by_index(i).unwrap();
             let name = entry.name().to_owned();
             if name.starts_with("binaries/") && !entry.is_dir() {
-                assert!(name.ends_with(".so"), "{}: {name}", fmu.display());
+                assert!(name.contains(".so"), "{}: {name}", fmu.display());
                 let mut bytes = Vec::new();
                 entry.read_to_end(&mut bytes).unwrap();
                 let file = fmu.file_name().unwrap().to_string_lossy().into_owned();
@@ -64,8 +66,29 @@ fn every_packaged_binary_loads_on_glibc_2_17_exports_only_fmi_and_is_small() {
         .map(|s| s.to_string())
         .collect();
     expected.sort();
+    let mut bundled = 0;
     for (fmu, entry, bytes) in &binaries {
         let what = format!("{fmu}:{entry}");
+        let id = fmu.trim_end_matches(".fmu");
+        if *entry != format!("binaries/linux64/{id}.so") {
+            // a library the FMU carries: the very file its crate bundles
+            let c = ws.fmu_crates.iter().find(|c| c.lib_name == id).unwrap();
+            let file = Path::new(entry).file_name().unwrap();
+            let src = c
+                .bundle
+                .iter()
+                .find(|b| b.file_name() == Some(file))
+                .unwrap_or_else(|| panic!("{what}: not in {}'s bundle", c.package));
+            assert!(
+                std::fs::read(ws.root.join(src)).unwrap() == *bytes,
+                "{what}: differs from {}",
+                src.display()
+            );
+            let found = portable::check_bundled(bytes, c.glibc_floor, &what).unwrap();
+            assert!(found.glibc.iter().all(|v| *v <= c.glibc_floor), "{what}");
+            bundled += 1;
+            continue;
+        }
         let found = portable::check(bytes, &what).unwrap();
         assert_eq!(found.exported, expected, "{what}");
         assert!(found.glibc.iter().all(|v| *v <= GLIBC_FLOOR), "{what}");
@@ -94,6 +117,45 @@ fn every_packaged_binary_loads_on_glibc_2_17_exports_only_fmi_and_is_small() {
         let debug = object::File::parse(debug.as_slice()).unwrap();
         assert!(debug.section_by_name(".debug_line").is_some(), "{what}");
     }
+    let expected: usize = ws
+        .fmu_crates
+        .iter()
+        .filter(|c| !c.bench_only)
+        .map(|c| c.bundle.len())
+        .sum();
+    assert_eq!(bundled, expected, "bundled libraries in the .fmu files");
+}
+
+#[test]
+fn the_contact_plant_finds_its_mujoco_beside_itself_and_declares_glibc_2_27() {
+    let ws = workspace();
+    let c = ws
+        .fmu_crates
+        .iter()
+        .find(|c| c.lib_name == "NhwmmContactPlant")
+        .unwrap();
+    assert_eq!(c.glibc_floor, (2, 27));
+    let lib = dist().join("debug").join("NhwmmContactPlant.so");
+    let out = std::process::Command::new("readelf")
+        .arg("-d")
+        .arg(&lib)
+        .output()
+        .expect("readelf (binutils)");
+    let dynamic = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        dynamic.contains("Shared library: [libmujoco.so.3.17.0]"),
+        "{dynamic}"
+    );
+    assert!(
+        dynamic.contains("(RUNPATH)") || dynamic.contains("(RPATH)"),
+        "{dynamic}"
+    );
+    assert!(dynamic.contains("[$ORIGIN]"), "{dynamic}");
+    // the wheel's library is what sets the floor: it needs GLIBC_2.27, no newer
+    let mujoco = std::fs::read(ws.root.join(&c.bundle[0])).unwrap();
+    let found = portable::check_bundled(&mujoco, c.glibc_floor, "libmujoco").unwrap();
+    assert_eq!(found.glibc.last(), Some(&(2, 27)));
+    assert!(portable::check_bundled(&mujoco, GLIBC_FLOOR, "libmujoco").is_err());
 }
 
 #[test]

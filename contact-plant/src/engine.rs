@@ -1,0 +1,449 @@
+//! The MuJoCo side: the model compiled from the MJCF of [`crate::mjcf`], its data,
+//! one communication step as MuJoCo steps, and what the FMU reads back. All of it
+//! through mujoco-rs's safe API (no `unsafe` here).
+
+use crate::mjcf::{mjcf, Contact};
+use mujoco_rs::prelude::*;
+use mujoco_rs::wrappers::mj_data::MjtState;
+use nhwmm_robot::Params;
+
+/// What MuJoCo's state vector holds for an exact restart (`mjSTATE_INTEGRATION`:
+/// time, qpos, qvel, act, warm start, controls, applied forces, ...).
+const STATE: u32 = MjtState::mjSTATE_INTEGRATION as u32;
+
+// Indices fixed by the MJCF's order (checked against the names by a test).
+/// bodies
+pub(crate) const BASE: usize = 1;
+pub(crate) const WHEEL_R: usize = 2;
+pub(crate) const WHEEL_L: usize = 3;
+pub(crate) const LINK1: usize = 4;
+pub(crate) const LINK2: usize = 5;
+/// geoms
+pub(crate) const GEOM_CASTER: usize = 1;
+pub(crate) const GEOM_WHEEL_R: usize = 2;
+pub(crate) const GEOM_WHEEL_L: usize = 3;
+/// the end-effector site
+pub(crate) const SITE_EE: usize = 0;
+/// qpos addresses: the free joint (position 0..3, quaternion 3..7), then the hinges
+pub(crate) const QPOS_THETA_R: usize = 7;
+pub(crate) const QPOS_THETA_L: usize = 8;
+pub(crate) const QPOS_Q1: usize = 9;
+pub(crate) const QPOS_Q2: usize = 10;
+/// dof addresses: the free joint (linear 0..3 world frame, angular 3..6 body frame)
+pub(crate) const DOF_THETA_R: usize = 6;
+pub(crate) const DOF_THETA_L: usize = 7;
+pub(crate) const DOF_Q1: usize = 8;
+pub(crate) const DOF_Q2: usize = 9;
+
+/// The names of the dofs, for messages.
+const DOF_NAMES: [&str; 10] = [
+    "base x",
+    "base y",
+    "base z",
+    "base roll",
+    "base pitch",
+    "base yaw",
+    "theta_R",
+    "theta_L",
+    "q_1",
+    "q_2",
+];
+
+/// Below this speed [m/s] the caster's rolling resistance grows linearly from zero
+/// (a regularized Coulomb law: no force at rest, no chatter about it).
+pub const CASTER_REGULARIZATION: f64 = 1e-3;
+
+/// The robot in MuJoCo.
+#[derive(Debug)]
+pub struct Sim {
+    pub(crate) data: MjData<Box<MjModel>>,
+}
+
+impl Clone for Sim {
+    fn clone(&self) -> Self {
+        Self {
+            data: self.data.clone(),
+        }
+    }
+
+    /// `mj_copyData` into the existing buffers (the FMI layer's backup before each
+    /// step), allocating nothing.
+    fn clone_from(&mut self, source: &Self) {
+        if source.data.copy_to(&mut self.data).is_err() {
+            *self = source.clone();
+        }
+    }
+}
+
+/// The rotation matrix (row-major) of a unit quaternion `(w, x, y, z)`.
+fn rotation(q: &[f64]) -> [[f64; 3]; 3] {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
+fn mul(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
+    r.map(|row| row[0] * v[0] + row[1] * v[1] + row[2] * v[2])
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// The planar state NhwmmPlant's outputs describe, read from MuJoCo.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Planar {
+    pub x_c: f64,
+    pub y_c: f64,
+    /// heading in (-pi, pi]: the caller unwraps it
+    pub yaw: f64,
+    /// world-z angular rate of the base
+    pub yaw_rate: f64,
+    pub theta_r: f64,
+    pub theta_l: f64,
+    pub q_1: f64,
+    pub q_2: f64,
+    pub dtheta_r: f64,
+    pub dtheta_l: f64,
+    pub dq_1: f64,
+    pub dq_2: f64,
+    /// joint 1 (the look-ahead point)
+    pub look_ahead: [f64; 2],
+    pub end_effector: [f64; 2],
+    pub kinetic_energy: f64,
+}
+
+/// What the contacts do at the communication point.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Contacts {
+    /// normal force on the right wheel, left wheel, caster [N]
+    pub normal: [f64; 3],
+    /// friction force magnitude on the right wheel, left wheel [N]
+    pub friction: [f64; 2],
+    /// slip speed of the right and left wheel [m/s]
+    pub slip: [f64; 2],
+}
+
+/// One step's inputs: motor torques `[tau_R, tau_L, tau_1, tau_2]`, the end-effector
+/// force (world x, y), and the caster drag coefficient with the caster load.
+#[derive(Debug, Clone, Copy)]
+pub struct Drive {
+    pub tau: [f64; 4],
+    pub force: [f64; 2],
+}
+
+impl Sim {
+    /// Compiles the model of `p` and `c` (at the reference pose, at rest).
+    pub fn new(p: &Params, c: &Contact) -> Result<Self, String> {
+        let xml = mjcf(p, c)?;
+        let model = MjModel::from_xml_string(&xml)
+            .map_err(|e| format!("MuJoCo refuses the robot's model: {e}"))?;
+        Ok(Self {
+            data: MjData::new(Box::new(model)),
+        })
+    }
+
+    /// Puts the robot in the planar state `q = [x_c, y_c, phi, theta_R, theta_L,
+    /// theta_1, theta_2]`, `nu = [dtheta_R, dtheta_L, dtheta_1, dtheta_2]` of
+    /// docs/model.md §1.1, rolling without slip (§1.3), at time `t`, and computes
+    /// everything of that state (`mj_forward`).
+    pub fn set_planar(&mut self, p: &Params, q: &[f64; 7], nu: &[f64; 4], t: f64) {
+        let [x, y, phi, th_r, th_l, th1, th2] = *q;
+        let [w_r, w_l, w1, w2] = *nu;
+        let v = p.r * (w_r + w_l) / 2.0;
+        let phidot = p.yaw_rate(w_r, w_l);
+        let (s, c) = phi.sin_cos();
+        let d = &mut self.data;
+        d.qpos_mut()[..QPOS_Q2 + 1].copy_from_slice(&[
+            x,
+            y,
+            p.r,
+            (phi / 2.0).cos(),
+            0.0,
+            0.0,
+            (phi / 2.0).sin(),
+            th_r,
+            th_l,
+            th1 - phi,
+            th2 - th1,
+        ]);
+        // the CM moves along the heading at v and sideways at d phidot (§1.3)
+        d.qvel_mut()[..DOF_Q2 + 1].copy_from_slice(&[
+            v * c - p.d * phidot * s,
+            v * s + p.d * phidot * c,
+            0.0,
+            0.0,
+            0.0,
+            phidot,
+            w_r,
+            w_l,
+            w1 - phidot,
+            w2 - w1,
+        ]);
+        d.qacc_warmstart_mut().fill(0.0);
+        d.set_time(t);
+        d.forward();
+    }
+
+    /// MuJoCo's state, enough for an exact restart.
+    pub fn state(&self) -> Vec<f64> {
+        self.data.state(STATE).into_vec()
+    }
+
+    /// Restores [`Self::state`] and recomputes what depends on it; the warm start is
+    /// put back after `mj_forward` (which overwrites it), so a restored run continues
+    /// bit for bit as the original.
+    pub fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
+        let n = self.data.model().state_size(STATE);
+        if state.len() != n {
+            return Err(format!(
+                "the MuJoCo state holds {} numbers, this model's holds {n}",
+                state.len()
+            ));
+        }
+        if let Some(x) = state.iter().find(|x| !x.is_finite()) {
+            return Err(format!("the MuJoCo state holds a non-finite value ({x})"));
+        }
+        self.data
+            .set_state(state, STATE)
+            .map_err(|e| e.to_string())?;
+        self.data.forward();
+        self.data.set_state(state, STATE).map_err(|e| e.to_string())
+    }
+
+    /// MuJoCo's warning counters.
+    fn warnings(&self) -> [i32; 7] {
+        let w = self.data.warning();
+        std::array::from_fn(|i| w[i].number)
+    }
+
+    /// The first warning counter that grew since `before`, as a message.
+    fn new_warning(&self, before: &[i32; 7]) -> Option<String> {
+        let w = self.data.warning();
+        let i = (0..7).find(|&i| w[i].number > before[i])?;
+        let info = w[i].lastinfo;
+        let dof = usize::try_from(info)
+            .ok()
+            .and_then(|k| DOF_NAMES.get(k))
+            .copied()
+            .unwrap_or("?");
+        Some(match i {
+            0 => format!("the inertia matrix is not positive definite (dof {dof}): a mass or inertia is too small"),
+            1 => format!("the contact buffer is full ({info} contacts)"),
+            2 => format!("the constraint buffer is full ({info} rows)"),
+            3 => format!("NaN, Inf or a huge value in qpos at dof {dof}: the simulation is unstable"),
+            4 => format!("NaN, Inf or a huge value in qvel at dof {dof}: the simulation is unstable"),
+            5 => format!("NaN, Inf or a huge value in qacc at dof {dof}: the simulation is unstable"),
+            _ => format!("NaN, Inf or a huge value in ctrl {info}"),
+        })
+    }
+
+    /// The normal force on the caster from the contacts MuJoCo last solved.
+    fn caster_load(&self) -> f64 {
+        self.contacts_now().normal[2]
+    }
+
+    /// Applies the step's forces at the state `mj_step1` computed: motor torques on
+    /// their hinges, the end-effector force at the end-effector, the caster's rolling
+    /// resistance (from `caster_load`) at the caster's ground point.
+    fn apply(&mut self, drive: &Drive, rr: f64, caster: [f64; 2], r: f64, load: f64) {
+        let d = &mut self.data;
+        let qfrc = d.qfrc_applied_mut();
+        qfrc[DOF_THETA_R] = drive.tau[0];
+        qfrc[DOF_THETA_L] = drive.tau[1];
+        qfrc[DOF_Q1] = drive.tau[2];
+        qfrc[DOF_Q2] = drive.tau[3];
+        let f = [drive.force[0], drive.force[1], 0.0];
+        let arm = sub(d.site_xpos()[SITE_EE], d.xipos()[LINK2]);
+        let torque = cross(arm, f);
+        d.xfrc_applied_mut()[LINK2] = [f[0], f[1], f[2], torque[0], torque[1], torque[2]];
+        let drag = if rr > 0.0 && load > 0.0 {
+            let rot = rotation(&d.qpos()[3..7]);
+            let at = mul(&rot, [caster[0], caster[1], -r]);
+            let qvel = d.qvel();
+            let omega = mul(&rot, [qvel[3], qvel[4], qvel[5]]);
+            let spin = cross(omega, at);
+            let v = [qvel[0] + spin[0], qvel[1] + spin[1]];
+            let speed = v[0].hypot(v[1]).max(CASTER_REGULARIZATION);
+            let k = -rr * load / speed;
+            let f = [k * v[0], k * v[1], 0.0];
+            let t = cross(at, f);
+            [f[0], f[1], 0.0, t[0], t[1], t[2]]
+        } else {
+            [0.0; 6]
+        };
+        d.xfrc_applied_mut()[BASE] = drag;
+    }
+
+    /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`; then computes the
+    /// end state (`mj_forward`). A MuJoCo warning or a non-finite state stops it with
+    /// the message (the FMI layer then restores the state from before the step).
+    pub fn advance(
+        &mut self,
+        c: &Contact,
+        r: f64,
+        drive: &Drive,
+        t: f64,
+        n: usize,
+        dt: f64,
+    ) -> Result<(), String> {
+        self.data.model_opt_mut().timestep = dt;
+        self.data.set_time(t);
+        let before = self.warnings();
+        let mut load = self.caster_load();
+        for k in 0..n {
+            self.data.step1();
+            self.apply(drive, c.caster_rr, c.caster, r, load);
+            self.data.step2();
+            if let Some(w) = self.new_warning(&before) {
+                return Err(format!(
+                    "MuJoCo warning in its step {} of {n} (dt = {dt} s): {w}; a smaller max_substep, softer contacts (larger solref_timeconst) or smaller inputs may help",
+                    k + 1
+                ));
+            }
+            if c.caster_rr > 0.0 {
+                load = self.caster_load();
+            }
+        }
+        self.data.forward();
+        if let Some(w) = self.new_warning(&before) {
+            return Err(format!("MuJoCo warning at the end of the step: {w}"));
+        }
+        let d = &self.data;
+        if let Some((i, x)) = d
+            .qpos()
+            .iter()
+            .chain(d.qvel())
+            .enumerate()
+            .find(|(_, x)| !x.is_finite() || x.abs() > 1e10)
+        {
+            return Err(format!(
+                "the MuJoCo state ran away (component {i} = {x}): the simulation is unstable"
+            ));
+        }
+        Ok(())
+    }
+
+    /// The planar state, after [`Self::advance`] or [`Self::set_planar`].
+    pub fn planar(&self) -> Planar {
+        let d = &self.data;
+        let qpos = d.qpos();
+        let qvel = d.qvel();
+        let quat = &qpos[3..7];
+        let (w, x, y, z) = (quat[0], quat[1], quat[2], quat[3]);
+        let rot = rotation(quat);
+        let omega = mul(&rot, [qvel[3], qvel[4], qvel[5]]);
+        let la = d.xpos()[LINK1];
+        let ee = d.site_xpos()[SITE_EE];
+        Planar {
+            x_c: qpos[0],
+            y_c: qpos[1],
+            yaw: (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z)),
+            yaw_rate: omega[2],
+            theta_r: qpos[QPOS_THETA_R],
+            theta_l: qpos[QPOS_THETA_L],
+            q_1: qpos[QPOS_Q1],
+            q_2: qpos[QPOS_Q2],
+            dtheta_r: qvel[DOF_THETA_R],
+            dtheta_l: qvel[DOF_THETA_L],
+            dq_1: qvel[DOF_Q1],
+            dq_2: qvel[DOF_Q2],
+            look_ahead: [la[0], la[1]],
+            end_effector: [ee[0], ee[1]],
+            kinetic_energy: d.energy()[1],
+        }
+    }
+
+    /// The contact forces MuJoCo last solved for, and the wheels' slip speeds.
+    pub fn contacts_now(&self) -> Contacts {
+        let d = &self.data;
+        let mut out = Contacts::default();
+        for (i, con) in d.contact().iter().enumerate() {
+            let geom = if con.geom[0] == 0 {
+                con.geom[1]
+            } else {
+                con.geom[0]
+            };
+            let Some(slot) = [GEOM_WHEEL_R, GEOM_WHEEL_L, GEOM_CASTER]
+                .iter()
+                .position(|g| *g as i32 == geom)
+            else {
+                continue;
+            };
+            let f = d.contact_force(i);
+            out.normal[slot] += f[0];
+            if slot < 2 {
+                out.friction[slot] += f[1].hypot(f[2]);
+            }
+        }
+        out
+    }
+
+    /// [`Self::contacts_now`] with the slip speeds: each wheel's material point at its
+    /// ground contact (the bottom of the sphere), horizontal speed.
+    pub fn contacts(&self, r: f64) -> Contacts {
+        let mut out = self.contacts_now();
+        for (slot, body) in [WHEEL_R, WHEEL_L].into_iter().enumerate() {
+            let v = self
+                .data
+                .object_velocity(MjtObjBase::mjOBJ_BODY, body, false);
+            let (omega, lin) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+            let spin = cross(omega, [0.0, 0.0, -r]);
+            out.slip[slot] = (lin[0] + spin[0]).hypot(lin[1] + spin[1]);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn indices_match_the_names() {
+        let sim = Sim::new(&Params::default(), &Contact::default()).unwrap();
+        let m = sim.data.model();
+        let id = |t, n| m.name_to_id(t, n).unwrap();
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "base"), BASE);
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "wheel_R"), WHEEL_R);
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "wheel_L"), WHEEL_L);
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "link1"), LINK1);
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "link2"), LINK2);
+        assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "caster"), GEOM_CASTER);
+        assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "wheel_R"), GEOM_WHEEL_R);
+        assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "wheel_L"), GEOM_WHEEL_L);
+        assert_eq!(id(MjtObjBase::mjOBJ_SITE, "end_effector"), SITE_EE);
+        let joints = ["wheel_R", "wheel_L", "q_1", "q_2"];
+        let qpos = [QPOS_THETA_R, QPOS_THETA_L, QPOS_Q1, QPOS_Q2];
+        let dofs = [DOF_THETA_R, DOF_THETA_L, DOF_Q1, DOF_Q2];
+        for ((j, q), v) in joints.iter().zip(qpos).zip(dofs) {
+            let k = id(MjtObjBase::mjOBJ_JOINT, j);
+            assert_eq!(m.jnt_qposadr()[k] as usize, q, "{j}");
+            assert_eq!(m.jnt_dofadr()[k] as usize, v, "{j}");
+        }
+        assert_eq!(DOF_NAMES.len(), m.ffi().nv as usize);
+    }
+}

@@ -1,0 +1,95 @@
+//! The interface of NhwmmContactPlant, declared once: NhwmmPlant's whole interface
+//! (its table `nhwmm_plant::variables::Var` and the robot's physical parameters of
+//! `fmu_common`, reused, not copied: same names, units, defaults and value
+//! references), then the contact table [`ContactVar`] below.
+//!
+//! One variable of NhwmmPlant changes meaning: `max_substep` is MuJoCo's time step
+//! here (its default 0.1 ms, docs/contact.md).
+
+use model_description::{ModelInfo, VarDecl};
+pub use nhwmm_plant::variables::Var;
+
+/// The default MuJoCo time step: 0.1 ms (docs/contact.md §2: with `solref`'s time
+/// constant at twice the step, the contact follows the ideal plant to tens of µm).
+pub const DEFAULT_STEP: f64 = 1e-4;
+
+/// How many variables NhwmmPlant declares: the contact table starts here.
+pub const PLANT_VARIABLES: u32 =
+    nhwmm_plant::variables::FIRST_PARAMETER + nhwmm_robot::params::PARAMETERS.len() as u32;
+
+fmi_layer::variables! {
+    pub enum ContactVar: PLANT_VARIABLES {
+        // contact parameters (docs/contact.md §1)
+        mu = parameter_real("", 2.0, "Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0").with_min(0.0),
+        solref_timeconst = parameter_real("s", 2.0 * DEFAULT_STEP, "Contact stiffness as MuJoCo solref[0]: the time constant of the contact's mass-spring-damper; at least 2 max_substep (MuJoCo's stability limit), refused at 0").with_min(0.0),
+        solref_dampratio = parameter_real("", 1.0, "Contact damping as MuJoCo solref[1]: damping ratio (1 = critical)").with_min(0.0),
+        solimp_dmin = parameter_real("", 0.9, "MuJoCo solimp[0]: constraint impedance at zero penetration, in (0, 1)"),
+        solimp_dmax = parameter_real("", 0.95, "MuJoCo solimp[1]: constraint impedance at solimp_width penetration, in [solimp_dmin, 1)"),
+        solimp_width = parameter_real("m", 0.001, "MuJoCo solimp[2]: penetration over which the impedance goes from solimp_dmin to solimp_dmax").with_min(0.0),
+        caster_x = parameter_real("m", 0.2, "Caster ball centre ahead of the base CM (chassis frame)"),
+        caster_y = parameter_real("m", 0.0, "Caster ball centre left of the base CM (chassis frame)"),
+        caster_r = parameter_real("m", 0.025, "Caster ball radius").with_min(0.0),
+        caster_rr = parameter_real("", 0.0, "Caster rolling resistance: horizontal drag force per newton of caster load, against the caster's ground-plane motion").with_min(0.0),
+        g = parameter_real("m/s2", 9.81, "Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)").with_min(0.0),
+        slip_tol = parameter_real("m/s", 0.01, "Slip speed above which a wheel counts as slipping (output slipping)").with_min(0.0),
+
+        // contact outputs at the communication point
+        slip_R = output_real("m/s", "Right wheel slip speed: horizontal speed of the wheel's material point at its ground contact"),
+        slip_L = output_real("m/s", "Left wheel slip speed: horizontal speed of the wheel's material point at its ground contact"),
+        N_R = output_real("N", "Right wheel normal force from the ground"),
+        N_L = output_real("N", "Left wheel normal force from the ground"),
+        N_caster = output_real("N", "Caster normal force from the ground"),
+        F_caster = output_real("N", "Caster rolling-resistance force (horizontal, against the caster's motion): caster_rr N_caster when it moves"),
+        slipping = output_boolean("Whether a wheel slips: slip_R or slip_L above slip_tol"),
+    }
+}
+
+pub use nhwmm_plant::variables::FIRST_PARAMETER;
+
+/// The whole declaration of NhwmmContactPlant.
+pub fn model_info() -> ModelInfo {
+    let mut variables = Var::declarations();
+    variables[Var::max_substep.vr() as usize] = VarDecl::parameter_real(
+        "max_substep",
+        "s",
+        DEFAULT_STEP,
+        "MuJoCo time step (the longest): a communication step is split into equal steps no longer than this; refused at ExitInitializationMode unless 0 < max_substep <= the default communication step, and at fmi2DoStep if longer than the step",
+    )
+    .with_min(0.0);
+    variables.extend(fmu_common::parameter_declarations());
+    variables.extend(ContactVar::declarations());
+    fmi_layer::model_info(
+        "NhwmmContactPlant",
+        "Nonholonomic wheeled mobile manipulator on contact physics (MuJoCo 3.17.0): NhwmmPlant's interface, the wheels touch the ground through frictional contacts and may slip, a caster carries the base",
+        variables,
+        nhwmm_robot::cases::STEP,
+        nhwmm_robot::cases::CASES[0].stop,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn declaration_is_valid_and_handles_match_positions() {
+        let info = model_info();
+        Var::check_declaration(&info).unwrap();
+        ContactVar::check_declaration(&info).unwrap();
+    }
+
+    #[test]
+    fn every_plant_variable_keeps_its_name_and_reference() {
+        let ours = model_info();
+        let plant = nhwmm_plant::variables::model_info();
+        for d in &plant.variables {
+            let o = ours.variables.iter().find(|o| o.name == d.name).unwrap();
+            assert_eq!(
+                (o.vr, o.causality, o.unit),
+                (d.vr, d.causality, d.unit),
+                "{}",
+                d.name
+            );
+        }
+    }
+}

@@ -1,0 +1,198 @@
+//! NhwmmContactPlant against NhwmmPlant (docs/contact.md §2): with high friction and
+//! no caster drag the contact model follows the ideal nonholonomic one to <= 2e-4 m
+//! (base CM and end-effector) over 3 s of the public reference case and of a smooth
+//! torque profile; the gap shrinks as the contact is made stiffer and the step
+//! smaller; friction forces stay inside the cone; no energy is created.
+//!
+//! Both models run in process through `fmi_layer::Model`, with the same start values.
+//! `cargo test --release -p nhwmm-contact-plant --test cross_validation -- --nocapture`
+//! prints the convergence table of docs/contact.md.
+
+use fmi_layer::{Logger, Model, Values};
+use nhwmm_contact_plant::ContactPlant;
+use nhwmm_plant::Plant;
+use std::f64::consts::PI;
+
+const H: f64 = 1e-3;
+const STOP: f64 = 3.0;
+const INPUTS: [&str; 6] = ["tau_R", "tau_L", "tau_1", "tau_2", "F_x", "F_y"];
+
+/// A model of type `M` with `set` applied to its start values, initialized at t = 0.
+struct Run<M: Model> {
+    model: M,
+    values: Values,
+    info: model_description::ModelInfo,
+    t: f64,
+}
+
+impl<M: Model> Run<M> {
+    fn new(set: &[(&str, f64)]) -> Self {
+        let info = M::model_info();
+        let vr = |name: &str| {
+            info.variables
+                .iter()
+                .find(|d| d.name == name)
+                .unwrap_or_else(|| panic!("no variable {name}"))
+                .vr
+        };
+        let mut values = Values::from_starts(&info);
+        for (name, x) in set {
+            values.set_real(vr(name), *x);
+        }
+        let model = M::configure(&mut values, 0.0, &Logger::silent()).unwrap();
+        Self {
+            model,
+            values,
+            info,
+            t: 0.0,
+        }
+    }
+
+    fn vr(&self, name: &str) -> u32 {
+        self.info
+            .variables
+            .iter()
+            .find(|d| d.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .vr
+    }
+
+    fn get(&self, name: &str) -> f64 {
+        self.values.real(self.vr(name))
+    }
+
+    fn step(&mut self, u: [f64; 6]) {
+        for (name, x) in INPUTS.iter().zip(u) {
+            let vr = self.vr(name);
+            self.values.set_real(vr, x);
+        }
+        self.model
+            .do_step(&mut self.values, self.t, H, &Logger::silent())
+            .unwrap();
+        self.t += H;
+    }
+}
+
+/// The public reference case's inputs (data/reference/README.md).
+const REFERENCE: [f64; 6] = [0.3, 0.1, 0.05, -0.02, 0.0, 0.0];
+
+/// A smooth time-varying profile: the wheels accelerate for 3 s steering left then
+/// right, the arm joints swing (the shape of `nhwmm simulate-plant --profile smooth`,
+/// over its first 3 s).
+fn smooth(t: f64) -> [f64; 6] {
+    let drive = 0.3 * (2.0 * PI * t / 6.0).sin();
+    let steer = 0.1 * (2.0 * PI * t / 3.0).sin();
+    [
+        drive + steer,
+        drive - steer,
+        0.08 * (2.0 * PI * t / 2.0).sin(),
+        -0.04 * (2.0 * PI * t / 1.5).sin(),
+        0.0,
+        0.0,
+    ]
+}
+
+/// The largest distance over `[0, STOP]` between the two models' base CM and
+/// end-effector, for contact parameters `set`.
+fn gap(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) -> (f64, f64) {
+    let mut ideal = Run::<Plant>::new(&[]);
+    let mut contact = Run::<ContactPlant>::new(set);
+    let (mut base, mut ee) = (0.0f64, 0.0f64);
+    for k in 0..(STOP / H).round() as usize {
+        let u = inputs(k as f64 * H);
+        ideal.step(u);
+        contact.step(u);
+        let d =
+            |x: &str, y: &str| (ideal.get(x) - contact.get(x)).hypot(ideal.get(y) - contact.get(y));
+        base = base.max(d("x_c", "y_c"));
+        ee = ee.max(d("x_e", "y_e"));
+    }
+    (base, ee)
+}
+
+#[test]
+fn follows_the_ideal_plant_on_the_reference_case() {
+    let (base, ee) = gap(|_| REFERENCE, &[]);
+    println!("reference case: base {base:.3e} m, end-effector {ee:.3e} m");
+    assert!(
+        base <= 2e-4 && ee <= 2e-4,
+        "base {base:e} m, end-effector {ee:e} m"
+    );
+}
+
+#[test]
+fn follows_the_ideal_plant_on_a_smooth_profile() {
+    let (base, ee) = gap(smooth, &[]);
+    println!("smooth profile: base {base:.3e} m, end-effector {ee:.3e} m");
+    assert!(
+        base <= 2e-4 && ee <= 2e-4,
+        "base {base:e} m, end-effector {ee:e} m"
+    );
+}
+
+#[test]
+fn the_gap_shrinks_with_stiffer_contacts_and_smaller_steps() {
+    println!("| max_substep [s] | solref_timeconst [s] | base gap [m] | end-effector gap [m] |");
+    println!("|---|---|---|---|");
+    let mut last = (f64::INFINITY, f64::INFINITY);
+    for dt in [8e-4, 4e-4, 2e-4, 1e-4, 5e-5] {
+        let (base, ee) = gap(
+            |_| REFERENCE,
+            &[("max_substep", dt), ("solref_timeconst", 2.0 * dt)],
+        );
+        println!("| {dt:e} | {:e} | {base:.2e} | {ee:.2e} |", 2.0 * dt);
+        assert!(base < last.0 && ee < last.1, "no convergence at dt = {dt}");
+        last = (base, ee);
+    }
+}
+
+/// Runs the contact plant with `set` under `inputs` and checks every communication
+/// point: friction inside the cone, kinetic energy gained at most the input work.
+fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) -> bool {
+    let mut run = Run::<ContactPlant>::new(set);
+    let mu = run.model.contact().mu;
+    let relative = ["theta_R", "theta_L", "q_1", "q_2"];
+    let ke0 = run.get("kinetic_energy");
+    let mut work = 0.0;
+    let mut slipped = false;
+    for k in 0..(STOP / H).round() as usize {
+        let u = inputs(k as f64 * H);
+        let before = relative.map(|n| run.get(n));
+        run.step(u);
+        // constant torques over the step: the work is exact
+        work += (0..4)
+            .map(|i| u[i] * (run.get(relative[i]) - before[i]))
+            .sum::<f64>();
+        let c = run.model.contacts();
+        for w in 0..2 {
+            assert!(
+                c.friction[w] <= mu * c.normal[w] * (1.0 + 1e-6) + 1e-9,
+                "t = {}: wheel {w} friction {} N outside the cone mu N = {} N",
+                run.t,
+                c.friction[w],
+                mu * c.normal[w]
+            );
+        }
+        let gained = run.get("kinetic_energy") - ke0;
+        assert!(
+            gained <= work + 1e-9 * work.abs().max(1.0) + 1e-7,
+            "t = {}: kinetic energy gained {gained} J, input work {work} J",
+            run.t
+        );
+        slipped |= run.values.boolean(run.vr("slipping"));
+    }
+    slipped
+}
+
+#[test]
+fn friction_stays_in_the_cone_and_no_energy_is_created() {
+    assert!(!check_cone_and_energy(|_| REFERENCE, &[]));
+    assert!(!check_cone_and_energy(smooth, &[]));
+}
+
+#[test]
+fn at_low_friction_the_wheels_slip_inside_the_cone() {
+    // mu = 0.1: the right wheel (about 24 N of load) can take 0.1 * 24 N * r ~ 0.12
+    // N.m before it slips, and is driven with 0.3 N.m
+    assert!(check_cone_and_energy(|_| REFERENCE, &[("mu", 0.1)]));
+}
