@@ -103,16 +103,16 @@ pub struct Signals {
 /// docs/model.md): the `slipping` flag, each wheel's slip velocity and normal force.
 pub const CONTACT_OUTPUTS: ContactOutputs = ContactOutputs {
     slipping: "slipping",
-    slip_velocity: ["v_slip_R", "v_slip_L"],
-    normal_force: ["F_n_R", "F_n_L"],
+    slip_velocity: ["slip_R", "slip_L"],
+    normal_force: ["N_R", "N_L"],
 };
 
 /// Names of the contact plant's outputs (see [`CONTACT_OUTPUTS`]).
 #[derive(Debug, Clone, Copy)]
 pub struct ContactOutputs {
-    /// Boolean: some wheel slips (its contact force is on the friction cone)
+    /// Boolean: a wheel slips (its slip speed above the plant's `slip_tol`)
     pub slipping: &'static str,
-    /// right, left wheel: slip velocity of the contact point [m/s]
+    /// right, left wheel: slip speed of the wheel's material point at its contact [m/s]
     pub slip_velocity: [&'static str; 2],
     /// right, left wheel: normal force [N]
     pub normal_force: [&'static str; 2],
