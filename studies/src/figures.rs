@@ -619,9 +619,9 @@ pub fn plot_slip(
                 .collect();
             let mut chart = ChartBuilder::on(&slip_area)
                 .caption(
-                    "Wheel slip speed |v_slip| (slipping rows marked at the bottom)",
+                    "Wheel slip speeds slip_R, slip_L (rows with slipping marked at the bottom)",
                     caption(
-                        "Wheel slip speed |v_slip| (slipping rows marked at the bottom)",
+                        "Wheel slip speeds slip_R, slip_L (rows with slipping marked at the bottom)",
                         &slip_area,
                         size,
                     ),

@@ -419,7 +419,8 @@ pub struct Slip {
     pub max_slip_velocity: [f64; 2],
     /// when the larger of the two peaks happened [s]
     pub max_slip_velocity_at: f64,
-    /// smallest normal force, right and left wheel [N]
+    /// smallest normal force, right and left wheel, from the second row on (the
+    /// outputs at t = 0 precede the plant's first contact solve) [N]
     pub min_normal_force: [f64; 2],
 }
 
@@ -442,7 +443,7 @@ impl Slip {
             min_normal_force: c
                 .normal_force
                 .each_ref()
-                .map(|v| v.iter().copied().fold(f64::INFINITY, f64::min)),
+                .map(|v| v.iter().skip(1).copied().fold(f64::INFINITY, f64::min)),
         }
     }
 }

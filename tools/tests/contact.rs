@@ -155,10 +155,11 @@ fn start_up_slip(mu: f64) -> Slip {
     o.metrics.slip.expect("the contact plant's slip outputs")
 }
 
-/// The start-up the slip test runs [s].
-const START_UP: f64 = 0.3;
+/// The start-up the slip test runs [s]: the kinematic law's wheels slip in its
+/// first 10 ms at mu = 1.6 (docs/results.md section 7.1).
+const START_UP: f64 = 0.05;
 /// A friction coefficient at which case 1's start-up slips.
-const LOW_MU: f64 = 0.1;
+const LOW_MU: f64 = 1.6;
 
 #[test]
 fn slip_appears_at_low_friction_and_not_at_mu_2() {
@@ -170,4 +171,6 @@ fn slip_appears_at_low_friction_and_not_at_mu_2() {
     assert!(low.first_slip.is_some_and(|t| t <= START_UP));
     let peak = |s: &Slip| s.max_slip_velocity[0].max(s.max_slip_velocity[1]);
     assert!(peak(&low) > 10.0 * peak(&high), "{low:?} {high:?}");
+    // the wheels stay loaded: a slip, not a lift-off
+    assert!(low.min_normal_force.iter().all(|n| *n > 1.0), "{low:?}");
 }

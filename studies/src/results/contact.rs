@@ -9,7 +9,7 @@ use crate::coupling::{Boards, Plant, Role};
 use crate::figures::{self, Size};
 use crate::master::FmuPaths;
 use crate::scenario::{NullSpace, Sensing};
-use crate::study::{Outcome, StudyOptions};
+use crate::study::{self, Outcome, StudyOptions};
 use anyhow::Result;
 use std::fmt::Write;
 use std::path::Path;
@@ -17,7 +17,7 @@ use std::path::Path;
 /// The high friction of the study (the issue's, and the contact plant's default).
 pub const HIGH_MU: f64 = 2.0;
 /// The friction coefficients scanned on case 1's start-up, high to low.
-pub const SCAN_MU: [f64; 6] = [HIGH_MU, 1.0, 0.5, 0.3, 0.2, 0.1];
+pub const SCAN_MU: [f64; 8] = [HIGH_MU, 1.8, 1.6, 1.4, 1.2, 1.0, 0.5, 0.1];
 /// The scan's stop time [s]: case 1's start-up, where the wheel torques peak.
 pub const SCAN_STOP: f64 = 3.0;
 
@@ -36,14 +36,69 @@ fn options(case: i32, mu: f64, fmus: &FmuPaths, stop: Option<f64>) -> StudyOptio
     }
 }
 
+/// Both laws' runs of one study: those that ran to the stop time, and those the
+/// contact plant refused part-way (`fmi2Error`: MuJoCo diverged), with the error.
+pub struct Group {
+    /// the runs that finished
+    pub ok: Vec<Outcome>,
+    /// the runs that did not: the law and the error's text
+    pub failed: Vec<(NullSpace, String)>,
+}
+
+impl Group {
+    fn ok(&self, ns: NullSpace) -> Option<&Outcome> {
+        self.ok.iter().find(|o| o.run.variant.null_space == ns)
+    }
+
+    fn failure(&self, ns: NullSpace) -> Option<&str> {
+        self.failed
+            .iter()
+            .find(|(n, _)| *n == ns)
+            .map(|(_, m)| m.as_str())
+    }
+
+    /// The law's wheels slipped, or its run diverged.
+    fn loses_grip(&self, ns: NullSpace) -> bool {
+        self.failure(ns).is_some() || self.ok(ns).is_some_and(slips)
+    }
+}
+
+/// Runs both laws of `o`, keeping a run the plant refuses as a result.
+fn try_all(o: &StudyOptions) -> Result<Group> {
+    let mut g = Group {
+        ok: vec![],
+        failed: vec![],
+    };
+    for v in study::variants(o)? {
+        eprintln!("nhwmm results: {}", v.describe());
+        match study::run_variant(&v, o) {
+            Ok(r) => g.ok.push(r),
+            Err(e) => {
+                let text = format!("{e:#}");
+                // "... returned Error: fmi2DoStep at t = ..., h = ...: MuJoCo warning ...: <what>; <advice>"
+                let short = text
+                    .split_once("returned Error: ")
+                    .map_or(text.as_str(), |(_, m)| m)
+                    .split(';')
+                    .next()
+                    .unwrap_or_default()
+                    .to_owned();
+                eprintln!("nhwmm results: failed: {short}");
+                g.failed.push((v.null_space, short));
+            }
+        }
+    }
+    Ok(g)
+}
+
 /// The runs of section 7.
 pub struct ContactStudy {
     /// case 1's start-up at each of [`SCAN_MU`]: (mu, both laws)
-    pub scan: Vec<(f64, Vec<Outcome>)>,
+    pub scan: Vec<(f64, Group)>,
     /// the low friction chosen from the scan ([`choose_low_mu`])
     pub low_mu: f64,
     /// cases 1-3 at [`HIGH_MU`] and at `low_mu`: (mu, per case both laws)
-    pub cases: Vec<(f64, Vec<Vec<Outcome>>)>,
+    pub cases: Vec<(f64, Vec<Group>)>,
 }
 
 fn slips(o: &Outcome) -> bool {
@@ -53,12 +108,8 @@ fn slips(o: &Outcome) -> bool {
         .is_some_and(|s| s.slipping_steps > 0)
 }
 
-fn by(outcomes: &[Outcome], ns: NullSpace) -> &Outcome {
-    super::by(outcomes, ns)
-}
-
-/// The low friction of the study from the scan's `(mu, kinematic slips, dynamic
-/// slips)`, high to low: the highest `mu` at which the kinematic law slips and the
+/// The low friction of the study from the scan's `(mu, kinematic law loses grip,
+/// dynamic law loses grip)` (slips or diverges), high to low: the highest `mu` at which the kinematic law slips and the
 /// dynamic one does not (where the torque claim would matter), else the highest at
 /// which either slips, else the lowest scanned.
 pub fn choose_low_mu(scan: &[(f64, bool, bool)]) -> f64 {
@@ -69,13 +120,13 @@ pub fn choose_low_mu(scan: &[(f64, bool, bool)]) -> f64 {
         .map_or(SCAN_MU[SCAN_MU.len() - 1], |(mu, ..)| *mu)
 }
 
-fn slip_table(scan: &[(f64, Vec<Outcome>)]) -> Vec<(f64, bool, bool)> {
+fn slip_table(scan: &[(f64, Group)]) -> Vec<(f64, bool, bool)> {
     scan.iter()
-        .map(|(mu, o)| {
+        .map(|(mu, g)| {
             (
                 *mu,
-                slips(by(o, NullSpace::Kinematic)),
-                slips(by(o, NullSpace::Dynamic)),
+                g.loses_grip(NullSpace::Kinematic),
+                g.loses_grip(NullSpace::Dynamic),
             )
         })
         .collect()
@@ -85,14 +136,14 @@ fn slip_table(scan: &[(f64, Vec<Outcome>)]) -> Vec<(f64, bool, bool)> {
 pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     let mut scan = vec![];
     for mu in SCAN_MU {
-        scan.push((mu, super::run_all(&options(1, mu, fmus, Some(SCAN_STOP)))?));
+        scan.push((mu, try_all(&options(1, mu, fmus, Some(SCAN_STOP)))?));
     }
     let low_mu = choose_low_mu(&slip_table(&scan));
     let mut cases = vec![];
     for mu in [HIGH_MU, low_mu] {
         let mut per_case = vec![];
         for case in 1..=3 {
-            per_case.push(super::run_all(&options(case, mu, fmus, None))?);
+            per_case.push(try_all(&options(case, mu, fmus, None))?);
         }
         cases.push((mu, per_case));
     }
@@ -123,6 +174,17 @@ fn peak_wheels(o: &Outcome) -> String {
     format!("{} / {}", f3(w[0].peak), f3(w[1].peak))
 }
 
+/// The cells of one law's row: its slip and torques, or the plant's refusal.
+/// `tracking` gives `n` cells.
+fn law_cells(g: &Group, ns: NullSpace, n: usize, tracking: impl Fn(&Outcome) -> String) -> String {
+    let blank = " |".repeat(n + 4);
+    match (g.ok(ns), g.failure(ns)) {
+        (Some(o), _) => format!("{} | {} | {}", tracking(o), slip_cells(o), peak_wheels(o)),
+        (None, Some(m)) => format!("**run refused by the plant**: {m}{blank}"),
+        (None, None) => format!("not run{blank}"),
+    }
+}
+
 /// Writes section 7 into `md` and its figures into `img_dir`; `ideal` are the
 /// ideal-plant sections of cases 1-3.
 pub fn section(
@@ -131,34 +193,28 @@ pub fn section(
     ideal: &[Section],
     img_dir: &Path,
 ) -> Result<Vec<String>> {
+    use NullSpace::{Dynamic, Kinematic};
     let mut written = vec![];
     let low = study.low_mu;
+    let runs = study.scan.len() * 2 + study.cases.iter().map(|(_, c)| c.len() * 2).sum::<usize>();
     md.push_str("\n## 7. The contact plant: wheels on frictional contacts\n\n");
     let _ = writeln!(
         md,
-        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a sphere of radius `r` on the ground with friction coefficient `mu`, the caster without rolling resistance (its default), the MuJoCo step of the FMU's default; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set; slip speed is each wheel's contact-point slip velocity, the normal force each wheel's ground reaction (docs/model.md, NhwmmContactPlant). `nhwmm results` runs this section by default ({} runs of the contact plant).\n",
-        study.scan.iter().map(|(_, o)| o.len()).sum::<usize>()
-            + study
-                .cases
-                .iter()
-                .flat_map(|(_, c)| c.iter().map(Vec::len))
-                .sum::<usize>()
+        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a sphere of radius `r` on the ground with friction coefficient `mu`, the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` from the first step on (the outputs at t = 0 precede the first contact solve) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md \"Bad input\") is a result too: the table gives the plant's message. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
     );
 
     // 7.1 the scan
     let _ = writeln!(
         md,
-        "### 7.1 Where the wheels slip: case 1's start-up (0 to {SCAN_STOP} s) against mu\n\n| mu | null space | slipping rows | first slip | peak slip speed R / L [m/s] | min normal force R / L [N] | peak wheel torque R / L [N.m] | end-effector RMS 2-3 s [m] |\n|---|---|---|---|---|---|---|---|"
+        "### 7.1 Where the wheels slip: case 1's start-up (0 to {SCAN_STOP} s) against mu\n\n| mu | null space | end-effector RMS 2-{SCAN_STOP} s [m] | slipping rows | first slip | peak slip speed R / L [m/s] | min normal force R / L [N] | peak wheel torque R / L [N.m] |\n|---|---|---|---|---|---|---|---|"
     );
-    for (mu, outcomes) in &study.scan {
-        for o in outcomes {
+    for (mu, g) in &study.scan {
+        for ns in [Kinematic, Dynamic] {
             let _ = writeln!(
                 md,
-                "| {mu} | {} | {} | {} | {} |",
-                o.run.variant.null_space.name(),
-                slip_cells(o),
-                peak_wheels(o),
-                e(o.metrics.tracking.ee_rms_after_transient)
+                "| {mu} | {} | {} |",
+                ns.name(),
+                law_cells(g, ns, 1, |o| e(o.metrics.tracking.ee_rms_after_transient))
             );
         }
     }
@@ -166,10 +222,16 @@ pub fn section(
         study
             .scan
             .iter()
-            .find(|(_, o)| slips(by(o, ns)))
+            .find(|(_, g)| g.loses_grip(ns))
             .map(|(mu, _)| *mu)
     };
-    let (fk, fd) = (first(NullSpace::Kinematic), first(NullSpace::Dynamic));
+    let first_fail = |ns| {
+        study
+            .scan
+            .iter()
+            .find(|(_, g)| g.failure(ns).is_some())
+            .map(|(mu, _)| *mu)
+    };
     let say = |m: Option<f64>| {
         m.map_or("at none of the scanned mu".to_owned(), |m| {
             format!("from mu = {m} down")
@@ -178,138 +240,149 @@ pub fn section(
     let separating: Vec<String> = study
         .scan
         .iter()
-        .filter(|(_, o)| slips(by(o, NullSpace::Kinematic)) != slips(by(o, NullSpace::Dynamic)))
-        .map(|(mu, o)| {
-            let (who, not) = if slips(by(o, NullSpace::Kinematic)) {
+        .filter(|(_, g)| g.loses_grip(Kinematic) != g.loses_grip(Dynamic))
+        .map(|(mu, g)| {
+            let (who, not) = if g.loses_grip(Kinematic) {
                 ("kinematic", "dynamic")
             } else {
                 ("dynamic", "kinematic")
             };
-            format!("at mu = {mu} the {who} law's wheels slip and the {not} law's do not")
+            format!("at mu = {mu} the {who} law loses grip and the {not} law's wheels roll")
         })
         .collect();
-    let high = &study.scan[0].1;
-    let (kh, dh) = (
-        &by(high, NullSpace::Kinematic).metrics.torques.whole_run,
-        &by(high, NullSpace::Dynamic).metrics.torques.whole_run,
-    );
+    let torques = match (study.scan[0].1.ok(Kinematic), study.scan[0].1.ok(Dynamic)) {
+        (Some(k), Some(d)) => format!(
+            " At mu = {HIGH_MU} the dynamic law's start-up wheel torques peak at {} N.m against the kinematic law's {} N.m (right / left).",
+            peak_wheels(d),
+            peak_wheels(k)
+        ),
+        _ => String::new(),
+    };
     let _ = writeln!(
         md,
-        "\nThe kinematic law's wheels slip {}, the dynamic law's {}. {} The dynamic law's start-up wheel torques peak at {} / {} N.m against the kinematic law's {} / {} N.m (right / left, mu = {HIGH_MU}). The low friction of 7.2 is mu = {low}: the highest scanned mu at which the kinematic law slips and the dynamic one does not, else the highest at which either slips (`studies/src/results/contact.rs`).",
-        say(fk),
-        say(fd),
+        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`studies/src/results/contact.rs`).",
+        say(first(Kinematic)),
+        say(first(Dynamic)),
+        say(first_fail(Kinematic)),
+        say(first_fail(Dynamic)),
         if separating.is_empty() {
-            "No scanned mu separates the two laws: where one slips the other does too, so the dynamic law's lower start-up torques do not keep its wheels from slipping in this scan.".to_owned()
+            "No scanned mu separates the two laws: where one loses grip the other does too.".to_owned()
         } else {
-            format!("{}: there the dynamic law's lower, smoother torques keep the wheels on the ground where the kinematic law's do not.", capitalize(&separating.join("; ")))
+            format!(
+                "{}: there the dynamic law's lower, smoother start-up torques keep the wheels rolling where the kinematic law's do not (the paper's torque claim, measured where it matters).",
+                capitalize(&separating.join("; "))
+            )
         },
-        f3(dh[0].peak),
-        f3(dh[1].peak),
-        f3(kh[0].peak),
-        f3(kh[1].peak),
     );
 
     // 7.2 the cases against the ideal plant
     let _ = writeln!(
         md,
-        "\n### 7.2 Cases 1-3: ideal plant, contact plant at mu = {HIGH_MU} and at mu = {low}\n\n\"Off ideal\": the largest distance between the end-effector (look-ahead) path on the contact plant and on the ideal plant, same case and law.\n\n| case | null space | plant | end-effector RMS after 2 s [m] | max after 2 s [m] | look-ahead at the end [m] | look-ahead below 1 cm from | end-effector / look-ahead off ideal [m] | slipping rows | first slip | peak slip speed R / L [m/s] | min normal force R / L [N] | peak wheel torque R / L [N.m] |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "\n### 7.2 Cases 1-3: ideal plant, contact plant at mu = {HIGH_MU} and at mu = {low}\n\n\"Off ideal\": the largest distance between the end-effector / look-ahead path on the contact plant and on the ideal plant, same case and law.\n\n| case | null space | plant | end-effector RMS after 2 s [m] | look-ahead at the end [m] | end-effector / look-ahead off ideal [m] | slipping rows | first slip | peak slip speed R / L [m/s] | min normal force R / L [N] | peak wheel torque R / L [N.m] |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for (k, s) in ideal.iter().enumerate() {
-        for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
-            let i = by(&s.ideal, ns);
-            let mut rows: Vec<(String, &Outcome)> = vec![("ideal".into(), i)];
+        for ns in [Kinematic, Dynamic] {
+            let i = super::by(&s.ideal, ns);
+            let _ = writeln!(
+                md,
+                "| {} | {} | ideal | {} | {} | - | - | - | - | - | {} |",
+                s.case.index,
+                ns.name(),
+                e(i.metrics.tracking.ee_rms_after_transient),
+                e(i.metrics.tracking.la_final),
+                peak_wheels(i)
+            );
             for (mu, cases) in &study.cases {
-                rows.push((format!("contact, mu = {mu}"), by(&cases[k], ns)));
-            }
-            for (label, o) in rows {
-                let t = &o.metrics.tracking;
-                let off = if std::ptr::eq(o, i) {
-                    "-".to_owned()
-                } else {
+                let cells = law_cells(&cases[k], ns, 3, |o| {
                     format!(
-                        "{} / {}",
+                        "{} | {} | {} / {}",
+                        e(o.metrics.tracking.ee_rms_after_transient),
+                        e(o.metrics.tracking.la_final),
                         e(track_distance(&o.signals.ee, &i.signals.ee)),
                         e(track_distance(&o.signals.la, &i.signals.la))
                     )
-                };
+                });
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {label} | {} | {} | {} | {} | {off} | {} | {} |",
+                    "| {} | {} | contact, mu = {mu} | {cells} |",
                     s.case.index,
-                    ns.name(),
-                    e(t.ee_rms_after_transient),
-                    e(t.ee_max_after_transient),
-                    e(t.la_final),
-                    opt_s(t.la_settles_1cm),
-                    slip_cells(o),
-                    peak_wheels(o)
+                    ns.name()
                 );
             }
         }
     }
-    let slipping_cases: Vec<String> = study
+    let mut slipping = vec![];
+    let mut refused = vec![];
+    for (mu, cases) in &study.cases {
+        for (k, g) in cases.iter().enumerate() {
+            for o in g.ok.iter().filter(|o| slips(o)) {
+                let sl = o.metrics.slip.as_ref();
+                slipping.push(format!(
+                    "case {} {} at mu = {mu} ({} rows, from {})",
+                    k + 1,
+                    o.run.variant.null_space.name(),
+                    sl.map_or(0, |s| s.slipping_steps),
+                    opt_s(sl.and_then(|s| s.first_slip))
+                ));
+            }
+            for (ns, _) in &g.failed {
+                refused.push(format!("case {} {} at mu = {mu}", k + 1, ns.name()));
+            }
+        }
+    }
+    let list = |v: &[String]| {
+        if v.is_empty() {
+            "none".to_owned()
+        } else {
+            v.join("; ")
+        }
+    };
+    let _ = writeln!(
+        md,
+        "\nRuns with slip: {}. Runs the plant refused: {}.",
+        list(&slipping),
+        list(&refused)
+    );
+
+    // figures: case 1's start-up at both mu, slip; case 1 at the low mu
+    let slip_runs: Vec<(&Outcome, String)> = study
         .cases
         .iter()
         .flat_map(|(mu, cases)| {
-            cases.iter().flat_map(move |c| {
-                c.iter().filter(|o| slips(o)).map(move |o| {
-                    format!(
-                        "case {} {} at mu = {mu} ({} rows from {})",
-                        o.run.variant.case.index,
-                        o.run.variant.null_space.name(),
-                        o.metrics.slip.as_ref().map_or(0, |s| s.slipping_steps),
-                        o.metrics
-                            .slip
-                            .as_ref()
-                            .and_then(|s| s.first_slip)
-                            .map_or("-".into(), |t| format!("{t:.3} s"))
-                    )
-                })
-            })
-        })
-        .collect();
-    let _ = writeln!(
-        md,
-        "\nRuns with slip: {}.",
-        if slipping_cases.is_empty() {
-            "none".to_owned()
-        } else {
-            slipping_cases.join("; ")
-        }
-    );
-
-    // figures: case 1 at the low mu, the usual figure and the slip figure
-    let case1_low = &study.cases[1].1[0];
-    let name = format!("case1-contact-mu{low}.png");
-    figures::plot_study(case1_low, &img_dir.join(&name), Size::Small)?;
-    let caption = format!("Case 1 on the contact plant at mu = {low}");
-    let _ = writeln!(md, "\n**{caption}**\n\n![{caption}](img/{name})\n");
-    written.push(name);
-    let slip_runs: Vec<(&Outcome, String)> = [HIGH_MU, low]
-        .iter()
-        .zip(&study.cases)
-        .flat_map(|(mu, (_, cases))| {
             cases[0]
+                .ok
                 .iter()
                 .map(move |o| (o, format!("{}, mu = {mu}", o.run.variant.null_space.name())))
         })
         .collect();
-    let name = format!("case1-contact-slip-mu{low}.png");
-    let title = format!(
-        "Case 1 on the contact plant, start-up (0 to {SCAN_STOP} s): slip, normal forces, wheel torques"
-    );
-    figures::plot_slip(
-        &slip_runs,
-        0.0..SCAN_STOP,
-        &title,
-        &img_dir.join(&name),
-        Size::Small,
-    )?;
-    let _ = writeln!(
-        md,
-        "**{title}** (columns: kinematic and dynamic law at mu = {HIGH_MU}, then at mu = {low})\n\n![{title}](img/{name})\n"
-    );
-    written.push(name);
+    if !slip_runs.is_empty() {
+        let name = format!("case1-contact-slip-mu{low}.png");
+        let title = format!(
+            "Case 1 on the contact plant, start-up (0 to {SCAN_STOP} s): slip, normal forces, wheel torques"
+        );
+        figures::plot_slip(
+            &slip_runs,
+            0.0..SCAN_STOP,
+            &title,
+            &img_dir.join(&name),
+            Size::Small,
+        )?;
+        let cols: Vec<&str> = slip_runs.iter().map(|(_, h)| h.as_str()).collect();
+        let _ = writeln!(
+            md,
+            "\n**{title}** (columns: {})\n\n![{title}](img/{name})\n",
+            cols.join("; ")
+        );
+        written.push(name);
+    }
+    let case1_low = &study.cases[1].1[0].ok;
+    if !case1_low.is_empty() {
+        let name = format!("case1-contact-mu{low}.png");
+        figures::plot_study(case1_low, &img_dir.join(&name), Size::Small)?;
+        let caption = format!("Case 1 on the contact plant at mu = {low} (the runs that finished)");
+        let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
+        written.push(name);
+    }
     Ok(written)
 }
 
@@ -335,12 +408,16 @@ mod tests {
                 .collect()
         };
         let (n, k, b) = ((false, false), (true, false), (true, true));
-        assert_eq!(choose_low_mu(&scan(&[n, n, n, k, b, b])), 0.3);
-        // both slip from 0.5: the highest mu with slip
-        assert_eq!(choose_low_mu(&scan(&[n, n, b, b, b, b])), 0.5);
-        // only the dynamic law slips: still the highest mu with slip
-        assert_eq!(choose_low_mu(&scan(&[n, n, n, (false, true), b, b])), 0.3);
-        assert_eq!(choose_low_mu(&scan(&[n; 6])), 0.1);
+        assert_eq!(SCAN_MU[2..4], [1.6, 1.4]);
+        assert_eq!(choose_low_mu(&scan(&[n, n, n, k, b, b, b, b])), 1.4);
+        // both lose grip from 1.6: the highest mu at which one does
+        assert_eq!(choose_low_mu(&scan(&[n, n, b, b, b, b, b, b])), 1.6);
+        // only the dynamic law loses grip: still the highest such mu
+        assert_eq!(
+            choose_low_mu(&scan(&[n, n, n, (false, true), b, b, b, b])),
+            1.4
+        );
+        assert_eq!(choose_low_mu(&scan(&[n; 8])), 0.1);
         assert_eq!(capitalize("at mu"), "At mu");
     }
 }
