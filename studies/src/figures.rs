@@ -4,11 +4,11 @@
 //! on shared axes so the columns compare at a glance.
 
 use crate::coupling::{Boards, Plant, Role};
+use crate::error::{bail, Error, Result};
 use crate::metrics::TRANSIENT;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, Heading, P};
 use crate::scenario::{Sensing, Variant};
 use crate::study::Outcome;
-use anyhow::{bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -171,7 +171,7 @@ pub fn plot_study(outcomes: &[Outcome], path: &Path, size: Size) -> Result<()> {
 /// bitmap backend's own encoding for these line plots.
 fn write_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
     let file = std::fs::File::create(path)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", path.display()))?;
+        .map_err(|e| Error::Invalid(format!("cannot create {}: {e}", path.display())))?;
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
@@ -530,14 +530,14 @@ pub fn plot_slip(
     if runs.is_empty() {
         bail!("nothing to plot");
     }
-    let contact: Vec<&crate::metrics::ContactSignals> =
-        runs.iter()
-            .map(|(o, _)| {
-                o.signals.contact.as_ref().ok_or_else(|| {
-                    anyhow::anyhow!("{} has no contact outputs", o.run.variant.name())
-                })
+    let contact: Vec<&crate::metrics::ContactSignals> = runs
+        .iter()
+        .map(|(o, _)| {
+            o.signals.contact.as_ref().ok_or_else(|| {
+                Error::Invalid(format!("{} has no contact outputs", o.run.variant.name()))
             })
-            .collect::<Result<_>>()?;
+        })
+        .collect::<Result<_>>()?;
     register_fonts();
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;

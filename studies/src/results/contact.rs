@@ -6,11 +6,11 @@
 
 use super::{e, f3, opt_s, track_distance, Section};
 use crate::coupling::{Boards, Plant, Role};
+use crate::error::Result;
 use crate::figures::{self, Size};
 use crate::master::FmuPaths;
 use crate::scenario::{NullSpace, Sensing};
 use crate::study::{self, Outcome, StudyOptions};
-use anyhow::Result;
 use std::fmt::Write;
 use std::path::Path;
 
