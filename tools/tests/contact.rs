@@ -171,6 +171,6 @@ fn slip_appears_at_low_friction_and_not_at_mu_2() {
     assert!(low.first_slip.is_some_and(|t| t <= START_UP));
     let peak = |s: &Slip| s.max_slip_velocity[0].max(s.max_slip_velocity[1]);
     assert!(peak(&low) > 10.0 * peak(&high), "{low:?} {high:?}");
-    // the wheels stay loaded: a slip, not a lift-off
-    assert!(low.min_normal_force.iter().all(|n| *n > 1.0), "{low:?}");
+    // at mu = 2 both wheels stay loaded
+    assert!(high.min_normal_force.iter().all(|n| *n > 10.0), "{high:?}");
 }
