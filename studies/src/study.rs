@@ -2,7 +2,7 @@
 //! of boards: the co-simulations, their metrics, CSVs and the figure.
 
 use crate::board_emulator::BoardEmulator;
-use crate::coupling::{Boards, Role};
+use crate::coupling::{Boards, Plant, Role};
 use crate::error::{Error, Result};
 use crate::master::{self, FmuPaths, Instances, Run};
 use crate::metrics::{Metrics, Signals};
@@ -19,6 +19,8 @@ pub struct StudyOptions {
     pub null_spaces: Vec<NullSpace>,
     /// how the controller reaches the robot
     pub boards: Boards,
+    /// which plant FMU plays the robot
+    pub plant: Plant,
     /// default: [`Sensing::default_for`] the boards
     pub sensing: Option<Sensing>,
     /// default: the case's stop time
@@ -31,8 +33,11 @@ pub struct StudyOptions {
     pub overrides: Vec<(Role, String, String)>,
 }
 
-/// Parses `--set NhwmmGateway.encoder_delay=0`.
-pub fn parse_override(text: &str) -> Result<(Role, String, String)> {
+/// Parses `--set NhwmmGateway.encoder_delay=0` for a run on `plant`. The prefix is
+/// the model identifier of an FMU in the run, so the contact plant's parameters are
+/// `NhwmmContactPlant.mu=0.5` (as its CSV columns and its SSP component are named),
+/// and `NhwmmPlant.*` is refused on the contact plant (and the reverse).
+pub fn parse_override(text: &str, plant: Plant) -> Result<(Role, String, String)> {
     let (target, value) = text
         .split_once('=')
         .ok_or_else(|| Error::Invalid(format!("--set {text}: expected FMU.NAME=VALUE")))?;
@@ -41,9 +46,20 @@ pub fn parse_override(text: &str) -> Result<(Role, String, String)> {
             "--set {text}: expected FMU.NAME=VALUE, e.g. NhwmmController.Kp_B=10"
         ))
     })?;
-    let role = Role::from_id(fmu).ok_or_else(|| {
+    let role = Role::from_id(fmu, plant).ok_or_else(|| {
+        let other = Plant::ALL
+            .into_iter()
+            .find(|p| p.id() == fmu)
+            .map_or(String::new(), |p| {
+                format!(
+                    " ({fmu} is the plant of --plant {}; this run's plant is {})",
+                    p.name(),
+                    plant.id()
+                )
+            });
         Error::Invalid(format!(
-            "--set {text}: {fmu} is not NhwmmController, NhwmmGateway or NhwmmPlant"
+            "--set {text}: {fmu} is not NhwmmController, NhwmmGateway or {}{other}",
+            plant.id()
         ))
     })?;
     Ok((role, name.to_owned(), value.trim().to_owned()))
@@ -68,7 +84,7 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
     o.null_spaces
         .iter()
         .map(|ns| {
-            let mut v = Variant::new(case, *ns, o.boards, sensing)?;
+            let mut v = Variant::new(case, *ns, o.boards, sensing)?.with_plant(o.plant)?;
             if let Some(s) = o.stop {
                 v.stop = s;
             }
@@ -148,4 +164,25 @@ pub fn write_outputs(outcomes: &[Outcome], dir: &Path) -> Result<Vec<PathBuf>> {
     crate::metrics::write_json(&json, &entries)?;
     written.push(json);
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_are_prefixed_by_the_model_identifier_in_the_run() {
+        let (r, n, x) = parse_override("NhwmmContactPlant.mu = 0.5", Plant::Contact).unwrap();
+        assert_eq!((r, n.as_str(), x.as_str()), (Role::Plant, "mu", "0.5"));
+        let (r, ..) = parse_override("NhwmmPlant.m_c=20", Plant::Ideal).unwrap();
+        assert_eq!(r, Role::Plant);
+        let (r, ..) = parse_override("NhwmmController.Kp_B=10", Plant::Contact).unwrap();
+        assert_eq!(r, Role::Controller);
+        let e = parse_override("NhwmmPlant.mu=0.5", Plant::Contact).unwrap_err();
+        assert!(e.to_string().contains("--plant ideal"), "{e}");
+        let e = parse_override("NhwmmContactPlant.mu=0.5", Plant::Ideal).unwrap_err();
+        assert!(e.to_string().contains("--plant contact"), "{e}");
+        assert!(parse_override("mu=0.5", Plant::Contact).is_err());
+        assert!(parse_override("NhwmmContactPlant.mu", Plant::Contact).is_err());
+    }
 }
