@@ -8,9 +8,9 @@
 use crate::engine::{Contacts, Drive, Sim};
 use crate::mjcf::Contact;
 use crate::variables::{ContactVar, Var, FIRST_PARAMETER};
-use fmi_layer::{Logger, Model, RealVar, Values};
+use fmi_layer::{Logger, Model, Values};
 use model_description::ModelInfo;
-use nhwmm_plant::variables::MAX_SUBSTEPS_PER_CALL;
+use nhwmm_plant::variables::{INITIAL_COORDS, INITIAL_SPEEDS, MAX_SUBSTEPS_PER_CALL};
 use nhwmm_plant::Pulse;
 use nhwmm_robot::Params;
 use serde::{Deserialize, Serialize};
@@ -67,22 +67,6 @@ impl TryFrom<Saved> for ContactPlant {
         })
     }
 }
-
-const COORDS0: [RealVar; 7] = [
-    Var::x_c0,
-    Var::y_c0,
-    Var::phi0,
-    Var::theta_R0,
-    Var::theta_L0,
-    Var::theta_10,
-    Var::theta_20,
-];
-const SPEEDS0: [RealVar; 4] = [
-    Var::dtheta_R0,
-    Var::dtheta_L0,
-    Var::dtheta_10,
-    Var::dtheta_20,
-];
 
 /// The contact parameters in `values`.
 fn read_contact(v: &Values) -> Contact {
@@ -188,8 +172,8 @@ impl Model for ContactPlant {
         contact.validate(nhwmm_robot::cases::STEP)?;
         let pulse = Pulse::read(values);
         pulse.check()?;
-        let q = COORDS0.map(|v| values.real(v));
-        let nu = SPEEDS0.map(|v| values.real(v));
+        let q = INITIAL_COORDS.map(|v| values.real(v));
+        let nu = INITIAL_SPEEDS.map(|v| values.real(v));
         if let Some(x) = q
             .iter()
             .chain(&nu)

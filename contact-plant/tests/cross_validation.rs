@@ -11,7 +11,7 @@
 use fmi_layer::{Logger, Model, Values};
 use nhwmm_contact_plant::ContactPlant;
 use nhwmm_plant::Plant;
-use std::f64::consts::PI;
+use nhwmm_studies::simulate::Profile;
 
 const H: f64 = 1e-3;
 const STOP: f64 = 3.0;
@@ -73,23 +73,15 @@ impl<M: Model> Run<M> {
     }
 }
 
-/// The public reference case's inputs (data/reference/README.md).
-const REFERENCE: [f64; 6] = [0.3, 0.1, 0.05, -0.02, 0.0, 0.0];
+/// The public reference case's inputs (constant torques, data/reference/README.md).
+fn reference(t: f64) -> [f64; 6] {
+    Profile::Reference.inputs(t)
+}
 
-/// A smooth time-varying profile: the wheels accelerate for 3 s steering left then
-/// right, the arm joints swing (the shape of `nhwmm simulate-plant --profile smooth`,
-/// over its first 3 s).
+/// `nhwmm simulate-plant --profile smooth`: the wheels accelerate steering left then
+/// right, the arm joints swing (its first 3 s).
 fn smooth(t: f64) -> [f64; 6] {
-    let drive = 0.3 * (2.0 * PI * t / 6.0).sin();
-    let steer = 0.1 * (2.0 * PI * t / 3.0).sin();
-    [
-        drive + steer,
-        drive - steer,
-        0.08 * (2.0 * PI * t / 2.0).sin(),
-        -0.04 * (2.0 * PI * t / 1.5).sin(),
-        0.0,
-        0.0,
-    ]
+    Profile::Smooth.inputs(t)
 }
 
 /// The largest distance over `[0, STOP]` between the two models' base CM and
@@ -112,7 +104,7 @@ fn gap(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) -> (f64, f64) {
 
 #[test]
 fn follows_the_ideal_plant_on_the_reference_case() {
-    let (base, ee) = gap(|_| REFERENCE, &[]);
+    let (base, ee) = gap(reference, &[]);
     println!("reference case: base {base:.3e} m, end-effector {ee:.3e} m");
     assert!(
         base <= 2e-4 && ee <= 2e-4,
@@ -137,7 +129,7 @@ fn the_gap_shrinks_with_stiffer_contacts_and_smaller_steps() {
     let mut last = (f64::INFINITY, f64::INFINITY);
     for dt in [8e-4, 4e-4, 2e-4, 1e-4, 5e-5] {
         let (base, ee) = gap(
-            |_| REFERENCE,
+            reference,
             &[("max_substep", dt), ("solref_timeconst", 2.0 * dt)],
         );
         println!("| {dt:e} | {:e} | {base:.2e} | {ee:.2e} |", 2.0 * dt);
@@ -186,7 +178,7 @@ fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) 
 
 #[test]
 fn friction_stays_in_the_cone_and_no_energy_is_created() {
-    assert!(!check_cone_and_energy(|_| REFERENCE, &[]));
+    assert!(!check_cone_and_energy(reference, &[]));
     assert!(!check_cone_and_energy(smooth, &[]));
 }
 
@@ -194,5 +186,28 @@ fn friction_stays_in_the_cone_and_no_energy_is_created() {
 fn at_low_friction_the_wheels_slip_inside_the_cone() {
     // mu = 0.1: the right wheel (about 24 N of load) can take 0.1 * 24 N * r ~ 0.12
     // N.m before it slips, and is driven with 0.3 N.m
-    assert!(check_cone_and_energy(|_| REFERENCE, &[("mu", 0.1)]));
+    assert!(check_cone_and_energy(reference, &[("mu", 0.1)]));
+}
+
+#[test]
+fn caster_rolling_resistance_drags_the_base() {
+    // 0.1 % of the caster's load against its motion (docs/contact.md §1)
+    let rr = 1e-3;
+    let mut ideal = Run::<Plant>::new(&[]);
+    let mut dragged = Run::<ContactPlant>::new(&[("caster_rr", rr)]);
+    for k in 0..(STOP / H).round() as usize {
+        let u = reference(k as f64 * H);
+        ideal.step(u);
+        dragged.step(u);
+        let (f, n) = (dragged.get("F_caster"), dragged.get("N_caster"));
+        assert!(
+            (f - rr * n).abs() <= 1e-12 * n,
+            "k = {k}: F_caster {f} N, N_caster {n} N"
+        );
+    }
+    let gap = (ideal.get("x_c") - dragged.get("x_c")).hypot(ideal.get("y_c") - dragged.get("y_c"));
+    println!("caster_rr = {rr}: base {gap:.3e} m from the ideal plant after {STOP} s");
+    // far beyond the 6e-5 m of the undragged contact plant, and slower than the ideal one
+    assert!(gap > 1e-3, "{gap}");
+    assert!(dragged.get("kinetic_energy") < ideal.get("kinetic_energy"));
 }

@@ -152,13 +152,17 @@ macro_rules! __handle_type {
 ///         mu = parameter_real("", 2.0, "A friction coefficient"),
 ///     }
 /// }
-/// let mut decls = Base::declarations();
-/// decls.extend(More::declarations());
-/// let info = fmi_layer::model_description::ModelInfo::new("T", "t", decls);
-/// More::check_declaration(&info).unwrap();
-/// let values = fmi_layer::Values::from_starts(&info);
-/// assert_eq!(u32::from(More::mu), 1);
-/// assert_eq!(values.real(More::mu), 2.0);
+/// fn main() {
+///     let mut decls = Base::declarations();
+///     decls.extend(More::declarations());
+///     let info = fmi_layer::model_description::ModelInfo::new("T", "t", decls);
+///     More::check_declaration(&info).unwrap();
+///     let values = fmi_layer::Values::from_starts(&info);
+///     assert_eq!(u32::from(More::mu), 1);
+///     assert_eq!(values.real(More::mu), 2.0);
+///     assert_eq!(More::name(1u32), Some("mu"));
+///     assert_eq!(More::name(0u32), None);
+/// }
 /// ```
 #[macro_export]
 macro_rules! variables {

@@ -2,7 +2,9 @@
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
 //! communication step, writes the outputs.
 
-use crate::variables::{Var, FIRST_PARAMETER, MAX_SUBSTEPS_PER_CALL, MIN_SUBSTEP};
+use crate::variables::{
+    Var, FIRST_PARAMETER, INITIAL_COORDS, INITIAL_SPEEDS, MAX_SUBSTEPS_PER_CALL, MIN_SUBSTEP,
+};
 use fmi_layer::{Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
@@ -78,22 +80,6 @@ const COORDS: [RealVar; 7] = [
     Var::theta_2,
 ];
 const SPEEDS: [RealVar; 4] = [Var::dtheta_R, Var::dtheta_L, Var::dtheta_1, Var::dtheta_2];
-const COORDS0: [RealVar; 7] = [
-    Var::x_c0,
-    Var::y_c0,
-    Var::phi0,
-    Var::theta_R0,
-    Var::theta_L0,
-    Var::theta_10,
-    Var::theta_20,
-];
-const SPEEDS0: [RealVar; 4] = [
-    Var::dtheta_R0,
-    Var::dtheta_L0,
-    Var::dtheta_10,
-    Var::dtheta_20,
-];
-
 /// A state component this large has overflowed in all but name: the dynamics
 /// square the rates, and the squares of 1e154 and more are infinite.
 const OVERFLOWING: f64 = 1e100;
@@ -218,8 +204,8 @@ impl Model for Plant {
         let params = fmu_common::read_params(values, FIRST_PARAMETER);
         params.validate()?;
         let state = State {
-            q: Coords::from_fn(|i, _| values.real(COORDS0[i])),
-            nu: Speeds::from_fn(|i, _| values.real(SPEEDS0[i])),
+            q: Coords::from_fn(|i, _| values.real(INITIAL_COORDS[i])),
+            nu: Speeds::from_fn(|i, _| values.real(INITIAL_SPEEDS[i])),
         };
         check_derived(&params, &state)?;
         if accelerations(

@@ -65,6 +65,25 @@ fmi_layer::variables! {
     }
 }
 
+/// The parameters of the initial coordinates `q` (docs/model.md §1.1), in order.
+pub const INITIAL_COORDS: [fmi_layer::RealVar; 7] = [
+    Var::x_c0,
+    Var::y_c0,
+    Var::phi0,
+    Var::theta_R0,
+    Var::theta_L0,
+    Var::theta_10,
+    Var::theta_20,
+];
+
+/// The parameters of the initial speeds `nu` (docs/model.md §1.1), in order.
+pub const INITIAL_SPEEDS: [fmi_layer::RealVar; 4] = [
+    Var::dtheta_R0,
+    Var::dtheta_L0,
+    Var::dtheta_10,
+    Var::dtheta_20,
+];
+
 /// The shortest internal step `max_substep` may be: 1 µs, 1000 internal steps per
 /// 1 ms communication step.
 pub const MIN_SUBSTEP: f64 = 1e-6;
