@@ -3,6 +3,7 @@
   <option timestep="0.0001" gravity="0 0 -9.81" integrator="Euler" cone="elliptic">
     <flag energy="enable"/>
   </option>
+  <size memory="1M"/>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" condim="1" friction="0 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
     <body name="base" pos="0 0 0.0508">

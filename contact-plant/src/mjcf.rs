@@ -20,6 +20,7 @@
 //!   at `L_1` along link 1 (`q_1`, `q_2` of docs/model.md §1.1), damping `c_1`, `c_2`;
 //!   masses at `l_c1`, `l_c2`; site `end_effector` at `L_2` along link 2. No geometry:
 //!   the arm touches nothing.
+//! - `<size memory="1M">`: the arena, 60 times what a step uses (see [`ARENA`]).
 //! - Contacts: elliptic friction cones, `solref` / `solimp` from [`Contact`] on every
 //!   geom, so MuJoCo's mixing of two geoms' values changes nothing.
 
@@ -163,6 +164,11 @@ impl Contact {
     }
 }
 
+/// MuJoCo's arena (`<size memory>`): a step uses about 17 kB (three contacts); the
+/// default would be 14 MB, which the FMI layer's backup before each step
+/// (`mj_copyData`) would copy every time.
+const ARENA: &str = "1M";
+
 /// Each wheel's inertia about its two diameters: `I_m`, raised to `I_w / 2` if
 /// needed for MuJoCo's triangle inequality (module documentation).
 pub fn wheel_diameter_inertia(p: &Params) -> f64 {
@@ -206,6 +212,7 @@ pub fn mjcf(p: &Params, c: &Contact) -> Result<String, String> {
   <option timestep="{step}" gravity="0 0 {gz}" integrator="Euler" cone="elliptic">
     <flag energy="enable"/>
   </option>
+  <size memory="{ARENA}"/>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" condim="1" friction="0 0 0" {sol}/>
     <body name="base" pos="0 0 {r}">
