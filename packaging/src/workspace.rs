@@ -145,6 +145,10 @@ impl Workspace {
                 continue;
             }
             let nhwmm = p.metadata.as_ref().and_then(|m| m.get("nhwmm"));
+            // `fmu = false`: a cdylib that is not an FMU (the Python extension module)
+            if nhwmm.and_then(|m| m.get("fmu")).and_then(|v| v.as_bool()) == Some(false) {
+                continue;
+            }
             let bench_only = nhwmm
                 .and_then(|m| m.get("bench-only"))
                 .and_then(|v| v.as_bool())

@@ -109,7 +109,8 @@ def run(
       ``nhwmm run --set FMU.NAME=VALUE``
     - `stop`: the stop time [s] (default: the case's)
     - `dist`: the directory of the ``.fmu`` files (see `dist_dir`)
-    - `plant`: ``"ideal"`` (NhwmmPlant), the only plant so far
+    - `plant`: ``"ideal"`` (NhwmmPlant) or ``"contact"`` (NhwmmContactPlant, MuJoCo
+      contacts; its parameters are set as ``"NhwmmContactPlant.NAME"``)
 
     Raises NhwmmError (a ValueError) for a bad argument, an unknown variable, a
     value the FMU refuses (its message included) or a run that fails.

@@ -9,7 +9,7 @@
 //! with the whole chain of causes, the FMU's own message last.
 
 use nhwmm_cosim::Causality;
-use nhwmm_studies::coupling::{Boards, Role};
+use nhwmm_studies::coupling::{Boards, Plant, Role};
 use nhwmm_studies::master::{FmuPaths, Instances};
 use nhwmm_studies::pool;
 use nhwmm_studies::scenario::{NullSpace, Sensing};
@@ -109,7 +109,17 @@ fn value_text(name: &str, x: &Bound<'_, PyAny>) -> PyResult<String> {
     }
 }
 
-fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(Role, String, String)>> {
+fn plant(name: &str) -> PyResult<Plant> {
+    Plant::ALL
+        .into_iter()
+        .find(|p| p.name() == name)
+        .ok_or_else(|| error(format!("plant={name:?}: expected \"ideal\" or \"contact\"")))
+}
+
+fn overrides(
+    set: Option<&Bound<'_, PyDict>>,
+    plant: Plant,
+) -> PyResult<Vec<(Role, String, String)>> {
     let Some(set) = set else {
         return Ok(vec![]);
     };
@@ -119,7 +129,7 @@ fn overrides(set: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<(Role, String, Str
                 .extract()
                 .map_err(|_| error(format!("set: the key {k} is not a str \"FMU.NAME\"")))?;
             let text = value_text(&name, &v)?;
-            study::parse_override(&format!("{name}={text}")).map_err(|e| chain(&e))
+            study::parse_override(&format!("{name}={text}"), plant).map_err(|e| chain(&e))
         })
         .collect()
 }
@@ -173,11 +183,7 @@ fn run<'py>(
     dist: PathBuf,
     plant: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if plant != "ideal" {
-        return Err(error(format!(
-            "plant={plant:?}: only \"ideal\" (NhwmmPlant) is offered so far"
-        )));
-    }
+    let plant = self::plant(plant)?;
     let options = StudyOptions {
         case,
         null_spaces: vec![self::null_space(null_space)?],
@@ -187,7 +193,8 @@ fn run<'py>(
         fmus: FmuPaths { dist },
         // link mode is refused above: no board emulator is started
         emulator: PathBuf::new(),
-        overrides: overrides(set)?,
+        overrides: overrides(set, plant)?,
+        plant,
     };
     let outcome = py.detach(|| {
         // a panic (a bug) is reported like any failure; the run's instances are
@@ -261,13 +268,13 @@ fn variables(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyList>> {
     let xml_path = fmu.archive_dir().join("modelDescription.xml");
     let xml = std::fs::read_to_string(&xml_path)
         .map_err(|e| error(format!("{}: {e}", xml_path.display())))?;
-    let raw = model_description::read::raw(&xml)
+    let doc = model_description::schema::Document::from_xml(&xml)
         .map_err(|e| error(format!("{}: {e}", xml_path.display())))?;
     let list = PyList::empty(py);
     for v in fmu.variables() {
-        let typed = raw
-            .vars
-            .vars
+        let typed = doc
+            .model_variables
+            .variables
             .iter()
             .find(|r| r.name == v.name)
             .and_then(|r| {

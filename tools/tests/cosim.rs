@@ -360,7 +360,10 @@ fn reset_instances_run_as_fresh_ones_and_each_fmu_loads_once() {
     .unwrap();
     v.stop = 1.0;
     let fresh = master::run(&v, &paths).unwrap();
-    assert_eq!(nhwmm_studies::pool::counts(), nhwmm_studies::pool::Counts::default());
+    assert_eq!(
+        nhwmm_studies::pool::counts(),
+        nhwmm_studies::pool::Counts::default()
+    );
     let first = master::run_with(&v, &paths, Instances::Pooled).unwrap();
     let second = master::run_with(&v, &paths, Instances::Pooled).unwrap();
     // controller, gateway, plant: loaded and instantiated once, then reset and reused

@@ -159,7 +159,11 @@ fn case_2_over_the_link_takes_the_pulse_like_the_plant() {
     let pulse = linked.case.disturbance.unwrap();
     // the pulse acts over [t_dist, t_dist + T_dist): nothing changes before
     let first = first.expect("the pulse changed nothing");
-    assert!(t[first] > pulse.t, "changed at t = {} before the pulse", t[first]);
+    assert!(
+        t[first] > pulse.t,
+        "changed at t = {} before the pulse",
+        t[first]
+    );
     eprintln!(
         "case 2 over the link: the controller's output first differs at t = {}",
         t[first]
