@@ -58,12 +58,10 @@ pub fn model_info() -> ModelInfo {
     .with_min(0.0);
     variables.extend(fmu_common::parameter_declarations());
     variables.extend(ContactVar::declarations());
-    fmi_layer::model_info(
+    fmu_common::model_info(
         "NhwmmContactPlant",
         "Nonholonomic wheeled mobile manipulator on contact physics (MuJoCo 3.17.0): NhwmmPlant's interface, the wheels touch the ground through frictional contacts and may slip, a caster carries the base",
         variables,
-        nhwmm_robot::cases::STEP,
-        nhwmm_robot::cases::CASES[0].stop,
     )
 }
 

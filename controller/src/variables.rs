@@ -110,13 +110,10 @@ pub const FIRST_PARAMETER: u32 = Var::COUNT;
 pub fn model_info() -> ModelInfo {
     let mut variables = Var::declarations();
     variables.extend(fmu_common::parameter_declarations());
-    fmi_layer::model_info(
+    fmu_common::model_info(
         "NhwmmController",
         "Decoupled task/null-space controller of the NH-WMM (White et al., sections III-IV): impedance law in task space, kinematic or dynamic look-ahead control in the dynamically consistent null space; sampled-data, torques held over each step",
         variables,
-        nhwmm_robot::cases::STEP,
-        // the default experiment is case 1 (docs/model.md §3)
-        nhwmm_robot::cases::CASES[0].stop,
     )
 }
 

@@ -9,7 +9,7 @@
 #![deny(missing_docs)]
 
 use fmi_layer::Values;
-use model_description::VarDecl;
+use model_description::{ModelInfo, VarDecl};
 use nhwmm_robot::params::PARAMETERS;
 use nhwmm_robot::Params;
 
@@ -41,6 +41,23 @@ pub fn parameter_declarations() -> Vec<VarDecl> {
         .collect()
 }
 
+/// The declaration of a robot FMU (NhwmmPlant, NhwmmContactPlant, NhwmmController)
+/// with all its `variables` ([`parameter_declarations`] among them) and the default
+/// experiment of case 1 (docs/model.md §3).
+pub fn model_info(
+    model_identifier: &'static str,
+    description: &'static str,
+    variables: Vec<VarDecl>,
+) -> ModelInfo {
+    fmi_layer::model_info(
+        model_identifier,
+        description,
+        variables,
+        nhwmm_robot::cases::STEP,
+        nhwmm_robot::cases::CASES[0].stop,
+    )
+}
+
 /// The parameters stored from value reference `first` on.
 pub fn read_params(values: &Values, first: u32) -> Params {
     let mut p = Params::default();
@@ -53,7 +70,6 @@ pub fn read_params(values: &Values, first: u32) -> Params {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use model_description::ModelInfo;
 
     #[test]
     fn declarations_read_back_as_table_one() {

@@ -102,13 +102,10 @@ pub const FIRST_PARAMETER: u32 = Var::COUNT;
 pub fn model_info() -> ModelInfo {
     let mut variables = Var::declarations();
     variables.extend(fmu_common::parameter_declarations());
-    fmi_layer::model_info(
+    fmu_common::model_info(
         "NhwmmPlant",
         "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), sixth-order Runge-Kutta with bounded internal steps",
         variables,
-        nhwmm_robot::cases::STEP,
-        // the default experiment is case 1 (docs/model.md §3)
-        nhwmm_robot::cases::CASES[0].stop,
     )
 }
 

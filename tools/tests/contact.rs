@@ -8,28 +8,11 @@ use nhwmm_tools::master::FmuPaths;
 use nhwmm_tools::metrics::Slip;
 use nhwmm_tools::scenario::NullSpace;
 use nhwmm_tools::study::{self, StudyOptions};
-use nhwmm_tools::workspace::{default_manifest, Workspace};
 use std::path::PathBuf;
 use std::process::Command;
 
 fn dist() -> PathBuf {
-    let dist = std::env::var_os("NHWMM_DIST")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Workspace::discover(&default_manifest())
-                .unwrap()
-                .root
-                .join("dist")
-        });
-    for id in ["NhwmmController", "NhwmmContactPlant", "NhwmmGateway"] {
-        let p = dist.join(format!("{id}.fmu"));
-        assert!(
-            p.exists(),
-            "{} is missing: run `cargo run --release -p nhwmm-tools -- package` first (tools/test.sh does)",
-            p.display()
-        );
-    }
-    dist
+    nhwmm_test_support::packaged_dist(&["NhwmmController", "NhwmmContactPlant", "NhwmmGateway"])
 }
 
 fn nhwmm(args: &[&str]) -> std::process::Output {
@@ -126,9 +109,9 @@ fn overrides_name_the_plant_in_the_run() {
     let r = run("ideal", "NhwmmContactPlant.mu=0.5");
     assert!(!r.status.success());
     assert!(String::from_utf8_lossy(&r.stderr).contains("--plant contact"));
-    let r = run("contact", "NhwmmContactPlant.mu=0.5");
+    let r = run("contact", "NhwmmContactPlant.mu=1.5");
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    assert!(String::from_utf8_lossy(&r.stdout).contains("dynamic-contact-mu0.5"));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("dynamic-contact-mu1.5"));
     // the link's robot is the emulator's: no plant FMU to choose
     let r = nhwmm(&[
         "run", "--case", "1", "--boards", "link", "--plant", "contact",

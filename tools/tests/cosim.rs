@@ -9,7 +9,6 @@ use nhwmm_tools::coupling::{Boards, Plant, Role};
 use nhwmm_tools::master::{self, FmuPaths, Instances, Master};
 use nhwmm_tools::metrics::{Metrics, Signals};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
-use nhwmm_tools::workspace::{default_manifest, Workspace};
 use std::path::PathBuf;
 
 /// Counts the allocations of the current thread (the FMUs' own allocations go
@@ -18,23 +17,9 @@ use std::path::PathBuf;
 static COUNTING: nhwmm_test_support::Counting = nhwmm_test_support::Counting;
 
 fn fmus() -> FmuPaths {
-    let dist = std::env::var_os("NHWMM_DIST")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Workspace::discover(&default_manifest())
-                .unwrap()
-                .root
-                .join("dist")
-        });
-    for id in ["NhwmmController", "NhwmmPlant", "NhwmmGateway"] {
-        let p = dist.join(format!("{id}.fmu"));
-        assert!(
-            p.exists(),
-            "{} is missing: run `cargo run --release -p nhwmm-tools -- package` first (tools/test.sh does)",
-            p.display()
-        );
+    FmuPaths {
+        dist: nhwmm_test_support::packaged_dist(&["NhwmmController", "NhwmmPlant", "NhwmmGateway"]),
     }
-    FmuPaths { dist }
 }
 
 fn variant(case: i32, ns: NullSpace, boards: Boards) -> Variant {

@@ -15,7 +15,6 @@ use nhwmm_tools::coupling::{Boards, Role};
 use nhwmm_tools::master::{self, FmuPaths, Run};
 use nhwmm_tools::scenario::{Case, NullSpace, Sensing, Variant};
 use nhwmm_tools::workspace::{default_manifest, Workspace};
-use std::path::PathBuf;
 use std::time::Duration;
 
 fn workspace() -> Workspace {
@@ -24,9 +23,7 @@ fn workspace() -> Workspace {
 
 fn fmus() -> FmuPaths {
     FmuPaths {
-        dist: std::env::var_os("NHWMM_DIST")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| workspace().root.join("dist")),
+        dist: nhwmm_test_support::packaged_dist(&[]),
     }
 }
 

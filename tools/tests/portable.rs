@@ -18,9 +18,7 @@ fn workspace() -> Workspace {
 }
 
 fn dist() -> PathBuf {
-    std::env::var_os("NHWMM_DIST")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().root.join("dist"))
+    nhwmm_test_support::packaged_dist(&[])
 }
 
 /// Every `binaries/**.so` entry of every `.fmu` in `dir`: (fmu file name, entry, bytes).
