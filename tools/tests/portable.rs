@@ -218,7 +218,7 @@ fn packaging_twice_gives_identical_bytes() {
         };
         package::run(&ws, &opts).unwrap();
         let ssps = ssp::write_all(dir.path()).unwrap();
-        assert_eq!(ssps.len(), 2, "{ssps:?}");
+        assert_eq!(ssps.len(), ssp::SYSTEMS.len(), "{ssps:?}");
         let mut files = Vec::new();
         for sub in [dir.path().to_owned(), dir.path().join("debug")] {
             for e in std::fs::read_dir(&sub).unwrap() {
