@@ -211,7 +211,8 @@ def test_a_run_releases_the_gil_while_it_steps(dist):
         ({"sensing": "ideal", "boards": "emulated"}, "--sensing ideal needs --boards ideal"),
         ({"stop": -1.0}, "must be positive"),
         ({"stop": 0.0105}, "not a whole number of steps"),
-        ({"plant": "contact"}, "plant=\"contact\""),
+        ({"plant": "mujoco"}, "plant=\"mujoco\": expected \"ideal\" or \"contact\""),
+        ({"plant": "contact", "set": {"NhwmmPlant.mu": 1.0}}, "this run's plant is NhwmmContactPlant"),
     ],
 )
 def test_bad_input_raises_with_the_reason(dist, kwargs, message):
@@ -222,6 +223,14 @@ def test_bad_input_raises_with_the_reason(dist, kwargs, message):
     assert isinstance(e.value, ValueError)
     # the process is fine and the pool still serves runs
     assert nhwmm.run(case=1, null_space="dynamic", stop=0.1, dist=dist).signals["time"][-1] == 0.1
+
+
+def test_the_contact_plant_runs_under_its_own_name(dist):
+    r = nhwmm.run(case=1, null_space="dynamic", stop=0.1, dist=dist, plant="contact",
+                  set={"NhwmmContactPlant.mu": 1.5})
+    assert r.signals["time"][-1] == 0.1
+    assert "NhwmmContactPlant.slipping" in r.signals
+    assert not any(c.startswith("NhwmmPlant.") for c in r.signals)
 
 
 def test_a_refused_value_names_the_fmu_and_its_call(dist):
