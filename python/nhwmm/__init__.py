@@ -2,7 +2,7 @@
 
     import nhwmm
     r = nhwmm.run(case=1, null_space="dynamic", set={"NhwmmPlant.m_c": 19.2}, stop=5.0)
-    r.signals["NhwmmPlant.x_e"]            # numpy float64 array, one value per 1 ms step
+    r.signals["NhwmmPlant.x_e"]            # numpy float64 array, one value per step (1 ms)
     r.metrics["tracking"]["ee_rms"]        # the metrics.json entry of `nhwmm run`
 
 The runs go through the same Rust code as `nhwmm run` (nhwmm-studies), on the packaged
@@ -96,6 +96,7 @@ def run(
     stop: float | None = None,
     dist: str | os.PathLike | None = None,
     plant: str = "ideal",
+    step: float | None = None,
 ) -> Result:
     """Runs one variant of a case study as `nhwmm run` does and returns its signals
     and metrics.
@@ -111,6 +112,10 @@ def run(
     - `dist`: the directory of the ``.fmu`` files (see `dist_dir`)
     - `plant`: ``"ideal"`` (NhwmmPlant) or ``"contact"`` (NhwmmContactPlant, MuJoCo
       contacts; its parameters are set as ``"NhwmmContactPlant.NAME"``)
+    - `step`: the communication step = the controller's and the boards' sample
+      period [s] (default: 1 ms), as ``nhwmm run --step``: at most 0.1 s and a whole
+      number of steps in the stop time; ``NhwmmGateway.encoder_delay`` counts these
+      steps
 
     Raises NhwmmError (a ValueError) for a bad argument, an unknown variable, a
     value the FMU refuses (its message included) or a run that fails.
@@ -124,6 +129,7 @@ def run(
         None if stop is None else float(stop),
         str(dist_dir(dist)),
         plant,
+        step=None if step is None else float(step),
     )
     return Result._of(d, json.loads(d["metrics"]))
 

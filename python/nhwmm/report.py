@@ -364,39 +364,53 @@ def gains(doc: Doc, df) -> list[str]:
     return findings
 
 
+#: the hardware study's block over the communication step (python/nhwmm/sweep.py)
+STEP_BLOCK = sweep.STEP_AXIS
+
+
+def _board_column(block: str) -> str:
+    """The column a hardware block varies: the step, or the gateway's parameter."""
+    return "step" if block == STEP_BLOCK else f"NhwmmGateway.{block}"
+
+
+def _board_values(block: str, x):
+    """The values shown for a block: the step in ms, the rest as they are."""
+    return 1e3 * x if block == STEP_BLOCK else x
+
+
 def hardware(doc: Doc, df) -> list[str]:
     plt = _plt()
     findings = []
     doc(
-        "## 5. Hardware: encoder lines, PWM bits, encoder delay",
+        "## 5. Hardware: encoder lines, PWM bits, encoder delay, sample period",
         "",
         "Study `data/studies/hardware.toml`: the emulated boards (docs/model.md §2.3) with encoder sensing "
         "(odometry, rates estimated from the encoder angles), one board parameter at a time around the prototype's "
-        "(500 lines, 11 bits, 1 step of delay). Case 1, 20 s.",
+        "(500 lines, 11 bits, 1 step of delay, 1 ms sample period). Case 1, 20 s.",
         "",
-        "**The sample period.** The co-simulation master's communication step is fixed at 1 ms "
-        "(`nhwmm_studies::scenario::STEP`, docs/model.md §3.4): neither `nhwmm run` nor `nhwmm.run` takes another, "
-        "and the controller's rate estimator assumes that step. A slower sample is therefore not in this study; "
-        "the nearest thing the FMUs have is `encoder_delay` (measurements 1–10 ms old at a 1 ms control rate), "
-        "shown below.",
+        "**The sample period** (block `step`) is the co-simulation's communication step, `nhwmm run --step` / "
+        "`nhwmm.run(step=...)` (default 1 ms): at a step of k ms the controller samples the encoders and computes "
+        "its torques every k ms (its rate estimator differences over k ms), the PWM and amplifier boards hold them "
+        "for k ms, and the encoder delay of 1 step is one k-ms sample. These runs stop at 21 s, a whole number of "
+        "every step (20 s is not one of 3 or 7 ms); the RMS after 2 s is over [2, 21] s.",
         "",
     )
     blocks = list(dict.fromkeys(df["block"]))
     fig, axes = plt.subplots(1, len(blocks), figsize=(4 * len(blocks), 3.4), squeeze=False)
     for ax, b in zip(axes.flat, blocks):
-        col = f"NhwmmGateway.{b}"
+        col = _board_column(b)
         d = df[df["block"] == b]
         rows = []
         for law in LAWS:
             e = d[d["null_space"] == law].sort_values(col)
-            ax.plot(e[col], e[EE_RMS], "o-", ms=3, color=COLORS[law], label=law)
-        ax.set_xlabel(b)
+            ax.plot(_board_values(b, e[col]), e[EE_RMS], "o-", ms=3, color=COLORS[law], label=law)
+        ax.set_xlabel("sample period [ms]" if b == STEP_BLOCK else b)
         if b == "encoder_lines":
             ax.set_xscale("log")
         ax.set_yscale("log")
         ax.grid(True, which="both", alpha=0.3)
         for v in sorted(d[col].unique()):
-            r = [f"{v:g}"]
+            r = [f"{_board_values(b, v):g}"]
             for law in LAWS:
                 e = d[(d["null_space"] == law) & (d[col] == v)]
                 if e.empty:
@@ -405,12 +419,14 @@ def hardware(doc: Doc, df) -> list[str]:
                 x = e.iloc[0]
                 r += [g(x[EE_RMS]), g(float(wheel_rate(e).iloc[0])), "diverged" if x["diverged"] else settle(x[LA_SETTLE])]
             rows.append(r)
-        doc(f"**`{b}`** (EE RMS after 2 s [m], both wheels' RMS d tau/dt [N.m/s], look-ahead < 1 cm from):", "")
-        doc.table([b, "kinematic EE RMS", "rate RMS", "settling", "dynamic EE RMS", "rate RMS", "settling"], rows)
+        name = "sample period [ms]" if b == STEP_BLOCK else b
+        doc(f"**`{b}`** (EE RMS after 2 s [m], both wheels' RMS d tau/dt [N.m/s], look-ahead < 1 cm from, or diverged):", "")
+        doc.table([name, "kinematic EE RMS", "rate RMS", "settling", "dynamic EE RMS", "rate RMS", "settling"], rows)
     axes.flat[0].set_ylabel("end-effector RMS after 2 s [m]")
     axes.flat[0].legend(fontsize=8)
     fig.tight_layout()
-    doc.figure(fig, "hardware-ee", "end-effector RMS error after 2 s against each board parameter")
+    doc.figure(fig, "hardware-ee", "end-effector RMS error after 2 s against each board parameter and the sample period")
+    findings += _sample_period_finding(df[df["block"] == STEP_BLOCK])
     delay = df[df["block"] == "encoder_delay"]
     lines = df[df["block"] == "encoder_lines"]
     if not delay.empty and not lines.empty:
@@ -435,6 +451,34 @@ def hardware(doc: Doc, df) -> list[str]:
             f"{int(df['diverged'].sum())} of {len(df)} board runs diverged."
         )
     return findings
+
+
+def _sample_period_finding(d) -> list[str]:
+    """The headline bullet of the ``step`` block: how the error and the torque noise
+    follow the sample period."""
+    if d.empty:
+        return []
+    ok = d[~d["diverged"]]
+    by = {law: ok[ok["null_space"] == law].sort_values("step") for law in LAWS}
+    if any(len(e) < 2 for e in by.values()):
+        return [f"Sample period: {int(d['diverged'].sum())} of {len(d)} runs diverged; too few ran to compare."]
+    dyn, kin = by["dynamic"], by["kinematic"]
+    slope = np.polyfit(1e3 * dyn["step"], dyn[EE_RMS], 1)[0]
+
+    def ends(e, x) -> str:
+        ms = 1e3 * e["step"]
+        return f"{g(float(x.iloc[0]))} at {ms.iloc[0]:g} ms to {g(float(x.iloc[-1]))} at {ms.iloc[-1]:g} ms"
+
+    bad = d[d["diverged"]]
+    return [
+        "Sample period: the end-effector error after the transient grows from "
+        f"{ends(dyn, dyn[EE_RMS])} m (dynamic; kinematic {ends(kin, kin[EE_RMS])} m), "
+        f"{g(slope)} m per ms of period, a lag as with the encoder delay (one step of it is one period); "
+        f"the wheels' RMS d tau/dt goes from {ends(dyn, wheel_rate(dyn))} N.m/s (dynamic); "
+        + (f"runs diverge from {1e3 * bad['step'].min():g} ms on" if len(bad) else "no run diverges up to "
+           f"{1e3 * d['step'].max():g} ms")
+        + "."
+    ]
 
 
 def _knee(df, block: str) -> str:
@@ -545,8 +589,11 @@ python -m nhwmm.report                           # this document
 ```
 
 (in the checkout; `tools/setup.sh` installs the package `nhwmm`, `nhwmm.sweep` and `nhwmm.report` with it). A study file is TOML: the top level gives `case`,
-`stop`, `null_space` (a law or a list), `boards` (`ideal` or `emulated`, or a list), `sensing`, and a `[set]`
-table of start values for every task; then any number of blocks, whose tasks are added up:
+`stop`, `step` (the communication step = the sample period [s], default 1 ms), `null_space` (a law or a list),
+`boards` (`ideal` or `emulated`, or a list), `sensing`, and a `[set]` table of start values for every task; then
+any number of blocks, whose tasks are added up (a block may give its own `stop`, and a grid the axis `step`, in
+seconds, e.g. `step = [0.001, 0.002, 0.005]`; each step is refused with its line unless it is positive, at most
+0.1 s and a whole number of steps in the stop time):
 
 ```toml
 [[grid]]                      # the cartesian product of its axes

@@ -5,7 +5,8 @@
 
 A *study* (a TOML file; the shipped ones are in ``data/studies/``, their format is
 docs/robustness.md §1) is a grid or a Monte-Carlo sample over any start values of
-the three FMUs, times the null-space laws, the case, the boards and the stop time.
+the three FMUs and the communication step (the sample period, a grid axis
+``step``), times the null-space laws, the case, the boards and the stop time.
 It expands to *tasks*, each one run of ``nhwmm.run`` with a stable id (a hash of its
 inputs), and each task gives one *row*: every input, every metric of
 ``metrics.json``, ``diverged`` and, if the run failed, ``error``.
@@ -50,7 +51,10 @@ NULL_SPACES = ("kinematic", "dynamic")
 BOARDS = ("ideal", "emulated")  # link runs in real time: not for sweeps
 SENSINGS = ("ideal", "encoders")
 #: the columns every row has besides the set variables and the metrics
-INPUT_COLUMNS = ("id", "study", "block", "sample", "case", "null_space", "boards", "sensing", "stop")
+INPUT_COLUMNS = ("id", "study", "block", "sample", "case", "null_space", "boards", "sensing", "stop", "step")
+#: the grid axis of the communication step [s] (``nhwmm.run(step=...)``), beside the
+#: FMU.variable axes
+STEP_AXIS = "step"
 #: columns that depend on the machine, not on the inputs (left out of comparisons)
 TIMING_COLUMNS = ("run_s", "worker", "run.stepping_s")
 
@@ -96,7 +100,7 @@ def _key_lines(text: str) -> dict[tuple[int, str], int]:
 class Axis:
     """One varied start value of a block."""
 
-    name: str  # FMU.variable
+    name: str  # FMU.variable, or STEP_AXIS
     spec: Any  # as written
     line: int
 
@@ -114,6 +118,9 @@ class Block:
     seed: int = 0
     null_space: list[str] | None = None
     fixed: dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: the block's own stop time [s] (default: the study's), e.g. one that every
+    #: step of a ``step`` axis divides
+    stop: float | None = None
 
 
 @dataclasses.dataclass
@@ -129,12 +136,13 @@ class Study:
     fixed: dict[str, Any]
     blocks: list[Block]
     lines: dict[tuple[int, str], int]
+    step: float | None = None
 
     def where(self, line: int | None) -> str:
         return f"{self.path}:{line}" if line else f"{self.path}"
 
 
-_BLOCK_KEYS = {"label", "samples", "seed", "null_space", "set"}
+_BLOCK_KEYS = {"label", "samples", "seed", "null_space", "set", "stop"}
 
 
 def load_study(path: str | os.PathLike) -> Study:
@@ -154,7 +162,7 @@ def load_study(path: str | os.PathLike) -> Study:
             raise StudyError(f"{path}:{line}: {key} must be a string or a list of strings")
         return v
 
-    known = {"name", "description", "case", "stop", "null_space", "boards", "sensing", "set", "grid", "monte_carlo"}
+    known = {"name", "description", "case", "stop", "step", "null_space", "boards", "sensing", "set", "grid", "monte_carlo"}
     for k in doc:
         if k not in known:
             raise StudyError(f"{path}:{top(k)}: unknown key {k!r} (expected one of {sorted(known)})")
@@ -172,9 +180,10 @@ def load_study(path: str | os.PathLike) -> Study:
     case = doc.get("case", 1)
     if case not in (1, 2, 3) or isinstance(case, bool):
         raise StudyError(f"{path}:{top('case')}: case must be 1, 2 or 3")
-    stop = doc.get("stop")
-    if stop is not None and (not isinstance(stop, (int, float)) or isinstance(stop, bool) or stop <= 0):
-        raise StudyError(f"{path}:{top('stop')}: stop must be a positive number of seconds")
+    stop = _check_stop(f"{path}:{top('stop')}", doc.get("stop"))
+    step = doc.get("step")
+    if step is not None:
+        step = _check_step(f"{path}:{top('step')}", step, case, stop)
 
     # tables in file order, to find each block's table number (for its lines)
     headers = sorted((n, t) for (t, k), n in lines.items() if k == "")
@@ -206,12 +215,14 @@ def load_study(path: str | os.PathLike) -> Study:
             for k, v in entry.items():
                 if k in _BLOCK_KEYS:
                     continue
-                if "." not in k:
+                if k == STEP_AXIS and kind != "grid":
+                    raise StudyError(f"{path}:{lines.get((table, k)) or line}: {STEP_AXIS} is a [[grid]] axis, not a [[{kind}]] one")
+                if "." not in k and k != STEP_AXIS:
                     raise StudyError(f"{path}:{lines.get((table, k)) or line}: unknown key {k!r} in [[{kind}]] (axes are FMU.variable)")
                 axes.append(Axis(k, v, lines.get((table, k)) or line))
             if not axes:
                 raise StudyError(f"{path}:{line}: [[{kind}]] {label!r} varies nothing")
-            b = Block(kind, label, axes, line)
+            b = Block(kind, label, axes, line, stop=_check_stop(f"{path}:{lines.get((table, 'stop')) or line}", entry.get("stop")))
             if "null_space" in entry:
                 b.null_space = as_list(entry["null_space"], "null_space", lines.get((table, "null_space")))
                 for ns in b.null_space:
@@ -237,14 +248,36 @@ def load_study(path: str | os.PathLike) -> Study:
         name=doc.get("name", path.stem),
         description=doc.get("description", ""),
         case=case,
-        stop=float(stop) if stop is not None else None,
+        stop=stop,
         null_space=null_space,
         boards=boards,
         sensing=sensing,
         fixed=fixed,
         blocks=blocks,
         lines=lines,
+        step=step,
     )
+
+
+def _check_stop(where: str, stop: Any) -> float | None:
+    """A stop time [s] as a float (None: the case's), or a StudyError at `where`."""
+    if stop is not None and (not isinstance(stop, (int, float)) or isinstance(stop, bool) or stop <= 0):
+        raise StudyError(f"{where}: stop must be a positive number of seconds")
+    return None if stop is None else float(stop)
+
+
+def _check_step(where: str, step: Any, case: int, stop: Any) -> float:
+    """The communication step [s] as a float, or a StudyError at `where`: a number,
+    refused by nhwmm's own check (positive, at most 0.1 s, a whole number of steps
+    in the stop time, the case's if `stop` is None) with its reason."""
+    if isinstance(step, bool) or not isinstance(step, (int, float, np.integer, np.floating)):
+        raise StudyError(f"{where}: step = {step!r}: the step is a number of seconds")
+    from nhwmm import _native  # the rule is the Rust runs' (nhwmm_studies::scenario::check_step)
+
+    why = _native.step_refused(case, None if stop is None else float(stop), float(step))
+    if why:
+        raise StudyError(f"{where}: step = {step!r}: {why}")
+    return float(step)
 
 
 # ---------------------------------------------------------------------------
@@ -307,9 +340,10 @@ class Task:
     sensing: str | None
     stop: float | None
     set: dict[str, Any]
+    step: float | None = None
 
     def inputs(self) -> dict[str, Any]:
-        return {
+        d = {
             "case": self.case,
             "null_space": self.null_space,
             "boards": self.boards,
@@ -317,6 +351,9 @@ class Task:
             "stop": self.stop,
             "set": dict(sorted(self.set.items())),
         }
+        if self.step is not None:  # absent at the default step: the ids from before the step axis hold
+            d["step"] = self.step
+        return d
 
 
 def task_id(inputs: dict[str, Any]) -> str:
@@ -426,6 +463,9 @@ def expand(study: Study, variables: dict[str, Variable]) -> list[Task]:
     tasks: list[Task] = []
     seen: set[str] = set()
     for block in study.blocks:
+        stop = study.stop if block.stop is None else block.stop
+        if study.step is not None and block.stop is not None:
+            _check_step(study.where(study.lines.get((0, "step"))), study.step, study.case, stop)
         bfixed = dict(fixed)
         for name, (value, line) in block.fixed.items():
             var = _check_name(study, line, name, variables, study.boards)
@@ -433,6 +473,9 @@ def expand(study: Study, variables: dict[str, Variable]) -> list[Task]:
         columns: list[tuple[str, list[Any]]] = []
         specs = []
         for ax in block.axes:
+            if ax.name == STEP_AXIS:
+                columns.append((STEP_AXIS, _step_values(study, ax, stop)))
+                continue
             var = _check_name(study, ax.line, ax.name, variables, study.boards)
             form, arg, mode = _axis_values(ax, block.kind, study.where(ax.line))
             if mode != "absolute" and (var.type not in ("Real", "Integer") or var.start is None):
@@ -440,12 +483,7 @@ def expand(study: Study, variables: dict[str, Variable]) -> list[Task]:
             specs.append((ax, var, form, arg, mode))
         if block.kind == "grid":
             for ax, var, form, arg, mode in specs:
-                if form == "values":
-                    xs = list(arg)
-                elif form == "linspace":
-                    xs = [float(x) for x in np.linspace(arg[0], arg[1], arg[2])]
-                else:
-                    xs = [float(x) for x in np.logspace(math.log10(arg[0]), math.log10(arg[1]), arg[2])]
+                xs = _grid_values(form, arg)
                 columns.append((ax.name, [_check_value(study, ax.line, var, _apply(mode, var.start, x), _how(mode, x, var)) for x in xs]))
             points = [dict()]
             for name, vals in columns:
@@ -470,12 +508,33 @@ def expand(study: Study, variables: dict[str, Variable]) -> list[Task]:
             for i, point in enumerate(points):
                 for ns in block.null_space or study.null_space:
                     values = {**bfixed, **point}
-                    t = Task("", study.name, block.label, i, study.case, ns, boards, study.sensing, study.stop, values)
+                    step = values.pop(STEP_AXIS, study.step)
+                    t = Task("", study.name, block.label, i, study.case, ns, boards, study.sensing, stop, values, step)
                     t.id = task_id(t.inputs())
                     if t.id not in seen:  # the same run twice in one study runs once
                         seen.add(t.id)
                         tasks.append(t)
     return tasks
+
+
+def _step_values(study: Study, ax: Axis, stop: float | None) -> list[float]:
+    """The values of a grid's ``step`` axis [s], each checked (:func:`_check_step`)
+    for the block's stop time; absolute values only (``values``, ``linspace``,
+    ``logspace``)."""
+    where = study.where(ax.line)
+    form, arg, mode = _axis_values(ax, "grid", where)
+    if mode != "absolute":
+        raise StudyError(f"{where}: {STEP_AXIS}: {mode} is not offered for the step: give the steps in seconds")
+    return [_check_step(where, x, study.case, stop) for x in _grid_values(form, arg)]
+
+
+def _grid_values(form: str, arg: Any) -> list[Any]:
+    """A grid axis's values from its form (:func:`_axis_values`)."""
+    if form == "values":
+        return list(arg)
+    if form == "linspace":
+        return [float(x) for x in np.linspace(arg[0], arg[1], arg[2])]
+    return [float(x) for x in np.logspace(math.log10(arg[0]), math.log10(arg[1]), arg[2])]
 
 
 def _how(mode: str, x: Any, var: Variable) -> str:
@@ -542,6 +601,7 @@ def default_runner(task: Task, dist: str | None) -> dict[str, Any]:
         set=task.set,
         stop=task.stop,
         dist=dist,
+        step=task.step,
     )
     s = r.signals
     extra: dict[str, Any] = {"faults": float(r.faults), "stepping_s": float(r.timing["stepping_s"])}
@@ -572,6 +632,7 @@ def run_task(task: Task, dist: str | None = None, runner: Callable | None = None
         "boards": task.boards,
         "sensing": task.sensing or "",
         "stop": math.nan if task.stop is None else task.stop,
+        "step": math.nan if task.step is None else task.step,
     }
     row.update(task.set)
     t0 = time.perf_counter()

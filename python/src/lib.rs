@@ -12,7 +12,7 @@ use nhwmm_cosim::Causality;
 use nhwmm_studies::coupling::{Boards, Plant, Role};
 use nhwmm_studies::master::{FmuPaths, Instances};
 use nhwmm_studies::pool;
-use nhwmm_studies::scenario::{NullSpace, Sensing};
+use nhwmm_studies::scenario::{self, Case, NullSpace, Sensing};
 use nhwmm_studies::study::{self, Outcome, StudyOptions};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -164,13 +164,14 @@ fn recording<'py>(
     timing.set_item("init_s", run.timing.init_s)?;
     timing.set_item("stepping_s", run.timing.stepping_s)?;
     timing.set_item("steps", run.timing.steps)?;
+    timing.set_item("step", run.timing.step)?;
     d.set_item("timing", timing)?;
     Ok(d)
 }
 
 /// One variant of a case study, as `nhwmm run` runs it; see `nhwmm.run`.
 #[pyfunction]
-#[pyo3(signature = (case, null_space, boards, sensing, set, stop, dist, plant))]
+#[pyo3(signature = (case, null_space, boards, sensing, set, stop, dist, plant, step = None))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -182,6 +183,7 @@ fn run<'py>(
     stop: Option<f64>,
     dist: PathBuf,
     plant: &str,
+    step: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let plant = self::plant(plant)?;
     let options = StudyOptions {
@@ -190,6 +192,7 @@ fn run<'py>(
         boards: self::boards(boards)?,
         sensing: self::sensing(sensing)?,
         stop,
+        step,
         fmus: FmuPaths { dist },
         // link mode is refused above: no board emulator is started
         emulator: PathBuf::new(),
@@ -225,6 +228,18 @@ fn run<'py>(
         None => d.set_item("reference", py.None())?,
     }
     Ok(d)
+}
+
+/// Why `step` [s] cannot be the communication step of case `case` stopped at `stop`
+/// (None: the case's stop time), or None if it can: `nhwmm run --step`'s check
+/// ([`scenario::check_step`]), for `nhwmm.sweep` to refuse a study file before it runs.
+#[pyfunction]
+#[pyo3(signature = (case, stop, step))]
+fn step_refused(case: i32, stop: Option<f64>, step: f64) -> PyResult<Option<String>> {
+    let case = Case::of(case).map_err(|e| chain(&e))?;
+    Ok(scenario::check_step(step, stop.unwrap_or(case.stop))
+        .err()
+        .map(|e| e.to_string()))
 }
 
 /// What the FMU pool did in this process: `loads` (`.fmu` files unzipped and read),
@@ -305,6 +320,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NhwmmError", m.py().get_type::<NhwmmError>())?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(counts, m)?)?;
+    m.add_function(wrap_pyfunction!(step_refused, m)?)?;
     m.add_function(wrap_pyfunction!(clear, m)?)?;
     m.add_function(wrap_pyfunction!(variables, m)?)?;
     Ok(())

@@ -2,7 +2,7 @@
 //! runs: started on a free loopback port, killed when dropped.
 
 use crate::error::{bail, Error, Result};
-use crate::scenario::{InitialPose, Pulse};
+use crate::scenario::{InitialPose, Pulse, STEP};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
@@ -20,11 +20,25 @@ impl BoardEmulator {
     /// Starts `binary --tcp 127.0.0.1:0` with the robot at `pose` (and `pulse` on
     /// its end-effector, time counted from the first PWM command) and waits (at
     /// most `timeout`) for it to print `tcp ADDR` and `ready`. Its physics is
-    /// triggered by the gateway's commands (the emulator's default clock).
+    /// triggered by the gateway's commands (the emulator's default clock), one
+    /// tick of [`STEP`] per command.
     pub fn start(
         binary: &Path,
         pose: &InitialPose,
         pulse: Option<&Pulse>,
+        timeout: Duration,
+    ) -> Result<Self> {
+        Self::start_stepped(binary, pose, pulse, STEP, timeout)
+    }
+
+    /// [`BoardEmulator::start`] for a run at the communication step `step` [s]: the
+    /// emulator's physics tick (`--rate`, 1 kHz by default) is `step`, so each
+    /// command advances the robot by one step, as the emulated boards do.
+    pub fn start_stepped(
+        binary: &Path,
+        pose: &InitialPose,
+        pulse: Option<&Pulse>,
+        step: f64,
         timeout: Duration,
     ) -> Result<Self> {
         if !binary.exists() {
@@ -40,6 +54,9 @@ impl BoardEmulator {
             .arg(format!("--phi0={}", pose.phi0))
             .arg(format!("--theta-10={}", pose.theta_10))
             .arg(format!("--theta-20={}", pose.theta_20));
+        if step != STEP {
+            cmd.arg(format!("--rate={}", 1.0 / step));
+        }
         if let Some(p) = pulse {
             cmd.arg(format!("--f-dist-x={}", p.f_x))
                 .arg(format!("--f-dist-y={}", p.f_y))

@@ -1,7 +1,7 @@
 //! `nhwmm run`'s co-simulation of a case variant: the packaged `.fmu` files loaded
 //! through rust-fmi as an outside tool loads them, wired by [`crate::coupling`]
 //! (step order, timing, connections), run by nhwmm-cosim's Gauss-Seidel master at
-//! the fixed communication step (docs/cosimulation.md).
+//! the variant's communication step (default 1 ms, docs/cosimulation.md).
 //!
 //! Per communication step `k` (`t_k = k h`), for each FMU in
 //! [`crate::coupling::Boards::step_order`] (controller, [gateway,] plant): set its
@@ -14,7 +14,7 @@ use crate::coupling::Role;
 use crate::error::{bail, Error, Result};
 use crate::fmu::{value_text, Fmu};
 use crate::pool;
-use crate::scenario::{Variant, STEP};
+use crate::scenario::Variant;
 use crate::table::Table;
 use nhwmm_cosim::{Algorithm, Recorder, Slave, SlaveId, System};
 use std::path::{Path, PathBuf};
@@ -66,12 +66,14 @@ pub struct Timing {
     pub stepping_s: f64,
     /// communication steps taken
     pub steps: usize,
+    /// the communication step [s]
+    pub step: f64,
 }
 
 impl Timing {
     /// Simulated time over stepping time.
     pub fn real_time_factor(&self) -> f64 {
-        self.steps as f64 * STEP / self.stepping_s
+        self.steps as f64 * self.step / self.stepping_s
     }
 }
 
@@ -170,7 +172,7 @@ impl Master {
         let inner = nhwmm_cosim::Master::new(
             system,
             Algorithm::GaussSeidel,
-            STEP,
+            variant.step,
             variant.stop,
             Recorder::all(),
         );
@@ -186,6 +188,7 @@ impl Master {
             init_s: started.elapsed().as_secs_f64(),
             stepping_s: 0.0,
             steps: inner.steps(),
+            step: variant.step,
         };
         Ok(Self {
             variant: variant.clone(),

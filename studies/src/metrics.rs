@@ -159,10 +159,11 @@ impl Signals {
         let has = |c: &str| t.col(c).is_ok();
         let ctrl = |n: &str| format!("NhwmmController.{n}");
         let time = t.column("time")?;
+        // the run's own step (`nhwmm run --step`), so rates are per its samples
         let h = if time.len() > 1 {
             time[1] - time[0]
         } else {
-            1e-3
+            crate::scenario::STEP
         };
         let ee_est = pairs(t, &ctrl("x_e_est"), &ctrl("y_e_est"))?;
         let la_est = pairs(t, &ctrl("x_a_est"), &ctrl("y_a_est"))?;

@@ -48,6 +48,7 @@ fn options(
         plant: Plant::Ideal,
         sensing: Some(sensing),
         stop: None,
+        step: None,
         fmus: fmus.clone(),
         emulator: em.to_owned(),
         overrides: vec![],

@@ -9,6 +9,36 @@ use serde::Serialize;
 
 pub use nhwmm_robot::cases::{InitialPose, Pulse, STEP};
 
+/// The longest communication step a run takes [s], 100 times the cases' 1 ms: the
+/// 10 rad/s task dynamics (docs/model.md §4) turn by 1 rad per sample at it, far
+/// past where a sampled controller approximates the continuous law.
+pub const MAX_STEP: f64 = 0.1;
+
+/// Checks a communication step `step` [s] for a run of `stop` s: positive, at most
+/// [`MAX_STEP`], and a whole number of steps in `stop` (within 1e-9 of a step, as
+/// `nhwmm_cosim::step_count` counts them). The message names both numbers.
+pub fn check_step(step: f64, stop: f64) -> Result<()> {
+    if !(step.is_finite() && step > 0.0) {
+        bail!("the step {step} s must be a positive number of seconds");
+    }
+    if step > MAX_STEP {
+        bail!("the step {step} s is longer than {MAX_STEP} s, the longest a run takes");
+    }
+    if nhwmm_cosim::step_count(stop, step).is_err() {
+        bail!(
+            "the step {step} s does not divide the stop time {stop} s into whole steps ({} steps)",
+            stop / step
+        );
+    }
+    Ok(())
+}
+
+/// A step in milliseconds as text: `1`, `2.5` (rounded to 1e-9 ms, so 3e-3 s
+/// shows as `3`, not `3.0000000000000004`).
+pub fn millis(step: f64) -> String {
+    format!("{}", (step * 1e12).round() / 1e9)
+}
+
 /// One case study of docs/model.md §3 (the table is `nhwmm_robot::cases`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Case {
@@ -125,6 +155,10 @@ pub struct Variant {
     pub plant: Plant,
     /// the stop time [s] (default: the case's)
     pub stop: f64,
+    /// the communication step = the controller's and the boards' sample period [s]
+    /// (default: the cases' [`STEP`], 1 ms); the gateway's `encoder_delay` counts
+    /// these steps
+    pub step: f64,
     /// Further start values `(FMU, name, text)`, set after the variant's own and
     /// parsed by the variable's type (`--set`, gain studies).
     #[serde(skip)]
@@ -156,6 +190,7 @@ impl Variant {
             link: None,
             plant: Plant::Ideal,
             stop: case.stop,
+            step: STEP,
             overrides: vec![],
         })
     }
@@ -172,6 +207,13 @@ impl Variant {
         Ok(Self { plant, ..self })
     }
 
+    /// The same run at the communication step `step` [s]; an error if
+    /// [`check_step`] refuses it for the variant's stop time.
+    pub fn with_step(self, step: f64) -> Result<Self> {
+        check_step(step, self.stop)?;
+        Ok(Self { step, ..self })
+    }
+
     /// The model identifier of `role`'s FMU in this run (its instance name, the
     /// prefix of its CSV columns and of its `--set` overrides).
     pub fn id(&self, role: Role) -> &'static str {
@@ -179,7 +221,8 @@ impl Variant {
     }
 
     /// The file stem: `dynamic`, `kinematic-emulated`, `dynamic-encoders`,
-    /// `dynamic-contact`, `kinematic-contact-mu0.3`, `kinematic-undisturbed`, ...
+    /// `dynamic-contact`, `kinematic-contact-mu0.3`, `kinematic-step0.002`,
+    /// `kinematic-undisturbed`, ...
     pub fn name(&self) -> String {
         let mut s = self.null_space.name().to_owned();
         if self.boards != Boards::Ideal {
@@ -195,6 +238,9 @@ impl Variant {
         }
         for (_, name, value) in &self.overrides {
             s += &format!("-{name}{value}");
+        }
+        if self.step != STEP {
+            s += &format!("-step{}", self.step);
         }
         if self.undisturbed {
             s += "-undisturbed";
@@ -300,7 +346,7 @@ impl Variant {
         for (r, n, x) in &self.overrides {
             s += &format!(", {}.{n} = {x}", self.id(*r));
         }
-        s += &format!(", {} s at {} ms steps", self.stop, STEP * 1e3);
+        s += &format!(", {} s at {} ms steps", self.stop, millis(self.step));
         s
     }
 }
@@ -361,5 +407,33 @@ mod tests {
         assert!(c.describe().contains("plant NhwmmContactPlant"));
         let link = Variant::new(c3, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).unwrap();
         assert!(link.with_plant(Plant::Contact).is_err());
+    }
+
+    #[test]
+    fn a_step_must_be_positive_short_and_divide_the_stop_time() {
+        let c1 = Case::of(1).unwrap();
+        let v = Variant::new(c1, NullSpace::Kinematic, Boards::Emulated, Sensing::Encoders).unwrap();
+        assert_eq!(v.step, STEP);
+        assert!(v.describe().ends_with("20 s at 1 ms steps"), "{}", v.describe());
+        let v2 = v.clone().with_step(0.002).unwrap();
+        assert_eq!(v2.name(), "kinematic-emulated-step0.002");
+        assert!(v2.describe().ends_with("20 s at 2 ms steps"));
+        // 3 ms divides 21 s, not 20 s (6666.67 steps)
+        let e = v.clone().with_step(0.003).unwrap_err().to_string();
+        assert!(e.contains("does not divide the stop time 20 s"), "{e}");
+        let v21 = Variant { stop: 21.0, ..v.clone() };
+        assert!(v21.describe().contains("21 s at 1 ms"));
+        assert!(v21.clone().with_step(0.003).unwrap().describe().ends_with("at 3 ms steps"));
+        assert!(v21.with_step(0.007).is_ok());
+        for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+            let e = v.clone().with_step(bad).unwrap_err().to_string();
+            assert!(e.contains("must be a positive number of seconds"), "{bad}: {e}");
+        }
+        let e = v.with_step(0.2).unwrap_err().to_string();
+        assert!(e.contains("longer than 0.1 s"), "{e}");
+        assert!(check_step(MAX_STEP, 20.0).is_ok());
+        assert_eq!(millis(1e-3), "1");
+        assert_eq!(millis(7e-3), "7");
+        assert_eq!(millis(2.5e-3), "2.5");
     }
 }

@@ -25,6 +25,9 @@ pub struct StudyOptions {
     pub sensing: Option<Sensing>,
     /// default: the case's stop time
     pub stop: Option<f64>,
+    /// the communication step [s] (default: [`crate::scenario::STEP`], 1 ms); checked
+    /// by [`crate::scenario::check_step`]
+    pub step: Option<f64>,
     /// where the `.fmu` files are
     pub fmus: FmuPaths,
     /// the board emulator binary, for link mode
@@ -88,6 +91,9 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
             if let Some(s) = o.stop {
                 v.stop = s;
             }
+            if let Some(h) = o.step {
+                v = v.with_step(h)?;
+            }
             v.overrides = o.overrides.clone();
             Ok(v)
         })
@@ -102,10 +108,12 @@ fn run_one(v: &Variant, o: &StudyOptions, instances: Instances) -> Result<Run> {
         return master::run_with(v, &o.fmus, instances);
     }
     let pulse = v.pulse();
-    let emulator = BoardEmulator::start(
+    // one physics tick per command: the emulator's tick is the run's step
+    let emulator = BoardEmulator::start_stepped(
         &o.emulator,
         &v.case.pose,
         pulse.as_ref(),
+        v.step,
         Duration::from_secs(10),
     )?;
     let mut linked = v.clone();

@@ -80,6 +80,27 @@ def test_run_equals_the_cli_bit_for_bit(cli_case1, dist, law):
     assert r["metrics"] is r.metrics and r["signals"] is r.signals
 
 
+def test_a_2_ms_step_equals_the_cli_step_bit_for_bit(cli, dist, tmp_path):
+    """`nhwmm.run(step=0.002)` is `nhwmm run --step 0.002`: every column, bit for bit,
+    and the metrics, on the emulated boards (whose sample period it is)."""
+    conftest.dist_file("NhwmmGateway.fmu")
+    subprocess.run(
+        [cli, "run", "--case", "1", "--null-space", "dynamic", "--boards", "emulated",
+         "--stop", "1", "--step", "0.002", "--dist", dist, "--out", str(tmp_path)],
+        cwd=conftest.REPO, check=True, capture_output=True,
+    )
+    r = nhwmm.run(case=1, null_space="dynamic", boards="emulated", stop=1.0, step=0.002, dist=dist)
+    assert r.name == "dynamic-emulated-step0.002"
+    expected = read_csv(tmp_path / f"{r.name}.csv")
+    assert list(r.signals) == list(expected)
+    assert len(r.signals["time"]) == 501 and r.signals["time"][-1] == 1.0
+    for name, column in expected.items():
+        assert same_bits(r.signals[name], column), name
+    assert r.metrics == json.loads((tmp_path / "metrics.json").read_text())[r.name]
+    assert r.timing["steps"] == 500 and r.timing["step"] == 0.002
+    assert "1 s at 2 ms steps" in r.describe
+
+
 def test_null_space_by_number_and_defaults(dist):
     a = nhwmm.run(case=1, null_space=1, stop=0.5, dist=dist)
     b = nhwmm.run(case=1, null_space="kinematic", stop=0.5, dist=dist)
@@ -211,6 +232,9 @@ def test_a_run_releases_the_gil_while_it_steps(dist):
         ({"sensing": "ideal", "boards": "emulated"}, "--sensing ideal needs --boards ideal"),
         ({"stop": -1.0}, "must be positive"),
         ({"stop": 0.0105}, "not a whole number of steps"),
+        ({"step": 0.0}, "the step 0 s must be a positive number of seconds"),
+        ({"step": 0.003}, "the step 0.003 s does not divide the stop time 0.1 s"),
+        ({"step": 0.5}, "longer than 0.1 s"),
         ({"plant": "contact"}, "plant=\"contact\""),
     ],
 )

@@ -138,6 +138,38 @@ def cluster():
             3,
             "is an Integer",
         ),
+        (
+            """
+            name = "bad"
+            stop = 1.0
+            step = 0
+            [[grid]]
+            "NhwmmController.Kp" = [100.0]
+            """,
+            3,
+            "step = 0: the step 0 s must be a positive number of seconds",
+        ),
+        (
+            """
+            name = "bad"
+            stop = 1.0
+            [[grid]]
+            label = "step"
+            step = [0.001, 0.003]
+            """,
+            5,
+            "step = 0.003: the step 0.003 s does not divide the stop time 1 s",
+        ),
+        (
+            """
+            name = "bad"
+            [[grid]]
+            stop = 2.0
+            step = [0.001, 0.2]
+            """,
+            4,
+            "longer than 0.1 s",
+        ),
     ],
 )
 def test_a_bad_study_is_refused_before_any_task_naming_the_line(tmp_path, body, line, words):
@@ -183,6 +215,31 @@ def test_expansion_is_reproducible_and_ids_are_stable(tmp_path):
     # both laws run the same plants
     assert a[0].set == a[1].set and a[0].null_space != a[1].null_space
     assert all(0.7 * 17.25 <= t.set["NhwmmPlant.m_c"] <= 1.3 * 17.25 for t in a)
+
+
+def test_a_step_axis_gives_tasks_at_their_steps(tmp_path):
+    path = study_file(
+        tmp_path,
+        """
+        name = "steps"
+        stop = 20.0
+        boards = "emulated"
+        null_space = "dynamic"
+        [[grid]]
+        label = "step"
+        stop = 0.21
+        step = [0.001, 0.003, 0.007]
+        """,
+    )
+    tasks = tasks_of(path)
+    assert [t.step for t in tasks] == [0.001, 0.003, 0.007]
+    assert all(t.stop == 0.21 and t.set == {} for t in tasks)
+    # the default step is no input: the ids of the studies without a step stay
+    assert "step" not in tasks_of(study_file(tmp_path, GRID))[0].inputs()
+    assert tasks[0].inputs()["step"] == 0.001
+    row = sweep.run_task(tasks[1], str(dist_dir()))
+    assert row["error"] == "" and not row["diverged"], row["error"]
+    assert row["step"] == 0.003 and row["stop"] == 0.21
 
 
 def test_dask_sweep_equals_serial_row_for_row(tmp_path, cluster):

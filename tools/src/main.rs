@@ -109,6 +109,11 @@ enum Command {
         /// Stop time [s] [default: the case's, 20 s or 40 s].
         #[arg(long)]
         stop: Option<f64>,
+        /// Communication step = the controller's and the boards' sample period [s],
+        /// at most 0.1 and a whole number of steps in the stop time [default: 0.001].
+        /// NhwmmGateway.encoder_delay counts these steps.
+        #[arg(long, value_name = "SECONDS")]
+        step: Option<f64>,
         /// A start value FMU.NAME=VALUE for every variant (repeatable), e.g.
         /// NhwmmController.Kp_B=10 or NhwmmGateway.encoder_delay=0. FMU is the model
         /// identifier of an FMU in the run: NhwmmContactPlant.mu=0.5 with --plant contact.
@@ -336,6 +341,7 @@ fn run(cli: Cli) -> Result<()> {
             sensing,
             out,
             stop,
+            step,
             set,
             no_output,
             dist,
@@ -348,6 +354,7 @@ fn run(cli: Cli) -> Result<()> {
                 plant,
                 sensing,
                 stop,
+                step,
                 fmus: FmuPaths {
                     dist: dist.unwrap_or_else(|| ws.root.join("dist")),
                 },

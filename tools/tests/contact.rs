@@ -146,6 +146,7 @@ fn start_up_slip(mu: f64) -> Slip {
         plant: Plant::Contact,
         sensing: None,
         stop: Some(START_UP),
+        step: None,
         fmus: FmuPaths { dist: dist() },
         emulator: PathBuf::new(),
         overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],

@@ -164,6 +164,53 @@ fn hil_with_emulated_boards_tracks_case_1() {
     }
 }
 
+/// A run at a 2 ms step (`nhwmm run --step 0.002`), on the emulated boards: `stop / h`
+/// steps and `stop / h + 1` rows at `t_k = k h`, finite metrics, the step in the
+/// header; a step that does not divide the stop time is refused before anything is
+/// loaded, with the reason.
+#[test]
+fn a_run_at_a_2_ms_step_has_stop_over_h_steps() {
+    use nhwmm_tools::study::{self, StudyOptions};
+    let mut opts = StudyOptions {
+        case: 1,
+        null_spaces: vec![NullSpace::Dynamic],
+        boards: Boards::Emulated,
+        plant: Plant::Ideal,
+        sensing: None,
+        stop: Some(3.0),
+        step: Some(0.002),
+        fmus: fmus(),
+        emulator: PathBuf::new(),
+        overrides: vec![],
+    };
+    let v = study::variants(&opts).unwrap().remove(0);
+    assert_eq!(v.name(), "dynamic-emulated-step0.002");
+    let o = study::run_variant(&v, &opts).unwrap();
+    let (run, m) = (&o.run, &o.metrics);
+    assert_eq!(run.timing.steps, 1500);
+    assert_eq!(run.table.rows.len(), 1501);
+    let t = run.table.column("time").unwrap();
+    assert!(t.iter().enumerate().all(|(k, t)| *t == k as f64 * 0.002));
+    assert_eq!(o.signals.h, 0.002);
+    assert!(run.comments[0].contains("3 s at 2 ms steps"), "{}", run.comments[0]);
+    assert_eq!(run.faults, 0);
+    let tr = &m.tracking;
+    for x in [tr.ee_rms_after_transient, tr.ee_max_after_transient, tr.la_final] {
+        assert!(x.is_finite(), "{x}");
+    }
+    for s in m.torques.whole_run.iter().chain(&m.torques.after_transient) {
+        assert!(s.rate_rms.is_finite() && s.peak.is_finite(), "{s:?}");
+    }
+    // it still tracks: a 2 ms lag of the 0.1 m/s path is about 4e-4 m, well below 1 cm
+    assert!(tr.ee_max_after_transient < 1e-2, "{}", tr.ee_max_after_transient);
+    opts.step = Some(0.0007);
+    let e = study::variants(&opts).unwrap_err().to_string();
+    assert!(
+        e.contains("the step 0.0007 s does not divide the stop time 3 s"),
+        "{e}"
+    );
+}
+
 /// Case 2: the pulse starts at 5.5 s exactly: the disturbed and undisturbed runs
 /// are identical up to the plant state at 5.5 s and differ right after.
 #[test]
@@ -225,6 +272,7 @@ fn study_outputs_are_written() {
         plant: Plant::Ideal,
         sensing: None,
         stop: Some(1.0),
+        step: None,
         fmus: fmus(),
         emulator: PathBuf::new(),
         overrides: vec![(Role::Controller, "Kp_B".into(), "5".into())],

@@ -30,6 +30,7 @@ fn options(case: i32, mu: f64, fmus: &FmuPaths, stop: Option<f64>) -> StudyOptio
         plant: Plant::Contact,
         sensing: Some(Sensing::Ideal),
         stop,
+        step: None,
         fmus: fmus.clone(),
         emulator: Default::default(),
         overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],
