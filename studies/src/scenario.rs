@@ -412,22 +412,43 @@ mod tests {
     #[test]
     fn a_step_must_be_positive_short_and_divide_the_stop_time() {
         let c1 = Case::of(1).unwrap();
-        let v = Variant::new(c1, NullSpace::Kinematic, Boards::Emulated, Sensing::Encoders).unwrap();
+        let v = Variant::new(
+            c1,
+            NullSpace::Kinematic,
+            Boards::Emulated,
+            Sensing::Encoders,
+        )
+        .unwrap();
         assert_eq!(v.step, STEP);
-        assert!(v.describe().ends_with("20 s at 1 ms steps"), "{}", v.describe());
+        assert!(
+            v.describe().ends_with("20 s at 1 ms steps"),
+            "{}",
+            v.describe()
+        );
         let v2 = v.clone().with_step(0.002).unwrap();
         assert_eq!(v2.name(), "kinematic-emulated-step0.002");
         assert!(v2.describe().ends_with("20 s at 2 ms steps"));
         // 3 ms divides 21 s, not 20 s (6666.67 steps)
         let e = v.clone().with_step(0.003).unwrap_err().to_string();
         assert!(e.contains("does not divide the stop time 20 s"), "{e}");
-        let v21 = Variant { stop: 21.0, ..v.clone() };
+        let v21 = Variant {
+            stop: 21.0,
+            ..v.clone()
+        };
         assert!(v21.describe().contains("21 s at 1 ms"));
-        assert!(v21.clone().with_step(0.003).unwrap().describe().ends_with("at 3 ms steps"));
+        assert!(v21
+            .clone()
+            .with_step(0.003)
+            .unwrap()
+            .describe()
+            .ends_with("at 3 ms steps"));
         assert!(v21.with_step(0.007).is_ok());
         for bad in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
             let e = v.clone().with_step(bad).unwrap_err().to_string();
-            assert!(e.contains("must be a positive number of seconds"), "{bad}: {e}");
+            assert!(
+                e.contains("must be a positive number of seconds"),
+                "{bad}: {e}"
+            );
         }
         let e = v.with_step(0.2).unwrap_err().to_string();
         assert!(e.contains("longer than 0.1 s"), "{e}");

@@ -192,17 +192,29 @@ fn a_run_at_a_2_ms_step_has_stop_over_h_steps() {
     let t = run.table.column("time").unwrap();
     assert!(t.iter().enumerate().all(|(k, t)| *t == k as f64 * 0.002));
     assert_eq!(o.signals.h, 0.002);
-    assert!(run.comments[0].contains("3 s at 2 ms steps"), "{}", run.comments[0]);
+    assert!(
+        run.comments[0].contains("3 s at 2 ms steps"),
+        "{}",
+        run.comments[0]
+    );
     assert_eq!(run.faults, 0);
     let tr = &m.tracking;
-    for x in [tr.ee_rms_after_transient, tr.ee_max_after_transient, tr.la_final] {
+    for x in [
+        tr.ee_rms_after_transient,
+        tr.ee_max_after_transient,
+        tr.la_final,
+    ] {
         assert!(x.is_finite(), "{x}");
     }
     for s in m.torques.whole_run.iter().chain(&m.torques.after_transient) {
         assert!(s.rate_rms.is_finite() && s.peak.is_finite(), "{s:?}");
     }
     // it still tracks: a 2 ms lag of the 0.1 m/s path is about 4e-4 m, well below 1 cm
-    assert!(tr.ee_max_after_transient < 1e-2, "{}", tr.ee_max_after_transient);
+    assert!(
+        tr.ee_max_after_transient < 1e-2,
+        "{}",
+        tr.ee_max_after_transient
+    );
     opts.step = Some(0.0007);
     let e = study::variants(&opts).unwrap_err().to_string();
     assert!(
