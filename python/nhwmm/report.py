@@ -426,7 +426,6 @@ def hardware(doc: Doc, df) -> list[str]:
     axes.flat[0].legend(fontsize=8)
     fig.tight_layout()
     doc.figure(fig, "hardware-ee", "end-effector RMS error after 2 s against each board parameter and the sample period")
-    findings += _sample_period_finding(df[df["block"] == STEP_BLOCK])
     delay = df[df["block"] == "encoder_delay"]
     lines = df[df["block"] == "encoder_lines"]
     if not delay.empty and not lines.empty:
@@ -450,6 +449,7 @@ def hardware(doc: Doc, df) -> list[str]:
             f"PWM resolution matters below {_knee(df, 'pwm_bits')} bits. "
             f"{int(df['diverged'].sum())} of {len(df)} board runs diverged."
         )
+    findings += _sample_period_finding(df[df["block"] == STEP_BLOCK])
     return findings
 
 
@@ -464,19 +464,22 @@ def _sample_period_finding(d) -> list[str]:
         return [f"Sample period: {int(d['diverged'].sum())} of {len(d)} runs diverged; too few ran to compare."]
     dyn, kin = by["dynamic"], by["kinematic"]
     slope = np.polyfit(1e3 * dyn["step"], dyn[EE_RMS], 1)[0]
+    # how the torque noise scales: the slope of log(rate RMS) over log(period)
+    power = np.polyfit(np.log(dyn["step"]), np.log(wheel_rate(dyn)), 1)[0]
 
-    def ends(e, x) -> str:
+    def ends(e, x, unit: str) -> str:
         ms = 1e3 * e["step"]
-        return f"{g(float(x.iloc[0]))} at {ms.iloc[0]:g} ms to {g(float(x.iloc[-1]))} at {ms.iloc[-1]:g} ms"
+        return f"{g(float(x.iloc[0]))} {unit} at {ms.iloc[0]:g} ms to {g(float(x.iloc[-1]))} {unit} at {ms.iloc[-1]:g} ms"
 
     bad = d[d["diverged"]]
     return [
         "Sample period: the end-effector error after the transient grows from "
-        f"{ends(dyn, dyn[EE_RMS])} m (dynamic; kinematic {ends(kin, kin[EE_RMS])} m), "
-        f"{g(slope)} m per ms of period, a lag as with the encoder delay (one step of it is one period); "
-        f"the wheels' RMS d tau/dt goes from {ends(dyn, wheel_rate(dyn))} N.m/s (dynamic); "
-        + (f"runs diverge from {1e3 * bad['step'].min():g} ms on" if len(bad) else "no run diverges up to "
-           f"{1e3 * d['step'].max():g} ms")
+        f"{ends(dyn, dyn[EE_RMS], 'm')} (dynamic; kinematic {ends(kin, kin[EE_RMS], 'm')}), "
+        f"{g(slope)} m per ms of period: a lag, the samples being two periods old (one of `encoder_delay`, one of "
+        f"the step order) whatever the period; the wheels' RMS d tau/dt falls from {ends(dyn, wheel_rate(dyn), 'N.m/s')} "
+        f"(dynamic), as the period to the power {power:.1f}: the encoder quantization in the estimated rates is "
+        "differenced over a longer period, and d tau/dt is a difference over one period too; "
+        + (f"runs diverge from {1e3 * bad['step'].min():g} ms on" if len(bad) else f"no run diverges up to {1e3 * d['step'].max():g} ms")
         + "."
     ]
 
