@@ -49,10 +49,11 @@ fn set(v: &mut Variant, role: Role, name: &str, value: &str) {
 /// Runs `v` over the link against a fresh board emulator (with the variant's pulse).
 fn link_run(v: &Variant) -> Run {
     let binary = workspace().target_dir.join("release/nhwmm-board-emulator");
-    let emulator = BoardEmulator::start(
+    let emulator = BoardEmulator::start_stepped(
         &binary,
         &v.case.pose,
         v.pulse().as_ref(),
+        v.step,
         Duration::from_secs(10),
     )
     .unwrap();
@@ -141,6 +142,21 @@ fn link_runs_do_not_depend_on_scheduling_and_equal_the_emulated_boards() {
             "{name}"
         );
     }
+}
+
+/// At a 5 ms step the emulator's physics ticks 5 ms per command (`--rate 200`): the
+/// link run (unpaced) is still the emulated boards' without the encoder delay, at
+/// the same step, bit for bit.
+#[test]
+fn a_link_run_at_a_5_ms_step_equals_the_emulated_boards_at_it() {
+    let mut linked = variant(1, Boards::Link, 2.0).with_step(0.005).unwrap();
+    set(&mut linked, Role::Gateway, "real_time", "false");
+    let a = link_run(&linked);
+    assert_eq!(a.table.rows.len(), 401);
+    let mut emulated = variant(1, Boards::Emulated, 2.0).with_step(0.005).unwrap();
+    set(&mut emulated, Role::Gateway, "encoder_delay", "0");
+    let e = master::run(&emulated, &fmus()).unwrap();
+    assert_same_controller_outputs(&a, &e, "link vs emulated boards at 5 ms");
 }
 
 /// Case 2 over the link (unpaced, to just past the pulse): the emulator's robot takes
