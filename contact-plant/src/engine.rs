@@ -12,12 +12,12 @@ use nhwmm_robot::Params;
 const STATE: u32 = MjtState::mjSTATE_INTEGRATION as u32;
 
 // Indices fixed by the MJCF's order (checked against the names by a test).
-/// bodies
+/// bodies (each wheel's motor side; its tyre follows it)
 pub(crate) const BASE: usize = 1;
 pub(crate) const WHEEL_R: usize = 2;
-pub(crate) const WHEEL_L: usize = 3;
-pub(crate) const LINK1: usize = 4;
-pub(crate) const LINK2: usize = 5;
+pub(crate) const WHEEL_L: usize = 4;
+pub(crate) const LINK1: usize = 6;
+pub(crate) const LINK2: usize = 7;
 /// geoms
 pub(crate) const GEOM_CASTER: usize = 1;
 pub(crate) const GEOM_WHEEL_R: usize = 2;
@@ -26,17 +26,23 @@ pub(crate) const GEOM_WHEEL_L: usize = 3;
 pub(crate) const SITE_EE: usize = 0;
 /// qpos addresses: the free joint (position 0..3, quaternion 3..7), then the hinges
 pub(crate) const QPOS_THETA_R: usize = 7;
-pub(crate) const QPOS_THETA_L: usize = 8;
-pub(crate) const QPOS_Q1: usize = 9;
-pub(crate) const QPOS_Q2: usize = 10;
+#[cfg(test)] // set_planar writes the slip hinges' qpos in order, as zeros
+pub(crate) const QPOS_SLIP_R: usize = 8;
+pub(crate) const QPOS_THETA_L: usize = 9;
+#[cfg(test)]
+pub(crate) const QPOS_SLIP_L: usize = 10;
+pub(crate) const QPOS_Q1: usize = 11;
+pub(crate) const QPOS_Q2: usize = 12;
 /// dof addresses: the free joint (linear 0..3 world frame, angular 3..6 body frame)
 pub(crate) const DOF_THETA_R: usize = 6;
-pub(crate) const DOF_THETA_L: usize = 7;
-pub(crate) const DOF_Q1: usize = 8;
-pub(crate) const DOF_Q2: usize = 9;
+pub(crate) const DOF_SLIP_R: usize = 7;
+pub(crate) const DOF_THETA_L: usize = 8;
+pub(crate) const DOF_SLIP_L: usize = 9;
+pub(crate) const DOF_Q1: usize = 10;
+pub(crate) const DOF_Q2: usize = 11;
 
 /// The names of the dofs, for messages.
-const DOF_NAMES: [&str; 10] = [
+const DOF_NAMES: [&str; 12] = [
     "base x",
     "base y",
     "base z",
@@ -44,7 +50,9 @@ const DOF_NAMES: [&str; 10] = [
     "base pitch",
     "base yaw",
     "theta_R",
+    "slip_R",
     "theta_L",
+    "slip_L",
     "q_1",
     "q_2",
 ];
@@ -57,12 +65,18 @@ pub const CASTER_REGULARIZATION: f64 = 1e-3;
 #[derive(Debug)]
 pub struct Sim {
     pub(crate) data: MjData<Box<MjModel>>,
+    /// wheel-ground friction coefficient and wheel radius: the traction bound
+    /// `mu N r` at the slip hinges ([`Self::bound_traction`])
+    mu: f64,
+    r: f64,
 }
 
 impl Clone for Sim {
     fn clone(&self) -> Self {
         Self {
             data: self.data.clone(),
+            mu: self.mu,
+            r: self.r,
         }
     }
 
@@ -163,13 +177,57 @@ impl Sim {
             .map_err(|e| format!("MuJoCo refuses the robot's model: {e}"))?;
         Ok(Self {
             data: MjData::new(Box::new(model)),
+            mu: c.mu,
+            r: p.r,
         })
+    }
+
+    /// Sets each slip hinge's friction-loss bound to Coulomb's `mu N r` for the
+    /// constraints `mj_fwdPosition` made, with `N` the wheel's normal force solved at
+    /// this state (with the bounds MuJoCo compiled, which hold the wheels: the load
+    /// hardly depends on whether they slip). The friction loss is a box constraint on
+    /// the hinge's rate, which MuJoCo does not couple to the contact's normal: the
+    /// Coulomb bound without the lift of a sliding contact (docs/contact.md §1
+    /// "Traction"). Both copies are set: the solver reads the island's, the noslip
+    /// pass the global one.
+    fn bound_traction(&mut self) {
+        let d = &mut self.data;
+        d.fwd_actuation();
+        d.fwd_acceleration();
+        d.fwd_constraint();
+        let normal = self.contacts_now().normal;
+        let d = &mut self.data;
+        let rows: Vec<(usize, f64)> = (0..d.efc_type().len())
+            .filter(|&i| d.efc_type()[i] == MjtConstraint::mjCNSTR_FRICTION_DOF)
+            .filter_map(|i| {
+                let wheel = [DOF_SLIP_R, DOF_SLIP_L]
+                    .iter()
+                    .position(|&k| d.efc_id()[i] as usize == k)?;
+                Some((i, self.mu * normal[wheel].max(0.0) * self.r))
+            })
+            .collect();
+        for (i, bound) in rows {
+            d.efc_frictionloss_mut()[i] = bound;
+            if let Ok(j) = usize::try_from(d.map_efc2iefc()[i]) {
+                d.iefc_frictionloss_mut()[j] = bound;
+            }
+        }
+    }
+
+    /// `mj_forward` with the traction bounds ([`Self::bound_traction`]): what the
+    /// outputs and a restored state read.
+    fn forward(&mut self) {
+        self.data.step1();
+        self.bound_traction();
+        self.data.fwd_actuation();
+        self.data.fwd_acceleration();
+        self.data.fwd_constraint();
     }
 
     /// Puts the robot in the planar state `q = [x_c, y_c, phi, theta_R, theta_L,
     /// theta_1, theta_2]`, `nu = [dtheta_R, dtheta_L, dtheta_1, dtheta_2]` of
-    /// docs/model.md §1.1, rolling without slip (§1.3), at time `t`, and computes
-    /// everything of that state (`mj_forward`).
+    /// docs/model.md §1.1, rolling without slip (§1.3; the slip hinges at rest), at
+    /// time `t`, and computes everything of that state ([`Self::forward`]).
     pub fn set_planar(&mut self, p: &Params, q: &[f64; 7], nu: &[f64; 4], t: f64) {
         let [x, y, phi, th_r, th_l, th1, th2] = *q;
         let [w_r, w_l, w1, w2] = *nu;
@@ -186,7 +244,9 @@ impl Sim {
             0.0,
             (phi / 2.0).sin(),
             th_r,
+            0.0,
             th_l,
+            0.0,
             th1 - phi,
             th2 - th1,
         ]);
@@ -199,13 +259,15 @@ impl Sim {
             0.0,
             phidot,
             w_r,
+            0.0,
             w_l,
+            0.0,
             w1 - phidot,
             w2 - w1,
         ]);
         d.qacc_warmstart_mut().fill(0.0);
         d.set_time(t);
-        d.forward();
+        self.forward();
     }
 
     /// MuJoCo's state, enough for an exact restart.
@@ -214,8 +276,8 @@ impl Sim {
     }
 
     /// Restores [`Self::state`] and recomputes what depends on it; the warm start is
-    /// put back after `mj_forward` (which overwrites it), so a restored run continues
-    /// bit for bit as the original.
+    /// put back after [`Self::forward`] (which may overwrite it), so a restored run
+    /// continues bit for bit as the original.
     pub fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
         let n = self.data.model().state_size(STATE);
         if state.len() != n {
@@ -230,7 +292,7 @@ impl Sim {
         self.data
             .set_state(state, STATE)
             .map_err(|e| e.to_string())?;
-        self.data.forward();
+        self.forward();
         self.data.set_state(state, STATE).map_err(|e| e.to_string())
     }
 
@@ -298,8 +360,8 @@ impl Sim {
         d.xfrc_applied_mut()[BASE] = drag;
     }
 
-    /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`; then computes the
-    /// end state (`mj_forward`). A MuJoCo warning or a non-finite state stops it with
+    /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`, the traction
+    /// bounds set before each solve; then computes the end state ([`Self::forward`]). A MuJoCo warning or a non-finite state stops it with
     /// the message (the FMI layer then restores the state from before the step).
     pub fn advance(
         &mut self,
@@ -317,6 +379,7 @@ impl Sim {
         for k in 0..n {
             self.data.step1();
             self.apply(drive, c.caster_rr, c.caster, r, load);
+            self.bound_traction();
             self.data.step2();
             if let Some(w) = self.new_warning(&before) {
                 return Err(format!(
@@ -328,7 +391,7 @@ impl Sim {
                 load = self.caster_load();
             }
         }
-        self.data.forward();
+        self.forward();
         if let Some(w) = self.new_warning(&before) {
             return Err(format!("MuJoCo warning at the end of the step: {w}"));
         }
@@ -430,20 +493,103 @@ mod tests {
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "base"), BASE);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "wheel_R"), WHEEL_R);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "wheel_L"), WHEEL_L);
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "tyre_R"), WHEEL_R + 1);
+        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "tyre_L"), WHEEL_L + 1);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "link1"), LINK1);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "link2"), LINK2);
         assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "caster"), GEOM_CASTER);
         assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "wheel_R"), GEOM_WHEEL_R);
         assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "wheel_L"), GEOM_WHEEL_L);
         assert_eq!(id(MjtObjBase::mjOBJ_SITE, "end_effector"), SITE_EE);
-        let joints = ["wheel_R", "wheel_L", "q_1", "q_2"];
-        let qpos = [QPOS_THETA_R, QPOS_THETA_L, QPOS_Q1, QPOS_Q2];
-        let dofs = [DOF_THETA_R, DOF_THETA_L, DOF_Q1, DOF_Q2];
+        let joints = ["wheel_R", "slip_R", "wheel_L", "slip_L", "q_1", "q_2"];
+        let qpos = [
+            QPOS_THETA_R,
+            QPOS_SLIP_R,
+            QPOS_THETA_L,
+            QPOS_SLIP_L,
+            QPOS_Q1,
+            QPOS_Q2,
+        ];
+        let dofs = [
+            DOF_THETA_R,
+            DOF_SLIP_R,
+            DOF_THETA_L,
+            DOF_SLIP_L,
+            DOF_Q1,
+            DOF_Q2,
+        ];
         for ((j, q), v) in joints.iter().zip(qpos).zip(dofs) {
             let k = id(MjtObjBase::mjOBJ_JOINT, j);
             assert_eq!(m.jnt_qposadr()[k] as usize, q, "{j}");
             assert_eq!(m.jnt_dofadr()[k] as usize, v, "{j}");
         }
         assert_eq!(DOF_NAMES.len(), m.ffi().nv as usize);
+    }
+}
+
+#[cfg(test)]
+mod traction_tests {
+    use super::*;
+    use nhwmm_robot::cases::CASES;
+
+    /// 50 ms from rest at the case-1 pose with 2.7 N.m on each wheel (the
+    /// closed loop's start-up torques, docs/results.md §7.1): the lowest normal
+    /// force on each wheel after the first millisecond, the highest base rise
+    /// above hub height, and the last slip speeds.
+    fn start_up(mu: f64) -> ([f64; 2], f64, [f64; 2]) {
+        let p = Params::default();
+        let c = Contact {
+            mu,
+            ..Contact::default()
+        };
+        let mut sim = Sim::new(&p, &c).unwrap();
+        let pose = CASES[0].pose;
+        let q = [
+            pose.x_c0,
+            pose.y_c0,
+            pose.phi0,
+            0.0,
+            0.0,
+            pose.theta_10,
+            pose.theta_20,
+        ];
+        sim.set_planar(&p, &q, &[0.0; 4], 0.0);
+        let drive = Drive {
+            tau: [2.7, 2.7, 0.0, 0.0],
+            force: [0.0; 2],
+        };
+        let (mut n_min, mut rise) = ([f64::INFINITY; 2], 0.0_f64);
+        for k in 0..50 {
+            let t = k as f64 * 1e-3;
+            sim.advance(&c, p.r, &drive, t, 10, 1e-4).unwrap();
+            let contacts = sim.contacts(p.r);
+            for (m, n) in n_min.iter_mut().zip(contacts.normal) {
+                *m = m.min(n);
+            }
+            rise = rise.max(sim.data.qpos()[2] - p.r);
+        }
+        (n_min, rise, sim.contacts(p.r).slip)
+    }
+
+    /// At mu = 0.5 the wheels cannot carry 2.7 N.m (the right one, about 30 N of
+    /// load, gives at most 0.8 N.m): they spin, and stay on the ground. Before the
+    /// slip hinges MuJoCo's sliding contact lifted the right wheel within 2 ms
+    /// (normal force 0, the base up by millimetres) and diverged after 7-12 ms.
+    #[test]
+    fn a_wheel_on_low_friction_slips_on_the_ground() {
+        let (n_min, rise, slip) = start_up(0.5);
+        assert!(n_min.iter().all(|&n| n > 15.0), "normal forces {n_min:?}");
+        assert!(rise < 1e-6, "the base rose by {rise} m");
+        assert!(slip.iter().all(|&s| s > 1.0), "slip speeds {slip:?}");
+    }
+
+    /// At mu = 2 the same torques are carried: no slip beyond the creep of the
+    /// soft contact.
+    #[test]
+    fn a_wheel_on_high_friction_rolls() {
+        let (n_min, rise, slip) = start_up(2.0);
+        assert!(n_min.iter().all(|&n| n > 15.0), "normal forces {n_min:?}");
+        assert!(rise < 1e-6, "the base rose by {rise} m");
+        assert!(slip.iter().all(|&s| s < 1e-3), "slip speeds {slip:?}");
     }
 }

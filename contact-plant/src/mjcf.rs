@@ -10,11 +10,19 @@
 //!   the planar motion). It carries the caster: a frictionless ball (`condim` 1)
 //!   touching the ground; its rolling resistance is a force the plant applies.
 //! - `wheel_R`, `wheel_L`: hinges about the axle (chassis y) at `(-d, -+b)` from the
-//!   CM (docs/model.md §1.2), positive forward, damping `c_w`; mass `m_w` at the hub,
-//!   spin inertia `I_w`. The ground contact is a **sphere** of radius `r`, not a
-//!   cylinder, which would touch at both tread edges and resist yaw by a friction
-//!   couple. MuJoCo needs each wheel's inertias to satisfy the triangle inequality, so
-//!   the two diameters get `max(I_m, I_w / 2)`; the base's yaw inertia is lowered by
+//!   CM (docs/model.md §1.2), positive forward, damping `c_w`: the motor side of each
+//!   wheel, which the motor torque drives and the encoder reads. Each carries a
+//!   `tyre_R` / `tyre_L` body on a second hinge about the same axle, `slip_R` /
+//!   `slip_L`, where the wheel slips (docs/contact.md §1 "Traction"): its friction
+//!   loss is set before every MuJoCo solve to `mu N r` (`N` the wheel's normal force),
+//!   Coulomb's bound on the traction torque. The wheel's mass `m_w` (at the hub) and
+//!   inertias are split evenly between the two bodies, so a wheel that does not slip
+//!   is the ideal model's rigid wheel (spin inertia `I_w`). The ground contact is on
+//!   the tyre, a **sphere** of radius `r`, not a cylinder, which would touch at both
+//!   tread edges and resist yaw by a friction couple; its MuJoCo friction is
+//!   [`GRIP`] times `mu`, so that it sticks and the slip happens at the hinge.
+//!   MuJoCo needs each body's inertias to satisfy the triangle inequality, so the two
+//!   diameters get `max(I_m, I_w / 2)` per wheel; the base's yaw inertia is lowered by
 //!   what that adds, so the yaw inertia of the whole is the ideal model's.
 //! - `link1`, `link2`: hinges about z at the look-ahead point `L_a` ahead of the CM and
 //!   at `L_1` along link 1 (`q_1`, `q_2` of docs/model.md §1.1), damping `c_1`, `c_2`;
@@ -22,7 +30,10 @@
 //!   the arm touches nothing.
 //! - `<size memory="1M">`: the arena, 60 times what a step uses (see [`ARENA`]).
 //! - Contacts: elliptic friction cones, `solref` / `solimp` from [`Contact`] on every
-//!   geom, so MuJoCo's mixing of two geoms' values changes nothing.
+//!   geom, so MuJoCo's mixing of two geoms' values changes nothing, and on the slip
+//!   hinges' friction loss; MuJoCo's noslip solver ([`NOSLIP_ITERATIONS`]) makes the
+//!   friction rows hard, so that a wheel under a torque below its bound does not
+//!   creep at the hinge.
 
 use nhwmm_robot::Params;
 use serde::{Deserialize, Serialize};
@@ -175,6 +186,19 @@ pub fn wheel_diameter_inertia(p: &Params) -> f64 {
     p.i_m.max(0.5 * p.i_w)
 }
 
+/// The tyre-ground contact's MuJoCo friction coefficient over `mu`. The traction is
+/// bounded at the slip hinge; the contact itself must stick, because MuJoCo's convex
+/// contact model pushes sliding bodies apart (a sliding contact's normal force grows
+/// with the friction it cannot deliver, docs/contact.md §1 "Traction"), which lifted
+/// a slipping wheel off the ground. 3 leaves the contact a friction force of
+/// `sqrt(3^2 - 1) mu N` across the wheel while it slips along.
+pub const GRIP: f64 = 3.0;
+
+/// MuJoCo's noslip iterations (`<option noslip_iterations>`): they take the residual
+/// creep of the soft friction rows at the slip hinges from 3e-2 m/s to 2e-5 m/s
+/// (2.7 N.m on each wheel, mu = 2).
+pub const NOSLIP_ITERATIONS: u32 = 10;
+
 /// The MJCF of the robot at its reference pose (base at the origin heading +x, arm
 /// straight ahead, at rest); the initial state is set on the data, not here.
 pub fn mjcf(p: &Params, c: &Contact) -> Result<String, String> {
@@ -190,26 +214,37 @@ pub fn mjcf(p: &Params, c: &Contact) -> Result<String, String> {
     let [tc, zeta] = c.solref;
     let [dmin, dmax, width] = c.solimp;
     let sol = format!(r#"solref="{tc} {zeta}" solimp="{dmin} {dmax} {width} 0.5 2""#);
-    let (r, mu) = (p.r, c.mu);
-    let wheel = |name: &str, y: f64| {
+    let sol_slip =
+        format!(r#"solreffriction="{tc} {zeta}" solimpfriction="{dmin} {dmax} {width} 0.5 2""#);
+    let r = p.r;
+    let grip = GRIP * c.mu;
+    // the friction loss MuJoCo compiles: the bound if one wheel carried the whole
+    // robot; the engine replaces it before every solve (it must be positive for
+    // MuJoCo to make the rows at all; with mu = 0 there is no traction to bound)
+    let bound = c.mu * (p.m_c + 2.0 * p.m_w + p.m_1 + p.m_2) * c.g * r;
+    // half of the wheel on each side of the slip hinge (module documentation)
+    let (m_h, i_h, i_dh) = (0.5 * p.m_w, 0.5 * p.i_w, 0.5 * i_d);
+    let wheel = |side: &str, y: f64| {
         format!(
-            r#"      <body name="{name}" pos="{x} {y} 0">
-        <joint name="{name}" type="hinge" axis="0 1 0" damping="{c_w}"/>
-        <inertial pos="0 0 0" mass="{m_w}" diaginertia="{i_d} {i_w} {i_d}"/>
-        <geom name="{name}" type="sphere" size="{r}" condim="3" friction="{mu} 0 0" {sol}/>
+            r#"      <body name="wheel_{side}" pos="{x} {y} 0">
+        <joint name="wheel_{side}" type="hinge" axis="0 1 0" damping="{c_w}"/>
+        <inertial pos="0 0 0" mass="{m_h}" diaginertia="{i_dh} {i_h} {i_dh}"/>
+        <body name="tyre_{side}">
+          <joint name="slip_{side}" type="hinge" axis="0 1 0" frictionloss="{bound}" {sol_slip}/>
+          <inertial pos="0 0 0" mass="{m_h}" diaginertia="{i_dh} {i_h} {i_dh}"/>
+          <geom name="wheel_{side}" type="sphere" size="{r}" condim="3" friction="{grip} 0 0" {sol}/>
+        </body>
       </body>
 "#,
             x = -p.d,
             c_w = p.c_w,
-            m_w = p.m_w,
-            i_w = p.i_w,
         )
     };
-    let (wheel_r, wheel_l) = (wheel("wheel_R", -p.b), wheel("wheel_L", p.b));
+    let (wheel_r, wheel_l) = (wheel("R", -p.b), wheel("L", p.b));
     Ok(format!(
         r#"<mujoco model="NhwmmContactPlant">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="{step}" gravity="0 0 {gz}" integrator="Euler" cone="elliptic">
+  <option timestep="{step}" gravity="0 0 {gz}" integrator="Euler" cone="elliptic" noslip_iterations="{NOSLIP_ITERATIONS}">
     <flag energy="enable"/>
   </option>
   <size memory="{ARENA}"/>
