@@ -16,7 +16,7 @@
         <body name="tyre_R">
           <joint name="slip_R" type="hinge" axis="0 1 0" frictionloss="21.127961808" solreffriction="0.0002 1" solimpfriction="0.9 0.95 0.001 0.5 2"/>
           <inertial pos="0 0 0" mass="0.0795" diaginertia="0.00005 0.0001 0.00005"/>
-          <geom name="wheel_R" type="sphere" size="0.0508" condim="3" friction="6 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
+          <geom name="wheel_R" type="sphere" size="0.0508" condim="3" friction="3 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
         </body>
       </body>
       <body name="wheel_L" pos="-0.116 0.182 0">
@@ -25,7 +25,7 @@
         <body name="tyre_L">
           <joint name="slip_L" type="hinge" axis="0 1 0" frictionloss="21.127961808" solreffriction="0.0002 1" solimpfriction="0.9 0.95 0.001 0.5 2"/>
           <inertial pos="0 0 0" mass="0.0795" diaginertia="0.00005 0.0001 0.00005"/>
-          <geom name="wheel_L" type="sphere" size="0.0508" condim="3" friction="6 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
+          <geom name="wheel_L" type="sphere" size="0.0508" condim="3" friction="3 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
         </body>
       </body>
       <body name="link1" pos="0.1 0 0">

@@ -182,28 +182,56 @@ impl Sim {
         })
     }
 
-    /// Sets each slip hinge's friction-loss bound to Coulomb's `mu N r` for the
-    /// constraints `mj_fwdPosition` made, with `N` the wheel's normal force solved at
-    /// this state (with the bounds MuJoCo compiled, which hold the wheels: the load
-    /// hardly depends on whether they slip). The friction loss is a box constraint on
-    /// the hinge's rate, which MuJoCo does not couple to the contact's normal: the
-    /// Coulomb bound without the lift of a sliding contact (docs/contact.md §1
-    /// "Traction"). Both copies are set: the solver reads the island's, the noslip
-    /// pass the global one.
-    fn bound_traction(&mut self) {
-        let d = &mut self.data;
-        d.fwd_actuation();
-        d.fwd_acceleration();
-        d.fwd_constraint();
-        let normal = self.contacts_now().normal;
+    /// Each wheel's normal force and its friction force along the axle (chassis y)
+    /// from the contacts MuJoCo last solved, `[[N, F_lat]; 2]`.
+    fn wheel_loads(&self) -> [[f64; 2]; 2] {
+        let d = &self.data;
+        let x = d.xmat()[BASE];
+        let axle = [x[1], x[4], x[7]];
+        let mut out = [[0.0; 2]; 2];
+        for (i, con) in d.contact().iter().enumerate() {
+            let geom = if con.geom[0] == 0 {
+                con.geom[1]
+            } else {
+                con.geom[0]
+            };
+            let Some(w) = [GEOM_WHEEL_R, GEOM_WHEEL_L]
+                .iter()
+                .position(|g| *g as i32 == geom)
+            else {
+                continue;
+            };
+            let f = d.contact_force(i);
+            let frame = con.frame;
+            // the force in the contact frame (normal, two tangents), along the axle
+            let lateral: f64 = (0..3)
+                .map(|k| f[k] * (0..3).map(|j| frame[3 * k + j] * axle[j]).sum::<f64>())
+                .sum();
+            out[w][0] += f[0];
+            out[w][1] += lateral;
+        }
+        out
+    }
+
+    /// Sets the slip hinges' friction-loss bounds of the constraints `mj_fwdPosition`
+    /// made to Coulomb's friction circle at the wheels' loads `[[N, F_lat]; 2]`: the
+    /// traction torque may reach `r sqrt((mu N)^2 - F_lat^2)` (docs/contact.md §1
+    /// "Traction"). The friction loss is a box constraint on the hinge's rate, which
+    /// MuJoCo does not couple to the contact's normal: the Coulomb bound without the
+    /// lift of a sliding contact. Both copies are set: the solver reads the island's,
+    /// the noslip pass the global one.
+    fn set_bounds(&mut self, loads: [[f64; 2]; 2]) {
+        let (mu, r) = (self.mu, self.r);
         let d = &mut self.data;
         let rows: Vec<(usize, f64)> = (0..d.efc_type().len())
             .filter(|&i| d.efc_type()[i] == MjtConstraint::mjCNSTR_FRICTION_DOF)
             .filter_map(|i| {
-                let wheel = [DOF_SLIP_R, DOF_SLIP_L]
+                let w = [DOF_SLIP_R, DOF_SLIP_L]
                     .iter()
                     .position(|&k| d.efc_id()[i] as usize == k)?;
-                Some((i, self.mu * normal[wheel].max(0.0) * self.r))
+                let [n, lateral] = loads[w];
+                let along = (mu * n.max(0.0)).powi(2) - lateral * lateral;
+                Some((i, r * along.max(0.0).sqrt()))
             })
             .collect();
         for (i, bound) in rows {
@@ -214,11 +242,28 @@ impl Sim {
         }
     }
 
+    /// The traction bounds for the solve at this state (after `mj_step1` and the
+    /// applied forces): one fixed-point pass on the wheel loads, which depend on
+    /// the traction (it pitches the base) — a solve with the bounds of `seed`
+    /// (the previous step's loads), then the bounds of the loads it gives.
+    fn bound_traction(&mut self, seed: [[f64; 2]; 2]) {
+        self.set_bounds(seed);
+        self.data.fwd_actuation();
+        self.data.fwd_acceleration();
+        self.data.fwd_constraint();
+        let loads = self.wheel_loads();
+        self.set_bounds(loads);
+    }
+
     /// `mj_forward` with the traction bounds ([`Self::bound_traction`]): what the
     /// outputs and a restored state read.
+    /// Starts from unloaded wheels and takes two fixed-point passes, so that it
+    /// depends on the state only (a restored state computes the same).
     fn forward(&mut self) {
         self.data.step1();
-        self.bound_traction();
+        self.bound_traction([[0.0; 2]; 2]);
+        let loads = self.wheel_loads();
+        self.bound_traction(loads);
         self.data.fwd_actuation();
         self.data.fwd_acceleration();
         self.data.fwd_constraint();
@@ -376,10 +421,11 @@ impl Sim {
         self.data.set_time(t);
         let before = self.warnings();
         let mut load = self.caster_load();
+        let mut wheels = self.wheel_loads();
         for k in 0..n {
             self.data.step1();
             self.apply(drive, c.caster_rr, c.caster, r, load);
-            self.bound_traction();
+            self.bound_traction(wheels);
             self.data.step2();
             if let Some(w) = self.new_warning(&before) {
                 return Err(format!(
@@ -387,6 +433,7 @@ impl Sim {
                     k + 1
                 ));
             }
+            wheels = self.wheel_loads();
             if c.caster_rr > 0.0 {
                 load = self.caster_load();
             }
@@ -568,7 +615,9 @@ mod traction_tests {
             }
             rise = rise.max(sim.data.qpos()[2] - p.r);
         }
-        (n_min, rise, sim.contacts(p.r).slip)
+        let slip = sim.contacts(p.r).slip;
+        println!("mu = {mu}: lowest normal force R / L {n_min:.2?} N, base rise {rise:.1e} m, slip speed after 50 ms R / L {slip:.3?} m/s");
+        (n_min, rise, slip)
     }
 
     /// At mu = 0.5 the wheels cannot carry 2.7 N.m (the right one, about 30 N of

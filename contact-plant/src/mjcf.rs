@@ -187,12 +187,15 @@ pub fn wheel_diameter_inertia(p: &Params) -> f64 {
 }
 
 /// The tyre-ground contact's MuJoCo friction coefficient over `mu`. The traction is
-/// bounded at the slip hinge; the contact itself must stick, because MuJoCo's convex
-/// contact model pushes sliding bodies apart (a sliding contact's normal force grows
-/// with the friction it cannot deliver, docs/contact.md §1 "Traction"), which lifted
-/// a slipping wheel off the ground. 3 leaves the contact a friction force of
-/// `sqrt(3^2 - 1) mu N` across the wheel while it slips along.
-pub const GRIP: f64 = 3.0;
+/// bounded at the slip hinge (within Coulomb's friction circle); the contact itself
+/// must stick, because MuJoCo's convex contact model pushes sliding bodies apart (a
+/// sliding contact's normal force grows with the friction it cannot deliver,
+/// docs/contact.md §1 "Traction"), which lifted a slipping wheel off the ground. At
+/// 1 the contact sits on its cone whenever the wheel slips, and flickers off the
+/// ground; at 1.5 it did not once in the start-up runs of docs/contact.md. The price:
+/// a friction force across the wheel up to 1.5 `mu N` before the wheel skids
+/// sideways.
+pub const GRIP: f64 = 1.5;
 
 /// MuJoCo's noslip iterations (`<option noslip_iterations>`): they take the residual
 /// creep of the soft friction rows at the slip hinges from 3e-2 m/s to 2e-5 m/s
@@ -315,7 +318,9 @@ mod tests {
     fn non_physical_contacts_are_refused_by_name() {
         let ok = Contact::default();
         ok.validate(1e-3).unwrap();
-        let cases: [(fn(&mut Contact), &str); 7] = [
+        // a change to the defaults, and words the refusal must contain
+        type Case = (fn(&mut Contact), &'static str);
+        let cases: [Case; 7] = [
             (|c| c.mu = -0.1, "mu = -0.1"),
             (|c| c.solref[0] = 0.0, "zero or negative contact stiffness"),
             (|c| c.step = 0.0, "must be positive"),
