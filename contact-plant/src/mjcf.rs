@@ -191,10 +191,10 @@ pub fn wheel_diameter_inertia(p: &Params) -> f64 {
 /// must stick, because MuJoCo's convex contact model pushes sliding bodies apart (a
 /// sliding contact's normal force grows with the friction it cannot deliver,
 /// docs/contact.md §1 "Traction"), which lifted a slipping wheel off the ground. At
-/// 1 the contact sits on its cone whenever the wheel slips, and flickers off the
-/// ground; at 1.5 it did not once in the start-up runs of docs/contact.md. The price:
-/// a friction force across the wheel up to 1.5 `mu N` before the wheel skids
-/// sideways.
+/// 1 the contact sits on its cone whenever the wheel slips, and a wheel was unloaded
+/// in 0.8-28 % of the MuJoCo steps of the runs docs/contact.md lists; at 1.5 in
+/// none. The price: a friction force across the wheel up to 1.5 `mu N` before the
+/// wheel skids sideways.
 pub const GRIP: f64 = 1.5;
 
 /// MuJoCo's noslip iterations (`<option noslip_iterations>`): they take the residual
