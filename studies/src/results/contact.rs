@@ -37,6 +37,14 @@ fn options(case: i32, mu: f64, fmus: &FmuPaths, stop: Option<f64>) -> StudyOptio
     }
 }
 
+/// `o` with the controller's torque limits on (`limit_torque`: the amplifiers'
+/// saturation, docs/model.md).
+fn limited(mut o: StudyOptions) -> StudyOptions {
+    o.overrides
+        .push((Role::Controller, "limit_torque".into(), "true".into()));
+    o
+}
+
 /// Both laws' runs of one study: those that ran to the stop time, and those the
 /// contact plant refused part-way (`fmi2Error`: MuJoCo diverged), with the error.
 pub struct Group {
@@ -96,6 +104,8 @@ fn try_all(o: &StudyOptions) -> Result<Group> {
 pub struct ContactStudy {
     /// case 1's start-up at each of [`SCAN_MU`]: (mu, both laws)
     pub scan: Vec<(f64, Group)>,
+    /// the same with the controller's torque limits on ([`limited`])
+    pub scan_limited: Vec<(f64, Group)>,
     /// the low friction chosen from the scan ([`choose_low_mu`])
     pub low_mu: f64,
     /// cases 1-3 at [`HIGH_MU`] and at `low_mu`: (mu, per case both laws)
@@ -135,9 +145,11 @@ fn slip_table(scan: &[(f64, Group)]) -> Vec<(f64, bool, bool)> {
 
 /// Runs the scan and the cases (about 40 runs of the contact plant).
 pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
-    let mut scan = vec![];
+    let (mut scan, mut scan_limited) = (vec![], vec![]);
     for mu in SCAN_MU {
-        scan.push((mu, try_all(&options(1, mu, fmus, Some(SCAN_STOP)))?));
+        let o = options(1, mu, fmus, Some(SCAN_STOP));
+        scan.push((mu, try_all(&o)?));
+        scan_limited.push((mu, try_all(&limited(o))?));
     }
     let low_mu = choose_low_mu(&slip_table(&scan));
     let mut cases = vec![];
@@ -150,9 +162,28 @@ pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     }
     Ok(ContactStudy {
         scan,
+        scan_limited,
         low_mu,
         cases,
     })
+}
+
+/// The rows of a scan: mu, law, end-effector RMS over the scan, the slip cells.
+fn scan_table(md: &mut String, scan: &[(f64, Group)]) {
+    let _ = writeln!(
+        md,
+        "| mu | null space | end-effector RMS 2-{SCAN_STOP} s [m] | slipping rows | first slip | peak slip speed R / L [m/s] | min normal force R / L [N] | peak wheel torque R / L [N.m] |\n|---|---|---|---|---|---|---|---|"
+    );
+    for (mu, g) in scan {
+        for ns in [NullSpace::Kinematic, NullSpace::Dynamic] {
+            let _ = writeln!(
+                md,
+                "| {mu} | {} | {} |",
+                ns.name(),
+                law_cells(g, ns, 1, |o| e(o.metrics.tracking.ee_rms_after_transient))
+            );
+        }
+    }
 }
 
 fn slip_cells(o: &Outcome) -> String {
@@ -197,28 +228,20 @@ pub fn section(
     use NullSpace::{Dynamic, Kinematic};
     let mut written = vec![];
     let low = study.low_mu;
-    let runs = study.scan.len() * 2 + study.cases.iter().map(|(_, c)| c.len() * 2).sum::<usize>();
+    let runs = (study.scan.len() + study.scan_limited.len()) * 2
+        + study.cases.iter().map(|(_, c)| c.len() * 2).sum::<usize>();
     md.push_str("\n## 7. The contact plant: wheels on frictional contacts\n\n");
     let _ = writeln!(
         md,
-        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a sphere of radius `r` on the ground with friction coefficient `mu`, the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` from the first step on (the outputs at t = 0 precede the first contact solve) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md \"Bad input\") is a result too: the table gives the plant's message. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
+        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a sphere of radius `r` on the ground whose traction Coulomb's law with coefficient `mu` bounds (at a slip hinge between motor and tyre, docs/contact.md §1 \"Traction\"), the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` from the first step on (the outputs at t = 0 precede the first contact solve) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md §3; without torque limits this is the controller's doing: it assumes rolling wheels, so once a wheel slips its rate feedback raises the torque step after step until MuJoCo overflows) is a result too: the table gives the plant's message. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
     );
 
     // 7.1 the scan
     let _ = writeln!(
         md,
-        "### 7.1 Where the wheels slip: case 1's start-up (0 to {SCAN_STOP} s) against mu\n\n| mu | null space | end-effector RMS 2-{SCAN_STOP} s [m] | slipping rows | first slip | peak slip speed R / L [m/s] | min normal force R / L [N] | peak wheel torque R / L [N.m] |\n|---|---|---|---|---|---|---|---|"
+        "### 7.1 Where the wheels slip: case 1's start-up (0 to {SCAN_STOP} s) against mu\n"
     );
-    for (mu, g) in &study.scan {
-        for ns in [Kinematic, Dynamic] {
-            let _ = writeln!(
-                md,
-                "| {mu} | {} | {} |",
-                ns.name(),
-                law_cells(g, ns, 1, |o| e(o.metrics.tracking.ee_rms_after_transient))
-            );
-        }
-    }
+    scan_table(md, &study.scan);
     let first = |ns| {
         study
             .scan
@@ -274,6 +297,40 @@ pub fn section(
                 capitalize(&separating.join("; "))
             )
         },
+    );
+
+    // 7.1 again, with the torque limits
+    let _ = writeln!(
+        md,
+        "\nThe same scan with the controller's torque limits on (`--set NhwmmController.limit_torque=true`: each wheel's torque saturates at the amplifiers' limit, docs/model.md), as on the paper's hardware:\n"
+    );
+    scan_table(md, &study.scan_limited);
+    let limited_loses = |ns| {
+        study
+            .scan_limited
+            .iter()
+            .find(|(_, g)| g.loses_grip(ns))
+            .map(|(mu, _)| *mu)
+    };
+    let tracks_alone: Vec<String> = study
+        .scan_limited
+        .iter()
+        .filter(|(_, g)| g.loses_grip(Kinematic) && !g.loses_grip(Dynamic))
+        .map(|(mu, _)| mu.to_string())
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nWith the limits on, the kinematic law loses grip {}, the dynamic law {}; {}.",
+        say(limited_loses(Kinematic)),
+        say(limited_loses(Dynamic)),
+        if tracks_alone.is_empty() {
+            "no scanned mu has the dynamic law rolling where the kinematic law slips".to_owned()
+        } else {
+            format!(
+                "at mu = {} the dynamic law's wheels roll while the kinematic law's slip",
+                tracks_alone.join(", ")
+            )
+        }
     );
 
     // 7.2 the cases against the ideal plant
