@@ -144,10 +144,13 @@ fn start_up_slip(mu: f64) -> Slip {
 const START_UP: f64 = 0.05;
 /// A friction coefficient at which case 1's start-up slips.
 const LOW_MU: f64 = 1.6;
+/// One at which it does not: the kinematic law's first torque (2.67 N.m on the right
+/// wheel, which carries about 26 N) needs mu above 2.0 (docs/results.md section 7.1).
+const HIGH_MU: f64 = 3.0;
 
 #[test]
-fn slip_appears_at_low_friction_and_not_at_mu_2() {
-    let high = start_up_slip(2.0);
+fn slip_appears_at_low_friction_and_not_at_high() {
+    let high = start_up_slip(HIGH_MU);
     assert_eq!(high.slipping_steps, 0, "{high:?}");
     assert_eq!(high.first_slip, None);
     let low = start_up_slip(LOW_MU);
@@ -155,6 +158,6 @@ fn slip_appears_at_low_friction_and_not_at_mu_2() {
     assert!(low.first_slip.is_some_and(|t| t <= START_UP));
     let peak = |s: &Slip| s.max_slip_velocity[0].max(s.max_slip_velocity[1]);
     assert!(peak(&low) > 10.0 * peak(&high), "{low:?} {high:?}");
-    // at mu = 2 both wheels stay loaded
+    // at high friction both wheels stay loaded
     assert!(high.min_normal_force.iter().all(|n| *n > 10.0), "{high:?}");
 }
