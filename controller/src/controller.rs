@@ -280,7 +280,7 @@ mod tests {
     fn non_finite_measurement_gives_zero_torque_and_keeps_state() {
         let mut ctrl = Controller::new(ControllerConfig::default()).unwrap();
         ctrl.step(0.0, 1e-3, &moving(1.0), None);
-        let before = ctrl.clone();
+        let before = ctrl;
         let out = ctrl.step(
             1e-3,
             1e-3,
@@ -352,7 +352,7 @@ mod tests {
     #[test]
     fn step_uses_the_current_sample_and_the_trajectory_at_t_k() {
         let mut a = Controller::new(ideal()).unwrap();
-        let mut b = a.clone();
+        let mut b = a;
         let t = 2.345;
         let out_a = a.step(t, 1e-3, &moving(1.0), None);
         let out_b = b.step(

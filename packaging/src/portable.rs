@@ -254,32 +254,6 @@ pub fn check(bytes: &[u8], what: &str) -> Result<Findings> {
     Ok(found)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn versions_parse_and_compare_numerically() {
-        assert_eq!(parse_version("2.17"), Some((2, 17)));
-        assert_eq!(parse_version("2.2.5"), Some((2, 2)));
-        assert_eq!(parse_version("2"), Some((2, 0)));
-        assert_eq!(parse_version("PRIVATE"), None);
-        assert!(parse_version("2.34").unwrap() > GLIBC_FLOOR);
-        assert!(parse_version("2.3.4").unwrap() < GLIBC_FLOOR);
-    }
-
-    #[test]
-    fn the_zig_target_names_the_floor() {
-        assert_eq!(zig_target(), "x86_64-unknown-linux-gnu.2.17");
-    }
-
-    #[test]
-    fn non_elf_input_is_an_error() {
-        let e = inspect(b"not an ELF file").unwrap_err().to_string();
-        assert!(e.contains("ELF"), "{e}");
-    }
-}
-
 /// A library an FMU carries beside its binary (`[package.metadata.nhwmm] bundle`):
 /// an x86_64 ELF whose glibc needs are at most `floor`, the FMU's declared floor. Its
 /// exports and size are its own (MuJoCo exports its C API), so they are not checked.
@@ -306,4 +280,30 @@ pub fn check_bundled(bytes: &[u8], floor: (u32, u32), what: &str) -> Result<Find
         );
     }
     Ok(found)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn versions_parse_and_compare_numerically() {
+        assert_eq!(parse_version("2.17"), Some((2, 17)));
+        assert_eq!(parse_version("2.2.5"), Some((2, 2)));
+        assert_eq!(parse_version("2"), Some((2, 0)));
+        assert_eq!(parse_version("PRIVATE"), None);
+        assert!(parse_version("2.34").unwrap() > GLIBC_FLOOR);
+        assert!(parse_version("2.3.4").unwrap() < GLIBC_FLOOR);
+    }
+
+    #[test]
+    fn the_zig_target_names_the_floor() {
+        assert_eq!(zig_target(), "x86_64-unknown-linux-gnu.2.17");
+    }
+
+    #[test]
+    fn non_elf_input_is_an_error() {
+        let e = inspect(b"not an ELF file").unwrap_err().to_string();
+        assert!(e.contains("ELF"), "{e}");
+    }
 }
