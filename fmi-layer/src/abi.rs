@@ -108,14 +108,18 @@ unsafe fn string_arg<'a>(s: fmi2String) -> Option<&'a str> {
     }
 }
 
+/// `fmi2GetTypesPlatform`: `"default"`, the platform types of [`crate::ffi`].
 pub fn get_types_platform() -> *const c_char {
     c"default".as_ptr()
 }
 
+/// `fmi2GetVersion`: `"2.0"`.
 pub fn get_version() -> *const c_char {
     c"2.0".as_ptr()
 }
 
+/// `nhwmmModelDescription` (the project's own export): the modelDescription.xml of
+/// `M`, NUL-terminated, or null if its declaration is invalid.
 pub fn model_description_xml<M: Exported>() -> *const c_char {
     catch_unwind(|| match M::described() {
         Ok(d) => d.xml_c.as_ptr(),
@@ -237,6 +241,8 @@ fn has_uri_scheme(uri: &str) -> bool {
     }
 }
 
+/// `fmi2FreeInstance`: frees the instance (a null `c` is ignored).
+///
 /// # Safety
 /// `c` null or from `instantiate::<M>` and not yet freed.
 pub unsafe fn free_instance<M: Exported>(c: fmi2Component) {
@@ -253,6 +259,8 @@ pub unsafe fn free_instance<M: Exported>(c: fmi2Component) {
     }));
 }
 
+/// `fmi2SetDebugLogging`: all categories if `n` is 0, else the named ones.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_debug_logging<M: Exported>(
@@ -278,6 +286,8 @@ pub unsafe fn set_debug_logging<M: Exported>(
     }
 }
 
+/// `fmi2SetupExperiment`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn setup_experiment<M: Exported>(
@@ -305,6 +315,7 @@ pub unsafe fn setup_experiment<M: Exported>(
 macro_rules! simple_call {
     ($(#[$doc:meta])* $fn_name:ident, $c_name:literal, $method:ident) => {
         $(#[$doc])*
+        ///
         /// # Safety
         /// See the module documentation.
         pub unsafe fn $fn_name<M: Exported>(c: fmi2Component) -> fmi2Status {
@@ -319,18 +330,26 @@ macro_rules! simple_call {
 }
 
 simple_call!(
+    /// `fmi2EnterInitializationMode`.
     enter_initialization_mode,
     "fmi2EnterInitializationMode",
     enter_initialization_mode
 );
 simple_call!(
+    /// `fmi2ExitInitializationMode`.
     exit_initialization_mode,
     "fmi2ExitInitializationMode",
     exit_initialization_mode
 );
-simple_call!(terminate, "fmi2Terminate", terminate);
-simple_call!(reset, "fmi2Reset", reset);
+simple_call!(
+    /// `fmi2Terminate`.
+    terminate, "fmi2Terminate", terminate);
+simple_call!(
+    /// `fmi2Reset`.
+    reset, "fmi2Reset", reset);
 
+/// `fmi2GetReal`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_real<M: Exported>(
@@ -347,6 +366,8 @@ pub unsafe fn get_real<M: Exported>(
     }
 }
 
+/// `fmi2GetInteger`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_integer<M: Exported>(
@@ -363,6 +384,8 @@ pub unsafe fn get_integer<M: Exported>(
     }
 }
 
+/// `fmi2GetBoolean`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_boolean<M: Exported>(
@@ -379,6 +402,9 @@ pub unsafe fn get_boolean<M: Exported>(
     }
 }
 
+/// `fmi2GetString`: the strings stay valid until the next `fmi2GetString` or
+/// `fmi2FreeInstance` of this instance.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_string<M: Exported>(
@@ -401,6 +427,8 @@ pub unsafe fn get_string<M: Exported>(
     }
 }
 
+/// `fmi2SetReal`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_real<M: Exported>(
@@ -425,6 +453,8 @@ pub unsafe fn set_real<M: Exported>(
     }
 }
 
+/// `fmi2SetInteger`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_integer<M: Exported>(
@@ -441,6 +471,8 @@ pub unsafe fn set_integer<M: Exported>(
     }
 }
 
+/// `fmi2SetBoolean`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_boolean<M: Exported>(
@@ -457,6 +489,8 @@ pub unsafe fn set_boolean<M: Exported>(
     }
 }
 
+/// `fmi2SetString`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_string<M: Exported>(
@@ -480,6 +514,8 @@ pub unsafe fn set_string<M: Exported>(
     }
 }
 
+/// `fmi2GetFMUstate`: saves into `*state`, reusing a state of this FMU found there.
+///
 /// # Safety
 /// See the module documentation; `state` null or pointing to a state pointer.
 pub unsafe fn get_fmu_state<M: Exported>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
@@ -516,6 +552,8 @@ unsafe fn state_bytes<'a>(state: fmi2FMUstate) -> CallResult<&'a [u8]> {
     Ok(&b.bytes)
 }
 
+/// `fmi2SetFMUstate`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_fmu_state<M: Exported>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
@@ -527,6 +565,8 @@ pub unsafe fn set_fmu_state<M: Exported>(c: fmi2Component, state: fmi2FMUstate) 
     }
 }
 
+/// `fmi2FreeFMUstate`: frees `*state` and sets it to null.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn free_fmu_state<M: Exported>(
@@ -550,6 +590,8 @@ pub unsafe fn free_fmu_state<M: Exported>(
     }
 }
 
+/// `fmi2SerializedFMUstateSize`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn serialized_fmu_state_size<M: Exported>(
@@ -569,6 +611,8 @@ pub unsafe fn serialized_fmu_state_size<M: Exported>(
     }
 }
 
+/// `fmi2SerializeFMUstate`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn serialize_fmu_state<M: Exported>(
@@ -594,6 +638,8 @@ pub unsafe fn serialize_fmu_state<M: Exported>(
     }
 }
 
+/// `fmi2DeSerializeFMUstate`.
+///
 /// Checks the blob fully (by restoring it into a scratch copy of this instance)
 /// before handing out an FMU state, so a foreign or corrupt blob is refused here.
 ///
@@ -644,6 +690,8 @@ unsafe fn unsupported<M: Exported>(c: fmi2Component, call: Call, why: &'static s
     }
 }
 
+/// `fmi2GetDirectionalDerivative`: refused (`providesDirectionalDerivative` is false).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_directional_derivative<M: Exported>(c: fmi2Component) -> fmi2Status {
@@ -656,6 +704,8 @@ pub unsafe fn get_directional_derivative<M: Exported>(c: fmi2Component) -> fmi2S
     }
 }
 
+/// `fmi2SetRealInputDerivatives`: refused (`canInterpolateInputs` is false).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn set_real_input_derivatives<M: Exported>(c: fmi2Component) -> fmi2Status {
@@ -668,6 +718,8 @@ pub unsafe fn set_real_input_derivatives<M: Exported>(c: fmi2Component) -> fmi2S
     }
 }
 
+/// `fmi2GetRealOutputDerivatives`: refused (`maxOutputDerivativeOrder` is 0).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_real_output_derivatives<M: Exported>(c: fmi2Component) -> fmi2Status {
@@ -680,6 +732,8 @@ pub unsafe fn get_real_output_derivatives<M: Exported>(c: fmi2Component) -> fmi2
     }
 }
 
+/// `fmi2CancelStep`: refused (no step is ever pending).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn cancel_step<M: Exported>(c: fmi2Component) -> fmi2Status {
@@ -692,6 +746,8 @@ pub unsafe fn cancel_step<M: Exported>(c: fmi2Component) -> fmi2Status {
     }
 }
 
+/// `fmi2DoStep`: one synchronous step; `noSetFMUStatePriorToCurrentPoint` is ignored.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn do_step<M: Exported>(
@@ -742,6 +798,8 @@ unsafe fn status_query<M: Exported, T>(
     }
 }
 
+/// `fmi2GetStatus`: `fmi2Discard` for every kind.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_status<M: Exported>(
@@ -752,6 +810,8 @@ pub unsafe fn get_status<M: Exported>(
     unsafe { status_query::<M, fmi2Status>(c, "fmi2GetStatus", kind, out, |_, _| None) }
 }
 
+/// `fmi2GetRealStatus`: only `fmi2LastSuccessfulTime`.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_real_status<M: Exported>(
@@ -766,6 +826,8 @@ pub unsafe fn get_real_status<M: Exported>(
     }
 }
 
+/// `fmi2GetIntegerStatus`: `fmi2Discard` for every kind.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_integer_status<M: Exported>(
@@ -776,6 +838,8 @@ pub unsafe fn get_integer_status<M: Exported>(
     unsafe { status_query::<M, fmi2Integer>(c, "fmi2GetIntegerStatus", kind, out, |_, _| None) }
 }
 
+/// `fmi2GetBooleanStatus`: only `fmi2Terminated` (always false).
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_boolean_status<M: Exported>(
@@ -791,6 +855,8 @@ pub unsafe fn get_boolean_status<M: Exported>(
     }
 }
 
+/// `fmi2GetStringStatus`: `fmi2Discard` for every kind.
+///
 /// # Safety
 /// See the module documentation.
 pub unsafe fn get_string_status<M: Exported>(

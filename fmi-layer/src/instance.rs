@@ -30,6 +30,8 @@ struct Saved<M> {
     model: Option<M>,
 }
 
+/// One FMU instance: its state machine [`Phase`], time, variable values and model,
+/// with the semantics of every FMI call (the ABI's `fmi2Component` wraps one).
 pub struct Instance<M: Model> {
     pub(crate) described: &'static Described,
     pub(crate) logger: Logger,
@@ -52,6 +54,8 @@ pub struct Instance<M: Model> {
 pub type CallResult<T = ()> = Result<T, String>;
 
 impl<M: Model> Instance<M> {
+    /// A new instance in [`Phase::Instantiated`], with the declaration's start values
+    /// (as after `fmi2Instantiate`).
     pub fn new(described: &'static Described, logger: Logger) -> Self {
         let values = Values::from_starts(&described.info);
         Self {
@@ -69,6 +73,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// The current state of the FMI state machine.
     pub fn phase(&self) -> Phase {
         self.phase
     }
@@ -78,10 +83,12 @@ impl<M: Model> Instance<M> {
         self.phase = Phase::Error;
     }
 
+    /// The instance's logger.
     pub fn logger(&self) -> &Logger {
         &self.logger
     }
 
+    /// The instance's logger, for `fmi2SetDebugLogging`.
     pub fn logger_mut(&mut self) -> &mut Logger {
         &mut self.logger
     }
@@ -99,6 +106,8 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// `fmi2SetupExperiment`: refuses a non-finite start, a stop before it or a
+    /// non-positive tolerance (the tolerance is checked, not stored).
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -120,6 +129,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> CallResult {
         self.require(Call::EnterInitializationMode)?;
         self.phase = Phase::InitializationMode;
@@ -146,12 +156,14 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> CallResult {
         self.require(Call::Terminate)?;
         self.phase = Phase::Terminated;
         Ok(())
     }
 
+    /// `fmi2Reset`: a new instance with the start values, keeping the logger.
     pub fn reset(&mut self) -> CallResult {
         self.require(Call::Reset)?;
         *self = Self::new(
@@ -202,6 +214,7 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// `fmi2GetReal`: refuses the whole call if one `vr` is not a Real.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
         self.get(vrs, out, VarType::Real, |v| match v {
             Value::Real(x) => Some(*x),
@@ -209,6 +222,7 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    /// `fmi2GetInteger`: refuses the whole call if one `vr` is not an Integer.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
         self.get(vrs, out, VarType::Integer, |v| match v {
             Value::Integer(x) => Some(*x),
@@ -225,6 +239,7 @@ impl<M: Model> Instance<M> {
         })
     }
 
+    /// `fmi2GetString`: refuses the whole call if one `vr` is not a String.
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> CallResult {
         self.get(vrs, out, VarType::String, |v| match v {
             Value::String(x) => Some(x.clone()),
@@ -268,6 +283,8 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// `fmi2SetReal`: each value must be settable now, finite and within its bounds;
+    /// otherwise nothing is written.
     pub fn set_real(&mut self, vrs: &[u32], xs: &[f64]) -> CallResult {
         self.set(
             vrs,
@@ -279,6 +296,8 @@ impl<M: Model> Instance<M> {
         )
     }
 
+    /// `fmi2SetInteger`: each value must be settable now and within its bounds;
+    /// otherwise nothing is written.
     pub fn set_integer(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
         self.set(
             vrs,
@@ -302,6 +321,7 @@ impl<M: Model> Instance<M> {
         )
     }
 
+    /// `fmi2SetString`: each variable must be settable now; otherwise nothing is written.
     pub fn set_string(&mut self, vrs: &[u32], xs: &[&str]) -> CallResult {
         self.set(
             vrs,
@@ -383,6 +403,7 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: the end of the last successful step.
     pub fn last_successful_time(&self) -> CallResult<f64> {
         self.require(Call::GetStatus)?;
         Ok(self.time)

@@ -8,6 +8,8 @@
 //! ([`values`]), logging through the master's callback ([`logger`]) and the
 //! serialized FMU state ([`snapshot`]).
 
+#![deny(missing_docs)]
+
 pub mod abi;
 pub mod declare;
 pub mod enumerated;

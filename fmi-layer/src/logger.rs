@@ -105,6 +105,7 @@ impl Logger {
         Self::new(None, std::ptr::null_mut(), "", Vec::new(), false)
     }
 
+    /// The instance name given to `fmi2Instantiate`, as passed to the callback.
     pub fn instance_name(&self) -> &str {
         self.instance_name.to_str().unwrap_or("")
     }
@@ -184,10 +185,13 @@ impl Logger {
         self.log(status, status_category(status), message);
     }
 
+    /// Logs `message` with `fmi2Error`, under `logStatusError`.
     pub fn error(&self, message: &str) {
         self.status(Status::Error, message);
     }
 
+    /// Logs `message` with `fmi2Warning`, under `logStatusWarning`; a call made
+    /// through [`crate::abi`] that would return `fmi2OK` then returns `fmi2Warning`.
     pub fn warning(&self, message: &str) {
         self.status(Status::Warning, message);
     }

@@ -3,21 +3,39 @@
 
 use serde::{Deserialize, Serialize};
 
-/// The states of a co-simulation slave. `StepInProgress` never occurs: `fmi2DoStep`
-/// is synchronous (`canRunAsynchronuously = false`).
+/// The states of a co-simulation slave (FMI 2.0 CS section 4.2.4), each named after
+/// the standard's state. `StepInProgress` never occurs: `fmi2DoStep` is synchronous
+/// (`canRunAsynchronuously = false`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
+    /// `instantiated`: after `fmi2Instantiate` or `fmi2Reset`; parameters and start
+    /// values may be set, `fmi2SetupExperiment` called.
     Instantiated,
+    /// `initializationMode`: between `fmi2EnterInitializationMode` and
+    /// `fmi2ExitInitializationMode`; inputs and parameters may be set, outputs read.
     InitializationMode,
+    /// `stepComplete` (of `slaveInitialized`): after `fmi2ExitInitializationMode` or a
+    /// successful `fmi2DoStep`; the only state in which `fmi2DoStep` is allowed.
     StepComplete,
+    /// `stepFailed`: `fmi2DoStep` returned `fmi2Discard`. Never entered here: a failed
+    /// step goes to [`Phase::Error`].
     StepFailed,
+    /// `stepCanceled`: a pending step was canceled by `fmi2CancelStep`. Never entered
+    /// here: no step is ever pending.
     StepCanceled,
+    /// `terminated`: after `fmi2Terminate`; outputs may still be read.
     Terminated,
+    /// `error`: entered here when `fmi2DoStep` fails or the model panics (a refused
+    /// call returns `fmi2Error` but keeps the state, see [`crate::instance`]); reads,
+    /// FMU state calls, `fmi2Reset` and `fmi2FreeInstance` remain allowed.
     Error,
+    /// `fatal`: the model computations are irreparably corrupted; no call is allowed.
+    /// Never entered here.
     Fatal,
 }
 
 impl Phase {
+    /// The standard's name of the state (`"stepComplete"`, ...), for log lines.
     pub fn name(self) -> &'static str {
         match self {
             Self::Instantiated => "instantiated",
@@ -32,33 +50,59 @@ impl Phase {
     }
 }
 
-/// Every instance function of the FMI 2.0 CS API, for the permission table.
+/// Every instance function of the FMI 2.0 CS API, for the permission table of
+/// section 4.2.4 ([`Call::allowed_in`]); each typed family (`fmi2GetReal`, ...) is one
+/// variant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Call {
+    /// `fmi2SetDebugLogging`: turns log categories on or off.
     SetDebugLogging,
+    /// `fmi2FreeInstance`: releases the instance.
     FreeInstance,
+    /// `fmi2SetupExperiment`: tolerance, start and stop time.
     SetupExperiment,
+    /// `fmi2EnterInitializationMode`: to [`Phase::InitializationMode`].
     EnterInitializationMode,
+    /// `fmi2ExitInitializationMode`: configures and starts the model, to [`Phase::StepComplete`].
     ExitInitializationMode,
+    /// `fmi2Terminate`: ends the simulation, to [`Phase::Terminated`].
     Terminate,
+    /// `fmi2Reset`: back to [`Phase::Instantiated`] with the start values.
     Reset,
+    /// `fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`, `fmi2GetString`.
     Get,
+    /// `fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`, `fmi2SetString`.
     Set,
+    /// `fmi2GetFMUstate`: saves the instance state.
     GetFmuState,
+    /// `fmi2SetFMUstate`: restores a saved state.
     SetFmuState,
+    /// `fmi2FreeFMUstate`: releases a saved state.
     FreeFmuState,
+    /// `fmi2SerializedFMUstateSize`: the byte size of a saved state.
     SerializedFmuStateSize,
+    /// `fmi2SerializeFMUstate`: copies a saved state into bytes.
     SerializeFmuState,
+    /// `fmi2DeSerializeFMUstate`: makes a saved state from bytes.
     DeSerializeFmuState,
+    /// `fmi2GetDirectionalDerivative` (not provided).
     GetDirectionalDerivative,
+    /// `fmi2SetRealInputDerivatives` (not provided: inputs are held over a step).
     SetRealInputDerivatives,
+    /// `fmi2GetRealOutputDerivatives` (not provided).
     GetRealOutputDerivatives,
+    /// `fmi2DoStep`: one communication step.
     DoStep,
+    /// `fmi2CancelStep` (not provided: no step is ever pending).
     CancelStep,
+    /// `fmi2GetStatus`, `fmi2GetRealStatus`, `fmi2GetIntegerStatus`, `fmi2GetBooleanStatus`,
+    /// `fmi2GetStringStatus`.
     GetStatus,
 }
 
 impl Call {
+    /// The C name of the function (`"fmi2DoStep"`, ...; `fmi2GetXXX` for a family),
+    /// for log lines.
     pub fn name(self) -> &'static str {
         match self {
             Self::SetDebugLogging => "fmi2SetDebugLogging",

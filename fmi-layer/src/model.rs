@@ -91,8 +91,11 @@ pub fn model_info(
 
 /// A model's declaration, validated, with its GUID and XML, built once per process.
 pub struct Described {
+    /// The declaration, with the layer's `logCalls` category added.
     pub info: ModelInfo,
+    /// The GUID of the declaration ([`ModelInfo::guid`]), checked at `fmi2Instantiate`.
     pub guid: String,
+    /// The modelDescription.xml of the declaration ([`ModelInfo::to_xml`]).
     pub xml: String,
     /// `xml` NUL-terminated, for the exported `nhwmmModelDescription` symbol
     pub xml_c: std::ffi::CString,

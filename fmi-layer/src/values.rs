@@ -15,9 +15,13 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, PartialEq, Serialize, Deserialize)]
 #[repr(u8)]
 pub enum Value {
+    /// An fmi2Real.
     Real(f64),
+    /// An fmi2Integer.
     Integer(i32),
+    /// An fmi2Boolean, as a Rust `bool`.
     Boolean(bool),
+    /// An fmi2String, owned.
     String(String),
 }
 
@@ -97,10 +101,12 @@ impl Values {
         )
     }
 
+    /// The number of variables.
     pub fn len(&self) -> usize {
         self.0.len()
     }
 
+    /// Whether the model declares no variable.
     pub fn is_empty(&self) -> bool {
         self.0.is_empty()
     }
@@ -156,18 +162,21 @@ impl Values {
         }
     }
 
+    /// Writes the Integer at `vr` (nothing at a raw value reference of another type).
     pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
         if let Some(slot @ Value::Integer(_)) = self.0.get_mut(vr.into().vr() as usize) {
             *slot = Value::Integer(x);
         }
     }
 
+    /// Writes the Boolean at `vr` (nothing at a raw value reference of another type).
     pub fn set_boolean(&mut self, vr: impl Into<BoolVar>, x: bool) {
         if let Some(slot @ Value::Boolean(_)) = self.0.get_mut(vr.into().vr() as usize) {
             *slot = Value::Boolean(x);
         }
     }
 
+    /// Writes the String at `vr` (nothing at a raw value reference of another type).
     pub fn set_string(&mut self, vr: impl Into<StrVar>, x: &str) {
         if let Some(Value::String(s)) = self.0.get_mut(vr.into().vr() as usize) {
             x.clone_into(s);
