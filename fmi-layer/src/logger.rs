@@ -198,7 +198,7 @@ impl Logger {
 
     /// The trace line of the running call under `logCalls` (the closure runs only
     /// when that is enabled). Inside a call made through [`crate::abi`] it is held
-    /// and logged by [`Self::end_call`] with the status the call returns.
+    /// and logged when the call ends, with the status it returns.
     pub fn call(&self, line: impl FnOnce() -> String) {
         if self.trace_calls {
             *self.pending_call.borrow_mut() = Some(line());

@@ -75,7 +75,7 @@ impl Value {
 }
 
 /// Every variable's value; the model reads parameters and inputs and writes
-/// outputs here, the FMI getters and setters go through [`Values::check_set`].
+/// outputs here, the FMI getters and setters go through [`check_set`].
 #[derive(Debug, PartialEq, Serialize, Deserialize)]
 pub struct Values(Vec<Value>);
 
