@@ -27,6 +27,7 @@
 //!   command is ignored. [`Board`] is its [`Hardware`], through one `Connection`
 //!   per link.
 
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 use nalgebra::Vector2;

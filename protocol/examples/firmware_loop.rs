@@ -90,7 +90,7 @@ fn exchange(
     got
 }
 
-pub fn main() {
+fn main() {
     let settings = Settings {
         pwm_bits: 11,
         watchdog_us: 50_000,
@@ -178,4 +178,11 @@ pub fn main() {
         "firmware loop: handshake, 100 commands, a resend, the watchdog after 99.5 ms of silence; board state {} bytes",
         std::mem::size_of::<BoardLink>()
     );
+}
+
+// `cargo test` runs the example (protocol/Cargo.toml: `test = true`), checked step
+// by step by its own assertions.
+#[test]
+fn the_firmware_example_runs_the_protocol() {
+    main();
 }

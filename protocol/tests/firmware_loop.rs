@@ -1,13 +1,5 @@
-//! Runs the firmware example (`examples/firmware_loop.rs`): the board-side loop of
-//! PROTOCOL.md section 6 against a fake UART, checked step by step.
-
-#[path = "../examples/firmware_loop.rs"]
-mod firmware_loop;
-
-#[test]
-fn the_firmware_example_runs_the_protocol() {
-    firmware_loop::main();
-}
+//! The wire lengths of the firmware example's messages (`examples/firmware_loop.rs`,
+//! the board-side loop of PROTOCOL.md section 6, which `cargo test` runs itself).
 
 /// The wire lengths PROTOCOL.md section 6 quotes for the baud-rate budget.
 #[test]

@@ -12,6 +12,7 @@
 //!   many runs in one process (the Python package `nhwmm`, python/)
 //! - [`error`]: the crate's [`Error`]
 
+#![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
 pub mod animate;
