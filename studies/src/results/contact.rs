@@ -120,10 +120,12 @@ fn slips(o: &Outcome) -> bool {
 }
 
 /// The low friction of the study from the scan's `(mu, kinematic law loses grip,
-/// dynamic law loses grip)` (slips or diverges), high to low: the highest `mu` at which the kinematic law slips and the
+/// dynamic law loses grip)` (slips or diverges), high to low, below [`HIGH_MU`] (the
+/// other friction of 7.2): the highest `mu` at which the kinematic law slips and the
 /// dynamic one does not (where the torque claim would matter), else the highest at
 /// which either slips, else the lowest scanned.
 pub fn choose_low_mu(scan: &[(f64, bool, bool)]) -> f64 {
+    let scan: Vec<_> = scan.iter().filter(|(mu, ..)| *mu < HIGH_MU).collect();
     scan.iter()
         .find(|(_, k, d)| *k && !*d)
         .or_else(|| scan.iter().find(|(_, k, d)| *k || *d))
@@ -284,7 +286,7 @@ pub fn section(
     };
     let _ = writeln!(
         md,
-        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`studies/src/results/contact.rs`).",
+        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`studies/src/results/contact.rs`).",
         say(first(Kinematic)),
         say(first(Dynamic)),
         say(first_fail(Kinematic)),
@@ -476,6 +478,8 @@ mod tests {
             1.4
         );
         assert_eq!(choose_low_mu(&scan(&[n; 8])), 0.1);
+        // the kinematic law slipping already at HIGH_MU: the low friction lies below it
+        assert_eq!(choose_low_mu(&scan(&[k, k, n, b, b, b, b, b])), 1.8);
         assert_eq!(capitalize("at mu"), "At mu");
     }
 }
