@@ -170,6 +170,13 @@ pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     })
 }
 
+/// The highest mu of a scan (high to low) at which law `ns` loses grip.
+fn first_losing(scan: &[(f64, Group)], ns: NullSpace) -> Option<f64> {
+    scan.iter()
+        .find(|(_, g)| g.loses_grip(ns))
+        .map(|(mu, _)| *mu)
+}
+
 /// The rows of a scan: mu, law, end-effector RMS over the scan, the slip cells.
 fn scan_table(md: &mut String, scan: &[(f64, Group)]) {
     let _ = writeln!(
@@ -244,13 +251,7 @@ pub fn section(
         "### 7.1 Where the wheels slip: case 1's start-up (0 to {SCAN_STOP} s) against mu\n"
     );
     scan_table(md, &study.scan);
-    let first = |ns| {
-        study
-            .scan
-            .iter()
-            .find(|(_, g)| g.loses_grip(ns))
-            .map(|(mu, _)| *mu)
-    };
+    let first = |ns| first_losing(&study.scan, ns);
     let first_fail = |ns| {
         study
             .scan
@@ -307,13 +308,7 @@ pub fn section(
         "\nThe same scan with the controller's torque limits on (`--set NhwmmController.limit_torque=true`: each wheel's torque saturates at the amplifiers' limit, docs/model.md), as on the paper's hardware:\n"
     );
     scan_table(md, &study.scan_limited);
-    let limited_loses = |ns| {
-        study
-            .scan_limited
-            .iter()
-            .find(|(_, g)| g.loses_grip(ns))
-            .map(|(mu, _)| *mu)
-    };
+    let limited_loses = |ns| first_losing(&study.scan_limited, ns);
     let tracks_alone: Vec<String> = study
         .scan_limited
         .iter()
