@@ -177,6 +177,24 @@ fn first_losing(scan: &[(f64, Group)], ns: NullSpace) -> Option<f64> {
         .map(|(mu, _)| *mu)
 }
 
+/// The end-effector RMS error after the transient above which a run has lost the
+/// path [m] (the contact plant at high friction tracks to about 1e-6 m).
+const OFF_PATH: f64 = 1e-4;
+
+/// The highest mu of a scan (high to low) at which law `ns` loses the path: its run
+/// diverged or its end-effector RMS error after the transient exceeds [`OFF_PATH`].
+fn first_off_path(scan: &[(f64, Group)], ns: NullSpace) -> Option<f64> {
+    scan.iter()
+        .find(|(_, g)| {
+            g.failure(ns).is_some()
+                || g.ok(ns).is_some_and(|o| {
+                    let e = o.metrics.tracking.ee_rms_after_transient;
+                    e.is_nan() || e > OFF_PATH
+                })
+        })
+        .map(|(mu, _)| *mu)
+}
+
 /// The rows of a scan: mu, law, end-effector RMS over the scan, the slip cells.
 fn scan_table(md: &mut String, scan: &[(f64, Group)]) {
     let _ = writeln!(
@@ -315,11 +333,14 @@ pub fn section(
         .filter(|(_, g)| g.loses_grip(Kinematic) && !g.loses_grip(Dynamic))
         .map(|(mu, _)| mu.to_string())
         .collect();
+    let loses_path = |ns| first_off_path(&study.scan_limited, ns);
     let _ = writeln!(
         md,
-        "\nWith the limits on, the kinematic law loses grip {}, the dynamic law {}; {}.",
+        "\nWith the limits on, the kinematic law loses grip {}, the dynamic law {}; the kinematic law loses the path (end-effector RMS over 2-{SCAN_STOP} s above {OFF_PATH} m, or the run diverges) {}, the dynamic law {}; {}.",
         say(limited_loses(Kinematic)),
         say(limited_loses(Dynamic)),
+        say(loses_path(Kinematic)),
+        say(loses_path(Dynamic)),
         if tracks_alone.is_empty() {
             "no scanned mu has the dynamic law rolling where the kinematic law slips".to_owned()
         } else {
