@@ -4,7 +4,8 @@
 # loopback TCP and over a pty, on the machine as it is ("idle") and beside a
 # CPU-heavy process (one busy loop per core, normal priority: "loaded"). Prints one
 # markdown table: overruns, step-start jitter p50/p99/p99.9/max, round trip p50/p99,
-# physics ticks between consecutive reports (0 / 1 / 2 / 3+).
+# physics ticks between consecutive reports (0 / 1 / 2 / 3+), and the CPU time the
+# host took from the machine meanwhile (steal).
 #
 #   tools/bench_link.sh [--seconds S] [--before REV]
 #
@@ -58,26 +59,39 @@ trap stop_load EXIT
 
 # The old bench prints no markdown: its lines turned into a row ("-" for what it
 # does not measure).
+# CPU time the host took from this machine so far [ms] (steal, /proc/stat, 10 ms ticks)
+steal_ms() { awk '/^cpu /{print $9 * 10}' /proc/stat; }
+
 old_row() {
-    local label="$1" out="$2"
+    local label="$1" out="$2" steal="$3"
     local jitter rtt overruns
     jitter=$(grep 'step start jitter' <<<"$out" | sed -E 's/.*p50 ([0-9.]+) us, p99 ([0-9.]+) us, max ([0-9.]+) us.*/\1 \/ \2 \/ - \/ \3/')
     rtt=$(grep 'round trip in the loop' <<<"$out" | sed -E 's/.*p50 ([0-9.]+) us, p99 ([0-9.]+) us.*/\1 \/ \2/')
     overruns=$(grep -o 'overruns [0-9]*' <<<"$out" | awk '{print $2}')
-    echo "| $label | $overruns | $jitter | $rtt | - |"
+    echo "| $label | $overruns | $jitter | $rtt | - | $steal |"
 }
 
-echo "| run ($seconds s at 1 kHz) | overruns | step-start jitter p50 / p99 / p99.9 / max [us] | round trip p50 / p99 [us] | physics ticks per step 0 / 1 / 2 / 3+ |"
-echo "|---|---|---|---|---|"
+# what the machine itself takes away from a busy loop on each CPU, idle: no pacing
+# can hide a gap in which its CPU does not run
+probe=$("$after_bench" --stall-probe "$seconds")
+
+echo "| run ($seconds s at 1 kHz) | overruns | step-start jitter p50 / p99 / p99.9 / max [us] | round trip p50 / p99 [us] | physics ticks per step 0 / 1 / 2 / 3+ | host steal [ms] |"
+echo "|---|---|---|---|---|---|"
 for load in idle loaded; do
     [ "$load" = loaded ] && start_load
     for link in tcp pty; do
         args=(--seconds "$seconds")
         [ "$link" = pty ] && args+=(--pty)
         if [ -n "$before_bench" ]; then
-            old_row "before: $link, $load" "$("$before_bench" "${args[@]}")"
+            s0=$(steal_ms)
+            out=$("$before_bench" "${args[@]}")
+            # the whole invocation (the back-to-back round trips too)
+            old_row "before: $link, $load" "$out" "$(( $(steal_ms) - s0 ))"
         fi
         "$after_bench" "${args[@]}" --markdown "after: $link, $load" | grep '^|'
     done
     [ "$load" = loaded ] && stop_load
 done
+echo
+echo "Stall probe, idle, before the runs (\`nhwmm-link-bench --stall-probe $seconds\`):"
+sed 's/^/- /' <<<"$probe"

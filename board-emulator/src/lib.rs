@@ -34,7 +34,9 @@ use nalgebra::Vector2;
 use nhwmm_boards::boards::{Amplifier, BoardConfig, JOINTS};
 use nhwmm_boards::protocol::board::{BoardLink, Event, Hardware, Sample, Settings};
 use nhwmm_boards::protocol::fault;
-use nhwmm_boards::realtime::{make_current_thread_realtime, wait_until, Mono, RtRequest};
+use nhwmm_boards::realtime::{
+    make_current_thread_realtime, wait_until, Mono, RtRequest, DEFAULT_SPIN,
+};
 use nhwmm_boards::transport::{make_raw, Transport, TransportError};
 pub use nhwmm_robot::cases::Pulse;
 use nhwmm_robot::kinematics::relative_joint_angles;
@@ -112,7 +114,10 @@ impl Default for EmulatorConfig {
             verbose: false,
             clock: Clock::default(),
             pulse: None,
-            rt: RtRequest::default(),
+            rt: RtRequest {
+                spin: DEFAULT_SPIN,
+                ..RtRequest::default()
+            },
         }
     }
 }
@@ -409,6 +414,13 @@ fn realtime_thread(board: &Board, name: &str) {
     }
 }
 
+/// How long a thread spins before an expected event: the configured spin, at most
+/// a quarter of the period (so the windows around consecutive events never meet and
+/// the thread sleeps at least half of each period).
+fn spinning(cfg: &EmulatorConfig) -> Duration {
+    cfg.rt.spin.min(Duration::from_secs_f64(0.25 / cfg.rate))
+}
+
 /// Free-running: runs the physics at `cfg.rate` until `stop`, each tick at its
 /// absolute deadline. (Triggered: the link servers tick, each connection runs its
 /// own watchdog, and there is no physics thread.)
@@ -421,7 +433,7 @@ fn physics_loop(board: &Board, stop: &AtomicBool) {
         let target = anchor.offset(f64::from(n) * dt);
         let now = Mono::now();
         if target > now {
-            wait_until(target);
+            wait_until(target, spinning(&board.cfg));
         } else if now.since(target).as_secs_f64() > 100.0 * dt {
             // more than 100 ticks behind (the process was stopped): slip
             anchor = now;
@@ -511,6 +523,11 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                 .write_all(bytes, Instant::now() + Duration::from_millis(200))
                 .is_ok()
     };
+    // the host commands once a period: from `spin` before the next command is due
+    // to `spin` after, wait for it spinning (a sleeping thread wakes late)
+    let period = Duration::from_secs_f64(1.0 / cfg.rate);
+    let spin = spinning(cfg);
+    let mut next_due: Option<Instant> = None;
     let mut buf = [0u8; 512];
     while !stop.load(Ordering::Relaxed) {
         while let Some(out) = proto.poll(micros(origin.elapsed()), &mut hw) {
@@ -518,7 +535,13 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                 return;
             }
         }
-        let n = match link.read(&mut buf, Instant::now() + POLL) {
+        let now = Instant::now();
+        let (spin_until, until) = match next_due.filter(|_| !spin.is_zero()) {
+            Some(due) if now + spin < due => (None, (due - spin).min(now + POLL)),
+            Some(due) if now < due + spin => (Some(due + spin), now + POLL),
+            _ => (None, now + POLL),
+        };
+        let n = match link.read_spinning(&mut buf, spin_until, until) {
             Ok(n) => n,
             Err(TransportError::Timeout) => continue,
             Err(e) => {
@@ -534,9 +557,12 @@ fn serve(board: &Board, mut link: Transport, stop: &AtomicBool) {
                 if !emit(&mut link, &out.event, out.bytes()) {
                     return;
                 }
-                // a new command: the physics advances one tick once its report is out
-                if triggered && matches!(out.event, Event::Command { .. }) {
-                    board.trigger();
+                if matches!(out.event, Event::Command { .. }) {
+                    next_due = Some(Instant::now() + period);
+                    // the physics advances one tick once the command's report is out
+                    if triggered {
+                        board.trigger();
+                    }
                 }
             }
         }
@@ -709,6 +735,7 @@ mod tests {
             timeout: Duration::from_secs(5),
             pwm_bits: 11,
             frame_log: None,
+            spin: Duration::ZERO,
         })
         .unwrap();
         let frames = 10_000u32;

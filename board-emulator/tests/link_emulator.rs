@@ -302,6 +302,7 @@ fn watchdog_zeroes_the_motors_when_the_gateway_goes_silent() {
             timeout: Duration::from_millis(200),
             pwm_bits: 11,
             frame_log: None,
+            spin: Duration::ZERO,
         };
         let (mut link, _) = Link::open(cfg).unwrap();
         let s = link.exchange([600, -600, 300, 0]).unwrap();

@@ -290,10 +290,26 @@ fn rt_request(v: &Values) -> Result<RtRequest, String> {
             usize::try_from(c).map_err(|_| format!("rt_cpu = {c} must be -1 or a CPU number"))?,
         ),
     };
-    Ok(RtRequest { priority, cpu })
+    let spin = v.real(Var::rt_spin);
+    if !(spin.is_finite() && (0.0..=MAX_PACED_STEP).contains(&spin)) {
+        return Err(format!(
+            "rt_spin = {spin} s must lie in [0, {MAX_PACED_STEP}]"
+        ));
+    }
+    Ok(RtRequest {
+        priority,
+        cpu,
+        spin: Duration::from_secs_f64(spin),
+    })
 }
 
-fn link_config(v: &Values, boards: &BoardConfig, timeout: f64) -> Result<LinkConfig, String> {
+/// `spin`: how long an exchange waits for the report spinning (real_time only).
+fn link_config(
+    v: &Values,
+    boards: &BoardConfig,
+    timeout: f64,
+    spin: Duration,
+) -> Result<LinkConfig, String> {
     let endpoint = Endpoint::parse(v.string(Var::link))?;
     let frame_log = match v.string(Var::frame_log).trim() {
         "" => None,
@@ -304,6 +320,7 @@ fn link_config(v: &Values, boards: &BoardConfig, timeout: f64) -> Result<LinkCon
         timeout: Duration::from_secs_f64(timeout),
         pwm_bits: u8::try_from(boards.pwm_bits).unwrap_or(0),
         frame_log,
+        spin,
     })
 }
 
@@ -337,7 +354,7 @@ impl Model for Gateway {
             delay: SampleDelay::new(delay),
             unwrap: [Unwrapper::default(); JOINTS],
             amps: [Amplifier::default(); JOINTS],
-            pacer: Pacer::default(),
+            pacer: Pacer::new(if real_time { rt.spin } else { Duration::ZERO }),
             frame_errors: 0,
             rt,
             rt_applied: false,
@@ -358,7 +375,7 @@ impl Model for Gateway {
             }
             Mode::Link => {
                 // checked now, so a bad address is refused before anything opens
-                let cfg = link_config(values, &boards, timeout)?;
+                let cfg = link_config(values, &boards, timeout, Duration::ZERO)?;
                 gw.endpoint = Some(cfg.endpoint.to_string());
                 ([0; JOINTS], [0.0; JOINTS])
             }
@@ -373,7 +390,12 @@ impl Model for Gateway {
         if self.mode != Mode::Link {
             return Ok(());
         }
-        let cfg = link_config(values, &self.boards, self.timeout)?;
+        let spin = if self.real_time {
+            self.rt.spin
+        } else {
+            Duration::ZERO
+        };
+        let cfg = link_config(values, &self.boards, self.timeout, spin)?;
         if !self.real_time {
             log.warning(
                 "link mode without real_time: the steps go out as fast as the master makes them; boards triggered by the commands (the board emulator's default) follow them, boards on their own clock drift from simulated time",
@@ -582,6 +604,26 @@ mod tests {
                 .collect();
             assert_eq!(seen, want, "delay {delay}");
         }
+    }
+
+    #[test]
+    fn rt_spin_outside_its_range_is_refused_and_zero_never_spins() {
+        for bad in [-1e-4, f64::NAN, 2.0] {
+            let mut v = values();
+            v.set_real(Var::rt_spin, bad);
+            let e = Gateway::configure(&mut v, 0.0, &Logger::silent()).unwrap_err();
+            assert!(e.contains("rt_spin"), "{e}");
+        }
+        let mut v = values();
+        v.set_real(Var::rt_spin, 0.0);
+        v.set_boolean(Var::real_time, true);
+        let g = init(&mut v);
+        assert_eq!(g.rt.spin, Duration::ZERO);
+        assert_eq!(g.pacer.spin(), Duration::ZERO);
+        // the declared default is the one the pacer uses
+        let mut v = values();
+        v.set_boolean(Var::real_time, true);
+        assert_eq!(init(&mut v).pacer.spin(), crate::realtime::DEFAULT_SPIN);
     }
 
     #[test]

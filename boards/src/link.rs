@@ -134,6 +134,11 @@ pub struct LinkConfig {
     pub pwm_bits: u8,
     /// where to write the frame log, if anywhere
     pub frame_log: Option<std::path::PathBuf>,
+    /// how long an exchange busy-waits for the report before it sleeps in
+    /// `poll(2)` (zero: it sleeps at once); see [`Transport::read_spinning`]. TCP
+    /// only: the kernel moves a serial device's bytes in a worker thread, which a
+    /// spinning real-time thread would keep off its CPU.
+    pub spin: Duration,
 }
 
 impl LinkConfig {
@@ -250,8 +255,13 @@ impl Link {
     /// passed, whatever arrives: a peer streaming bytes that never complete a frame
     /// (no delimiter, or only delimiters) does not hold the call past `until`. The
     /// clock is read after every read of at most [`RX_CHUNK`] bytes, so at most that
-    /// many bytes are scanned past `until`.
-    fn next_event(&mut self, until: Instant) -> Result<Event, LinkError> {
+    /// many bytes are scanned past `until`. Until `spin_until` it waits for bytes
+    /// spinning rather than sleeping.
+    fn next_event(
+        &mut self,
+        spin_until: Option<Instant>,
+        until: Instant,
+    ) -> Result<Event, LinkError> {
         loop {
             while let Some(b) = self.rx.pop_front() {
                 match self.deframer.push(b) {
@@ -264,7 +274,7 @@ impl Link {
                 return Ok(Event::Silence);
             }
             let mut buf = [0u8; RX_CHUNK];
-            match self.transport.read(&mut buf, until) {
+            match self.transport.read_spinning(&mut buf, spin_until, until) {
                 Ok(n) => self.rx.extend(buf.iter().take(n)),
                 Err(TransportError::Timeout) => return Ok(Event::Silence),
                 Err(e) => return Err(e.into()),
@@ -310,7 +320,7 @@ impl Link {
                     waited: now - start,
                 });
             }
-            match self.next_event(deadline.min(next_resend))? {
+            match self.next_event(None, deadline.min(next_resend))? {
                 Event::Silence => {
                     if Instant::now() < deadline {
                         self.send(&hello, deadline)?;
@@ -394,6 +404,11 @@ impl Link {
             msg: Message::Pwm { duties },
         };
         self.send(&cmd, deadline)?;
+        // a report comes within tens of µs: spin for it rather than sleep
+        let spin_until = match self.cfg.endpoint {
+            Endpoint::Tcp(_) => Some(Instant::now() + self.cfg.spin),
+            Endpoint::Serial { .. } => None,
+        };
         let resend = self.cfg.resend_interval();
         let mut next_resend = start + resend;
         let mut resent_after_damage = false;
@@ -403,7 +418,7 @@ impl Link {
                     waited: start.elapsed(),
                 });
             }
-            match self.next_event(deadline.min(next_resend))? {
+            match self.next_event(spin_until, deadline.min(next_resend))? {
                 Event::Silence => {
                     if Instant::now() < deadline {
                         self.stats.resends += 1;
@@ -496,7 +511,7 @@ impl Link {
         };
         self.send(&hb, deadline)?;
         loop {
-            match self.next_event(deadline)? {
+            match self.next_event(None, deadline)? {
                 Event::Silence => {
                     return Err(LinkError::Timeout {
                         waited: start.elapsed(),

@@ -5,8 +5,8 @@
 //! `[t_k, t_k+h)` owns the wall-clock slot `[T(t_k), T(t_k) + h)` with
 //! `T(t) = T_anchor + (t - t_anchor)`: [`Pacer::start`] waits until `T(t_k)` with an
 //! absolute-time sleep (`clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)`: deadlines
-//! do not accumulate the wake-up errors of relative sleeps) to [`SPIN_MARGIN`] before
-//! it, then spins, so the step's command goes out at its time; [`Pacer::finish`]
+//! do not accumulate the wake-up errors of relative sleeps) to [`RtRequest::spin`]
+//! before it, then spins, so the step's command goes out at its time; [`Pacer::finish`]
 //! checks the step ended within its slot. A step that ends after its slot is an
 //! overrun: it is counted and the clock re-anchored at that moment (the schedule
 //! slips instead of firing a burst of late steps back to back to catch up).
@@ -22,10 +22,13 @@
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
-/// The last part of a wait is spent spinning, not sleeping: a wake-up comes late by
-/// the timer slack (50 us for a normal thread, none under `SCHED_FIFO`) plus the
-/// scheduling latency.
-pub const SPIN_MARGIN: Duration = Duration::from_micros(100);
+/// The default [`RtRequest::spin`]: the last part of a wait is spent spinning, not
+/// sleeping, because a wake-up comes late by the timer slack (50 µs for a normal
+/// thread, none under `SCHED_FIFO`) plus the scheduling latency — on an idle
+/// virtual CPU the host's too: measured on the 2-vCPU VM of hw-gateway/README.md,
+/// an absolute-time sleep under `SCHED_FIFO` woke 40 µs late at the median, 84 µs
+/// at p99 and 0.5 ms at p99.9.
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(250);
 
 /// A point of the monotonic clock (`CLOCK_MONOTONIC` on unix): the time since its
 /// origin. Unlike `std::time::Instant` it can be handed to `clock_nanosleep`.
@@ -108,10 +111,10 @@ pub fn sleep_until(target: Mono) {
     }
 }
 
-/// Waits until `target`: sleeps until [`SPIN_MARGIN`] before it, then spins.
-pub fn wait_until(target: Mono) {
-    if target.since(Mono::now()) > SPIN_MARGIN {
-        sleep_until(target.minus(SPIN_MARGIN));
+/// Waits until `target`: sleeps until `spin` before it, then spins.
+pub fn wait_until(target: Mono, spin: Duration) {
+    if target.since(Mono::now()) > spin {
+        sleep_until(target.minus(spin));
     }
     while Mono::now() < target {
         std::hint::spin_loop();
@@ -121,6 +124,8 @@ pub fn wait_until(target: Mono) {
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
 /// Paces steps against the wall clock: one slot of length `h` per step, anchored at the first.
 pub struct Pacer {
+    /// the last part of the wait for a slot, spent spinning
+    spin: Duration,
     /// wall clock and simulated time of the anchor; not part of an FMU state (a
     /// restored instance re-anchors at its next step)
     #[serde(skip)]
@@ -141,6 +146,14 @@ pub struct Slot {
 }
 
 impl Pacer {
+    /// A pacer that spins the last `spin` of each wait for a slot.
+    pub fn new(spin: Duration) -> Self {
+        Self {
+            spin,
+            ..Self::default()
+        }
+    }
+
     /// The slot of the step `[t, t + h)`, anchoring the clock at the first step.
     pub fn slot(&mut self, t: f64, h: f64) -> Slot {
         let (base, t0) = *self.anchor.get_or_insert((Mono::now(), t));
@@ -153,7 +166,9 @@ impl Pacer {
     /// Waits until the step's slot opens and returns the slot.
     pub fn start(&mut self, t: f64, h: f64) -> Slot {
         let slot = self.slot(t, h);
-        wait_until(slot.opens);
+        // never spin through most of a short step
+        let spin = self.spin.min(Duration::from_secs_f64(h.max(0.0) / 2.0));
+        wait_until(slot.opens, spin);
         self.last_start_lateness = Mono::now().since(slot.opens);
         slot
     }
@@ -168,6 +183,11 @@ impl Pacer {
         self.overruns += 1;
         self.anchor = Some((now, t_end));
         Some(now.since(slot.closes))
+    }
+
+    /// The last part of each wait for a slot that is spent spinning.
+    pub fn spin(&self) -> Duration {
+        self.spin
     }
 
     /// Steps that ended after their slot closed, so far.
@@ -189,6 +209,10 @@ pub struct RtRequest {
     pub priority: u8,
     /// pin the thread to this CPU
     pub cpu: Option<usize>,
+    /// how long the thread busy-waits, instead of sleeping, before an event it
+    /// expects at a known time (a slot opening, a reply, the host's next command);
+    /// zero: it sleeps up to the event
+    pub spin: Duration,
 }
 
 /// What [`make_current_thread_realtime`] obtained; `Err` says why not.
@@ -200,6 +224,8 @@ pub struct RtOutcome {
     pub memory_locked: Option<Result<(), String>>,
     /// pinned to the CPU asked (`None`: not asked)
     pub pinned: Option<Result<(), String>>,
+    /// the CPUs kept out of their idle states (`None`: not asked)
+    pub idle_states_off: Option<Result<(), String>>,
 }
 
 impl RtOutcome {
@@ -214,6 +240,7 @@ impl RtOutcome {
             part("SCHED_FIFO", &self.fifo),
             part("mlockall", &self.memory_locked),
             part("CPU pinning", &self.pinned),
+            part("CPU idle states off", &self.idle_states_off),
         ]
         .into_iter()
         .flatten()
@@ -227,9 +254,14 @@ impl RtOutcome {
 
     /// Whether anything asked for was refused.
     pub fn is_degraded(&self) -> bool {
-        [&self.fifo, &self.memory_locked, &self.pinned]
-            .iter()
-            .any(|r| matches!(r, Some(Err(_))))
+        [
+            &self.fifo,
+            &self.memory_locked,
+            &self.pinned,
+            &self.idle_states_off,
+        ]
+        .iter()
+        .any(|r| matches!(r, Some(Err(_))))
     }
 }
 
@@ -264,6 +296,36 @@ pub fn lock_memory() -> Result<(), String> {
     Err("not supported on this platform".into())
 }
 
+/// Keeps every CPU out of its idle states for the rest of the process's life, by
+/// holding a zero latency request open on `/dev/cpu_dma_latency` (Linux PM QoS; what
+/// `cyclictest` does). A CPU waking from an idle state wakes late; on a virtual
+/// machine an idle virtual CPU halts and waits for the host to run it again.
+/// Costs power: the idle CPUs poll. Needs root.
+#[cfg(target_os = "linux")]
+pub fn keep_cpus_awake() -> Result<(), String> {
+    use std::io::Write;
+    static HELD: std::sync::OnceLock<Result<std::fs::File, String>> = std::sync::OnceLock::new();
+    HELD.get_or_init(|| {
+        let path = "/dev/cpu_dma_latency";
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| format!("{path}: {e}"))?;
+        f.write_all(&0i32.to_ne_bytes())
+            .map_err(|e| format!("{path}: {e}"))?;
+        Ok(f)
+    })
+    .as_ref()
+    .map(|_| ())
+    .map_err(Clone::clone)
+}
+
+/// Keeping the CPUs out of their idle states is Linux only.
+#[cfg(not(target_os = "linux"))]
+pub fn keep_cpus_awake() -> Result<(), String> {
+    Err("not supported on this platform".into())
+}
+
 #[cfg(unix)]
 fn set_fifo(priority: u8) -> Result<(), String> {
     use thread_priority::unix::{
@@ -289,9 +351,10 @@ fn pin(cpu: usize) -> Result<(), String> {
 }
 
 /// Gives the calling thread what `req` asks for: `SCHED_FIFO` at `req.priority`
-/// (and the process's memory locked, see [`lock_memory`]) unless the priority is
-/// 0, and the CPU pinning if asked. Best effort: refusals are in the outcome.
-/// The thread keeps its treatment for the rest of its life.
+/// (and the process's memory locked, see [`lock_memory`], and the CPUs kept awake,
+/// see [`keep_cpus_awake`]) unless the priority is 0, and the CPU pinning if asked.
+/// Best effort: refusals are in the outcome. The thread keeps its treatment for the
+/// rest of its life (the memory lock and the awake CPUs: the process).
 pub fn make_current_thread_realtime(req: &RtRequest) -> RtOutcome {
     #[cfg(unix)]
     {
@@ -300,6 +363,7 @@ pub fn make_current_thread_realtime(req: &RtRequest) -> RtOutcome {
             fifo: asked.then(|| set_fifo(req.priority)),
             memory_locked: asked.then(lock_memory),
             pinned: req.cpu.map(pin),
+            idle_states_off: asked.then(keep_cpus_awake),
         }
     }
     #[cfg(not(unix))]
@@ -309,6 +373,7 @@ pub fn make_current_thread_realtime(req: &RtRequest) -> RtOutcome {
             fifo: (req.priority > 0).then(no),
             memory_locked: (req.priority > 0).then(no),
             pinned: req.cpu.map(|_| no()),
+            idle_states_off: (req.priority > 0).then(keep_cpus_awake),
         }
     }
 }
@@ -321,7 +386,7 @@ mod tests {
     /// pacing is checked against the schedule, not against a timer.
     #[test]
     fn slots_follow_the_anchor_and_steps_start_after_their_slot_opens() {
-        let mut p = Pacer::default();
+        let mut p = Pacer::new(DEFAULT_SPIN);
         let h = 2e-3;
         let first = p.slot(10.0, h);
         for k in 0..20 {
@@ -374,7 +439,7 @@ mod tests {
             a
         );
         // a deadline that has passed returns at once
-        wait_until(a);
+        wait_until(a, DEFAULT_SPIN);
         sleep_until(a);
     }
 
@@ -386,7 +451,8 @@ mod tests {
             RtOutcome {
                 fifo: None,
                 memory_locked: None,
-                pinned: None
+                pinned: None,
+                idle_states_off: None,
             }
         );
         assert!(!o.is_degraded());
@@ -399,6 +465,7 @@ mod tests {
         let o = make_current_thread_realtime(&RtRequest {
             priority: 0,
             cpu: Some(100_000),
+            spin: Duration::ZERO,
         });
         assert!(matches!(o.pinned, Some(Err(_))), "{o:?}");
         assert!(o.is_degraded());

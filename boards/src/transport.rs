@@ -7,7 +7,7 @@
 //! deadline; a serial endpoint is refused when the link opens.
 
 #[cfg(unix)]
-use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+use nix::poll::{PollFd, PollFlags};
 #[cfg(unix)]
 use nix::sys::termios::{self, SetArg};
 #[cfg(unix)]
@@ -136,15 +136,43 @@ pub struct Transport {
     stream: Stream,
 }
 
-/// Milliseconds until `deadline`, rounded up, for `poll(2)`.
-#[cfg(unix)]
-fn poll_timeout(deadline: Instant) -> Option<PollTimeout> {
-    let left = deadline.checked_duration_since(Instant::now())?;
-    if left.is_zero() {
-        return None;
-    }
+/// Waits until `fd` is ready for `flags` or `deadline` passes (`Ok(false)`).
+/// `ppoll(2)` where there is one: its timeout has nanosecond resolution, where
+/// `poll(2)`'s milliseconds would oversleep a deadline 250 µs away by up to 1 ms.
+#[cfg(any(target_os = "linux", target_os = "android", target_os = "freebsd"))]
+fn poll_until(fd: BorrowedFd<'_>, flags: PollFlags, deadline: Instant) -> nix::Result<bool> {
+    let Some(left) = deadline
+        .checked_duration_since(Instant::now())
+        .filter(|d| !d.is_zero())
+    else {
+        return Ok(false);
+    };
+    let mut fds = [PollFd::new(fd, flags)];
+    let n = nix::poll::ppoll(&mut fds, Some(nix::sys::time::TimeSpec::from(left)), None)?;
+    Ok(n > 0 || Instant::now() < deadline)
+}
+
+/// Waits until `fd` is ready for `flags` or `deadline` passes (`Ok(false)`):
+/// `poll(2)`, its timeout rounded up to whole milliseconds.
+#[cfg(all(
+    unix,
+    not(any(target_os = "linux", target_os = "android", target_os = "freebsd"))
+))]
+fn poll_until(fd: BorrowedFd<'_>, flags: PollFlags, deadline: Instant) -> nix::Result<bool> {
+    use nix::poll::{poll, PollTimeout};
+    let Some(left) = deadline
+        .checked_duration_since(Instant::now())
+        .filter(|d| !d.is_zero())
+    else {
+        return Ok(false);
+    };
     let ms = left.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
-    PollTimeout::try_from(ms).ok()
+    let mut fds = [PollFd::new(fd, flags)];
+    let n = poll(
+        &mut fds,
+        PollTimeout::try_from(ms).unwrap_or(PollTimeout::MAX),
+    )?;
+    Ok(n > 0 || Instant::now() < deadline)
 }
 
 impl Transport {
@@ -230,13 +258,11 @@ impl Transport {
             Ready::Write => PollFlags::POLLOUT,
         };
         loop {
-            let Some(timeout) = poll_timeout(deadline) else {
-                return Err(TransportError::Timeout);
-            };
-            let mut fds = [PollFd::new(self.fd(), flags)];
-            match poll(&mut fds, timeout) {
-                Ok(0) => continue, // rounding: re-check the deadline
-                Ok(_) => return Ok(()),
+            // `Ok(true)` may be a wake-up before the deadline with nothing ready
+            // (rounding): the caller's read finds out and waits again
+            match poll_until(self.fd(), flags, deadline) {
+                Ok(true) => return Ok(()),
+                Ok(false) => return Err(TransportError::Timeout),
                 Err(nix::errno::Errno::EINTR) => continue,
                 Err(e) => return Err(TransportError::Io(e.into())),
             }
@@ -286,6 +312,21 @@ impl Transport {
 
     /// Reads at least one byte into `buf` before `deadline`.
     pub fn read(&mut self, buf: &mut [u8], deadline: Instant) -> Result<usize, TransportError> {
+        self.read_spinning(buf, None, deadline)
+    }
+
+    /// As [`Self::read`], but while no byte has come, keeps trying without sleeping
+    /// until `spin_until` (if given), and only then blocks in `poll(2)`. A thread that
+    /// sleeps in `poll` wakes some time after the bytes arrive (tens of µs on a bare
+    /// machine, up to milliseconds on an idle virtual CPU); one that spins sees them
+    /// at once. The spin is bounded by `spin_until` and by `deadline`.
+    pub fn read_spinning(
+        &mut self,
+        buf: &mut [u8],
+        spin_until: Option<Instant>,
+        deadline: Instant,
+    ) -> Result<usize, TransportError> {
+        let spin_until = spin_until.map(|s| s.min(deadline));
         loop {
             let r = match &mut self.stream {
                 Stream::Tcp(s) => s.read(buf),
@@ -296,7 +337,11 @@ impl Transport {
                 Ok(0) => return Err(TransportError::Closed("end of stream".into())),
                 Ok(n) => return Ok(n),
                 Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
-                    self.wait(Ready::Read, deadline)?
+                    if spin_until.is_some_and(|s| Instant::now() < s) {
+                        std::hint::spin_loop();
+                    } else {
+                        self.wait(Ready::Read, deadline)?
+                    }
                 }
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(classify(e)),
@@ -413,5 +458,44 @@ mod tests {
         drop(peer);
         let r = t.read(&mut buf, Instant::now() + Duration::from_secs(1));
         assert!(matches!(r, Err(TransportError::Closed(_))), "{r:?}");
+    }
+
+    /// The spin ends at the deadline even when asked to go on past it, and bytes
+    /// that come while it spins are read.
+    #[test]
+    fn a_spinning_read_keeps_its_deadline_and_sees_bytes() {
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+        let addr = listener.local_addr().unwrap().to_string();
+        let mut t = Transport::open(
+            &Endpoint::Tcp(addr),
+            Instant::now() + Duration::from_secs(1),
+        )
+        .unwrap();
+        let (mut peer, _) = listener.accept().unwrap();
+        let start = Instant::now();
+        let mut buf = [0u8; 8];
+        let spin = Some(start + Duration::from_secs(10));
+        let r = t.read_spinning(&mut buf, spin, start + Duration::from_millis(20));
+        assert!(matches!(r, Err(TransportError::Timeout)), "{r:?}");
+        let took = start.elapsed();
+        assert!(
+            took >= Duration::from_millis(20) && took < Duration::from_millis(200),
+            "{took:?}"
+        );
+        let writer = std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(5));
+            peer.write_all(b"ab").unwrap();
+            peer
+        });
+        let now = Instant::now();
+        let n = t
+            .read_spinning(
+                &mut buf,
+                Some(now + Duration::from_secs(1)),
+                now + Duration::from_secs(2),
+            )
+            .unwrap();
+        assert_eq!(&buf[..n], b"ab"[..n].as_ref());
+        drop(writer.join().unwrap());
     }
 }

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use nhwmm_board_emulator as hw_gateway_emulator;
 use nhwmm_boards::boards::BoardConfig;
-use nhwmm_boards::realtime::RtRequest;
+use nhwmm_boards::realtime::{RtRequest, DEFAULT_SPIN};
 use nhwmm_boards::transport::DEFAULT_TCP;
 use nhwmm_robot::State;
 
@@ -112,6 +112,10 @@ struct Args {
     /// Pin the physics and link threads to this CPU
     #[arg(long)]
     cpu: Option<usize>,
+    /// Busy-wait this long, instead of sleeping, around each expected PWM command
+    /// (and before each free-running tick) [µs]; 0 = always sleep
+    #[arg(long, default_value_t = DEFAULT_SPIN.as_micros() as u64)]
+    spin_us: u64,
     /// Exit after this many seconds (0 = run until killed)
     #[arg(long, default_value_t = 0.0)]
     exit_after: f64,
@@ -183,6 +187,7 @@ fn run(args: Args) -> Result<(), String> {
         rt: RtRequest {
             priority: args.rt_priority,
             cpu: args.cpu,
+            spin: Duration::from_micros(args.spin_us),
         },
         ..Default::default()
     };

@@ -6,7 +6,8 @@
 //!    communication step for `--seconds`: step-start jitter (how late each step
 //!    starts after its wall-clock slot opens) p50 / p99 / p99.9 / max, round trip
 //!    p50 / p99, overruns, and the physics ticks between consecutive reports (a
-//!    histogram: all 1 when the board's physics is locked to the steps).
+//!    histogram: all 1 when the board's physics is locked to the steps), and the CPU
+//!    time the host took from the machine meanwhile (steal, from `/proc/stat`).
 //!
 //! The boards are an in-process board emulator on 127.0.0.1 (TCP, or `--pty`),
 //! unless `--link` names running ones. `--markdown LABEL` prints one table row
@@ -16,7 +17,7 @@ use clap::Parser;
 use fmi_layer::{Logger, Model, Values};
 use nhwmm_board_emulator::{Clock, Emulator, EmulatorConfig};
 use nhwmm_boards::link::{Link, LinkConfig};
-use nhwmm_boards::realtime::RtRequest;
+use nhwmm_boards::realtime::{make_current_thread_realtime, Mono, RtRequest, DEFAULT_SPIN};
 use nhwmm_boards::transport::Endpoint;
 use nhwmm_boards::variables::{model_info, Var};
 use nhwmm_boards::Gateway;
@@ -61,9 +62,17 @@ struct Args {
     /// Pin the in-process emulator's threads to this CPU
     #[arg(long)]
     emulator_cpu: Option<usize>,
+    /// Busy-wait this long instead of sleeping, on both sides (the gateway's
+    /// `rt_spin`, the emulator's `--spin-us`) [µs]
+    #[arg(long, default_value_t = DEFAULT_SPIN.as_micros() as u64)]
+    spin_us: u64,
     /// Print the results as one markdown table row, first cell LABEL
     #[arg(long)]
     markdown: Option<String>,
+    /// Instead of the link: a busy loop pinned to each CPU for this long [s],
+    /// counting the gaps in which it did not run (what the host or the kernel took)
+    #[arg(long)]
+    stall_probe: Option<f64>,
 }
 
 struct Percentiles {
@@ -92,10 +101,55 @@ fn us(d: Duration) -> String {
 }
 
 fn main() {
-    if let Err(e) = run(Args::parse()) {
+    let args = Args::parse();
+    let done = match args.stall_probe {
+        Some(seconds) => stall_probe(seconds),
+        None => run(args),
+    };
+    if let Err(e) = done {
         eprintln!("nhwmm-link-bench: {e}");
         std::process::exit(1);
     }
+}
+
+/// One busy loop per CPU, pinned, normal priority, for `seconds`: the gaps between
+/// consecutive clock reads longer than 100 µs and 1 ms, and the longest. On an idle
+/// machine those are the times the CPU was taken away (on a VM: by the host), which
+/// no pacing can hide.
+fn stall_probe(seconds: f64) -> Result<(), String> {
+    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let probes: Vec<_> = (0..cpus)
+        .map(|cpu| {
+            std::thread::spawn(move || {
+                let pinned = make_current_thread_realtime(&RtRequest {
+                    cpu: Some(cpu),
+                    ..RtRequest::default()
+                });
+                let (mut over_100us, mut over_1ms, mut longest) = (0u64, 0u64, Duration::ZERO);
+                let start = Mono::now();
+                let mut last = start;
+                while last.since(start).as_secs_f64() < seconds {
+                    let now = Mono::now();
+                    let gap = now.since(last);
+                    over_100us += u64::from(gap > Duration::from_micros(100));
+                    over_1ms += u64::from(gap > Duration::from_millis(1));
+                    longest = longest.max(gap);
+                    last = now;
+                }
+                (cpu, pinned.describe(), over_100us, over_1ms, longest)
+            })
+        })
+        .collect();
+    for p in probes {
+        let (cpu, pinned, over_100us, over_1ms, longest) = p
+            .join()
+            .map_err(|_| "a probe thread panicked".to_string())?;
+        println!(
+            "CPU {cpu} ({pinned}): in {seconds} s, {over_100us} gaps > 100 us, {over_1ms} > 1 ms, longest {}",
+            us(longest)
+        );
+    }
+    Ok(())
 }
 
 /// Ticks between consecutive reports: counts of 0, 1, 2, 3 or more.
@@ -108,7 +162,18 @@ fn histogram(ticks: &[u32]) -> [u64; 4] {
     h
 }
 
+/// CPU time the host took from this virtual machine so far (all CPUs, the `steal`
+/// column of `/proc/stat`, in its 10 ms ticks): a vCPU the host does not run cannot
+/// keep any period. `None` where there is no `/proc/stat`.
+fn host_steal() -> Option<Duration> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let cpu = stat.lines().find(|l| l.starts_with("cpu "))?;
+    let ticks: u64 = cpu.split_whitespace().nth(8)?.parse().ok()?;
+    Some(Duration::from_millis(ticks * 10))
+}
+
 fn run(args: Args) -> Result<(), String> {
+    let spin = Duration::from_micros(args.spin_us);
     let _emulator;
     let link = match &args.link {
         Some(l) => l.clone(),
@@ -121,6 +186,7 @@ fn run(args: Args) -> Result<(), String> {
                 rt: RtRequest {
                     priority: args.emulator_rt_priority,
                     cpu: args.emulator_cpu,
+                    spin,
                 },
                 // the benchmark's steps never leave the watchdog silent
                 ..EmulatorConfig::default()
@@ -143,6 +209,7 @@ fn run(args: Args) -> Result<(), String> {
         timeout: Duration::from_millis(100),
         pwm_bits: 11,
         frame_log: None,
+        spin,
     })?;
     let mut rtts = Vec::with_capacity(args.exchanges);
     for _ in 0..args.exchanges {
@@ -171,6 +238,7 @@ fn run(args: Args) -> Result<(), String> {
     v.set_real(Var::timeout, 0.1);
     v.set_integer(Var::rt_priority, args.rt_priority);
     v.set_integer(Var::rt_cpu, args.cpu.unwrap_or(-1));
+    v.set_real(Var::rt_spin, spin.as_secs_f64());
     let stepping = std::thread::spawn(move || -> Result<_, String> {
         let log = Logger::silent();
         let mut g = Gateway::configure(&mut v, 0.0, &log)?;
@@ -179,6 +247,7 @@ fn run(args: Args) -> Result<(), String> {
         let mut rtts = Vec::with_capacity(steps);
         let mut ticks = Vec::with_capacity(steps);
         let wall = Instant::now();
+        let steal_before = host_steal();
         for k in 0..steps {
             g.do_step(&mut v, k as f64 * h, h, &log)?;
             lateness.push(g.last_start_lateness());
@@ -186,9 +255,12 @@ fn run(args: Args) -> Result<(), String> {
             ticks.push(g.link().and_then(|l| l.last_sample).map_or(0, |s| s.tick));
         }
         let took = wall.elapsed().as_secs_f64();
-        Ok((lateness, rtts, ticks, took, v))
+        let steal = steal_before
+            .zip(host_steal())
+            .map(|(a, b)| b.saturating_sub(a));
+        Ok((lateness, rtts, ticks, took, steal, v))
     });
-    let (lateness, rtts, ticks, took, v) = stepping
+    let (lateness, rtts, ticks, took, steal, v) = stepping
         .join()
         .map_err(|_| "the stepping thread panicked".to_string())??;
     let p = percentiles(lateness);
@@ -217,14 +289,15 @@ fn run(args: Args) -> Result<(), String> {
         "  physics ticks between consecutive reports: 0: {}, 1: {}, 2: {}, 3+: {}",
         hist[0], hist[1], hist[2], hist[3]
     );
+    let steal_ms = steal.map_or("-".to_string(), |d| format!("{}", d.as_millis()));
     println!(
-        "  overruns {overruns}, frame errors {}",
+        "  overruns {overruns}, frame errors {}; the host took {steal_ms} ms of CPU from this machine meanwhile (steal, /proc/stat)",
         v.integer(Var::frame_errors)
     );
     if let Some(label) = &args.markdown {
         let u = |d: Duration| format!("{:.0}", d.as_secs_f64() * 1e6);
         println!(
-            "| {label} | {overruns} | {} / {} / {} / {} | {} / {} | {} / {} / {} / {} |",
+            "| {label} | {overruns} | {} / {} / {} / {} | {} / {} | {} / {} / {} / {} | {steal_ms} |",
             u(p.p50),
             u(p.p99),
             u(p.p999),
