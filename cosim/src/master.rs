@@ -200,7 +200,15 @@ impl Recorder {
         self.whole_rows =
             picks.len() == full.len() && picks.iter().enumerate().all(|(k, &i)| k == i);
         self.picks = picks;
-        self.data = Vec::with_capacity(rows * self.columns.len());
+        // Prefault in set-up, the usual real-time practice: `with_capacity` only
+        // reserves address space (a case-1 run's 20,001 x 57 f64 are 9 MB), and the
+        // kernel would map each 4 kB page on its first write, inside the stepping loop
+        // (about 2,200 page faults there). Writing the block once here moves that
+        // cost into `Master::new`, i.e. into the load time (docs/benchmarks.md).
+        let n = rows * self.columns.len();
+        self.data = Vec::with_capacity(n);
+        self.data.resize(n, 0.0);
+        self.data.clear();
         Ok(())
     }
 
