@@ -144,7 +144,8 @@ impl Controller {
         let eta_b = wheel_acceleration(
             &self.law,
             p,
-            q[2],
+            // (sin phi, cos phi), as the kinematics computed them from q[2]
+            (k.base.e.y, k.base.e.x),
             k.base.omega,
             &nu_b,
             &k.look_ahead,

@@ -58,7 +58,12 @@ pub enum NullSpaceLaw {
 /// `J_B^-1(phi) = (1/r) [[1, b/L_d], [1, -b/L_d]] R(-phi)` (inverse of (4)):
 /// forward speed `v` drives both wheels, lateral speed `L_d phi'` their difference.
 pub fn look_ahead_jacobian_inverse(p: &Params, phi: f64) -> Matrix2<f64> {
-    let (s, c) = phi.sin_cos();
+    look_ahead_jacobian_inverse_at(p, phi.sin_cos())
+}
+
+/// [`look_ahead_jacobian_inverse`] from `(sin phi, cos phi)`.
+#[inline]
+pub fn look_ahead_jacobian_inverse_at(p: &Params, (s, c): (f64, f64)) -> Matrix2<f64> {
     let k = p.b / p.l_d();
     let rot_t = Matrix2::new(c, s, -s, c);
     Matrix2::new(1.0, k, 1.0, -k) * rot_t / p.r
@@ -72,17 +77,19 @@ fn omega_times(v: &Vector2<f64>) -> Vector2<f64> {
 /// Desired wheel accelerations `eta_B`.
 ///
 /// `look_ahead` is the look-ahead point's motion at the estimated state; `nu_b`
-/// and `phi_dot` the estimated wheel rates and yaw rate.
+/// and `phi_dot` the estimated wheel rates and yaw rate; `heading` is
+/// `(sin phi, cos phi)` of the estimated heading (the kinematics have it already:
+/// no second `sin_cos` per sample).
 pub fn wheel_acceleration(
     law: &NullSpaceLaw,
     p: &Params,
-    phi: f64,
+    heading: (f64, f64),
     phi_dot: f64,
     nu_b: &Vector2<f64>,
     look_ahead: &PointMotion,
     desired: &Desired,
 ) -> Vector2<f64> {
-    let jb_inv = look_ahead_jacobian_inverse(p, phi);
+    let jb_inv = look_ahead_jacobian_inverse_at(p, heading);
     let pos_err = desired.pos - look_ahead.pos;
     let vel = look_ahead.jac.fixed_view::<2, 2>(0, 0) * nu_b;
     let vel_err = desired.vel - vel;
@@ -180,7 +187,15 @@ mod tests {
         };
         let nu_b = Vector2::new(nu[0], nu[1]);
         let d = desired();
-        let eta = wheel_acceleration(&law, &p, q[2], k.base.omega, &nu_b, &k.look_ahead, &d);
+        let eta = wheel_acceleration(
+            &law,
+            &p,
+            q[2].sin_cos(),
+            k.base.omega,
+            &nu_b,
+            &k.look_ahead,
+            &d,
+        );
         let acc = look_ahead_jacobian(&p, q[2]) * eta + k.look_ahead.bias;
         let vel = look_ahead_jacobian(&p, q[2]) * nu_b;
         let xi = d.acc + 4.0 * (d.vel - vel) + 4.0 * (d.pos - k.look_ahead.pos);
@@ -200,7 +215,7 @@ mod tests {
         let kin = wheel_acceleration(
             &NullSpaceLaw::Kinematic { k_pb, k_vb },
             &p,
-            q[2],
+            q[2].sin_cos(),
             phi_dot,
             &nu_b,
             &k.look_ahead,
@@ -210,7 +225,7 @@ mod tests {
             kp_b: k_pb * k_vb,
             kv_b: k_pb + k_vb,
         };
-        let dy = wheel_acceleration(&dynm, &p, q[2], phi_dot, &nu_b, &k.look_ahead, &d);
+        let dy = wheel_acceleration(&dynm, &p, q[2].sin_cos(), phi_dot, &nu_b, &k.look_ahead, &d);
         let vel = look_ahead_jacobian(&p, q[2]) * nu_b;
         let extra = -phi_dot * omega_times(&(d.vel - vel + k_pb * (d.pos - k.look_ahead.pos)));
         let jb = look_ahead_jacobian(&p, q[2]);
@@ -244,7 +259,15 @@ mod tests {
         let k = Kinematics::new(&p, &q, &nu);
         let nu_b = Vector2::new(nu[0], nu[1]);
         let law = NullSpaceLaw::Kinematic { k_pb, k_vb: 10.0 };
-        let eta = wheel_acceleration(&law, &p, q[2], k.base.omega, &nu_b, &k.look_ahead, &d);
+        let eta = wheel_acceleration(
+            &law,
+            &p,
+            q[2].sin_cos(),
+            k.base.omega,
+            &nu_b,
+            &k.look_ahead,
+            &d,
+        );
         let feed_forward = eta - 10.0 * (set_point(0.0) - nu_b);
         assert!(
             (feed_forward - numeric).norm() < 1e-6,

@@ -14,7 +14,7 @@ use crate::logger::Logger;
 use crate::machine::{Call, Phase};
 use crate::model::{Described, Model};
 use crate::snapshot;
-use crate::values::{check_bounds, check_set, lookup, StepSettable, Value, Values};
+use crate::values::{check_bounds, check_set, lookup, StepBackup, StepSettable, Value, Values};
 use model_description::ModelInfo;
 use model_description::{Causality, VarType};
 use serde::{Deserialize, Serialize};
@@ -46,7 +46,7 @@ pub struct Instance<M: Model> {
     /// the values a step can write ([`Described::step_written`]) and the model
     /// before the running step, to undo a non-finite one; reused from step to step
     /// (`clone_from`), so a step allocates nothing here
-    backup_values: Vec<Value>,
+    backup_values: StepBackup,
     backup_model: Option<M>,
 }
 
@@ -59,7 +59,7 @@ impl<M: Model> Instance<M> {
     pub fn new(described: &'static Described, logger: Logger) -> Self {
         let values = Values::from_starts(&described.info);
         Self {
-            backup_values: Vec::new(),
+            backup_values: StepBackup::default(),
             backup_model: None,
             values,
             described,
@@ -198,6 +198,22 @@ impl<M: Model> Instance<M> {
         pick: impl Fn(&Value) -> Option<T>,
     ) -> CallResult {
         self.require(Call::Get)?;
+        if self.phase != Phase::InitializationMode {
+            // nothing to refresh: one pass reads and checks (the per-step path); a
+            // refused read may have filled slots before the bad `vr` (the FMI
+            // standard leaves the outputs of a failed call undefined) and changes
+            // nothing in the instance
+            let mut ok = true;
+            for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+                match self.values.get(*vr).and_then(&pick) {
+                    Some(x) => *slot = x,
+                    None => ok = false,
+                }
+            }
+            if ok {
+                return Ok(());
+            }
+        }
         for vr in vrs {
             // the values' own types first (a compact scan); the declaration says why not
             if !self.values.has_type(*vr, ty) {
@@ -375,7 +391,7 @@ impl<M: Model> Instance<M> {
                 if self.values.all_finite(written) {
                     return Ok(());
                 }
-                let scanned = written.iter().map(|vr| *vr as usize);
+                let scanned = written.all().map(|vr| vr as usize);
                 non_finite(
                     &self.described.info,
                     &self.values,

@@ -99,8 +99,8 @@ pub struct Described {
     pub xml: String,
     /// `xml` NUL-terminated, for the exported `nhwmmModelDescription` symbol
     pub xml_c: std::ffi::CString,
-    /// [`crate::values::step_written`] of `info`
-    pub step_written: Vec<u32>,
+    /// [`crate::values::step_written`] of `info`, split by type
+    pub step_written: crate::values::StepWritten,
     /// [`crate::values::step_settable`] of `info`
     pub step_settable: Vec<Option<crate::values::StepSettable>>,
 }
@@ -115,7 +115,7 @@ impl Described {
         let guid = info.guid().map_err(|e| e.to_string())?;
         let xml_c = std::ffi::CString::new(xml.clone()).map_err(|e| e.to_string())?;
         Ok(Self {
-            step_written: crate::values::step_written(&info),
+            step_written: crate::values::StepWritten::of(&info),
             step_settable: crate::values::step_settable(&info),
             info,
             guid,

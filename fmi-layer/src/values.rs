@@ -199,33 +199,89 @@ impl Values {
         self.0.iter()
     }
 
-    /// Copies the values at `vrs` (in range, from [`step_written`]) into `out`,
-    /// reusing its elements' buffers.
-    pub(crate) fn save_into(&self, vrs: &[u32], out: &mut Vec<Value>) {
-        if out.len() != vrs.len() {
-            *out = vrs.iter().map(|vr| self.0[*vr as usize].clone()).collect();
+    /// The payload of the Real at `vr` (NaN at any other value: never on the
+    /// per-step path, whose lists hold only Reals; [`Self::matches`] keeps types).
+    #[inline]
+    fn real_at(&self, vr: u32) -> f64 {
+        match self.0.get(vr as usize) {
+            Some(Value::Real(x)) => *x,
+            _ => f64::NAN,
+        }
+    }
+
+    /// Copies the values at `written` into `out`, the Reals as plain numbers (a
+    /// tight copy, no per-value match on two tags) and the others reusing their
+    /// buffers; after the first step it allocates nothing.
+    pub(crate) fn save_into(&self, written: &StepWritten, out: &mut StepBackup) {
+        out.reals.resize(written.reals.len(), 0.0);
+        for (o, vr) in out.reals.iter_mut().zip(&written.reals) {
+            *o = self.real_at(*vr);
+        }
+        if out.others.len() != written.others.len() {
+            out.others = written
+                .others
+                .iter()
+                .map(|vr| self.0[*vr as usize].clone())
+                .collect();
             return;
         }
-        for (o, vr) in out.iter_mut().zip(vrs) {
+        for (o, vr) in out.others.iter_mut().zip(&written.others) {
             copy_value(o, &self.0[*vr as usize]);
         }
     }
 
-    /// Puts back what [`Self::save_into`] saved from the same `vrs`.
-    pub(crate) fn restore_from(&mut self, vrs: &[u32], saved: &[Value]) {
-        for (vr, v) in vrs.iter().zip(saved) {
+    /// Puts back what [`Self::save_into`] saved from the same `written`.
+    pub(crate) fn restore_from(&mut self, written: &StepWritten, saved: &StepBackup) {
+        for (vr, x) in written.reals.iter().zip(&saved.reals) {
+            self.set_real(*vr, *x);
+        }
+        for (vr, v) in written.others.iter().zip(&saved.others) {
             copy_value(&mut self.0[*vr as usize], v);
         }
     }
 
-    /// Whether every Real at `vrs` is finite: the per-step scan, in one tight loop
-    /// (the layer's `non_finite` then says which is not).
-    pub(crate) fn all_finite(&self, vrs: &[u32]) -> bool {
-        vrs.iter().all(|vr| match self.0.get(*vr as usize) {
-            Some(Value::Real(x)) => x.is_finite(),
-            _ => true,
-        })
+    /// Whether every Real at `written` is finite: the per-step scan, one tight
+    /// loop without early exit (the layer's `non_finite` then says which is not).
+    pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
+        written
+            .reals
+            .iter()
+            .fold(true, |ok, vr| ok & self.real_at(*vr).is_finite())
     }
+}
+
+/// The value references a step can change ([`step_written`]), split by type:
+/// the per-step backup and scan handle the Reals as plain numbers.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StepWritten {
+    /// the Reals among them, ascending
+    pub reals: Vec<u32>,
+    /// the others (Integers, Booleans, Strings), ascending
+    pub others: Vec<u32>,
+}
+
+impl StepWritten {
+    /// [`step_written`] of `info`, split.
+    pub fn of(info: &ModelInfo) -> Self {
+        let (reals, others) = step_written(info)
+            .into_iter()
+            .partition(|vr| info.variables[*vr as usize].ty == VarType::Real);
+        Self { reals, others }
+    }
+
+    /// All of them, ascending (for naming a non-finite one).
+    pub fn all(&self) -> impl Iterator<Item = u32> + '_ {
+        let mut all: Vec<u32> = self.reals.iter().chain(&self.others).copied().collect();
+        all.sort_unstable();
+        all.into_iter()
+    }
+}
+
+/// What [`Values::save_into`] keeps of a [`StepWritten`] before a step.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct StepBackup {
+    reals: Vec<f64>,
+    others: Vec<Value>,
 }
 
 /// `dst.clone_from(src)` with the case of every step, a Real onto a Real, first.
@@ -271,8 +327,6 @@ pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
         })
         .collect()
 }
-
-impl Values {}
 
 /// The value references a step can change: all but inputs and parameters, which
 /// only the master sets (FMI 2.0 section 4.2.4), each checked finite and in bounds
@@ -440,13 +494,56 @@ mod tests {
         );
         // a step writes only y: inputs and parameters are the master's
         assert_eq!(step_written(&i), [3]);
+        let written = StepWritten::of(&i);
+        assert_eq!(
+            (written.reals.as_slice(), written.others.len()),
+            (&[3][..], 0)
+        );
         let mut v = Values::from_starts(&i);
-        let mut saved = Vec::new();
+        let mut saved = StepBackup::default();
         v.set_real(3u32, 7.0);
-        v.save_into(&step_written(&i), &mut saved);
+        v.save_into(&written, &mut saved);
         v.set_real(3u32, f64::NAN);
-        v.restore_from(&step_written(&i), &saved);
+        assert!(!v.all_finite(&written));
+        v.restore_from(&written, &saved);
         assert_eq!(v.real(3u32), 7.0);
+        assert!(v.all_finite(&written));
+    }
+
+    #[test]
+    fn the_backup_of_a_step_restores_reals_and_the_other_types() {
+        let i = ModelInfo::new(
+            "T",
+            "test",
+            vec![
+                VarDecl::input_real("u", "", 0.0, ""),
+                VarDecl::output_boolean("b", ""),
+                VarDecl::output_real("y", "", ""),
+                VarDecl::output_integer("n", ""),
+            ],
+        );
+        let written = StepWritten::of(&i);
+        assert_eq!(
+            (written.reals.clone(), written.others.clone()),
+            (vec![2], vec![1, 3])
+        );
+        assert_eq!(written.all().collect::<Vec<_>>(), [1, 2, 3]);
+        let mut v = Values::from_starts(&i);
+        let mut saved = StepBackup::default();
+        for round in 0..2 {
+            v.set_boolean(1u32, true);
+            v.set_real(2u32, 7.0 + f64::from(round));
+            v.set_integer(3u32, 5);
+            v.save_into(&written, &mut saved);
+            v.set_boolean(1u32, false);
+            v.set_real(2u32, f64::NAN);
+            v.set_integer(3u32, -1);
+            v.restore_from(&written, &saved);
+            assert_eq!(
+                (v.boolean(1u32), v.real(2u32), v.integer(3u32)),
+                (true, 7.0 + f64::from(round), 5)
+            );
+        }
     }
 
     #[test]
@@ -468,10 +565,14 @@ mod tests {
                 }
             }
         }
+        let scan = |reals: &[u32]| StepWritten {
+            reals: reals.to_vec(),
+            others: vec![],
+        };
         let mut v = Values::from_starts(&i);
-        assert!(v.all_finite(&[0, 1, 3, 4]));
+        assert!(v.all_finite(&scan(&[0, 1, 3])));
         v.set_real(3u32, f64::INFINITY);
-        assert!(!v.all_finite(&[0, 3]) && v.all_finite(&[0, 4]));
+        assert!(!v.all_finite(&scan(&[0, 3])) && v.all_finite(&scan(&[0, 1])));
     }
 
     #[test]

@@ -8,7 +8,9 @@ use crate::variables::{
 use fmi_layer::{Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
-use nhwmm_robot::kinematics::{relative_joint_angles, relative_joint_rates, Kinematics};
+use nhwmm_robot::dynamics::kinetic_energy_at;
+use nhwmm_robot::integrate::{angles_at, Angles};
+use nhwmm_robot::kinematics::{q, relative_joint_angles, relative_joint_rates, Kinematics};
 use nhwmm_robot::{
     accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, Speeds,
     State,
@@ -68,6 +70,36 @@ pub struct Plant {
     integrator: Integrator,
     pulse: Pulse,
     state: State,
+    /// the integrator's [`Angles`] at `state`, from the outputs of the last step
+    /// (not part of an FMU state: recomputed after a restore)
+    #[serde(skip)]
+    angles: Option<AnglesAt>,
+}
+
+/// [`angles_at`] of the configuration whose `phi`, `theta_1`, `theta_2` are `at`.
+#[derive(Debug, Clone, Copy)]
+struct AnglesAt {
+    at: [f64; 3],
+    trig: Angles,
+}
+
+impl AnglesAt {
+    fn of(q_: &Coords) -> Self {
+        Self {
+            at: [q_[q::PHI], q_[q::THETA_1], q_[q::THETA_2]],
+            trig: angles_at(q_),
+        }
+    }
+
+    /// Whether these are the angles at `q_` (bit for bit: `-0.0` is not `0.0` to
+    /// `sin`).
+    fn fits(&self, q_: &Coords) -> bool {
+        let now = [q_[q::PHI], q_[q::THETA_1], q_[q::THETA_2]];
+        self.at
+            .iter()
+            .zip(&now)
+            .all(|(a, b)| a.to_bits() == b.to_bits())
+    }
 }
 
 const COORDS: [RealVar; 7] = [
@@ -167,7 +199,12 @@ impl Plant {
         )
     }
 
-    fn write_outputs(&self, v: &mut Values) {
+    /// The outputs at the state; keeps its [`Angles`] for the next step, which
+    /// starts there (three `sin_cos` per step fewer, the same numbers).
+    fn write_outputs(&mut self, v: &mut Values) {
+        let angles = AnglesAt::of(&self.state.q);
+        self.angles = Some(angles);
+        let [heading, link1, link2] = angles.trig;
         let (p, s) = (&self.params, &self.state);
         for (var, x) in COORDS.iter().zip(s.q.iter()) {
             v.set_real(*var, *x);
@@ -175,7 +212,7 @@ impl Plant {
         for (var, x) in SPEEDS.iter().zip(s.nu.iter()) {
             v.set_real(*var, *x);
         }
-        let k = Kinematics::new(p, &s.q, &s.nu);
+        let k = Kinematics::with_heading(p, &s.q, &s.nu, heading);
         let (q1, q2) = relative_joint_angles(&s.q);
         let (dq1, dq2) = relative_joint_rates(p, &s.nu);
         let pairs = [
@@ -187,7 +224,10 @@ impl Plant {
             (Var::y_e, k.end_effector.pos.y),
             (Var::x_a, k.look_ahead.pos.x),
             (Var::y_a, k.look_ahead.pos.y),
-            (Var::kinetic_energy, kinetic_energy(p, &s.q, &s.nu)),
+            (
+                Var::kinetic_energy,
+                kinetic_energy_at(p, &s.nu, link1, link2),
+            ),
         ];
         for (var, x) in pairs {
             v.set_real(var, x);
@@ -219,13 +259,14 @@ impl Model for Plant {
         {
             return Err("the reduced inertia matrix H is singular for these parameters (a body with neither mass nor inertia?)".into());
         }
-        let plant = Self {
+        let mut plant = Self {
             params,
             integrator: Integrator {
                 max_substep: values.real(Var::max_substep),
             },
             pulse: Pulse::read(values),
             state,
+            angles: None,
         };
         plant.write_outputs(values);
         Ok(plant)
@@ -280,9 +321,13 @@ impl Model for Plant {
             force: Vector2::new(values.real(Var::F_x), values.real(Var::F_y))
                 + self.pulse.force_at(t, h),
         };
+        let trig = match self.angles {
+            Some(a) if a.fits(&self.state.q) => a.trig,
+            _ => angles_at(&self.state.q),
+        };
         self.state = self
             .integrator
-            .step(&self.params, &self.state, &inputs, h)
+            .step_from(&self.params, &self.state, trig, &inputs, h)
             .map_err(|e| self.explain_failure(&inputs, h, &e.to_string()))?;
         self.write_outputs(values);
         Ok(())

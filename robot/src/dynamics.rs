@@ -272,7 +272,16 @@ pub fn accelerations_at(
 /// Kinetic energy of all bodies, `nu^T H nu / 2`.
 #[inline]
 pub fn kinetic_energy(p: &Params, q_: &Coords, nu_: &Speeds) -> f64 {
-    0.5 * nu_.dot(&(ReducedDynamics::new(p, q_, nu_).h * nu_))
+    let link1 = (q_[q::THETA_1] - q_[q::PHI]).sin_cos();
+    let link2 = (q_[q::THETA_2] - q_[q::PHI]).sin_cos();
+    kinetic_energy_at(p, nu_, link1, link2)
+}
+
+/// [`kinetic_energy`] from `(sin, cos)` of `theta_1 - phi` and of `theta_2 - phi`
+/// (as [`ReducedDynamics::at_link_angles`]).
+#[inline]
+pub fn kinetic_energy_at(p: &Params, nu_: &Speeds, link1: (f64, f64), link2: (f64, f64)) -> f64 {
+    0.5 * nu_.dot(&(ReducedDynamics::at_link_angles(p, nu_, link1, link2).h * nu_))
 }
 
 /// Power delivered by the motors and the world-frame end-effector force, net of friction.

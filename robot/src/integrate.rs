@@ -95,11 +95,20 @@ fn state(x: &Flat) -> State {
 
 /// `(sin, cos)` of the heading `phi` and of the links relative to it,
 /// `theta_1 - phi` and `theta_2 - phi`: all the dynamics needs of the angles.
-type Angles = [(f64, f64); 3];
+pub type Angles = [(f64, f64); 3];
 
 fn angles(x: &Flat) -> [f64; 3] {
     let phi = x[q::PHI];
     [phi, x[q::THETA_1] - phi, x[q::THETA_2] - phi]
+}
+
+/// The [`Angles`] at configuration `q`: the three `sin_cos` a step starts with.
+/// A model that needs them for its outputs at the end of a step passes them to
+/// the next one ([`Integrator::step_from`]) instead of computing them twice.
+#[inline]
+pub fn angles_at(q_: &Coords) -> Angles {
+    let phi = q_[q::PHI];
+    [phi, q_[q::THETA_1] - phi, q_[q::THETA_2] - phi].map(f64::sin_cos)
 }
 
 /// `(sin, cos)` of `a + delta` from those of `a`: by the angle-addition formulas
@@ -162,11 +171,10 @@ const B: [f64; 7] = [
     11.0 / 120.0,
 ];
 
-/// One step of the method of [`A`], [`B`] from `x` over `dt`: three `sin_cos` at
-/// `x`, the stages' angles by [`shifted`].
-fn rk_step(p: &Params, x: &Flat, u: &Inputs, dt: f64) -> Result<Flat, StepError> {
+/// One step of the method of [`A`], [`B`] from `x` over `dt`, given the
+/// [`Angles`] `trig_x` at `x`: the stages' angles by [`shifted`].
+fn rk_step(p: &Params, x: &Flat, trig_x: Angles, u: &Inputs, dt: f64) -> Result<Flat, StepError> {
     let at_x = angles(x);
-    let trig_x: Angles = at_x.map(f64::sin_cos);
     let mut k = [[0.0; 11]; 7];
     for i in 0..7 {
         let mut stage = *x;
@@ -202,6 +210,19 @@ impl Integrator {
 
     /// Advances `s` by `h` under inputs held constant.
     pub fn step(&self, p: &Params, s: &State, u: &Inputs, h: f64) -> Result<State, StepError> {
+        self.step_from(p, s, angles_at(&s.q), u, h)
+    }
+
+    /// [`Self::step`], given `trig = angles_at(&s.q)` (the same numbers, so the same
+    /// result to the last bit).
+    pub fn step_from(
+        &self,
+        p: &Params,
+        s: &State,
+        trig: Angles,
+        u: &Inputs,
+        h: f64,
+    ) -> Result<State, StepError> {
         if !h.is_finite() || h < 0.0 {
             return Err(StepError::BadStepSize(h));
         }
@@ -211,8 +232,10 @@ impl Integrator {
         let n = self.substeps(h);
         let dt = h / n as f64;
         let mut x = flat(&s.q, &s.nu);
-        for _ in 0..n {
-            x = rk_step(p, &x, u, dt)?;
+        x = rk_step(p, &x, trig, u, dt)?;
+        for _ in 1..n {
+            let at_x = angles(&x).map(f64::sin_cos);
+            x = rk_step(p, &x, at_x, u, dt)?;
         }
         let x = state(&x);
         if x.q.iter().chain(x.nu.iter()).all(|v| v.is_finite()) {
@@ -239,6 +262,37 @@ mod tests {
             }
         }
         assert!(worst < 1e-15, "{worst:e}");
+    }
+
+    /// Given the angles a step starts with, the step is the same to the last bit,
+    /// with one internal step and with several.
+    #[test]
+    fn a_step_from_given_angles_is_the_same_step() {
+        let p = Params::default();
+        let s0 = State {
+            q: Coords::from([-0.1, -0.05, 0.3, 0.2, -0.1, 1.0, -0.5]),
+            nu: Speeds::new(8.0, -3.0, 2.0, -4.0),
+        };
+        let u = Inputs {
+            tau: Torques::new(1.5, -1.0, 2.0, -1.5),
+            force: Vector2::new(2.0, -1.0),
+        };
+        for max_substep in [1e-3, 3e-4] {
+            let i = Integrator { max_substep };
+            let a = i.step(&p, &s0, &u, 1e-3).unwrap();
+            let b = i.step_from(&p, &s0, angles_at(&s0.q), &u, 1e-3).unwrap();
+            assert!(a
+                .q
+                .iter()
+                .chain(a.nu.iter())
+                .zip(b.q.iter().chain(b.nu.iter()))
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+            // and the angles matter: others give another step
+            let off = i
+                .step_from(&p, &s0, angles_at(&Coords::zeros()), &u, 1e-3)
+                .unwrap();
+            assert_ne!(a, off);
+        }
     }
 
     /// The tableau is sixth order: halving the internal step divides the error of a

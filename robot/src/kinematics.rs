@@ -203,7 +203,13 @@ impl Kinematics {
     /// Every point's motion at `(q, nu)` (docs/model.md §1).
     #[inline]
     pub fn new(p: &Params, q: &Coords, nu: &Speeds) -> Self {
-        let base = BaseMotion::new(p, q, nu);
+        Self::with_heading(p, q, nu, q[q::PHI].sin_cos())
+    }
+
+    /// [`Kinematics::new`] with `(sin phi, cos phi)` given.
+    #[inline]
+    pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, heading: (f64, f64)) -> Self {
+        let base = BaseMotion::with_heading(p, q, nu, heading);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
         let (t1, t2) = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
         let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
