@@ -199,23 +199,22 @@ impl Values {
         self.0.iter()
     }
 
-    /// The payload of the Real at `vr` (NaN at any other value: never on the
-    /// per-step path, whose lists hold only Reals; [`Self::matches`] keeps types).
-    #[inline]
-    fn real_at(&self, vr: u32) -> f64 {
-        match self.0.get(vr as usize) {
-            Some(Value::Real(x)) => *x,
-            _ => f64::NAN,
-        }
-    }
-
     /// Copies the values at `written` into `out`, the Reals as plain numbers (a
-    /// tight copy, no per-value match on two tags) and the others reusing their
-    /// buffers; after the first step it allocates nothing.
+    /// run of consecutive values at a time, no per-value index or bounds check)
+    /// and the others reusing their buffers; after the first step it allocates
+    /// nothing.
     pub(crate) fn save_into(&self, written: &StepWritten, out: &mut StepBackup) {
-        out.reals.resize(written.reals.len(), 0.0);
-        for (o, vr) in out.reals.iter_mut().zip(&written.reals) {
-            *o = self.real_at(*vr);
+        out.reals.resize(written.real_count, 0.0);
+        let mut k = 0;
+        for run in &written.real_runs {
+            // two slices of one length: one counter, no per-value checks
+            let saved = &mut out.reals[k..k + run.len()];
+            for (o, v) in saved.iter_mut().zip(&self.0[run.clone()]) {
+                if let Value::Real(x) = v {
+                    *o = *x;
+                }
+            }
+            k += run.len();
         }
         if out.others.len() != written.others.len() {
             out.others = written
@@ -232,8 +231,13 @@ impl Values {
 
     /// Puts back what [`Self::save_into`] saved from the same `written`.
     pub(crate) fn restore_from(&mut self, written: &StepWritten, saved: &StepBackup) {
-        for (vr, x) in written.reals.iter().zip(&saved.reals) {
-            self.set_real(*vr, *x);
+        let mut reals = saved.reals.iter();
+        for run in &written.real_runs {
+            for (v, x) in self.0[run.clone()].iter_mut().zip(reals.by_ref()) {
+                if let Value::Real(y) = v {
+                    *y = *x;
+                }
+            }
         }
         for (vr, v) in written.others.iter().zip(&saved.others) {
             copy_value(&mut self.0[*vr as usize], v);
@@ -241,21 +245,29 @@ impl Values {
     }
 
     /// Whether every Real at `written` is finite: the per-step scan, one tight
-    /// loop without early exit (the layer's `non_finite` then says which is not).
+    /// loop per run without early exit (the layer's `non_finite` then says which
+    /// is not).
     pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
-        written
-            .reals
-            .iter()
-            .fold(true, |ok, vr| ok & self.real_at(*vr).is_finite())
+        written.real_runs.iter().all(|run| {
+            self.0[run.clone()].iter().fold(true, |ok, v| {
+                ok & match v {
+                    Value::Real(x) => x.is_finite(),
+                    _ => true,
+                }
+            })
+        })
     }
 }
 
 /// The value references a step can change ([`step_written`]), split by type:
-/// the per-step backup and scan handle the Reals as plain numbers.
+/// the per-step backup and scan take the Reals as runs of consecutive value
+/// references (a model declares its outputs together), as plain numbers.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StepWritten {
-    /// the Reals among them, ascending
-    pub reals: Vec<u32>,
+    /// the Reals among them: ascending, maximal runs of consecutive indices
+    pub real_runs: Vec<std::ops::Range<usize>>,
+    /// how many Reals the runs hold
+    pub real_count: usize,
     /// the others (Integers, Booleans, Strings), ascending
     pub others: Vec<u32>,
 }
@@ -263,15 +275,31 @@ pub struct StepWritten {
 impl StepWritten {
     /// [`step_written`] of `info`, split.
     pub fn of(info: &ModelInfo) -> Self {
-        let (reals, others) = step_written(info)
+        let (reals, others): (Vec<u32>, Vec<u32>) = step_written(info)
             .into_iter()
             .partition(|vr| info.variables[*vr as usize].ty == VarType::Real);
-        Self { reals, others }
+        let mut real_runs: Vec<std::ops::Range<usize>> = vec![];
+        for vr in reals.iter().map(|vr| *vr as usize) {
+            match real_runs.last_mut() {
+                Some(run) if run.end == vr => run.end += 1,
+                _ => real_runs.push(vr..vr + 1),
+            }
+        }
+        Self {
+            real_runs,
+            real_count: reals.len(),
+            others,
+        }
     }
 
     /// All of them, ascending (for naming a non-finite one).
     pub fn all(&self) -> impl Iterator<Item = u32> + '_ {
-        let mut all: Vec<u32> = self.reals.iter().chain(&self.others).copied().collect();
+        let mut all: Vec<u32> = self
+            .real_runs
+            .iter()
+            .flat_map(|run| run.clone().map(|vr| vr as u32))
+            .chain(self.others.iter().copied())
+            .collect();
         all.sort_unstable();
         all.into_iter()
     }
@@ -295,7 +323,8 @@ fn copy_value(dst: &mut Value, src: &Value) {
 
 /// What `fmi2SetReal` & co. need to accept a value when stepping without
 /// [`check_set`]'s search: the declared type of a variable [`settable_when_stepping`]
-/// and its bounds (`-inf`/`inf` where none is declared).
+/// and its bounds, clamped to the finite numbers (`-f64::MAX`/`f64::MAX` where none
+/// is declared), so the two comparisons also refuse infinities and NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepSettable {
     /// the declared type
@@ -309,7 +338,8 @@ impl StepSettable {
     /// this says no, the caller asks [`check_bounds`], which decides and says why.
     #[inline]
     pub fn in_bounds(&self, x: f64) -> bool {
-        x.is_finite() && x >= self.min && x <= self.max
+        // finite bounds: NaN fails both comparisons, an infinity one of them
+        x >= self.min && x <= self.max
     }
 }
 
@@ -321,8 +351,8 @@ pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
         .map(|(d, ok)| {
             ok.then(|| StepSettable {
                 ty: d.ty,
-                min: d.min.unwrap_or(f64::NEG_INFINITY),
-                max: d.max.unwrap_or(f64::INFINITY),
+                min: d.min.unwrap_or(f64::NEG_INFINITY).max(-f64::MAX),
+                max: d.max.unwrap_or(f64::INFINITY).min(f64::MAX),
             })
         })
         .collect()
@@ -496,8 +526,8 @@ mod tests {
         assert_eq!(step_written(&i), [3]);
         let written = StepWritten::of(&i);
         assert_eq!(
-            (written.reals.as_slice(), written.others.len()),
-            (&[3][..], 0)
+            (written.real_runs.clone(), written.others.len()),
+            (vec![3..4], 0)
         );
         let mut v = Values::from_starts(&i);
         let mut saved = StepBackup::default();
@@ -524,10 +554,22 @@ mod tests {
         );
         let written = StepWritten::of(&i);
         assert_eq!(
-            (written.reals.clone(), written.others.clone()),
-            (vec![2], vec![1, 3])
+            (written.real_runs.clone(), written.others.clone()),
+            (vec![2..3], vec![1, 3])
         );
         assert_eq!(written.all().collect::<Vec<_>>(), [1, 2, 3]);
+        let runs = StepWritten::of(&ModelInfo::new(
+            "T",
+            "test",
+            vec![
+                VarDecl::input_real("u", "", 0.0, ""),
+                VarDecl::output_real("y1", "", ""),
+                VarDecl::output_real("y2", "", ""),
+                VarDecl::output_boolean("b", ""),
+                VarDecl::output_real("y3", "", ""),
+            ],
+        ));
+        assert_eq!((runs.real_runs, runs.real_count), (vec![1..3, 4..5], 3));
         let mut v = Values::from_starts(&i);
         let mut saved = StepBackup::default();
         for round in 0..2 {
@@ -554,7 +596,19 @@ mod tests {
             let slow_ok = |x: f64| {
                 check_set(&i, vr, d.ty, Phase::StepComplete).is_ok() && check_bounds(d, x).is_ok()
             };
-            for x in [-1.0, 0.0, 1.0, 3.0, 5.0, 6.0, f64::NAN, f64::INFINITY] {
+            for x in [
+                -1.0,
+                0.0,
+                1.0,
+                3.0,
+                5.0,
+                6.0,
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::MAX,
+                -f64::MAX,
+            ] {
                 if let Some(s) = table[vr as usize] {
                     assert_eq!(s.ty, d.ty);
                     // the fast verdict never accepts what the slow path refuses
@@ -566,7 +620,11 @@ mod tests {
             }
         }
         let scan = |reals: &[u32]| StepWritten {
-            reals: reals.to_vec(),
+            real_runs: reals
+                .iter()
+                .map(|vr| *vr as usize..*vr as usize + 1)
+                .collect(),
+            real_count: reals.len(),
             others: vec![],
         };
         let mut v = Values::from_starts(&i);
