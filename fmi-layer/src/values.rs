@@ -527,7 +527,7 @@ mod tests {
         let written = StepWritten::of(&i);
         assert_eq!(
             (written.real_runs.clone(), written.others.len()),
-            ([3..4].to_vec(), 0)
+            (vec![std::ops::Range { start: 3, end: 4 }], 0)
         );
         let mut v = Values::from_starts(&i);
         let mut saved = StepBackup::default();
@@ -555,7 +555,7 @@ mod tests {
         let written = StepWritten::of(&i);
         assert_eq!(
             (written.real_runs.clone(), written.others.clone()),
-            ([2..3].to_vec(), vec![1, 3])
+            (vec![std::ops::Range { start: 2, end: 3 }], vec![1, 3])
         );
         assert_eq!(written.all().collect::<Vec<_>>(), [1, 2, 3]);
         let runs = StepWritten::of(&ModelInfo::new(
