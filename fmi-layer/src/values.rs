@@ -199,23 +199,21 @@ impl Values {
         self.0.iter()
     }
 
-    /// Copies the values at `written` into `out`, the Reals as plain numbers (a
-    /// run of consecutive values at a time, no per-value index or bounds check)
-    /// and the others reusing their buffers; after the first step it allocates
-    /// nothing.
+    /// Copies the values at `written` into `out`: the Reals and Booleans as plain
+    /// numbers and flags (a run of consecutive values at a time, no per-value index
+    /// or bounds check), the others reusing their buffers; after the first step it
+    /// allocates nothing.
     pub(crate) fn save_into(&self, written: &StepWritten, out: &mut StepBackup) {
-        out.reals.resize(written.real_count, 0.0);
-        let mut k = 0;
-        for run in &written.real_runs {
-            // two slices of one length: one counter, no per-value checks
-            let saved = &mut out.reals[k..k + run.len()];
-            for (o, v) in saved.iter_mut().zip(&self.0[run.clone()]) {
-                if let Value::Real(x) = v {
-                    *o = *x;
-                }
+        save_runs(&self.0, &written.real_runs, &mut out.reals, |v, o| {
+            if let Value::Real(x) = v {
+                *o = *x;
             }
-            k += run.len();
-        }
+        });
+        save_runs(&self.0, &written.bool_runs, &mut out.bools, |v, o| {
+            if let Value::Boolean(x) = v {
+                *o = *x;
+            }
+        });
         if out.others.len() != written.others.len() {
             out.others = written
                 .others
@@ -231,64 +229,113 @@ impl Values {
 
     /// Puts back what [`Self::save_into`] saved from the same `written`.
     pub(crate) fn restore_from(&mut self, written: &StepWritten, saved: &StepBackup) {
-        let mut reals = saved.reals.iter();
-        for run in &written.real_runs {
-            for (v, x) in self.0[run.clone()].iter_mut().zip(reals.by_ref()) {
-                if let Value::Real(y) = v {
-                    *y = *x;
-                }
+        restore_runs(&mut self.0, &written.real_runs, &saved.reals, |v, x| {
+            if let Value::Real(y) = v {
+                *y = x;
             }
-        }
+        });
+        restore_runs(&mut self.0, &written.bool_runs, &saved.bools, |v, x| {
+            if let Value::Boolean(y) = v {
+                *y = x;
+            }
+        });
         for (vr, v) in written.others.iter().zip(&saved.others) {
             copy_value(&mut self.0[*vr as usize], v);
         }
     }
 
-    /// Whether every Real at `written` is finite: the per-step scan, one tight
-    /// loop per run without early exit (the layer's `non_finite` then says which
-    /// is not).
+    /// Whether every Real at `written` is finite: the per-step scan, without a
+    /// branch per value: `x * 0` is zero for a finite `x` and NaN for an infinite
+    /// or NaN one, so the sum of them is zero exactly when all are finite (the
+    /// layer's `non_finite` then says which is not).
     pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
         written.real_runs.iter().all(|run| {
-            self.0[run.clone()].iter().fold(true, |ok, v| {
-                ok & match v {
-                    Value::Real(x) => x.is_finite(),
-                    _ => true,
-                }
-            })
+            let zero = self.0[run.clone()].iter().fold(0.0, |sum, v| match v {
+                Value::Real(x) => sum + x * 0.0,
+                _ => sum,
+            });
+            zero == 0.0
         })
     }
 }
 
+/// Copies the values of `runs` into `out` (resized to their count) with `pick`:
+/// per run, two slices of one length, so one counter and no per-value checks.
+fn save_runs<T: Copy + Default>(
+    values: &[Value],
+    runs: &[std::ops::Range<usize>],
+    out: &mut Vec<T>,
+    pick: impl Fn(&Value, &mut T),
+) {
+    out.resize(runs.iter().map(|r| r.len()).sum(), T::default());
+    let mut k = 0;
+    for run in runs {
+        let saved = &mut out[k..k + run.len()];
+        for (o, v) in saved.iter_mut().zip(&values[run.clone()]) {
+            pick(v, o);
+        }
+        k += run.len();
+    }
+}
+
+/// Puts back what [`save_runs`] saved from the same `runs`.
+fn restore_runs<T: Copy>(
+    values: &mut [Value],
+    runs: &[std::ops::Range<usize>],
+    saved: &[T],
+    put: impl Fn(&mut Value, T),
+) {
+    let mut saved = saved.iter();
+    for run in runs {
+        for (v, x) in values[run.clone()].iter_mut().zip(saved.by_ref()) {
+            put(v, *x);
+        }
+    }
+}
+
+/// `vrs` (ascending) as maximal runs of consecutive indices.
+fn runs_of(vrs: impl Iterator<Item = u32>) -> Vec<std::ops::Range<usize>> {
+    let mut runs: Vec<std::ops::Range<usize>> = vec![];
+    for vr in vrs.map(|vr| vr as usize) {
+        match runs.last_mut() {
+            Some(run) if run.end == vr => run.end += 1,
+            _ => runs.push(vr..vr + 1),
+        }
+    }
+    runs
+}
+
 /// The value references a step can change ([`step_written`]), split by type:
-/// the per-step backup and scan take the Reals as runs of consecutive value
-/// references (a model declares its outputs together), as plain numbers.
+/// the per-step backup and scan take the Reals and Booleans as runs of
+/// consecutive value references (a model declares its outputs together), as plain
+/// numbers and flags.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StepWritten {
     /// the Reals among them: ascending, maximal runs of consecutive indices
     pub real_runs: Vec<std::ops::Range<usize>>,
-    /// how many Reals the runs hold
-    pub real_count: usize,
-    /// the others (Integers, Booleans, Strings), ascending
+    /// the Booleans, the same way
+    pub bool_runs: Vec<std::ops::Range<usize>>,
+    /// the others (Integers, Strings), ascending
     pub others: Vec<u32>,
 }
 
 impl StepWritten {
     /// [`step_written`] of `info`, split.
     pub fn of(info: &ModelInfo) -> Self {
-        let (reals, others): (Vec<u32>, Vec<u32>) = step_written(info)
-            .into_iter()
-            .partition(|vr| info.variables[*vr as usize].ty == VarType::Real);
-        let mut real_runs: Vec<std::ops::Range<usize>> = vec![];
-        for vr in reals.iter().map(|vr| *vr as usize) {
-            match real_runs.last_mut() {
-                Some(run) if run.end == vr => run.end += 1,
-                _ => real_runs.push(vr..vr + 1),
-            }
-        }
+        let written = step_written(info);
+        let of_type = |ty: VarType| {
+            let written = &written;
+            written
+                .iter()
+                .copied()
+                .filter(move |vr| info.variables[*vr as usize].ty == ty)
+        };
         Self {
-            real_runs,
-            real_count: reals.len(),
-            others,
+            real_runs: runs_of(of_type(VarType::Real)),
+            bool_runs: runs_of(of_type(VarType::Boolean)),
+            others: of_type(VarType::Integer)
+                .chain(of_type(VarType::String))
+                .collect(),
         }
     }
 
@@ -297,6 +344,7 @@ impl StepWritten {
         let mut all: Vec<u32> = self
             .real_runs
             .iter()
+            .chain(&self.bool_runs)
             .flat_map(|run| run.clone().map(|vr| vr as u32))
             .chain(self.others.iter().copied())
             .collect();
@@ -309,6 +357,7 @@ impl StepWritten {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct StepBackup {
     reals: Vec<f64>,
+    bools: Vec<bool>,
     others: Vec<Value>,
 }
 
@@ -554,8 +603,16 @@ mod tests {
         );
         let written = StepWritten::of(&i);
         assert_eq!(
-            (written.real_runs.clone(), written.others.clone()),
-            (vec![std::ops::Range { start: 2, end: 3 }], vec![1, 3])
+            (
+                written.real_runs.clone(),
+                written.bool_runs.clone(),
+                written.others.clone()
+            ),
+            (
+                vec![std::ops::Range { start: 2, end: 3 }],
+                vec![std::ops::Range { start: 1, end: 2 }],
+                vec![3]
+            )
         );
         assert_eq!(written.all().collect::<Vec<_>>(), [1, 2, 3]);
         let runs = StepWritten::of(&ModelInfo::new(
@@ -569,7 +626,10 @@ mod tests {
                 VarDecl::output_real("y3", "", ""),
             ],
         ));
-        assert_eq!((runs.real_runs, runs.real_count), (vec![1..3, 4..5], 3));
+        assert_eq!(
+            (runs.real_runs, runs.bool_runs),
+            (vec![1..3, 4..5], vec![std::ops::Range { start: 3, end: 4 }])
+        );
         let mut v = Values::from_starts(&i);
         let mut saved = StepBackup::default();
         for round in 0..2 {
@@ -624,7 +684,7 @@ mod tests {
                 .iter()
                 .map(|vr| *vr as usize..*vr as usize + 1)
                 .collect(),
-            real_count: reals.len(),
+            bool_runs: vec![],
             others: vec![],
         };
         let mut v = Values::from_starts(&i);
