@@ -74,6 +74,8 @@ struct Port {
     at: usize,
     /// the first column of this slave in the full row
     col: usize,
+    /// [`Port::reals_only`], once the connections are known
+    reals_only_inputs: bool,
 }
 
 impl Port {
@@ -132,10 +134,26 @@ impl Port {
         Ok(())
     }
 
+    /// Whether the connected inputs are the Reals alone, in connection order, so
+    /// [`Self::record`] copies them as one slice.
+    fn reals_only(&self) -> bool {
+        self.inputs.len() == self.reals.vals.len()
+            && self
+                .inputs
+                .iter()
+                .enumerate()
+                .all(|(k, &(kind, i))| kind == Kind::Real && i == k)
+    }
+
     /// Copies the inputs set and the outputs into this slave's part of `row`.
     fn record(&self, values: &[f64], row: &mut [f64]) {
         let row = &mut row[self.col..self.col + self.width()];
         let (ins, outs) = row.split_at_mut(self.inputs.len());
+        outs.copy_from_slice(&values[self.at..self.at + self.outputs()]);
+        if self.reals_only_inputs {
+            ins.copy_from_slice(&self.reals.vals);
+            return;
+        }
         for (x, &(kind, i)) in ins.iter_mut().zip(&self.inputs) {
             *x = match kind {
                 Kind::Real => self.reals.vals[i],
@@ -144,7 +162,6 @@ impl Port {
                 Kind::String => f64::NAN,
             };
         }
-        outs.copy_from_slice(&values[self.at..self.at + self.outputs()]);
     }
 }
 
@@ -318,6 +335,7 @@ impl Master {
                 ints: vec![0; of(Kind::Integer).count()],
                 at,
                 col: 0,
+                reals_only_inputs: false,
             };
             at += port.outputs();
             ports.push(port);
@@ -352,6 +370,7 @@ impl Master {
         for (i, (p, m)) in ports.iter_mut().zip(&system.members).enumerate() {
             let name = m.slave.instance_name();
             p.col = full.len();
+            p.reals_only_inputs = p.reals_only();
             let col = |v: &str| format!("{name}.{v}");
             for c in system.connections.iter().filter(|c| c.to.0 == i) {
                 full.push(col(&c.input.name));
@@ -525,6 +544,54 @@ impl Master {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn port(inputs: Vec<(Kind, usize)>, reals: usize) -> Port {
+        Port {
+            reals: Inputs {
+                vrs: vec![0; reals],
+                vals: (0..reals).map(|k| k as f64).collect(),
+                src: vec![0; reals],
+            },
+            integers: Inputs {
+                vrs: vec![9],
+                vals: vec![7],
+                src: vec![0],
+            },
+            booleans: Inputs::default(),
+            inputs,
+            real_vrs: vec![],
+            bool_vrs: vec![],
+            int_vrs: vec![],
+            bools: vec![],
+            ints: vec![],
+            at: 0,
+            col: 0,
+            reals_only_inputs: false,
+        }
+    }
+
+    #[test]
+    fn inputs_are_recorded_as_one_slice_only_when_they_are_the_reals_in_order() {
+        use Kind::{Integer, Real};
+        assert!(port(vec![(Real, 0), (Real, 1)], 2).reals_only());
+        assert!(!port(vec![(Real, 1), (Real, 0)], 2).reals_only());
+        assert!(!port(vec![(Real, 0), (Integer, 0)], 1).reals_only());
+        // both ways record the same row
+        for mut p in [
+            port(vec![(Real, 0), (Real, 1)], 2),
+            port(vec![(Real, 1), (Integer, 0), (Real, 0)], 2),
+        ] {
+            let slow = {
+                let mut row = vec![f64::NAN; p.width()];
+                p.record(&[], &mut row);
+                row
+            };
+            p.reals_only_inputs = p.reals_only();
+            let mut row = vec![f64::NAN; p.width()];
+            p.record(&[], &mut row);
+            assert_eq!(row, slow);
+        }
+    }
 
     #[test]
     fn step_counts() {
