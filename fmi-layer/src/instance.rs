@@ -59,7 +59,7 @@ impl<M: Model> Instance<M> {
     pub fn new(described: &'static Described, logger: Logger) -> Self {
         let values = Values::from_starts(&described.info);
         Self {
-            backup_values: StepBackup::default(),
+            backup_values: StepBackup::new(&described.step_written),
             backup_model: None,
             values,
             described,

@@ -204,16 +204,26 @@ impl Values {
     /// or bounds check), the others reusing their buffers; after the first step it
     /// allocates nothing.
     pub(crate) fn save_into(&self, written: &StepWritten, out: &mut StepBackup) {
-        save_runs(&self.0, &written.real_runs, &mut out.reals, |v, o| {
-            if let Value::Real(x) = v {
-                *o = *x;
-            }
-        });
-        save_runs(&self.0, &written.bool_runs, &mut out.bools, |v, o| {
-            if let Value::Boolean(x) = v {
-                *o = *x;
-            }
-        });
+        save_runs(
+            &self.0,
+            (&written.real_runs, written.real_count),
+            &mut out.reals,
+            |v, o| {
+                if let Value::Real(x) = v {
+                    *o = *x;
+                }
+            },
+        );
+        save_runs(
+            &self.0,
+            (&written.bool_runs, written.bool_count),
+            &mut out.bools,
+            |v, o| {
+                if let Value::Boolean(x) = v {
+                    *o = *x;
+                }
+            },
+        );
         if out.others.len() != written.others.len() {
             out.others = written
                 .others
@@ -263,11 +273,14 @@ impl Values {
 /// per run, two slices of one length, so one counter and no per-value checks.
 fn save_runs<T: Copy + Default>(
     values: &[Value],
-    runs: &[std::ops::Range<usize>],
+    (runs, n): (&[std::ops::Range<usize>], usize),
     out: &mut Vec<T>,
     pick: impl Fn(&Value, &mut T),
 ) {
-    out.resize(runs.iter().map(|r| r.len()).sum(), T::default());
+    if out.len() != n {
+        // the first step only: a backup sized by `StepBackup::new` already fits
+        out.resize(n, T::default());
+    }
     let mut k = 0;
     for run in runs {
         let saved = &mut out[k..k + run.len()];
@@ -315,6 +328,10 @@ pub struct StepWritten {
     pub real_runs: Vec<std::ops::Range<usize>>,
     /// the Booleans, the same way
     pub bool_runs: Vec<std::ops::Range<usize>>,
+    /// how many Reals and Booleans the runs hold
+    pub real_count: usize,
+    /// (see `real_count`)
+    pub bool_count: usize,
     /// the others (Integers, Strings), ascending
     pub others: Vec<u32>,
 }
@@ -330,9 +347,16 @@ impl StepWritten {
                 .copied()
                 .filter(move |vr| info.variables[*vr as usize].ty == ty)
         };
+        let (real_runs, bool_runs) = (
+            runs_of(of_type(VarType::Real)),
+            runs_of(of_type(VarType::Boolean)),
+        );
+        let count = |runs: &[std::ops::Range<usize>]| runs.iter().map(|r| r.len()).sum();
         Self {
-            real_runs: runs_of(of_type(VarType::Real)),
-            bool_runs: runs_of(of_type(VarType::Boolean)),
+            real_count: count(&real_runs),
+            bool_count: count(&bool_runs),
+            real_runs,
+            bool_runs,
             others: of_type(VarType::Integer)
                 .chain(of_type(VarType::String))
                 .collect(),
@@ -359,6 +383,17 @@ pub(crate) struct StepBackup {
     reals: Vec<f64>,
     bools: Vec<bool>,
     others: Vec<Value>,
+}
+
+impl StepBackup {
+    /// A backup of `written`'s size, so no step resizes it.
+    pub(crate) fn new(written: &StepWritten) -> Self {
+        Self {
+            reals: vec![0.0; written.real_count],
+            bools: vec![false; written.bool_count],
+            others: vec![],
+        }
+    }
 }
 
 /// `dst.clone_from(src)` with the case of every step, a Real onto a Real, first.
@@ -685,6 +720,8 @@ mod tests {
                 .map(|vr| *vr as usize..*vr as usize + 1)
                 .collect(),
             bool_runs: vec![],
+            real_count: reals.len(),
+            bool_count: 0,
             others: vec![],
         };
         let mut v = Values::from_starts(&i);
