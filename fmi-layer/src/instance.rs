@@ -189,30 +189,22 @@ impl<M: Model> Instance<M> {
         self.init_outputs_stale = false;
     }
 
-    /// Reads every `vr` into `out` with `pick`, refusing the whole call if one is bad.
+    /// Reads every `vr` into `out` with `pick`, refusing the whole call if one is
+    /// bad. Outside initialization mode (nothing to refresh) `read_all` reads and
+    /// checks in one pass first (the per-step path): a refused read may have filled
+    /// slots before the bad `vr` (FMI 2.0 leaves the outputs of a failed call
+    /// undefined) and changes nothing in the instance.
     fn get<T>(
         &mut self,
         vrs: &[u32],
         out: &mut [T],
         ty: VarType,
-        pick: impl Fn(&Value) -> Option<T>,
+        read_all: impl Fn(&Values, &[u32], &mut [T]) -> bool,
+        pick: impl Fn(&Values, u32) -> Option<T>,
     ) -> CallResult {
         self.require(Call::Get)?;
-        if self.phase != Phase::InitializationMode {
-            // nothing to refresh: one pass reads and checks (the per-step path); a
-            // refused read may have filled slots before the bad `vr` (the FMI
-            // standard leaves the outputs of a failed call undefined) and changes
-            // nothing in the instance
-            let mut ok = true;
-            for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-                match self.values.get(*vr).and_then(&pick) {
-                    Some(x) => *slot = x,
-                    None => ok = false,
-                }
-            }
-            if ok {
-                return Ok(());
-            }
+        if self.phase != Phase::InitializationMode && read_all(&self.values, vrs, out) {
+            return Ok(());
         }
         for vr in vrs {
             // the values' own types first (a compact scan); the declaration says why not
@@ -223,7 +215,7 @@ impl<M: Model> Instance<M> {
         // only once the call is known to be valid, so a refused read changes nothing
         self.refresh_initial_outputs();
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            if let Some(x) = self.values.get(*vr).and_then(&pick) {
+            if let Some(x) = pick(&self.values, *vr) {
                 *slot = x;
             }
         }
@@ -232,35 +224,53 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2GetReal`: refuses the whole call if one `vr` is not a Real.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.get(vrs, out, VarType::Real, |v| match v {
-            Value::Real(x) => Some(*x),
-            _ => None,
-        })
+        self.get(vrs, out, VarType::Real, Values::reals_into, Values::real_at)
     }
 
     /// `fmi2GetInteger`: refuses the whole call if one `vr` is not an Integer.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        self.get(vrs, out, VarType::Integer, |v| match v {
-            Value::Integer(x) => Some(*x),
+        let pick = |v: &Values, vr| match v.other_at(vr) {
+            Some(Value::Integer(x)) => Some(*x),
             _ => None,
-        })
+        };
+        self.get(
+            vrs,
+            out,
+            VarType::Integer,
+            |v, vrs, out| read_each(v, vrs, out, pick),
+            pick,
+        )
     }
 
     /// Booleans in the C representation (`fmi2True`/`fmi2False`), so the ABI needs
     /// no conversion buffer on the per-step path.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        self.get(vrs, out, VarType::Boolean, |v| match v {
-            Value::Boolean(x) => Some(i32::from(*x)),
+        let pick = |v: &Values, vr| match v.other_at(vr) {
+            Some(Value::Boolean(x)) => Some(i32::from(*x)),
             _ => None,
-        })
+        };
+        self.get(
+            vrs,
+            out,
+            VarType::Boolean,
+            |v, vrs, out| read_each(v, vrs, out, pick),
+            pick,
+        )
     }
 
     /// `fmi2GetString`: refuses the whole call if one `vr` is not a String.
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> CallResult {
-        self.get(vrs, out, VarType::String, |v| match v {
-            Value::String(x) => Some(x.clone()),
+        let pick = |v: &Values, vr| match v.other_at(vr) {
+            Some(Value::String(x)) => Some(x.clone()),
             _ => None,
-        })
+        };
+        self.get(
+            vrs,
+            out,
+            VarType::String,
+            |v, vrs, out| read_each(v, vrs, out, pick),
+            pick,
+        )
     }
 
     /// Checks every pair first and writes only if all pass, so a refused call
@@ -508,6 +518,24 @@ impl<M: Model> Instance<M> {
     }
 }
 
+/// Reads every `vr` into `out` with `pick` in one pass; false if one is refused
+/// (the slots before it are filled).
+fn read_each<T>(
+    values: &Values,
+    vrs: &[u32],
+    out: &mut [T],
+    pick: impl Fn(&Values, u32) -> Option<T>,
+) -> bool {
+    let mut ok = true;
+    for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+        match pick(values, *vr) {
+            Some(x) => *slot = x,
+            None => ok = false,
+        }
+    }
+    ok
+}
+
 /// Refuses a non-finite Real among `values` at the (ascending) indices `vrs`,
 /// naming the first (and how many more there are).
 fn non_finite(
@@ -516,8 +544,8 @@ fn non_finite(
     vrs: impl Iterator<Item = usize>,
     what: &str,
 ) -> CallResult {
-    let mut bad = vrs.filter_map(|vr| match values.get(vr as u32) {
-        Some(Value::Real(x)) if !x.is_finite() => Some((info.variables[vr].name, *x)),
+    let mut bad = vrs.filter_map(|vr| match values.real_at(vr as u32) {
+        Some(x) if !x.is_finite() => Some((info.variables[vr].name, x)),
         _ => None,
     });
     let Some((name, x)) = bad.next() else {
@@ -572,8 +600,8 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
     }
     for (decl, v) in info.variables.iter().zip(saved.values.iter()) {
         match v {
-            Value::Real(x) => check_bounds(decl, *x)?,
-            Value::Integer(n) => check_bounds(decl, f64::from(*n))?,
+            Value::Real(x) => check_bounds(decl, x)?,
+            Value::Integer(n) => check_bounds(decl, f64::from(n))?,
             _ => {}
         }
     }

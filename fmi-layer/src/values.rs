@@ -76,24 +76,61 @@ impl Value {
 
 /// Every variable's value; the model reads parameters and inputs and writes
 /// outputs here, the FMI getters and setters go through [`check_set`].
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-pub struct Values(Vec<Value>);
+///
+/// Stored by type: the Reals as plain numbers in one array indexed by value
+/// reference (NaN at the other types), so a run of Reals is one slice (the per-step
+/// backup copies it, the scan reads it, without a tag per value); every value's
+/// type, and the value of every non-Real, in a second array (a Real's slot there
+/// holds `Value::Real(NaN)`, a marker whose number is never read). Serialized as
+/// the list of [`Value`]s (FMU states).
+#[derive(Debug)]
+pub struct Values {
+    reals: Vec<f64>,
+    rest: Vec<Value>,
+}
 
 impl Clone for Values {
     fn clone(&self) -> Self {
-        Self(self.0.clone())
+        Self {
+            reals: self.reals.clone(),
+            rest: self.rest.clone(),
+        }
     }
 
     /// Element by element, reusing buffers (see [`Value::clone_from`]).
     fn clone_from(&mut self, source: &Self) {
-        self.0.clone_from(&source.0);
+        self.reals.clone_from(&source.reals);
+        self.rest.clone_from(&source.rest);
+    }
+}
+
+/// The serialized form of [`Values`]: every value in value-reference order.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "Values")]
+struct Wire(Vec<Value>);
+
+impl Serialize for Values {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Wire(self.iter().collect()).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Values {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Wire::deserialize(d).map(|w| Self::from_list(w.0))
+    }
+}
+
+impl PartialEq for Values {
+    fn eq(&self, other: &Self) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter())
     }
 }
 
 impl Values {
     /// The start values of the declaration.
     pub fn from_starts(info: &ModelInfo) -> Self {
-        Self(
+        Self::from_list(
             info.variables
                 .iter()
                 .map(|v| Value::of_type(v.ty, v.start))
@@ -101,21 +138,40 @@ impl Values {
         )
     }
 
+    /// From every value in value-reference order.
+    fn from_list(list: Vec<Value>) -> Self {
+        let reals = list
+            .iter()
+            .map(|v| match v {
+                Value::Real(x) => *x,
+                _ => f64::NAN,
+            })
+            .collect();
+        let rest = list
+            .into_iter()
+            .map(|v| match v {
+                Value::Real(_) => Value::Real(f64::NAN),
+                v => v,
+            })
+            .collect();
+        Self { reals, rest }
+    }
+
     /// The number of variables.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.rest.len()
     }
 
     /// Whether the model declares no variable.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.rest.is_empty()
     }
 
     /// Whether these values fit `info` (same count, same types): guards restored states.
     pub fn matches(&self, info: &ModelInfo) -> bool {
-        self.0.len() == info.variables.len()
+        self.rest.len() == info.variables.len()
             && self
-                .0
+                .rest
                 .iter()
                 .zip(&info.variables)
                 .all(|(v, d)| v.var_type() == d.ty)
@@ -124,16 +180,18 @@ impl Values {
     /// The Real at `vr`. A model passes its typed handle ([`crate::variables!`]), so
     /// reading an Integer as a Real does not compile; a raw value reference (`u32`,
     /// the FMI layer's side) at a non-Real gives NaN rather than a panic.
+    #[inline]
     pub fn real(&self, vr: impl Into<RealVar>) -> f64 {
-        match self.0.get(vr.into().vr() as usize) {
-            Some(Value::Real(x)) => *x,
-            _ => f64::NAN,
-        }
+        // NaN at the other types, by construction
+        self.reals
+            .get(vr.into().vr() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
     }
 
     /// The Integer at `vr` (0 at a raw value reference of another type).
     pub fn integer(&self, vr: impl Into<IntVar>) -> i32 {
-        match self.0.get(vr.into().vr() as usize) {
+        match self.rest.get(vr.into().vr() as usize) {
             Some(Value::Integer(x)) => *x,
             _ => 0,
         }
@@ -142,43 +200,47 @@ impl Values {
     /// The Boolean at `vr` (false at a raw value reference of another type).
     pub fn boolean(&self, vr: impl Into<BoolVar>) -> bool {
         matches!(
-            self.0.get(vr.into().vr() as usize),
+            self.rest.get(vr.into().vr() as usize),
             Some(Value::Boolean(true))
         )
     }
 
     /// The String at `vr` (empty at a raw value reference of another type).
     pub fn string(&self, vr: impl Into<StrVar>) -> &str {
-        match self.0.get(vr.into().vr() as usize) {
+        match self.rest.get(vr.into().vr() as usize) {
             Some(Value::String(s)) => s,
             _ => "",
         }
     }
 
     /// Writes the Real at `vr` (nothing at a raw value reference of another type).
+    #[inline]
     pub fn set_real(&mut self, vr: impl Into<RealVar>, x: f64) {
-        if let Some(slot @ Value::Real(_)) = self.0.get_mut(vr.into().vr() as usize) {
-            *slot = Value::Real(x);
+        let vr = vr.into().vr() as usize;
+        let n = self.rest.len();
+        if let Some(Value::Real(_)) = self.rest.get(vr) {
+            // vr < n = the length of both: no second check
+            self.reals[..n][vr] = x;
         }
     }
 
     /// Writes the Integer at `vr` (nothing at a raw value reference of another type).
     pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
-        if let Some(slot @ Value::Integer(_)) = self.0.get_mut(vr.into().vr() as usize) {
+        if let Some(slot @ Value::Integer(_)) = self.rest.get_mut(vr.into().vr() as usize) {
             *slot = Value::Integer(x);
         }
     }
 
     /// Writes the Boolean at `vr` (nothing at a raw value reference of another type).
     pub fn set_boolean(&mut self, vr: impl Into<BoolVar>, x: bool) {
-        if let Some(slot @ Value::Boolean(_)) = self.0.get_mut(vr.into().vr() as usize) {
+        if let Some(slot @ Value::Boolean(_)) = self.rest.get_mut(vr.into().vr() as usize) {
             *slot = Value::Boolean(x);
         }
     }
 
     /// Writes the String at `vr` (nothing at a raw value reference of another type).
     pub fn set_string(&mut self, vr: impl Into<StrVar>, x: &str) {
-        if let Some(Value::String(s)) = self.0.get_mut(vr.into().vr() as usize) {
+        if let Some(Value::String(s)) = self.rest.get_mut(vr.into().vr() as usize) {
             x.clone_into(s);
         }
     }
@@ -188,34 +250,70 @@ impl Values {
     /// keep their types: [`Self::matches`] guards restored states).
     #[inline]
     pub(crate) fn has_type(&self, vr: u32, ty: VarType) -> bool {
-        self.0.get(vr as usize).is_some_and(|v| v.var_type() == ty)
+        self.rest
+            .get(vr as usize)
+            .is_some_and(|v| v.var_type() == ty)
     }
 
-    pub(crate) fn get(&self, vr: u32) -> Option<&Value> {
-        self.0.get(vr as usize)
+    /// The Real at `vr`, `None` if `vr` is not a Real.
+    #[inline]
+    pub(crate) fn real_at(&self, vr: u32) -> Option<f64> {
+        match self.rest.get(vr as usize) {
+            Some(Value::Real(_)) => self.reals.get(vr as usize).copied(),
+            _ => None,
+        }
     }
 
-    pub(crate) fn iter(&self) -> impl Iterator<Item = &Value> {
-        self.0.iter()
+    /// Reads the Reals at `vrs` into `out` in one pass; false if one `vr` is not a
+    /// Real (the slots before it are filled).
+    #[inline]
+    pub(crate) fn reals_into(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        // one length for both: a single bounds check per value
+        let n = self.rest.len();
+        let (reals, rest) = (&self.reals[..n], &self.rest[..n]);
+        let mut ok = true;
+        for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            let vr = *vr as usize;
+            match rest.get(vr) {
+                Some(Value::Real(_)) => *slot = reals[vr],
+                _ => ok = false,
+            }
+        }
+        ok
     }
 
-    /// Copies the values at `written` into `out`: the Reals and Booleans as plain
-    /// numbers and flags (a run of consecutive values at a time, no per-value index
-    /// or bounds check), the others reusing their buffers; after the first step it
-    /// allocates nothing.
+    /// The value at `vr` if it is not a Real (a Real's slot holds only a marker:
+    /// [`Self::real_at`]).
+    #[inline]
+    pub(crate) fn other_at(&self, vr: u32) -> Option<&Value> {
+        self.rest
+            .get(vr as usize)
+            .filter(|v| !matches!(v, Value::Real(_)))
+    }
+
+    /// Every value in value-reference order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = Value> + '_ {
+        self.rest.iter().zip(&self.reals).map(|(v, x)| match v {
+            Value::Real(_) => Value::Real(*x),
+            v => v.clone(),
+        })
+    }
+
+    /// Copies the values at `written` into `out`: the Reals as slices, the Booleans
+    /// as flags (a run of consecutive values at a time, no per-value index or bounds
+    /// check), the others reusing their buffers; after the first step it allocates
+    /// nothing.
     pub(crate) fn save_into(&self, written: &StepWritten, out: &mut StepBackup) {
+        if out.reals.len() != written.real_count {
+            out.reals.resize(written.real_count, 0.0);
+        }
+        let mut k = 0;
+        for run in &written.real_runs {
+            out.reals[k..k + run.len()].copy_from_slice(&self.reals[run.clone()]);
+            k += run.len();
+        }
         save_runs(
-            &self.0,
-            (&written.real_runs, written.real_count),
-            &mut out.reals,
-            |v, o| {
-                if let Value::Real(x) = v {
-                    *o = *x;
-                }
-            },
-        );
-        save_runs(
-            &self.0,
+            &self.rest,
             (&written.bool_runs, written.bool_count),
             &mut out.bools,
             |v, o| {
@@ -228,29 +326,29 @@ impl Values {
             out.others = written
                 .others
                 .iter()
-                .map(|vr| self.0[*vr as usize].clone())
+                .map(|vr| self.rest[*vr as usize].clone())
                 .collect();
             return;
         }
         for (o, vr) in out.others.iter_mut().zip(&written.others) {
-            copy_value(o, &self.0[*vr as usize]);
+            copy_value(o, &self.rest[*vr as usize]);
         }
     }
 
     /// Puts back what [`Self::save_into`] saved from the same `written`.
     pub(crate) fn restore_from(&mut self, written: &StepWritten, saved: &StepBackup) {
-        restore_runs(&mut self.0, &written.real_runs, &saved.reals, |v, x| {
-            if let Value::Real(y) = v {
-                *y = x;
-            }
-        });
-        restore_runs(&mut self.0, &written.bool_runs, &saved.bools, |v, x| {
+        let mut k = 0;
+        for run in &written.real_runs {
+            self.reals[run.clone()].copy_from_slice(&saved.reals[k..k + run.len()]);
+            k += run.len();
+        }
+        restore_runs(&mut self.rest, &written.bool_runs, &saved.bools, |v, x| {
             if let Value::Boolean(y) = v {
                 *y = x;
             }
         });
         for (vr, v) in written.others.iter().zip(&saved.others) {
-            copy_value(&mut self.0[*vr as usize], v);
+            copy_value(&mut self.rest[*vr as usize], v);
         }
     }
 
@@ -260,10 +358,9 @@ impl Values {
     /// layer's `non_finite` then says which is not).
     pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
         written.real_runs.iter().all(|run| {
-            let zero = self.0[run.clone()].iter().fold(0.0, |sum, v| match v {
-                Value::Real(x) => sum + x * 0.0,
-                _ => sum,
-            });
+            let zero = self.reals[run.clone()]
+                .iter()
+                .fold(0.0, |sum, x| sum + x * 0.0);
             zero == 0.0
         })
     }
