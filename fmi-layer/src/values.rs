@@ -780,6 +780,36 @@ mod tests {
         }
     }
 
+    /// An FMU state holds the values as the list of [`Value`]s, whatever the
+    /// layout in memory; a round trip gives the same values back.
+    #[test]
+    fn values_serialize_as_the_list_of_values() {
+        let i = info();
+        let mut v = Values::from_starts(&i);
+        v.set_real(0u32, -2.5);
+        v.set_real(3u32, 7.0);
+        let list: Vec<Value> = v.iter().collect();
+        assert_eq!(
+            list,
+            [
+                Value::Real(-2.5),
+                Value::Real(2.0),
+                Value::Real(1.0),
+                Value::Real(7.0),
+                Value::Integer(3)
+            ]
+        );
+        let bytes = postcard::to_stdvec(&v).unwrap();
+        assert_eq!(bytes, postcard::to_stdvec(&list).unwrap());
+        let back: Values = postcard::from_bytes(&bytes).unwrap();
+        assert_eq!(back, v);
+        assert_eq!((back.real(3u32), back.integer(4u32)), (7.0, 3));
+        // a raw value reference of another type reads as NaN and is not written
+        let mut back = back;
+        back.set_real(4u32, 1.0);
+        assert!(back.real(4u32).is_nan() && back.integer(4u32) == 3);
+    }
+
     #[test]
     fn step_settable_agrees_with_check_set_and_check_bounds() {
         let i = info();
