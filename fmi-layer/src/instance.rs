@@ -293,14 +293,12 @@ impl<M: Model> Instance<M> {
         } else {
             &[]
         };
-        for (vr, x) in vrs.iter().zip(xs) {
-            let accepted = matches!(
-                table.get(*vr as usize),
-                Some(Some(s)) if s.ty == ty && fast(s, *x)
-            );
-            if !accepted {
-                check(check_set(info, *vr, ty, self.phase)?, *x)?;
-            }
+        // the per-step case first, in a loop of its own: the table accepts all
+        let all_fast = vrs.iter().zip(xs).all(
+            |(vr, x)| matches!(table.get(*vr as usize), Some(Some(s)) if s.ty == ty && fast(s, *x)),
+        );
+        if !all_fast {
+            check_each(info, self.phase, table, vrs, xs, ty, &fast, &check)?;
         }
         for (vr, x) in vrs.iter().zip(xs) {
             write(&mut self.values, *vr, *x);
@@ -516,6 +514,33 @@ impl<M: Model> Instance<M> {
             }
         }
     }
+}
+
+/// The checks of `Instance::set` pair by pair, out of the per-step path: what the
+/// table `fast` does not accept goes through `check_set` and `check`, the first
+/// refusal refuses the call.
+#[cold]
+#[allow(clippy::too_many_arguments)]
+fn check_each<T: Copy>(
+    info: &ModelInfo,
+    phase: Phase,
+    table: &[Option<StepSettable>],
+    vrs: &[u32],
+    xs: &[T],
+    ty: VarType,
+    fast: &impl Fn(&StepSettable, T) -> bool,
+    check: &impl Fn(&model_description::VarDecl, T) -> CallResult,
+) -> CallResult {
+    for (vr, x) in vrs.iter().zip(xs) {
+        let accepted = matches!(
+            table.get(*vr as usize),
+            Some(Some(s)) if s.ty == ty && fast(s, *x)
+        );
+        if !accepted {
+            check(check_set(info, *vr, ty, phase)?, *x)?;
+        }
+    }
+    Ok(())
 }
 
 /// Reads every `vr` into `out` with `pick` in one pass; false if one is refused
