@@ -51,8 +51,10 @@ impl ReducedDynamics {
     }
 
     /// [`ReducedDynamics::new`] from `(sin, cos)` of `theta_1 - phi` and of
-    /// `theta_2 - phi`, all it needs of `q`.
-    #[inline]
+    /// `theta_2 - phi`, all it needs of `q`. Always inlined: a caller that uses
+    /// only `H` ([`kinetic_energy_at`]) then computes nothing else (inlining does not
+    /// change a floating-point result: no fast-math, no contraction).
+    #[inline(always)]
     pub fn at_link_angles(
         p: &Params,
         nu_: &Speeds,
@@ -278,8 +280,9 @@ pub fn kinetic_energy(p: &Params, q_: &Coords, nu_: &Speeds) -> f64 {
 }
 
 /// [`kinetic_energy`] from `(sin, cos)` of `theta_1 - phi` and of `theta_2 - phi`
-/// (as [`ReducedDynamics::at_link_angles`]).
-#[inline]
+/// (as [`ReducedDynamics::at_link_angles`]; inlined whole, so that only `H` of it
+/// is computed: the plant's outputs call it every step).
+#[inline(always)]
 pub fn kinetic_energy_at(p: &Params, nu_: &Speeds, link1: (f64, f64), link2: (f64, f64)) -> f64 {
     0.5 * nu_.dot(&(ReducedDynamics::at_link_angles(p, nu_, link1, link2).h * nu_))
 }
