@@ -199,6 +199,7 @@ impl Logger {
     /// The trace line of the running call under `logCalls` (the closure runs only
     /// when that is enabled). Inside a call made through [`crate::abi`] it is held
     /// and logged when the call ends, with the status it returns.
+    #[inline]
     pub fn call(&self, line: impl FnOnce() -> String) {
         if self.trace_calls {
             *self.pending_call.borrow_mut() = Some(line());
@@ -215,6 +216,7 @@ impl Logger {
     /// A line is pending only under `logCalls` ([`Self::call`]), and the only call
     /// that switches it (`fmi2SetDebugLogging`) holds none, so without it there is
     /// nothing to clear or log here.
+    #[inline]
     pub(crate) fn begin_call(&self) {
         self.warned.set(false);
         if self.trace_calls {
@@ -225,6 +227,7 @@ impl Logger {
     /// A call ends with `status` (raised to `fmi2Warning` if it logged a warning and
     /// would have returned `fmi2OK`): logs its trace line with that status and
     /// returns it.
+    #[inline]
     pub(crate) fn end_call(&self, status: Status) -> Status {
         let status = if status == Status::Ok && self.warned.get() {
             Status::Warning
@@ -232,13 +235,19 @@ impl Logger {
             status
         };
         self.warned.set(false);
-        if !self.trace_calls {
-            return status;
+        if self.trace_calls {
+            self.log_pending_call(status);
         }
+        status
+    }
+
+    /// The `logCalls` line of the call that ends with `status` (out of the per-call
+    /// path: only with `logCalls` on).
+    #[cold]
+    fn log_pending_call(&self, status: Status) {
         if let Some(line) = self.pending_call.borrow_mut().take() {
             self.log(status, LOG_CALLS.0, &format!("{line} -> {}", status.name()));
         }
-        status
     }
 
     /// Logs a trace line at once (calls outside an instance's call bracket:
