@@ -429,7 +429,7 @@ pub struct StepWritten {
     pub real_count: usize,
     /// (see `real_count`)
     pub bool_count: usize,
-    /// the others (Integers, Strings), ascending
+    /// the others: the Integers, then the Strings, each ascending
     pub others: Vec<u32>,
 }
 
