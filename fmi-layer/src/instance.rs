@@ -14,7 +14,7 @@ use crate::logger::Logger;
 use crate::machine::{Call, Phase};
 use crate::model::{Described, Model};
 use crate::snapshot;
-use crate::values::{check_bounds, check_set, lookup, StepSettable, Value, Values};
+use crate::values::{check_bounds, check_set, lookup, StepBackup, StepSettable, Value, Values};
 use model_description::ModelInfo;
 use model_description::{Causality, VarType};
 use serde::{Deserialize, Serialize};
@@ -46,7 +46,7 @@ pub struct Instance<M: Model> {
     /// the values a step can write ([`Described::step_written`]) and the model
     /// before the running step, to undo a non-finite one; reused from step to step
     /// (`clone_from`), so a step allocates nothing here
-    backup_values: Vec<Value>,
+    backup_values: StepBackup,
     backup_model: Option<M>,
 }
 
@@ -59,7 +59,7 @@ impl<M: Model> Instance<M> {
     pub fn new(described: &'static Described, logger: Logger) -> Self {
         let values = Values::from_starts(&described.info);
         Self {
-            backup_values: Vec::new(),
+            backup_values: StepBackup::new(&described.step_written),
             backup_model: None,
             values,
             described,
@@ -189,15 +189,23 @@ impl<M: Model> Instance<M> {
         self.init_outputs_stale = false;
     }
 
-    /// Reads every `vr` into `out` with `pick`, refusing the whole call if one is bad.
+    /// Reads every `vr` into `out` with `pick`, refusing the whole call if one is
+    /// bad. Outside initialization mode (nothing to refresh) `read_all` reads and
+    /// checks in one pass first (the per-step path): a refused read may have filled
+    /// slots before the bad `vr` (FMI 2.0 leaves the outputs of a failed call
+    /// undefined) and changes nothing in the instance.
     fn get<T>(
         &mut self,
         vrs: &[u32],
         out: &mut [T],
         ty: VarType,
-        pick: impl Fn(&Value) -> Option<T>,
+        read_all: impl Fn(&Values, &[u32], &mut [T]) -> bool,
+        pick: impl Fn(&Values, u32) -> Option<T>,
     ) -> CallResult {
         self.require(Call::Get)?;
+        if self.phase != Phase::InitializationMode && read_all(&self.values, vrs, out) {
+            return Ok(());
+        }
         for vr in vrs {
             // the values' own types first (a compact scan); the declaration says why not
             if !self.values.has_type(*vr, ty) {
@@ -207,7 +215,7 @@ impl<M: Model> Instance<M> {
         // only once the call is known to be valid, so a refused read changes nothing
         self.refresh_initial_outputs();
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
-            if let Some(x) = self.values.get(*vr).and_then(&pick) {
+            if let Some(x) = pick(&self.values, *vr) {
                 *slot = x;
             }
         }
@@ -216,35 +224,53 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2GetReal`: refuses the whole call if one `vr` is not a Real.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.get(vrs, out, VarType::Real, |v| match v {
-            Value::Real(x) => Some(*x),
-            _ => None,
-        })
+        self.get(vrs, out, VarType::Real, Values::reals_into, Values::real_at)
     }
 
     /// `fmi2GetInteger`: refuses the whole call if one `vr` is not an Integer.
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        self.get(vrs, out, VarType::Integer, |v| match v {
-            Value::Integer(x) => Some(*x),
+        let pick = |v: &Values, vr| match v.other_at(vr) {
+            Some(Value::Integer(x)) => Some(*x),
             _ => None,
-        })
+        };
+        self.get(
+            vrs,
+            out,
+            VarType::Integer,
+            |v, vrs, out| read_each(v, vrs, out, pick),
+            pick,
+        )
     }
 
     /// Booleans in the C representation (`fmi2True`/`fmi2False`), so the ABI needs
     /// no conversion buffer on the per-step path.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [i32]) -> CallResult {
-        self.get(vrs, out, VarType::Boolean, |v| match v {
-            Value::Boolean(x) => Some(i32::from(*x)),
+        let pick = |v: &Values, vr| match v.other_at(vr) {
+            Some(Value::Boolean(x)) => Some(i32::from(*x)),
             _ => None,
-        })
+        };
+        self.get(
+            vrs,
+            out,
+            VarType::Boolean,
+            |v, vrs, out| read_each(v, vrs, out, pick),
+            pick,
+        )
     }
 
     /// `fmi2GetString`: refuses the whole call if one `vr` is not a String.
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> CallResult {
-        self.get(vrs, out, VarType::String, |v| match v {
-            Value::String(x) => Some(x.clone()),
+        let pick = |v: &Values, vr| match v.other_at(vr) {
+            Some(Value::String(x)) => Some(x.clone()),
             _ => None,
-        })
+        };
+        self.get(
+            vrs,
+            out,
+            VarType::String,
+            |v, vrs, out| read_each(v, vrs, out, pick),
+            pick,
+        )
     }
 
     /// Checks every pair first and writes only if all pass, so a refused call
@@ -267,14 +293,12 @@ impl<M: Model> Instance<M> {
         } else {
             &[]
         };
-        for (vr, x) in vrs.iter().zip(xs) {
-            let accepted = matches!(
-                table.get(*vr as usize),
-                Some(Some(s)) if s.ty == ty && fast(s, *x)
-            );
-            if !accepted {
-                check(check_set(info, *vr, ty, self.phase)?, *x)?;
-            }
+        // the per-step case first, in a loop of its own: the table accepts all
+        let all_fast = vrs.iter().zip(xs).all(
+            |(vr, x)| matches!(table.get(*vr as usize), Some(Some(s)) if s.ty == ty && fast(s, *x)),
+        );
+        if !all_fast {
+            check_each(info, self.phase, table, vrs, xs, ty, &fast, &check)?;
         }
         for (vr, x) in vrs.iter().zip(xs) {
             write(&mut self.values, *vr, *x);
@@ -375,7 +399,7 @@ impl<M: Model> Instance<M> {
                 if self.values.all_finite(written) {
                     return Ok(());
                 }
-                let scanned = written.iter().map(|vr| *vr as usize);
+                let scanned = written.all().map(|vr| vr as usize);
                 non_finite(
                     &self.described.info,
                     &self.values,
@@ -492,6 +516,51 @@ impl<M: Model> Instance<M> {
     }
 }
 
+/// The checks of `Instance::set` pair by pair, out of the per-step path: what the
+/// table `fast` does not accept goes through `check_set` and `check`, the first
+/// refusal refuses the call.
+#[cold]
+#[allow(clippy::too_many_arguments)]
+fn check_each<T: Copy>(
+    info: &ModelInfo,
+    phase: Phase,
+    table: &[Option<StepSettable>],
+    vrs: &[u32],
+    xs: &[T],
+    ty: VarType,
+    fast: &impl Fn(&StepSettable, T) -> bool,
+    check: &impl Fn(&model_description::VarDecl, T) -> CallResult,
+) -> CallResult {
+    for (vr, x) in vrs.iter().zip(xs) {
+        let accepted = matches!(
+            table.get(*vr as usize),
+            Some(Some(s)) if s.ty == ty && fast(s, *x)
+        );
+        if !accepted {
+            check(check_set(info, *vr, ty, phase)?, *x)?;
+        }
+    }
+    Ok(())
+}
+
+/// Reads every `vr` into `out` with `pick` in one pass; false if one is refused
+/// (the slots before it are filled).
+fn read_each<T>(
+    values: &Values,
+    vrs: &[u32],
+    out: &mut [T],
+    pick: impl Fn(&Values, u32) -> Option<T>,
+) -> bool {
+    let mut ok = true;
+    for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+        match pick(values, *vr) {
+            Some(x) => *slot = x,
+            None => ok = false,
+        }
+    }
+    ok
+}
+
 /// Refuses a non-finite Real among `values` at the (ascending) indices `vrs`,
 /// naming the first (and how many more there are).
 fn non_finite(
@@ -500,8 +569,8 @@ fn non_finite(
     vrs: impl Iterator<Item = usize>,
     what: &str,
 ) -> CallResult {
-    let mut bad = vrs.filter_map(|vr| match values.get(vr as u32) {
-        Some(Value::Real(x)) if !x.is_finite() => Some((info.variables[vr].name, *x)),
+    let mut bad = vrs.filter_map(|vr| match values.real_at(vr as u32) {
+        Some(x) if !x.is_finite() => Some((info.variables[vr].name, x)),
         _ => None,
     });
     let Some((name, x)) = bad.next() else {
@@ -556,8 +625,8 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
     }
     for (decl, v) in info.variables.iter().zip(saved.values.iter()) {
         match v {
-            Value::Real(x) => check_bounds(decl, *x)?,
-            Value::Integer(n) => check_bounds(decl, f64::from(*n))?,
+            Value::Real(x) => check_bounds(decl, x)?,
+            Value::Integer(n) => check_bounds(decl, f64::from(n))?,
             _ => {}
         }
     }

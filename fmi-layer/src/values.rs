@@ -76,24 +76,61 @@ impl Value {
 
 /// Every variable's value; the model reads parameters and inputs and writes
 /// outputs here, the FMI getters and setters go through [`check_set`].
-#[derive(Debug, PartialEq, Serialize, Deserialize)]
-pub struct Values(Vec<Value>);
+///
+/// Stored by type: the Reals as plain numbers in one array indexed by value
+/// reference (NaN at the other types), so a run of Reals is one slice (the per-step
+/// backup copies it, the scan reads it, without a tag per value); every value's
+/// type, and the value of every non-Real, in a second array (a Real's slot there
+/// holds `Value::Real(NaN)`, a marker whose number is never read). Serialized as
+/// the list of [`Value`]s (FMU states).
+#[derive(Debug)]
+pub struct Values {
+    reals: Vec<f64>,
+    rest: Vec<Value>,
+}
 
 impl Clone for Values {
     fn clone(&self) -> Self {
-        Self(self.0.clone())
+        Self {
+            reals: self.reals.clone(),
+            rest: self.rest.clone(),
+        }
     }
 
     /// Element by element, reusing buffers (see [`Value::clone_from`]).
     fn clone_from(&mut self, source: &Self) {
-        self.0.clone_from(&source.0);
+        self.reals.clone_from(&source.reals);
+        self.rest.clone_from(&source.rest);
+    }
+}
+
+/// The serialized form of [`Values`]: every value in value-reference order.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "Values")]
+struct Wire(Vec<Value>);
+
+impl Serialize for Values {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        Wire(self.iter().collect()).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for Values {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Wire::deserialize(d).map(|w| Self::from_list(w.0))
+    }
+}
+
+impl PartialEq for Values {
+    fn eq(&self, other: &Self) -> bool {
+        self.len() == other.len() && self.iter().eq(other.iter())
     }
 }
 
 impl Values {
     /// The start values of the declaration.
     pub fn from_starts(info: &ModelInfo) -> Self {
-        Self(
+        Self::from_list(
             info.variables
                 .iter()
                 .map(|v| Value::of_type(v.ty, v.start))
@@ -101,21 +138,40 @@ impl Values {
         )
     }
 
+    /// From every value in value-reference order.
+    fn from_list(list: Vec<Value>) -> Self {
+        let reals = list
+            .iter()
+            .map(|v| match v {
+                Value::Real(x) => *x,
+                _ => f64::NAN,
+            })
+            .collect();
+        let rest = list
+            .into_iter()
+            .map(|v| match v {
+                Value::Real(_) => Value::Real(f64::NAN),
+                v => v,
+            })
+            .collect();
+        Self { reals, rest }
+    }
+
     /// The number of variables.
     pub fn len(&self) -> usize {
-        self.0.len()
+        self.rest.len()
     }
 
     /// Whether the model declares no variable.
     pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
+        self.rest.is_empty()
     }
 
     /// Whether these values fit `info` (same count, same types): guards restored states.
     pub fn matches(&self, info: &ModelInfo) -> bool {
-        self.0.len() == info.variables.len()
+        self.rest.len() == info.variables.len()
             && self
-                .0
+                .rest
                 .iter()
                 .zip(&info.variables)
                 .all(|(v, d)| v.var_type() == d.ty)
@@ -124,16 +180,18 @@ impl Values {
     /// The Real at `vr`. A model passes its typed handle ([`crate::variables!`]), so
     /// reading an Integer as a Real does not compile; a raw value reference (`u32`,
     /// the FMI layer's side) at a non-Real gives NaN rather than a panic.
+    #[inline]
     pub fn real(&self, vr: impl Into<RealVar>) -> f64 {
-        match self.0.get(vr.into().vr() as usize) {
-            Some(Value::Real(x)) => *x,
-            _ => f64::NAN,
-        }
+        // NaN at the other types, by construction
+        self.reals
+            .get(vr.into().vr() as usize)
+            .copied()
+            .unwrap_or(f64::NAN)
     }
 
     /// The Integer at `vr` (0 at a raw value reference of another type).
     pub fn integer(&self, vr: impl Into<IntVar>) -> i32 {
-        match self.0.get(vr.into().vr() as usize) {
+        match self.rest.get(vr.into().vr() as usize) {
             Some(Value::Integer(x)) => *x,
             _ => 0,
         }
@@ -142,43 +200,47 @@ impl Values {
     /// The Boolean at `vr` (false at a raw value reference of another type).
     pub fn boolean(&self, vr: impl Into<BoolVar>) -> bool {
         matches!(
-            self.0.get(vr.into().vr() as usize),
+            self.rest.get(vr.into().vr() as usize),
             Some(Value::Boolean(true))
         )
     }
 
     /// The String at `vr` (empty at a raw value reference of another type).
     pub fn string(&self, vr: impl Into<StrVar>) -> &str {
-        match self.0.get(vr.into().vr() as usize) {
+        match self.rest.get(vr.into().vr() as usize) {
             Some(Value::String(s)) => s,
             _ => "",
         }
     }
 
     /// Writes the Real at `vr` (nothing at a raw value reference of another type).
+    #[inline]
     pub fn set_real(&mut self, vr: impl Into<RealVar>, x: f64) {
-        if let Some(slot @ Value::Real(_)) = self.0.get_mut(vr.into().vr() as usize) {
-            *slot = Value::Real(x);
+        let vr = vr.into().vr() as usize;
+        let n = self.rest.len();
+        if let Some(Value::Real(_)) = self.rest.get(vr) {
+            // vr < n = the length of both: no second check
+            self.reals[..n][vr] = x;
         }
     }
 
     /// Writes the Integer at `vr` (nothing at a raw value reference of another type).
     pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
-        if let Some(slot @ Value::Integer(_)) = self.0.get_mut(vr.into().vr() as usize) {
+        if let Some(slot @ Value::Integer(_)) = self.rest.get_mut(vr.into().vr() as usize) {
             *slot = Value::Integer(x);
         }
     }
 
     /// Writes the Boolean at `vr` (nothing at a raw value reference of another type).
     pub fn set_boolean(&mut self, vr: impl Into<BoolVar>, x: bool) {
-        if let Some(slot @ Value::Boolean(_)) = self.0.get_mut(vr.into().vr() as usize) {
+        if let Some(slot @ Value::Boolean(_)) = self.rest.get_mut(vr.into().vr() as usize) {
             *slot = Value::Boolean(x);
         }
     }
 
     /// Writes the String at `vr` (nothing at a raw value reference of another type).
     pub fn set_string(&mut self, vr: impl Into<StrVar>, x: &str) {
-        if let Some(Value::String(s)) = self.0.get_mut(vr.into().vr() as usize) {
+        if let Some(Value::String(s)) = self.rest.get_mut(vr.into().vr() as usize) {
             x.clone_into(s);
         }
     }
@@ -188,43 +250,246 @@ impl Values {
     /// keep their types: [`Self::matches`] guards restored states).
     #[inline]
     pub(crate) fn has_type(&self, vr: u32, ty: VarType) -> bool {
-        self.0.get(vr as usize).is_some_and(|v| v.var_type() == ty)
+        self.rest
+            .get(vr as usize)
+            .is_some_and(|v| v.var_type() == ty)
     }
 
-    pub(crate) fn get(&self, vr: u32) -> Option<&Value> {
-        self.0.get(vr as usize)
+    /// The Real at `vr`, `None` if `vr` is not a Real.
+    #[inline]
+    pub(crate) fn real_at(&self, vr: u32) -> Option<f64> {
+        match self.rest.get(vr as usize) {
+            Some(Value::Real(_)) => self.reals.get(vr as usize).copied(),
+            _ => None,
+        }
     }
 
-    pub(crate) fn iter(&self) -> impl Iterator<Item = &Value> {
-        self.0.iter()
+    /// Reads the Reals at `vrs` into `out` in one pass; false if one `vr` is not a
+    /// Real (the slots before it are filled).
+    #[inline]
+    pub(crate) fn reals_into(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+        // one length for both: a single bounds check per value
+        let n = self.rest.len();
+        let (reals, rest) = (&self.reals[..n], &self.rest[..n]);
+        let mut ok = true;
+        for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
+            let vr = *vr as usize;
+            match rest.get(vr) {
+                Some(Value::Real(_)) => *slot = reals[vr],
+                _ => ok = false,
+            }
+        }
+        ok
     }
 
-    /// Copies the values at `vrs` (in range, from [`step_written`]) into `out`,
-    /// reusing its elements' buffers.
-    pub(crate) fn save_into(&self, vrs: &[u32], out: &mut Vec<Value>) {
-        if out.len() != vrs.len() {
-            *out = vrs.iter().map(|vr| self.0[*vr as usize].clone()).collect();
+    /// The value at `vr` if it is not a Real (a Real's slot holds only a marker:
+    /// [`Self::real_at`]).
+    #[inline]
+    pub(crate) fn other_at(&self, vr: u32) -> Option<&Value> {
+        self.rest
+            .get(vr as usize)
+            .filter(|v| !matches!(v, Value::Real(_)))
+    }
+
+    /// Every value in value-reference order.
+    pub(crate) fn iter(&self) -> impl Iterator<Item = Value> + '_ {
+        self.rest.iter().zip(&self.reals).map(|(v, x)| match v {
+            Value::Real(_) => Value::Real(*x),
+            v => v.clone(),
+        })
+    }
+
+    /// Copies the values at `written` into `out`: the Reals as slices, the Booleans
+    /// as flags (a run of consecutive values at a time, no per-value index or bounds
+    /// check), the others reusing their buffers; after the first step it allocates
+    /// nothing.
+    pub(crate) fn save_into(&self, written: &StepWritten, out: &mut StepBackup) {
+        if out.reals.len() != written.real_count {
+            out.reals.resize(written.real_count, 0.0);
+        }
+        let mut k = 0;
+        for run in &written.real_runs {
+            out.reals[k..k + run.len()].copy_from_slice(&self.reals[run.clone()]);
+            k += run.len();
+        }
+        save_runs(
+            &self.rest,
+            (&written.bool_runs, written.bool_count),
+            &mut out.bools,
+            |v, o| {
+                if let Value::Boolean(x) = v {
+                    *o = *x;
+                }
+            },
+        );
+        if out.others.len() != written.others.len() {
+            out.others = written
+                .others
+                .iter()
+                .map(|vr| self.rest[*vr as usize].clone())
+                .collect();
             return;
         }
-        for (o, vr) in out.iter_mut().zip(vrs) {
-            copy_value(o, &self.0[*vr as usize]);
+        for (o, vr) in out.others.iter_mut().zip(&written.others) {
+            copy_value(o, &self.rest[*vr as usize]);
         }
     }
 
-    /// Puts back what [`Self::save_into`] saved from the same `vrs`.
-    pub(crate) fn restore_from(&mut self, vrs: &[u32], saved: &[Value]) {
-        for (vr, v) in vrs.iter().zip(saved) {
-            copy_value(&mut self.0[*vr as usize], v);
+    /// Puts back what [`Self::save_into`] saved from the same `written`.
+    pub(crate) fn restore_from(&mut self, written: &StepWritten, saved: &StepBackup) {
+        let mut k = 0;
+        for run in &written.real_runs {
+            self.reals[run.clone()].copy_from_slice(&saved.reals[k..k + run.len()]);
+            k += run.len();
+        }
+        restore_runs(&mut self.rest, &written.bool_runs, &saved.bools, |v, x| {
+            if let Value::Boolean(y) = v {
+                *y = x;
+            }
+        });
+        for (vr, v) in written.others.iter().zip(&saved.others) {
+            copy_value(&mut self.rest[*vr as usize], v);
         }
     }
 
-    /// Whether every Real at `vrs` is finite: the per-step scan, in one tight loop
-    /// (the layer's `non_finite` then says which is not).
-    pub(crate) fn all_finite(&self, vrs: &[u32]) -> bool {
-        vrs.iter().all(|vr| match self.0.get(*vr as usize) {
-            Some(Value::Real(x)) => x.is_finite(),
-            _ => true,
+    /// Whether every Real at `written` is finite: the per-step scan, without a
+    /// branch per value: `x * 0` is zero for a finite `x` and NaN for an infinite
+    /// or NaN one, so the sum of them is zero exactly when all are finite (the
+    /// layer's `non_finite` then says which is not).
+    pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
+        written.real_runs.iter().all(|run| {
+            let zero = self.reals[run.clone()]
+                .iter()
+                .fold(0.0, |sum, x| sum + x * 0.0);
+            zero == 0.0
         })
+    }
+}
+
+/// Copies the values of `runs` into `out` (resized to their count) with `pick`:
+/// per run, two slices of one length, so one counter and no per-value checks.
+fn save_runs<T: Copy + Default>(
+    values: &[Value],
+    (runs, n): (&[std::ops::Range<usize>], usize),
+    out: &mut Vec<T>,
+    pick: impl Fn(&Value, &mut T),
+) {
+    if out.len() != n {
+        // the first step only: a backup sized by `StepBackup::new` already fits
+        out.resize(n, T::default());
+    }
+    let mut k = 0;
+    for run in runs {
+        let saved = &mut out[k..k + run.len()];
+        for (o, v) in saved.iter_mut().zip(&values[run.clone()]) {
+            pick(v, o);
+        }
+        k += run.len();
+    }
+}
+
+/// Puts back what [`save_runs`] saved from the same `runs`.
+fn restore_runs<T: Copy>(
+    values: &mut [Value],
+    runs: &[std::ops::Range<usize>],
+    saved: &[T],
+    put: impl Fn(&mut Value, T),
+) {
+    let mut saved = saved.iter();
+    for run in runs {
+        for (v, x) in values[run.clone()].iter_mut().zip(saved.by_ref()) {
+            put(v, *x);
+        }
+    }
+}
+
+/// `vrs` (ascending) as maximal runs of consecutive indices.
+fn runs_of(vrs: impl Iterator<Item = u32>) -> Vec<std::ops::Range<usize>> {
+    let mut runs: Vec<std::ops::Range<usize>> = vec![];
+    for vr in vrs.map(|vr| vr as usize) {
+        match runs.last_mut() {
+            Some(run) if run.end == vr => run.end += 1,
+            _ => runs.push(vr..vr + 1),
+        }
+    }
+    runs
+}
+
+/// The value references a step can change ([`step_written`]), split by type:
+/// the per-step backup and scan take the Reals and Booleans as runs of
+/// consecutive value references (a model declares its outputs together), as plain
+/// numbers and flags.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StepWritten {
+    /// the Reals among them: ascending, maximal runs of consecutive indices
+    pub real_runs: Vec<std::ops::Range<usize>>,
+    /// the Booleans, the same way
+    pub bool_runs: Vec<std::ops::Range<usize>>,
+    /// how many Reals and Booleans the runs hold
+    pub real_count: usize,
+    /// (see `real_count`)
+    pub bool_count: usize,
+    /// the others: the Integers, then the Strings, each ascending
+    pub others: Vec<u32>,
+}
+
+impl StepWritten {
+    /// [`step_written`] of `info`, split.
+    pub fn of(info: &ModelInfo) -> Self {
+        let written = step_written(info);
+        let of_type = |ty: VarType| {
+            let written = &written;
+            written
+                .iter()
+                .copied()
+                .filter(move |vr| info.variables[*vr as usize].ty == ty)
+        };
+        let (real_runs, bool_runs) = (
+            runs_of(of_type(VarType::Real)),
+            runs_of(of_type(VarType::Boolean)),
+        );
+        let count = |runs: &[std::ops::Range<usize>]| runs.iter().map(|r| r.len()).sum();
+        Self {
+            real_count: count(&real_runs),
+            bool_count: count(&bool_runs),
+            real_runs,
+            bool_runs,
+            others: of_type(VarType::Integer)
+                .chain(of_type(VarType::String))
+                .collect(),
+        }
+    }
+
+    /// All of them, ascending (for naming a non-finite one).
+    pub fn all(&self) -> impl Iterator<Item = u32> + '_ {
+        let mut all: Vec<u32> = self
+            .real_runs
+            .iter()
+            .chain(&self.bool_runs)
+            .flat_map(|run| run.clone().map(|vr| vr as u32))
+            .chain(self.others.iter().copied())
+            .collect();
+        all.sort_unstable();
+        all.into_iter()
+    }
+}
+
+/// What [`Values::save_into`] keeps of a [`StepWritten`] before a step.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct StepBackup {
+    reals: Vec<f64>,
+    bools: Vec<bool>,
+    others: Vec<Value>,
+}
+
+impl StepBackup {
+    /// A backup of `written`'s size, so no step resizes it.
+    pub(crate) fn new(written: &StepWritten) -> Self {
+        Self {
+            reals: vec![0.0; written.real_count],
+            bools: vec![false; written.bool_count],
+            others: vec![],
+        }
     }
 }
 
@@ -239,7 +504,8 @@ fn copy_value(dst: &mut Value, src: &Value) {
 
 /// What `fmi2SetReal` & co. need to accept a value when stepping without
 /// [`check_set`]'s search: the declared type of a variable [`settable_when_stepping`]
-/// and its bounds (`-inf`/`inf` where none is declared).
+/// and its bounds, clamped to the finite numbers (`-f64::MAX`/`f64::MAX` where none
+/// is declared), so the two comparisons also refuse infinities and NaN.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepSettable {
     /// the declared type
@@ -253,7 +519,8 @@ impl StepSettable {
     /// this says no, the caller asks [`check_bounds`], which decides and says why.
     #[inline]
     pub fn in_bounds(&self, x: f64) -> bool {
-        x.is_finite() && x >= self.min && x <= self.max
+        // finite bounds: NaN fails both comparisons, an infinity one of them
+        x >= self.min && x <= self.max
     }
 }
 
@@ -265,14 +532,12 @@ pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
         .map(|(d, ok)| {
             ok.then(|| StepSettable {
                 ty: d.ty,
-                min: d.min.unwrap_or(f64::NEG_INFINITY),
-                max: d.max.unwrap_or(f64::INFINITY),
+                min: d.min.unwrap_or(f64::NEG_INFINITY).max(-f64::MAX),
+                max: d.max.unwrap_or(f64::INFINITY).min(f64::MAX),
             })
         })
         .collect()
 }
-
-impl Values {}
 
 /// The value references a step can change: all but inputs and parameters, which
 /// only the master sets (FMI 2.0 section 4.2.4), each checked finite and in bounds
@@ -440,13 +705,109 @@ mod tests {
         );
         // a step writes only y: inputs and parameters are the master's
         assert_eq!(step_written(&i), [3]);
+        let written = StepWritten::of(&i);
+        assert_eq!(
+            (written.real_runs.clone(), written.others.len()),
+            (vec![std::ops::Range { start: 3, end: 4 }], 0)
+        );
         let mut v = Values::from_starts(&i);
-        let mut saved = Vec::new();
+        let mut saved = StepBackup::default();
         v.set_real(3u32, 7.0);
-        v.save_into(&step_written(&i), &mut saved);
+        v.save_into(&written, &mut saved);
         v.set_real(3u32, f64::NAN);
-        v.restore_from(&step_written(&i), &saved);
+        assert!(!v.all_finite(&written));
+        v.restore_from(&written, &saved);
         assert_eq!(v.real(3u32), 7.0);
+        assert!(v.all_finite(&written));
+    }
+
+    #[test]
+    fn the_backup_of_a_step_restores_reals_and_the_other_types() {
+        let i = ModelInfo::new(
+            "T",
+            "test",
+            vec![
+                VarDecl::input_real("u", "", 0.0, ""),
+                VarDecl::output_boolean("b", ""),
+                VarDecl::output_real("y", "", ""),
+                VarDecl::output_integer("n", ""),
+            ],
+        );
+        let written = StepWritten::of(&i);
+        assert_eq!(
+            (
+                written.real_runs.clone(),
+                written.bool_runs.clone(),
+                written.others.clone()
+            ),
+            (
+                vec![std::ops::Range { start: 2, end: 3 }],
+                vec![std::ops::Range { start: 1, end: 2 }],
+                vec![3]
+            )
+        );
+        assert_eq!(written.all().collect::<Vec<_>>(), [1, 2, 3]);
+        let runs = StepWritten::of(&ModelInfo::new(
+            "T",
+            "test",
+            vec![
+                VarDecl::input_real("u", "", 0.0, ""),
+                VarDecl::output_real("y1", "", ""),
+                VarDecl::output_real("y2", "", ""),
+                VarDecl::output_boolean("b", ""),
+                VarDecl::output_real("y3", "", ""),
+            ],
+        ));
+        assert_eq!(
+            (runs.real_runs, runs.bool_runs),
+            (vec![1..3, 4..5], vec![std::ops::Range { start: 3, end: 4 }])
+        );
+        let mut v = Values::from_starts(&i);
+        let mut saved = StepBackup::default();
+        for round in 0..2 {
+            v.set_boolean(1u32, true);
+            v.set_real(2u32, 7.0 + f64::from(round));
+            v.set_integer(3u32, 5);
+            v.save_into(&written, &mut saved);
+            v.set_boolean(1u32, false);
+            v.set_real(2u32, f64::NAN);
+            v.set_integer(3u32, -1);
+            v.restore_from(&written, &saved);
+            assert_eq!(
+                (v.boolean(1u32), v.real(2u32), v.integer(3u32)),
+                (true, 7.0 + f64::from(round), 5)
+            );
+        }
+    }
+
+    /// An FMU state holds the values as the list of [`Value`]s, whatever the
+    /// layout in memory; a round trip gives the same values back.
+    #[test]
+    fn values_serialize_as_the_list_of_values() {
+        let i = info();
+        let mut v = Values::from_starts(&i);
+        v.set_real(0u32, -2.5);
+        v.set_real(3u32, 7.0);
+        let list: Vec<Value> = v.iter().collect();
+        assert_eq!(
+            list,
+            [
+                Value::Real(-2.5),
+                Value::Real(2.0),
+                Value::Real(1.0),
+                Value::Real(7.0),
+                Value::Integer(3)
+            ]
+        );
+        let bytes = postcard::to_stdvec(&v).unwrap();
+        assert_eq!(bytes, postcard::to_stdvec(&list).unwrap());
+        let back: Values = postcard::from_bytes(&bytes).unwrap();
+        assert_eq!(back, v);
+        assert_eq!((back.real(3u32), back.integer(4u32)), (7.0, 3));
+        // a raw value reference of another type reads as NaN and is not written
+        let mut back = back;
+        back.set_real(4u32, 1.0);
+        assert!(back.real(4u32).is_nan() && back.integer(4u32) == 3);
     }
 
     #[test]
@@ -457,7 +818,19 @@ mod tests {
             let slow_ok = |x: f64| {
                 check_set(&i, vr, d.ty, Phase::StepComplete).is_ok() && check_bounds(d, x).is_ok()
             };
-            for x in [-1.0, 0.0, 1.0, 3.0, 5.0, 6.0, f64::NAN, f64::INFINITY] {
+            for x in [
+                -1.0,
+                0.0,
+                1.0,
+                3.0,
+                5.0,
+                6.0,
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::MAX,
+                -f64::MAX,
+            ] {
                 if let Some(s) = table[vr as usize] {
                     assert_eq!(s.ty, d.ty);
                     // the fast verdict never accepts what the slow path refuses
@@ -468,10 +841,20 @@ mod tests {
                 }
             }
         }
+        let scan = |reals: &[u32]| StepWritten {
+            real_runs: reals
+                .iter()
+                .map(|vr| *vr as usize..*vr as usize + 1)
+                .collect(),
+            bool_runs: vec![],
+            real_count: reals.len(),
+            bool_count: 0,
+            others: vec![],
+        };
         let mut v = Values::from_starts(&i);
-        assert!(v.all_finite(&[0, 1, 3, 4]));
+        assert!(v.all_finite(&scan(&[0, 1, 3])));
         v.set_real(3u32, f64::INFINITY);
-        assert!(!v.all_finite(&[0, 3]) && v.all_finite(&[0, 4]));
+        assert!(!v.all_finite(&scan(&[0, 3])) && v.all_finite(&scan(&[0, 1])));
     }
 
     #[test]
