@@ -436,16 +436,21 @@ mod tests {
         assert!(Endpoint::parse("/dev/x@fast").is_err());
     }
 
-    #[test]
-    fn read_times_out_on_a_silent_peer_and_sees_eof() {
+    /// A transport connected over loopback TCP, and its peer's end.
+    fn connected() -> (Transport, std::net::TcpStream) {
         let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
         let addr = listener.local_addr().unwrap().to_string();
-        let mut t = Transport::open(
+        let t = Transport::open(
             &Endpoint::Tcp(addr),
             Instant::now() + Duration::from_secs(1),
         )
         .unwrap();
-        let (peer, _) = listener.accept().unwrap();
+        (t, listener.accept().unwrap().0)
+    }
+
+    #[test]
+    fn read_times_out_on_a_silent_peer_and_sees_eof() {
+        let (mut t, peer) = connected();
         let start = Instant::now();
         let mut buf = [0u8; 8];
         let r = t.read(&mut buf, start + Duration::from_millis(30));
@@ -464,14 +469,7 @@ mod tests {
     /// that come while it spins are read.
     #[test]
     fn a_spinning_read_keeps_its_deadline_and_sees_bytes() {
-        let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
-        let addr = listener.local_addr().unwrap().to_string();
-        let mut t = Transport::open(
-            &Endpoint::Tcp(addr),
-            Instant::now() + Duration::from_secs(1),
-        )
-        .unwrap();
-        let (mut peer, _) = listener.accept().unwrap();
+        let (mut t, mut peer) = connected();
         let start = Instant::now();
         let mut buf = [0u8; 8];
         let spin = Some(start + Duration::from_secs(10));
