@@ -136,15 +136,19 @@ pub struct Transport {
     stream: Stream,
 }
 
+/// How long until `deadline`; `None` once it has come.
+fn time_left(deadline: Instant) -> Option<Duration> {
+    deadline
+        .checked_duration_since(Instant::now())
+        .filter(|d| !d.is_zero())
+}
+
 /// Waits until `fd` is ready for `flags` or `deadline` passes (`Ok(false)`).
 /// `ppoll(2)` where there is one: its timeout has nanosecond resolution, where
 /// `poll(2)`'s milliseconds would oversleep a deadline 250 µs away by up to 1 ms.
 #[cfg(any(target_os = "linux", target_os = "android", target_os = "freebsd"))]
 fn poll_until(fd: BorrowedFd<'_>, flags: PollFlags, deadline: Instant) -> nix::Result<bool> {
-    let Some(left) = deadline
-        .checked_duration_since(Instant::now())
-        .filter(|d| !d.is_zero())
-    else {
+    let Some(left) = time_left(deadline) else {
         return Ok(false);
     };
     let mut fds = [PollFd::new(fd, flags)];
@@ -160,10 +164,7 @@ fn poll_until(fd: BorrowedFd<'_>, flags: PollFlags, deadline: Instant) -> nix::R
 ))]
 fn poll_until(fd: BorrowedFd<'_>, flags: PollFlags, deadline: Instant) -> nix::Result<bool> {
     use nix::poll::{poll, PollTimeout};
-    let Some(left) = deadline
-        .checked_duration_since(Instant::now())
-        .filter(|d| !d.is_zero())
-    else {
+    let Some(left) = time_left(deadline) else {
         return Ok(false);
     };
     let ms = left.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
@@ -272,10 +273,7 @@ impl Transport {
     /// Without `poll(2)`: a short sleep, the caller retries; the deadline still holds.
     #[cfg(not(unix))]
     fn wait(&self, _ready: Ready, deadline: Instant) -> Result<(), TransportError> {
-        let left = deadline
-            .checked_duration_since(Instant::now())
-            .filter(|d| !d.is_zero())
-            .ok_or(TransportError::Timeout)?;
+        let left = time_left(deadline).ok_or(TransportError::Timeout)?;
         std::thread::sleep(left.min(Duration::from_micros(100)));
         Ok(())
     }

@@ -167,6 +167,18 @@ mod tests {
         }
     }
 
+    /// `eta_B` of `law` at the sample's state.
+    fn eta_at(
+        law: &NullSpaceLaw,
+        p: &Params,
+        q: &Coords,
+        k: &Kinematics,
+        nu_b: &Vector2<f64>,
+        d: &Desired,
+    ) -> Vector2<f64> {
+        wheel_acceleration(law, p, q[2].sin_cos(), k.base.omega, nu_b, &k.look_ahead, d)
+    }
+
     #[test]
     fn inverse_of_paper_equation_4() {
         let p = Params::default();
@@ -187,15 +199,7 @@ mod tests {
         };
         let nu_b = Vector2::new(nu[0], nu[1]);
         let d = desired();
-        let eta = wheel_acceleration(
-            &law,
-            &p,
-            q[2].sin_cos(),
-            k.base.omega,
-            &nu_b,
-            &k.look_ahead,
-            &d,
-        );
+        let eta = eta_at(&law, &p, &q, &k, &nu_b, &d);
         let acc = look_ahead_jacobian(&p, q[2]) * eta + k.look_ahead.bias;
         let vel = look_ahead_jacobian(&p, q[2]) * nu_b;
         let xi = d.acc + 4.0 * (d.vel - vel) + 4.0 * (d.pos - k.look_ahead.pos);
@@ -259,15 +263,7 @@ mod tests {
         let k = Kinematics::new(&p, &q, &nu);
         let nu_b = Vector2::new(nu[0], nu[1]);
         let law = NullSpaceLaw::Kinematic { k_pb, k_vb: 10.0 };
-        let eta = wheel_acceleration(
-            &law,
-            &p,
-            q[2].sin_cos(),
-            k.base.omega,
-            &nu_b,
-            &k.look_ahead,
-            &d,
-        );
+        let eta = eta_at(&law, &p, &q, &k, &nu_b, &d);
         let feed_forward = eta - 10.0 * (set_point(0.0) - nu_b);
         assert!(
             (feed_forward - numeric).norm() < 1e-6,
