@@ -303,7 +303,17 @@ fn rt_request(v: &Values) -> Result<RtRequest, String> {
     })
 }
 
-/// `spin`: how long an exchange waits for the report spinning (real_time only).
+/// How long the stepping thread spins before a slot and for a report: `rt_spin`
+/// with `real_time`, never without it.
+fn spin_of(real_time: bool, rt: &RtRequest) -> Duration {
+    if real_time {
+        rt.spin
+    } else {
+        Duration::ZERO
+    }
+}
+
+/// `spin`: how long an exchange waits for the report spinning ([`spin_of`]).
 fn link_config(
     v: &Values,
     boards: &BoardConfig,
@@ -354,7 +364,7 @@ impl Model for Gateway {
             delay: SampleDelay::new(delay),
             unwrap: [Unwrapper::default(); JOINTS],
             amps: [Amplifier::default(); JOINTS],
-            pacer: Pacer::new(if real_time { rt.spin } else { Duration::ZERO }),
+            pacer: Pacer::new(spin_of(real_time, &rt)),
             frame_errors: 0,
             rt,
             rt_applied: false,
@@ -390,11 +400,7 @@ impl Model for Gateway {
         if self.mode != Mode::Link {
             return Ok(());
         }
-        let spin = if self.real_time {
-            self.rt.spin
-        } else {
-            Duration::ZERO
-        };
+        let spin = spin_of(self.real_time, &self.rt);
         let cfg = link_config(values, &self.boards, self.timeout, spin)?;
         if !self.real_time {
             log.warning(

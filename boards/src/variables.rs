@@ -67,7 +67,7 @@ fmi_layer::variables! {
         frame_log = parameter_string("", "Link mode: a file recording every frame sent and received; empty = none"),
         rt_priority = parameter_integer(crate::gateway::DEFAULT_RT_PRIORITY, "Link mode with real_time: SCHED_FIFO priority of the thread that steps, and the process's memory locked (best effort, logged once); 0 = normal scheduling").with_min(0.0).with_max(99.0),
         rt_cpu = parameter_integer(-1, "Link mode with real_time: pin the thread that steps to this CPU (best effort, logged once); -1 = any").with_min(-1.0),
-        rt_spin = parameter_real("s", crate::realtime::DEFAULT_SPIN.as_secs_f64(), "With real_time: the stepping thread busy-waits, instead of sleeping, the last rt_spin before each slot opens and, in link mode, up to rt_spin for the boards' report (a sleeping thread wakes late); 0 = always sleep").with_min(0.0).with_max(crate::gateway::MAX_PACED_STEP),
+        rt_spin = parameter_real("s", crate::realtime::DEFAULT_SPIN.as_secs_f64(), "With real_time: the stepping thread busy-waits, instead of sleeping, the last rt_spin before each slot opens and, in link mode over TCP, up to rt_spin for the boards' report (a sleeping thread wakes late); 0 = always sleep").with_min(0.0).with_max(crate::gateway::MAX_PACED_STEP),
     }
 }
 
