@@ -147,7 +147,8 @@ impl ReducedDynamics {
 pub struct Ldlt4 {
     /// strictly lower part of `L`, row by row: `l10, l20, l21, l30, l31, l32`
     l: [f64; 6],
-    d: [f64; 4],
+    /// `1 / d_j`: the solve multiplies (one division per pivot, not two or more)
+    inv_d: [f64; 4],
 }
 
 impl Ldlt4 {
@@ -155,18 +156,18 @@ impl Ldlt4 {
     /// positive, i.e. `h` is positive definite.
     #[inline]
     pub fn new(h: &Matrix4<f64>) -> Option<Self> {
-        let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some(d);
-        let d0 = pivot(h[(0, 0)])?;
-        let (l10, l20, l30) = (h[(1, 0)] / d0, h[(2, 0)] / d0, h[(3, 0)] / d0);
-        let d1 = pivot(h[(1, 1)] - l10 * l10 * d0)?;
-        let l21 = (h[(2, 1)] - l20 * l10 * d0) / d1;
-        let l31 = (h[(3, 1)] - l30 * l10 * d0) / d1;
-        let d2 = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
-        let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) / d2;
-        let d3 = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
+        let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some((d, 1.0 / d));
+        let (d0, i0) = pivot(h[(0, 0)])?;
+        let (l10, l20, l30) = (h[(1, 0)] * i0, h[(2, 0)] * i0, h[(3, 0)] * i0);
+        let (d1, i1) = pivot(h[(1, 1)] - l10 * l10 * d0)?;
+        let l21 = (h[(2, 1)] - l20 * l10 * d0) * i1;
+        let l31 = (h[(3, 1)] - l30 * l10 * d0) * i1;
+        let (d2, i2) = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
+        let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) * i2;
+        let (_, i3) = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
         Some(Self {
             l: [l10, l20, l21, l30, l31, l32],
-            d: [d0, d1, d2, d3],
+            inv_d: [i0, i1, i2, i3],
         })
     }
 
@@ -174,15 +175,15 @@ impl Ldlt4 {
     #[inline]
     pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
         let [l10, l20, l21, l30, l31, l32] = self.l;
-        let [d0, d1, d2, d3] = self.d;
+        let [i0, i1, i2, i3] = self.inv_d;
         let y0 = b[0];
         let y1 = b[1] - l10 * y0;
         let y2 = b[2] - l20 * y0 - l21 * y1;
         let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
-        let x3 = y3 / d3;
-        let x2 = y2 / d2 - l32 * x3;
-        let x1 = y1 / d1 - l21 * x2 - l31 * x3;
-        let x0 = y0 / d0 - l10 * x1 - l20 * x2 - l30 * x3;
+        let x3 = y3 * i3;
+        let x2 = y2 * i2 - l32 * x3;
+        let x1 = y1 * i1 - l21 * x2 - l31 * x3;
+        let x0 = y0 * i0 - l10 * x1 - l20 * x2 - l30 * x3;
         Vector4::new(x0, x1, x2, x3)
     }
 }

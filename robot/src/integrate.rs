@@ -111,6 +111,21 @@ pub fn angles_at(q_: &Coords) -> Angles {
     [phi, q_[q::THETA_1] - phi, q_[q::THETA_2] - phi].map(f64::sin_cos)
 }
 
+// Taylor coefficients of sin and cos: Horner in `delta^2` with multiplications
+// only (a division by a constant is not rewritten as a multiplication, and
+// divisions are the slow operation of a stage).
+const S3: f64 = -1.0 / 6.0;
+const S5: f64 = 1.0 / 120.0;
+const S7: f64 = -1.0 / 5040.0;
+const S9: f64 = 1.0 / 362_880.0;
+const S11: f64 = -1.0 / 39_916_800.0;
+const C2: f64 = -0.5;
+const C4: f64 = 1.0 / 24.0;
+const C6: f64 = -1.0 / 720.0;
+const C8: f64 = 1.0 / 40_320.0;
+const C10: f64 = -1.0 / 3_628_800.0;
+const C12: f64 = 1.0 / 479_001_600.0;
+
 /// `(sin, cos)` of `a + delta` from those of `a`: by the angle-addition formulas
 /// with Taylor polynomials of `delta` (truncation below 1e-24 for `|delta| <= 1/16`,
 /// the size of a stage's increment), else directly from `a_delta = a + delta`.
@@ -119,16 +134,8 @@ fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
         return a_delta.sin_cos();
     }
     let d2 = delta * delta;
-    let sd = delta
-        * (1.0
-            - d2 / 6.0
-                * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))));
-    let cd = 1.0
-        - d2 / 2.0
-            * (1.0
-                - d2 / 12.0
-                    * (1.0
-                        - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))));
+    let sd = delta * (1.0 + d2 * (S3 + d2 * (S5 + d2 * (S7 + d2 * (S9 + d2 * S11)))));
+    let cd = 1.0 + d2 * (C2 + d2 * (C4 + d2 * (C6 + d2 * (C8 + d2 * (C10 + d2 * C12)))));
     (s * cd + c * sd, c * cd - s * sd)
 }
 
