@@ -204,7 +204,7 @@ impl Plant {
     fn write_outputs(&mut self, v: &mut Values) {
         let angles = AnglesAt::of(&self.state.q);
         self.angles = Some(angles);
-        let [heading, link1, link2] = angles.trig;
+        let [_, link1, link2] = angles.trig;
         let (p, s) = (&self.params, &self.state);
         for (var, x) in COORDS.iter().zip(s.q.iter()) {
             v.set_real(*var, *x);
@@ -212,7 +212,7 @@ impl Plant {
         for (var, x) in SPEEDS.iter().zip(s.nu.iter()) {
             v.set_real(*var, *x);
         }
-        let k = Kinematics::with_heading(p, &s.q, &s.nu, heading);
+        let k = Kinematics::with_angles(p, &s.q, &s.nu, &angles.trig);
         let (q1, q2) = relative_joint_angles(&s.q);
         let (dq1, dq2) = relative_joint_rates(p, &s.nu);
         let pairs = [

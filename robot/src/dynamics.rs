@@ -141,50 +141,77 @@ impl ReducedDynamics {
     }
 }
 
-/// The `L D L^T` factorization of a symmetric positive definite 4x4 matrix, written
-/// out: no square roots, no loops, no allocation; factor once, solve many.
+/// The block `L D L^T` factorization of a symmetric positive definite 4x4 matrix
+/// in 2x2 blocks, `h = [[A, B], [B^T, C]] = [[I, 0], [W^T, I]] diag(A, S) [[I, W], [0, I]]`
+/// with `W = A^-1 B` and the Schur complement `S = C - B^T W`, written out: no
+/// square roots, no loops, no allocation; factor once, solve many.
+///
+/// Why blocks: in `H` of (10) the wheels' block `A` depends on the parameters
+/// only, so the one division it needs is off the stage's dependency chain, and
+/// the chain from the link angles to `nu'` holds a single division (`1 / det S`)
+/// instead of one per pivot.
 #[derive(Debug, Clone, Copy)]
 pub struct Ldlt4 {
-    /// strictly lower part of `L`, row by row: `l10, l20, l21, l30, l31, l32`
-    l: [f64; 6],
-    /// `1 / d_j`: the solve multiplies (one division per pivot, not two or more)
-    inv_d: [f64; 4],
+    /// `A^-1`, symmetric: `[a00, a01, a11]`
+    a_inv: [f64; 3],
+    /// `B`, row by row: `[b00, b01, b10, b11]`
+    b: [f64; 4],
+    /// `W = A^-1 B`, row by row
+    w: [f64; 4],
+    /// `S^-1`, symmetric: `[s00, s01, s11]`
+    s_inv: [f64; 3],
+}
+
+/// `[[m00, m01], [m01, m11]]^-1` as `[i00, i01, i11]`, `None` unless the matrix is
+/// positive definite (`m00 > 0` and the determinant positive) and both the
+/// determinant and its inverse finite.
+#[inline(always)]
+fn inverse_spd2(m00: f64, m01: f64, m11: f64) -> Option<[f64; 3]> {
+    let det = m00 * m11 - m01 * m01;
+    let inv_det = 1.0 / det;
+    let ok = m00 > 0.0 && det > 0.0 && det.is_finite() && inv_det.is_finite();
+    ok.then_some([m11 * inv_det, -m01 * inv_det, m00 * inv_det])
 }
 
 impl Ldlt4 {
-    /// Reads the lower triangle of `h`; `None` unless every pivot `d_j` is finite and
-    /// positive, i.e. `h` is positive definite.
+    /// Reads the lower triangle of `h`; `None` unless `A` and `S` are positive
+    /// definite, i.e. `h` is, and the factors finite.
     #[inline]
     pub fn new(h: &Matrix4<f64>) -> Option<Self> {
-        let pivot = |d: f64| (d > 0.0 && d.is_finite()).then_some((d, 1.0 / d));
-        let (d0, i0) = pivot(h[(0, 0)])?;
-        let (l10, l20, l30) = (h[(1, 0)] * i0, h[(2, 0)] * i0, h[(3, 0)] * i0);
-        let (d1, i1) = pivot(h[(1, 1)] - l10 * l10 * d0)?;
-        let l21 = (h[(2, 1)] - l20 * l10 * d0) * i1;
-        let l31 = (h[(3, 1)] - l30 * l10 * d0) * i1;
-        let (d2, i2) = pivot(h[(2, 2)] - l20 * l20 * d0 - l21 * l21 * d1)?;
-        let l32 = (h[(3, 2)] - l30 * l20 * d0 - l31 * l21 * d1) * i2;
-        let (_, i3) = pivot(h[(3, 3)] - l30 * l30 * d0 - l31 * l31 * d1 - l32 * l32 * d2)?;
-        Some(Self {
-            l: [l10, l20, l21, l30, l31, l32],
-            inv_d: [i0, i1, i2, i3],
-        })
+        let a_inv = inverse_spd2(h[(0, 0)], h[(1, 0)], h[(1, 1)])?;
+        let [i00, i01, i11] = a_inv;
+        // B is rows 0-1, columns 2-3 (the transpose of the lower block read)
+        let b = [h[(2, 0)], h[(3, 0)], h[(2, 1)], h[(3, 1)]];
+        let w = [
+            i00 * b[0] + i01 * b[2],
+            i00 * b[1] + i01 * b[3],
+            i01 * b[0] + i11 * b[2],
+            i01 * b[1] + i11 * b[3],
+        ];
+        let s00 = h[(2, 2)] - (b[0] * w[0] + b[2] * w[2]);
+        let s01 = h[(3, 2)] - (b[0] * w[1] + b[2] * w[3]);
+        let s11 = h[(3, 3)] - (b[1] * w[1] + b[3] * w[3]);
+        let s_inv = inverse_spd2(s00, s01, s11)?;
+        Some(Self { a_inv, b, w, s_inv })
     }
 
-    /// `x` with `h x = b`: `L y = b`, then `L^T x = D^-1 y`.
+    /// `x` with `h x = b`: `y = A^-1 b_0`, `x_1 = S^-1 (b_1 - B^T y)`,
+    /// `x_0 = y - W x_1` (blocks of two).
     #[inline]
-    pub fn solve(&self, b: &Vector4<f64>) -> Vector4<f64> {
-        let [l10, l20, l21, l30, l31, l32] = self.l;
-        let [i0, i1, i2, i3] = self.inv_d;
-        let y0 = b[0];
-        let y1 = b[1] - l10 * y0;
-        let y2 = b[2] - l20 * y0 - l21 * y1;
-        let y3 = b[3] - l30 * y0 - l31 * y1 - l32 * y2;
-        let x3 = y3 * i3;
-        let x2 = y2 * i2 - l32 * x3;
-        let x1 = y1 * i1 - l21 * x2 - l31 * x3;
-        let x0 = y0 * i0 - l10 * x1 - l20 * x2 - l30 * x3;
-        Vector4::new(x0, x1, x2, x3)
+    pub fn solve(&self, rhs: &Vector4<f64>) -> Vector4<f64> {
+        let [i00, i01, i11] = self.a_inv;
+        let [b00, b01, b10, b11] = self.b;
+        let [w00, w01, w10, w11] = self.w;
+        let [s00, s01, s11] = self.s_inv;
+        let (y0, y1) = (i00 * rhs[0] + i01 * rhs[1], i01 * rhs[0] + i11 * rhs[1]);
+        let (z0, z1) = (rhs[2] - (b00 * y0 + b10 * y1), rhs[3] - (b01 * y0 + b11 * y1));
+        let (x2, x3) = (s00 * z0 + s01 * z1, s01 * z0 + s11 * z1);
+        Vector4::new(
+            y0 - (w00 * x2 + w01 * x3),
+            y1 - (w10 * x2 + w11 * x3),
+            x2,
+            x3,
+        )
     }
 }
 

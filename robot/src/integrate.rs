@@ -79,27 +79,48 @@ impl Default for Integrator {
     }
 }
 
-/// `(q, nu)` or its rate, flat: the stage arithmetic runs on one array.
+/// `(q, nu)` or its rate, flat: the stage arithmetic runs on one array. The
+/// derivative reads only the angles `phi`, `theta_1`, `theta_2` and `nu`, so they
+/// come first ([`DYNAMIC`]) and the stages compute only them; `x_c`, `y_c`,
+/// `theta_R`, `theta_L` enter the step's final sum only.
 type Flat = [f64; 11];
 
+/// The leading components of a [`Flat`] that the derivative reads.
+const DYNAMIC: usize = 7;
+
+/// Where `q[i]` sits in a [`Flat`] (`nu[i]` sits at `3 + i`).
+const Q_AT: [usize; 7] = {
+    let mut at = [0; 7];
+    at[q::PHI] = 0;
+    at[q::THETA_1] = 1;
+    at[q::THETA_2] = 2;
+    at[q::X_C] = 7;
+    at[q::Y_C] = 8;
+    at[q::THETA_R] = 9;
+    at[q::THETA_L] = 10;
+    at
+};
+const NU_AT: usize = 3;
+
 fn flat(q: &Coords, nu: &Speeds) -> Flat {
-    std::array::from_fn(|i| if i < 7 { q[i] } else { nu[i - 7] })
+    let mut x = [0.0; 11];
+    Q_AT.iter().zip(q.iter()).for_each(|(&i, v)| x[i] = *v);
+    x[NU_AT..NU_AT + 4].copy_from_slice(nu.as_slice());
+    x
 }
 
 fn state(x: &Flat) -> State {
     State {
-        q: Coords::from_fn(|i, _| x[i]),
-        nu: Speeds::from_fn(|i, _| x[7 + i]),
+        q: Coords::from_fn(|i, _| x[Q_AT[i]]),
+        nu: Speeds::from_fn(|i, _| x[NU_AT + i]),
     }
 }
 
-/// `(sin, cos)` of the heading `phi` and of the links relative to it,
-/// `theta_1 - phi` and `theta_2 - phi`: all the dynamics needs of the angles.
-pub type Angles = [(f64, f64); 3];
+pub use crate::kinematics::Angles;
 
 fn angles(x: &Flat) -> [f64; 3] {
-    let phi = x[q::PHI];
-    [phi, x[q::THETA_1] - phi, x[q::THETA_2] - phi]
+    let phi = x[Q_AT[q::PHI]];
+    [phi, x[Q_AT[q::THETA_1]] - phi, x[Q_AT[q::THETA_2]] - phi]
 }
 
 /// The [`Angles`] at configuration `q`: the three `sin_cos` a step starts with.
@@ -111,31 +132,29 @@ pub fn angles_at(q_: &Coords) -> Angles {
     [phi, q_[q::THETA_1] - phi, q_[q::THETA_2] - phi].map(f64::sin_cos)
 }
 
-// Taylor coefficients of sin and cos: Horner in `delta^2` with multiplications
-// only (a division by a constant is not rewritten as a multiplication, and
-// divisions are the slow operation of a stage).
+// Taylor coefficients of sin (to delta^9) and cos (to delta^8), for Horner in
+// `delta^2` with multiplications only: a division by a constant is not rewritten
+// as a multiplication, and divisions are the slow operation of a stage.
 const S3: f64 = -1.0 / 6.0;
 const S5: f64 = 1.0 / 120.0;
 const S7: f64 = -1.0 / 5040.0;
 const S9: f64 = 1.0 / 362_880.0;
-const S11: f64 = -1.0 / 39_916_800.0;
 const C2: f64 = -0.5;
 const C4: f64 = 1.0 / 24.0;
 const C6: f64 = -1.0 / 720.0;
 const C8: f64 = 1.0 / 40_320.0;
-const C10: f64 = -1.0 / 3_628_800.0;
-const C12: f64 = 1.0 / 479_001_600.0;
 
 /// `(sin, cos)` of `a + delta` from those of `a`: by the angle-addition formulas
-/// with Taylor polynomials of `delta` (truncation below 1e-24 for `|delta| <= 1/16`,
-/// the size of a stage's increment), else directly from `a_delta = a + delta`.
+/// with Taylor polynomials of `delta`, else directly from `a_delta = a + delta`.
+/// For `|delta| <= 1/16` (a stage's increment is far smaller) the truncation is
+/// below `|delta|^10 / 10! < 3e-19`, under 1/400 of the rounding unit of `cos`.
 fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
     if delta.abs() > 0.0625 {
         return a_delta.sin_cos();
     }
     let d2 = delta * delta;
-    let sd = delta * (1.0 + d2 * (S3 + d2 * (S5 + d2 * (S7 + d2 * (S9 + d2 * S11)))));
-    let cd = 1.0 + d2 * (C2 + d2 * (C4 + d2 * (C6 + d2 * (C8 + d2 * (C10 + d2 * C12)))));
+    let sd = delta * (1.0 + d2 * (S3 + d2 * (S5 + d2 * (S7 + d2 * S9))));
+    let cd = 1.0 + d2 * (C2 + d2 * (C4 + d2 * (C6 + d2 * C8)));
     (s * cd + c * sd, c * cd - s * sd)
 }
 
@@ -188,7 +207,10 @@ fn rk_step(p: &Params, x: &Flat, trig_x: Angles, u: &Inputs, dt: f64) -> Result<
         for (a, kj) in A[i][..i].iter().zip(&k) {
             if *a != 0.0 {
                 let c = dt * a;
-                stage.iter_mut().zip(kj).for_each(|(y, d)| *y += c * d);
+                stage[..DYNAMIC]
+                    .iter_mut()
+                    .zip(kj)
+                    .for_each(|(y, d)| *y += c * d);
             }
         }
         let trig = if i == 0 {

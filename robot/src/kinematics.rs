@@ -43,9 +43,16 @@ pub mod nu {
     pub const ARM_2: usize = 3;
 }
 
+/// `(sin, cos)` of the heading `phi` and of the links relative to it,
+/// `theta_1 - phi` and `theta_2 - phi`: all the dynamics needs of the angles.
+pub type Angles = [(f64, f64); 3];
+
+/// A unit vector and its left normal.
+type Frame = (Vector2<f64>, Vector2<f64>);
+
 /// Unit vector at angle `a` and its left normal.
 #[inline]
-fn unit(a: f64) -> (Vector2<f64>, Vector2<f64>) {
+fn unit(a: f64) -> Frame {
     let (s, c) = a.sin_cos();
     (Vector2::new(c, s), Vector2::new(-s, c))
 }
@@ -162,7 +169,7 @@ impl BaseMotion {
 #[inline]
 fn along_link(
     base: &PointMotion,
-    (e, n): (Vector2<f64>, Vector2<f64>),
+    (e, n): Frame,
     rate: f64,
     col: usize,
     len: f64,
@@ -209,9 +216,34 @@ impl Kinematics {
     /// [`Kinematics::new`] with `(sin phi, cos phi)` given.
     #[inline]
     pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, heading: (f64, f64)) -> Self {
+        let links = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
+        Self::with_frames(p, q, nu, heading, links)
+    }
+
+    /// [`Kinematics::new`] from `(sin, cos)` of `phi`, `theta_1 - phi` and
+    /// `theta_2 - phi` ([`crate::integrate::angles_at`]): the links' frames by angle
+    /// addition onto the heading's, no `sin_cos` (within an ulp or two of
+    /// [`Kinematics::with_heading`]).
+    #[inline]
+    pub fn with_angles(p: &Params, q: &Coords, nu: &Speeds, trig: &Angles) -> Self {
+        let [(s, c), link1, link2] = *trig;
+        let rotated = |(si, ci): (f64, f64)| {
+            let e = Vector2::new(c * ci - s * si, s * ci + c * si);
+            (e, Vector2::new(-e.y, e.x))
+        };
+        Self::with_frames(p, q, nu, (s, c), (rotated(link1), rotated(link2)))
+    }
+
+    #[inline(always)]
+    fn with_frames(
+        p: &Params,
+        q: &Coords,
+        nu: &Speeds,
+        heading: (f64, f64),
+        (t1, t2): (Frame, Frame),
+    ) -> Self {
         let base = BaseMotion::with_heading(p, q, nu, heading);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
-        let (t1, t2) = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
         let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
         let elbow = along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_1);
         Self {
@@ -286,6 +318,29 @@ mod tests {
         let plus = f(&Kinematics::new(p, &(q + h * qd), nu));
         let minus = f(&Kinematics::new(p, &(q - h * qd), nu));
         (plus - minus) / (2.0 * h)
+    }
+
+    /// The link frames by angle addition give every point within rounding of
+    /// the frames from `sin_cos` of the absolute angles.
+    #[test]
+    fn kinematics_from_relative_angles_match_absolute_ones() {
+        let (p, mut q, nu) = sample();
+        for (phi, t1, t2) in [(0.7, 1.1, -0.4), (-3.0, 2.9, 0.1), (12.0, -7.5, 40.0)] {
+            (q[q::PHI], q[q::THETA_1], q[q::THETA_2]) = (phi, t1, t2);
+            let trig = [phi, t1 - phi, t2 - phi].map(f64::sin_cos);
+            let a = Kinematics::with_angles(&p, &q, &nu, &trig);
+            let b = Kinematics::new(&p, &q, &nu);
+            for (x, y) in [
+                (a.end_effector, b.end_effector),
+                (a.elbow, b.elbow),
+                (a.link2_cm, b.link2_cm),
+                (a.look_ahead, b.look_ahead),
+            ] {
+                assert!((x.pos - y.pos).amax() < 1e-14, "{} vs {}", x.pos, y.pos);
+                assert!((x.jac - y.jac).amax() < 1e-14);
+                assert!((x.bias - y.bias).amax() < 1e-14);
+            }
+        }
     }
 
     #[test]
