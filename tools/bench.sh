@@ -7,7 +7,8 @@
 #                                                  (tools/bench_fmpy.py)
 #   3. callgrind: instructions per step, plant and floor (valgrind --tool=callgrind)
 #   4. cosim: case 1 (20 s, controller + plant) in the Rust Gauss-Seidel master
-#      (nhwmm run --no-output, 7 runs) and in its fmpy twin (tools/bench_cosim_fmpy.py)
+#      (tools/bench_case1.py: nhwmm run --no-output, 15 runs) and in its fmpy twin
+#      (tools/bench_cosim_fmpy.py)
 # Usage: tools/bench.sh [criterion|fmpy|callgrind|cosim]... (default: all four)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -27,10 +28,8 @@ for part in "${parts[@]}"; do
         cargo bench -p nhwmm-tools --bench plant_step --bench controller_step
         ;;
     cosim)
-        echo "=== cosim: case 1 in the Rust master (stepping time per variant, 7 runs)"
-        for _ in 1 2 3 4 5 6 7; do
-            target/release/nhwmm run --case 1 --no-output | grep "steps in"
-        done
+        echo "=== cosim: case 1 in the Rust master (stepping time per variant, 15 runs)"
+        "$python" tools/bench_case1.py --runs 15
         echo "=== cosim: case 1 in the fmpy master"
         "$python" tools/bench_cosim_fmpy.py dist/NhwmmController.fmu "$plant"
         ;;
