@@ -18,6 +18,7 @@ use crate::sensing::{Measurements, PoseSource, RateSource, Sensing};
 use crate::trajectory::{Case, Desired, Reference};
 use nalgebra::Vector2;
 use nhwmm_robot::dynamics::{actuate, friction_torques, ReducedDynamics};
+use nhwmm_robot::kinematics::q;
 use nhwmm_robot::{Coords, Kinematics, Speeds, Torques};
 
 /// What one step returns (the FMU's outputs and some diagnostics).
@@ -120,7 +121,11 @@ impl Controller {
         let (q, nu) = self
             .sensing
             .update(p, t_k, meas, self.pose, self.rate, c.rate_estimator);
-        let k = Kinematics::new(p, &q, &nu);
+        // one sin_cos per angle: the kinematics take phi, theta_1, theta_2, the
+        // dynamics the link angles relative to the heading, by the difference formulas
+        let heading = q[q::PHI].sin_cos();
+        let links = (q[q::THETA_1].sin_cos(), q[q::THETA_2].sin_cos());
+        let k = Kinematics::with_angles(p, &q, &nu, heading, links);
         let reference = self.reference_at(t_k, reference_inputs, &k);
         let ee = &k.end_effector;
 
@@ -154,7 +159,12 @@ impl Controller {
         let (a0, arm_damped) = complete(p, &ee.jac, &eta_b, &(u - ee.bias));
 
         // decoupling (14)-(18)
-        let dynamics = ReducedDynamics::new(p, &q, &nu);
+        let dynamics = ReducedDynamics::at_link_angles(
+            p,
+            &nu,
+            relative(links.0, heading),
+            relative(links.1, heading),
+        );
         let friction_g = actuate(p, &friction_torques(p, &nu));
         let mut out = ControlOutput {
             tau: Torques::zeros(),
@@ -242,6 +252,12 @@ impl Controller {
     }
 }
 
+/// `(sin, cos)` of `a - b` from those of `a` and `b` (the difference formulas).
+#[inline]
+fn relative((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb - ca * sb, ca * cb + sa * sb)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -253,6 +269,15 @@ mod tests {
             pose_source: PoseSource::Inputs,
             rate_source: RateSource::Inputs,
             ..Default::default()
+        }
+    }
+
+    #[test]
+    fn relative_angles_by_the_difference_formulas() {
+        for (a, b) in [(0.3, -1.2), (2.9, -2.9), (1e-9, 0.0), (-0.7, -0.7 + 1e-12)] {
+            let (s, c) = relative(f64::sin_cos(a), f64::sin_cos(b));
+            let (s0, c0) = (a - b).sin_cos();
+            assert!((s - s0).abs() < 1e-15 && (c - c0).abs() < 1e-15, "{a} {b}");
         }
     }
 

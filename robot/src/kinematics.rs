@@ -43,10 +43,9 @@ pub mod nu {
     pub const ARM_2: usize = 3;
 }
 
-/// Unit vector at angle `a` and its left normal.
+/// The unit vector at angle `a` and its left normal, from `(sin a, cos a)`.
 #[inline]
-fn unit(a: f64) -> (Vector2<f64>, Vector2<f64>) {
-    let (s, c) = a.sin_cos();
+fn unit_at((s, c): (f64, f64)) -> (Vector2<f64>, Vector2<f64>) {
     (Vector2::new(c, s), Vector2::new(-s, c))
 }
 
@@ -157,7 +156,7 @@ impl BaseMotion {
 }
 
 /// A point at distance `len` along a link whose unit vector and its left normal are
-/// `frame` (absolute angle `theta`, [`unit`]), whose joint is at `base` and whose
+/// `frame` (absolute angle `theta`, [`unit_at`]), whose joint is at `base` and whose
 /// angular rate is `nu[col]`.
 #[inline]
 fn along_link(
@@ -209,9 +208,23 @@ impl Kinematics {
     /// [`Kinematics::new`] with `(sin phi, cos phi)` given.
     #[inline]
     pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, heading: (f64, f64)) -> Self {
+        let links = (q[q::THETA_1].sin_cos(), q[q::THETA_2].sin_cos());
+        Self::with_angles(p, q, nu, heading, links)
+    }
+
+    /// [`Kinematics::new`] with `(sin, cos)` of `phi` and of the link angles
+    /// `(theta_1, theta_2)` given (a caller that needs them too computes them once).
+    #[inline]
+    pub fn with_angles(
+        p: &Params,
+        q: &Coords,
+        nu: &Speeds,
+        heading: (f64, f64),
+        (link1, link2): ((f64, f64), (f64, f64)),
+    ) -> Self {
         let base = BaseMotion::with_heading(p, q, nu, heading);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
-        let (t1, t2) = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
+        let (t1, t2) = (unit_at(link1), unit_at(link2));
         let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
         let elbow = along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_1);
         Self {
@@ -357,13 +370,13 @@ mod tests {
     fn positions_follow_spec_geometry() {
         let (p, q, nu) = sample();
         let k = Kinematics::new(&p, &q, &nu);
-        let (e, n) = unit(q[q::PHI]);
+        let (e, n) = unit_at(q[q::PHI].sin_cos());
         let cm = Vector2::new(q[0], q[1]);
         let p0 = cm - p.d * e;
         assert!((k.hub_left.pos - (p0 + p.b * n)).norm() < 1e-15);
         assert!((k.hub_right.pos - (p0 - p.b * n)).norm() < 1e-15);
         let pa = cm + p.l_a * e;
-        let pe = pa + p.l_1 * unit(q[5]).0 + p.l_2 * unit(q[6]).0;
+        let pe = pa + p.l_1 * unit_at(q[5].sin_cos()).0 + p.l_2 * unit_at(q[6].sin_cos()).0;
         assert!((k.end_effector.pos - pe).norm() < 1e-15);
     }
 }
