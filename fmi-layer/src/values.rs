@@ -356,12 +356,25 @@ impl Values {
     /// branch per value: `x * 0` is zero for a finite `x` and NaN for an infinite
     /// or NaN one, so the sum of them is zero exactly when all are finite (the
     /// layer's `non_finite` then says which is not).
+    ///
+    /// Four sums, over every fourth value: independent chains the compiler turns
+    /// into packed operations (one sum would be a serial chain: float addition is
+    /// not reassociated).
     pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
         written.real_runs.iter().all(|run| {
-            let zero = self.reals[run.clone()]
-                .iter()
-                .fold(0.0, |sum, x| sum + x * 0.0);
-            zero == 0.0
+            let xs = &self.reals[run.clone()];
+            let mut zero = [0.0; 4];
+            let chunks = xs.chunks_exact(4);
+            let rest = chunks.remainder();
+            for c in chunks {
+                for (z, x) in zero.iter_mut().zip(c) {
+                    *z += x * 0.0;
+                }
+            }
+            for (z, x) in zero.iter_mut().zip(rest) {
+                *z += x * 0.0;
+            }
+            zero == [0.0; 4]
         })
     }
 }
@@ -855,6 +868,33 @@ mod tests {
         assert!(v.all_finite(&scan(&[0, 1, 3])));
         v.set_real(3u32, f64::INFINITY);
         assert!(!v.all_finite(&scan(&[0, 3])) && v.all_finite(&scan(&[0, 1])));
+    }
+
+    #[test]
+    fn the_scan_finds_a_non_finite_real_at_every_position_of_a_run() {
+        let n = 11;
+        let all = StepWritten {
+            real_runs: vec![1..n],
+            bool_runs: vec![],
+            real_count: n - 1,
+            bool_count: 0,
+            others: vec![],
+        };
+        let finite = Values {
+            reals: (0..n)
+                .map(|k| f64::MAX * if k % 2 == 0 { 1.0 } else { -0.5 })
+                .collect(),
+            rest: vec![Value::Real(f64::NAN); n],
+        };
+        assert!(finite.all_finite(&all));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..n {
+                let mut v = finite.clone();
+                v.reals[k] = bad;
+                // position 0 lies outside the run
+                assert_eq!(v.all_finite(&all), k == 0, "{bad} at {k}");
+            }
+        }
     }
 
     #[test]
