@@ -171,7 +171,11 @@ pub struct Recorder {
     columns: Vec<String>,
     /// for each recorded column, its index in the master's full row
     picks: Vec<usize>,
+    /// the block, zeros past `filled`: a whole row is written in place
+    /// ([`Recorder::next_row`]), not assembled elsewhere and copied
     data: Vec<f64>,
+    /// how many values of `data` are recorded rows
+    filled: usize,
     /// `None`: every column
     selection: Option<Vec<String>>,
     /// `picks` is `0..` the full row's width: a row is copied whole
@@ -187,6 +191,7 @@ impl Recorder {
             columns: vec![],
             picks: vec![],
             data: vec![],
+            filled: 0,
             selection: None,
             whole_rows: false,
         }
@@ -222,19 +227,42 @@ impl Recorder {
         // kernel would map each 4 kB page on its first write, inside the stepping loop
         // (about 2,200 page faults there). Writing the block once here moves that
         // cost into `Master::new`, i.e. into the load time (docs/benchmarks.md).
+        // (`vec![0.0; n]` would not do: zeroed memory comes from the kernel unmapped)
         let n = rows * self.columns.len();
         self.data = Vec::with_capacity(n);
         self.data.resize(n, 0.0);
-        self.data.clear();
+        self.filled = 0;
         Ok(())
     }
 
-    fn push(&mut self, row: &[f64]) {
-        if self.whole_rows {
-            self.data.extend_from_slice(row);
-        } else {
-            self.data.extend(self.picks.iter().map(|&i| row[i]));
+    /// The slots of the next row (growing the block if all are used), when rows are
+    /// recorded whole: the master writes the full row there; [`Self::commit_row`]
+    /// then records it.
+    fn next_row(&mut self) -> Option<&mut [f64]> {
+        if !self.whole_rows {
+            return None;
         }
+        let end = self.filled + self.columns.len();
+        if end > self.data.len() {
+            self.data.resize(end, 0.0);
+        }
+        Some(&mut self.data[self.filled..end])
+    }
+
+    /// Records the row written into [`Self::next_row`].
+    fn commit_row(&mut self) {
+        self.filled += self.columns.len();
+    }
+
+    /// Records the picked columns of the full row `row` (not whole rows).
+    fn push(&mut self, row: &[f64]) {
+        self.data.truncate(self.filled);
+        self.data.extend(self.picks.iter().map(|&i| row[i]));
+        self.filled = self.data.len();
+    }
+
+    fn recorded(&self) -> &[f64] {
+        &self.data[..self.filled]
     }
 
     /// The column names (the first is `time`).
@@ -249,29 +277,33 @@ impl Recorder {
 
     /// The rows recorded so far.
     pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
-        self.data.chunks_exact(self.columns.len().max(1))
+        self.recorded().chunks_exact(self.columns.len().max(1))
     }
 
     /// Row `k`.
     pub fn row(&self, k: usize) -> Option<&[f64]> {
         let w = self.columns.len();
-        self.data.get(k * w..(k + 1) * w)
+        self.recorded().get(k * w..(k + 1) * w)
     }
 
     /// The number of rows recorded.
     pub fn len(&self) -> usize {
-        self.data.len() / self.columns.len().max(1)
+        self.filled / self.columns.len().max(1)
     }
 
     /// Whether nothing was recorded yet.
     pub fn is_empty(&self) -> bool {
-        self.data.is_empty()
+        self.filled == 0
     }
 
     /// The column names and the rows, for a CSV writer.
     pub fn into_table(self) -> (Vec<String>, Vec<Vec<f64>>) {
         let w = self.columns.len().max(1);
-        let rows = self.data.chunks_exact(w).map(<[f64]>::to_vec).collect();
+        let rows = self
+            .recorded()
+            .chunks_exact(w)
+            .map(<[f64]>::to_vec)
+            .collect();
         (self.columns, rows)
     }
 }
@@ -479,7 +511,12 @@ impl Master {
             )));
         }
         let t = k as f64 * h;
-        self.row[0] = t;
+        // whole rows are written in place in the recording, else into `row`
+        let row = match self.recorder.next_row() {
+            Some(row) => row,
+            None => &mut self.row,
+        };
+        row[0] = t;
         let members = &mut self.system.members;
         // Gauss-Seidel reads each slave's outputs right after its step, Jacobi
         // after all stepped; both record a sampled slave after its read and a
@@ -490,7 +527,7 @@ impl Master {
             let sampled = m.timing == Timing::Sampled;
             p.write(s, &self.values)?;
             if !sampled {
-                p.record(&self.values, &mut self.row);
+                p.record(&self.values, row);
             }
             if sampled || k < n {
                 s.do_step(t, h)?;
@@ -499,7 +536,7 @@ impl Master {
                 }
             }
             if sampled && gauss_seidel {
-                p.record(&self.values, &mut self.row);
+                p.record(&self.values, row);
             }
         }
         if !gauss_seidel {
@@ -509,11 +546,15 @@ impl Master {
                     p.read(m.slave.as_mut(), &mut self.values)?;
                 }
                 if sampled {
-                    p.record(&self.values, &mut self.row);
+                    p.record(&self.values, row);
                 }
             }
         }
-        self.recorder.push(&self.row);
+        if self.recorder.whole_rows {
+            self.recorder.commit_row();
+        } else {
+            self.recorder.push(&self.row);
+        }
         self.k += 1;
         Ok(())
     }
@@ -591,6 +632,32 @@ mod tests {
             p.record(&[], &mut row);
             assert_eq!(row, slow);
         }
+    }
+
+    #[test]
+    fn whole_rows_are_recorded_in_place_and_only_when_committed() {
+        let full: Vec<String> = ["time", "a.x", "b.y"].map(String::from).to_vec();
+        let mut whole = Recorder::all();
+        whole.bind(&full, 1).unwrap();
+        whole.next_row().unwrap().copy_from_slice(&[0.0, 1.0, 2.0]);
+        whole.commit_row();
+        // a step that fails leaves its row uncommitted
+        whole.next_row().unwrap().copy_from_slice(&[9.0, 9.0, 9.0]);
+        assert_eq!(whole.len(), 1);
+        // past the rows it was sized for, the block grows
+        whole.next_row().unwrap().copy_from_slice(&[1.0, 3.0, 4.0]);
+        whole.commit_row();
+        let rows: Vec<&[f64]> = whole.rows().collect();
+        assert_eq!(rows, [[0.0, 1.0, 2.0], [1.0, 3.0, 4.0]]);
+        assert_eq!(whole.row(1), Some(&[1.0, 3.0, 4.0][..]));
+        let mut picked = Recorder::select(&["b.y"]);
+        picked.bind(&full, 2).unwrap();
+        assert!(picked.next_row().is_none());
+        picked.push(&[0.0, 1.0, 2.0]);
+        picked.push(&[1.0, 3.0, 4.0]);
+        let (columns, table) = picked.into_table();
+        assert_eq!(columns, ["time", "b.y"]);
+        assert_eq!(table, [[0.0, 2.0], [1.0, 4.0]]);
     }
 
     #[test]

@@ -874,7 +874,7 @@ mod tests {
     fn the_scan_finds_a_non_finite_real_at_every_position_of_a_run() {
         let n = 11;
         let all = StepWritten {
-            real_runs: vec![1..n],
+            real_runs: vec![std::ops::Range { start: 1, end: n }],
             bool_runs: vec![],
             real_count: n - 1,
             bool_count: 0,
