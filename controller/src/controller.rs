@@ -113,9 +113,10 @@ impl Controller {
         meas: &Measurements,
         reference_inputs: Option<&Reference>,
     ) -> ControlOutput {
-        let c = self.config;
+        // borrowed, not copied (the configuration is most of the controller's bytes)
+        let c = &self.config;
         let p = &c.model;
-        if !(t_k.is_finite() && measurement_is_finite(&c, meas)) {
+        if !(t_k.is_finite() && measurement_is_finite(c, meas)) {
             return self.fault_output();
         }
         let (q, nu) = self
@@ -126,7 +127,7 @@ impl Controller {
         let heading = q[q::PHI].sin_cos();
         let links = (q[q::THETA_1].sin_cos(), q[q::THETA_2].sin_cos());
         let k = Kinematics::with_angles(p, &q, &nu, heading, links);
-        let reference = self.reference_at(t_k, reference_inputs, &k);
+        let reference = reference_at(self.case, &mut self.held, t_k, reference_inputs, &k);
         let ee = &k.end_effector;
 
         // primary task (20)
@@ -166,69 +167,45 @@ impl Controller {
             relative(links.1, heading),
         );
         let friction_g = actuate(p, &friction_torques(p, &nu));
+        // zero torques and a fault unless H is usable and the torques are finite
+        // (matched by reference: moving the task space out of the Option is a copy)
+        let (tau, fault, task_damped) = match &TaskSpace::new(&dynamics.h, &ee.jac) {
+            None => (Torques::zeros(), true, false),
+            Some(ts) => {
+                let law = LawInputs {
+                    h: &dynamics.h,
+                    c: &dynamics.c,
+                    j: &ee.jac,
+                    jdot_nu: &ee.bias,
+                    force: &meas.force,
+                    friction_g: &friction_g,
+                };
+                let tau = motor_torques(p, &generalized_command(ts, &law, &u, &a0));
+                match tau.iter().all(|v| v.is_finite()) {
+                    true => (tau, false, ts.damped),
+                    false => (Torques::zeros(), true, ts.damped),
+                }
+            }
+        };
+        // one exit, the output built in place (no copy of it on the way out)
         let mut out = ControlOutput {
-            tau: Torques::zeros(),
+            tau,
             x_e_d: reference.end_effector.pos,
             x_a_d: reference.look_ahead.pos,
             x_e_est: ee.pos,
             x_a_est: k.look_ahead.pos,
             limit_active: [false; 4],
             arm_damped,
-            task_damped: false,
-            fault: true,
+            task_damped,
+            fault,
             rates_restarted: self.rate == RateSource::Estimated && self.sensing.rates.jumped(),
             q,
             nu,
         };
-        let Some(ts) = TaskSpace::new(&dynamics.h, &ee.jac) else {
-            return out;
-        };
-        let law = LawInputs {
-            h: &dynamics.h,
-            c: &dynamics.c,
-            j: &ee.jac,
-            jdot_nu: &ee.bias,
-            force: &meas.force,
-            friction_g: &friction_g,
-        };
-        let tau = motor_torques(p, &generalized_command(&ts, &law, &u, &a0));
-        out.task_damped = ts.damped;
-        if tau.iter().all(|v| v.is_finite()) {
-            out.fault = false;
-            out.tau = tau;
-            if c.limit_torque {
-                self.limit(&mut out);
-            }
+        if !fault && c.limit_torque {
+            limit(c, &mut out);
         }
         out
-    }
-
-    fn limit(&self, out: &mut ControlOutput) {
-        let c = &self.config;
-        let max = [c.tau_max_w, c.tau_max_w, c.tau_max_1, c.tau_max_2];
-        for ((tau, active), max) in out.tau.iter_mut().zip(&mut out.limit_active).zip(max) {
-            let clipped = tau.clamp(-max, max);
-            *active = clipped != *tau;
-            *tau = clipped;
-        }
-    }
-
-    fn reference_at(&mut self, t: f64, inputs: Option<&Reference>, k: &Kinematics) -> Reference {
-        if let Some(mut r) = self.case.reference(t) {
-            // the case fixes the motion; a desired force may still come from the inputs
-            if let Some(i) = inputs {
-                r.force = i.force;
-            }
-            return r;
-        }
-        // case 0: the inputs; without any yet, hold both points where they are
-        let r = inputs.copied().or(self.held).unwrap_or(Reference {
-            end_effector: Desired::at_rest(k.end_effector.pos),
-            look_ahead: Desired::at_rest(k.look_ahead.pos),
-            force: Vector2::zeros(),
-        });
-        self.held = Some(r);
-        r
     }
 
     fn fault_output(&self) -> ControlOutput {
@@ -250,6 +227,42 @@ impl Controller {
             nu: Speeds::repeat(f64::NAN),
         }
     }
+}
+
+/// Clips the torques of `out` to the limits of `c`, flagging each that was clipped.
+fn limit(c: &ControllerConfig, out: &mut ControlOutput) {
+    let max = [c.tau_max_w, c.tau_max_w, c.tau_max_1, c.tau_max_2];
+    for ((tau, active), max) in out.tau.iter_mut().zip(&mut out.limit_active).zip(max) {
+        let clipped = tau.clamp(-max, max);
+        *active = clipped != *tau;
+        *tau = clipped;
+    }
+}
+
+/// The desired motion at `t`: the case's, or in case 0 the inputs (`held`: the last
+/// reference received, kept when none arrives).
+fn reference_at(
+    case: Case,
+    held: &mut Option<Reference>,
+    t: f64,
+    inputs: Option<&Reference>,
+    k: &Kinematics,
+) -> Reference {
+    if let Some(mut r) = case.reference(t) {
+        // the case fixes the motion; a desired force may still come from the inputs
+        if let Some(i) = inputs {
+            r.force = i.force;
+        }
+        return r;
+    }
+    // case 0: the inputs; without any yet, hold both points where they are
+    let r = inputs.copied().or(*held).unwrap_or(Reference {
+        end_effector: Desired::at_rest(k.end_effector.pos),
+        look_ahead: Desired::at_rest(k.look_ahead.pos),
+        force: Vector2::zeros(),
+    });
+    *held = Some(r);
+    r
 }
 
 /// `(sin, cos)` of `a - b` from those of `a` and `b` (the difference formulas).
