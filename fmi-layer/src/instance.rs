@@ -309,7 +309,25 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2SetReal`: each value must be settable now, finite and within its bounds;
     /// otherwise nothing is written.
+    ///
+    /// When stepping, [`crate::values::RealBounds`] first: if it accepts every value (the per-step
+    /// case), each `vr` is a Real, so the values are written without a type check;
+    /// otherwise the general path checks again and says why not.
     pub fn set_real(&mut self, vrs: &[u32], xs: &[f64]) -> CallResult {
+        if self.phase == Phase::StepComplete {
+            let bounds = &self.described.step_real_bounds;
+            let accepted = vrs
+                .iter()
+                .zip(xs)
+                .all(|(vr, x)| bounds.get(*vr as usize).is_some_and(|b| b.accepts(*x)));
+            if accepted {
+                for (vr, x) in vrs.iter().zip(xs) {
+                    self.values.set_declared_real(*vr, *x);
+                }
+                self.init_outputs_stale = true;
+                return Ok(());
+            }
+        }
         self.set(
             vrs,
             xs,

@@ -103,6 +103,8 @@ pub struct Described {
     pub step_written: crate::values::StepWritten,
     /// [`crate::values::step_settable`] of `info`
     pub step_settable: Vec<Option<crate::values::StepSettable>>,
+    /// [`crate::values::step_real_bounds`] of `step_settable`
+    pub step_real_bounds: Vec<crate::values::RealBounds>,
 }
 
 impl Described {
@@ -114,9 +116,11 @@ impl Described {
         let xml = info.to_xml().map_err(|e| e.to_string())?;
         let guid = info.guid().map_err(|e| e.to_string())?;
         let xml_c = std::ffi::CString::new(xml.clone()).map_err(|e| e.to_string())?;
+        let step_settable = crate::values::step_settable(&info);
         Ok(Self {
             step_written: crate::values::StepWritten::of(&info),
-            step_settable: crate::values::step_settable(&info),
+            step_real_bounds: crate::values::step_real_bounds(&step_settable),
+            step_settable,
             info,
             guid,
             xml,

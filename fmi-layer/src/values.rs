@@ -224,6 +224,16 @@ impl Values {
         }
     }
 
+    /// Writes the Real at `vr`, which the caller knows is declared a Real: the values
+    /// keep their declared types ([`Self::matches`]), so no type check is needed
+    /// (nothing is written past the end).
+    #[inline]
+    pub(crate) fn set_declared_real(&mut self, vr: u32, x: f64) {
+        if let Some(slot) = self.reals.get_mut(vr as usize) {
+            *slot = x;
+        }
+    }
+
     /// Writes the Integer at `vr` (nothing at a raw value reference of another type).
     pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
         if let Some(slot @ Value::Integer(_)) = self.rest.get_mut(vr.into().vr() as usize) {
@@ -537,6 +547,43 @@ impl StepSettable {
     }
 }
 
+/// The per-step check of `fmi2SetReal` for one value reference: the bounds of a Real
+/// [`settable_when_stepping`] (as [`StepSettable`]), or an empty interval where the
+/// variable is not such a Real, so one pair of comparisons accepts a value or sends
+/// the call to the full checks (which then say why not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RealBounds {
+    min: f64,
+    max: f64,
+}
+
+impl RealBounds {
+    /// Exactly what [`StepSettable::in_bounds`] accepts for a settable Real; nothing
+    /// for any other variable.
+    #[inline]
+    pub fn accepts(&self, x: f64) -> bool {
+        x >= self.min && x <= self.max
+    }
+}
+
+/// [`RealBounds`] per value reference, from [`step_settable`].
+pub fn step_real_bounds(settable: &[Option<StepSettable>]) -> Vec<RealBounds> {
+    let none = RealBounds {
+        min: f64::INFINITY,
+        max: f64::NEG_INFINITY,
+    };
+    settable
+        .iter()
+        .map(|s| match s {
+            Some(s) if s.ty == VarType::Real => RealBounds {
+                min: s.min,
+                max: s.max,
+            },
+            _ => none,
+        })
+        .collect()
+}
+
 /// Per value reference: [`StepSettable`] where [`settable_when_stepping`] says yes.
 pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
     info.variables
@@ -827,9 +874,15 @@ mod tests {
     fn step_settable_agrees_with_check_set_and_check_bounds() {
         let i = info();
         let table = step_settable(&i);
+        let reals = step_real_bounds(&table);
+        assert_eq!(reals.len(), i.variables.len());
         for (vr, d) in (0..).zip(&i.variables) {
             let slow_ok = |x: f64| {
                 check_set(&i, vr, d.ty, Phase::StepComplete).is_ok() && check_bounds(d, x).is_ok()
+            };
+            let real_ok = |x: f64| {
+                check_set(&i, vr, VarType::Real, Phase::StepComplete).is_ok()
+                    && check_bounds(d, x).is_ok()
             };
             for x in [
                 -1.0,
@@ -844,6 +897,8 @@ mod tests {
                 f64::MAX,
                 -f64::MAX,
             ] {
+                // fmi2SetReal's verdict: exactly the full checks' for a Real
+                assert_eq!(reals[vr as usize].accepts(x), real_ok(x), "vr {vr}, x {x}");
                 if let Some(s) = table[vr as usize] {
                     assert_eq!(s.ty, d.ty);
                     // the fast verdict never accepts what the slow path refuses
