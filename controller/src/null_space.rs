@@ -66,7 +66,8 @@ pub fn look_ahead_jacobian_inverse(p: &Params, phi: f64) -> Matrix2<f64> {
 pub fn look_ahead_jacobian_inverse_at(p: &Params, (s, c): (f64, f64)) -> Matrix2<f64> {
     let k = p.b / p.l_d();
     let rot_t = Matrix2::new(c, s, -s, c);
-    Matrix2::new(1.0, k, 1.0, -k) * rot_t / p.r
+    // times 1 / r: one division, not one per entry
+    Matrix2::new(1.0, k, 1.0, -k) * rot_t * (1.0 / p.r)
 }
 
 /// `Omega = [[0, -1], [1, 0]]` applied to `v`: `v` turned by +90 degrees.
@@ -122,7 +123,7 @@ pub fn damped_arm_inverse(p: &Params, jm: &Matrix2<f64>) -> (Matrix2<f64>, bool)
             return (inv, false);
         }
     }
-    let ratio = (s / ARM_SIN_Q2_DAMPING).min(1.0);
+    let ratio = (s * (1.0 / ARM_SIN_Q2_DAMPING)).min(1.0);
     let lambda2 = ARM_LAMBDA_MAX * ARM_LAMBDA_MAX * (1.0 - ratio * ratio);
     let a = jm * jm.transpose() + Matrix2::identity() * lambda2;
     let inv = a

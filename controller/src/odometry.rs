@@ -26,7 +26,7 @@ pub struct Odometry {
 /// `sin(x) / x`, accurate through `x = 0`.
 fn sinc(x: f64) -> f64 {
     if x.abs() < 1e-4 {
-        1.0 - x * x / 6.0
+        1.0 - x * x * (1.0 / 6.0)
     } else {
         x.sin() / x
     }

@@ -81,9 +81,12 @@ impl RateEstimatorState {
                 (0, _) => 0.0,
                 (1, _) | (_, RateEstimator::BackwardDifference) => (a - a1) / h1,
                 _ => {
-                    // derivative at t of the Lagrange parabola through (t, t1, t2)
+                    // derivative at t of the Lagrange parabola through (t, t1, t2):
+                    // (2 h1 + h2) / (h1 s) a - s / (h1 h2) a1 + h1 / (h2 s) a2, over the
+                    // common denominator h1 h2 s (one division instead of three)
                     let s = h1 + h2;
-                    (2.0 * h1 + h2) / (h1 * s) * a - s / (h1 * h2) * a1 + h1 / (h2 * s) * a2
+                    let inv = 1.0 / (h1 * h2 * s);
+                    ((2.0 * h1 + h2) * h2 * inv) * a - (s * s * inv) * a1 + (h1 * h1 * inv) * a2
                 }
             };
         }
