@@ -369,12 +369,12 @@ impl Values {
     ///
     /// Four sums, over every fourth value: independent chains the compiler turns
     /// into packed operations (one sum would be a serial chain: float addition is
-    /// not reassociated).
+    /// not reassociated), over all the runs, added up once at the end (a NaN in any
+    /// lane makes the total NaN).
     pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
-        written.real_runs.iter().all(|run| {
-            let xs = &self.reals[run.clone()];
-            let mut zero = [0.0; 4];
-            let chunks = xs.chunks_exact(4);
+        let mut zero = [0.0; 4];
+        for run in &written.real_runs {
+            let chunks = self.reals[run.clone()].chunks_exact(4);
             let rest = chunks.remainder();
             for c in chunks {
                 for (z, x) in zero.iter_mut().zip(c) {
@@ -384,8 +384,8 @@ impl Values {
             for (z, x) in zero.iter_mut().zip(rest) {
                 *z += x * 0.0;
             }
-            zero == [0.0; 4]
-        })
+        }
+        (zero[0] + zero[1]) + (zero[2] + zero[3]) == 0.0
     }
 }
 
