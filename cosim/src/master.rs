@@ -134,6 +134,36 @@ impl Port {
         Ok(())
     }
 
+    /// [`Self::write`] within a step that records into `row`: inputs that are the
+    /// Reals alone ([`Self::reals_only`]) are gathered straight into their columns
+    /// of `row` and set from there (no copy in between); [`Self::record_step`] then
+    /// adds the rest of the port's columns. (`reals.vals` then keeps the inputs of
+    /// the last [`Self::write`], i.e. of initialization.)
+    fn write_step(&mut self, slave: &mut dyn Slave, values: &[f64], row: &mut [f64]) -> Result<()> {
+        if !self.reals_only_inputs {
+            return self.write(slave, values);
+        }
+        let r = &self.reals;
+        let ins = &mut row[self.col..self.col + r.src.len()];
+        for (v, &s) in ins.iter_mut().zip(&r.src) {
+            *v = values[s];
+        }
+        if !r.vrs.is_empty() {
+            slave.set_reals(&r.vrs, ins)?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::record`] after [`Self::write_step`]: the inputs it put into `row`
+    /// already are in place.
+    fn record_step(&self, values: &[f64], row: &mut [f64]) {
+        if !self.reals_only_inputs {
+            return self.record(values, row);
+        }
+        let outs = &mut row[self.col + self.inputs.len()..self.col + self.width()];
+        outs.copy_from_slice(&values[self.at..self.at + self.outputs()]);
+    }
+
     /// Whether the connected inputs are the Reals alone, in connection order, so
     /// [`Self::record`] copies them as one slice.
     fn reals_only(&self) -> bool {
@@ -525,9 +555,9 @@ impl Master {
         for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
             let s = m.slave.as_mut();
             let sampled = m.timing == Timing::Sampled;
-            p.write(s, &self.values)?;
+            p.write_step(s, &self.values, row)?;
             if !sampled {
-                p.record(&self.values, row);
+                p.record_step(&self.values, row);
             }
             if sampled || k < n {
                 s.do_step(t, h)?;
@@ -536,7 +566,7 @@ impl Master {
                 }
             }
             if sampled && gauss_seidel {
-                p.record(&self.values, row);
+                p.record_step(&self.values, row);
             }
         }
         if !gauss_seidel {
@@ -546,7 +576,7 @@ impl Master {
                     p.read(m.slave.as_mut(), &mut self.values)?;
                 }
                 if sampled {
-                    p.record(&self.values, row);
+                    p.record_step(&self.values, row);
                 }
             }
         }
