@@ -94,10 +94,7 @@ impl Port {
             slave.get_reals_into(&self.real_vrs, &mut out[..nr])?;
         }
         if nb > 0 {
-            slave.get_booleans_into(&self.bool_vrs, &mut self.bools)?;
-            for (o, b) in out[nr..nr + nb].iter_mut().zip(&self.bools) {
-                *o = f64::from(u8::from(*b));
-            }
+            slave.get_booleans_as_reals(&self.bool_vrs, &mut self.bools, &mut out[nr..nr + nb])?;
         }
         if !self.int_vrs.is_empty() {
             slave.get_integers_into(&self.int_vrs, &mut self.ints)?;
@@ -132,6 +129,36 @@ impl Port {
             slave.set_booleans(&b.vrs, &b.vals)?;
         }
         Ok(())
+    }
+
+    /// [`Self::write`] within a step that records into `row`: inputs that are the
+    /// Reals alone ([`Self::reals_only`]) are gathered straight into their columns
+    /// of `row` and set from there (no copy in between); [`Self::record_step`] then
+    /// adds the rest of the port's columns. (`reals.vals` then keeps the inputs of
+    /// the last [`Self::write`], i.e. of initialization.)
+    fn write_step(&mut self, slave: &mut dyn Slave, values: &[f64], row: &mut [f64]) -> Result<()> {
+        if !self.reals_only_inputs {
+            return self.write(slave, values);
+        }
+        let r = &self.reals;
+        let ins = &mut row[self.col..self.col + r.src.len()];
+        for (v, &s) in ins.iter_mut().zip(&r.src) {
+            *v = values[s];
+        }
+        if !r.vrs.is_empty() {
+            slave.set_reals(&r.vrs, ins)?;
+        }
+        Ok(())
+    }
+
+    /// [`Self::record`] after [`Self::write_step`]: the inputs it put into `row`
+    /// already are in place.
+    fn record_step(&self, values: &[f64], row: &mut [f64]) {
+        if !self.reals_only_inputs {
+            return self.record(values, row);
+        }
+        let outs = &mut row[self.col + self.inputs.len()..self.col + self.width()];
+        outs.copy_from_slice(&values[self.at..self.at + self.outputs()]);
     }
 
     /// Whether the connected inputs are the Reals alone, in connection order, so
@@ -171,7 +198,11 @@ pub struct Recorder {
     columns: Vec<String>,
     /// for each recorded column, its index in the master's full row
     picks: Vec<usize>,
+    /// the block, zeros past `filled`: a whole row is written in place
+    /// ([`Recorder::next_row`]), not assembled elsewhere and copied
     data: Vec<f64>,
+    /// how many values of `data` are recorded rows
+    filled: usize,
     /// `None`: every column
     selection: Option<Vec<String>>,
     /// `picks` is `0..` the full row's width: a row is copied whole
@@ -187,6 +218,7 @@ impl Recorder {
             columns: vec![],
             picks: vec![],
             data: vec![],
+            filled: 0,
             selection: None,
             whole_rows: false,
         }
@@ -222,19 +254,42 @@ impl Recorder {
         // kernel would map each 4 kB page on its first write, inside the stepping loop
         // (about 2,200 page faults there). Writing the block once here moves that
         // cost into `Master::new`, i.e. into the load time (docs/benchmarks.md).
+        // (`vec![0.0; n]` would not do: zeroed memory comes from the kernel unmapped)
         let n = rows * self.columns.len();
         self.data = Vec::with_capacity(n);
         self.data.resize(n, 0.0);
-        self.data.clear();
+        self.filled = 0;
         Ok(())
     }
 
-    fn push(&mut self, row: &[f64]) {
-        if self.whole_rows {
-            self.data.extend_from_slice(row);
-        } else {
-            self.data.extend(self.picks.iter().map(|&i| row[i]));
+    /// The slots of the next row (growing the block if all are used), when rows are
+    /// recorded whole: the master writes the full row there; [`Self::commit_row`]
+    /// then records it.
+    fn next_row(&mut self) -> Option<&mut [f64]> {
+        if !self.whole_rows {
+            return None;
         }
+        let end = self.filled + self.columns.len();
+        if end > self.data.len() {
+            self.data.resize(end, 0.0);
+        }
+        Some(&mut self.data[self.filled..end])
+    }
+
+    /// Records the row written into [`Self::next_row`].
+    fn commit_row(&mut self) {
+        self.filled += self.columns.len();
+    }
+
+    /// Records the picked columns of the full row `row` (not whole rows).
+    fn push(&mut self, row: &[f64]) {
+        self.data.truncate(self.filled);
+        self.data.extend(self.picks.iter().map(|&i| row[i]));
+        self.filled = self.data.len();
+    }
+
+    fn recorded(&self) -> &[f64] {
+        &self.data[..self.filled]
     }
 
     /// The column names (the first is `time`).
@@ -249,29 +304,33 @@ impl Recorder {
 
     /// The rows recorded so far.
     pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
-        self.data.chunks_exact(self.columns.len().max(1))
+        self.recorded().chunks_exact(self.columns.len().max(1))
     }
 
     /// Row `k`.
     pub fn row(&self, k: usize) -> Option<&[f64]> {
         let w = self.columns.len();
-        self.data.get(k * w..(k + 1) * w)
+        self.recorded().get(k * w..(k + 1) * w)
     }
 
     /// The number of rows recorded.
     pub fn len(&self) -> usize {
-        self.data.len() / self.columns.len().max(1)
+        self.filled / self.columns.len().max(1)
     }
 
     /// Whether nothing was recorded yet.
     pub fn is_empty(&self) -> bool {
-        self.data.is_empty()
+        self.filled == 0
     }
 
     /// The column names and the rows, for a CSV writer.
     pub fn into_table(self) -> (Vec<String>, Vec<Vec<f64>>) {
         let w = self.columns.len().max(1);
-        let rows = self.data.chunks_exact(w).map(<[f64]>::to_vec).collect();
+        let rows = self
+            .recorded()
+            .chunks_exact(w)
+            .map(<[f64]>::to_vec)
+            .collect();
         (self.columns, rows)
     }
 }
@@ -479,7 +538,12 @@ impl Master {
             )));
         }
         let t = k as f64 * h;
-        self.row[0] = t;
+        // whole rows are written in place in the recording, else into `row`
+        let row = match self.recorder.next_row() {
+            Some(row) => row,
+            None => &mut self.row,
+        };
+        row[0] = t;
         let members = &mut self.system.members;
         // Gauss-Seidel reads each slave's outputs right after its step, Jacobi
         // after all stepped; both record a sampled slave after its read and a
@@ -488,9 +552,9 @@ impl Master {
         for (p, m) in self.ports.iter_mut().zip(members.iter_mut()) {
             let s = m.slave.as_mut();
             let sampled = m.timing == Timing::Sampled;
-            p.write(s, &self.values)?;
+            p.write_step(s, &self.values, row)?;
             if !sampled {
-                p.record(&self.values, &mut self.row);
+                p.record_step(&self.values, row);
             }
             if sampled || k < n {
                 s.do_step(t, h)?;
@@ -499,7 +563,7 @@ impl Master {
                 }
             }
             if sampled && gauss_seidel {
-                p.record(&self.values, &mut self.row);
+                p.record_step(&self.values, row);
             }
         }
         if !gauss_seidel {
@@ -509,11 +573,15 @@ impl Master {
                     p.read(m.slave.as_mut(), &mut self.values)?;
                 }
                 if sampled {
-                    p.record(&self.values, &mut self.row);
+                    p.record_step(&self.values, row);
                 }
             }
         }
-        self.recorder.push(&self.row);
+        if self.recorder.whole_rows {
+            self.recorder.commit_row();
+        } else {
+            self.recorder.push(&self.row);
+        }
         self.k += 1;
         Ok(())
     }
@@ -591,6 +659,32 @@ mod tests {
             p.record(&[], &mut row);
             assert_eq!(row, slow);
         }
+    }
+
+    #[test]
+    fn whole_rows_are_recorded_in_place_and_only_when_committed() {
+        let full: Vec<String> = ["time", "a.x", "b.y"].map(String::from).to_vec();
+        let mut whole = Recorder::all();
+        whole.bind(&full, 1).unwrap();
+        whole.next_row().unwrap().copy_from_slice(&[0.0, 1.0, 2.0]);
+        whole.commit_row();
+        // a step that fails leaves its row uncommitted
+        whole.next_row().unwrap().copy_from_slice(&[9.0, 9.0, 9.0]);
+        assert_eq!(whole.len(), 1);
+        // past the rows it was sized for, the block grows
+        whole.next_row().unwrap().copy_from_slice(&[1.0, 3.0, 4.0]);
+        whole.commit_row();
+        let rows: Vec<&[f64]> = whole.rows().collect();
+        assert_eq!(rows, [[0.0, 1.0, 2.0], [1.0, 3.0, 4.0]]);
+        assert_eq!(whole.row(1), Some(&[1.0, 3.0, 4.0][..]));
+        let mut picked = Recorder::select(&["b.y"]);
+        picked.bind(&full, 2).unwrap();
+        assert!(picked.next_row().is_none());
+        picked.push(&[0.0, 1.0, 2.0]);
+        picked.push(&[1.0, 3.0, 4.0]);
+        let (columns, table) = picked.into_table();
+        assert_eq!(columns, ["time", "b.y"]);
+        assert_eq!(table, [[0.0, 2.0], [1.0, 4.0]]);
     }
 
     #[test]

@@ -224,6 +224,16 @@ impl Values {
         }
     }
 
+    /// Writes the Real at `vr`, which the caller knows is declared a Real: the values
+    /// keep their declared types ([`Self::matches`]), so no type check is needed
+    /// (nothing is written past the end).
+    #[inline]
+    pub(crate) fn set_declared_real(&mut self, vr: u32, x: f64) {
+        if let Some(slot) = self.reals.get_mut(vr as usize) {
+            *slot = x;
+        }
+    }
+
     /// Writes the Integer at `vr` (nothing at a raw value reference of another type).
     pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
         if let Some(slot @ Value::Integer(_)) = self.rest.get_mut(vr.into().vr() as usize) {
@@ -356,13 +366,26 @@ impl Values {
     /// branch per value: `x * 0` is zero for a finite `x` and NaN for an infinite
     /// or NaN one, so the sum of them is zero exactly when all are finite (the
     /// layer's `non_finite` then says which is not).
+    ///
+    /// Four sums, over every fourth value: independent chains the compiler turns
+    /// into packed operations (one sum would be a serial chain: float addition is
+    /// not reassociated), over all the runs, added up once at the end (a NaN in any
+    /// lane makes the total NaN).
     pub(crate) fn all_finite(&self, written: &StepWritten) -> bool {
-        written.real_runs.iter().all(|run| {
-            let zero = self.reals[run.clone()]
-                .iter()
-                .fold(0.0, |sum, x| sum + x * 0.0);
-            zero == 0.0
-        })
+        let mut zero = [0.0; 4];
+        for run in &written.real_runs {
+            let chunks = self.reals[run.clone()].chunks_exact(4);
+            let rest = chunks.remainder();
+            for c in chunks {
+                for (z, x) in zero.iter_mut().zip(c) {
+                    *z += x * 0.0;
+                }
+            }
+            for (z, x) in zero.iter_mut().zip(rest) {
+                *z += x * 0.0;
+            }
+        }
+        (zero[0] + zero[1]) + (zero[2] + zero[3]) == 0.0
     }
 }
 
@@ -522,6 +545,43 @@ impl StepSettable {
         // finite bounds: NaN fails both comparisons, an infinity one of them
         x >= self.min && x <= self.max
     }
+}
+
+/// The per-step check of `fmi2SetReal` for one value reference: the bounds of a Real
+/// [`settable_when_stepping`] (as [`StepSettable`]), or an empty interval where the
+/// variable is not such a Real, so one pair of comparisons accepts a value or sends
+/// the call to the full checks (which then say why not).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RealBounds {
+    min: f64,
+    max: f64,
+}
+
+impl RealBounds {
+    /// Exactly what [`StepSettable::in_bounds`] accepts for a settable Real; nothing
+    /// for any other variable.
+    #[inline]
+    pub fn accepts(&self, x: f64) -> bool {
+        x >= self.min && x <= self.max
+    }
+}
+
+/// [`RealBounds`] per value reference, from [`step_settable`].
+pub fn step_real_bounds(settable: &[Option<StepSettable>]) -> Vec<RealBounds> {
+    let none = RealBounds {
+        min: f64::INFINITY,
+        max: f64::NEG_INFINITY,
+    };
+    settable
+        .iter()
+        .map(|s| match s {
+            Some(s) if s.ty == VarType::Real => RealBounds {
+                min: s.min,
+                max: s.max,
+            },
+            _ => none,
+        })
+        .collect()
 }
 
 /// Per value reference: [`StepSettable`] where [`settable_when_stepping`] says yes.
@@ -814,9 +874,15 @@ mod tests {
     fn step_settable_agrees_with_check_set_and_check_bounds() {
         let i = info();
         let table = step_settable(&i);
+        let reals = step_real_bounds(&table);
+        assert_eq!(reals.len(), i.variables.len());
         for (vr, d) in (0..).zip(&i.variables) {
             let slow_ok = |x: f64| {
                 check_set(&i, vr, d.ty, Phase::StepComplete).is_ok() && check_bounds(d, x).is_ok()
+            };
+            let real_ok = |x: f64| {
+                check_set(&i, vr, VarType::Real, Phase::StepComplete).is_ok()
+                    && check_bounds(d, x).is_ok()
             };
             for x in [
                 -1.0,
@@ -831,6 +897,8 @@ mod tests {
                 f64::MAX,
                 -f64::MAX,
             ] {
+                // fmi2SetReal's verdict: exactly the full checks' for a Real
+                assert_eq!(reals[vr as usize].accepts(x), real_ok(x), "vr {vr}, x {x}");
                 if let Some(s) = table[vr as usize] {
                     assert_eq!(s.ty, d.ty);
                     // the fast verdict never accepts what the slow path refuses
@@ -855,6 +923,33 @@ mod tests {
         assert!(v.all_finite(&scan(&[0, 1, 3])));
         v.set_real(3u32, f64::INFINITY);
         assert!(!v.all_finite(&scan(&[0, 3])) && v.all_finite(&scan(&[0, 1])));
+    }
+
+    #[test]
+    fn the_scan_finds_a_non_finite_real_at_every_position_of_a_run() {
+        let n = 11;
+        let all = StepWritten {
+            real_runs: vec![std::ops::Range { start: 1, end: n }],
+            bool_runs: vec![],
+            real_count: n - 1,
+            bool_count: 0,
+            others: vec![],
+        };
+        let finite = Values {
+            reals: (0..n)
+                .map(|k| f64::MAX * if k % 2 == 0 { 1.0 } else { -0.5 })
+                .collect(),
+            rest: vec![Value::Real(f64::NAN); n],
+        };
+        assert!(finite.all_finite(&all));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for k in 0..n {
+                let mut v = finite.clone();
+                v.reals[k] = bad;
+                // position 0 lies outside the run
+                assert_eq!(v.all_finite(&all), k == 0, "{bad} at {k}");
+            }
+        }
     }
 
     #[test]

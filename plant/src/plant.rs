@@ -212,7 +212,7 @@ impl Plant {
         for (var, x) in SPEEDS.iter().zip(s.nu.iter()) {
             v.set_real(*var, *x);
         }
-        let k = Kinematics::with_angles(p, &s.q, &s.nu, &angles.trig);
+        let k = Kinematics::with_relative_angles(p, &s.q, &s.nu, &angles.trig);
         let (q1, q2) = relative_joint_angles(&s.q);
         let (dq1, dq2) = relative_joint_rates(p, &s.nu);
         let pairs = [

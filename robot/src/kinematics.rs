@@ -50,10 +50,9 @@ pub type Angles = [(f64, f64); 3];
 /// A unit vector and its left normal.
 type Frame = (Vector2<f64>, Vector2<f64>);
 
-/// Unit vector at angle `a` and its left normal.
+/// The unit vector at angle `a` and its left normal, from `(sin a, cos a)`.
 #[inline]
-fn unit(a: f64) -> Frame {
-    let (s, c) = a.sin_cos();
+fn unit_at((s, c): (f64, f64)) -> Frame {
     (Vector2::new(c, s), Vector2::new(-s, c))
 }
 
@@ -164,7 +163,7 @@ impl BaseMotion {
 }
 
 /// A point at distance `len` along a link whose unit vector and its left normal are
-/// `frame` (absolute angle `theta`, [`unit`]), whose joint is at `base` and whose
+/// `frame` (absolute angle `theta`, [`unit_at`]), whose joint is at `base` and whose
 /// angular rate is `nu[col]`.
 #[inline]
 fn along_link(
@@ -216,34 +215,34 @@ impl Kinematics {
     /// [`Kinematics::new`] with `(sin phi, cos phi)` given.
     #[inline]
     pub fn with_heading(p: &Params, q: &Coords, nu: &Speeds, heading: (f64, f64)) -> Self {
-        let links = (unit(q[q::THETA_1]), unit(q[q::THETA_2]));
-        Self::with_frames(p, q, nu, heading, links)
+        let links = (q[q::THETA_1].sin_cos(), q[q::THETA_2].sin_cos());
+        Self::with_angles(p, q, nu, heading, links)
     }
 
     /// [`Kinematics::new`] from `(sin, cos)` of `phi`, `theta_1 - phi` and
-    /// `theta_2 - phi` ([`crate::integrate::angles_at`]): the links' frames by angle
-    /// addition onto the heading's, no `sin_cos` (within an ulp or two of
-    /// [`Kinematics::with_heading`]).
+    /// `theta_2 - phi` ([`crate::integrate::angles_at`]): the links' absolute
+    /// angles by angle addition onto the heading, no `sin_cos` (within an ulp or
+    /// two of [`Kinematics::with_heading`]).
     #[inline]
-    pub fn with_angles(p: &Params, q: &Coords, nu: &Speeds, trig: &Angles) -> Self {
+    pub fn with_relative_angles(p: &Params, q: &Coords, nu: &Speeds, trig: &Angles) -> Self {
         let [(s, c), link1, link2] = *trig;
-        let rotated = |(si, ci): (f64, f64)| {
-            let e = Vector2::new(c * ci - s * si, s * ci + c * si);
-            (e, Vector2::new(-e.y, e.x))
-        };
-        Self::with_frames(p, q, nu, (s, c), (rotated(link1), rotated(link2)))
+        let absolute = |(si, ci): (f64, f64)| (s * ci + c * si, c * ci - s * si);
+        Self::with_angles(p, q, nu, (s, c), (absolute(link1), absolute(link2)))
     }
 
-    #[inline(always)]
-    fn with_frames(
+    /// [`Kinematics::new`] with `(sin, cos)` of `phi` and of the link angles
+    /// `(theta_1, theta_2)` given (a caller that needs them too computes them once).
+    #[inline]
+    pub fn with_angles(
         p: &Params,
         q: &Coords,
         nu: &Speeds,
         heading: (f64, f64),
-        (t1, t2): (Frame, Frame),
+        (link1, link2): ((f64, f64), (f64, f64)),
     ) -> Self {
         let base = BaseMotion::with_heading(p, q, nu, heading);
         let look_ahead = base.chassis_point(p, p.l_a, 0.0);
+        let (t1, t2) = (unit_at(link1), unit_at(link2));
         let (w1, w2) = (nu[nu::ARM_1], nu[nu::ARM_2]);
         let elbow = along_link(&look_ahead, t1, w1, nu::ARM_1, p.l_1);
         Self {
@@ -328,7 +327,7 @@ mod tests {
         for (phi, t1, t2) in [(0.7, 1.1, -0.4), (-3.0, 2.9, 0.1), (12.0, -7.5, 40.0)] {
             (q[q::PHI], q[q::THETA_1], q[q::THETA_2]) = (phi, t1, t2);
             let trig = [phi, t1 - phi, t2 - phi].map(f64::sin_cos);
-            let a = Kinematics::with_angles(&p, &q, &nu, &trig);
+            let a = Kinematics::with_relative_angles(&p, &q, &nu, &trig);
             let b = Kinematics::new(&p, &q, &nu);
             for (x, y) in [
                 (a.end_effector, b.end_effector),
@@ -412,13 +411,13 @@ mod tests {
     fn positions_follow_spec_geometry() {
         let (p, q, nu) = sample();
         let k = Kinematics::new(&p, &q, &nu);
-        let (e, n) = unit(q[q::PHI]);
+        let (e, n) = unit_at(q[q::PHI].sin_cos());
         let cm = Vector2::new(q[0], q[1]);
         let p0 = cm - p.d * e;
         assert!((k.hub_left.pos - (p0 + p.b * n)).norm() < 1e-15);
         assert!((k.hub_right.pos - (p0 - p.b * n)).norm() < 1e-15);
         let pa = cm + p.l_a * e;
-        let pe = pa + p.l_1 * unit(q[5]).0 + p.l_2 * unit(q[6]).0;
+        let pe = pa + p.l_1 * unit_at(q[5].sin_cos()).0 + p.l_2 * unit_at(q[6].sin_cos()).0;
         assert!((k.end_effector.pos - pe).norm() < 1e-15);
     }
 }
