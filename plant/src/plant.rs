@@ -64,7 +64,7 @@ impl Pulse {
 }
 
 /// The NhwmmPlant model: the robot's parameters, integrator and state between steps.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 pub struct Plant {
     params: Params,
     integrator: Integrator,

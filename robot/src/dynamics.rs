@@ -176,7 +176,7 @@ fn inverse_spd2(m00: f64, m01: f64, m11: f64) -> Option<[f64; 3]> {
 impl Ldlt4 {
     /// Reads the lower triangle of `h`; `None` unless `A` and `S` are positive
     /// definite, i.e. `h` is, and the factors finite.
-    #[inline]
+    #[inline(always)]
     pub fn new(h: &Matrix4<f64>) -> Option<Self> {
         let a_inv = inverse_spd2(h[(0, 0)], h[(1, 0)], h[(1, 1)])?;
         let [i00, i01, i11] = a_inv;
@@ -197,14 +197,17 @@ impl Ldlt4 {
 
     /// `x` with `h x = b`: `y = A^-1 b_0`, `x_1 = S^-1 (b_1 - B^T y)`,
     /// `x_0 = y - W x_1` (blocks of two).
-    #[inline]
+    #[inline(always)]
     pub fn solve(&self, rhs: &Vector4<f64>) -> Vector4<f64> {
         let [i00, i01, i11] = self.a_inv;
         let [b00, b01, b10, b11] = self.b;
         let [w00, w01, w10, w11] = self.w;
         let [s00, s01, s11] = self.s_inv;
         let (y0, y1) = (i00 * rhs[0] + i01 * rhs[1], i01 * rhs[0] + i11 * rhs[1]);
-        let (z0, z1) = (rhs[2] - (b00 * y0 + b10 * y1), rhs[3] - (b01 * y0 + b11 * y1));
+        let (z0, z1) = (
+            rhs[2] - (b00 * y0 + b10 * y1),
+            rhs[3] - (b01 * y0 + b11 * y1),
+        );
         let (x2, x3) = (s00 * z0 + s01 * z1, s01 * z0 + s11 * z1);
         Vector4::new(
             y0 - (w00 * x2 + w01 * x3),
@@ -235,7 +238,7 @@ pub fn actuation_matrix(p: &Params) -> Matrix4<f64> {
 /// `E tau` of [`actuation_matrix`] without building `E`: `tau_1` reacts on the wheels
 /// through `phi' = k (dtheta_R - dtheta_L)`, `k = r / (2 b)`
 /// ([`Params::yaw_per_wheel_rate`]), and `tau_2` on link 1.
-#[inline]
+#[inline(always)]
 pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
     let k = p.yaw_per_wheel_rate();
     Vector4::new(
@@ -248,7 +251,7 @@ pub fn actuate(p: &Params, tau: &Torques) -> Vector4<f64> {
 
 /// Viscous friction torques on each joint's relative rate, in the motor-torque
 /// convention: they enter as `E (tau - friction)`.
-#[inline]
+#[inline(always)]
 pub fn friction_torques(p: &Params, nu_: &Speeds) -> Torques {
     let (dq1, dq2) = relative_joint_rates(p, nu_);
     Torques::new(
@@ -262,7 +265,7 @@ pub fn friction_torques(p: &Params, nu_: &Speeds) -> Torques {
 /// Generalized forces on `nu`: `S^T Q = E (tau - friction) + J_e^T F` with the
 /// force `F` at the end-effector given in the chassis frame (`F = e f.x + n f.y`,
 /// [`crate::kinematics::BaseMotion::to_chassis`]).
-#[inline]
+#[inline(always)]
 pub fn generalized_forces(
     p: &Params,
     d: &ReducedDynamics,
@@ -288,7 +291,7 @@ pub fn accelerations(
 
 /// [`accelerations`] with `H`, `c` of the state already built and the force in
 /// the chassis frame.
-#[inline]
+#[inline(always)]
 pub fn accelerations_at(
     p: &Params,
     d: &ReducedDynamics,

@@ -148,6 +148,7 @@ const C8: f64 = 1.0 / 40_320.0;
 /// with Taylor polynomials of `delta`, else directly from `a_delta = a + delta`.
 /// For `|delta| <= 1/16` (a stage's increment is far smaller) the truncation is
 /// below `|delta|^10 / 10! < 3e-19`, under 1/400 of the rounding unit of `cos`.
+#[inline(always)]
 fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
     if delta.abs() > 0.0625 {
         return a_delta.sin_cos();
@@ -159,6 +160,7 @@ fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
 }
 
 /// `(q', nu')`: one evaluation of (7) and (10) at `x` with its [`Angles`].
+#[inline(always)]
 fn derivative(p: &Params, x: &Flat, trig: &Angles, u: &Inputs) -> Result<Flat, StepError> {
     let s = state(x);
     let base = BaseMotion::with_heading(p, &s.q, &s.nu, trig[0]);
@@ -200,27 +202,15 @@ const B: [f64; 7] = [
 /// One step of the method of [`A`], [`B`] from `x` over `dt`, given the
 /// [`Angles`] `trig_x` at `x`: the stages' angles by [`shifted`].
 fn rk_step(p: &Params, x: &Flat, trig_x: Angles, u: &Inputs, dt: f64) -> Result<Flat, StepError> {
-    let at_x = angles(x);
+    let at = (x, angles(x), trig_x);
     let mut k = [[0.0; 11]; 7];
-    for i in 0..7 {
-        let mut stage = *x;
-        for (a, kj) in A[i][..i].iter().zip(&k) {
-            if *a != 0.0 {
-                let c = dt * a;
-                stage[..DYNAMIC]
-                    .iter_mut()
-                    .zip(kj)
-                    .for_each(|(y, d)| *y += c * d);
-            }
-        }
-        let trig = if i == 0 {
-            trig_x
-        } else {
-            let at_stage = angles(&stage);
-            std::array::from_fn(|n| shifted(trig_x[n], at_stage[n] - at_x[n], at_stage[n]))
-        };
-        k[i] = derivative(p, &stage, &trig, u)?;
-    }
+    k[0] = derivative(p, x, &trig_x, u)?;
+    stage::<1>(p, at, u, dt, &mut k)?;
+    stage::<2>(p, at, u, dt, &mut k)?;
+    stage::<3>(p, at, u, dt, &mut k)?;
+    stage::<4>(p, at, u, dt, &mut k)?;
+    stage::<5>(p, at, u, dt, &mut k)?;
+    stage::<6>(p, at, u, dt, &mut k)?;
     let mut next = *x;
     for (b, ki) in B.iter().zip(&k) {
         if *b != 0.0 {
@@ -229,6 +219,33 @@ fn rk_step(p: &Params, x: &Flat, trig_x: Angles, u: &Inputs, dt: f64) -> Result<
         }
     }
     Ok(next)
+}
+
+/// Stage `I >= 1` of [`rk_step`]: `k[I]` at `x + dt sum_j A[I][j] k[j]`, given `x`,
+/// its angles and their [`Angles`]. Generic in `I` so that each stage is compiled
+/// with its row of [`A`] as constants: its zeros and the loop over it vanish.
+#[inline(always)]
+fn stage<const I: usize>(
+    p: &Params,
+    (x, at_x, trig_x): (&Flat, [f64; 3], Angles),
+    u: &Inputs,
+    dt: f64,
+    k: &mut [Flat; 7],
+) -> Result<(), StepError> {
+    let mut stage = *x;
+    for (a, kj) in A[I][..I].iter().zip(k.iter()) {
+        if *a != 0.0 {
+            let c = dt * a;
+            stage[..DYNAMIC]
+                .iter_mut()
+                .zip(kj)
+                .for_each(|(y, d)| *y += c * d);
+        }
+    }
+    let at_stage = angles(&stage);
+    let shift = |n: usize| shifted(trig_x[n], at_stage[n] - at_x[n], at_stage[n]);
+    k[I] = derivative(p, &stage, &[shift(0), shift(1), shift(2)], u)?;
+    Ok(())
 }
 
 impl Integrator {

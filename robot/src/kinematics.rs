@@ -166,13 +166,7 @@ impl BaseMotion {
 /// `frame` (absolute angle `theta`, [`unit_at`]), whose joint is at `base` and whose
 /// angular rate is `nu[col]`.
 #[inline]
-fn along_link(
-    base: &PointMotion,
-    (e, n): Frame,
-    rate: f64,
-    col: usize,
-    len: f64,
-) -> PointMotion {
+fn along_link(base: &PointMotion, (e, n): Frame, rate: f64, col: usize, len: f64) -> PointMotion {
     let mut jac = base.jac;
     jac.set_column(col, &(jac.column(col) + len * n));
     PointMotion {
