@@ -18,7 +18,7 @@ use crate::sensing::{Measurements, PoseSource, RateSource, Sensing};
 use crate::trajectory::{Case, Desired, Reference};
 use nalgebra::Vector2;
 use nhwmm_robot::dynamics::{actuate, friction_torques, ReducedDynamics};
-use nhwmm_robot::kinematics::q;
+use nhwmm_robot::kinematics::{angle_difference, q};
 use nhwmm_robot::{Coords, Kinematics, Speeds, Torques};
 
 /// What one step returns (the FMU's outputs and some diagnostics).
@@ -163,8 +163,8 @@ impl Controller {
         let dynamics = ReducedDynamics::at_link_angles(
             p,
             &nu,
-            relative(links.0, heading),
-            relative(links.1, heading),
+            angle_difference(links.0, heading),
+            angle_difference(links.1, heading),
         );
         let friction_g = actuate(p, &friction_torques(p, &nu));
         // zero torques and a fault unless H is usable and the torques are finite
@@ -265,12 +265,6 @@ fn reference_at(
     r
 }
 
-/// `(sin, cos)` of `a - b` from those of `a` and `b` (the difference formulas).
-#[inline]
-fn relative((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
-    (sa * cb - ca * sb, ca * cb + sa * sb)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -282,15 +276,6 @@ mod tests {
             pose_source: PoseSource::Inputs,
             rate_source: RateSource::Inputs,
             ..Default::default()
-        }
-    }
-
-    #[test]
-    fn relative_angles_by_the_difference_formulas() {
-        for (a, b) in [(0.3, -1.2), (2.9, -2.9), (1e-9, 0.0), (-0.7, -0.7 + 1e-12)] {
-            let (s, c) = relative(f64::sin_cos(a), f64::sin_cos(b));
-            let (s0, c0) = (a - b).sin_cos();
-            assert!((s - s0).abs() < 1e-15 && (c - c0).abs() < 1e-15, "{a} {b}");
         }
     }
 

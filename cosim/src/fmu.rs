@@ -409,20 +409,6 @@ impl Slave for FmuSlave {
         from_fmi2_booleans(&self.booleans, out);
         Ok(())
     }
-    fn get_booleans_as_reals(
-        &mut self,
-        vrs: &[u32],
-        _: &mut [bool],
-        out: &mut [f64],
-    ) -> Result<()> {
-        self.booleans.resize(vrs.len(), 0);
-        let r = self.instance.get_boolean(vrs, &mut self.booleans);
-        self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
-        for (o, b) in out.iter_mut().zip(&self.booleans) {
-            *o = f64::from(u8::from(*b != 0));
-        }
-        Ok(())
-    }
     fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> Result<()> {
         let cs = xs
             .iter()

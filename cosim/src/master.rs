@@ -94,7 +94,10 @@ impl Port {
             slave.get_reals_into(&self.real_vrs, &mut out[..nr])?;
         }
         if nb > 0 {
-            slave.get_booleans_as_reals(&self.bool_vrs, &mut self.bools, &mut out[nr..nr + nb])?;
+            slave.get_booleans_into(&self.bool_vrs, &mut self.bools)?;
+            for (o, b) in out[nr..nr + nb].iter_mut().zip(&self.bools) {
+                *o = f64::from(u8::from(*b));
+            }
         }
         if !self.int_vrs.is_empty() {
             slave.get_integers_into(&self.int_vrs, &mut self.ints)?;

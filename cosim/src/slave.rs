@@ -164,21 +164,6 @@ pub trait Slave {
     fn set_booleans(&mut self, vrs: &[u32], xs: &[bool]) -> Result<()>;
     /// `fmi2GetBoolean` into `out`.
     fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()>;
-    /// `fmi2GetBoolean` as numbers, 1 for true and 0 for false, into `out` (the
-    /// masters' exchange and recording); `flags` is room for `vrs.len()` of them.
-    /// A backend that reads `fmi2Boolean`s converts them to numbers directly.
-    fn get_booleans_as_reals(
-        &mut self,
-        vrs: &[u32],
-        flags: &mut [bool],
-        out: &mut [f64],
-    ) -> Result<()> {
-        self.get_booleans_into(vrs, flags)?;
-        for (o, b) in out.iter_mut().zip(flags.iter()) {
-            *o = f64::from(u8::from(*b));
-        }
-        Ok(())
-    }
     /// `fmi2SetString`.
     fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> Result<()>;
     /// `fmi2GetString` into `out`.

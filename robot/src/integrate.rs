@@ -11,7 +11,7 @@
 //! exact at every instant.
 
 use crate::dynamics::{accelerations_at, ReducedDynamics, Torques};
-use crate::kinematics::{q, BaseMotion, Coords, Speeds};
+use crate::kinematics::{angle_sum, q, BaseMotion, Coords, Speeds};
 use crate::params::Params;
 use nalgebra::Vector2;
 
@@ -156,7 +156,7 @@ fn shifted((s, c): (f64, f64), delta: f64, a_delta: f64) -> (f64, f64) {
     let d2 = delta * delta;
     let sd = delta * (1.0 + d2 * (S3 + d2 * (S5 + d2 * (S7 + d2 * S9))));
     let cd = 1.0 + d2 * (C2 + d2 * (C4 + d2 * (C6 + d2 * C8)));
-    (s * cd + c * sd, c * cd - s * sd)
+    angle_sum((s, c), (sd, cd))
 }
 
 /// `(q', nu')`: one evaluation of (7) and (10) at `x` with its [`Angles`].

@@ -47,6 +47,18 @@ pub mod nu {
 /// `theta_1 - phi` and `theta_2 - phi`: all the dynamics needs of the angles.
 pub type Angles = [(f64, f64); 3];
 
+/// `(sin, cos)` of `a + b` from those of `a` and `b` (the angle-addition formulas).
+#[inline(always)]
+pub fn angle_sum((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb + ca * sb, ca * cb - sa * sb)
+}
+
+/// `(sin, cos)` of `a - b` from those of `a` and `b` (the difference formulas).
+#[inline(always)]
+pub fn angle_difference((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb - ca * sb, ca * cb + sa * sb)
+}
+
 /// A unit vector and its left normal.
 type Frame = (Vector2<f64>, Vector2<f64>);
 
@@ -219,9 +231,9 @@ impl Kinematics {
     /// two of [`Kinematics::with_heading`]).
     #[inline]
     pub fn with_relative_angles(p: &Params, q: &Coords, nu: &Speeds, trig: &Angles) -> Self {
-        let [(s, c), link1, link2] = *trig;
-        let absolute = |(si, ci): (f64, f64)| (s * ci + c * si, c * ci - s * si);
-        Self::with_angles(p, q, nu, (s, c), (absolute(link1), absolute(link2)))
+        let [heading, link1, link2] = *trig;
+        let absolute = |link| angle_sum(heading, link);
+        Self::with_angles(p, q, nu, heading, (absolute(link1), absolute(link2)))
     }
 
     /// [`Kinematics::new`] with `(sin, cos)` of `phi` and of the link angles
@@ -311,6 +323,23 @@ mod tests {
         let plus = f(&Kinematics::new(p, &(q + h * qd), nu));
         let minus = f(&Kinematics::new(p, &(q - h * qd), nu));
         (plus - minus) / (2.0 * h)
+    }
+
+    #[test]
+    fn angle_sums_and_differences_match_sin_cos() {
+        for (a, b) in [(0.3, -1.2), (2.9, -2.9), (1e-9, 0.0), (-0.7, -0.7 + 1e-12)] {
+            let (x, y) = (f64::sin_cos(a), f64::sin_cos(b));
+            let ((s, c), (s0, c0)) = (angle_difference(x, y), f64::sin_cos(a - b));
+            assert!(
+                (s - s0).abs() < 1e-15 && (c - c0).abs() < 1e-15,
+                "{a} - {b}"
+            );
+            let ((s, c), (s0, c0)) = (angle_sum(x, y), f64::sin_cos(a + b));
+            assert!(
+                (s - s0).abs() < 1e-15 && (c - c0).abs() < 1e-15,
+                "{a} + {b}"
+            );
+        }
     }
 
     /// The link frames by angle addition give every point within rounding of
