@@ -3,8 +3,10 @@
 //! through mujoco-rs's safe API (no `unsafe` here).
 
 use crate::mjcf::{mjcf, Contact};
+use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, step1, step2};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_data::MjtState;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use nhwmm_robot::Params;
 
 /// What MuJoCo's state vector holds for an exact restart (`mjSTATE_INTEGRATION`:
@@ -62,6 +64,10 @@ const DOF_NAMES: [&str; 12] = [
 pub const CASTER_REGULARIZATION: f64 = 1e-3;
 
 /// The robot in MuJoCo.
+///
+/// Every method that calls MuJoCo must run inside [`mujoco_guard::call`] (the
+/// plant's `guarded`), which turns a MuJoCo error into an `Err`; after one the data is
+/// inconsistent: [`Self::discard`] marks it so.
 #[derive(Debug)]
 pub struct Sim {
     pub(crate) data: MjData<Box<MjModel>>,
@@ -69,62 +75,43 @@ pub struct Sim {
     /// `mu N r` at the slip hinges ([`Self::bound_traction`])
     mu: f64,
     r: f64,
+    /// whether a MuJoCo error interrupted a call on `data` (its stack unbalanced):
+    /// nothing may be copied into it, only a new one made
+    broken: bool,
 }
 
 impl Clone for Sim {
+    /// `mj_copyModel` and `mj_copyData`, guarded: MuJoCo fails them only when memory
+    /// runs out, which is then a panic (the FMI layer catches it, the instance goes
+    /// to the error state) rather than MuJoCo's `exit`.
     fn clone(&self) -> Self {
+        let (data, _) = mujoco_guard::call(|| self.data.clone());
         Self {
-            data: self.data.clone(),
+            data: data.unwrap_or_else(|e| panic!("MuJoCo cannot copy its data: {e}")),
             mu: self.mu,
             r: self.r,
+            broken: false,
         }
     }
 
     /// `mj_copyData` into the existing buffers (the FMI layer's backup before each
-    /// step), allocating nothing.
+    /// step), allocating nothing; a broken data is replaced instead.
     fn clone_from(&mut self, source: &Self) {
-        if source.data.copy_to(&mut self.data).is_err() {
+        if self.broken || source.broken {
+            *self = source.clone();
+            return;
+        }
+        let (copied, _) = mujoco_guard::call(|| source.data.copy_to(&mut self.data));
+        if !matches!(copied, Ok(Ok(()))) {
             *self = source.clone();
         }
     }
 }
 
-/// The rotation matrix (row-major) of a unit quaternion `(w, x, y, z)`.
-fn rotation(q: &[f64]) -> [[f64; 3]; 3] {
-    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
-}
-
-fn mul(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
-    r.map(|row| row[0] * v[0] + row[1] * v[1] + row[2] * v[2])
-}
-
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+/// The base's orientation from its free joint's quaternion `(w, x, y, z)` in `qpos`
+/// (MuJoCo keeps it normalized).
+fn orientation(q: &[f64]) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
 }
 
 /// The planar state NhwmmPlant's outputs describe, read from MuJoCo.
@@ -179,7 +166,13 @@ impl Sim {
             data: MjData::new(Box::new(model)),
             mu: c.mu,
             r: p.r,
+            broken: false,
         })
+    }
+
+    /// Marks the data as interrupted by a MuJoCo error ([`Self::clone_from`]).
+    pub fn discard(&mut self) {
+        self.broken = true;
     }
 
     /// Each wheel's normal force and its friction force along the axle (chassis y)
@@ -248,9 +241,9 @@ impl Sim {
     /// (the previous step's loads), then the bounds of the loads it gives.
     fn bound_traction(&mut self, seed: [[f64; 2]; 2]) {
         self.set_bounds(seed);
-        self.data.fwd_actuation();
-        self.data.fwd_acceleration();
-        self.data.fwd_constraint();
+        fwd_actuation(&mut self.data);
+        fwd_acceleration(&mut self.data);
+        fwd_constraint(&mut self.data);
         let loads = self.wheel_loads();
         self.set_bounds(loads);
     }
@@ -260,13 +253,13 @@ impl Sim {
     /// Starts from unloaded wheels and takes two fixed-point passes, so that it
     /// depends on the state only (a restored state computes the same).
     fn forward(&mut self) {
-        self.data.step1();
+        step1(&mut self.data);
         self.bound_traction([[0.0; 2]; 2]);
         let loads = self.wheel_loads();
         self.bound_traction(loads);
-        self.data.fwd_actuation();
-        self.data.fwd_acceleration();
-        self.data.fwd_constraint();
+        fwd_actuation(&mut self.data);
+        fwd_acceleration(&mut self.data);
+        fwd_constraint(&mut self.data);
     }
 
     /// Puts the robot in the planar state `q = [x_c, y_c, phi, theta_R, theta_L,
@@ -383,22 +376,22 @@ impl Sim {
         qfrc[DOF_THETA_L] = drive.tau[1];
         qfrc[DOF_Q1] = drive.tau[2];
         qfrc[DOF_Q2] = drive.tau[3];
-        let f = [drive.force[0], drive.force[1], 0.0];
-        let arm = sub(d.site_xpos()[SITE_EE], d.xipos()[LINK2]);
-        let torque = cross(arm, f);
-        d.xfrc_applied_mut()[LINK2] = [f[0], f[1], f[2], torque[0], torque[1], torque[2]];
+        let f = Vector3::new(drive.force[0], drive.force[1], 0.0);
+        let arm = Vector3::from(d.site_xpos()[SITE_EE]) - Vector3::from(d.xipos()[LINK2]);
+        let torque = arm.cross(&f);
+        d.xfrc_applied_mut()[LINK2] = [f.x, f.y, f.z, torque.x, torque.y, torque.z];
         let drag = if rr > 0.0 && load > 0.0 {
-            let rot = rotation(&d.qpos()[3..7]);
-            let at = mul(&rot, [caster[0], caster[1], -r]);
+            let rot = orientation(&d.qpos()[3..7]);
+            let at = rot * Vector3::new(caster[0], caster[1], -r);
             let qvel = d.qvel();
-            let omega = mul(&rot, [qvel[3], qvel[4], qvel[5]]);
-            let spin = cross(omega, at);
-            let v = [qvel[0] + spin[0], qvel[1] + spin[1]];
+            let omega = rot * Vector3::new(qvel[3], qvel[4], qvel[5]);
+            let spin = omega.cross(&at);
+            let v = [qvel[0] + spin.x, qvel[1] + spin.y];
             let speed = v[0].hypot(v[1]).max(CASTER_REGULARIZATION);
             let k = -rr * load / speed;
-            let f = [k * v[0], k * v[1], 0.0];
-            let t = cross(at, f);
-            [f[0], f[1], 0.0, t[0], t[1], t[2]]
+            let f = Vector3::new(k * v[0], k * v[1], 0.0);
+            let t = at.cross(&f);
+            [f.x, f.y, 0.0, t.x, t.y, t.z]
         } else {
             [0.0; 6]
         };
@@ -423,10 +416,10 @@ impl Sim {
         let mut load = self.caster_load();
         let mut wheels = self.wheel_loads();
         for k in 0..n {
-            self.data.step1();
+            step1(&mut self.data);
             self.apply(drive, c.caster_rr, c.caster, r, load);
             self.bound_traction(wheels);
-            self.data.step2();
+            step2(&mut self.data);
             if let Some(w) = self.new_warning(&before) {
                 return Err(format!(
                     "MuJoCo warning in its step {} of {n} (dt = {dt} s): {w}; a smaller max_substep, softer contacts (larger solref_timeconst) or smaller inputs may help",
@@ -462,17 +455,15 @@ impl Sim {
         let d = &self.data;
         let qpos = d.qpos();
         let qvel = d.qvel();
-        let quat = &qpos[3..7];
-        let (w, x, y, z) = (quat[0], quat[1], quat[2], quat[3]);
-        let rot = rotation(quat);
-        let omega = mul(&rot, [qvel[3], qvel[4], qvel[5]]);
+        let rot = orientation(&qpos[3..7]);
+        let omega = rot * Vector3::new(qvel[3], qvel[4], qvel[5]);
         let la = d.xpos()[LINK1];
         let ee = d.site_xpos()[SITE_EE];
         Planar {
             x_c: qpos[0],
             y_c: qpos[1],
-            yaw: (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z)),
-            yaw_rate: omega[2],
+            yaw: rot.euler_angles().2,
+            yaw_rate: omega.z,
             theta_r: qpos[QPOS_THETA_R],
             theta_l: qpos[QPOS_THETA_L],
             q_1: qpos[QPOS_Q1],
@@ -520,9 +511,9 @@ impl Sim {
             let v = self
                 .data
                 .object_velocity(MjtObjBase::mjOBJ_BODY, body, false);
-            let (omega, lin) = ([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
-            let spin = cross(omega, [0.0, 0.0, -r]);
-            out.slip[slot] = (lin[0] + spin[0]).hypot(lin[1] + spin[1]);
+            let (omega, lin) = (Vector3::new(v[0], v[1], v[2]), [v[3], v[4], v[5]]);
+            let spin = omega.cross(&Vector3::new(0.0, 0.0, -r));
+            out.slip[slot] = (lin[0] + spin.x).hypot(lin[1] + spin.y);
         }
         out
     }

@@ -35,6 +35,7 @@
 //!   friction rows hard, so that a wheel under a torque below its bound does not
 //!   creep at the hinge.
 
+use crate::variables::MIN_STEP;
 use nhwmm_robot::Params;
 use serde::{Deserialize, Serialize};
 
@@ -79,10 +80,9 @@ impl Default for Contact {
 }
 
 impl Contact {
-    /// Refuses non-physical contact parameters, naming the FMU variable; `max_step`
-    /// is the longest communication step known (the default experiment's).
-    pub fn validate(&self, max_step: f64) -> Result<(), String> {
-        let named = [
+    /// Each parameter with the name of its FMU variable.
+    pub fn named(&self) -> [(&'static str, f64); 13] {
+        [
             ("mu", self.mu),
             ("solref_timeconst", self.solref[0]),
             ("solref_dampratio", self.solref[1]),
@@ -96,7 +96,13 @@ impl Contact {
             ("g", self.g),
             ("max_substep", self.step),
             ("slip_tol", self.slip_tol),
-        ];
+        ]
+    }
+
+    /// Refuses non-physical contact parameters, naming the FMU variable; `max_step`
+    /// is the longest communication step known (the default experiment's).
+    pub fn validate(&self, max_step: f64) -> Result<(), String> {
+        let named = self.named();
         if let Some((name, x)) = named.iter().find(|(_, x)| !x.is_finite()) {
             return Err(format!("{name} = {x} is not finite"));
         }
@@ -109,6 +115,12 @@ impl Contact {
         if self.step <= 0.0 {
             return Err(format!(
                 "max_substep = {} s: MuJoCo's time step must be positive",
+                self.step
+            ));
+        }
+        if self.step < MIN_STEP {
+            return Err(format!(
+                "max_substep = {} s: MuJoCo's time step must be at least {MIN_STEP} s",
                 self.step
             ));
         }
@@ -320,10 +332,11 @@ mod tests {
         ok.validate(1e-3).unwrap();
         // a change to the defaults, and words the refusal must contain
         type Case = (fn(&mut Contact), &'static str);
-        let cases: [Case; 7] = [
+        let cases: [Case; 8] = [
             (|c| c.mu = -0.1, "mu = -0.1"),
             (|c| c.solref[0] = 0.0, "zero or negative contact stiffness"),
             (|c| c.step = 0.0, "must be positive"),
+            (|c| c.step = 1e-300, "must be at least 0.000001 s"),
             (|c| c.step = 2e-3, "longer than the communication step"),
             (|c| c.solref[0] = 1e-4, "below 2 max_substep"),
             (|c| c.solimp = [0.9, 0.8, 0.001], "solimp_dmin"),

@@ -8,9 +8,10 @@
 use crate::engine::{Contacts, Drive, Sim};
 use crate::mjcf::Contact;
 use crate::variables::{ContactVar, Var, FIRST_PARAMETER};
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::{Logger, Model, Status, Values};
 use model_description::ModelInfo;
-use nhwmm_plant::variables::{INITIAL_COORDS, INITIAL_SPEEDS, MAX_SUBSTEPS_PER_CALL};
+use mujoco_guard::{Level, Message};
+use nhwmm_plant::variables::{check_substeps, INITIAL_COORDS, INITIAL_SPEEDS};
 use nhwmm_plant::Pulse;
 use nhwmm_robot::Params;
 use serde::{Deserialize, Serialize};
@@ -27,6 +28,11 @@ pub struct ContactPlant {
     /// knows it only modulo 2 pi)
     phi: f64,
     sim: Sim,
+    /// MuJoCo's messages from a call without a logger (restoring an FMU state), for
+    /// the next call's logger
+    pending: Vec<Message>,
+    /// why a restored FMU state is refused ([`Model::check_restored`])
+    refused: Option<String>,
 }
 
 /// What an FMU state holds of the model: what built it, and MuJoCo's state vector.
@@ -54,22 +60,105 @@ impl From<ContactPlant> for Saved {
 impl TryFrom<Saved> for ContactPlant {
     type Error = String;
 
-    /// Rebuilds the MuJoCo model from the saved parameters and restores its state.
+    /// Checks the saved values with the rules of initialization ([`check`]) before
+    /// MuJoCo sees any of them, then rebuilds the MuJoCo model from the saved
+    /// parameters and restores its state. A refusal is not an `Err` here, whose text
+    /// the FMU state's decoder (postcard) would drop: the plant is made on the
+    /// default model, never stepped, and [`Model::check_restored`] refuses the state
+    /// with the message.
     fn try_from(s: Saved) -> Result<Self, String> {
-        let mut sim = Sim::new(&s.params, &s.contact)?;
-        sim.set_state(&s.mujoco)?;
+        let restored = check(&s.params, &s.contact, &s.pulse)
+            .and_then(|()| {
+                match std::iter::once(&s.phi)
+                    .chain(&s.mujoco)
+                    .find(|x| !is_moderate(**x))
+                {
+                    Some(x) => Err(format!(
+                        "the saved heading and MuJoCo state hold {x}: they must be finite and not huge"
+                    )),
+                    None => Ok(()),
+                }
+            })
+            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco)));
+        let (sim, pending, refused) = match restored {
+            Ok((sim, pending)) => (sim, pending, None),
+            Err(e) => {
+                let (sim, pending) = build(&Params::default(), &Contact::default(), |_| Ok(()))?;
+                (sim, pending, Some(e))
+            }
+        };
         Ok(Self {
             params: s.params,
             contact: s.contact,
             pulse: s.pulse,
             phi: s.phi,
             sim,
+            pending,
+            refused,
         })
     }
 }
 
+/// Compiles the MuJoCo model of `params` and `contact` and runs `then` on it, under
+/// [`mujoco_guard::call`]: the model and MuJoCo's messages, or why not.
+fn build(
+    params: &Params,
+    contact: &Contact,
+    then: impl FnOnce(&mut Sim) -> Result<(), String>,
+) -> Result<(Sim, Vec<Message>), String> {
+    let (sim, messages) = mujoco_guard::call(|| -> Result<Sim, String> {
+        let mut sim = Sim::new(params, contact)?;
+        then(&mut sim)?;
+        Ok(sim)
+    });
+    Ok((sim.map_err(mujoco_error)??, messages))
+}
+
+/// The rules of initialization for the parameters, contact parameters and pulse,
+/// also for a restored FMU state: the declared ranges (the layer checks them on
+/// `fmi2SetReal`; a restored state's own copies are checked here), then the physical
+/// checks.
+fn check(params: &Params, contact: &Contact, pulse: &Pulse) -> Result<(), String> {
+    let info = crate::variables::model_info();
+    let named = nhwmm_robot::params::PARAMETERS
+        .iter()
+        .map(|p| (p.name, p.value(params)))
+        .chain(contact.named());
+    for (name, x) in named {
+        if let Some(d) = info.variables.iter().find(|d| d.name == name) {
+            fmi_layer::values::check_bounds(d, x)?;
+        }
+    }
+    params.validate()?;
+    contact.validate(nhwmm_robot::cases::STEP)?;
+    pulse.check()
+}
+
+/// Whether `x` is finite and at most 1e10 in magnitude: the initial state's rule
+/// (positions in m and rad, speeds in m/s and rad/s).
+fn is_moderate(x: f64) -> bool {
+    x.is_finite() && x.abs() <= 1e10
+}
+
+/// A MuJoCo error's text as the FMU reports it.
+fn mujoco_error(e: String) -> String {
+    format!("MuJoCo error: {e}")
+}
+
+/// Passes MuJoCo's messages to the instance's logger: warnings as FMI warnings, info
+/// and debug messages under `logAll`.
+fn log_messages(log: &Logger, messages: &[Message]) {
+    for m in messages {
+        let status = match m.level {
+            Level::Warning => Status::Warning,
+            Level::Info | Level::Debug => Status::Ok,
+        };
+        log.status(status, &format!("MuJoCo: {}", m.text));
+    }
+}
+
 /// The contact parameters in `values`.
-fn read_contact(v: &Values) -> Contact {
+pub(crate) fn read_contact(v: &Values) -> Contact {
     Contact {
         mu: v.real(ContactVar::mu),
         solref: [
@@ -96,9 +185,31 @@ fn unwrap_near(x: f64, near: f64) -> f64 {
 }
 
 impl ContactPlant {
-    /// How many MuJoCo steps a communication step of `h` takes.
+    /// How many MuJoCo steps a communication step of `h` takes: at least one, so a
+    /// step shorter than `max_substep` is one MuJoCo step of length `h`.
     fn steps(&self, h: f64) -> f64 {
         (h / self.contact.step * (1.0 - 1e-12)).ceil().max(1.0)
+    }
+
+    /// Runs `f` (MuJoCo calls) under [`mujoco_guard::call`]: MuJoCo's messages, with
+    /// those pending from a restore, go to `log`; a MuJoCo error is an `Err` with its
+    /// text, after which MuJoCo's data is marked for discarding (the FMI layer then
+    /// restores its backup or drops the model).
+    fn guarded<R>(
+        &mut self,
+        log: &Logger,
+        f: impl FnOnce(&mut Self) -> Result<R, String>,
+    ) -> Result<R, String> {
+        log_messages(log, &std::mem::take(&mut self.pending));
+        let (result, messages) = mujoco_guard::call(|| f(self));
+        log_messages(log, &messages);
+        match result {
+            Ok(r) => r,
+            Err(e) => {
+                self.sim.discard();
+                Err(mujoco_error(e))
+            }
+        }
     }
 
     fn write_outputs(&mut self, v: &mut Values) {
@@ -165,73 +276,51 @@ impl Model for ContactPlant {
         crate::variables::model_info()
     }
 
-    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
+    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String> {
         let params = fmu_common::read_params(values, FIRST_PARAMETER);
-        params.validate()?;
         let contact = read_contact(values);
-        contact.validate(nhwmm_robot::cases::STEP)?;
         let pulse = Pulse::read(values);
-        pulse.check()?;
+        check(&params, &contact, &pulse)?;
         let q = INITIAL_COORDS.map(|v| values.real(v));
         let nu = INITIAL_SPEEDS.map(|v| values.real(v));
-        if let Some(x) = q
-            .iter()
-            .chain(&nu)
-            .find(|x| !x.is_finite() || x.abs() > 1e10)
-        {
+        if let Some(x) = q.iter().chain(&nu).find(|x| !is_moderate(**x)) {
             return Err(format!(
                 "the initial state holds {x}: it must be finite and not huge"
             ));
         }
-        let mut sim = Sim::new(&params, &contact)?;
-        sim.set_planar(&params, &q, &nu, start_time);
+        let (sim, pending) = build(&params, &contact, |sim| {
+            sim.set_planar(&params, &q, &nu, start_time);
+            Ok(())
+        })?;
         let mut plant = Self {
             params,
             contact,
             pulse,
             phi: q[2],
             sim,
+            pending,
+            refused: None,
         };
-        plant.write_outputs(values);
+        plant.guarded(log, |p| {
+            p.write_outputs(values);
+            Ok(())
+        })?;
         Ok(plant)
     }
 
-    /// The step must hold at least one MuJoCo step, and at most
-    /// [`MAX_SUBSTEPS_PER_CALL`] of them (bounded work per call, as NhwmmPlant).
+    /// Bounded work per call, as NhwmmPlant (any `h > 0` takes at least one MuJoCo
+    /// step, [`Self::steps`]).
     fn check_step(&self, h: f64) -> Result<(), String> {
-        let step = self.contact.step;
-        if h < step * (1.0 - 1e-9) {
-            return Err(format!(
-                "the communication step h = {h} s is shorter than MuJoCo's time step max_substep = {step} s: set max_substep <= h"
-            ));
-        }
-        let n = self.steps(h);
-        if n <= MAX_SUBSTEPS_PER_CALL {
-            return Ok(());
-        }
-        Err(format!(
-            "a step of h = {h} s needs {n:e} MuJoCo steps of max_substep = {step} s; at most {MAX_SUBSTEPS_PER_CALL} are taken per fmi2DoStep, so h may be at most {} s: split the step",
-            MAX_SUBSTEPS_PER_CALL * step
-        ))
+        check_substeps(h, self.steps(h), self.contact.step, "MuJoCo")
     }
 
+    /// A restored state is checked when it is decoded, before MuJoCo is built from
+    /// it (`TryFrom<Saved>`); this reports what that found.
     fn check_restored(&self, _values: &Values) -> Result<(), String> {
-        self.params.validate()?;
-        self.contact.validate(nhwmm_robot::cases::STEP)?;
-        self.pulse.check()?;
-        if !self.phi.is_finite() {
-            return Err(format!("the heading {} is not finite", self.phi));
-        }
-        Ok(())
+        self.refused.clone().map_or(Ok(()), Err)
     }
 
-    fn do_step(
-        &mut self,
-        values: &mut Values,
-        t: f64,
-        h: f64,
-        _log: &Logger,
-    ) -> Result<(), String> {
+    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
         let pulse = self.pulse.force_at(t, h);
         let drive = Drive {
             tau: [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2].map(|v| values.real(v)),
@@ -243,10 +332,12 @@ impl Model for ContactPlant {
         let n = self.steps(h);
         // `Model::do_step`: on Err nothing may have changed; the layer restores its
         // backup of the model (the MuJoCo data included) and of the values
-        self.sim
-            .advance(&self.contact, self.params.r, &drive, t, n as usize, h / n)?;
-        self.write_outputs(values);
-        Ok(())
+        self.guarded(log, |p| {
+            p.sim
+                .advance(&p.contact, p.params.r, &drive, t, n as usize, h / n)?;
+            p.write_outputs(values);
+            Ok(())
+        })
     }
 }
 
@@ -265,5 +356,41 @@ mod tests {
         assert!((unwrap_near(-PI + 0.01, PI - 0.01) - (PI + 0.01)).abs() < 1e-12);
         assert!((unwrap_near(0.3, 4.0 * PI) - (4.0 * PI + 0.3)).abs() < 1e-12);
         assert_eq!(unwrap_near(0.3, 0.2), 0.3);
+    }
+}
+
+#[cfg(test)]
+mod guard_tests {
+    use super::*;
+
+    /// What a caster of radius 1e200 m did before the declared ranges (it ended the
+    /// process in MuJoCo's error handler at fmi2ExitInitializationMode): now that
+    /// MuJoCo error is an `Err` with MuJoCo's text, and MuJoCo goes on working.
+    #[test]
+    fn a_mujoco_error_is_an_err_not_an_exit() {
+        let p = Params::default();
+        let c = Contact {
+            caster_r: 1e200,
+            ..Contact::default()
+        };
+        let e = build(&p, &c, |sim| {
+            sim.set_planar(&p, &[0.0; 7], &[0.0; 4], 0.0);
+            Ok(())
+        })
+        .unwrap_err();
+        assert!(e.contains("MuJoCo error: mju_makeFrame"), "{e}");
+        build(&p, &Contact::default(), |_| Ok(())).unwrap();
+    }
+
+    /// The same values are refused by the checks of initialization, before MuJoCo.
+    #[test]
+    fn huge_geometry_is_refused_before_mujoco() {
+        let mut values = Values::from_starts(&crate::variables::model_info());
+        values.set_real(ContactVar::caster_r, 1e200);
+        let e = ContactPlant::configure(&mut values, 0.0, &Logger::silent()).unwrap_err();
+        assert!(
+            e.contains("caster_r = 1e200 lies outside its declared range"),
+            "{e}"
+        );
     }
 }

@@ -19,19 +19,19 @@ pub const PLANT_VARIABLES: u32 =
 
 fmi_layer::variables! {
     pub enum ContactVar: PLANT_VARIABLES {
-        // contact parameters (docs/contact.md §1)
-        mu = parameter_real("", 2.0, "Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0").with_min(0.0),
-        solref_timeconst = parameter_real("s", 2.0 * DEFAULT_STEP, "Contact stiffness as MuJoCo solref[0]: the time constant of the contact's mass-spring-damper; at least 2 max_substep (MuJoCo's stability limit), refused at 0").with_min(0.0),
-        solref_dampratio = parameter_real("", 1.0, "Contact damping as MuJoCo solref[1]: damping ratio (1 = critical)").with_min(0.0),
+        // contact parameters (docs/contact.md §1); their ranges are [`RANGES`]
+        mu = parameter_real("", 2.0, "Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0"),
+        solref_timeconst = parameter_real("s", 2.0 * DEFAULT_STEP, "Contact stiffness as MuJoCo solref[0]: the time constant of the contact's mass-spring-damper; at least 2 max_substep (MuJoCo's stability limit), refused at 0"),
+        solref_dampratio = parameter_real("", 1.0, "Contact damping as MuJoCo solref[1]: damping ratio (1 = critical)"),
         solimp_dmin = parameter_real("", 0.9, "MuJoCo solimp[0]: constraint impedance at zero penetration, in (0, 1)"),
         solimp_dmax = parameter_real("", 0.95, "MuJoCo solimp[1]: constraint impedance at solimp_width penetration, in [solimp_dmin, 1)"),
-        solimp_width = parameter_real("m", 0.001, "MuJoCo solimp[2]: penetration over which the impedance goes from solimp_dmin to solimp_dmax").with_min(0.0),
+        solimp_width = parameter_real("m", 0.001, "MuJoCo solimp[2]: penetration over which the impedance goes from solimp_dmin to solimp_dmax"),
         caster_x = parameter_real("m", 0.2, "Caster ball centre ahead of the base CM (chassis frame)"),
         caster_y = parameter_real("m", 0.0, "Caster ball centre left of the base CM (chassis frame)"),
-        caster_r = parameter_real("m", 0.025, "Caster ball radius").with_min(0.0),
-        caster_rr = parameter_real("", 0.0, "Caster rolling resistance: horizontal drag force per newton of caster load, against the caster's ground-plane motion").with_min(0.0),
-        g = parameter_real("m/s2", 9.81, "Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)").with_min(0.0),
-        slip_tol = parameter_real("m/s", 0.01, "Slip speed above which a wheel counts as slipping (output slipping)").with_min(0.0),
+        caster_r = parameter_real("m", 0.025, "Caster ball radius"),
+        caster_rr = parameter_real("", 0.0, "Caster rolling resistance: horizontal drag force per newton of caster load, against the caster's ground-plane motion"),
+        g = parameter_real("m/s2", 9.81, "Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)"),
+        slip_tol = parameter_real("m/s", 0.01, "Slip speed above which a wheel counts as slipping (output slipping)"),
 
         // contact outputs at the communication point
         slip_R = output_real("m/s", "Right wheel slip speed: horizontal speed of the wheel's material point at its ground contact"),
@@ -46,6 +46,35 @@ fmi_layer::variables! {
 
 pub use nhwmm_plant::variables::FIRST_PARAMETER;
 
+/// The ranges `[min, max]` this FMU declares for the robot's parameters and its
+/// contact parameters (SI units), where the shared declaration (`fmu_common`, also
+/// NhwmmPlant's and NhwmmController's, which keep theirs) has none or only `min = 0`:
+/// a wheeled mobile manipulator a person can build, with room around Table I
+/// (r = 0.0508 m, b = 0.182 m, m_c = 17.25 kg). Outside them MuJoCo's geometry
+/// overflows (a caster or wheel radius of 1e200 m made MuJoCo end the host process:
+/// "mju_makeFrame: xaxis of contact frame undefined"). Refused at `fmi2SetReal`, in
+/// restored FMU states, and by [`crate::plant`]'s checks before MuJoCo is built.
+/// `min = 0` keeps its meaning where `Params::validate` or `Contact::validate`
+/// refuse 0 itself (a radius, a length).
+#[rustfmt::skip]
+pub const RANGES: [(&str, f64, f64); 33] = [
+    ("m_w", 0.0, 1e3), ("m_c", 0.0, 1e4), ("m_1", 0.0, 1e3), ("m_2", 0.0, 1e3),
+    ("I_w", 0.0, 1e2), ("I_c", 0.0, 1e4), ("I_1", 0.0, 1e3), ("I_2", 0.0, 1e3), ("I_m", 0.0, 1e2),
+    ("b", 0.005, 5.0), ("r", 0.005, 2.0), ("d", -5.0, 5.0), ("L_a", -5.0, 5.0),
+    ("L_1", 0.005, 10.0), ("L_2", 0.005, 10.0), ("l_c1", -10.0, 10.0), ("l_c2", -10.0, 10.0),
+    ("c_w", 0.0, 1e3), ("c_1", 0.0, 1e3), ("c_2", 0.0, 1e3),
+    ("mu", 0.0, 100.0), ("solref_timeconst", 0.0, 10.0), ("solref_dampratio", 0.0, 100.0),
+    ("solimp_dmin", 0.0, 1.0), ("solimp_dmax", 0.0, 1.0), ("solimp_width", 0.0, 1.0),
+    ("caster_x", -5.0, 5.0), ("caster_y", -5.0, 5.0), ("caster_r", 0.001, 2.0),
+    ("caster_rr", 0.0, 10.0), ("g", 0.0, 1e3), ("slip_tol", 0.0, 1e3),
+    ("max_substep", MIN_STEP, nhwmm_robot::cases::STEP),
+];
+
+/// The shortest `max_substep` [s] (MuJoCo's time step): as NhwmmPlant's
+/// `max_substep`. A communication step shorter than it is taken as one MuJoCo step
+/// of its length (docs/contact.md §1 "Stepping").
+pub const MIN_STEP: f64 = nhwmm_plant::variables::MIN_SUBSTEP;
+
 /// The whole declaration of NhwmmContactPlant.
 pub fn model_info() -> ModelInfo {
     let mut variables = Var::declarations();
@@ -53,11 +82,15 @@ pub fn model_info() -> ModelInfo {
         "max_substep",
         "s",
         DEFAULT_STEP,
-        "MuJoCo time step (the longest): a communication step is split into equal steps no longer than this; refused at ExitInitializationMode unless 0 < max_substep <= the default communication step, and at fmi2DoStep if longer than the step",
-    )
-    .with_min(0.0);
+        "MuJoCo time step (the longest): a communication step is split into equal steps no longer than this (a shorter step is one MuJoCo step of its length); at most the default communication step",
+    );
     variables.extend(fmu_common::parameter_declarations());
     variables.extend(ContactVar::declarations());
+    for (name, min, max) in RANGES {
+        if let Some(d) = variables.iter_mut().find(|d| d.name == name) {
+            *d = d.with_min(min).with_max(max);
+        }
+    }
     fmu_common::model_info(
         "NhwmmContactPlant",
         "Nonholonomic wheeled mobile manipulator on contact physics (MuJoCo 3.17.0): NhwmmPlant's interface, the wheels touch the ground through frictional contacts and may slip, a caster carries the base",
@@ -68,6 +101,19 @@ pub fn model_info() -> ModelInfo {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_range_names_a_declared_variable_and_holds_its_default() {
+        let info = model_info();
+        for (name, min, max) in RANGES {
+            let d = info.variables.iter().find(|d| d.name == name).unwrap();
+            assert_eq!((d.min, d.max), (Some(min), Some(max)), "{name}");
+            let Some(model_description::Start::Real(start)) = d.start else {
+                panic!("{name} has no Real start value");
+            };
+            assert!((min..=max).contains(&start), "{name} = {start}");
+        }
+    }
 
     #[test]
     fn declaration_is_valid_and_handles_match_positions() {

@@ -688,6 +688,12 @@ fn bounds_error(decl: &VarDecl, x: f64) -> Result<(), String> {
     if !x.is_finite() {
         return Err(format!("{} = {x} is not a finite number", decl.name));
     }
+    // a huge or tiny value in exponent form: 1e200, not 201 digits
+    let x = if x != 0.0 && !(1e-5..1e15).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    };
     Err(format!(
         "{} = {x} lies outside its declared range [{}, {}]",
         decl.name,

@@ -3,7 +3,7 @@
 //! communication step, writes the outputs.
 
 use crate::variables::{
-    Var, FIRST_PARAMETER, INITIAL_COORDS, INITIAL_SPEEDS, MAX_SUBSTEPS_PER_CALL, MIN_SUBSTEP,
+    check_substeps, Var, FIRST_PARAMETER, INITIAL_COORDS, INITIAL_SPEEDS, MIN_SUBSTEP,
 };
 use fmi_layer::{Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
@@ -272,18 +272,12 @@ impl Model for Plant {
         Ok(plant)
     }
 
-    /// Bounded work per call: a step needing more than [`MAX_SUBSTEPS_PER_CALL`]
+    /// Bounded work per call: a step needing more than
+    /// [`crate::variables::MAX_SUBSTEPS_PER_CALL`]
     /// internal steps is refused before anything runs.
     fn check_step(&self, h: f64) -> Result<(), String> {
-        let substeps = (h / self.integrator.max_substep).ceil();
-        if substeps <= MAX_SUBSTEPS_PER_CALL {
-            return Ok(());
-        }
-        Err(format!(
-            "a step of h = {h} s needs {substeps:e} internal steps of max_substep = {} s; at most {MAX_SUBSTEPS_PER_CALL} are taken per fmi2DoStep, so h may be at most {} s: split the step",
-            self.integrator.max_substep,
-            MAX_SUBSTEPS_PER_CALL * self.integrator.max_substep
-        ))
+        let m = self.integrator.max_substep;
+        check_substeps(h, (h / m).ceil(), m, "internal")
     }
 
     fn check_restored(&self, _values: &Values) -> Result<(), String> {

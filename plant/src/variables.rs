@@ -94,6 +94,19 @@ pub const MIN_SUBSTEP: f64 = 1e-6;
 /// (1 ms) it allows steps up to 20 s.
 pub const MAX_SUBSTEPS_PER_CALL: f64 = 20_000.0;
 
+/// Refuses a communication step `h` that needs `n` internal steps of at most
+/// `max_substep` when `n` exceeds [`MAX_SUBSTEPS_PER_CALL`] (`what` names the steps
+/// in the message: "internal" here, "MuJoCo" in NhwmmContactPlant).
+pub fn check_substeps(h: f64, n: f64, max_substep: f64, what: &str) -> Result<(), String> {
+    if n <= MAX_SUBSTEPS_PER_CALL {
+        return Ok(());
+    }
+    Err(format!(
+        "a step of h = {h} s needs {n:e} {what} steps of max_substep = {max_substep} s; at most {MAX_SUBSTEPS_PER_CALL} are taken per fmi2DoStep, so h may be at most {} s: split the step",
+        MAX_SUBSTEPS_PER_CALL * max_substep
+    ))
+}
+
 /// Value reference of the first physical parameter, declared after [`Var`]'s table.
 pub const FIRST_PARAMETER: u32 = Var::COUNT;
 

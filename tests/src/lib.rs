@@ -8,6 +8,8 @@
 //! x86_64 System V a variadic callee receives those in the same registers as a
 //! non-variadic one, so the test logger is declared with that one extra argument.
 
+pub mod fuzz;
+
 use fmi_layer::ffi::*;
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::PathBuf;
