@@ -6,7 +6,7 @@ use crate::mjcf::{mjcf, Contact};
 use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, step1, step2};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_data::MjtState;
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Vector3};
 use nhwmm_robot::Params;
 
 /// What MuJoCo's state vector holds for an exact restart (`mjSTATE_INTEGRATION`:
@@ -108,10 +108,25 @@ impl Clone for Sim {
     }
 }
 
-/// The base's orientation from its free joint's quaternion `(w, x, y, z)` in `qpos`
-/// (MuJoCo keeps it normalized).
-fn orientation(q: &[f64]) -> UnitQuaternion<f64> {
-    UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3]))
+/// The rotation matrix of the base from its free joint's unit quaternion `(w, x, y,
+/// z)` in `qpos`. Written out rather than nalgebra's `UnitQuaternion::
+/// to_rotation_matrix`, which computes the same matrix in another order of operations
+/// (`w^2 + x^2 - y^2 - z^2` for `1 - 2 (y^2 + z^2)`): that moved every result of the
+/// contact plant by rounding (case 1's metrics in their 14th digit), and the shipped
+/// results are bit-identical across refactors. The products are nalgebra's.
+fn orientation(q: &[f64]) -> Matrix3<f64> {
+    let (w, x, y, z) = (q[0], q[1], q[2], q[3]);
+    Matrix3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y - w * z),
+        2.0 * (x * z + w * y),
+        2.0 * (x * y + w * z),
+        1.0 - 2.0 * (x * x + z * z),
+        2.0 * (y * z - w * x),
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
 }
 
 /// The planar state NhwmmPlant's outputs describe, read from MuJoCo.
@@ -462,7 +477,7 @@ impl Sim {
         Planar {
             x_c: qpos[0],
             y_c: qpos[1],
-            yaw: rot.euler_angles().2,
+            yaw: rot[(1, 0)].atan2(rot[(0, 0)]),
             yaw_rate: omega.z,
             theta_r: qpos[QPOS_THETA_R],
             theta_l: qpos[QPOS_THETA_L],

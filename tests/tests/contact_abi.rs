@@ -81,7 +81,7 @@ fn forged_states_are_refused_before_mujoco_sees_them() {
         let at = offsets(&good, start);
         // the instance's value and the model's copy (with `max_substep`: MuJoCo's step)
         assert_eq!(at.len(), 2, "{name}: {at:?}");
-        for forged in [1e300, -1e300, 1e-300] {
+        for forged in [1e300_f64, -1e300, 1e-300] {
             for which in [vec![at[0]], vec![at[1]], at.clone()] {
                 let mut blob = good.clone();
                 for &k in &which {
@@ -94,11 +94,13 @@ fn forged_states_are_refused_before_mujoco_sees_them() {
                     ERROR,
                     "{name} = {forged} at {which:?}"
                 );
+                let lines = inst.log.lines();
+                let why = &lines.last().expect("a message").message;
                 assert!(
-                    inst.log.has(&[name]) && inst.log.has(&["FMU state"]),
-                    "{name} = {forged} at {which:?}: {:?}",
-                    inst.log.lines()
+                    why.contains("FMU state") && why.contains(&format!("{name} = {forged:e}")),
+                    "{name} = {forged} at {which:?}: {lines:?}"
                 );
+                println!("{name} = {forged:e} at {which:?}: {why}");
                 assert_eq!(inst.serialize(), good, "{name}: the instance changed");
             }
         }
@@ -116,9 +118,8 @@ fn outputs(inst: &Instance, desc: &Description) -> Vec<f64> {
 }
 
 /// Steps shorter than MuJoCo's (`max_substep` = 0.1 ms) are one MuJoCo step of their
-/// length: h = 1e-13 s (what OMSimulator's accumulated time leaves at the end of a
-/// run) and 3e-5 s, and a run of 1 ms steps to 0.2 s whose time is a sum of steps,
-/// ending with the short step that reaches 0.2 s exactly.
+/// length: h = 1e-13 s and 3e-5 s, and a run to 2 s as OMSimulator makes it (1 ms
+/// steps, its time a sum of steps, the last step what is left: 1.09e-13 s).
 #[test]
 fn steps_shorter_than_mujocos_are_taken() {
     let (api, desc) = contact();
@@ -132,15 +133,22 @@ fn steps_shorter_than_mujocos_are_taken() {
         assert!((a - b).abs() < 1e-9, "{before:?} -> {after:?}");
     }
     assert_eq!(inst.step(1e-13, 3e-5), OK, "{:?}", inst.log.lines());
-    let mut t = 1e-13 + 3e-5;
-    let stop = 0.2;
-    while stop - t > 1e-3 {
-        assert_eq!(inst.step(t, 1e-3), OK, "t = {t}: {:?}", inst.log.lines());
-        t += 1e-3;
+
+    let inst = Instance::new(api, desc, "omsimulator");
+    inst.initialize();
+    let (stop, mut t, mut shortest) = (2.0, 0.0_f64, f64::INFINITY);
+    while t < stop {
+        let h = (stop - t).min(1e-3);
+        assert_eq!(
+            inst.step(t, h),
+            OK,
+            "t = {t}, h = {h}: {:?}",
+            inst.log.lines()
+        );
+        shortest = shortest.min(h);
+        t += h;
     }
-    let last = stop - t;
-    assert!(last > 0.0 && last < 1e-4, "last step {last}");
-    assert_eq!(inst.step(t, last), OK, "{:?}", inst.log.lines());
+    assert!(shortest < 1e-12, "the last step was {shortest} s");
     let end = outputs(&inst, desc);
     // the robot rests on its wheels and caster
     assert!(end[5] > 10.0 && end[6] > 10.0 && end[7] > 10.0, "{end:?}");

@@ -46,7 +46,7 @@ fn fuzz_gateway() {
 fn fuzz_contact_plant_in_a_process_of_its_own() {
     let dir = std::env::temp_dir().join(format!("nhwmm-fuzz-contact-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let calls = std::env::var("NHWMM_FUZZ_CALLS").unwrap_or_else(|_| "4000".into());
+    let calls = std::env::var("NHWMM_FUZZ_CALLS").unwrap_or_else(|_| CALLS.to_string());
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_fuzz_child"))
         .args(["NhwmmContactPlant", &calls])
         .current_dir(&dir)
