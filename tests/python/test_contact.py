@@ -1,7 +1,9 @@
 """NhwmmContactPlant as an outside user meets it: the .fmu alone loads in a clean
 process (it carries libmujoco beside its binary), non-physical contact parameters are
-refused at fmi2ExitInitializationMode with a clear message, and a MuJoCo warning
-fails the step instead of giving NaN outputs (docs/contact.md)."""
+refused at fmi2SetReal or fmi2ExitInitializationMode with a clear message, a step
+shorter than MuJoCo's is taken, and a MuJoCo warning fails the step instead of giving
+NaN outputs, through the FMI logger only: nothing on standard error, no
+MUJOCO_LOG.TXT (docs/contact.md)."""
 
 import math
 import os
@@ -31,6 +33,53 @@ print("ok", x, n)
 """
 
 
+HOSTILE_RUN = r"""
+import sys
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
+md = read_model_description(sys.argv[1])
+vr = {v.name: v.valueReference for v in md.modelVariables}
+s = FMU2Slave(guid=md.guid, unzipDirectory=extract(sys.argv[1]),
+              modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c")
+s.instantiate()
+s.setupExperiment(startTime=0.0)
+s.enterInitializationMode()
+for name in ["caster_r", "r"]:
+    try:
+        s.setReal([vr[name]], [1e200])
+        sys.exit(name + " = 1e200 accepted")
+    except FMICallException:
+        pass
+s.exitInitializationMode()
+s.setReal([vr["tau_R"], vr["tau_L"]], [1e15, -1e15])
+try:
+    s.doStep(0.0, 1e-3)
+    sys.exit("the unstable step was accepted")
+except FMICallException:
+    pass
+s.freeInstance()
+print("ok")
+"""
+
+
+def test_mujoco_writes_nothing_outside_the_fmi_logger(contact_plant, tmp_path):
+    """What used to end the process (caster_r = 1e200: MuJoCo's error handler calls
+    exit) is refused, and MuJoCo's warning of an unstable step reaches neither
+    standard error nor MUJOCO_LOG.TXT in the working directory (MuJoCo's default log
+    handler writes both)."""
+    script = tmp_path / "run.py"
+    script.write_text(HOSTILE_RUN)
+    work = tmp_path / "work"
+    work.mkdir()
+    p = subprocess.run([sys.executable, str(script), str(contact_plant.path)],
+                       capture_output=True, text=True, cwd=work)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert p.stdout.strip().endswith("ok"), p.stdout
+    assert p.stderr == "", p.stderr
+    assert list(work.iterdir()) == []
+
+
 def test_the_fmu_alone_loads_in_a_clean_process(contact_plant, tmp_path):
     with zipfile.ZipFile(contact_plant.path) as z:
         names = z.namelist()
@@ -50,42 +99,48 @@ def test_the_fmu_alone_loads_in_a_clean_process(contact_plant, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "name, value, words",
+    "name, value, call, words",
     [
-        ("mu", -0.5, "mu = -0.5: a friction coefficient cannot be negative"),
-        ("solref_timeconst", 0.0, "zero or negative contact stiffness"),
-        ("max_substep", 0.0, "max_substep = 0 s: MuJoCo's time step must be positive"),
-        ("max_substep", -1e-4, "must be positive"),
-        ("max_substep", 2e-3, "longer than the communication step"),
-        ("solref_timeconst", 1e-4, "below 2 max_substep"),
+        ("mu", -0.5, "fmi2SetReal", "mu = -0.5 lies outside its declared range [0, 100]"),
+        ("solref_timeconst", 0.0, "fmi2ExitInitializationMode",
+         "zero or negative contact stiffness"),
+        ("max_substep", 0.0, "fmi2SetReal",
+         "max_substep = 0 lies outside its declared range [0.000001, 0.001]"),
+        ("max_substep", 2e-3, "fmi2SetReal", "outside its declared range"),
+        ("solref_timeconst", 1e-4, "fmi2ExitInitializationMode", "below 2 max_substep"),
+        ("caster_r", 1e200, "fmi2SetReal",
+         "caster_r = 1e200 lies outside its declared range [0.001, 2]"),
+        ("r", -1e300, "fmi2SetReal", "r = -1e300 lies outside its declared range [0.005, 2]"),
     ],
 )
-def test_non_physical_contact_parameters_are_refused_at_exit_initialization(
-    contact_plant, name, value, words
-):
+def test_non_physical_contact_parameters_are_refused(contact_plant, name, value, call, words):
     log = Log()
     s = contact_plant.slave("bad", log=log)
     s.setupExperiment(startTime=0.0)
     s.enterInitializationMode()
-    try:
+    if call == "fmi2SetReal":
+        with pytest.raises(FMICallException):
+            s.setReal([contact_plant.vr[name]], [value])
+    else:
         s.setReal([contact_plant.vr[name]], [value])
-    except FMICallException:
-        # a declared min = 0 already refuses a negative value at fmi2SetReal
-        assert value < 0, log.text()
-        assert name in log.text(), log.text()
-        return
-    with pytest.raises(FMICallException):
-        s.exitInitializationMode()
+        with pytest.raises(FMICallException):
+            s.exitInitializationMode()
     assert words in log.text(), log.text()
-    assert "fmi2ExitInitializationMode" in log.text(), log.text()
+    assert call in log.text(), log.text()
 
 
-def test_a_step_shorter_than_the_mujoco_step_is_refused(contact_plant):
+def test_a_step_shorter_than_the_mujoco_step_is_one_mujoco_step(contact_plant):
+    """OMSimulator ends a run whose time is a sum of steps with what is left, e.g.
+    1e-13 s: a step shorter than max_substep (0.1 ms) is one MuJoCo step of its
+    length."""
     log = Log()
     r = Run(contact_plant, "short", log=log)
-    with pytest.raises(FMICallException):
-        r.s.doStep(0.0, 5e-5)
-    assert "shorter than MuJoCo's time step" in log.text(), log.text()
+    t = 0.0
+    for h in [5e-5, 1e-13, H, 1e-13]:
+        out = r.step(t, h, [0.3, 0.1, 0.0, 0.0, 0.0, 0.0])
+        t += h
+        assert all(math.isfinite(x) for x in out), out
+    assert "MuJoCo" not in log.text(), log.text()
 
 
 def test_a_mujoco_warning_fails_the_step_and_gives_no_nan(contact_plant):

@@ -66,10 +66,8 @@ fn vars(d: &Description, skip: &[&str]) -> Vars {
     };
     for sv in &doc.model_variables.variables {
         let vr = sv.value_reference;
-        if sv.real.is_some() {
-            if sv.causality.as_deref() == Some("output") {
-                v.real_outputs.push(vr);
-            }
+        if sv.real.is_some() && sv.causality.as_deref() == Some("output") {
+            v.real_outputs.push(vr);
         }
         if skip.contains(&sv.name.as_str()) {
             continue;
