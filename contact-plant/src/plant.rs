@@ -158,7 +158,7 @@ fn log_messages(log: &Logger, messages: &[Message]) {
 }
 
 /// The contact parameters in `values`.
-pub(crate) fn read_contact(v: &Values) -> Contact {
+fn read_contact(v: &Values) -> Contact {
     Contact {
         mu: v.real(ContactVar::mu),
         solref: [

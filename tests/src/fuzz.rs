@@ -13,7 +13,6 @@
 use crate::{without_phase, Api, Description, Instance};
 use fmi_layer::ffi::*;
 use fmi_layer::snapshot;
-use model_description::schema::Document;
 
 /// What to drive and how.
 pub struct Target<'a> {
@@ -57,7 +56,7 @@ struct Vars {
 /// `real_time`, `frame_log`: they would reach out to a network, a file or the wall
 /// clock, which the ABI tests cover on their own).
 fn vars(d: &Description, skip: &[&str]) -> Vars {
-    let doc = Document::from_xml(&d.xml).expect("the FMU's modelDescription reads");
+    let doc = &d.doc;
     let mut v = Vars {
         reals: vec![],
         integers: vec![],
@@ -157,7 +156,7 @@ pub fn fuzz(t: &Target) {
     let v = vars(&d, skip);
     let seed = env_or("NHWMM_FUZZ_SEED", 1);
     let calls = env_or("NHWMM_FUZZ_CALLS", t.calls as u64) as usize;
-    let doc = Document::from_xml(&d.xml).unwrap();
+    let doc = &d.doc;
     // the extreme parameters: value reference and start value
     let extreme: Vec<(u32, f64)> = doc
         .model_variables

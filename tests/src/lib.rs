@@ -169,10 +169,12 @@ api! {
     fmi2GetStringStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status,
 }
 
-/// The modelDescription facts a test needs: GUID and value references by name.
+/// The modelDescription facts a test needs: GUID and value references by name, read
+/// with `model_description::schema` (the one serde model of the XML).
 pub struct Description {
     pub xml: String,
     pub guid: String,
+    pub doc: model_description::schema::Document,
 }
 
 impl Description {
@@ -181,28 +183,25 @@ impl Description {
             .to_str()
             .unwrap()
             .to_owned();
-        let guid = attr(&xml, "fmiModelDescription", "guid");
-        Self { xml, guid }
+        let doc = model_description::schema::Document::from_xml(&xml)
+            .expect("the FMU's modelDescription reads");
+        Self {
+            guid: doc.guid.clone(),
+            xml,
+            doc,
+        }
     }
 
     /// The value reference of the variable called `name`.
     pub fn vr(&self, name: &str) -> u32 {
-        let key = format!("name=\"{name}\"");
-        let at = self
-            .xml
-            .find(&key)
-            .unwrap_or_else(|| panic!("no variable {name}"));
-        let rest = &self.xml[at..];
-        let v = rest.split("valueReference=\"").nth(1).unwrap();
-        v[..v.find('"').unwrap()].parse().unwrap()
+        self.doc
+            .model_variables
+            .variables
+            .iter()
+            .find(|v| v.name == name)
+            .unwrap_or_else(|| panic!("no variable {name}"))
+            .value_reference
     }
-}
-
-fn attr(xml: &str, element: &str, name: &str) -> String {
-    let at = xml.find(&format!("<{element}")).unwrap();
-    let rest = &xml[at..];
-    let v = rest.split(&format!(" {name}=\"")).nth(1).unwrap();
-    v[..v.find('"').unwrap()].to_owned()
 }
 
 /// One instance with its own logger, freed on drop.
