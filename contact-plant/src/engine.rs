@@ -77,7 +77,7 @@ pub struct Sim {
     r: f64,
     /// whether a MuJoCo error interrupted a call on `data` (its stack unbalanced):
     /// nothing may be copied into it, only a new one made
-    broken: bool,
+    pub(crate) broken: bool,
 }
 
 impl Clone for Sim {

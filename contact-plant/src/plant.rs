@@ -382,6 +382,28 @@ mod guard_tests {
         build(&p, &Contact::default(), |_| Ok(())).unwrap();
     }
 
+    /// A MuJoCo error inside `fmi2DoStep`'s MuJoCo steps: the step returns `Err` with
+    /// MuJoCo's text, the data is marked for discarding, and a copy of the model from
+    /// before the step (the FMI layer's backup) steps on.
+    #[test]
+    fn a_mujoco_error_in_a_step_is_an_err_and_the_backup_steps_on() {
+        let mut values = Values::from_starts(&crate::variables::model_info());
+        let mut plant = ContactPlant::configure(&mut values, 0.0, &Logger::silent()).unwrap();
+        let backup = plant.clone();
+        // what the declared ranges keep out: a caster of radius 1e200 m
+        let huge = Contact {
+            caster_r: 1e200,
+            ..Contact::default()
+        };
+        plant.sim = build(&plant.params, &huge, |_| Ok(())).unwrap().0;
+        let log = Logger::silent();
+        let e = plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap_err();
+        assert!(e.starts_with("MuJoCo error: mju_makeFrame"), "{e}");
+        assert!(plant.sim.broken);
+        let mut plant = backup.clone();
+        plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap();
+    }
+
     /// The same values are refused by the checks of initialization, before MuJoCo.
     #[test]
     fn huge_geometry_is_refused_before_mujoco() {
