@@ -2,7 +2,7 @@
 # Builds the Python package `nhwmm` (python/: PyO3, maturin) as a release wheel into
 # target/wheels/ and installs it into .venv (or $NHWMM_PYTHON's environment), when its
 # sources changed since the last install: python/, the Rust crates it runs
-# (studies, cosim, fmi-layer, modelDescription, robot), Cargo.toml, Cargo.lock.
+# (studies, cosim, fmi-layer, modelDescription, robot, workspace-hack), Cargo.toml, Cargo.lock.
 # Run by tools/setup.sh and tools/test.sh; --force rebuilds and reinstalls anyway.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -15,7 +15,7 @@ if [[ ! -x "$maturin" ]]; then
 fi
 target="${CARGO_TARGET_DIR:-target}"
 stamp="$target/wheels/.installed"
-sources=(python studies cosim fmi-layer modelDescription robot Cargo.toml Cargo.lock)
+sources=(python studies cosim fmi-layer modelDescription robot workspace-hack Cargo.toml Cargo.lock)
 if [[ "${1:-}" != "--force" && -f "$stamp" ]] && "$python" -c 'import nhwmm' 2>/dev/null \
     && [[ -z "$(find "${sources[@]}" -newer "$stamp" -type f ! -name '*.pyc' -print -quit)" ]]; then
     echo "python-package: nhwmm up to date in $("$python" -c 'import sys; print(sys.prefix)')"

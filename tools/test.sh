@@ -2,7 +2,7 @@
 # THE test command of this repository (README.md, .ci/run):
 #   1. build and package every FMU into dist/          (nhwmm package)
 #   2. the Rust tests of the whole workspace            (cargo test --workspace --release)
-#   3. lints and formatting                             (cargo clippy -D warnings, cargo fmt --check)
+#   3. lints and formatting                             (cargo clippy --release -D warnings, cargo fmt --check)
 #   4. the Python package nhwmm, rebuilt if its sources changed (tools/python-package.sh),
 #      then the Python tests, which load dist/*.fmu with fmpy and fmu-manipulation-toolbox
 #      as outside users do, and run them through nhwmm   (pytest tests/python)
@@ -25,8 +25,10 @@ cargo run --release -p nhwmm-tools -- package
 step "Rust tests: cargo test --workspace --release"
 cargo test --workspace --release
 
-step "lints: cargo clippy --workspace --all-targets -- -D warnings"
-cargo clippy --workspace --all-targets -- -D warnings
+# --release: the lints reuse the build scripts and proc-macros of the release build
+# above instead of compiling them again for the dev profile
+step "lints: cargo clippy --release --workspace --all-targets -- -D warnings"
+cargo clippy --release --workspace --all-targets -- -D warnings
 
 step "formatting: cargo fmt --all --check"
 cargo fmt --all --check
