@@ -11,12 +11,12 @@ use crate::ffi::*;
 use crate::instance::{CallResult, Instance};
 use crate::logger::{to_cstring, Logger};
 use crate::machine::Call;
-use crate::model::Exported;
+use crate::model::{described, Model};
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// What `fmi2Component` points to.
-struct Component<M: Exported> {
+struct Component<M: Model> {
     instance: Instance<M>,
     /// Strings returned by `fmi2GetString` stay valid until the next call.
     strings: Vec<CString>,
@@ -39,7 +39,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// Runs `f` on the instance behind `c`, logging refusals and panics.
-unsafe fn with<M: Exported>(
+unsafe fn with<M: Model>(
     c: fmi2Component,
     call: &str,
     f: impl FnOnce(&mut Component<M>) -> CallResult,
@@ -50,7 +50,7 @@ unsafe fn with<M: Exported>(
 /// [`with`] for a call that may succeed with a status other than `fmi2OK`. The
 /// call returns `fmi2Warning` instead of `fmi2OK` if it logged a warning, and its
 /// `logCalls` trace line is logged after it, with the status it returns.
-unsafe fn with_status<M: Exported>(
+unsafe fn with_status<M: Model>(
     c: fmi2Component,
     call: &str,
     f: impl FnOnce(&mut Component<M>) -> CallResult<Status>,
@@ -120,8 +120,8 @@ pub fn get_version() -> *const c_char {
 
 /// `nhwmmModelDescription` (the project's own export): the modelDescription.xml of
 /// `M`, NUL-terminated, or null if its declaration is invalid.
-pub fn model_description_xml<M: Exported>() -> *const c_char {
-    catch_unwind(|| match M::described() {
+pub fn model_description_xml<M: Model>() -> *const c_char {
+    catch_unwind(|| match described::<M>() {
         Ok(d) => d.xml_c.as_ptr(),
         Err(_) => std::ptr::null(),
     })
@@ -133,7 +133,7 @@ pub fn model_description_xml<M: Exported>() -> *const c_char {
 ///
 /// # Safety
 /// `functions` null or valid; strings null or NUL-terminated.
-pub unsafe fn instantiate<M: Exported>(
+pub unsafe fn instantiate<M: Model>(
     instance_name: fmi2String,
     fmu_type: fmi2Type,
     guid: fmi2String,
@@ -149,7 +149,7 @@ pub unsafe fn instantiate<M: Exported>(
         // SAFETY: checked non-null; the master keeps it valid while the instance lives.
         let functions = unsafe { &*functions };
         let name = unsafe { string_arg(instance_name) };
-        let described = match M::described() {
+        let described = match described::<M>() {
             Ok(d) => d,
             Err(e) => {
                 let log = Logger::new(
@@ -245,7 +245,7 @@ fn has_uri_scheme(uri: &str) -> bool {
 ///
 /// # Safety
 /// `c` null or from `instantiate::<M>` and not yet freed.
-pub unsafe fn free_instance<M: Exported>(c: fmi2Component) {
+pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
     if c.is_null() {
         return;
     }
@@ -263,7 +263,7 @@ pub unsafe fn free_instance<M: Exported>(c: fmi2Component) {
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_debug_logging<M: Exported>(
+pub unsafe fn set_debug_logging<M: Model>(
     c: fmi2Component,
     on: fmi2Boolean,
     n: usize,
@@ -290,7 +290,7 @@ pub unsafe fn set_debug_logging<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn setup_experiment<M: Exported>(
+pub unsafe fn setup_experiment<M: Model>(
     c: fmi2Component,
     tolerance_defined: fmi2Boolean,
     tolerance: fmi2Real,
@@ -318,7 +318,7 @@ macro_rules! simple_call {
         ///
         /// # Safety
         /// See the module documentation.
-        pub unsafe fn $fn_name<M: Exported>(c: fmi2Component) -> fmi2Status {
+        pub unsafe fn $fn_name<M: Model>(c: fmi2Component) -> fmi2Status {
             unsafe {
                 with::<M>(c, $c_name, |comp| {
                     comp.instance.logger().call(|| $c_name.into());
@@ -352,7 +352,7 @@ simple_call!(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_real<M: Exported>(
+pub unsafe fn get_real<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -370,7 +370,7 @@ pub unsafe fn get_real<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_integer<M: Exported>(
+pub unsafe fn get_integer<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -388,7 +388,7 @@ pub unsafe fn get_integer<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_boolean<M: Exported>(
+pub unsafe fn get_boolean<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -407,7 +407,7 @@ pub unsafe fn get_boolean<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_string<M: Exported>(
+pub unsafe fn get_string<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -431,7 +431,7 @@ pub unsafe fn get_string<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_real<M: Exported>(
+pub unsafe fn set_real<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -457,7 +457,7 @@ pub unsafe fn set_real<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_integer<M: Exported>(
+pub unsafe fn set_integer<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -475,7 +475,7 @@ pub unsafe fn set_integer<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_boolean<M: Exported>(
+pub unsafe fn set_boolean<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -493,7 +493,7 @@ pub unsafe fn set_boolean<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_string<M: Exported>(
+pub unsafe fn set_string<M: Model>(
     c: fmi2Component,
     vr: *const fmi2ValueReference,
     n: usize,
@@ -518,7 +518,7 @@ pub unsafe fn set_string<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation; `state` null or pointing to a state pointer.
-pub unsafe fn get_fmu_state<M: Exported>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2GetFMUstate", |comp| {
             if state.is_null() {
@@ -556,7 +556,7 @@ unsafe fn state_bytes<'a>(state: fmi2FMUstate) -> CallResult<&'a [u8]> {
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_fmu_state<M: Exported>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2SetFMUstate", |comp| {
             let bytes = state_bytes(state)?;
@@ -569,10 +569,7 @@ pub unsafe fn set_fmu_state<M: Exported>(c: fmi2Component, state: fmi2FMUstate) 
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn free_fmu_state<M: Exported>(
-    c: fmi2Component,
-    state: *mut fmi2FMUstate,
-) -> fmi2Status {
+pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2FreeFMUstate", |comp| {
             comp.instance.require(Call::FreeFmuState)?;
@@ -594,7 +591,7 @@ pub unsafe fn free_fmu_state<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn serialized_fmu_state_size<M: Exported>(
+pub unsafe fn serialized_fmu_state_size<M: Model>(
     c: fmi2Component,
     state: fmi2FMUstate,
     size: *mut usize,
@@ -615,7 +612,7 @@ pub unsafe fn serialized_fmu_state_size<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn serialize_fmu_state<M: Exported>(
+pub unsafe fn serialize_fmu_state<M: Model>(
     c: fmi2Component,
     state: fmi2FMUstate,
     out: *mut fmi2Byte,
@@ -645,7 +642,7 @@ pub unsafe fn serialize_fmu_state<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn deserialize_fmu_state<M: Exported>(
+pub unsafe fn deserialize_fmu_state<M: Model>(
     c: fmi2Component,
     bytes: *const fmi2Byte,
     size: usize,
@@ -681,7 +678,7 @@ pub unsafe fn deserialize_fmu_state<M: Exported>(
 }
 
 /// Refuses a function this FMU declares it does not provide.
-unsafe fn unsupported<M: Exported>(c: fmi2Component, call: Call, why: &'static str) -> fmi2Status {
+unsafe fn unsupported<M: Model>(c: fmi2Component, call: Call, why: &'static str) -> fmi2Status {
     unsafe {
         with::<M>(c, call.name(), |comp| {
             comp.instance.require(call)?;
@@ -694,7 +691,7 @@ unsafe fn unsupported<M: Exported>(c: fmi2Component, call: Call, why: &'static s
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_directional_derivative<M: Exported>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -708,7 +705,7 @@ pub unsafe fn get_directional_derivative<M: Exported>(c: fmi2Component) -> fmi2S
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_real_input_derivatives<M: Exported>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -722,7 +719,7 @@ pub unsafe fn set_real_input_derivatives<M: Exported>(c: fmi2Component) -> fmi2S
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_real_output_derivatives<M: Exported>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -736,7 +733,7 @@ pub unsafe fn get_real_output_derivatives<M: Exported>(c: fmi2Component) -> fmi2
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn cancel_step<M: Exported>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn cancel_step<M: Model>(c: fmi2Component) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -750,7 +747,7 @@ pub unsafe fn cancel_step<M: Exported>(c: fmi2Component) -> fmi2Status {
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn do_step<M: Exported>(
+pub unsafe fn do_step<M: Model>(
     c: fmi2Component,
     t: fmi2Real,
     h: fmi2Real,
@@ -768,7 +765,7 @@ pub unsafe fn do_step<M: Exported>(
 
 /// Status queries: only `fmi2LastSuccessfulTime` and `fmi2Terminated` mean anything
 /// for a synchronous slave; the others return `fmi2Discard` as the standard says.
-unsafe fn status_query<M: Exported, T>(
+unsafe fn status_query<M: Model, T>(
     c: fmi2Component,
     call: &str,
     kind: fmi2StatusKind,
@@ -802,7 +799,7 @@ unsafe fn status_query<M: Exported, T>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_status<M: Exported>(
+pub unsafe fn get_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     out: *mut fmi2Status,
@@ -814,7 +811,7 @@ pub unsafe fn get_status<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_real_status<M: Exported>(
+pub unsafe fn get_real_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     out: *mut fmi2Real,
@@ -830,7 +827,7 @@ pub unsafe fn get_real_status<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_integer_status<M: Exported>(
+pub unsafe fn get_integer_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     out: *mut fmi2Integer,
@@ -842,7 +839,7 @@ pub unsafe fn get_integer_status<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_boolean_status<M: Exported>(
+pub unsafe fn get_boolean_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     out: *mut fmi2Boolean,
@@ -859,7 +856,7 @@ pub unsafe fn get_boolean_status<M: Exported>(
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_string_status<M: Exported>(
+pub unsafe fn get_string_status<M: Model>(
     c: fmi2Component,
     kind: fmi2StatusKind,
     out: *mut fmi2String,

@@ -16,7 +16,7 @@ use crate::model::{Described, Model};
 use crate::snapshot;
 use crate::values::{check_bounds, check_set, lookup, StepBackup, StepSettable, Value, Values};
 use model_description::ModelInfo;
-use model_description::{Causality, VarType};
+use model_description::VarType;
 use serde::{Deserialize, Serialize};
 
 /// Everything an FMU state holds.
@@ -506,15 +506,6 @@ impl<M: Model> Instance<M> {
             .variables
             .get(vr as usize)
             .map_or("?", |d| d.name)
-    }
-
-    /// Whether `vr` is an input (used by tests).
-    pub fn is_input(&self, vr: u32) -> bool {
-        self.described
-            .info
-            .variables
-            .get(vr as usize)
-            .is_some_and(|d| d.causality == Causality::Input)
     }
 
     /// Logs a refusal and maps the result to a status.

@@ -27,6 +27,6 @@ pub use declare::{BoolVar, IntVar, RealVar, StrVar};
 pub use ffi::Status;
 pub use instance::Instance;
 pub use logger::Logger;
-pub use model::{model_info, Described, Exported, Model};
+pub use model::{model_info, Described, Model};
 pub use model_description;
 pub use values::Values;

@@ -6,23 +6,13 @@
 use crate::instance::Instance;
 use crate::logger::{Logger, Sink};
 use crate::model::{Described, Model};
-use std::any::TypeId;
-use std::collections::HashMap;
-use std::sync::{Mutex, OnceLock};
 
-/// `M`'s validated declaration, built once per process and type (what
-/// `export_fmu!` keeps in a static for an exported model).
+/// `M`'s validated declaration, built once per process and type: the entry of
+/// [`crate::model::described`], the registry the C ABI of an exported model reads too.
 pub fn described<M: Model>() -> Result<&'static Described, String> {
-    type Registry = Mutex<HashMap<TypeId, &'static Result<Described, String>>>;
-    static REGISTRY: OnceLock<Registry> = OnceLock::new();
-    let mut map = REGISTRY
-        .get_or_init(Default::default)
-        .lock()
-        .map_err(|_| "the declaration registry is poisoned".to_owned())?;
-    let entry = *map
-        .entry(TypeId::of::<M>())
-        .or_insert_with(|| Box::leak(Box::new(Described::new(M::model_info()))));
-    entry.as_ref().map_err(Clone::clone)
+    crate::model::described::<M>()
+        .as_ref()
+        .map_err(Clone::clone)
 }
 
 /// A new instance called `name` of `M`, logging to `sink` (every category if

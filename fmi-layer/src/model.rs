@@ -135,29 +135,23 @@ impl Described {
     }
 }
 
-/// The model's process-wide declaration, for the C ABI ([`crate::abi`]).
-pub trait Exported: Model {
-    /// The model's declaration, validated and described once per process.
-    fn described() -> &'static Result<Described, String>;
-}
-
-/// For every model, so that [`crate::export_fmu!`] can export a model type defined in
-/// another crate (the FMU crates are thin cdylibs over the model crates, and a local
-/// `impl` of this trait for a foreign type would break the orphan rule). A Rust static
-/// cannot be generic, so the declarations sit in one registry keyed by type; it is
-/// read at `fmi2Instantiate` and by `nhwmmModelDescription`, not per step.
-impl<M: Model> Exported for M {
-    fn described() -> &'static Result<Described, String> {
-        type Registry = Vec<(TypeId, &'static Result<Described, String>)>;
-        static REGISTRY: Mutex<Registry> = Mutex::new(Vec::new());
-        let id = TypeId::of::<M>();
-        // a poisoned lock only means a model_info() panicked: the entries are whole
-        let mut registry = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
-        if let Some((_, d)) = registry.iter().find(|(t, _)| *t == id) {
-            return d;
-        }
-        let d: &'static _ = Box::leak(Box::new(Described::new(M::model_info())));
-        registry.push((id, d));
-        d
+/// `M`'s declaration, validated and described once per process: the one registry
+/// that the C ABI ([`crate::abi`], behind [`crate::export_fmu!`]) and in-process
+/// instances ([`crate::local`]) both read. A Rust static cannot be generic, so the
+/// declarations sit in one registry keyed by type (and `export_fmu!` can export a
+/// model type defined in another crate: the FMU crates are thin cdylibs over the
+/// model crates). It is read at `fmi2Instantiate`, by `nhwmmModelDescription` and
+/// when a local instance is made, not per step.
+pub fn described<M: Model>() -> &'static Result<Described, String> {
+    type Registry = Vec<(TypeId, &'static Result<Described, String>)>;
+    static REGISTRY: Mutex<Registry> = Mutex::new(Vec::new());
+    let id = TypeId::of::<M>();
+    // a poisoned lock only means a model_info() panicked: the entries are whole
+    let mut registry = REGISTRY.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, d)) = registry.iter().find(|(t, _)| *t == id) {
+        return d;
     }
+    let d: &'static _ = Box::leak(Box::new(Described::new(M::model_info())));
+    registry.push((id, d));
+    d
 }

@@ -3,7 +3,7 @@
 //! error state until fmi2Reset.
 
 use fmi_layer::ffi::*;
-use fmi_layer::{abi, Exported, Logger, Model, Values};
+use fmi_layer::{abi, Logger, Model, Values};
 use model_description::{ModelInfo, VarDecl};
 use serde::{Deserialize, Serialize};
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -90,7 +90,14 @@ fn a_panic_becomes_an_error_and_the_instance_recovers_by_reset() {
         stepFinished: None,
         componentEnvironment: std::ptr::null_mut(),
     };
-    let guid = CString::new(Panicky::described().as_ref().unwrap().guid.clone()).unwrap();
+    let guid = CString::new(
+        fmi_layer::model::described::<Panicky>()
+            .as_ref()
+            .unwrap()
+            .guid
+            .clone(),
+    )
+    .unwrap();
     unsafe {
         let c = abi::instantiate::<Panicky>(
             c"p".as_ptr(),
@@ -143,4 +150,11 @@ fn a_panic_becomes_an_error_and_the_instance_recovers_by_reset() {
         assert_eq!(abi::do_step::<Panicky>(c, 0.0, 1e-3, 0), 0);
         abi::free_instance::<Panicky>(c);
     }
+}
+
+#[test]
+fn the_c_abi_and_in_process_instances_share_one_declaration() {
+    let exported = fmi_layer::model::described::<Panicky>().as_ref().unwrap();
+    let local = fmi_layer::local::described::<Panicky>().unwrap();
+    assert!(std::ptr::eq(exported, local));
 }
