@@ -21,7 +21,7 @@
 //! device) cannot be serialized ([`Gateway::check_fmu_state`]). A state saved
 //! before `fmi2ExitInitializationMode` holds no link and restores in either mode.
 
-use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS, JOINT_NAMES};
+use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS};
 use crate::link::{BoardSample, Link, LinkConfig};
 use crate::realtime::{make_current_thread_realtime, Pacer, RtRequest};
 use crate::transport::Endpoint;
@@ -545,11 +545,6 @@ impl Gateway {
                 log.warning(&msg);
             }
         }
-    }
-
-    /// Names of the joints, in the order of every per-joint array.
-    pub fn joint_names() -> [&'static str; JOINTS] {
-        JOINT_NAMES
     }
 }
 

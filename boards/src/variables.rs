@@ -73,13 +73,10 @@ fmi_layer::variables! {
 
 /// The whole declaration of NhwmmGateway.
 pub fn model_info() -> ModelInfo {
-    let mut info = fmi_layer::model_info(
+    let mut info = fmu_common::model_info(
         "NhwmmGateway",
         "The NH-WMM prototype's encoder counter, PWM motor-controller and current-amplifier boards: emulated (co-simulation with NhwmmPlant) or reached over a byte link (TCP or serial, hardware or the board emulator)",
         Var::declarations(),
-        nhwmm_robot::cases::STEP,
-        // the default experiment is case 1 (docs/model.md §3)
-        nhwmm_robot::cases::CASES[0].stop,
     );
     info.log_categories.push(LOG_LINK);
     info.log_categories.push(LOG_REAL_TIME);

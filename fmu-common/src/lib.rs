@@ -1,6 +1,7 @@
 //! The robot's physical parameters as FMU variables (docs/model.md §1, paper Table I),
 //! declared once for both the plant and the controller's own model copy, so the
-//! two FMUs cannot disagree on a name, unit or default.
+//! two FMUs cannot disagree on a name, unit or default; and the default experiment
+//! of every FMU of the project ([`model_info`]).
 //!
 //! An FMU appends [`parameter_declarations`] after its own table and reads them
 //! back with [`read_params`], given the value reference of the first one.
@@ -41,9 +42,10 @@ pub fn parameter_declarations() -> Vec<VarDecl> {
         .collect()
 }
 
-/// The declaration of a robot FMU (NhwmmPlant, NhwmmContactPlant, NhwmmController)
-/// with all its `variables` ([`parameter_declarations`] among them) and the default
-/// experiment of case 1 (docs/model.md §3).
+/// The declaration of an FMU of the project (NhwmmPlant, NhwmmContactPlant,
+/// NhwmmController, NhwmmGateway) with all its `variables` (the robot FMUs'
+/// [`parameter_declarations`] among them) and the default experiment they all share:
+/// case 1 at the communication step of the case studies (docs/model.md §3).
 pub fn model_info(
     model_identifier: &'static str,
     description: &'static str,
