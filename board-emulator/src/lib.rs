@@ -140,15 +140,7 @@ impl EmulatorConfig {
             return Err("the watchdog timeout must be positive".into());
         }
         if let Some(p) = &self.pulse {
-            if ![p.f_x, p.f_y, p.t, p.duration]
-                .iter()
-                .all(|x| x.is_finite())
-                || p.duration < 0.0
-            {
-                return Err(format!(
-                    "the disturbance pulse {p:?} must be finite with a duration >= 0"
-                ));
-            }
+            p.check()?;
         }
         if self.rt.priority > 99 {
             return Err(format!(

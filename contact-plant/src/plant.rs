@@ -170,7 +170,7 @@ impl Model for ContactPlant {
         params.validate()?;
         let contact = read_contact(values);
         contact.validate(nhwmm_robot::cases::STEP)?;
-        let pulse = Pulse::read(values);
+        let pulse = nhwmm_plant::read_pulse(values);
         pulse.check()?;
         let q = INITIAL_COORDS.map(|v| values.real(v));
         let nu = INITIAL_SPEEDS.map(|v| values.real(v));

@@ -13,4 +13,5 @@ pub mod plant;
 #[allow(missing_docs)]
 pub mod variables;
 
-pub use plant::{Plant, Pulse};
+pub use nhwmm_robot::cases::Pulse;
+pub use plant::{read_pulse, Plant};

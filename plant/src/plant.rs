@@ -8,6 +8,7 @@ use crate::variables::{
 use fmi_layer::{Logger, Model, RealVar, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
+use nhwmm_robot::cases::Pulse;
 use nhwmm_robot::dynamics::kinetic_energy_at;
 use nhwmm_robot::integrate::{angles_at, Angles};
 use nhwmm_robot::kinematics::{q, relative_joint_angles, relative_joint_rates, Kinematics};
@@ -17,49 +18,14 @@ use nhwmm_robot::{
 };
 use serde::{Deserialize, Serialize};
 
-/// The built-in disturbance pulse of docs/model.md §2 (NhwmmContactPlant applies the
-/// same one).
-#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
-pub struct Pulse {
-    force: [f64; 2],
-    start: f64,
-    duration: f64,
-}
-
-impl Pulse {
-    /// The pulse of the parameters `F_dist_x`, `F_dist_y`, `t_dist`, `T_dist`.
-    pub fn read(values: &Values) -> Self {
-        Self {
-            force: [values.real(Var::F_dist_x), values.real(Var::F_dist_y)],
-            start: values.real(Var::t_dist),
-            duration: values.real(Var::T_dist),
-        }
-    }
-
-    /// Whether every number is finite and the duration not negative (a restored FMU
-    /// state can hold anything).
-    pub fn check(&self) -> Result<(), String> {
-        if self.force.iter().all(|f| f.is_finite())
-            && self.start.is_finite()
-            && self.duration.is_finite()
-            && self.duration >= 0.0
-        {
-            Ok(())
-        } else {
-            Err(format!("the disturbance pulse {self:?} is not finite"))
-        }
-    }
-
-    /// The force over the step starting at the master's `t_k`: the rule of
-    /// docs/model.md §2, [`nhwmm_robot::cases::Pulse::force_at`].
-    pub fn force_at(&self, t_k: f64, h: f64) -> Vector2<f64> {
-        nhwmm_robot::cases::Pulse {
-            f_x: self.force[0],
-            f_y: self.force[1],
-            t: self.start,
-            duration: self.duration,
-        }
-        .force_at(t_k, h)
+/// The disturbance pulse of the parameters `F_dist_x`, `F_dist_y`, `t_dist`,
+/// `T_dist` (docs/model.md §2; NhwmmContactPlant reads and applies the same one).
+pub fn read_pulse(values: &Values) -> Pulse {
+    Pulse {
+        f_x: values.real(Var::F_dist_x),
+        f_y: values.real(Var::F_dist_y),
+        t: values.real(Var::t_dist),
+        duration: values.real(Var::T_dist),
     }
 }
 
@@ -264,7 +230,7 @@ impl Model for Plant {
             integrator: Integrator {
                 max_substep: values.real(Var::max_substep),
             },
-            pulse: Pulse::read(values),
+            pulse: read_pulse(values),
             state,
             angles: None,
         };

@@ -84,10 +84,12 @@ impl InitialPose {
     }
 }
 
-/// The case-2 pulse on the plant (`F_dist_x`, `F_dist_y` over
-/// `[t_dist, t_dist + T_dist)`); serialized under the plant's parameter names.
+/// The disturbance pulse of docs/model.md §2 (`F_dist_x`, `F_dist_y` over
+/// `[t_dist, t_dist + T_dist)`): case 2's, and the one NhwmmPlant, NhwmmContactPlant
+/// and the board emulator apply (read once, at initialization); serialized under the
+/// plant's parameter names.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Pulse {
     /// force on the end effector, `x` [N] (`F_dist_x`)
     #[cfg_attr(feature = "serde", serde(rename = "F_dist_x"))]
@@ -104,6 +106,22 @@ pub struct Pulse {
 }
 
 impl Pulse {
+    /// Whether every number is finite and the duration not negative (parameters, or
+    /// a restored FMU state, can hold anything).
+    pub fn check(&self) -> Result<(), String> {
+        if [self.f_x, self.f_y, self.t, self.duration]
+            .iter()
+            .all(|x| x.is_finite())
+            && self.duration >= 0.0
+        {
+            Ok(())
+        } else {
+            Err(format!(
+                "the disturbance pulse {self:?} must be finite with a duration >= 0"
+            ))
+        }
+    }
+
     /// docs/model.md §2: the force over the step starting at `t_k` (length `h`):
     /// `(f_x, f_y)` if `t_dist <= t_k < t_dist + T_dist`, else zero, the edges
     /// compared with a tolerance of `1e-9 h` so that the rounding of `k h` moves no
