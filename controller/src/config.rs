@@ -23,7 +23,7 @@ fmi_layer::enumerated! {
 /// The enumerated Integers are parsed once, where the FMU reads its values.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControllerConfig {
-    /// 1 kinematic (23), 2 dynamic (input-output linearization)
+    /// kinematic (23) or dynamic (input-output linearization)
     pub null_space: NullSpace,
     /// 0 trajectories from inputs, 1..3 the case studies
     pub case: Case,

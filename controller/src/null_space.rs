@@ -39,14 +39,14 @@ pub const ARM_LAMBDA_MAX: f64 = 0.04;
 /// The null-space controller and its gains.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum NullSpaceLaw {
-    /// `null_space = 1`: (23) backstepped through a rate servo
+    /// [`NullSpace::Kinematic`](crate::config::NullSpace): (23) backstepped through a rate servo
     Kinematic {
         /// position gain `k_pb`
         k_pb: f64,
         /// rate-servo gain `k_vb`
         k_vb: f64,
     },
-    /// `null_space = 2`: input-output linearization of the look-ahead point
+    /// [`NullSpace::Dynamic`](crate::config::NullSpace): input-output linearization of the look-ahead point
     Dynamic {
         /// stiffness `Kp_B`
         kp_b: f64,

@@ -45,25 +45,29 @@ fn chain(e: &dyn std::error::Error) -> PyErr {
 
 fn null_space(x: &Bound<'_, PyAny>) -> PyResult<NullSpace> {
     let bad = || {
+        let expected: Vec<String> = NullSpace::ALL
+            .iter()
+            .map(|n| format!("\"{}\" ({})", n.name(), n.index()))
+            .collect();
         error(format!(
-            "null_space={x}: expected \"kinematic\" (1) or \"dynamic\" (2)"
+            "null_space={x}: expected {}",
+            expected.join(" or ")
         ))
     };
     if x.is_instance_of::<PyBool>() {
         return Err(bad());
     }
     if let Ok(i) = x.extract::<i64>() {
-        return match i {
-            1 => Ok(NullSpace::Kinematic),
-            2 => Ok(NullSpace::Dynamic),
-            _ => Err(bad()),
-        };
+        return i32::try_from(i)
+            .ok()
+            .and_then(NullSpace::from_index)
+            .ok_or_else(bad);
     }
-    match x.extract::<String>()?.as_str() {
-        "kinematic" => Ok(NullSpace::Kinematic),
-        "dynamic" => Ok(NullSpace::Dynamic),
-        _ => Err(bad()),
-    }
+    let name = x.extract::<String>()?;
+    NullSpace::ALL
+        .into_iter()
+        .find(|n| n.name() == name)
+        .ok_or_else(bad)
 }
 
 fn boards(name: &str) -> PyResult<Boards> {

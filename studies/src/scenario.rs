@@ -76,23 +76,38 @@ impl Case {
     }
 }
 
-/// The null-space controller (`null_space`).
+/// The null-space controller (`null_space`): the controller's
+/// [`nhwmm_controller::config::NullSpace`], which holds the codes, under the names of
+/// the command line and the file names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum NullSpace {
-    /// 1: kinematic (23), backstepped rate servo
+    /// kinematic (23), backstepped rate servo
     Kinematic,
-    /// 2: dynamic (Sarkar-Yun-Kumar input-output linearization)
+    /// dynamic (Sarkar-Yun-Kumar input-output linearization)
     Dynamic,
 }
 
 impl NullSpace {
+    /// Both laws, in the order of their codes.
+    pub const ALL: [Self; 2] = [Self::Kinematic, Self::Dynamic];
+
+    /// The controller's own value of this law.
+    fn controller(self) -> nhwmm_controller::config::NullSpace {
+        match self {
+            Self::Kinematic => nhwmm_controller::config::NullSpace::Kinematic,
+            Self::Dynamic => nhwmm_controller::config::NullSpace::Dynamic,
+        }
+    }
+
     /// The value of the controller's `null_space` parameter.
     pub fn index(self) -> i32 {
-        match self {
-            Self::Kinematic => 1,
-            Self::Dynamic => 2,
-        }
+        self.controller().code()
+    }
+
+    /// The law whose `null_space` value is `code`.
+    pub fn from_index(code: i32) -> Option<Self> {
+        Self::ALL.into_iter().find(|n| n.index() == code)
     }
 
     /// The name on the command line and in file names.
@@ -354,6 +369,18 @@ impl Variant {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_null_space_laws_are_the_controllers() {
+        let ours: Vec<_> = NullSpace::ALL.map(|n| (n.index(), n.name())).to_vec();
+        let controllers: Vec<_> = nhwmm_controller::config::NullSpace::VALUES
+            .iter()
+            .map(|(code, _, meaning)| (*code, *meaning))
+            .collect();
+        assert_eq!(ours, controllers);
+        assert_eq!(NullSpace::from_index(2), Some(NullSpace::Dynamic));
+        assert_eq!(NullSpace::from_index(3), None);
+    }
 
     #[test]
     fn case_three_places_the_look_ahead_point_outside_its_circle() {
