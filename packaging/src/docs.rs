@@ -1,49 +1,16 @@
-//! `documentation/index.html` of an FMU: what the model is, the conventions every
-//! user must know (docs/model.md §1, briefly), the model's own notes, and a table of all
+//! `documentation/index.html` of an FMU: what the model is, its section of
+//! docs/model.md §2 (and of docs/conventions.md), the robot every FMU shares
+//! (docs/model.md §1), converted from the Markdown at build time, and a table of all
 //! variables read back from the modelDescription that is in the same archive.
 
 use crate::describe::{ModelDoc, VarDoc};
+use pulldown_cmark::{html, Event, HeadingLevel, Options, Parser, Tag, TagEnd};
 use quick_xml::escape::escape as esc;
 use std::fmt::Write;
 
 const STYLE: &str = "body{font-family:sans-serif;max-width:72em;margin:2em auto;padding:0 1em;line-height:1.4}\
 table{border-collapse:collapse;font-size:90%}th,td{border:1px solid #bbb;padding:.2em .5em;text-align:left;vertical-align:top}\
 th{background:#eee}code{background:#f4f4f4}td.num{font-family:monospace}h2{margin-top:1.6em}";
-
-/// docs/model.md §1 in brief: the same for every FMU of the project.
-const CONVENTIONS: &str = r#"
-<h2>Conventions (shared by all NH-WMM FMUs)</h2>
-<ul>
-<li><b>Frames.</b> Planar robot in a horizontal plane (no gravity). World frame <i>x</i>, <i>y</i>;
-every angle is measured counter-clockwise about +<i>z</i> from the world <i>x</i> axis, in rad, and is
-never wrapped (angles are continuous over many turns). All values are SI and carry their unit in the
-modelDescription.</li>
-<li><b>Coordinates.</b> <code>q = [x_c, y_c, phi, theta_R, theta_L, theta_1, theta_2]</code>,
-independent velocities <code>nu = [dtheta_R, dtheta_L, dtheta_1, dtheta_2]</code> (paper (7)).
-<code>(x_c, y_c)</code> is the base's centre of mass, <code>phi</code> its heading.</li>
-<li><b>Base geometry.</b> The wheel axle lies a distance <code>d</code> behind the centre of mass:
-axle midpoint <code>P0 = CM - d (cos phi, sin phi)</code>; the left wheel hub is at
-<code>P0 + b (-sin phi, cos phi)</code>, the right one at <code>P0 - b (-sin phi, cos phi)</code>.
-Rolling without slip and without lateral skid gives <code>v = r (dtheta_R + dtheta_L) / 2</code> and
-<code>dphi/dt = r (dtheta_R - dtheta_L) / (2 b)</code>.</li>
-<li><b>Wheel angles.</b> <code>theta_R</code>, <code>theta_L</code> are the spins of the wheels relative
-to the chassis, positive when that wheel drives the robot forward.</li>
-<li><b>Arm angles.</b> Joint 1 sits at the look-ahead point <code>P_a = CM + L_a (cos phi, sin phi)</code>
-(outputs <code>x_a</code>, <code>y_a</code>). <code>theta_1</code>, <code>theta_2</code> are
-<b>absolute</b> link angles (from the world <i>x</i> axis, as in the paper's (8)); the joint encoders see the
-<b>relative</b> angles <code>q_1 = theta_1 - phi</code> and <code>q_2 = theta_2 - theta_1</code>.
-End-effector: <code>P_e = P_a + L_1 (cos theta_1, sin theta_1) + L_2 (cos theta_2, sin theta_2)</code>.</li>
-<li><b>Torques.</b> The motors act at the physical joints: <code>tau_R</code>, <code>tau_L</code> between
-chassis and wheel (on <code>theta_R</code>, <code>theta_L</code>); <code>tau_1</code> between chassis and
-link 1 (on <code>q_1</code>, so the chassis feels <code>-tau_1</code>); <code>tau_2</code> between link 1 and
-link 2 (on <code>q_2</code>). A positive torque drives its relative angle positive. Viscous friction
-(<code>c_w</code>, <code>c_1</code>, <code>c_2</code>) acts on the same relative rates. The external force
-<code>(F_x, F_y)</code> is in the world frame and acts at the end-effector.</li>
-<li><b>Timing.</b> Inputs are held constant over each communication step <code>[t_k, t_k + h)</code>
-(zero-order hold), and <code>t_k</code> must continue from the previous communication point. What the
-outputs read after <code>fmi2DoStep(t_k, h)</code> stand for is said in the model's section above.</li>
-</ul>
-"#;
 
 const FMI_BEHAVIOUR: &str = r#"
 <h2>FMI behaviour</h2>
@@ -60,63 +27,183 @@ restored in any instance of this same FMU (same GUID), in any process.</li>
 </ul>
 "#;
 
-const PLANT_NOTES: &str = r#"
-<h2>The plant model</h2>
-<p>The outputs read after <code>fmi2DoStep(t_k, h)</code> are the state at <code>t_k + h</code> (and what
-follows from it: <code>q_1</code>, <code>q_2</code>, <code>x_e</code>, ..., <code>kinetic_energy</code>);
-before the first step, the initial state.</p>
-<p>The projected reduced dynamics of the paper's (10), <code>H(q) dnu/dt + c(q, nu) = S(q)^T Q</code>,
-<code>dq/dt = S(q) nu</code>, with <code>H = S^T M S</code> built from the kinetic energy of the base, both
-wheels (mass at the hubs, spin inertia <code>I_w</code>, yaw inertia <code>I_m</code>) and both links.
-The initial state is set by the parameters <code>x_c0</code> ... <code>dtheta_20</code>; their defaults
-are the case-1 start of the case studies, so a run with default values is case 1.</p>
-<h3>Integrator and its accuracy</h3>
-<p>Butcher's seven-stage sixth-order Runge-Kutta method on <code>(q, nu)</code>. Each communication step <code>h</code> is
-split into <code>ceil(h / max_substep)</code> equal internal steps (parameter <code>max_substep</code>,
-default 1e-3 s: one internal step, 7 evaluations of the dynamics, per 1 ms step). Because <code>q</code> is integrated from <code>S(q) nu</code>, the nonholonomic
-constraints hold exactly at every instant. Against an independent symbolic derivation integrated with
-DOP853 at rtol = atol = 1e-12 (constant torques, 3 s from rest, 1 ms steps) the largest error of any state
-is about 3e-13. Variable communication step sizes are supported; the result depends on <code>h</code> only
-through the integrator's O(max_substep^6) error.</p>
-<h3>Disturbance pulse</h3>
-<p>The force <code>(F_dist_x, F_dist_y)</code> is added to the inputs <code>F_x</code>, <code>F_y</code> over
-every communication step whose start time <code>t_k</code> (the master's
-<code>currentCommunicationPoint</code>, never a time summed inside the FMU) satisfies
-<code>t_dist &lt;= t_k &lt; t_dist + T_dist</code>, held over that step like an input. Both edges are
-compared with a tolerance of <code>1e-9 h</code>, so <code>k h</code> rounding never moves the pulse by a
-step: <code>t_dist = 5.5</code>, <code>T_dist = 0.2</code> at <code>h = 1 ms</code> acts over exactly the
-200 steps starting at 5.500 ... 5.699 s.</p>
-<h3>Refused parameters</h3>
-<p><code>fmi2ExitInitializationMode</code> fails, with a logged reason, for parameters that are not a robot:
-non-finite values, negative masses, inertias or friction, non-positive <code>m_c</code>, <code>b</code>,
-<code>r</code>, <code>L_1</code>, <code>L_2</code>, and <code>L_a = -d</code> (the look-ahead point on the
-wheel axle, where its Jacobian is singular). <code>fmi2DoStep</code> fails if the state becomes
-non-finite.</p>
-"#;
+/// The contract, the one source of each FMU's notes and of the conventions they share.
+const MODEL_MD: &str = include_str!("../../docs/model.md");
+/// The decisions the contract leaves open: a model's own section (NhwmmPlant's
+/// integrator, accuracy and refused parameters) goes into its page too.
+const CONVENTIONS_MD: &str = include_str!("../../docs/conventions.md");
 
-const CONTROLLER_NOTES: &str = r#"
-<h2>The controller</h2>
-<p>A sampled-data controller: <code>fmi2DoStep(t_k, h)</code> samples the inputs set before the call,
-computes the torques from them and from the desired trajectory at <code>t_k</code>, and holds them over
-<code>[t_k, t_k + h)</code>; the outputs read after that call are those torques. A master steps the
-controller first and then the plant within each communication step (Gauss-Seidel); a parallel (Jacobi)
-master adds one step of delay.</p>
-"#;
+/// A section of a Markdown document: its heading's level and text, and its text from
+/// its heading up to the next heading of the same or a higher level.
+struct Section<'a> {
+    level: usize,
+    title: String,
+    /// where `text` starts in the document
+    start: usize,
+    text: &'a str,
+}
 
-const GATEWAY_NOTES: &str = r#"
-<h2>The gateway</h2>
-<p>Stands where the prototype's encoder counter board, PWM motor-controller board and current amplifiers
-stand: it converts the controller's torque commands into what the amplifiers deliver and the robot's joint
-angles into what the encoder board reports, against emulated boards (<code>mode = 0</code>, for
-co-simulation with NhwmmPlant) or boards reached over a byte link (<code>mode = 1</code>).</p>
-"#;
+/// Every section of `md` (headings found by the Markdown parser, so a `#` line in a
+/// code block is not one).
+fn sections(md: &str) -> Vec<Section<'_>> {
+    let mut heads: Vec<(usize, String, usize)> = Vec::new();
+    let mut open: Option<(usize, String, usize)> = None;
+    for (event, range) in Parser::new_ext(md, Options::ENABLE_TABLES).into_offset_iter() {
+        match event {
+            Event::Start(Tag::Heading { level, .. }) => {
+                open = Some((level as usize, String::new(), range.start));
+            }
+            Event::Text(t) | Event::Code(t) => {
+                if let Some((_, title, _)) = &mut open {
+                    title.push_str(&t);
+                }
+            }
+            Event::End(TagEnd::Heading(_)) => heads.extend(open.take()),
+            _ => {}
+        }
+    }
+    heads
+        .iter()
+        .enumerate()
+        .map(|(i, (level, title, start))| {
+            let end = heads[i + 1..]
+                .iter()
+                .find(|(l, _, _)| l <= level)
+                .map_or(md.len(), |(_, _, s)| *s);
+            Section {
+                level: *level,
+                title: title.clone(),
+                start: *start,
+                text: &md[*start..end],
+            }
+        })
+        .collect()
+}
 
-fn model_notes(id: &str) -> &'static str {
-    match id {
-        "NhwmmPlant" => PLANT_NOTES,
-        "NhwmmController" => CONTROLLER_NOTES,
-        "NhwmmGateway" => GATEWAY_NOTES,
-        _ => "",
+/// The sections of `md` whose title is `title` or ends with ` {title}` (the
+/// model identifier after the section number).
+fn find<'a>(md: &'a str, title: &str) -> Option<Section<'a>> {
+    let suffix = format!(" {title}");
+    sections(md)
+        .into_iter()
+        .find(|s| s.title == title || s.title.ends_with(&suffix))
+}
+
+/// `text` without the tables of variables `nhwmm docs` generates into docs/model.md
+/// (between `<!-- BEGIN <Id> variables` and `<!-- END` lines): the page has its own,
+/// read from the modelDescription in the same archive, and a line points there. Other
+/// generated tables (Table I) stay, without their marker lines.
+fn without_generated(text: &str) -> String {
+    let mut out = String::new();
+    let mut skip = false;
+    for line in text.lines() {
+        if line.starts_with("<!-- BEGIN") {
+            skip = line.contains(" variables ");
+            if skip {
+                out.push_str("*(The variables: the table at the end of this page.)*\n");
+            }
+        } else if line.starts_with("<!-- END") {
+            skip = false;
+        } else if !skip {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+/// `section` as HTML under an `<h2>` naming it and its source document, its
+/// sub-headings one level below, links into the repository reduced to their text
+/// (the page travels in an .fmu without the repository).
+fn render(section: &Section, source: &str, s: &mut String) {
+    let _ = writeln!(
+        s,
+        "<h2>{} <small>(docs/{source})</small></h2>",
+        esc(&section.title)
+    );
+    let body = without_generated(section.text);
+    let shift = |level: HeadingLevel| {
+        let l = (level as usize + 2).saturating_sub(section.level).min(6);
+        HeadingLevel::try_from(l).unwrap_or(HeadingLevel::H6)
+    };
+    let mut in_heading = false;
+    let mut dropped_link = false;
+    let events = Parser::new_ext(&body, Options::ENABLE_TABLES).filter_map(|e| match e {
+        // the section's own heading: the <h2> above
+        Event::Start(Tag::Heading { level, .. }) if level as usize == section.level => {
+            in_heading = true;
+            None
+        }
+        Event::End(TagEnd::Heading(level)) if in_heading && level as usize == section.level => {
+            in_heading = false;
+            None
+        }
+        _ if in_heading => None,
+        Event::Start(Tag::Heading {
+            level,
+            id,
+            classes,
+            attrs,
+        }) => Some(Event::Start(Tag::Heading {
+            level: shift(level),
+            id,
+            classes,
+            attrs,
+        })),
+        Event::End(TagEnd::Heading(level)) => Some(Event::End(TagEnd::Heading(shift(level)))),
+        Event::Start(Tag::Link { ref dest_url, .. }) if !dest_url.contains("://") => {
+            dropped_link = true;
+            None
+        }
+        Event::End(TagEnd::Link) if dropped_link => {
+            dropped_link = false;
+            None
+        }
+        e => Some(e),
+    });
+    html::push_html(s, events);
+}
+
+/// docs/model.md §2's introduction, this model's section of §2 and of
+/// docs/conventions.md, if it has them, then what every FMU shares: docs/model.md §1
+/// (the robot) and docs/conventions.md §1.
+fn model_sections(id: &str, s: &mut String) {
+    s.push_str("<p>The sections below are the project's documents (docs/model.md, the contract; docs/conventions.md, the decisions it leaves open); a § number refers to docs/model.md.</p>\n");
+    let model_md = sections(MODEL_MD);
+    // §2's introduction, what every FMU shares (timing, units), before its first subsection
+    if let Some(fmus) = model_md
+        .iter()
+        .find(|s| s.level == 2 && s.title.starts_with("§2 "))
+    {
+        let end = sections(fmus.text)
+            .iter()
+            .find(|sub| sub.level > fmus.level)
+            .map_or(fmus.text.len(), |sub| sub.start);
+        let intro = Section {
+            text: &fmus.text[..end],
+            title: fmus.title.clone(),
+            ..*fmus
+        };
+        render(&intro, "model.md", s);
+    }
+    if let Some(section) = find(MODEL_MD, id) {
+        render(&section, "model.md", s);
+    }
+    if let Some(section) = find(CONVENTIONS_MD, id) {
+        render(&section, "conventions.md", s);
+    }
+    if let Some(robot) = model_md
+        .iter()
+        .find(|s| s.level == 2 && s.title.starts_with("§1 "))
+    {
+        render(robot, "model.md", s);
+    }
+    // what docs/conventions.md decides for every FMU (angles never wrapped, units)
+    if let Some(shared) = sections(CONVENTIONS_MD)
+        .into_iter()
+        .find(|s| s.level == 2 && s.title.starts_with("1. "))
+    {
+        render(&shared, "conventions.md", s);
     }
 }
 
@@ -189,8 +276,7 @@ pub fn index_html(doc: &ModelDoc) -> String {
         );
     }
     s.push_str("</table>\n");
-    s.push_str(model_notes(&doc.model_identifier));
-    s.push_str(CONVENTIONS);
+    model_sections(&doc.model_identifier, &mut s);
     s.push_str(FMI_BEHAVIOUR);
     if !doc.log_categories.is_empty() {
         s.push_str("<h3>Log categories</h3>\n<ul>\n");
@@ -218,17 +304,68 @@ mod tests {
     use super::*;
     use crate::describe::fixture;
 
-    #[test]
-    fn escapes_and_lists_every_variable() {
-        let doc = fixture::doc(
+    fn page(id: &str) -> String {
+        let mut doc = fixture::doc(
             "a <b> & c",
             vec![fixture::var("tau_R", "input", "N.m", "0", "torque")],
         );
-        let html = index_html(&doc);
+        doc.model_identifier = id.into();
+        index_html(&doc)
+    }
+
+    #[test]
+    fn escapes_and_lists_every_variable() {
+        let html = page("NhwmmPlant");
         assert!(html.contains("a &lt;b&gt; &amp; c"));
         assert!(html.contains("<code>tau_R</code>"));
         assert!(html.contains("N.m"));
-        assert!(html.contains("Disturbance pulse"));
-        assert!(html.contains("absolute</b> link angles"));
+    }
+
+    #[test]
+    fn each_fmu_gets_its_sections_of_the_docs_and_the_robot() {
+        for (id, own) in [
+            ("NhwmmPlant", "<h2>§2.1 NhwmmPlant"),
+            ("NhwmmController", "<h2>§2.2 NhwmmController"),
+            ("NhwmmGateway", "<h2>§2.3 NhwmmGateway"),
+            ("NhwmmContactPlant", "<h2>§2.4 NhwmmContactPlant"),
+        ] {
+            let html = page(id);
+            assert!(html.contains(own), "{id}");
+            assert!(html.contains("<h2>§2 The FMUs"), "{id}");
+            assert!(html.contains("(zero-order hold)"), "{id}");
+            assert!(html.contains("<h2>§1 The robot"), "{id}");
+            assert!(
+                html.contains("<h3>§1.1 Frames, coordinates, signs</h3>"),
+                "{id}"
+            );
+            assert!(
+                html.contains("<strong>absolute</strong> link angles"),
+                "{id}"
+            );
+            assert!(html.contains("angles are never\nwrapped"), "{id}");
+            // the page's own variable table only, not docs/model.md's generated ones
+            // (Table I of §1.8 stays: a table of the parameters' meaning)
+            assert_eq!(html.matches("<th>causality</th>").count(), 1, "{id}");
+            assert!(!html.contains("BEGIN"), "{id}");
+            // links into the repository are reduced to their text
+            assert!(!html.contains("href=\"contact.md\""), "{id}");
+            assert!(!html.contains("href=\"conventions.md\""), "{id}");
+        }
+        let plant = page("NhwmmPlant");
+        assert!(plant.contains("<strong>The disturbance pulse.</strong>"));
+        assert!(plant.contains("<h2>3. NhwmmPlant <small>(docs/conventions.md)</small></h2>"));
+        assert!(plant.contains("<strong>Integrator.</strong>"));
+        assert!(!page("NhwmmController").contains("<strong>Integrator.</strong>"));
+    }
+
+    #[test]
+    fn sections_end_at_the_next_heading_of_their_level() {
+        let md = "# A\n\n## §1 B\n\nb\n\n```sh\n# not a heading\n```\n\n### §1.1 C\n\nc\n\n## §2 D\n\nd\n";
+        let b = find(md, "B").unwrap();
+        assert_eq!(b.level, 2);
+        assert!(b.text.starts_with("## §1 B") && b.text.contains("### §1.1 C"));
+        assert!(b.text.contains("# not a heading") && !b.text.contains("## §2 D"));
+        assert_eq!(find(md, "C").unwrap().text, "### §1.1 C\n\nc\n\n");
+        assert!(find(md, "E").is_none());
     }
 }

@@ -60,10 +60,10 @@ def test_archive_layout_and_documentation(any_fmu):
     assert all(i.date_time == (1980, 1, 1, 0, 0, 0) for i in infos)  # reproducible archive
     for v in md.modelVariables:
         assert f"<code>{v.name}</code>" in html, v.name
-    for topic in ("absolute</b> link angles", "zero-order hold", md.guid):
+    for topic in ("<strong>absolute</strong> link angles", "zero-order hold", md.guid):
         assert topic in html, topic
     if identifier == "NhwmmPlant":
-        for topic in ("Disturbance pulse", "Runge-Kutta", "1e-9 h"):
+        for topic in ("The disturbance pulse", "Runge-Kutta", "1e-9 h"):
             assert topic in html, topic
 
 
