@@ -761,24 +761,35 @@ mod tests {
         }
     }
 
-    /// Weight 5 (6.2 million triples against 56 thousand pairs): a few seconds
-    /// unoptimized, so on demand: `cargo test --release -p nhwmm-protocol -- --ignored`.
+    /// Weight 5: no XOR of three syndromes is that of a pair (6.3 million triples
+    /// against 56 thousand pairs, found through a bitmap of the pairs' low 24 bits
+    /// and a binary search among the sorted pairs: a fraction of a second).
     #[test]
-    #[ignore]
     fn crc_detects_every_error_of_five_bits_in_the_longest_body() {
-        use std::collections::HashMap;
         let syn = syndromes();
-        let mut pairs: HashMap<u32, (usize, usize)> = HashMap::new();
+        let mut pairs: Vec<(u32, usize, usize)> = Vec::new();
         for i in 0..syn.len() {
             for j in i + 1..syn.len() {
-                pairs.insert(syn[i] ^ syn[j], (i, j));
+                pairs.push((syn[i] ^ syn[j], i, j));
             }
+        }
+        pairs.sort_unstable();
+        let keys: Vec<u32> = pairs.iter().map(|p| p.0).collect();
+        const LOW: u32 = (1 << 24) - 1;
+        let mut seen = vec![0u64; (LOW as usize + 1) / 64];
+        for &x in &keys {
+            seen[(x & LOW) as usize / 64] |= 1 << (x & 63);
         }
         for i in 0..syn.len() {
             for j in i + 1..syn.len() {
+                let ij = syn[i] ^ syn[j];
                 for k in j + 1..syn.len() {
-                    let x = syn[i] ^ syn[j] ^ syn[k];
-                    if let Some(&(a, b)) = pairs.get(&x) {
+                    let x = ij ^ syn[k];
+                    if seen[(x & LOW) as usize / 64] & (1 << (x & 63)) == 0 {
+                        continue;
+                    }
+                    if let Ok(n) = keys.binary_search(&x) {
+                        let (_, a, b) = pairs[n];
                         // pairs are unique (4-bit test), so an overlap means a lower weight
                         assert!(
                             [a, b].iter().any(|p| [i, j, k].contains(p)),
