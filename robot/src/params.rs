@@ -96,9 +96,16 @@ impl Params {
     }
 
     /// Rejects parameters for which the model is not a physical robot: every value
-    /// finite, masses and lengths positive, inertias and friction non-negative, the
-    /// reduced inertia matrix positive definite, and `L_a != -d` (paper section IV:
+    /// finite; `m_c`, `b`, `r`, `L_1`, `L_2` positive; the other masses, the inertias
+    /// and the friction coefficients non-negative; and `L_a != -d` (paper section IV:
     /// there the look-ahead Jacobian (4) is singular).
+    ///
+    /// It does not check that the reduced inertia matrix `H` of (10) is positive
+    /// definite: that depends on the configuration too (links with neither mass nor
+    /// inertia leave it singular everywhere, some mass distributions only at some arm
+    /// angles). [`crate::dynamics::ReducedDynamics::solve`] refuses an `H` that is not,
+    /// wherever it is evaluated: NhwmmPlant checks the initial state at
+    /// initialization, and a step that meets one fails.
     pub fn validate(&self) -> Result<(), String> {
         let named = PARAMETERS.map(|info| (info, info.value(self)));
         for (info, value) in named {
