@@ -23,7 +23,8 @@ import pytest
 
 import conftest
 
-nhwmm = pytest.importorskip("nhwmm", reason="the nhwmm package is not installed: run tools/setup.sh")
+# a missing package fails the run (tools/setup.sh installs it), never skips this file
+import nhwmm
 
 CASE1 = ("kinematic", "dynamic")
 

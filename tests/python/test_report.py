@@ -3,10 +3,10 @@ with a ``step`` block: one row per period in ms, both laws, and its finding."""
 
 import pathlib
 
-import pytest
+# pinned in tools/requirements.txt: a missing one fails the run, never skips this file
+import pandas as pd
 
-pd = pytest.importorskip("pandas")
-from nhwmm import report  # noqa: E402
+from nhwmm import report
 
 
 def test_the_step_block_is_a_table_in_ms_with_a_finding(tmp_path):
