@@ -783,8 +783,8 @@ mod tests {
         for i in 0..syn.len() {
             for j in i + 1..syn.len() {
                 let ij = syn[i] ^ syn[j];
-                for k in j + 1..syn.len() {
-                    let x = ij ^ syn[k];
+                for (k, &sk) in syn.iter().enumerate().skip(j + 1) {
+                    let x = ij ^ sk;
                     if seen[(x & LOW) as usize / 64] & (1 << (x & 63)) == 0 {
                         continue;
                     }
