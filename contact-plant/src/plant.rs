@@ -279,7 +279,7 @@ impl Model for ContactPlant {
     fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String> {
         let params = fmu_common::read_params(values, FIRST_PARAMETER);
         let contact = read_contact(values);
-        let pulse = Pulse::read(values);
+        let pulse = nhwmm_plant::read_pulse(values);
         check(&params, &contact, &pulse)?;
         let q = INITIAL_COORDS.map(|v| values.real(v));
         let nu = INITIAL_SPEEDS.map(|v| values.real(v));
