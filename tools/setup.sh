@@ -2,10 +2,12 @@
 # Prepares a machine (Debian 12) for the build, the main job and the tests; safe to
 # run again (it only installs what is missing).
 #   - Debian packages: a C toolchain and libclang (fmi-sys runs bindgen and cc),
-#     binutils (objcopy strips the FMU binaries), python3 with venv; with --bench
+#     binutils (objcopy strips the FMU binaries), python3 with venv, libtbb12 (the
+#     Ecos engine of ecospy links it: tests/python/test_engines.py); with --bench
 #     also valgrind (docs/benchmarks.md)
 #   - .venv: a Python virtual environment with the pinned packages of
-#     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest, and
+#     tools/requirements.txt (fmpy, fmu-manipulation-toolbox, numpy, pytest, the
+#     co-simulation engines ecospy and libcosimpy, and
 #     cargo-zigbuild + ziglang, which build the FMU binaries for glibc 2.17; maturin;
 #     mujoco, whose libmujoco.so.3.17.0 NhwmmContactPlant links and ships)
 #   - .venv/mujoco: libmujoco.so and libmujoco.so.3.17.0, links into the mujoco
@@ -16,7 +18,7 @@
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
-packages=(build-essential binutils pkg-config libclang-dev python3 python3-venv python3-pip)
+packages=(build-essential binutils pkg-config libclang-dev python3 python3-venv python3-pip libtbb12)
 if [[ "${1:-}" == "--bench" ]]; then
     packages+=(valgrind)
 fi
@@ -64,7 +66,7 @@ if [[ ! -f "$stamp" ]] || ! cmp -s tools/requirements.txt "$stamp"; then
 else
     echo "setup: Python packages in $venv up to date"
 fi
-"$venv/bin/python" -c 'import fmpy, fmu_manipulation_toolbox, numpy, pytest; print("setup: fmpy", fmpy.__version__, "| numpy", numpy.__version__, "| pytest", pytest.__version__)'
+"$venv/bin/python" -c 'import fmpy, fmu_manipulation_toolbox, numpy, pytest, ecospy, libcosimpy; print("setup: fmpy", fmpy.__version__, "| numpy", numpy.__version__, "| pytest", pytest.__version__, "| ecospy and libcosimpy import")'
 # mujoco-rs links `-lmujoco` from MUJOCO_DYNAMIC_LINK_DIR (.cargo/config.toml): the
 # wheel ships only the versioned name, so give it both, under a path that does not
 # name the Python version

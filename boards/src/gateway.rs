@@ -591,6 +591,29 @@ mod tests {
         assert_eq!(v.integer(Var::frame_errors), 0);
     }
 
+    /// Before any input is set, the encoder outputs are the counts of case 1's
+    /// initial pose (the angle inputs' starts), within one count of the angles: what
+    /// an importer reading outputs in initialization mode passes on to the controller.
+    #[test]
+    fn the_initial_encoder_outputs_are_those_of_case_1s_pose() {
+        let mut v = values();
+        init(&mut v);
+        let pose = nhwmm_robot::cases::CASES[0].pose;
+        let (q1, q2) = nhwmm_robot::kinematics::relative_joint_angles(&pose.state().q);
+        assert!(q2.abs() > 0.1, "case 1's arm is not folded: q_2 = {q2}");
+        let c = BoardConfig::default();
+        for (j, (enc, q)) in [(Var::q_1_enc, q1), (Var::q_2_enc, q2)]
+            .into_iter()
+            .enumerate()
+        {
+            let j = j + 2;
+            assert_eq!(v.integer(COUNT[j]), c.count(j, q));
+            let e = v.real(enc);
+            assert!(e <= q && q - e < 1.0 / c.counts_per_rad(j), "{e} vs {q}");
+        }
+        assert_eq!(v.real(Var::theta_R_enc), 0.0);
+    }
+
     #[test]
     fn encoder_delay_shifts_the_samples() {
         for delay in 0..=2 {

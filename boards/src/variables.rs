@@ -10,6 +10,16 @@ fn b() -> BoardConfig {
     BoardConfig::default()
 }
 
+/// The relative joint angles `(q_1, q_2)` of case 1's initial pose (docs/model.md §3),
+/// the plant's initial outputs by default: the angle inputs start there, so the
+/// encoder outputs an importer reads before it has set any input (libcosim and Ecos
+/// read every FMU's outputs in initialization mode before the first exchange) are
+/// those of the robot's initial pose, not a folded arm at `q_2 = 0` that the
+/// controller refuses.
+fn initial_joint_angles() -> (f64, f64) {
+    nhwmm_robot::kinematics::relative_joint_angles(&nhwmm_robot::cases::CASES[0].pose.state().q)
+}
+
 /// Log categories of this FMU beyond the standard ones (off unless debug logging).
 pub const LOG_LINK: (&str, &str) = (
     "logLink",
@@ -26,8 +36,8 @@ fmi_layer::variables! {
         tau_2_cmd = input_real("N.m", 0.0, "Torque command for the joint 2 motor (controller output tau_2)"),
         theta_R = input_real("rad", 0.0, "True right wheel angle, from the plant (emulated mode; unused in link mode)"),
         theta_L = input_real("rad", 0.0, "True left wheel angle, from the plant (emulated mode; unused in link mode)"),
-        q_1 = input_real("rad", 0.0, "True joint 1 relative angle, from the plant (emulated mode; unused in link mode)"),
-        q_2 = input_real("rad", 0.0, "True joint 2 relative angle, from the plant (emulated mode; unused in link mode)"),
+        q_1 = input_real("rad", initial_joint_angles().0, "True joint 1 relative angle, from the plant (emulated mode; unused in link mode); starts at case 1's initial pose"),
+        q_2 = input_real("rad", initial_joint_angles().1, "True joint 2 relative angle, from the plant (emulated mode; unused in link mode); starts at case 1's initial pose"),
 
         // outputs, held over [t_k, t_k + h) after doStep(t_k)
         tau_R = output_real("N.m", "Torque the right wheel amplifier delivers (to the plant)"),

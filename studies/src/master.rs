@@ -1,9 +1,10 @@
 //! `nhwmm run`'s co-simulation of a case variant: the packaged `.fmu` files loaded
 //! through rust-fmi as an outside tool loads them, wired by [`crate::coupling`]
 //! (step order, timing, connections), run by nhwmm-cosim's Gauss-Seidel master at
-//! the variant's communication step (default 1 ms, docs/cosimulation.md).
+//! the variant's communication step (default 1 ms, docs/cosimulation.md), or by its
+//! Jacobi master ([`MasterAlgorithm::Jacobi`], `nhwmm run --master jacobi`).
 //!
-//! Per communication step `k` (`t_k = k h`), for each FMU in
+//! Gauss-Seidel: per communication step `k` (`t_k = k h`), for each FMU in
 //! [`crate::coupling::Boards::step_order`] (controller, [gateway,] plant): set its
 //! inputs from the latest outputs of their sources, `fmi2DoStep(t_k, h)`, read its
 //! outputs. So the controller samples the plant's state at `t_k` and the plant
@@ -14,9 +15,9 @@ use crate::coupling::Role;
 use crate::error::{bail, Error, Result};
 use crate::fmu::{value_text, Fmu};
 use crate::pool;
-use crate::scenario::Variant;
+use crate::scenario::{MasterAlgorithm, Variant};
 use crate::table::Table;
-use nhwmm_cosim::{Algorithm, Recorder, Slave, SlaveId, System};
+use nhwmm_cosim::{Recorder, Slave, SlaveId, System};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -171,7 +172,7 @@ impl Master {
         let (system, _) = made?;
         let inner = nhwmm_cosim::Master::new(
             system,
-            Algorithm::GaussSeidel,
+            variant.master.algorithm(),
             variant.step,
             variant.stop,
             Recorder::all(),
@@ -256,8 +257,12 @@ impl Master {
     fn comments(&self) -> Vec<String> {
         let mut v = vec![
             format!(
-                "{} run by `nhwmm run` (Gauss-Seidel master through rust-fmi, docs/cosimulation.md)",
-                self.variant.describe()
+                "{} run by `nhwmm run` ({} master through rust-fmi, docs/cosimulation.md)",
+                self.variant.describe(),
+                match self.variant.master {
+                    MasterAlgorithm::GaussSeidel => "Gauss-Seidel",
+                    MasterAlgorithm::Jacobi => "Jacobi",
+                }
             ),
             format!(
                 "step order per communication step: {}",

@@ -134,6 +134,39 @@ impl Sensing {
     }
 }
 
+/// The co-simulation master of a run (`nhwmm run --master`, docs/cosimulation.md
+/// section 1): nhwmm-cosim's two algorithms, with its initialization in both.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum MasterAlgorithm {
+    /// Per step, controller, [gateway,] plant in turn, each on the outputs of
+    /// this step of those before it (no step of delay from the controller on).
+    #[default]
+    GaussSeidel,
+    /// Per step, every FMU on the outputs of the previous exchange (at the first
+    /// step: the outputs after initialization), all step, then all outputs are read:
+    /// the scheme of OMSimulator, Ecos, libcosim and fmpy's `simulate_ssp`.
+    Jacobi,
+}
+
+impl MasterAlgorithm {
+    /// The name on the command line and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::GaussSeidel => "gauss-seidel",
+            Self::Jacobi => "jacobi",
+        }
+    }
+
+    /// nhwmm-cosim's algorithm.
+    pub fn algorithm(self) -> nhwmm_cosim::Algorithm {
+        match self {
+            Self::GaussSeidel => nhwmm_cosim::Algorithm::GaussSeidel,
+            Self::Jacobi => nhwmm_cosim::Algorithm::Jacobi,
+        }
+    }
+}
+
 /// One co-simulation run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Variant {
@@ -159,6 +192,8 @@ pub struct Variant {
     /// (default: the cases' [`STEP`], 1 ms); the gateway's `encoder_delay` counts
     /// these steps
     pub step: f64,
+    /// the master (default: Gauss-Seidel)
+    pub master: MasterAlgorithm,
     /// Further start values `(FMU, name, text)`, set after the variant's own and
     /// parsed by the variable's type (`--set`, gain studies).
     #[serde(skip)]
@@ -191,6 +226,7 @@ impl Variant {
             plant: Plant::Ideal,
             stop: case.stop,
             step: STEP,
+            master: MasterAlgorithm::GaussSeidel,
             overrides: vec![],
         })
     }
@@ -222,7 +258,7 @@ impl Variant {
 
     /// The file stem: `dynamic`, `kinematic-emulated`, `dynamic-encoders`,
     /// `dynamic-contact`, `kinematic-contact-mu0.3`, `kinematic-step0.002`,
-    /// `kinematic-undisturbed`, ...
+    /// `dynamic-jacobi`, `kinematic-undisturbed`, ...
     pub fn name(&self) -> String {
         let mut s = self.null_space.name().to_owned();
         if self.boards != Boards::Ideal {
@@ -241,6 +277,10 @@ impl Variant {
         }
         if self.step != STEP {
             s += &format!("-step{}", self.step);
+        }
+        if self.master != MasterAlgorithm::GaussSeidel {
+            s += "-";
+            s += self.master.name();
         }
         if self.undisturbed {
             s += "-undisturbed";
@@ -347,6 +387,9 @@ impl Variant {
             s += &format!(", {}.{n} = {x}", self.id(*r));
         }
         s += &format!(", {} s at {} ms steps", self.stop, millis(self.step));
+        if self.master != MasterAlgorithm::GaussSeidel {
+            s += &format!(", {} master", self.master.name());
+        }
         s
     }
 }

@@ -4,7 +4,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use nhwmm_tools::coupling::{Boards, Plant};
 use nhwmm_tools::master::FmuPaths;
-use nhwmm_tools::scenario::{NullSpace, Sensing};
+use nhwmm_tools::scenario::{MasterAlgorithm, NullSpace, Sensing};
 use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
@@ -80,7 +80,7 @@ enum Command {
         compare: Option<PathBuf>,
     },
     /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
-    /// Gauss-Seidel master; write <variant>.csv, <variant>.gif (the animation),
+    /// Gauss-Seidel (or --master jacobi) master; write <variant>.csv, <variant>.gif (the animation),
     /// metrics.json and case<N>.png.
     Run {
         /// The case study: 1, 2 or 3 (docs/model.md §3).
@@ -119,6 +119,12 @@ enum Command {
         /// identifier of an FMU in the run: NhwmmContactPlant.mu=0.5 with --plant contact.
         #[arg(long = "set", value_name = "FMU.NAME=VALUE")]
         set: Vec<String>,
+        /// The co-simulation master: gauss-seidel (controller, [gateway,] plant in turn
+        /// within a step) or jacobi (every FMU on the others' outputs of the previous
+        /// step, as OMSimulator, Ecos, libcosim and fmpy's simulate_ssp run the SSPs;
+        /// docs/cosimulation.md). Non-default: "-jacobi" in the output names.
+        #[arg(long, value_enum, default_value_t = MasterAlgorithm::GaussSeidel)]
+        master: MasterAlgorithm,
         /// Write no files (CSV, JSON, PNG): for timing the master.
         #[arg(long, alias = "quiet")]
         no_output: bool,
@@ -343,6 +349,7 @@ fn run(cli: Cli) -> Result<()> {
             stop,
             step,
             set,
+            master,
             no_output,
             dist,
             emulator,
@@ -366,7 +373,8 @@ fn run(cli: Cli) -> Result<()> {
                     .collect::<Result<_, _>>()?,
             };
             let mut outcomes = vec![];
-            for v in study::variants(&opts)? {
+            for mut v in study::variants(&opts)? {
+                v.master = master;
                 let o = study::run_variant(&v, &opts)?;
                 print_outcome(&o);
                 outcomes.push(o);

@@ -6,11 +6,16 @@
 //!
 //! Each system carries OMSimulator's annotation (SSP's extension mechanism, ignored
 //! by other tools): its command line needs it to choose a master, a fixed-step one at
-//! the communication step [`STEP`].
+//! the communication step [`STEP`]; the default experiment carries OMSimulator's
+//! result annotation (without it OMSimulator warns on every load). Every system name
+//! is an identifier, as OMSimulator requires ([`SystemSpec::name`]).
 //!
 //! No parameter bindings: the FMUs' defaults are case 1 (dynamic null space,
-//! odometry and estimated rates, emulated boards), and fmpy's `simulate_ssp` would
-//! ignore bindings anyway; a tool sets other start values itself (README.md).
+//! odometry and estimated rates, emulated boards), i.e. `nhwmm run --case 1
+//! --null-space dynamic --sensing encoders` (said in the virtual prototypes'
+//! descriptions, whose connections also carry the plant's rates and pose), and
+//! fmpy's `simulate_ssp` would ignore bindings anyway; a tool sets other start
+//! values itself (README.md).
 //!
 //! Here, in the CLI's crate, because it is the one crate above both of its sources:
 //! the wiring is the studies' ([`crate::coupling`], from nhwmm-studies) and the zip the
@@ -20,7 +25,7 @@
 use crate::coupling::{Boards, Plant, Role};
 use crate::error::{bail, Error, Result};
 use crate::fmu::{Fmu, Kind};
-use crate::scenario::STEP;
+use crate::scenario::{Case, STEP};
 use serde::Serialize;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -32,6 +37,8 @@ const OMS: &str =
     "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd";
 /// OMSimulator's default tolerances (unused by a fixed-step master, but it writes them).
 const OMS_TOLERANCE: f64 = 1e-4;
+/// OMSimulator's default result buffer (steps held before a write).
+const OMS_BUFFER_SIZE: u32 = 10;
 
 /// Outputs offered as connectors beyond the connected ones, so that an SSP
 /// master records the paths and the errors.
@@ -77,34 +84,36 @@ struct System<'a> {
     connections: Connections,
     /// Last in `ssd:System`: the SSP 1.0 schema's sequence (TSystem) ends with it.
     #[serde(rename = "ssd:Annotations")]
-    annotations: Annotations,
+    annotations: Annotations<SystemInformation>,
 }
 
 /// `<ssd:Annotations><ssc:Annotation type="org.openmodelica"><oms:Annotations>
-/// <oms:SimulationInformation><oms:FixedStepMaster .../>`, OMSimulator's choice of
-/// master for a system.
+/// <oms:SimulationInformation ...>`: OMSimulator's annotation, of a system
+/// ([`SystemInformation`]: its master) or of the default experiment
+/// ([`ResultInformation`]: its result file), as OMSimulator writes them itself.
 #[derive(Serialize)]
-struct Annotations {
+struct Annotations<T> {
     #[serde(rename = "ssc:Annotation")]
-    annotation: Annotation,
+    annotation: Annotation<T>,
 }
 
 #[derive(Serialize)]
-struct Annotation {
+struct Annotation<T> {
     #[serde(rename = "@type")]
     kind: &'static str,
     #[serde(rename = "oms:Annotations")]
-    oms: OmsAnnotations,
+    oms: OmsAnnotations<T>,
 }
 
 #[derive(Serialize)]
-struct OmsAnnotations {
+struct OmsAnnotations<T> {
     #[serde(rename = "oms:SimulationInformation")]
-    simulation_information: SimulationInformation,
+    simulation_information: T,
 }
 
+/// A system's: `<oms:FixedStepMaster .../>`.
 #[derive(Serialize)]
-struct SimulationInformation {
+struct SystemInformation {
     #[serde(rename = "oms:FixedStepMaster")]
     master: FixedStepMaster,
 }
@@ -121,24 +130,59 @@ struct FixedStepMaster {
     relative_tolerance: f64,
 }
 
-impl Annotations {
-    /// OMSimulator's fixed-step master ("oms-ma") at step `h`.
-    fn fixed_step(h: f64) -> Self {
+/// The default experiment's: where OMSimulator writes its results (without it,
+/// every load warns "Wrong/deprecated content detected").
+#[derive(Serialize)]
+struct ResultInformation {
+    #[serde(rename = "@resultFile")]
+    result_file: String,
+    /// 0: every communication point
+    #[serde(rename = "@loggingInterval")]
+    logging_interval: f64,
+    #[serde(rename = "@bufferSize")]
+    buffer_size: u32,
+    /// every signal
+    #[serde(rename = "@signalFilter")]
+    signal_filter: &'static str,
+}
+
+impl<T> Annotations<T> {
+    fn openmodelica(simulation_information: T) -> Self {
         Self {
             annotation: Annotation {
                 kind: "org.openmodelica",
                 oms: OmsAnnotations {
-                    simulation_information: SimulationInformation {
-                        master: FixedStepMaster {
-                            description: "oms-ma",
-                            step_size: h,
-                            absolute_tolerance: OMS_TOLERANCE,
-                            relative_tolerance: OMS_TOLERANCE,
-                        },
-                    },
+                    simulation_information,
                 },
             },
         }
+    }
+}
+
+impl Annotations<SystemInformation> {
+    /// OMSimulator's fixed-step master ("oms-ma") at step `h`.
+    fn fixed_step(h: f64) -> Self {
+        Self::openmodelica(SystemInformation {
+            master: FixedStepMaster {
+                description: "oms-ma",
+                step_size: h,
+                absolute_tolerance: OMS_TOLERANCE,
+                relative_tolerance: OMS_TOLERANCE,
+            },
+        })
+    }
+}
+
+impl Annotations<ResultInformation> {
+    /// Every signal at every communication point into `<system>_res.mat`
+    /// (OMSimulator's own default name).
+    fn results(system: &str) -> Self {
+        Self::openmodelica(ResultInformation {
+            result_file: format!("{system}_res.mat"),
+            logging_interval: 0.0,
+            buffer_size: OMS_BUFFER_SIZE,
+            signal_filter: ".*",
+        })
     }
 }
 
@@ -209,12 +253,21 @@ struct DefaultExperiment {
     start: f64,
     #[serde(rename = "@stopTime")]
     stop: f64,
+    /// the only element of `ssd:DefaultExperiment` in SSP 1.0 (TDefaultExperiment)
+    #[serde(rename = "ssd:Annotations")]
+    annotations: Annotations<ResultInformation>,
 }
 
 /// An SSP of one topology.
 pub struct SystemSpec {
-    /// `NhwmmVP`, `NhwmmHIL`, `NhwmmVP-contact`, `NhwmmHIL-contact`
+    /// The system's name (and the SSD's): an identifier `^[a-zA-Z][a-zA-Z0-9_]*$`,
+    /// as OMSimulator requires of every name (it aborts on others):
+    /// `NhwmmVP`, `NhwmmHIL`, `NhwmmVP_contact`, `NhwmmHIL_contact`.
     pub name: &'static str,
+    /// The archive's file stem, `<file>.ssp`: the system's name, but for the contact
+    /// variants, whose archives keep the names they shipped with
+    /// (`NhwmmVP-contact.ssp`, `NhwmmHIL-contact.ssp`).
+    pub file: &'static str,
     /// the topology (its connections are [`Boards::connections`])
     pub boards: Boards,
     /// the plant FMU (the contact variants: NhwmmContactPlant, same connections)
@@ -231,28 +284,53 @@ impl SystemSpec {
     }
 }
 
+/// What the virtual prototypes' controller senses, said in their descriptions: the
+/// connections carry the plant's rates and pose, but the controller's defaults
+/// (`pose_source = rate_source = 0`) use odometry and estimated rates, like the HIL
+/// systems; `nhwmm run --case 1` (ideal boards) senses ideally unless given
+/// `--sensing encoders`.
+macro_rules! vp_sensing {
+    () => {
+        "the plant's encoder angles, rates and pose are connected to the controller, whose defaults (pose_source = rate_source = 0) use the angles alone (odometry, estimated rates: nhwmm run --case 1 --sensing encoders); set NhwmmController.pose_source = rate_source = 1 for the plant's rates and pose (nhwmm run --case 1, ideal sensing)"
+    };
+}
+const VP_DESCRIPTION: &str = concat!(
+    "Virtual prototype: NhwmmController and NhwmmPlant, torques to the plant; ",
+    vp_sensing!(),
+    "; 1 ms communication step; FMU defaults = case 1"
+);
+const VP_CONTACT_DESCRIPTION: &str = concat!(
+    "Virtual prototype on the contact plant: NhwmmController and NhwmmContactPlant (MuJoCo, frictional wheel contacts), torques to the plant; ",
+    vp_sensing!(),
+    "; 1 ms communication step; FMU defaults = case 1"
+);
+
 /// The systems `nhwmm package` writes (each only if its FMUs are there).
 pub const SYSTEMS: [SystemSpec; 4] = [
     SystemSpec {
         name: "NhwmmVP",
+        file: "NhwmmVP",
         boards: Boards::Ideal,
         plant: Plant::Ideal,
-        description: "Virtual prototype: NhwmmController and NhwmmPlant, encoder angles (and ideal rates and pose) to the controller, torques to the plant; 1 ms communication step; FMU defaults = case 1",
+        description: VP_DESCRIPTION,
     },
     SystemSpec {
         name: "NhwmmHIL",
+        file: "NhwmmHIL",
         boards: Boards::Emulated,
         plant: Plant::Ideal,
         description: "HIL in co-simulation: NhwmmController -> NhwmmGateway (emulated encoder, PWM and amplifier boards) -> NhwmmPlant; 1 ms communication step; FMU defaults = case 1",
     },
     SystemSpec {
-        name: "NhwmmVP-contact",
+        name: "NhwmmVP_contact",
+        file: "NhwmmVP-contact",
         boards: Boards::Ideal,
         plant: Plant::Contact,
-        description: "Virtual prototype on the contact plant: NhwmmController and NhwmmContactPlant (MuJoCo, frictional wheel contacts), encoder angles (and ideal rates and pose) to the controller, torques to the plant; 1 ms communication step; FMU defaults = case 1",
+        description: VP_CONTACT_DESCRIPTION,
     },
     SystemSpec {
-        name: "NhwmmHIL-contact",
+        name: "NhwmmHIL_contact",
+        file: "NhwmmHIL-contact",
         boards: Boards::Emulated,
         plant: Plant::Contact,
         description: "HIL in co-simulation on the contact plant: NhwmmController -> NhwmmGateway (emulated boards) -> NhwmmContactPlant (MuJoCo, frictional wheel contacts); 1 ms communication step; FMU defaults = case 1",
@@ -334,7 +412,8 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
         },
         default_experiment: DefaultExperiment {
             start: 0.0,
-            stop: 20.0,
+            stop: Case::of(1)?.stop,
+            annotations: Annotations::results(spec.name),
         },
     };
     let mut out = String::from("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -375,7 +454,7 @@ pub fn write_all(dir: &Path) -> Result<Vec<PathBuf>> {
             .collect::<Result<_>>()?;
         let refs: Vec<(Role, &Fmu)> = fmus.iter().map(|(r, f)| (*r, f)).collect();
         let ssd = system_structure(spec, &refs)?;
-        let path = dir.join(format!("{}.ssp", spec.name));
+        let path = dir.join(format!("{}.ssp", spec.file));
         let named: Vec<(&str, PathBuf)> = paths.into_iter().map(|(r, p)| (spec.id(r), p)).collect();
         write_archive(&path, &ssd, &named)?;
         written.push(path);
@@ -401,4 +480,56 @@ fn write_archive(path: &Path, ssd: &str, fmus: &[(&str, PathBuf)]) -> Result<()>
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// OMSimulator's rule for names (`^[a-zA-Z][a-zA-Z0-9_]*$`): it aborts on others.
+    fn is_identifier(s: &str) -> bool {
+        let mut c = s.chars();
+        c.next().is_some_and(|f| f.is_ascii_alphabetic())
+            && c.all(|x| x.is_ascii_alphanumeric() || x == '_')
+    }
+
+    #[test]
+    fn system_names_are_identifiers_and_archives_are_distinct() {
+        assert!(is_identifier("NhwmmVP_contact"));
+        assert!(!is_identifier("NhwmmVP-contact"));
+        assert!(!is_identifier("_x") && !is_identifier(""));
+        for (i, s) in SYSTEMS.iter().enumerate() {
+            assert!(is_identifier(s.name), "{}", s.name);
+            for r in s.boards.step_order() {
+                assert!(is_identifier(s.id(*r)), "{}", s.id(*r));
+            }
+            for t in &SYSTEMS[i + 1..] {
+                assert!(s.name != t.name && s.file != t.file);
+            }
+        }
+    }
+
+    #[test]
+    fn the_default_experiment_carries_omsimulators_result_annotation() {
+        let mut out = String::new();
+        let e = DefaultExperiment {
+            start: 0.0,
+            stop: 20.0,
+            annotations: Annotations::results("NhwmmVP"),
+        };
+        let mut ser =
+            quick_xml::se::Serializer::with_root(&mut out, Some("ssd:DefaultExperiment")).unwrap();
+        ser.indent(' ', 0);
+        e.serialize(ser).unwrap();
+        let flat: String = out.split('\n').map(str::trim).collect();
+        assert_eq!(
+            flat,
+            concat!(
+                r#"<ssd:DefaultExperiment startTime="0" stopTime="20"><ssd:Annotations>"#,
+                r#"<ssc:Annotation type="org.openmodelica"><oms:Annotations>"#,
+                r#"<oms:SimulationInformation resultFile="NhwmmVP_res.mat" loggingInterval="0" bufferSize="10" signalFilter=".*"/>"#,
+                r#"</oms:Annotations></ssc:Annotation></ssd:Annotations></ssd:DefaultExperiment>"#
+            )
+        );
+    }
 }
