@@ -1,5 +1,5 @@
 """Every SSP in dist/ run by two third-party co-simulation engines, as their users
-run them (docs/cosimulation.md section 4), to the stop time of its
+run them (docs/cosimulation.md section 5), to the stop time of its
 ``ssd:DefaultExperiment``, and compared with ``nhwmm run --master jacobi`` of the
 same case and settings:
 
@@ -14,9 +14,12 @@ effect: every FMU's outputs after ``fmi2ExitInitializationMode`` are set on the
 inputs they feed before the first step (both also exchange outputs read in
 initialization mode first, which changes no FMU's state: the controller's and the
 plant's state at the exit depends on their parameters alone, docs/cosimulation.md
-section 1). So the bound is 1e-9 on every output connector; what the engines
-gave is below it by orders of magnitude (the measured maxima are in
-docs/cosimulation.md section 4).
+section 1). What differs is time: Ecos passes t as a running sum of h (at most
+3.4e-12 s off k h), libcosim h as a difference of nanosecond times (up to 3.6e-15 s
+off 1e-3), which the closed loop carries into the torques at 1e-10. So the bound is
+1e-9 on every output connector at every step (measured maxima: docs/cosimulation.md
+section 5), but for libcosim on the contact plant after 8 s
+(``LIBCOSIM_CONTACT_EXACT_UNTIL``).
 
 The SSPs' FMUs run at their defaults, i.e. case 1 with the dynamic null space,
 odometry and estimated rates: ``nhwmm run --case 1 --null-space dynamic --sensing
