@@ -90,7 +90,7 @@ def nhwmm_jacobi(nhwmm: str, options: list, stop: float, out: pathlib.Path):
          "--stop", repr(stop), "--out", str(out), *options],
         check=True, stdout=subprocess.DEVNULL,
     )
-    [csv] = out.glob("*.csv")
+    [csv] = out.rglob("*.csv")  # the one variant's, wherever the run puts it under out
     lines = [l for l in csv.read_text().splitlines() if not l.startswith("#")]
     return lines[0].split(","), np.loadtxt(lines[1:], delimiter=",", ndmin=2)
 
