@@ -179,6 +179,14 @@ fn read_contact(v: &Values) -> Contact {
     }
 }
 
+/// Relative tolerance on `h / max_substep` when counting MuJoCo steps: masters pass
+/// `h` with rounding (libcosim's difference of nanosecond times converted to seconds
+/// is up to 3.6e-15 s off 1e-3 at 20 s; an accumulated time is further off), and a
+/// step 1e-12 longer than ten MuJoCo steps must not take eleven. The MuJoCo step is
+/// then at most this much longer than `max_substep`. The same tolerance as the
+/// pulse's (docs/model.md §2: 1e-9 h).
+const STEP_COUNT_TOLERANCE: f64 = 1e-9;
+
 /// `x` moved by a multiple of 2 pi to within pi of `near`.
 fn unwrap_near(x: f64, near: f64) -> f64 {
     x + TAU * ((near - x + PI) / TAU).floor()
@@ -186,9 +194,12 @@ fn unwrap_near(x: f64, near: f64) -> f64 {
 
 impl ContactPlant {
     /// How many MuJoCo steps a communication step of `h` takes: at least one, so a
-    /// step shorter than `max_substep` is one MuJoCo step of length `h`.
+    /// step shorter than `max_substep` is one MuJoCo step of length `h`. A step within
+    /// [`STEP_COUNT_TOLERANCE`] of a whole number of MuJoCo steps takes that number.
     fn steps(&self, h: f64) -> f64 {
-        (h / self.contact.step * (1.0 - 1e-12)).ceil().max(1.0)
+        (h / self.contact.step * (1.0 - STEP_COUNT_TOLERANCE))
+            .ceil()
+            .max(1.0)
     }
 
     /// Runs `f` (MuJoCo calls) under [`mujoco_guard::call`]: MuJoCo's messages, with
@@ -349,6 +360,17 @@ mod tests {
     fn the_declared_defaults_are_the_contact_defaults() {
         let values = Values::from_starts(&crate::variables::model_info());
         assert_eq!(read_contact(&values), Contact::default());
+    }
+
+    #[test]
+    fn a_step_rounded_by_the_master_takes_the_whole_number_of_mujoco_steps() {
+        let mut values = Values::from_starts(&crate::variables::model_info());
+        let plant = ContactPlant::configure(&mut values, 0.0, &Logger::silent()).unwrap();
+        // libcosim's h at t = 19.996 s (its nanoseconds as seconds)
+        assert_eq!(plant.steps(0.0010000000000012221), 10.0);
+        assert_eq!(plant.steps(1e-3), 10.0);
+        assert_eq!(plant.steps(1e-3 * (1.0 + 1e-6)), 11.0);
+        assert_eq!(plant.steps(1e-13), 1.0);
     }
 
     #[test]

@@ -18,8 +18,7 @@ section 1). What differs is time: Ecos passes t as a running sum of h (at most
 3.4e-12 s off k h), libcosim h as a difference of nanosecond times (up to 3.6e-15 s
 off 1e-3), which the closed loop carries into the torques at 1e-10. So the bound is
 1e-9 on every output connector at every step (measured maxima: docs/cosimulation.md
-section 5), but for libcosim on the contact plant after 8 s
-(``LIBCOSIM_CONTACT_EXACT_UNTIL``).
+section 5).
 
 The SSPs' FMUs run at their defaults, i.e. case 1 with the dynamic null space,
 odometry and estimated rates: ``nhwmm run --case 1 --null-space dynamic --sensing
@@ -161,20 +160,6 @@ def run_libcosim(path: str, sys: System) -> np.ndarray:
 
 ENGINES = {"ecos": run_ecos, "libcosim": run_libcosim}
 
-#: libcosim on the contact plant: exact to BOUND up to this time only. libcosim
-#: passes h = t_{k+1} - t_k of its nanosecond clock converted to seconds, which
-#: differs from 1e-3 by one ulp of t (up to 3.6e-15 s at 20 s); from t = 8.001 s on
-#: that is more than the 1e-12 relative tolerance with which NhwmmContactPlant
-#: counts its MuJoCo steps per communication step (contact-plant/src/plant.rs), so
-#: 5,120 of the 20,000 steps take 11 MuJoCo steps of h/11 instead of 10 of h/10: a
-#: different integration of the same closed loop. (Ecos passes h = 1e-3 exactly and
-#: t as a running sum, at most 3.4e-12 s off k h, which changes no step count.)
-LIBCOSIM_CONTACT_EXACT_UNTIL = 8.0
-#: and after it, on every plant output that is a position or an angle [m, rad]:
-#: measured 5.1e-7 m (VP) and 4.3e-4 (HIL) at most
-LIBCOSIM_CONTACT_POSITIONS = 1e-3
-POSITIONS = {"x_c", "y_c", "phi", "x_e", "y_e", "x_a", "y_a", "theta_R", "theta_L", "q_1", "q_2"}
-
 _references = {}
 
 
@@ -185,14 +170,17 @@ def reference_of(archive, sys, nhwmm, options, tmp):
     return _references[archive]
 
 
-def test_libcosims_step_sizes_leave_1e_12_from_8_s_on():
-    """The cause of LIBCOSIM_CONTACT_EXACT_UNTIL: libcosim's h from its integer
-    nanoseconds (as it logs it, e.g. fmi2DoStep(t = 19.996, h = 0.0010000000000012221))."""
+def test_libcosims_step_sizes_count_as_whole_mujoco_steps():
+    """libcosim passes h = t_{k+1} - t_k of its integer nanoseconds converted to
+    seconds (as it logs it, e.g. fmi2DoStep(t = 19.996, h = 0.0010000000000012221)):
+    from t = 8.001 s on that is more than 1e-12 relative off 1e-3, but within the
+    1e-9 with which NhwmmContactPlant counts its MuJoCo steps per communication step
+    (contact-plant/src/plant.rs, STEP_COUNT_TOLERANCE), so every step takes ten MuJoCo
+    steps as in nhwmm run, and the contact runs agree to BOUND throughout."""
     k = np.arange(20001, dtype=np.int64) * 1_000_000
     h = np.diff(k / 1e9)
-    off = np.abs(h / 1e-3 - 1) > 1e-12
-    assert not off[:8001].any() and off[8001]
-    assert np.abs(h - 1e-3).max() < 3.6e-15
+    rel = np.abs(h / 1e-3 - 1)
+    assert (rel > 1e-12).any() and rel.max() < 1e-9
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -213,12 +201,6 @@ def test_an_engine_runs_the_ssp_as_nhwmm_run_master_jacobi(engine, archive, opti
     cols = sys.columns()
     dev = np.abs(got - want)
     exact = sys.steps
-    if engine == "libcosim" and "contact" in archive:
-        exact = round(LIBCOSIM_CONTACT_EXACT_UNTIL / sys.step) + 1
-        pos = [i for i, (c, n, _) in enumerate(cols) if "Plant" in c and n in POSITIONS]
-        late = dev[exact:, pos].max()
-        print(f"{engine} {archive}: after {LIBCOSIM_CONTACT_EXACT_UNTIL} s, max |deviation| of the plant's positions {late:.3e}")
-        assert late <= LIBCOSIM_CONTACT_POSITIONS
     worst = np.unravel_index(np.argmax(dev[:exact]), dev[:exact].shape)
     comp, var, _ = cols[worst[1]]
     print(f"{engine} {archive}: max |deviation| {dev[:exact].max():.3e} over steps 1..{exact} ({comp}.{var}, step {worst[0] + 1})")
