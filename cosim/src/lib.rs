@@ -9,8 +9,9 @@
 //! - [`System`]: the slaves in step order and their connections, checked as they
 //!   are made (output to input, same type and unit, one source per input).
 //! - [`Master`]: Gauss-Seidel or Jacobi ([`Algorithm`]) at a fixed communication
-//!   step, recording into a [`Recorder`] (all or selected signals, in memory; the
-//!   caller writes the CSV). The stepping loop allocates nothing.
+//!   step, recording into a [`Recorder`] (all, selected or no signals, in memory,
+//!   optionally refused up front past a size, [`Recorder::limit`]; the caller
+//!   writes the CSV). The stepping loop allocates nothing.
 //!
 //! docs/cosimulation.md describes the timing conventions; `examples/couple.rs`
 //! couples a user's controller FMU to the NH-WMM plant:

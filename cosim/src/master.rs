@@ -210,6 +210,10 @@ pub struct Recorder {
     selection: Option<Vec<String>>,
     /// `picks` is `0..` the full row's width: a row is copied whole
     whole_rows: bool,
+    /// [`Recorder::none`]: nothing is recorded
+    off: bool,
+    /// [`Recorder::limit`]: the most bytes the block may take
+    max_bytes: Option<usize>,
 }
 
 impl Recorder {
@@ -224,7 +228,34 @@ impl Recorder {
             filled: 0,
             selection: None,
             whole_rows: false,
+            off: false,
+            max_bytes: None,
         }
+    }
+
+    /// Records nothing (no columns, no rows): for timing a run, in memory that does
+    /// not grow with its length.
+    pub fn none() -> Self {
+        Self {
+            off: true,
+            ..Self::all()
+        }
+    }
+
+    /// The same recorder, refusing (in [`Master::new`], before the first step) a
+    /// recording whose block of `rows x columns` f64 would take more than
+    /// `max_bytes`, with an error that says how much it would need.
+    pub fn limit(self, max_bytes: usize) -> Self {
+        Self {
+            max_bytes: Some(max_bytes),
+            ..self
+        }
+    }
+
+    /// The bytes of the block for `rows` rows of `columns` values (saturating).
+    pub fn bytes_for(rows: usize, columns: usize) -> usize {
+        rows.saturating_mul(columns)
+            .saturating_mul(std::mem::size_of::<f64>())
     }
 
     /// Records `time` and the named columns (`<instance>.<variable>`), in this order.
@@ -236,6 +267,12 @@ impl Recorder {
     }
 
     fn bind(&mut self, full: &[String], rows: usize) -> Result<()> {
+        if self.off {
+            self.columns.clear();
+            self.picks.clear();
+            self.whole_rows = false;
+            return Ok(());
+        }
         let picks: Vec<usize> = match &self.selection {
             None => (0..full.len()).collect(),
             Some(names) => std::iter::once(Ok(0))
@@ -258,8 +295,25 @@ impl Recorder {
         // (about 2,200 page faults there). Writing the block once here moves that
         // cost into `Master::new`, i.e. into the load time (docs/benchmarks.md).
         // (`vec![0.0; n]` would not do: zeroed memory comes from the kernel unmapped)
-        let n = rows * self.columns.len();
-        self.data = Vec::with_capacity(n);
+        let bytes = Self::bytes_for(rows, self.columns.len());
+        if let Some(max) = self.max_bytes.filter(|max| bytes > *max) {
+            return Err(Error::Experiment(format!(
+                "the recording of {rows} rows x {} columns would need {} of memory, more than the {} allowed",
+                self.columns.len(),
+                human_bytes(bytes),
+                human_bytes(max)
+            )));
+        }
+        // an allocation the system refuses is an error, not an abort
+        let n = rows.saturating_mul(self.columns.len());
+        self.data = Vec::new();
+        self.data.try_reserve_exact(n).map_err(|_| {
+            Error::Experiment(format!(
+                "the recording of {rows} rows x {} columns would need {} of memory: the system refused it",
+                self.columns.len(),
+                human_bytes(bytes)
+            ))
+        })?;
         self.data.resize(n, 0.0);
         self.filled = 0;
         Ok(())
@@ -286,6 +340,9 @@ impl Recorder {
 
     /// Records the picked columns of the full row `row` (not whole rows).
     fn push(&mut self, row: &[f64]) {
+        if self.off {
+            return;
+        }
         self.data.truncate(self.filled);
         self.data.extend(self.picks.iter().map(|&i| row[i]));
         self.filled = self.data.len();
@@ -335,6 +392,27 @@ impl Recorder {
             .map(<[f64]>::to_vec)
             .collect();
         (self.columns, rows)
+    }
+}
+
+/// `bytes` for a message, to three digits in powers of 1000: `912 bytes`, `9.12 MB`,
+/// `456 TB`.
+pub fn human_bytes(bytes: usize) -> String {
+    let units = ["kB", "MB", "GB", "TB", "PB", "EB"];
+    let mut x = bytes as f64;
+    let mut unit = "bytes";
+    for u in units {
+        if x < 999.5 {
+            break;
+        }
+        x /= 1000.0;
+        unit = u;
+    }
+    match x {
+        _ if unit == "bytes" => format!("{bytes} bytes"),
+        x if x >= 99.95 => format!("{x:.0} {unit}"),
+        x if x >= 9.995 => format!("{x:.1} {unit}"),
+        x => format!("{x:.2} {unit}"),
     }
 }
 
@@ -688,6 +766,33 @@ mod tests {
         let (columns, table) = picked.into_table();
         assert_eq!(columns, ["time", "b.y"]);
         assert_eq!(table, [[0.0, 2.0], [1.0, 4.0]]);
+    }
+
+    #[test]
+    fn no_recording_and_a_limited_one() {
+        let full: Vec<String> = ["time", "a.x", "b.y"].map(String::from).to_vec();
+        let mut none = Recorder::none();
+        none.bind(&full, 1_000_000_000_000).unwrap();
+        assert!(none.next_row().is_none());
+        none.push(&[0.0, 1.0, 2.0]);
+        assert!(none.is_empty() && none.columns().is_empty());
+        let mut small = Recorder::all().limit(24);
+        small.bind(&full, 1).unwrap();
+        let e = Recorder::all()
+            .limit(24)
+            .bind(&full, 1_000_000_000_001)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("1000000000001 rows x 3 columns would need 24.0 TB of memory, more than the 24 bytes allowed"),
+            "{e}"
+        );
+        // past what any allocator gives: refused, not an abort
+        let e = Recorder::all().bind(&full, usize::MAX / 2).unwrap_err();
+        assert!(e.to_string().contains("the system refused it"), "{e}");
+        assert_eq!(human_bytes(999), "999 bytes");
+        assert_eq!(human_bytes(9_120_000), "9.12 MB");
+        assert_eq!(human_bytes(456_000_000_000_456), "456 TB");
     }
 
     #[test]

@@ -43,6 +43,20 @@ impl FmuPaths {
     }
 }
 
+/// The most bytes a run's recording may take: half the memory available now
+/// (`MemAvailable` of `/proc/meminfo`: the recording, and its copy as a [`Table`]);
+/// where that cannot be read, the allocator's refusal is the only limit.
+pub fn recording_limit() -> usize {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|text| {
+            text.lines()
+                .find_map(|l| l.strip_prefix("MemAvailable:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<usize>().ok())
+        })
+        .map_or(usize::MAX, |kb| kb.saturating_mul(1024) / 2)
+}
+
 /// Where a run's FMU instances come from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Instances {
@@ -169,14 +183,27 @@ impl Master {
         });
         // a refused start value or connection frees the instances made so far
         let (system, _) = made?;
+        let recorder = if variant.record {
+            Recorder::all().limit(recording_limit())
+        } else {
+            Recorder::none()
+        };
         let inner = nhwmm_cosim::Master::new(
             system,
             Algorithm::GaussSeidel,
             variant.step,
             variant.stop,
-            Recorder::all(),
+            recorder,
         );
-        let mut inner = inner?;
+        let mut inner = inner.map_err(|e| match e {
+            nhwmm_cosim::Error::Experiment(why) if why.contains("would need") => {
+                Error::Invalid(format!(
+                    "{}: {why}; a run keeps its recording in memory, with a copy as a table, so it may take half the memory available (MemAvailable, /proc/meminfo): shorten the stop time, lengthen the step, or time the run with `nhwmm run --no-output`, which records nothing",
+                    variant.describe()
+                ))
+            }
+            e => e.into(),
+        })?;
         let load_s = started.elapsed().as_secs_f64();
         let started = Instant::now();
         if let Err(e) = inner.initialize() {
