@@ -240,18 +240,22 @@ pub struct Tracking {
     pub source: &'static str,
     /// end-effector error at t = 0 [m]
     pub ee_initial: f64,
-    /// over `t >= TRANSIENT`
-    pub ee_rms_after_transient: f64,
-    /// over `t >= TRANSIENT`
-    pub ee_max_after_transient: f64,
+    /// over `t >= TRANSIENT`; `None` (JSON `null`) for a run that ends before
+    /// [`TRANSIENT`]: there is no such window
+    pub ee_rms_after_transient: Option<f64>,
+    /// over `t >= TRANSIENT`; `None` (JSON `null`) for a run that ends before
+    /// [`TRANSIENT`]: there is no such window
+    pub ee_max_after_transient: Option<f64>,
     /// look-ahead error at t = 0 [m]
     pub la_initial: f64,
     /// look-ahead error at the stop time [m]
     pub la_final: f64,
-    /// over `t >= TRANSIENT`
-    pub la_rms_after_transient: f64,
-    /// over `t >= TRANSIENT`
-    pub la_max_after_transient: f64,
+    /// over `t >= TRANSIENT`; `None` (JSON `null`) for a run that ends before
+    /// [`TRANSIENT`]: there is no such window
+    pub la_rms_after_transient: Option<f64>,
+    /// over `t >= TRANSIENT`; `None` (JSON `null`) for a run that ends before
+    /// [`TRANSIENT`]: there is no such window
+    pub la_max_after_transient: Option<f64>,
     /// at the [`CHECKPOINTS`] up to the stop time
     pub la_at: Vec<Checkpoint>,
     /// first time from which the look-ahead error stays below 1 cm, 1 mm
@@ -264,15 +268,17 @@ impl Tracking {
     fn of(t: &[f64], ee: &[f64], la: &[f64], source: &'static str) -> Self {
         let i = index_at(t, TRANSIENT);
         let last = t.last().copied().unwrap_or(0.0);
+        // the window after the transient, if the run reaches it
+        let after = |x: &[f64], f: fn(&[f64]) -> f64| (i < x.len()).then(|| f(&x[i..]));
         Self {
             source,
             ee_initial: ee[0],
-            ee_rms_after_transient: rms(&ee[i..]),
-            ee_max_after_transient: max_abs(&ee[i..]),
+            ee_rms_after_transient: after(ee, rms),
+            ee_max_after_transient: after(ee, max_abs),
             la_initial: la[0],
             la_final: *la.last().unwrap_or(&0.0),
-            la_rms_after_transient: rms(&la[i..]),
-            la_max_after_transient: max_abs(&la[i..]),
+            la_rms_after_transient: after(la, rms),
+            la_max_after_transient: after(la, max_abs),
             la_at: CHECKPOINTS
                 .iter()
                 .filter(|c| **c <= last + 1e-9)
@@ -318,8 +324,9 @@ impl TorqueStats {
 pub struct Torques {
     /// from t = 0
     pub whole_run: [TorqueStats; 4],
-    /// from `TRANSIENT`
-    pub after_transient: [TorqueStats; 4],
+    /// from `TRANSIENT`; `None` (JSON `null`) if no applied torque lies there (a
+    /// run that ends by [`TRANSIENT`])
+    pub after_transient: Option<[TorqueStats; 4]>,
 }
 
 /// The case-2 response: deviations of the disturbed run from the undisturbed one.
@@ -458,7 +465,7 @@ impl Metrics {
         let est_la = distance(&s.la_d, &s.la_est);
         // the last row's torques are a sample at the stop time, never applied
         let applied = s.t.len().saturating_sub(1).max(1);
-        let i = index_at(&s.t, TRANSIENT).min(applied - 1);
+        let i = index_at(&s.t, TRANSIENT);
         let stats =
             |from: usize| [0, 1, 2, 3].map(|j| TorqueStats::of(&s.tau[j][from..applied], s.h));
         Self {
@@ -466,7 +473,7 @@ impl Metrics {
             tracking_estimated: Tracking::of(&s.t, &est_ee, &est_la, "estimate"),
             torques: Torques {
                 whole_run: stats(0),
-                after_transient: stats(i),
+                after_transient: (i < applied).then(|| stats(i)),
             },
             disturbance: reference.map(|(r, t0)| Disturbance::of(s, r, t0)),
             slip: s.contact.as_ref().map(|c| Slip::of(&s.t, c)),
@@ -558,13 +565,45 @@ mod tests {
     }
 
     #[test]
+    fn a_run_shorter_than_the_transient_has_no_window_after_it() {
+        // 1.999 s: no row at or after TRANSIENT = 2 s
+        let m = Metrics::of(&signals(grid(2000, 1e-3), |t| 0.1 + t), None);
+        let t = &m.tracking;
+        assert_eq!(
+            (t.ee_rms_after_transient, t.ee_max_after_transient),
+            (None, None)
+        );
+        assert_eq!(
+            (t.la_rms_after_transient, t.la_max_after_transient),
+            (None, None)
+        );
+        assert!(m.torques.after_transient.is_none());
+        let json = serde_json::to_value(&m).unwrap();
+        assert!(
+            json["tracking"]["ee_rms_after_transient"].is_null(),
+            "{json}"
+        );
+        assert!(json["torques"]["after_transient"].is_null());
+        // 2 s: the row at 2 s is the window of the errors (the torques of that row
+        // are a last sample, never applied)
+        let m = Metrics::of(&signals(grid(2001, 1e-3), |t| 0.1 + t), None);
+        assert!((m.tracking.ee_max_after_transient.unwrap() - 2.1).abs() < 1e-12);
+        assert!(m.torques.after_transient.is_none());
+        assert!(Metrics::of(&signals(grid(2002, 1e-3), |t| t), None)
+            .torques
+            .after_transient
+            .is_some());
+    }
+
+    #[test]
     fn metrics_of_a_decaying_error_and_a_disturbance() {
         let t = grid(10_001, 1e-3);
         let s = signals(t.clone(), |t| 0.1 * (-10.0 * t).exp());
         let m = Metrics::of(&s, None);
         assert!((m.tracking.ee_initial - 0.1).abs() < 1e-15);
-        assert!(m.tracking.ee_max_after_transient < 1e-9);
+        assert!(m.tracking.ee_max_after_transient.unwrap() < 1e-9);
         assert!((m.tracking.la_initial - 1.0).abs() < 1e-12);
+        assert_eq!(m.torques.after_transient.unwrap()[1].peak, 2.0);
         // 10 x 0.1 e^{-10 t} < 1 cm from t = ln(100)/10 = 0.4605 s
         let s1 = m.tracking.la_settles_1cm.unwrap();
         assert!((s1 - 0.4605).abs() < 1e-3, "{s1}");

@@ -17,12 +17,25 @@ mod contact;
 pub use contact::{choose_low_mu, HIGH_MU, SCAN_MU, SCAN_STOP};
 
 /// `1.23e-4`
-fn e(x: f64) -> String {
-    if x == 0.0 {
-        "0".into()
-    } else {
-        format!("{x:.2e}")
+fn e(x: impl Into<Option<f64>>) -> String {
+    match x.into() {
+        None => "none (the run ends before 2 s)".into(),
+        Some(0.0) => "0".into(),
+        Some(x) => format!("{x:.2e}"),
     }
+}
+
+/// The torques after the transient (every run of the report is longer than it: NaN
+/// otherwise).
+fn late_torques(t: &crate::metrics::Torques) -> [crate::metrics::TorqueStats; 4] {
+    t.after_transient.unwrap_or(
+        [crate::metrics::TorqueStats {
+            peak: f64::NAN,
+            rms: f64::NAN,
+            rate_rms: f64::NAN,
+            rate_peak: f64::NAN,
+        }; 4],
+    )
 }
 
 /// `0.123`
@@ -52,6 +65,7 @@ fn options(
         fmus: fmus.clone(),
         emulator: em.to_owned(),
         overrides: vec![],
+        link: None,
     }
 }
 
@@ -98,7 +112,7 @@ fn track_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
 
 fn wheel(m: &Metrics, f: impl Fn(&crate::metrics::TorqueStats) -> f64, late: bool) -> String {
     let t = if late {
-        &m.torques.after_transient
+        &late_torques(&m.torques)
     } else {
         &m.torques.whole_run
     };
@@ -120,6 +134,15 @@ struct LinkSection {
 fn overruns(o: &Outcome) -> f64 {
     let c = o.run.table.col("NhwmmGateway.overruns").ok();
     c.map_or(0.0, |c| o.run.table.rows.last().map_or(0.0, |r| r[c]))
+}
+
+/// `1 overrun`, `0 overruns`, `3 overruns`.
+fn count(n: f64, noun: &str) -> String {
+    if n == 1.0 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
+    }
 }
 
 /// Whether two runs' controllers computed the same outputs, bit for bit.
@@ -193,14 +216,14 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>, contact: bool
 
     let mut images: Vec<(String, String)> = vec![];
     let mut plot = |outcomes: &[Outcome], caption: &str| -> Result<()> {
-        let name = figures::file_name(&outcomes[0].run.variant);
+        let name = figures::file_name(outcomes);
         figures::plot_study(outcomes, &img_dir.join(&name), Size::Small)?;
         images.push((name, caption.to_owned()));
         Ok(())
     };
     let mut animations: Vec<(String, String)> = vec![];
     for s in &sections {
-        let caption = match s.case.index {
+        let caption = match s.case.index() {
             1 => "Case 1 (paper figure 5 (a), (b), (e), (f))",
             2 => {
                 "Case 2 (paper figure 6 (a), (b)); the wheel torques are not in the paper's figure"
@@ -212,7 +235,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>, contact: bool
         let run = &s.ideal[0].run;
         let name = format!(
             "case{}-{}",
-            s.case.index,
+            s.case.index(),
             animate::file_name(&run.variant.name())
         );
         let opts = animate::Options::default();
@@ -221,7 +244,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>, contact: bool
             name,
             format!(
                 "Case {}, {} null-space controller: {} frames at {} per second, {}x real time, {:.0} kB",
-                s.case.index,
+                s.case.index(),
                 run.variant.null_space.name(),
                 w.frames,
                 opts.fps,
@@ -235,7 +258,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>, contact: bool
         "Case 1 with the emulated boards (HIL in co-simulation)",
     )?;
     for l in links.iter().flatten() {
-        plot(&l.runs, &format!("Case {} over the link, against the board emulator in real time (the controller's estimates: there is no plant FMU)", l.case.index))?;
+        plot(&l.runs, &format!("Case {} over the link, against the board emulator in real time (the controller's estimates: there is no plant FMU)", l.case.index()))?;
     }
 
     let mut md = String::new();
@@ -346,7 +369,7 @@ fn tracking_table(md: &mut String, sections: &[Section]) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} / {} / {} / {} / {} | {} | {} | {} |",
-                s.case.index,
+                s.case.index(),
                 o.run.variant.null_space.name(),
                 f3(t.ee_initial),
                 e(t.ee_rms_after_transient),
@@ -365,7 +388,7 @@ fn tracking_table(md: &mut String, sections: &[Section]) {
 }
 
 fn torque_table(md: &mut String, sections: &[Section]) {
-    if let Some(c2) = sections.iter().find(|s| s.case.disturbance.is_some()) {
+    if let Some(c2) = sections.iter().find(|s| s.case.disturbance().is_some()) {
         let before = c2
             .ideal
             .iter()
@@ -390,7 +413,7 @@ fn torque_table(md: &mut String, sections: &[Section]) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
-                s.case.index,
+                s.case.index(),
                 o.run.variant.null_space.name(),
                 wheel(m, |t| t.peak, false),
                 wheel(m, |t| t.rms, false),
@@ -452,7 +475,7 @@ fn boards_table(
         for o in outcomes {
             let m = &o.metrics;
             let (t, est) = (&m.tracking, &m.tracking_estimated);
-            let true_or_dash = |x: f64| {
+            let true_or_dash = |x: Option<f64>| {
                 if t.source == "plant" {
                     e(x)
                 } else {
@@ -465,7 +488,7 @@ fn boards_table(
                 o.run.variant.null_space.name(),
                 true_or_dash(t.ee_rms_after_transient),
                 e(est.ee_rms_after_transient),
-                true_or_dash(t.la_final),
+                true_or_dash(Some(t.la_final)),
                 e(est.la_final),
                 wheel(m, |s| s.rms, true),
                 wheel(m, |s| s.rate_rms, true)
@@ -493,7 +516,7 @@ fn link_table(md: &mut String, links: &[LinkSection], no_delay: &[Outcome]) {
     for l in links {
         for o in &l.runs {
             let m = &o.metrics;
-            let same = if l.case.index == 1 {
+            let same = if l.case.index() == 1 {
                 if same_controller_outputs(o, by(no_delay, o.run.variant.null_space)) {
                     "yes, bit for bit"
                 } else {
@@ -505,7 +528,7 @@ fn link_table(md: &mut String, links: &[LinkSection], no_delay: &[Outcome]) {
             let _ = writeln!(
                 md,
                 "| {} | {} | {} | {} | {} | {} | {} | {same} |",
-                l.case.index,
+                l.case.index(),
                 o.run.variant.null_space.name(),
                 e(m.tracking_estimated.ee_rms_after_transient),
                 e(m.tracking_estimated.la_final),
@@ -545,7 +568,7 @@ fn claims(
     md.push_str("| case | max distance of the error from the solution of (21), kinematic [m] | dynamic [m] | max distance between the two end-effector paths [m] | max distance between the two look-ahead paths [m] |\n|---|---|---|---|---|\n");
     let mut worst = 0.0f64;
     let mut apart = 0.0f64;
-    for s in sections.iter().filter(|s| s.case.disturbance.is_none()) {
+    for s in sections.iter().filter(|s| s.case.disturbance().is_none()) {
         let (k, d) = (
             by(&s.ideal, NullSpace::Kinematic),
             by(&s.ideal, NullSpace::Dynamic),
@@ -561,7 +584,7 @@ fn claims(
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} |",
-            s.case.index,
+            s.case.index(),
             e(dk),
             e(dd),
             e(ee),
@@ -632,7 +655,7 @@ fn claims(
         conv.join("; "),
         e(c3.ideal
             .iter()
-            .map(|o| o.metrics.tracking.ee_max_after_transient)
+            .filter_map(|o| o.metrics.tracking.ee_max_after_transient)
             .fold(0.0, f64::max))
     );
 
@@ -669,14 +692,14 @@ fn claims(
     // 6.5 torques
     md.push_str("\n### 6.5 \"The wheel torques are smoother and lower with the dynamic null-space controller than with the kinematic one (cases 1 and 3)\"\n\n");
     md.push_str("Ratios dynamic / kinematic (below 1: the dynamic controller's torques are lower or smoother), right / left wheel:\n\n| case | peak, whole run | RMS, whole run | RMS d tau/dt, whole run | peak after 2 s | RMS d tau/dt after 2 s |\n|---|---|---|---|---|---|\n");
-    for s in sections.iter().filter(|s| s.case.index != 2) {
+    for s in sections.iter().filter(|s| s.case.index() != 2) {
         let (k, d) = (
             &by(&s.ideal, NullSpace::Kinematic).metrics.torques,
             &by(&s.ideal, NullSpace::Dynamic).metrics.torques,
         );
         let r = |f: &dyn Fn(&crate::metrics::TorqueStats) -> f64, late: bool| {
             let (a, b) = if late {
-                (&d.after_transient, &k.after_transient)
+                (&late_torques(d), &late_torques(k))
             } else {
                 (&d.whole_run, &k.whole_run)
             };
@@ -689,7 +712,7 @@ fn claims(
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} |",
-            s.case.index,
+            s.case.index(),
             r(&|t| t.peak, false),
             r(&|t| t.rms, false),
             r(&|t| t.rate_rms, false),
@@ -700,7 +723,7 @@ fn claims(
     let mut eq = vec![];
     for (s, q) in sections
         .iter()
-        .filter(|s| s.case.index != 2)
+        .filter(|s| s.case.index() != 2)
         .zip(equivalent)
     {
         let k = by(&s.ideal, NullSpace::Kinematic);
@@ -722,7 +745,7 @@ fn claims(
         let la = track_distance(&k.signals.la, &q.signals.la);
         eq.push(format!(
             "case {}: the wheel torques differ by at most {} N.m ({:.2} % of the kinematic peak {} N.m) and the look-ahead paths by at most {} m",
-            s.case.index,
+            s.case.index(),
             e(diff),
             100.0 * diff / peak,
             f3(peak),
@@ -793,8 +816,8 @@ fn claims(
                 o.run.variant.null_space.name(),
                 e(o.metrics.tracking.ee_rms_after_transient),
                 e(i.metrics.tracking.ee_rms_after_transient),
-                f3(o.metrics.torques.after_transient[0].rate_rms),
-                f3(i.metrics.torques.after_transient[0].rate_rms)
+                f3(late_torques(&o.metrics.torques)[0].rate_rms),
+                f3(late_torques(&i.metrics.torques)[0].rate_rms)
             )
         })
         .collect();
@@ -810,11 +833,11 @@ fn claims(
                 let ns = o.run.variant.null_space;
                 let nd = by(no_delay, ns);
                 format!(
-                    "{} {} m against {} m with the emulated boards without the encoder delay ({} overruns; the controller's outputs {} theirs)",
+                    "{} {} m against {} m with the emulated boards without the encoder delay ({}; the controller's outputs {} theirs)",
                     ns.name(),
                     e(o.metrics.tracking_estimated.ee_rms_after_transient),
                     e(nd.metrics.tracking_estimated.ee_rms_after_transient),
-                    overruns(o),
+                    count(overruns(o), "overrun"),
                     if same_controller_outputs(o, nd) {
                         "equal, bit for bit,"
                     } else {

@@ -34,6 +34,7 @@ fn options(case: i32, mu: f64, fmus: &FmuPaths, stop: Option<f64>) -> StudyOptio
         fmus: fmus.clone(),
         emulator: Default::default(),
         overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],
+        link: None,
     }
 }
 
@@ -189,7 +190,7 @@ fn first_off_path(scan: &[(f64, Group)], ns: NullSpace) -> Option<f64> {
             g.failure(ns).is_some()
                 || g.ok(ns).is_some_and(|o| {
                     let e = o.metrics.tracking.ee_rms_after_transient;
-                    e.is_nan() || e > OFF_PATH
+                    e.is_none_or(|e| e.is_nan() || e > OFF_PATH)
                 })
         })
         .map(|(mu, _)| *mu)
@@ -362,7 +363,7 @@ pub fn section(
             let _ = writeln!(
                 md,
                 "| {} | {} | ideal | {} | {} | - | - | - | - | - | {} |",
-                s.case.index,
+                s.case.index(),
                 ns.name(),
                 e(i.metrics.tracking.ee_rms_after_transient),
                 e(i.metrics.tracking.la_final),
@@ -381,7 +382,7 @@ pub fn section(
                 let _ = writeln!(
                     md,
                     "| {} | {} | contact, mu = {mu} | {cells} |",
-                    s.case.index,
+                    s.case.index(),
                     ns.name()
                 );
             }
