@@ -3,11 +3,11 @@
 //! (desired dashed, actual solid), their errors over time, and the wheel torques,
 //! on shared axes so the columns compare at a glance.
 
-use crate::coupling::{Boards, Plant, Role};
+use crate::coupling::{Boards, Plant};
 use crate::error::{bail, Error, Result};
 use crate::metrics::TRANSIENT;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, Heading, P};
-use crate::scenario::{Sensing, Variant};
+use crate::scenario::Variant;
 use crate::study::Outcome;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -47,21 +47,19 @@ impl Size {
     }
 }
 
-/// `case1.png`, `case1-emulated.png`, `case1-encoders.png`, `case1-contact.png`, ...
-pub fn file_name(v: &Variant) -> String {
-    let mut s = format!("case{}", v.case.index);
-    if v.boards != Boards::Ideal {
-        s += "-";
-        s += v.boards.name();
-    } else if v.sensing != Sensing::default_for(v.boards) {
-        s += "-";
-        s += v.sensing.name();
+/// The figure of a run's variants: `case<N><suffix>.png`, the suffix of
+/// [`crate::study::run_suffix`] (`case1.png`, `case1-emulated.png`,
+/// `case1-contact.png`, `case1-Kp_B10.png`, `case3-dynamic-stop20.png`, ...).
+pub fn file_name(outcomes: &[Outcome]) -> String {
+    let variants: Vec<&Variant> = outcomes.iter().map(|o| &o.run.variant).collect();
+    match variants.first() {
+        Some(v) => format!(
+            "case{}{}.png",
+            v.case.index(),
+            crate::study::run_suffix(&variants)
+        ),
+        None => "case.png".into(),
     }
-    if v.plant != Plant::Ideal {
-        s += "-";
-        s += v.plant.name();
-    }
-    s + ".png"
 }
 
 const RED: RGBColor = RGBColor(214, 39, 40);
@@ -182,23 +180,20 @@ fn write_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<()> {
     w.finish().map_err(err)
 }
 
-/// "Case 1: ... — ideal boards, ideal sensing".
+/// "Case 1: ... — ideal boards, ideal sensing", and every setting that differs from
+/// the case's defaults ([`Variant::changes`]: `--set` values, the step, the stop time).
 fn figure_title(v: &Variant) -> String {
-    let setup = match v.boards {
+    let mut setup = match v.boards {
         Boards::Link => "boards over the link (emulator, real time)".to_owned(),
         b => format!("{} boards, {} sensing", b.name(), v.sensing.name()),
     };
-    let setup = match v.plant {
-        Plant::Ideal => setup,
-        p => {
-            let mu = v
-                .overrides_of(Role::Plant)
-                .find(|(n, _)| *n == "mu")
-                .map_or(String::new(), |(_, x)| format!(", mu = {x}"));
-            format!("{setup}, {}{mu}", p.id())
-        }
-    };
-    format!("{} — {setup}", case_title(v.case.index))
+    if v.plant != Plant::Ideal {
+        setup += &format!(", {}", v.plant.id());
+    }
+    for c in v.changes() {
+        setup += &format!(", {c}");
+    }
+    format!("{} — {setup}", case_title(v.case.index()))
 }
 
 fn column_heading(v: &Variant) -> String {

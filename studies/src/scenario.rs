@@ -7,7 +7,7 @@ use crate::error::{bail, Result};
 use crate::fmu::Value;
 use serde::Serialize;
 
-pub use nhwmm_robot::cases::{InitialPose, Pulse, STEP};
+pub use nhwmm_robot::cases::{CaseStudy, InitialPose, Pulse, STEP};
 
 /// The longest communication step a run takes [s], 100 times the cases' 1 ms: the
 /// 10 rad/s task dynamics (docs/model.md §4) turn by 1 rad per sample at it, far
@@ -39,18 +39,30 @@ pub fn millis(step: f64) -> String {
     format!("{}", (step * 1e12).round() / 1e9)
 }
 
-/// One case study of docs/model.md §3 (the table is `nhwmm_robot::cases`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Case {
-    /// 1, 2 or 3
-    pub index: i32,
-    /// its stop time [s]
-    pub stop: f64,
-    /// the robot's initial pose
-    pub pose: InitialPose,
-    /// case 2's torque pulse
-    pub disturbance: Option<Pulse>,
+/// A time in seconds as text, rounded to 1 ns: `0.009` for the communication point
+/// `9 x 0.001` (`0.009000000000000001`), `20`, `5.5`.
+pub fn seconds(t: f64) -> String {
+    format!("{}", (t * 1e9).round() / 1e9)
 }
+
+/// `text` with every character but `[A-Za-z0-9._+-]` replaced by `_`: a file name
+/// on any file system (no `:`, `/`, spaces).
+pub fn file_safe(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "._+-".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// One case study of docs/model.md §3 (the table is `nhwmm_robot::cases`): only
+/// [`Case::of`] makes one, so every `Case` is a row of the table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Case(&'static CaseStudy);
 
 impl Case {
     /// Case `index` of the table; an error for an unknown index.
@@ -58,20 +70,33 @@ impl Case {
         let Some(c) = nhwmm_robot::cases::case(index) else {
             bail!("case {index} is unknown: the paper's cases are 1, 2 and 3")
         };
-        Ok(Self {
-            index,
-            stop: c.stop,
-            pose: c.pose,
-            disturbance: c.disturbance,
-        })
+        Ok(Self(c))
+    }
+
+    /// 1, 2 or 3 (the controller's `case` parameter).
+    pub fn index(&self) -> i32 {
+        self.0.index
+    }
+
+    /// Its stop time [s].
+    pub fn stop(&self) -> f64 {
+        self.0.stop
+    }
+
+    /// The robot's initial pose.
+    pub fn pose(&self) -> &'static InitialPose {
+        &self.0.pose
+    }
+
+    /// Case 2's torque pulse.
+    pub fn disturbance(&self) -> Option<Pulse> {
+        self.0.disturbance
     }
 
     /// The desired trajectories of docs/model.md §3.1, (end-effector, look-ahead) at `t`, for the
     /// checks of the controller's `x_e_d`, `x_a_d` outputs.
     pub fn desired(&self, t: f64) -> ([f64; 2], [f64; 2]) {
-        let r = nhwmm_robot::cases::case(self.index)
-            .expect("a Case is built from the table")
-            .reference(t);
+        let r = self.0.reference(t);
         (r.end_effector.pos.into(), r.look_ahead.pos.into())
     }
 }
@@ -163,6 +188,10 @@ pub struct Variant {
     /// parsed by the variable's type (`--set`, gain studies).
     #[serde(skip)]
     pub overrides: Vec<(Role, String, String)>,
+    /// Record the run (default); false: record nothing, for timing
+    /// (`nhwmm run --no-output`), in memory that does not grow with the stop time.
+    #[serde(skip)]
+    pub record: bool,
 }
 
 impl Variant {
@@ -189,9 +218,10 @@ impl Variant {
             undisturbed: false,
             link: None,
             plant: Plant::Ideal,
-            stop: case.stop,
+            stop: case.stop(),
             step: STEP,
             overrides: vec![],
+            record: true,
         })
     }
 
@@ -222,9 +252,23 @@ impl Variant {
 
     /// The file stem: `dynamic`, `kinematic-emulated`, `dynamic-encoders`,
     /// `dynamic-contact`, `kinematic-contact-mu0.3`, `kinematic-step0.002`,
-    /// `kinematic-undisturbed`, ...
+    /// `dynamic-stop5`, `kinematic-undisturbed`, ...: the null-space controller,
+    /// [`Variant::setup`], and `-undisturbed` for case 2's reference run.
     pub fn name(&self) -> String {
-        let mut s = self.null_space.name().to_owned();
+        let mut s = self.null_space.name().to_owned() + &self.setup();
+        if self.undisturbed {
+            s += "-undisturbed";
+        }
+        s
+    }
+
+    /// What sets the run apart from the case's defaults, as a file-name suffix (empty
+    /// for the defaults): `-emulated` or `-link` (boards), `-encoders` (sensing on ideal
+    /// boards), `-contact` (plant), `-<name><value>` per `--set`, `-step<s>` and
+    /// `-stop<s>` if not the case's. Only `[A-Za-z0-9._+-]`: any other character of a
+    /// `--set` (a link's `host:port`, a path) becomes `_`.
+    pub fn setup(&self) -> String {
+        let mut s = String::new();
         if self.boards != Boards::Ideal {
             s += "-";
             s += self.boards.name();
@@ -237,20 +281,37 @@ impl Variant {
             s += self.plant.name();
         }
         for (_, name, value) in &self.overrides {
-            s += &format!("-{name}{value}");
+            s += &file_safe(&format!("-{name}{value}"));
         }
         if self.step != STEP {
             s += &format!("-step{}", self.step);
         }
-        if self.undisturbed {
-            s += "-undisturbed";
+        if self.stop != self.case.stop() {
+            s += &file_safe(&format!("-stop{}", self.stop));
         }
         s
     }
 
+    /// The settings that differ from the case's defaults, for a figure's title
+    /// (empty for the defaults): `NhwmmController.Kp_B = 10`, `2 ms steps`, `stop at 5 s`.
+    pub fn changes(&self) -> Vec<String> {
+        let mut v: Vec<String> = self
+            .overrides
+            .iter()
+            .map(|(r, n, x)| format!("{}.{n} = {x}", self.id(*r)))
+            .collect();
+        if self.step != STEP {
+            v.push(format!("{} ms steps", millis(self.step)));
+        }
+        if self.stop != self.case.stop() {
+            v.push(format!("stop at {} s", seconds(self.stop)));
+        }
+        v
+    }
+
     /// The pulse this run applies: the case's, unless it is the undisturbed reference.
     pub fn pulse(&self) -> Option<Pulse> {
-        self.case.disturbance.filter(|_| !self.undisturbed)
+        self.case.disturbance().filter(|_| !self.undisturbed)
     }
 
     /// The same run without the case-2 pulse.
@@ -272,7 +333,7 @@ impl Variant {
     /// Start values of `role`, set in initialization mode before
     /// `fmi2ExitInitializationMode` (then [`Variant::overrides_of`]).
     pub fn parameters(&self, role: Role) -> Vec<(&'static str, Value)> {
-        let p = &self.case.pose;
+        let p = self.case.pose();
         let real = |n, x| (n, Value::Real(x));
         match role {
             Role::Plant => {
@@ -299,7 +360,7 @@ impl Variant {
                     Sensing::Encoders => 0,
                 };
                 vec![
-                    ("case", Value::Integer(self.case.index)),
+                    ("case", Value::Integer(self.case.index())),
                     ("null_space", Value::Integer(self.null_space.index())),
                     real("x_c0", p.x_c0),
                     real("y_c0", p.y_c0),
@@ -323,7 +384,7 @@ impl Variant {
     pub fn describe(&self) -> String {
         let mut s = format!(
             "case {}, {} null-space controller (null_space = {}), {} boards, {} sensing",
-            self.case.index,
+            self.case.index(),
             self.null_space.name(),
             self.null_space.index(),
             self.boards.name(),
@@ -359,7 +420,7 @@ mod tests {
     fn case_three_places_the_look_ahead_point_outside_its_circle() {
         // look-ahead = CM + L_a (cos phi, sin phi); end-effector from the arm angles
         let c = Case::of(3).unwrap();
-        let p = c.pose;
+        let p = c.pose();
         let pa = [p.x_c0 + 0.1, p.y_c0];
         let pe = [
             pa[0] + 0.514 * p.theta_10.cos() + 0.362 * p.theta_20.cos(),
@@ -394,7 +455,7 @@ mod tests {
         assert!(Case::of(4).is_err());
         let c2 = Case::of(2).unwrap();
         let l = Variant::new(c2, NullSpace::Dynamic, Boards::Link, Sensing::Encoders).unwrap();
-        assert_eq!(l.pulse(), c2.disturbance);
+        assert_eq!(l.pulse(), c2.disturbance());
         assert_eq!(l.without_disturbance().pulse(), None);
         let v = Variant::new(c2, NullSpace::Dynamic, Boards::Ideal, Sensing::Ideal).unwrap();
         assert_eq!(v.parameters(Role::Plant).len(), 9);
@@ -456,5 +517,7 @@ mod tests {
         assert_eq!(millis(1e-3), "1");
         assert_eq!(millis(7e-3), "7");
         assert_eq!(millis(2.5e-3), "2.5");
+        assert_eq!(seconds(9.0 * 1e-3), "0.009");
+        assert_eq!(seconds(20.0), "20");
     }
 }

@@ -34,6 +34,9 @@ pub struct StudyOptions {
     pub emulator: PathBuf,
     /// further start values `(FMU, name, text)` for every variant
     pub overrides: Vec<(Role, String, String)>,
+    /// link mode: the boards (or a board emulator started beforehand) at this
+    /// `host:port` or serial device, instead of an emulator started for each run
+    pub link: Option<String>,
 }
 
 /// Parses `--set NhwmmGateway.encoder_delay=0` for a run on `plant`. The prefix is
@@ -80,9 +83,37 @@ pub struct Outcome {
     pub reference: Option<Run>,
 }
 
-/// The variants of a study, in the order of `null_spaces`.
+/// The variants of a study, in the order of `null_spaces`. Refuses the gateway's
+/// `mode` and `link` as `--set` values: `--boards` sets the mode and `--link` the
+/// link, and a mode that disagrees with the boards would run something else than
+/// the run says (emulated boards in link mode report a robot nobody simulated).
 pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
     let case = Case::of(o.case)?;
+    for (role, name, value) in &o.overrides {
+        if *role != Role::Gateway {
+            continue;
+        }
+        match name.as_str() {
+            "mode" => {
+                return Err(Error::Invalid(format!(
+                    "--set NhwmmGateway.mode={value}: the gateway's mode is set by --boards (emulated: 0, link: 1); this run has --boards {}",
+                    o.boards.name()
+                )))
+            }
+            "link" => {
+                return Err(Error::Invalid(format!(
+                    "--set NhwmmGateway.link={value}: give the boards' address as --link {value} (with --boards link)"
+                )))
+            }
+            _ => {}
+        }
+    }
+    if let (Some(link), false) = (&o.link, o.boards == Boards::Link) {
+        return Err(Error::Invalid(format!(
+            "--link {link} needs --boards link (this run has --boards {})",
+            o.boards.name()
+        )));
+    }
     let sensing = o.sensing.unwrap_or(Sensing::default_for(o.boards));
     o.null_spaces
         .iter()
@@ -107,24 +138,57 @@ fn run_one(v: &Variant, o: &StudyOptions, instances: Instances) -> Result<Run> {
     if v.boards != Boards::Link {
         return master::run_with(v, &o.fmus, instances);
     }
+    if let Some(link) = &o.link {
+        let mut linked = v.clone();
+        linked.link = Some(link.clone());
+        return on_own_thread(&linked, o, instances);
+    }
     let pulse = v.pulse();
     // one physics tick per command: the emulator's tick is the run's step
     let emulator = BoardEmulator::start_stepped(
         &o.emulator,
-        &v.case.pose,
+        v.case.pose(),
         pulse.as_ref(),
         v.step,
         Duration::from_secs(10),
     )?;
     let mut linked = v.clone();
     linked.link = Some(emulator.addr.clone());
-    let run = std::thread::scope(|s| {
-        s.spawn(|| master::run_with(&linked, &o.fmus, instances))
-            .join()
-            .unwrap_or_else(|_| Err(Error::Invalid("the link run panicked".into())))
-    });
+    let run = on_own_thread(&linked, o, instances);
     drop(emulator);
     run
+}
+
+/// A link run on a thread of its own (see [`run_one`]).
+fn on_own_thread(linked: &Variant, o: &StudyOptions, instances: Instances) -> Result<Run> {
+    std::thread::scope(|s| {
+        s.spawn(|| master::run_with(linked, &o.fmus, instances))
+            .join()
+            .unwrap_or_else(|_| Err(Error::Invalid("the link run panicked".into())))
+    })
+}
+
+/// Runs `v` recording nothing (`nhwmm run --no-output`): its timing, in memory that
+/// does not grow with the stop time; no metrics, no reference run.
+pub fn time_variant(v: &Variant, o: &StudyOptions) -> Result<Run> {
+    let v = Variant {
+        record: false,
+        ..v.clone()
+    };
+    run_one(&v, o, Instances::Fresh)
+}
+
+/// The suffix of a run's shared outputs (`metrics<suffix>.json`,
+/// `case<N><suffix>.png`): [`Variant::setup`] of its variants (they share it),
+/// after `-<null space>` if it ran one null-space controller only, so that no two
+/// runs that differ write the same file: "" for `nhwmm run --case N`, `-contact`,
+/// `-Kp_B10`, `-dynamic-stop20`.
+pub fn run_suffix(variants: &[&Variant]) -> String {
+    match variants {
+        [] => String::new(),
+        [v] => format!("-{}{}", v.null_space.name(), v.setup()),
+        [v, ..] => v.setup(),
+    }
 }
 
 /// Runs one variant (starting the board emulator for link mode) and measures it;
@@ -154,7 +218,8 @@ pub fn run_variant_with(v: &Variant, o: &StudyOptions, instances: Instances) -> 
     })
 }
 
-/// Writes `<dir>/<variant>.csv` (and the reference run's), `<dir>/metrics.json`.
+/// Writes `<dir>/<variant>.csv` (and the reference run's) and
+/// `<dir>/metrics<suffix>.json` ([`run_suffix`]).
 pub fn write_outputs(outcomes: &[Outcome], dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir).map_err(Error::io(format!("cannot create {}", dir.display())))?;
     let mut written = vec![];
@@ -164,7 +229,8 @@ pub fn write_outputs(outcomes: &[Outcome], dir: &Path) -> Result<Vec<PathBuf>> {
             written.push(master::write_csv(r, dir)?);
         }
     }
-    let json = dir.join("metrics.json");
+    let variants: Vec<&Variant> = outcomes.iter().map(|o| &o.run.variant).collect();
+    let json = dir.join(format!("metrics{}.json", run_suffix(&variants)));
     let entries: Vec<(String, &Metrics)> = outcomes
         .iter()
         .map(|o| (o.run.variant.name(), &o.metrics))
@@ -177,6 +243,85 @@ pub fn write_outputs(outcomes: &[Outcome], dir: &Path) -> Result<Vec<PathBuf>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn options(boards: Boards, set: &[&str]) -> StudyOptions {
+        StudyOptions {
+            case: 1,
+            null_spaces: vec![NullSpace::Kinematic, NullSpace::Dynamic],
+            boards,
+            plant: Plant::Ideal,
+            sensing: None,
+            stop: None,
+            step: None,
+            fmus: FmuPaths {
+                dist: "dist".into(),
+            },
+            emulator: PathBuf::new(),
+            overrides: set
+                .iter()
+                .map(|s| parse_override(s, Plant::Ideal).unwrap())
+                .collect(),
+            link: None,
+        }
+    }
+
+    #[test]
+    fn the_gateway_mode_and_link_come_from_boards_and_link_only() {
+        let e = variants(&options(Boards::Emulated, &["NhwmmGateway.mode=1"]))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("the gateway's mode is set by --boards"), "{e}");
+        let e = variants(&options(
+            Boards::Link,
+            &["NhwmmGateway.link=127.0.0.1:5555"],
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--link 127.0.0.1:5555"), "{e}");
+        let mut o = options(Boards::Emulated, &[]);
+        o.link = Some("127.0.0.1:5555".into());
+        let e = variants(&o).unwrap_err().to_string();
+        assert!(e.contains("needs --boards link"), "{e}");
+        o.boards = Boards::Link;
+        assert_eq!(variants(&o).unwrap().len(), 2);
+        assert!(variants(&options(
+            Boards::Emulated,
+            &["NhwmmGateway.encoder_delay=0"]
+        ))
+        .is_ok());
+    }
+
+    #[test]
+    fn every_run_names_its_outputs_apart() {
+        let name = |o: &StudyOptions| {
+            let vs = variants(o).unwrap();
+            let refs: Vec<&Variant> = vs.iter().collect();
+            (
+                run_suffix(&refs),
+                vs.iter().map(Variant::name).collect::<Vec<_>>(),
+            )
+        };
+        let main = options(Boards::Ideal, &[]);
+        assert_eq!(
+            name(&main),
+            (String::new(), vec!["kinematic".into(), "dynamic".into()])
+        );
+        let gains = options(Boards::Ideal, &["NhwmmController.Kp_B=10"]);
+        assert_eq!(name(&gains).0, "-Kp_B10");
+        let mut one = options(Boards::Ideal, &[]);
+        one.null_spaces = vec![NullSpace::Dynamic];
+        one.stop = Some(5.0);
+        assert_eq!(
+            name(&one),
+            ("-dynamic-stop5".into(), vec!["dynamic-stop5".into()])
+        );
+        let mut contact = options(Boards::Ideal, &[]);
+        contact.plant = Plant::Contact;
+        assert_eq!(name(&contact).0, "-contact");
+        // no ':' or '/' from a value in a file name
+        let odd = options(Boards::Ideal, &["NhwmmController.x=a:b/c"]);
+        assert_eq!(name(&odd).0, "-xa_b_c");
+    }
 
     #[test]
     fn overrides_are_prefixed_by_the_model_identifier_in_the_run() {

@@ -37,7 +37,7 @@ fn run_on_the_contact_plant_end_to_end() {
         String::from_utf8_lossy(&r.stderr)
     );
     assert!(stdout.contains("slip:"), "{stdout}");
-    let csv = out.path().join("dynamic-contact.csv");
+    let csv = out.path().join("dynamic-contact-stop0.2.csv");
     let (table, comments) = nhwmm_tools::table::Table::read_csv(&csv).unwrap();
     assert_eq!(table.rows.len(), 201);
     assert!(comments
@@ -47,15 +47,16 @@ fn run_on_the_contact_plant_end_to_end() {
         table.col(&format!("NhwmmContactPlant.{c}")).unwrap();
     }
     assert!(table.col("NhwmmPlant.x_e").is_err());
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.path().join("metrics.json")).unwrap())
-            .unwrap();
-    for v in ["kinematic-contact", "dynamic-contact"] {
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("metrics-contact-stop0.2.json")).unwrap(),
+    )
+    .unwrap();
+    for v in ["kinematic-contact-stop0.2", "dynamic-contact-stop0.2"] {
         assert!(json[v]["slip"]["slipping_steps"].is_number(), "{v}: {json}");
         assert!(json[v]["tracking"]["ee_initial"].as_f64().unwrap() > 0.1);
     }
-    assert!(out.path().join("case1-contact.png").exists());
-    assert!(out.path().join("dynamic-contact.gif").exists());
+    assert!(out.path().join("case1-contact-stop0.2.png").exists());
+    assert!(out.path().join("dynamic-contact-stop0.2.gif").exists());
     // the emulated boards drive the contact plant too
     let r = nhwmm(&[
         "run",
@@ -133,6 +134,7 @@ fn start_up_slip(mu: f64) -> Slip {
         fmus: FmuPaths { dist: dist() },
         emulator: PathBuf::new(),
         overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],
+        link: None,
     };
     let v = &study::variants(&opts).unwrap()[0];
     let o = study::run_variant(v, &opts).unwrap();

@@ -52,16 +52,16 @@ fn case_1_tracks_with_both_null_space_controllers() {
         eprintln!(
             "case 1 {}: end-effector after 2 s RMS {:.3e} m, max {:.3e} m; look-ahead {:.3e} -> {:.3e} m",
             ns.name(),
-            t.ee_rms_after_transient,
-            t.ee_max_after_transient,
+            t.ee_rms_after_transient.unwrap(),
+            t.ee_max_after_transient.unwrap(),
             t.la_initial,
             t.la_final
         );
         assert!((t.ee_initial - 0.1111).abs() < 1e-3, "{}", t.ee_initial);
         assert!(
-            t.ee_max_after_transient < 1e-6,
+            t.ee_max_after_transient.unwrap() < 1e-6,
             "{}",
-            t.ee_max_after_transient
+            t.ee_max_after_transient.unwrap()
         );
         assert!((t.la_initial - 0.05).abs() < 1e-9);
         assert!(t.la_final < 1e-4 * t.la_initial, "{}", t.la_final);
@@ -122,28 +122,31 @@ fn hil_with_emulated_boards_tracks_case_1() {
         let (run, m) = measure(&variant(1, ns, Boards::Emulated));
         assert!(run.table.col("NhwmmGateway.duty_R").is_ok());
         let (t, i) = (&m.tracking, &ideal.tracking);
-        let (tw, iw) = (&m.torques.after_transient, &ideal.torques.after_transient);
+        let (tw, iw) = (
+            &m.torques.after_transient.unwrap(),
+            &ideal.torques.after_transient.unwrap(),
+        );
         eprintln!(
             "case 1 {} emulated boards vs ideal: end-effector RMS after 2 s {:.3e} vs {:.3e} m (x{:.0}); \
              look-ahead at 20 s {:.3e} vs {:.3e} m; right-wheel RMS d tau/dt {:.1} vs {:.3} N.m/s",
             ns.name(),
-            t.ee_rms_after_transient,
-            i.ee_rms_after_transient,
-            t.ee_rms_after_transient / i.ee_rms_after_transient,
+            t.ee_rms_after_transient.unwrap(),
+            i.ee_rms_after_transient.unwrap(),
+            t.ee_rms_after_transient.unwrap() / i.ee_rms_after_transient.unwrap(),
             t.la_final,
             i.la_final,
             tw[0].rate_rms,
             iw[0].rate_rms
         );
         assert!(
-            t.ee_rms_after_transient < 1e-3,
+            t.ee_rms_after_transient.unwrap() < 1e-3,
             "{}",
-            t.ee_rms_after_transient
+            t.ee_rms_after_transient.unwrap()
         );
         assert!(
-            t.ee_max_after_transient < 2e-3,
+            t.ee_max_after_transient.unwrap() < 2e-3,
             "{}",
-            t.ee_max_after_transient
+            t.ee_max_after_transient.unwrap()
         );
         assert!(t.la_final < 0.1 * t.la_initial, "{}", t.la_final);
     }
@@ -167,6 +170,7 @@ fn a_run_at_a_2_ms_step_has_stop_over_h_steps() {
         fmus: fmus(),
         emulator: PathBuf::new(),
         overrides: vec![],
+        link: None,
     };
     let v = study::variants(&opts).unwrap().remove(0);
     assert_eq!(v.name(), "dynamic-emulated-step0.002");
@@ -185,20 +189,25 @@ fn a_run_at_a_2_ms_step_has_stop_over_h_steps() {
     assert_eq!(run.faults, 0);
     let tr = &m.tracking;
     for x in [
-        tr.ee_rms_after_transient,
-        tr.ee_max_after_transient,
+        tr.ee_rms_after_transient.unwrap(),
+        tr.ee_max_after_transient.unwrap(),
         tr.la_final,
     ] {
         assert!(x.is_finite(), "{x}");
     }
-    for s in m.torques.whole_run.iter().chain(&m.torques.after_transient) {
+    for s in m
+        .torques
+        .whole_run
+        .iter()
+        .chain(&m.torques.after_transient.unwrap())
+    {
         assert!(s.rate_rms.is_finite() && s.peak.is_finite(), "{s:?}");
     }
     // it still tracks: a 2 ms lag of the 0.1 m/s path is about 4e-4 m, well below 1 cm
     assert!(
-        tr.ee_max_after_transient < 1e-2,
+        tr.ee_max_after_transient.unwrap() < 1e-2,
         "{}",
-        tr.ee_max_after_transient
+        tr.ee_max_after_transient.unwrap()
     );
     opts.step = Some(0.0007);
     let e = study::variants(&opts).unwrap_err().to_string();
@@ -273,6 +282,7 @@ fn study_outputs_are_written() {
         fmus: fmus(),
         emulator: PathBuf::new(),
         overrides: vec![(Role::Controller, "Kp_B".into(), "5".into())],
+        link: None,
     };
     let outcomes: Vec<_> = study::variants(&opts)
         .unwrap()
@@ -282,17 +292,20 @@ fn study_outputs_are_written() {
     let dir = tempfile::tempdir().unwrap();
     let written = study::write_outputs(&outcomes, dir.path()).unwrap();
     assert_eq!(written.len(), 3);
-    let csv = dir.path().join("dynamic-Kp_B5.csv");
+    let csv = dir.path().join("dynamic-Kp_B5-stop1.csv");
     let (back, comments) = nhwmm_tools::table::Table::read_csv(&csv).unwrap();
     assert_eq!(back.rows, outcomes[1].run.table.rows);
     assert!(
         comments.iter().any(|c| c.contains("Kp_B=5")),
         "{comments:?}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("metrics.json")).unwrap())
-            .unwrap();
-    assert!(json["kinematic-Kp_B5"]["tracking"]["ee_initial"].is_number());
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("metrics-Kp_B5-stop1.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(json["kinematic-Kp_B5-stop1"]["tracking"]["ee_initial"].is_number());
+    // a 1 s run has no window after the 2 s transient
+    assert!(json["kinematic-Kp_B5-stop1"]["tracking"]["ee_rms_after_transient"].is_null());
     let png = dir.path().join("case1.png");
     nhwmm_tools::figures::plot_study(&outcomes, &png, nhwmm_tools::figures::Size::Small).unwrap();
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
@@ -304,7 +317,10 @@ fn study_outputs_are_written() {
     assert_eq!((w.frames, w.speed), (21, 1));
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
     let (w, out) = animate::animate_csv(&csv, None, &animate::Options::default()).unwrap();
-    assert_eq!((w.frames, out), (21, dir.path().join("dynamic-Kp_B5.gif")));
+    assert_eq!(
+        (w.frames, out),
+        (21, dir.path().join("dynamic-Kp_B5-stop1.gif"))
+    );
 }
 
 /// The SSDs connect every input connector exactly once, to an output connector.

@@ -48,7 +48,7 @@ fn link_run(v: &Variant) -> Run {
     let binary = workspace().target_dir.join("release/nhwmm-board-emulator");
     let emulator = BoardEmulator::start_stepped(
         &binary,
-        &v.case.pose,
+        v.case.pose(),
         v.pulse().as_ref(),
         v.step,
         Duration::from_secs(10),
@@ -169,7 +169,7 @@ fn case_2_over_the_link_takes_the_pulse_like_the_plant() {
     let tau = disturbed.table.column("NhwmmController.tau_1").unwrap();
     let tau0 = undisturbed.table.column("NhwmmController.tau_1").unwrap();
     let first = (0..t.len()).find(|&k| tau[k] != tau0[k]);
-    let pulse = linked.case.disturbance.unwrap();
+    let pulse = linked.case.disturbance().unwrap();
     // the pulse acts over [t_dist, t_dist + T_dist): nothing changes before
     let first = first.expect("the pulse changed nothing");
     assert!(
