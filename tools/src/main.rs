@@ -3,7 +3,7 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use nhwmm_tools::coupling::{Boards, Plant};
-use nhwmm_tools::master::FmuPaths;
+use nhwmm_tools::master::{self, FmuPaths};
 use nhwmm_tools::scenario::{NullSpace, Sensing};
 use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
@@ -60,10 +60,10 @@ enum Command {
         #[arg(long)]
         fmu: Option<PathBuf>,
         /// Stop time [s].
-        #[arg(long, default_value_t = 3.0)]
+        #[arg(long, default_value_t = 3.0, allow_hyphen_values = true)]
         stop: f64,
         /// Communication step [s].
-        #[arg(long, default_value_t = 1e-3)]
+        #[arg(long, default_value_t = 1e-3, allow_hyphen_values = true)]
         step: f64,
         /// Input signals.
         #[arg(long, value_enum, default_value_t = Profile::Reference)]
@@ -81,7 +81,9 @@ enum Command {
     },
     /// Co-simulate a case study of the paper (controller + plant [+ gateway]) with the
     /// Gauss-Seidel master; write <variant>.csv, <variant>.gif (the animation),
-    /// metrics.json and case<N>.png.
+    /// metrics<suffix>.json and case<N><suffix>.png (the suffix names what differs
+    /// from the case's defaults: -contact, -Kp_B10, -stop5, ...; none for
+    /// `--case N`).
     Run {
         /// The case study: 1, 2 or 3 (docs/model.md §3).
         #[arg(long)]
@@ -106,26 +108,37 @@ enum Command {
         /// Output directory [default: <workspace>/results/case<N>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Stop time [s] [default: the case's, 20 s or 40 s].
-        #[arg(long)]
+        /// Stop time [s] [default: the case's, 20 s or 40 s]. The run is kept in
+        /// memory (for the metrics, the figure, the animation): a stop time whose
+        /// recording would not fit is refused up front, saying how much it needs.
+        #[arg(long, allow_hyphen_values = true)]
         stop: Option<f64>,
         /// Communication step = the controller's and the boards' sample period [s],
         /// at most 0.1 and a whole number of steps in the stop time [default: 0.001].
         /// NhwmmGateway.encoder_delay counts these steps.
-        #[arg(long, value_name = "SECONDS")]
+        #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
         step: Option<f64>,
         /// A start value FMU.NAME=VALUE for every variant (repeatable), e.g.
         /// NhwmmController.Kp_B=10 or NhwmmGateway.encoder_delay=0. FMU is the model
         /// identifier of an FMU in the run: NhwmmContactPlant.mu=0.5 with --plant contact.
         #[arg(long = "set", value_name = "FMU.NAME=VALUE")]
         set: Vec<String>,
-        /// Write no files (CSV, JSON, PNG): for timing the master.
+        /// Record nothing and write no files: for timing the master (prints the
+        /// stepping time only; memory does not grow with the stop time).
         #[arg(long, alias = "quiet")]
         no_output: bool,
+        /// With --boards link: the boards at HOST:PORT (TCP) or a serial device
+        /// (/dev/ttyUSB0, /dev/ttyUSB0@921600, an emulator's /dev/pts/N), e.g. an
+        /// `nhwmm-board-emulator` started beforehand, instead of an emulator started
+        /// for the run (hw-gateway/README.md).
+        #[arg(long, value_name = "HOST:PORT|DEVICE")]
+        link: Option<String>,
         /// Directory of the .fmu files [default: <workspace>/dist].
         #[arg(long)]
         dist: Option<PathBuf>,
-        /// The board emulator binary [default: <target>/release/nhwmm-board-emulator].
+        /// The board emulator binary for --boards link [default:
+        /// nhwmm-board-emulator beside this nhwmm, else
+        /// <target>/release/nhwmm-board-emulator of the checkout].
         #[arg(long)]
         emulator: Option<PathBuf>,
     },
@@ -210,20 +223,69 @@ fn parse_set(set: &[String]) -> Result<Vec<(String, String)>> {
         .collect()
 }
 
+/// The checkout, found when a command first needs it (`nhwmm run --dist D --out O`
+/// and `nhwmm animate` need none, so they run anywhere).
+struct Checkout {
+    flag: Option<PathBuf>,
+    found: Option<Workspace>,
+}
+
+impl Checkout {
+    fn get(&mut self) -> Result<&Workspace> {
+        if self.found.is_none() {
+            self.found = Some(Workspace::discover(&find_manifest(self.flag.as_deref())?)?);
+        }
+        Ok(self.found.as_ref().expect("found above"))
+    }
+
+    /// `given`, else `default` of the checkout.
+    fn or(
+        &mut self,
+        given: Option<PathBuf>,
+        default: impl FnOnce(&Workspace) -> PathBuf,
+    ) -> Result<PathBuf> {
+        match given {
+            Some(p) => Ok(p),
+            None => Ok(default(self.get()?)),
+        }
+    }
+}
+
+/// The board emulator: `given`, else the one installed beside this binary, else the
+/// checkout's release build.
+fn board_emulator(given: Option<PathBuf>, ws: &mut Checkout) -> Result<PathBuf> {
+    const NAME: &str = "nhwmm-board-emulator";
+    if let Some(p) = given {
+        return Ok(p);
+    }
+    if let Some(beside) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(|d| d.join(NAME)))
+        .filter(|p| p.is_file())
+    {
+        return Ok(beside);
+    }
+    Ok(ws.get()?.target_dir.join("release").join(NAME))
+}
+
 fn run(cli: Cli) -> Result<()> {
-    let ws = Workspace::discover(&find_manifest(cli.workspace.as_deref())?)?;
+    let mut ws = Checkout {
+        flag: cli.workspace,
+        found: None,
+    };
     match cli.command {
         Command::Package {
             out,
             fmus,
             no_build,
         } => {
+            let ws = ws.get()?;
             let opts = package::PackageOptions {
                 out: out.unwrap_or_else(|| ws.root.join("dist")),
                 only: fmus,
                 no_build,
             };
-            let done = package::run(&ws, &opts)?;
+            let done = package::run(ws, &opts)?;
             if done.is_empty() {
                 bail!("no FMU was packaged");
             }
@@ -235,6 +297,7 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Command::Docs { check, dist } => {
+            let ws = ws.get()?;
             let blocks = model_md::blocks_from_dist(&dist.unwrap_or_else(|| ws.root.join("dist")))?;
             let path = ws.root.join(model_md::MODEL_MD);
             let text = std::fs::read_to_string(&path)
@@ -264,6 +327,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
             compare,
         } => {
+            let ws = ws.get()?;
             let fmu = fmu.unwrap_or_else(|| ws.dist_fmu("NhwmmPlant"));
             if !fmu.exists() {
                 bail!(
@@ -292,8 +356,8 @@ fn run(cli: Cli) -> Result<()> {
                     Profile::Reference => "reference (constant torque)",
                     Profile::Smooth => "smooth",
                 },
-                stop,
-                step * 1e3
+                nhwmm_tools::scenario::seconds(stop),
+                nhwmm_tools::scenario::millis(step)
             );
             plot::plot_plant(&run.table, &run.geometry, &png, &title)?;
             let gif = out.join("plant.gif");
@@ -325,8 +389,9 @@ fn run(cli: Cli) -> Result<()> {
                 let (table, _) = Table::read_csv(&r)?;
                 let (e, c, t, rows) = simulate::compare(&run.table, &table)?;
                 println!(
-                    "reference {}: max |error| over the 11 states and {rows} rows = {e:.3e} ({c} at t = {t})",
-                    r.display()
+                    "reference {}: max |error| over the 11 states and {rows} rows = {e:.3e} ({c} at t = {} s)",
+                    r.display(),
+                    nhwmm_tools::scenario::seconds(t)
                 );
             }
             println!("wrote {}", csv.display());
@@ -344,6 +409,7 @@ fn run(cli: Cli) -> Result<()> {
             step,
             set,
             no_output,
+            link,
             dist,
             emulator,
         } => {
@@ -356,34 +422,44 @@ fn run(cli: Cli) -> Result<()> {
                 stop,
                 step,
                 fmus: FmuPaths {
-                    dist: dist.unwrap_or_else(|| ws.root.join("dist")),
+                    dist: ws.or(dist, |w| w.root.join("dist"))?,
                 },
-                emulator: emulator
-                    .unwrap_or_else(|| ws.target_dir.join("release/nhwmm-board-emulator")),
+                emulator: if boards == Boards::Link && link.is_none() {
+                    board_emulator(emulator, &mut ws)?
+                } else {
+                    PathBuf::new()
+                },
                 overrides: set
                     .iter()
                     .map(|s| study::parse_override(s, plant))
                     .collect::<Result<_, _>>()?,
+                link,
             };
+            let variants = study::variants(&opts)?;
+            if no_output {
+                for v in &variants {
+                    print_timing(&study::time_variant(v, &opts)?);
+                }
+                return Ok(());
+            }
+            // where the outputs go, before the runs: a missing checkout is found first
+            let out = ws.or(out, |w| w.root.join(format!("results/case{case}")))?;
             let mut outcomes = vec![];
-            for v in study::variants(&opts)? {
-                let o = study::run_variant(&v, &opts)?;
+            for v in &variants {
+                let o = study::run_variant(v, &opts)?;
                 print_outcome(&o);
                 outcomes.push(o);
             }
-            if !no_output {
-                let out = out.unwrap_or_else(|| ws.root.join(format!("results/case{case}")));
-                for p in study::write_outputs(&outcomes, &out)? {
-                    println!("wrote {}", p.display());
-                }
-                let png = out.join(figures::file_name(&outcomes[0].run.variant));
-                figures::plot_study(&outcomes, &png, figures::Size::Full)?;
-                println!("wrote {}", png.display());
-                for o in &outcomes {
-                    let gif = out.join(animate::file_name(&o.run.variant.name()));
-                    let w = animate::animate_run(&o.run, &gif, &animate::Options::default())?;
-                    print_animation(&gif, &w);
-                }
+            for p in study::write_outputs(&outcomes, &out)? {
+                println!("wrote {}", p.display());
+            }
+            let png = out.join(figures::file_name(&outcomes));
+            figures::plot_study(&outcomes, &png, figures::Size::Full)?;
+            println!("wrote {}", png.display());
+            for o in &outcomes {
+                let gif = out.join(animate::file_name(&o.run.variant.name()));
+                let w = animate::animate_run(&o.run, &gif, &animate::Options::default())?;
+                print_animation(&gif, &w);
             }
         }
         Command::Animate {
@@ -403,6 +479,7 @@ fn run(cli: Cli) -> Result<()> {
             no_contact,
             dist,
         } => {
+            let ws = ws.get()?;
             let out = out.unwrap_or_else(|| ws.root.join("docs/results.md"));
             let fmus = FmuPaths {
                 dist: dist.unwrap_or_else(|| ws.root.join("dist")),
@@ -425,12 +502,12 @@ fn print_animation(gif: &std::path::Path, w: &animate::Written) {
     );
 }
 
-fn print_outcome(o: &study::Outcome) {
-    let (v, t, m) = (&o.run.variant, &o.run.timing, &o.metrics);
-    let tr = &m.tracking;
+/// The first line of a run's report: what it cost.
+fn print_timing(run: &master::Run) {
+    let t = &run.timing;
     println!(
         "{}: {} steps in {:.1} ms of stepping ({:.2} us/step, {:.0}x real time); load {:.1} ms, init {:.1} ms",
-        v.name(),
+        run.variant.name(),
         t.steps,
         t.stepping_s * 1e3,
         t.stepping_s * 1e6 / t.steps as f64,
@@ -438,14 +515,23 @@ fn print_outcome(o: &study::Outcome) {
         t.load_s * 1e3,
         t.init_s * 1e3
     );
-    println!(
-        "  end-effector ({}): initial {:.4} m, after {} s: RMS {:.3e} m, max {:.3e} m",
-        tr.source,
-        tr.ee_initial,
-        nhwmm_tools::metrics::TRANSIENT,
-        tr.ee_rms_after_transient,
-        tr.ee_max_after_transient
-    );
+}
+
+fn print_outcome(o: &study::Outcome) {
+    let m = &o.metrics;
+    let tr = &m.tracking;
+    print_timing(&o.run);
+    let transient = nhwmm_tools::metrics::TRANSIENT;
+    match (tr.ee_rms_after_transient, tr.ee_max_after_transient) {
+        (Some(rms), Some(max)) => println!(
+            "  end-effector ({}): initial {:.4} m, after {transient} s: RMS {rms:.3e} m, max {max:.3e} m",
+            tr.source, tr.ee_initial,
+        ),
+        _ => println!(
+            "  end-effector ({}): initial {:.4} m; the run ends before {transient} s: no error after the transient",
+            tr.source, tr.ee_initial,
+        ),
+    }
     println!(
         "  look-ahead: {}; below 1 cm from {}",
         tr.la_at

@@ -3,22 +3,33 @@
 //! `valgrind --tool=callgrind`: the instructions of one step are
 //! `(Ir(N) - Ir(0)) / N`. See docs/benchmarks.md.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
+use clap::Parser;
 use fmi::fmi2::schema::Causality;
 use nhwmm_tools::fmu::Fmu;
 use nhwmm_tools::simulate::INPUTS;
-use nhwmm_tools::workspace::{default_manifest, Workspace};
+use nhwmm_tools::workspace::{find_manifest, Workspace};
+use std::path::PathBuf;
+
+/// Steps NhwmmPlant N times at 1 ms through its C ABI (set the 6 inputs,
+/// fmi2DoStep, get every output) and prints a checksum: the loop whose instructions
+/// `valgrind --tool=callgrind` counts per step, (Ir(N) - Ir(0)) / N
+/// (docs/benchmarks.md).
+#[derive(Parser)]
+#[command(name = "plant-steps", version)]
+struct Args {
+    /// Communication steps to take.
+    n: usize,
+    /// The FMU [default: dist/NhwmmPlant.fmu of the checkout at or above the
+    /// current directory].
+    fmu: Option<PathBuf>,
+}
 
 fn main() -> Result<()> {
-    let mut args = std::env::args().skip(1);
-    let n: usize = args
-        .next()
-        .context("usage: plant-steps N [FMU]")?
-        .parse()
-        .context("N must be a number")?;
-    let path = match args.next() {
-        Some(p) => p.into(),
-        None => Workspace::discover(&default_manifest())?.dist_fmu("NhwmmPlant"),
+    let args = Args::parse();
+    let path = match args.fmu {
+        Some(p) => p,
+        None => Workspace::discover(&find_manifest(None)?)?.dist_fmu("NhwmmPlant"),
     };
     let fmu = Fmu::load(&path)?;
     let inputs = fmu.vrs(&INPUTS)?;
@@ -32,7 +43,7 @@ fn main() -> Result<()> {
     let h = 1e-3;
     let mut y = vec![0.0; outputs.len()];
     let mut checksum = 0.0;
-    for k in 0..n {
+    for k in 0..args.n {
         let t = k as f64 * h;
         let w = (2.0 * std::f64::consts::PI * t).sin();
         s.set_reals(&inputs, &[0.3 * w, 0.1 * w, 0.05 * w, -0.02 * w, 0.0, 0.0])?;
@@ -40,6 +51,6 @@ fn main() -> Result<()> {
         s.get_reals_into(&outputs, &mut y)?;
         checksum += y[0];
     }
-    println!("{n} steps, checksum {checksum}");
+    println!("{} steps, checksum {checksum}", args.n);
     Ok(())
 }
