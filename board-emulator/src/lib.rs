@@ -25,7 +25,9 @@
 //!   zero current, sends a fault frame and sets SAFE until the next hello). A
 //!   resend (same sequence number) is answered again, not applied twice; an older
 //!   command is ignored. [`Board`] is its [`Hardware`], through one `Connection`
-//!   per link.
+//!   per link. Every handshake opens a session afresh ([`Board::reset`]): the robot
+//!   back at its initial state, the tick at zero, so each run against a running
+//!   emulator starts like the first.
 
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
@@ -302,6 +304,24 @@ impl Board {
         s.last_fault = (code, detail);
     }
 
+    /// Back to the start, for a new session: the robot at `cfg.initial` (and the
+    /// pulse's time zero at the session's first command), the counters, the tick,
+    /// the amplifiers and the clock statistics as [`Board::new`] makes them; the
+    /// fault count goes on (each connection reports the faults raised after it
+    /// began). So every session (each `nhwmm run --link` against one emulator)
+    /// starts like the first.
+    pub fn reset(&self) {
+        let mut s = self.lock();
+        s.robot = self.cfg.initial;
+        s.tick = 0;
+        s.applied = [0; JOINTS];
+        s.amps = [Amplifier::default(); JOINTS];
+        s.counts = Self::counts_of(&self.cfg, &self.cfg.initial);
+        s.first_command_tick = None;
+        s.last_command_tick = None;
+        s.ticks_between_commands = [0; 4];
+    }
+
     /// Zero current on every channel (a handshake, the safe state).
     pub fn stop(&self) {
         self.lock().applied = [0; JOINTS];
@@ -465,6 +485,9 @@ impl Hardware for Connection<'_> {
     }
     fn stop(&mut self) {
         self.board.stop();
+    }
+    fn open_session(&mut self) {
+        self.board.reset();
     }
     fn sample(&mut self) -> Sample {
         let s = self.board.snapshot();
@@ -765,6 +788,36 @@ mod tests {
         );
         assert_eq!(stats.drift_ticks(), 0);
         assert_eq!(link.stats.frame_errors, 0);
+    }
+
+    /// Each session starts like the first: a second connection's handshake and
+    /// reports see the robot at its initial state again, not where the first left it.
+    #[test]
+    fn a_second_session_starts_like_the_first() {
+        use nhwmm_boards::link::{Link, LinkConfig};
+        use nhwmm_boards::transport::Endpoint;
+        let emu = Emulator::start(EmulatorConfig::default(), Some("127.0.0.1:0"), false).unwrap();
+        let addr = emu.tcp_addr.unwrap().to_string();
+        let session = || {
+            let (mut link, hello) = Link::open(LinkConfig {
+                endpoint: Endpoint::Tcp(addr.clone()),
+                timeout: Duration::from_secs(5),
+                pwm_bits: 11,
+                frame_log: None,
+                spin: Duration::ZERO,
+            })
+            .unwrap();
+            let reports: Vec<_> = (0..300)
+                .map(|_| link.exchange([400, -300, 200, 100]).unwrap())
+                .map(|r| (r.tick, r.counts))
+                .collect();
+            (hello.tick, hello.counts, reports)
+        };
+        let first = session();
+        // the robot moved in the first session
+        assert_ne!(first.2[0].1, first.2[299].1);
+        let second = session();
+        assert_eq!(second, first);
     }
 
     /// A resent command (same sequence number) is answered with the same report

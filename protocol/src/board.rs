@@ -37,6 +37,10 @@ pub trait Hardware {
     fn command(&mut self, duties: [i16; CHANNELS]) -> Sample;
     /// Zero current on every channel (a handshake, the watchdog, a fault).
     fn stop(&mut self);
+    /// A handshake opens a session, before its [`Hardware::stop`] and the sample
+    /// its acknowledgement carries: hardware that starts each session afresh (the
+    /// board emulator puts its robot back at its initial state) does so here.
+    fn open_session(&mut self) {}
     /// The counters and the time now, commanding nothing (hello-ack, heartbeat).
     fn sample(&mut self) -> Sample;
     /// A fault the hardware detected since the last call, if any: `(code, detail)`
@@ -295,6 +299,7 @@ impl BoardLink {
                 self.last_cmd = Some(frame.seq);
                 self.last_report = None;
                 self.last_command_us = None;
+                hw.open_session();
                 hw.stop();
                 let s = hw.sample();
                 let ack = Message::HelloAck {
