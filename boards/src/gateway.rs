@@ -490,7 +490,8 @@ impl Model for Gateway {
                         Status::Ok,
                         LOG_LINK.0,
                         &format!(
-                            "t = {t}: {} frame(s) rejected, {} command(s) sent again ({} rejected in all)",
+                            "t = {} s: {} frame(s) rejected, {} command(s) sent again ({} rejected in all)",
+                            fmi_layer::logger::seconds(t),
                             after.frame_errors - before.frame_errors,
                             after.resends - before.resends,
                             after.frame_errors
@@ -536,8 +537,9 @@ impl Gateway {
         if let Some(late) = self.pacer.finish(slot, t + h) {
             let n = self.pacer.overruns();
             let msg = format!(
-                "real-time overrun #{n}: the step [{t}, {}] ended {:.3} ms after its wall-clock slot; the schedule slips by that much",
-                t + h,
+                "real-time overrun #{n}: the step [{}, {}] s ended {:.3} ms after its wall-clock slot; the schedule slips by that much",
+                fmi_layer::logger::seconds(t),
+                fmi_layer::logger::seconds(t + h),
                 late.as_secs_f64() * 1e3
             );
             log.log(Status::Ok, LOG_REAL_TIME.0, &msg);

@@ -148,13 +148,15 @@ impl Model for ControllerFmu {
         );
         if out.rates_restarted {
             log.warning(&format!(
-                "t = {t}: an encoder angle jumped by more than {} rad/s times the step since the last sample; the rate estimates restarted at zero",
+                "t = {} s: an encoder angle jumped by more than {} rad/s times the step since the last sample; the rate estimates restarted at zero",
+                fmi_layer::logger::seconds(t),
                 crate::rate_estimator::MAX_PLAUSIBLE_RATE
             ));
         }
         if out.fault {
             log.warning(&format!(
-                "t = {t}: the controller's model broke down at the measured state; torques set to zero for this step"
+                "t = {} s: the controller's model broke down at the measured state; torques set to zero for this step",
+                fmi_layer::logger::seconds(t)
             ));
         }
         write_estimates(values, &out);

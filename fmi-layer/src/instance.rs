@@ -402,9 +402,12 @@ impl<M: Model> Instance<M> {
         let Some(model) = self.model.as_mut() else {
             return Err("fmi2DoStep: the model was not initialized".into());
         };
-        model
-            .check_step(h)
-            .map_err(|e| format!("fmi2DoStep at t = {t} refused: {e}"))?;
+        model.check_step(h).map_err(|e| {
+            format!(
+                "fmi2DoStep at t = {} refused: {e}",
+                crate::logger::seconds(t)
+            )
+        })?;
         match &mut self.backup_model {
             Some(b) => b.clone_from(model),
             None => self.backup_model = Some(model.clone()),
@@ -439,7 +442,9 @@ impl<M: Model> Instance<M> {
                 self.values.restore_from(written, &self.backup_values);
                 self.phase = Phase::Error;
                 Err(format!(
-                    "fmi2DoStep at t = {t}, h = {h}: {e}; the state is kept as it was before the step"
+                    "fmi2DoStep at t = {}, h = {}: {e}; the state is kept as it was before the step",
+                    crate::logger::seconds(t),
+                    crate::logger::seconds(h)
                 ))
             }
         }

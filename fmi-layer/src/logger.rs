@@ -274,6 +274,12 @@ pub(crate) fn to_cstring(s: &str) -> CString {
     CString::new(s.replace('\0', "\u{FFFD}")).unwrap_or_default()
 }
 
+/// A time in seconds for a message, rounded to 1 ns: a communication point
+/// `k h` shows as `0.204`, not `0.20400000000000001`; `20`, `5.5`.
+pub fn seconds(t: f64) -> String {
+    format!("{}", (t * 1e9).round() / 1e9)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

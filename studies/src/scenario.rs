@@ -39,11 +39,9 @@ pub fn millis(step: f64) -> String {
     format!("{}", (step * 1e12).round() / 1e9)
 }
 
-/// A time in seconds as text, rounded to 1 ns: `0.009` for the communication point
-/// `9 x 0.001` (`0.009000000000000001`), `20`, `5.5`.
-pub fn seconds(t: f64) -> String {
-    format!("{}", (t * 1e9).round() / 1e9)
-}
+/// A time in seconds as text, rounded to 1 ns (the FMUs' messages print times so):
+/// `0.009` for the communication point `9 x 0.001` (`0.009000000000000001`).
+pub use fmi_layer::logger::seconds;
 
 /// `text` with every character but `[A-Za-z0-9._+-]` replaced by `_`: a file name
 /// on any file system (no `:`, `/`, spaces).
