@@ -3,7 +3,7 @@
     import nhwmm
     r = nhwmm.run(case=1, null_space="dynamic", set={"NhwmmPlant.m_c": 19.2}, stop=5.0)
     r.signals["NhwmmPlant.x_e"]            # numpy float64 array, one value per step (1 ms)
-    r.metrics["tracking"]["ee_rms"]        # the metrics.json entry of `nhwmm run`
+    r.metrics["tracking"]["ee_rms_after_transient"]   # the metrics.json entry of `nhwmm run`
 
 The runs go through the same Rust code as `nhwmm run` (nhwmm-studies), on the packaged
 FMUs of a `dist/` directory: ``dist=`` if given, else ``$NHWMM_DIST``, else ``dist/`` of

@@ -148,7 +148,10 @@ _BLOCK_KEYS = {"label", "samples", "seed", "null_space", "set", "stop"}
 def load_study(path: str | os.PathLike) -> Study:
     """Parses a study file (no check against the FMUs yet: :func:`validate`)."""
     path = pathlib.Path(path)
-    text = path.read_text()
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise StudyError(f"{path}: cannot read the study file: {e.strerror or e}") from None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -575,15 +578,18 @@ def flatten(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def diverged(row: dict[str, Any]) -> bool:
-    """Failed, a non-finite metric, or the end-effector lost (:data:`DIVERGED_EE_MAX`)."""
+    """Failed, a non-finite metric, or the end-effector lost (:data:`DIVERGED_EE_MAX`).
+    NaN for a metric after the transient means the run ended before it (metrics.json
+    ``null``: no such window, so no verdict from it); a run that fails has ``error``."""
     if row.get("error"):
         return True
     for k, v in row.items():
         if (k.startswith("tracking.") or k.startswith("torques.")) and isinstance(v, float):
-            if math.isinf(v) or (math.isnan(v) and "settles" not in k):
+            no_window = "after_transient" in k and math.isnan(v)
+            if math.isinf(v) or (math.isnan(v) and "settles" not in k and not no_window):
                 return True
     ee = row.get("tracking.ee_max_after_transient", math.nan)
-    return not ee <= DIVERGED_EE_MAX
+    return ee > DIVERGED_EE_MAX
 
 
 def default_runner(task: Task, dist: str | None) -> dict[str, Any]:

@@ -21,8 +21,10 @@ use pyo3::types::{PyBool, PyBytes, PyDict, PyFloat, PyInt, PyList, PyString};
 use std::fmt::Display;
 use std::path::PathBuf;
 
+// the module is `nhwmm`, which re-exports it: the exception prints as
+// `nhwmm.NhwmmError` and pickles by that name (its args are the message)
 create_exception!(
-    _native,
+    nhwmm,
     NhwmmError,
     PyValueError,
     "A run refused or failed: a bad argument, an unknown variable, a value an FMU refuses (out of range, NaN), a diverging run. The message says which and why (the FMU's own message last)."
@@ -196,6 +198,7 @@ fn run<'py>(
         fmus: FmuPaths { dist },
         // link mode is refused above: no board emulator is started
         emulator: PathBuf::new(),
+        link: None,
         overrides: overrides(set, plant)?,
         plant,
     };
@@ -237,7 +240,7 @@ fn run<'py>(
 #[pyo3(signature = (case, stop, step))]
 fn step_refused(case: i32, stop: Option<f64>, step: f64) -> PyResult<Option<String>> {
     let case = Case::of(case).map_err(|e| chain(&e))?;
-    Ok(scenario::check_step(step, stop.unwrap_or(case.stop))
+    Ok(scenario::check_step(step, stop.unwrap_or(case.stop()))
         .err()
         .map(|e| e.to_string()))
 }
