@@ -262,3 +262,36 @@ def test_a_run_shorter_than_the_transient_has_no_window_after_it(dist):
     assert m["tracking"]["ee_rms_after_transient"] is None
     assert m["torques"]["after_transient"] is None
     assert m["tracking"]["ee_initial"] > 0.1
+
+
+def test_hw_gateway_readme_link_lines_tcp_and_pty(tmp_path):
+    """hw-gateway/README.md "Running against your own emulator or boards": the TCP pair
+    on a free port instead of 5555, the pty pair on the device the emulator prints
+    instead of /dev/pts/N; each run shortened to --stop 2.5 with --out a temporary
+    directory."""
+    doc = (REPO / "hw-gateway" / "README.md").read_text()
+    (block,) = [b for b in sh_blocks(doc) if any("--link /dev/pts/N" in l for l in b)]
+    lines = [uncommented(l) for l in block]
+    assert len(lines) == 4, lines
+    port = str(free_port())
+    for k, (emulator_line, run) in enumerate([lines[0:2], lines[2:4]]):
+        emulator_line = emulator_line.replace("5555", port).rstrip("&").strip()
+        emu = subprocess.Popen(shlex.split(emulator_line), cwd=REPO, stdout=subprocess.PIPE, text=True)
+        try:
+            device = None
+            for l in emu.stdout:
+                if l.startswith("pty "):
+                    device = l.split()[1]
+                if l.strip() == "ready":
+                    break
+            run = run.replace("5555", port)
+            if "/dev/pts/N" in run:
+                assert device, "the emulator printed no pty"
+                run = run.replace("/dev/pts/N", device)
+            words = shlex.split(run) + ["--stop", SHORT_STOP, "--out", str(tmp_path / str(k))]
+            r = subprocess.run(words, cwd=REPO, capture_output=True, text=True, timeout=600)
+            assert r.returncode == 0, f"{run}\n{r.stdout}\n{r.stderr}"
+            assert any(f.suffix == ".csv" for f in written(r.stdout)), r.stdout
+        finally:
+            emu.kill()
+            emu.wait()

@@ -173,7 +173,7 @@ fn a_run_at_a_2_ms_step_has_stop_over_h_steps() {
         link: None,
     };
     let v = study::variants(&opts).unwrap().remove(0);
-    assert_eq!(v.name(), "dynamic-emulated-step0.002");
+    assert_eq!(v.name(), "dynamic-emulated-step0.002-stop3");
     let o = study::run_variant(&v, &opts).unwrap();
     let (run, m) = (&o.run, &o.metrics);
     assert_eq!(run.timing.steps, 1500);
