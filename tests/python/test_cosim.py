@@ -28,7 +28,8 @@ def rust_runs(nhwmm, tmp_path_factory):
         subprocess.run([nhwmm, "run", "--case", str(case), "--stop", str(stop), "--out", str(d)],
                        check=True, capture_output=True, text=True)
         for ns in ("kinematic", "dynamic"):
-            out[(case, ns)] = (read_csv(d / f"{ns}.csv"), stop)
+            # a run cut short names its files by its stop time (README "Case studies")
+            out[(case, ns)] = (read_csv(d / f"{ns}-stop{stop}.csv"), stop)
     return out
 
 

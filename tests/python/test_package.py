@@ -90,13 +90,13 @@ def test_a_2_ms_step_equals_the_cli_step_bit_for_bit(cli, dist, tmp_path):
         cwd=conftest.REPO, check=True, capture_output=True,
     )
     r = nhwmm.run(case=1, null_space="dynamic", boards="emulated", stop=1.0, step=0.002, dist=dist)
-    assert r.name == "dynamic-emulated-step0.002"
+    assert r.name == "dynamic-emulated-step0.002-stop1"
     expected = read_csv(tmp_path / f"{r.name}.csv")
     assert list(r.signals) == list(expected)
     assert len(r.signals["time"]) == 501 and r.signals["time"][-1] == 1.0
     for name, column in expected.items():
         assert same_bits(r.signals[name], column), name
-    assert r.metrics == json.loads((tmp_path / "metrics.json").read_text())[r.name]
+    assert r.metrics == json.loads((tmp_path / f"metrics-{r.name}.json").read_text())[r.name]
     assert r.timing["steps"] == 500 and r.timing["step"] == 0.002
     assert "1 s at 2 ms steps" in r.describe
 
@@ -104,7 +104,7 @@ def test_a_2_ms_step_equals_the_cli_step_bit_for_bit(cli, dist, tmp_path):
 def test_null_space_by_number_and_defaults(dist):
     a = nhwmm.run(case=1, null_space=1, stop=0.5, dist=dist)
     b = nhwmm.run(case=1, null_space="kinematic", stop=0.5, dist=dist)
-    assert a.name == "kinematic" and same_bits(a.signals["NhwmmPlant.x_e"], b.signals["NhwmmPlant.x_e"])
+    assert a.name == "kinematic-stop0.5" and same_bits(a.signals["NhwmmPlant.x_e"], b.signals["NhwmmPlant.x_e"])
     assert a.signals["time"][-1] == 0.5 and len(a.signals["time"]) == 501
 
 
@@ -118,7 +118,7 @@ def test_a_start_value_changes_the_run_as_the_cli_set_does(cli, dist, tmp_path):
     r = nhwmm.run(case=1, null_space="dynamic", stop=1.0, dist=dist,
                   set={"NhwmmPlant.m_c": 19.2, "NhwmmController.Kp_B": 10})
     expected = read_csv(tmp_path / f"{r.name}.csv")
-    assert r.name == "dynamic-m_c19.2-Kp_B10"
+    assert r.name == "dynamic-m_c19.2-Kp_B10-stop1"
     for name, column in expected.items():
         assert same_bits(r.signals[name], column), name
     nominal = nhwmm.run(case=1, null_space="dynamic", stop=1.0, dist=dist)
@@ -127,7 +127,7 @@ def test_a_start_value_changes_the_run_as_the_cli_set_does(cli, dist, tmp_path):
 
 def test_the_disturbed_case_returns_its_reference_run(dist):
     r = nhwmm.run(case=2, null_space="dynamic", stop=1.0, dist=dist)
-    assert r.reference is not None and r.reference.name == "dynamic-undisturbed"
+    assert r.reference is not None and r.reference.name == "dynamic-stop1-undisturbed"
     assert "disturbance" in r.metrics and r.reference.metrics is None
     assert len(r.reference.signals["time"]) == len(r.signals["time"])
 
@@ -135,7 +135,7 @@ def test_the_disturbed_case_returns_its_reference_run(dist):
 def test_emulated_boards(dist):
     conftest.dist_file("NhwmmGateway.fmu")
     r = nhwmm.run(case=1, null_space="dynamic", boards="emulated", stop=0.5, dist=dist)
-    assert r.name == "dynamic-emulated"
+    assert r.name == "dynamic-emulated-stop0.5"
     assert "NhwmmGateway.theta_R_enc" in r.signals
 
 
