@@ -24,6 +24,15 @@ fn nhwmm(args: &[&str], cwd: Option<&Path>) -> Output {
     c.output().expect("nhwmm runs")
 }
 
+/// `nhwmm run --case 1 ARGS --dist <the packaged FMUs>`.
+fn case1(args: &[&str]) -> Output {
+    let dist = dist();
+    let mut all = vec!["run", "--case", "1"];
+    all.extend_from_slice(args);
+    all.extend(["--dist", dist.to_str().unwrap()]);
+    nhwmm(&all, None)
+}
+
 fn text(o: &Output) -> (String, String) {
     (
         String::from_utf8_lossy(&o.stdout).into_owned(),
@@ -31,32 +40,42 @@ fn text(o: &Output) -> (String, String) {
     )
 }
 
-/// `VmHWM` (peak resident memory) of process `pid` [kB].
-fn peak_rss_kb(pid: u32) -> u64 {
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+/// `VmHWM` (peak resident memory) of process `pid` [kB], if it still runs.
+fn peak_rss_kb(pid: u32) -> Option<u64> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     status
         .lines()
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("VmHWM in /proc/PID/status")
 }
 
-#[test]
-fn a_stop_time_too_long_to_record_is_refused_before_it_starts() {
+/// `nhwmm run --case 1 --null-space dynamic --no-output --stop STOP`, started.
+fn no_output_run(stop: &str) -> std::process::Child {
     let dist = dist();
-    let started = Instant::now();
-    let r = nhwmm(
-        &[
+    Command::new(env!("CARGO_BIN_EXE_nhwmm"))
+        .args([
             "run",
             "--case",
             "1",
-            "--stop",
-            "1e9",
-            "--dist",
-            dist.to_str().unwrap(),
-        ],
-        None,
-    );
+            "--null-space",
+            "dynamic",
+            "--no-output",
+        ])
+        .args(["--stop", stop, "--dist", dist.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Far below what the recording of case 1 (57 columns) would take at 1 ms for 600 s
+/// (274 MB, and as much again for its copy as a table).
+const NO_RECORDING_KB: u64 = 50_000;
+
+#[test]
+fn a_stop_time_too_long_to_record_is_refused_before_it_starts() {
+    let started = Instant::now();
+    let r = case1(&["--stop", "1e9"]);
     let (out, err) = text(&r);
     assert_eq!(r.status.code(), Some(1), "{out}\n{err}");
     // 1e12 steps + 1 rows x 57 columns x 8 bytes
@@ -75,105 +94,48 @@ fn a_stop_time_too_long_to_record_is_refused_before_it_starts() {
 
 #[test]
 fn no_output_records_nothing_so_memory_does_not_grow_with_the_stop_time() {
-    let dist = dist();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_nhwmm"))
-        .args([
-            "run",
-            "--case",
-            "1",
-            "--null-space",
-            "dynamic",
-            "--stop",
-            "1e9",
-        ])
-        .args(["--no-output", "--dist", dist.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = no_output_run("1e9");
     // give it time to load, initialize and step for a while (about 1 us a step)
     std::thread::sleep(Duration::from_secs(4));
     let running = child.try_wait().unwrap().is_none();
-    let peak = if running { peak_rss_kb(child.id()) } else { 0 };
+    let peak = peak_rss_kb(child.id());
     let _ = child.kill();
-    let status = child.wait().unwrap();
-    let mut err = String::new();
-    for l in BufReader::new(child.stderr.take().unwrap()).lines() {
-        err += &l.unwrap();
-    }
-    assert!(running, "the run ended early ({status}): {err}");
+    let out = child.wait_with_output().unwrap();
+    assert!(
+        running,
+        "the run ended early ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let peak = peak.expect("VmHWM of the running process");
     eprintln!("nhwmm run --stop 1e9 --no-output: peak resident memory {peak} kB after 4 s");
     // the recording of 1e12 steps would be 456 TB; nothing but the FMUs and the master
-    assert!(peak < 100_000, "{peak} kB");
+    assert!(peak < NO_RECORDING_KB, "{peak} kB");
 }
 
 #[test]
-fn no_output_over_600_s_takes_what_a_short_run_takes() {
+fn no_output_over_600_s_records_nothing() {
     // the measurement of the issue: a 600 s run with --no-output used 560 MB
-    let dist = dist();
-    let d = dist.to_str().unwrap();
-    let run = |stop: &str| {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_nhwmm"))
-            .args([
-                "run",
-                "--case",
-                "1",
-                "--null-space",
-                "dynamic",
-                "--stop",
-                stop,
-            ])
-            .args(["--no-output", "--dist", d])
-            .stdout(Stdio::piped())
-            .spawn()
-            .unwrap();
-        // sample the peak just before the process exits (its status file goes then)
-        let pid = child.id();
-        let mut peak = 0;
-        while child.try_wait().unwrap().is_none() {
-            if let Ok(s) = std::fs::read_to_string(format!("/proc/{pid}/status")) {
-                if let Some(v) = s.lines().find_map(|l| l.strip_prefix("VmHWM:")) {
-                    peak = v
-                        .trim()
-                        .trim_end_matches("kB")
-                        .trim()
-                        .parse()
-                        .unwrap_or(peak);
-                }
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let out = child.wait_with_output().unwrap();
-        assert!(out.status.success());
-        (peak, String::from_utf8_lossy(&out.stdout).into_owned())
-    };
-    let (short, _) = run("1");
-    let (long, out) = run("600");
-    eprintln!("--no-output: peak resident memory {short} kB at 1 s, {long} kB at 600 s");
-    assert!(out.contains("600000 steps"), "{out}");
+    let mut child = no_output_run("600");
+    // the peak, sampled until the process exits (its status file goes then)
+    let mut peak = 0;
+    while child.try_wait().unwrap().is_none() {
+        peak = peak_rss_kb(child.id()).unwrap_or(peak);
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    eprintln!("nhwmm run --stop 600 --no-output: peak resident memory {peak} kB");
+    assert!(stdout.contains("600000 steps"), "{stdout}");
     // nothing printed but the timing, no file written
-    assert_eq!(out.lines().count(), 1, "{out}");
-    assert!(
-        long < short + 20_000,
-        "{short} kB at 1 s, {long} kB at 600 s"
-    );
+    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    assert!(peak > 0 && peak < NO_RECORDING_KB, "{peak} kB");
 }
 
 #[test]
 fn negative_numbers_reach_the_validation() {
-    let dist = dist();
-    let r = nhwmm(
-        &[
-            "run",
-            "--case",
-            "1",
-            "--step",
-            "-0.001",
-            "--dist",
-            dist.to_str().unwrap(),
-        ],
-        None,
-    );
+    let r = case1(&["--step", "-0.001"]);
     let (_, err) = text(&r);
     assert!(!r.status.success());
     assert!(
@@ -190,22 +152,13 @@ fn negative_numbers_reach_the_validation() {
 
 #[test]
 fn the_gateway_mode_is_refused_as_a_start_value() {
-    let dist = dist();
-    let r = nhwmm(
-        &[
-            "run",
-            "--case",
-            "1",
-            "--boards",
-            "emulated",
-            "--set",
-            "NhwmmGateway.mode=1",
-            "--dist",
-            dist.to_str().unwrap(),
-            "--no-output",
-        ],
-        None,
-    );
+    let r = case1(&[
+        "--boards",
+        "emulated",
+        "--set",
+        "NhwmmGateway.mode=1",
+        "--no-output",
+    ]);
     let (out, err) = text(&r);
     assert_eq!(r.status.code(), Some(1), "{out}");
     assert!(
