@@ -412,7 +412,7 @@ pub fn system_structure(spec: &SystemSpec, fmus: &[(Role, &Fmu)]) -> Result<Stri
         },
         default_experiment: DefaultExperiment {
             start: 0.0,
-            stop: Case::of(1)?.stop,
+            stop: Case::of(1)?.stop(),
             annotations: Annotations::results(spec.name),
         },
     };

@@ -101,8 +101,12 @@ fn jacobi_runs_track_close_to_gauss_seidel() {
         let ma = Metrics::of(&Signals::from_table(&a.table).unwrap(), None);
         let mb = Metrics::of(&Signals::from_table(&b.table).unwrap(), None);
         let (ea, eb) = (
-            ma.tracking.ee_rms_after_transient,
-            mb.tracking.ee_rms_after_transient,
+            ma.tracking
+                .ee_rms_after_transient
+                .expect("a run past the transient"),
+            mb.tracking
+                .ee_rms_after_transient
+                .expect("a run past the transient"),
         );
         assert!(ea < 1e-3 && eb < 1e-3, "case {case}: {ea} / {eb}");
         let x = a.table.col(&format!("{}.x_e", Plant::Ideal.id())).unwrap();
