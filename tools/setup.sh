@@ -14,7 +14,8 @@
 #     wheel; .cargo/config.toml points MUJOCO_DYNAMIC_LINK_DIR (mujoco-rs) at it
 #   - the Python package nhwmm (python/), built by maturin and installed into .venv
 #     (tools/python-package.sh)
-# Rust itself (cargo, rustc >= 1.85, clippy, rustfmt) must already be installed.
+# Rust itself (cargo and rustc >= 1.95, which the contact crates need; clippy, rustfmt) must
+# already be installed.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 

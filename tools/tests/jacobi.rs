@@ -39,8 +39,8 @@ fn each_fmu_steps_on_the_previous_exchange() {
     for boards in [Boards::Ideal, Boards::Emulated] {
         let v = jacobi(1, boards, 0.2);
         let name = match boards {
-            Boards::Ideal => "dynamic-jacobi",
-            _ => "dynamic-emulated-jacobi",
+            Boards::Ideal => "dynamic-jacobi-stop0.2",
+            _ => "dynamic-emulated-jacobi-stop0.2",
         };
         assert_eq!(v.name(), name);
         let run = master::run(&v, &fmus()).unwrap();
@@ -94,7 +94,7 @@ fn jacobi_runs_track_close_to_gauss_seidel() {
                 .master,
             MasterAlgorithm::GaussSeidel
         );
-        assert!(j.name().ends_with("-jacobi") && !gs.name().contains("jacobi"));
+        assert!(j.name().contains("-jacobi") && !gs.name().contains("jacobi"));
         let a = master::run(&j, &fmus()).unwrap();
         let b = master::run(&gs, &fmus()).unwrap();
         assert_eq!((a.faults, b.faults), (0, 0));
