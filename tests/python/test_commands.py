@@ -38,12 +38,6 @@ import nhwmm
 REPO = conftest.REPO
 README = (REPO / "README.md").read_text()
 
-#: README.md's known failure: the contact plant at mu = 0.3 diverges at start-up
-#: (MuJoCo reports NaN in qacc at t = 0.004 s), issue 19
-KNOWN_FAILURES = {
-    "NhwmmContactPlant.mu=0.3": "issue 19: the contact plant at mu = 0.3 is unstable at start-up (MuJoCo: NaN in qacc at t = 0.004 s)",
-}
-
 SHORT_STOP = "2.5"
 
 
@@ -111,15 +105,7 @@ def readme_runs(tmp_path_factory):
     return runs
 
 
-@pytest.mark.parametrize(
-    "line",
-    [
-        pytest.param(l, marks=pytest.mark.xfail(strict=True, reason=why))
-        if (why := next((w for k, w in KNOWN_FAILURES.items() if k in l), None))
-        else l
-        for l in nhwmm_lines()
-    ],
-)
+@pytest.mark.parametrize("line", nhwmm_lines())
 def test_readme_run_line(readme_runs, line):
     r, out, new = readme_runs[line]
     assert r.returncode == 0, f"{line}\n{r.stdout}\n{r.stderr}"
