@@ -97,6 +97,7 @@ def run(
     dist: str | os.PathLike | None = None,
     plant: str = "ideal",
     step: float | None = None,
+    master: str = "gauss-seidel",
 ) -> Result:
     """Runs one variant of a case study as `nhwmm run` does and returns its signals
     and metrics.
@@ -116,6 +117,8 @@ def run(
       period [s] (default: 1 ms), as ``nhwmm run --step``: at most 0.1 s and a whole
       number of steps in the stop time; ``NhwmmGateway.encoder_delay`` counts these
       steps
+    - `master`: ``"gauss-seidel"`` (the default) or ``"jacobi"``, as ``nhwmm run
+      --master`` (docs/cosimulation.md section 1)
 
     Raises NhwmmError (a ValueError) for a bad argument, an unknown variable, a
     value the FMU refuses (its message included) or a run that fails.
@@ -130,6 +133,7 @@ def run(
         str(dist_dir(dist)),
         plant,
         step=None if step is None else float(step),
+        master=master,
     )
     return Result._of(d, json.loads(d["metrics"]))
 

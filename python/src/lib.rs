@@ -12,7 +12,7 @@ use nhwmm_cosim::Causality;
 use nhwmm_studies::coupling::{Boards, Plant, Role};
 use nhwmm_studies::master::{FmuPaths, Instances};
 use nhwmm_studies::pool;
-use nhwmm_studies::scenario::{self, Case, NullSpace, Sensing};
+use nhwmm_studies::scenario::{self, Case, MasterAlgorithm, NullSpace, Sensing};
 use nhwmm_studies::study::{self, Outcome, StudyOptions};
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -177,7 +177,7 @@ fn recording<'py>(
 
 /// One variant of a case study, as `nhwmm run` runs it; see `nhwmm.run`.
 #[pyfunction]
-#[pyo3(signature = (case, null_space, boards, sensing, set, stop, dist, plant, step = None))]
+#[pyo3(signature = (case, null_space, boards, sensing, set, stop, dist, plant, step = None, master = "gauss-seidel"))]
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -190,8 +190,17 @@ fn run<'py>(
     dist: PathBuf,
     plant: &str,
     step: Option<f64>,
+    master: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let plant = self::plant(plant)?;
+    let master = [MasterAlgorithm::GaussSeidel, MasterAlgorithm::Jacobi]
+        .into_iter()
+        .find(|m| m.name() == master)
+        .ok_or_else(|| {
+            error(format!(
+                "master={master:?}: expected \"gauss-seidel\" or \"jacobi\""
+            ))
+        })?;
     let options = StudyOptions {
         case,
         null_spaces: vec![self::null_space(null_space)?],
@@ -205,6 +214,7 @@ fn run<'py>(
         link: None,
         overrides: overrides(set, plant)?,
         plant,
+        master,
     };
     let outcome = py.detach(|| {
         // a panic (a bug) is reported like any failure; the run's instances are

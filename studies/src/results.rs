@@ -66,6 +66,7 @@ fn options(
         emulator: em.to_owned(),
         overrides: vec![],
         link: None,
+        master: Default::default(),
     }
 }
 

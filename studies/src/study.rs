@@ -6,7 +6,7 @@ use crate::coupling::{Boards, Plant, Role};
 use crate::error::{Error, Result};
 use crate::master::{self, FmuPaths, Instances, Run};
 use crate::metrics::{Metrics, Signals};
-use crate::scenario::{Case, NullSpace, Sensing, Variant};
+use crate::scenario::{Case, MasterAlgorithm, NullSpace, Sensing, Variant};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -37,6 +37,8 @@ pub struct StudyOptions {
     /// link mode: the boards (or a board emulator started beforehand) at this
     /// `host:port` or serial device, instead of an emulator started for each run
     pub link: Option<String>,
+    /// the co-simulation master of every variant
+    pub master: MasterAlgorithm,
 }
 
 /// Parses `--set NhwmmGateway.encoder_delay=0` for a run on `plant`. The prefix is
@@ -126,6 +128,7 @@ pub fn variants(o: &StudyOptions) -> Result<Vec<Variant>> {
                 v = v.with_step(h)?;
             }
             v.overrides = o.overrides.clone();
+            v.master = o.master;
             Ok(v)
         })
         .collect()
@@ -262,6 +265,7 @@ mod tests {
                 .map(|s| parse_override(s, Plant::Ideal).unwrap())
                 .collect(),
             link: None,
+            master: MasterAlgorithm::GaussSeidel,
         }
     }
 

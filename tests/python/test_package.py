@@ -102,6 +102,25 @@ def test_a_2_ms_step_equals_the_cli_step_bit_for_bit(cli, dist, tmp_path):
     assert "1 s at 2 ms steps" in r.describe
 
 
+def test_the_jacobi_master_equals_the_cli_bit_for_bit(cli, dist, tmp_path):
+    """`nhwmm.run(master="jacobi")` is `nhwmm run --master jacobi`: every column, bit
+    for bit, and the metrics."""
+    subprocess.run(
+        [cli, "run", "--case", "1", "--null-space", "dynamic", "--master", "jacobi",
+         "--stop", "1", "--dist", dist, "--out", str(tmp_path)],
+        cwd=conftest.REPO, check=True, capture_output=True,
+    )
+    r = nhwmm.run(case=1, null_space="dynamic", stop=1.0, master="jacobi", dist=dist)
+    assert r.name == "dynamic-jacobi-stop1"
+    expected = read_csv(tmp_path / f"{r.name}.csv")
+    assert list(r.signals) == list(expected)
+    for name, column in expected.items():
+        assert same_bits(r.signals[name], column), name
+    assert r.metrics == json.loads((tmp_path / f"metrics-{r.name}.json").read_text())[r.name]
+    gs = nhwmm.run(case=1, null_space="dynamic", stop=1.0, dist=dist)
+    assert not same_bits(gs.signals["NhwmmPlant.x_e"], r.signals["NhwmmPlant.x_e"])
+
+
 def test_null_space_by_number_and_defaults(dist):
     a = nhwmm.run(case=1, null_space=1, stop=0.5, dist=dist)
     b = nhwmm.run(case=1, null_space="kinematic", stop=0.5, dist=dist)
@@ -237,6 +256,7 @@ def test_a_run_releases_the_gil_while_it_steps(dist):
         ({"step": 0.003}, "the step 0.003 s does not divide the stop time 0.1 s"),
         ({"step": 0.5}, "longer than 0.1 s"),
         ({"plant": "mujoco"}, "plant=\"mujoco\": expected \"ideal\" or \"contact\""),
+        ({"master": "parallel"}, "master=\"parallel\": expected \"gauss-seidel\" or \"jacobi\""),
         ({"plant": "contact", "set": {"NhwmmPlant.mu": 1.0}}, "this run's plant is NhwmmContactPlant"),
     ],
 )

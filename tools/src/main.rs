@@ -441,11 +441,9 @@ fn run(cli: Cli) -> Result<()> {
                     .map(|s| study::parse_override(s, plant))
                     .collect::<Result<_, _>>()?,
                 link,
+                master,
             };
-            let mut variants = study::variants(&opts)?;
-            for v in &mut variants {
-                v.master = master;
-            }
+            let variants = study::variants(&opts)?;
             if no_output {
                 for v in &variants {
                     print_timing(&study::time_variant(v, &opts)?);

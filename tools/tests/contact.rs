@@ -135,6 +135,7 @@ fn start_up_slip(mu: f64) -> Slip {
         emulator: PathBuf::new(),
         overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],
         link: None,
+        master: Default::default(),
     };
     let v = &study::variants(&opts).unwrap()[0];
     let o = study::run_variant(v, &opts).unwrap();

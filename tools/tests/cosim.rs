@@ -171,6 +171,7 @@ fn a_run_at_a_2_ms_step_has_stop_over_h_steps() {
         emulator: PathBuf::new(),
         overrides: vec![],
         link: None,
+        master: Default::default(),
     };
     let v = study::variants(&opts).unwrap().remove(0);
     assert_eq!(v.name(), "dynamic-emulated-step0.002-stop3");
@@ -283,6 +284,7 @@ fn study_outputs_are_written() {
         emulator: PathBuf::new(),
         overrides: vec![(Role::Controller, "Kp_B".into(), "5".into())],
         link: None,
+        master: Default::default(),
     };
     let outcomes: Vec<_> = study::variants(&opts)
         .unwrap()

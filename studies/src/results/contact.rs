@@ -35,6 +35,7 @@ fn options(case: i32, mu: f64, fmus: &FmuPaths, stop: Option<f64>) -> StudyOptio
         emulator: Default::default(),
         overrides: vec![(Role::Plant, "mu".into(), mu.to_string())],
         link: None,
+        master: Default::default(),
     }
 }
 
