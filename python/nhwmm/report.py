@@ -554,22 +554,133 @@ def saturation(doc: Doc, df) -> list[str]:
     return findings
 
 
+#: the friction bands of the contact study's table: [low, high) each, the last closed
+MU_BANDS = (0.2, 0.3, 0.5, 0.8, 1.2, 2.0)
+
+
+def _contact_slips(df):
+    """A run slipped: its plant's `slipping` output was set on some step."""
+    return df["slip.slipping_steps"].fillna(0) > 0
+
+
+def contact(doc: Doc, df) -> list[str]:
+    plt = _plt()
+    findings = []
+    mu = "NhwmmContactPlant.mu"
+    n = df.groupby("null_space")["id"].count()
+    stop = df["stop"].max()
+    doc(
+        "## 7. Contact: which law keeps its wheels rolling",
+        "",
+        f"Study `data/studies/contact.toml`: {', '.join(f'{n.get(l, 0)} {l}' for l in LAWS)} runs of case 1 "
+        f"({stop:g} s) on `NhwmmContactPlant` (MuJoCo contact physics, wheels that slip when the ground cannot "
+        "carry their traction: docs/contact.md), the same plants for both laws: the wheel-ground friction "
+        "coefficient `mu` uniform in [0.2, 2] and, at once, the model mismatch of section 3 (masses, inertia "
+        "and lengths within ±30 % of the controller's values, frictions in [0, 0.1] N.m.s/rad). The controller "
+        "runs with the settings the study file's `[set]` gives (the amplifiers' torque limits, its traction "
+        "limit); ideal boards and sensing. A run *slips* when the plant's `slipping` output is set on any step "
+        "(a wheel's contact point slides faster than `slip_tol`, 0.01 m/s); it *loses the path* when it "
+        "diverged (section 1's rule: failed, or the end-effector more than "
+        f"{sweep.DIVERGED_EE_MAX} m off its path after 2 s).",
+        "",
+    )
+    rows = []
+    for law in LAWS:
+        e = df[df["null_space"] == law]
+        if e.empty:
+            continue
+        ok = e[~e["diverged"]]
+        slips = _contact_slips(e)
+        rows.append(
+            [
+                law,
+                str(len(e)),
+                str(int((e["error"] != "").sum())),
+                str(int(e["diverged"].sum())),
+                str(int(slips.sum())),
+                g(e.loc[slips, "slip.slipping_steps"].median() / 1000.0) if slips.any() else "—",
+                g(ok[EE_RMS].median()),
+                g(ok[EE_RMS].quantile(0.95)),
+                g(ok[LA_FINAL].median()),
+                g(wheel_peak(ok).median()),
+            ]
+        )
+    doc.table(
+        ["law", "runs", "failed", "lost the path", "slipped", "slipping time of those, median [s]", "EE RMS after 2 s, median [m]", "95 %", f"look-ahead error at {stop:g} s, median [m]", "wheel peak, median [N.m]"],
+        rows,
+    )
+    doc("By friction coefficient: the share of runs in each band of `mu` that slipped and that lost the path, and the median end-effector RMS after 2 s of those that held it.", "")
+    rows = []
+    bands = list(zip(MU_BANDS[:-1], MU_BANDS[1:]))
+    for lo, hi in bands:
+        inside = (df[mu] >= lo) & ((df[mu] < hi) | (hi == MU_BANDS[-1]))
+        row = [f"{lo:g} … {hi:g}"]
+        for law in LAWS:
+            e = df[inside & (df["null_space"] == law)]
+            if e.empty:
+                row += ["—", "—", "—"]
+                continue
+            ok = e[~e["diverged"]]
+            row += [f"{100 * _contact_slips(e).mean():.0f} %", f"{100 * e['diverged'].mean():.0f} %", g(ok[EE_RMS].median())]
+        rows.append(row)
+    doc.table(["mu", "kinematic: slipped", "lost the path", "EE RMS [m]", "dynamic: slipped", "lost the path", "EE RMS [m]"], rows)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6))
+    for law in LAWS:
+        e = df[df["null_space"] == law]
+        held = e[~e["diverged"]]
+        lost = e[e["diverged"]]
+        axes[0].scatter(held[mu], held[EE_RMS].clip(lower=1e-12), s=6, color=COLORS[law], label=law, alpha=0.6)
+        axes[0].scatter(lost[mu], np.full(len(lost), sweep.DIVERGED_EE_MAX), s=14, marker="x", color=COLORS[law])
+        axes[1].scatter(e[mu], e["slip.slipping_steps"].fillna(0) / 1000.0, s=6, color=COLORS[law], label=law, alpha=0.6)
+    axes[0].set_yscale("log")
+    axes[0].set_xlabel("mu")
+    axes[0].set_ylabel("end-effector RMS after 2 s [m] (x: lost the path)")
+    axes[1].set_xlabel("mu")
+    axes[1].set_ylabel("time a wheel slipped [s]")
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    doc.figure(fig, "contact", "end-effector error and slipping time against the friction coefficient, kinematic and dynamic")
+
+    # the lowest mu from which on every run of a law keeps rolling / holds its path
+    def from_on(law: str, bad) -> str:
+        e = df[df["null_space"] == law].sort_values(mu)
+        worse = e[bad(e)]
+        if worse.empty:
+            return f"over the whole range (from mu = {e[mu].min():.2f})"
+        above = e[e[mu] > worse[mu].max()]
+        return f"from mu = {above[mu].min():.2f} on" if not above.empty else "nowhere in the range"
+
+    text = []
+    for law in LAWS:
+        if n.get(law, 0) == 0:
+            continue
+        e = df[df["null_space"] == law]
+        text.append(
+            f"the {law} law keeps every wheel rolling {from_on(law, _contact_slips)} ({int(_contact_slips(e).sum())} of {len(e)} runs slip) "
+            f"and holds the path {from_on(law, lambda x: x['diverged'])} ({int(e['diverged'].sum())} lose it)"
+        )
+    if text:
+        findings.append(f"Contact ({len(df)} runs, mu in [0.2, 2] and ±30 % model mismatch): " + "; ".join(text) + ".")
+    return findings
+
+
 SECTIONS = (
     ("mismatch", mismatch),
     ("montecarlo", montecarlo),
     ("gains", gains),
     ("hardware", hardware),
     ("saturation", saturation),
+    ("contact", contact),
 )
 
 
-HEAD = """# Robustness: model mismatch, gains, boards, saturation
+HEAD = """# Robustness: model mismatch, gains, boards, saturation, contact
 
 <!-- generated by `.venv/bin/python -m nhwmm.report` from the tables of `.venv/bin/python -m nhwmm.sweep data/studies/*.toml`; do not edit -->
 
 The case studies (docs/results.md) run with an exact model: the controller knows the plant's parameters to the
 last digit. This document runs case 1 thousands of times with the model wrong, the gains changed, the boards
-coarser and the torques limited, kinematic null-space law beside dynamic. Each section is one shipped study file
+coarser, the torques limited and the wheels on real ground, kinematic null-space law beside dynamic. Each section is one shipped study file
 in `data/studies/`, run by `nhwmm.sweep` on Dask (section 1), and every number and figure below is read from the
 sweeps' tables by `python -m nhwmm.report`. The cost of the sweeps is in [benchmarks.md](benchmarks.md)
 (section "Sweeps").
@@ -593,7 +704,9 @@ target/release/nhwmm package                     # dist/*.fmu
 
 (in the checkout; `tools/setup.sh` installs the package `nhwmm`, `nhwmm.sweep` and `nhwmm.report` into `.venv`:
 with that venv activated, `python -m nhwmm.sweep ...` is the same). A study file is TOML: the top level gives `case`,
-`stop`, `step` (the communication step = the sample period [s], default 1 ms), `null_space` (a law or a list),
+`stop`, `step` (the communication step = the sample period [s], default 1 ms), `plant` (`ideal`, the default:
+`NhwmmPlant`; or `contact`: `NhwmmContactPlant`, whose variables the study then names `NhwmmContactPlant.*`),
+`null_space` (a law or a list),
 `boards` (`ideal` or `emulated`, or a list), `sensing`, and a `[set]` table of start values for every task; then
 any number of blocks, whose tasks are added up (a block may give its own `stop`, and a grid the axis `step`, in
 seconds, e.g. `step = [0.001, 0.002, 0.005]`; each step is refused with its line unless it is positive, at most
@@ -654,7 +767,7 @@ def main(argv: list[str] | None = None) -> int:
         findings += section(doc, df)
     if missing:
         doc(f"**Not run yet:** {', '.join(f'`data/studies/{m}.toml`' for m in missing)} (no table in {tables}).", "")
-    doc("## 7. Headline findings", "")
+    doc(f"## {len(SECTIONS) + 2}. Headline findings", "")
     doc(*[f"- {f}" for f in findings], "")
     out.write_text("\n".join(doc.lines).rstrip() + "\n")
     print(f"nhwmm.report: wrote {out}", file=sys.stderr)

@@ -5,8 +5,9 @@
 
 A *study* (a TOML file; the shipped ones are in ``data/studies/``, their format is
 docs/robustness.md §1) is a grid or a Monte-Carlo sample over any start values of
-the three FMUs and the communication step (the sample period, a grid axis
-``step``), times the null-space laws, the case, the boards and the stop time.
+the FMUs and the communication step (the sample period, a grid axis
+``step``), times the null-space laws, on the plant the study names (``plant``:
+ideal or contact), the case, the boards and the stop time.
 It expands to *tasks*, each one run of ``nhwmm.run`` with a stable id (a hash of its
 inputs), and each task gives one *row*: every input, every metric of
 ``metrics.json``, ``diverged`` and, if the run failed, ``error``.
@@ -46,12 +47,15 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 #: the FMUs a study can set start values of, by their modelIdentifier
-FMUS = ("NhwmmPlant", "NhwmmController", "NhwmmGateway")
+FMUS = ("NhwmmPlant", "NhwmmContactPlant", "NhwmmController", "NhwmmGateway")
+#: the plants a study runs on (``nhwmm.run(plant=...)``) and their modelIdentifier:
+#: a run's plant variables are named by the plant it runs (``NhwmmContactPlant.mu``)
+PLANTS = {"ideal": "NhwmmPlant", "contact": "NhwmmContactPlant"}
 NULL_SPACES = ("kinematic", "dynamic")
 BOARDS = ("ideal", "emulated")  # link runs in real time: not for sweeps
 SENSINGS = ("ideal", "encoders")
 #: the columns every row has besides the set variables and the metrics
-INPUT_COLUMNS = ("id", "study", "block", "sample", "case", "null_space", "boards", "sensing", "stop", "step")
+INPUT_COLUMNS = ("id", "study", "block", "sample", "case", "plant", "null_space", "boards", "sensing", "stop", "step")
 #: the grid axis of the communication step [s] (``nhwmm.run(step=...)``), beside the
 #: FMU.variable axes
 STEP_AXIS = "step"
@@ -137,6 +141,7 @@ class Study:
     blocks: list[Block]
     lines: dict[tuple[int, str], int]
     step: float | None = None
+    plant: str = "ideal"
 
     def where(self, line: int | None) -> str:
         return f"{self.path}:{line}" if line else f"{self.path}"
@@ -165,7 +170,7 @@ def load_study(path: str | os.PathLike) -> Study:
             raise StudyError(f"{path}:{line}: {key} must be a string or a list of strings")
         return v
 
-    known = {"name", "description", "case", "stop", "step", "null_space", "boards", "sensing", "set", "grid", "monte_carlo"}
+    known = {"name", "description", "case", "stop", "step", "plant", "null_space", "boards", "sensing", "set", "grid", "monte_carlo"}
     for k in doc:
         if k not in known:
             raise StudyError(f"{path}:{top(k)}: unknown key {k!r} (expected one of {sorted(known)})")
@@ -177,6 +182,9 @@ def load_study(path: str | os.PathLike) -> Study:
     for b in boards:
         if b not in BOARDS:
             raise StudyError(f"{path}:{top('boards')}: boards {b!r} is not one of {BOARDS}")
+    plant = doc.get("plant", "ideal")
+    if plant not in PLANTS:
+        raise StudyError(f"{path}:{top('plant')}: plant {plant!r} is not one of {tuple(PLANTS)}")
     sensing = doc.get("sensing")
     if sensing is not None and sensing not in SENSINGS:
         raise StudyError(f"{path}:{top('sensing')}: sensing {sensing!r} is not one of {SENSINGS}")
@@ -259,6 +267,7 @@ def load_study(path: str | os.PathLike) -> Study:
         blocks=blocks,
         lines=lines,
         step=step,
+        plant=plant,
     )
 
 
@@ -344,6 +353,7 @@ class Task:
     stop: float | None
     set: dict[str, Any]
     step: float | None = None
+    plant: str = "ideal"
 
     def inputs(self) -> dict[str, Any]:
         d = {
@@ -356,6 +366,8 @@ class Task:
         }
         if self.step is not None:  # absent at the default step: the ids from before the step axis hold
             d["step"] = self.step
+        if self.plant != "ideal":  # likewise absent on the ideal plant
+            d["plant"] = self.plant
         return d
 
 
@@ -444,8 +456,11 @@ def _check_value(study: Study, line: int | None, var: Variable, value: Any, how:
 def _check_name(study: Study, line: int | None, name: str, variables: dict[str, Variable], boards: list[str]) -> Variable:
     where = study.where(line)
     fmu = name.split(".", 1)[0]
-    if fmu not in FMUS:
-        raise StudyError(f"{where}: {name}: {fmu!r} is not one of {', '.join(FMUS)}")
+    plant = PLANTS[study.plant]
+    runs = [f for f in FMUS if f not in PLANTS.values() or f == plant]
+    if fmu not in runs:
+        other = f" ({fmu} is the plant of plant = \"{k}\"; this study runs plant = \"{study.plant}\")" if (k := next((k for k, v in PLANTS.items() if v == fmu), None)) else ""
+        raise StudyError(f"{where}: {name}: {fmu!r} is not one of {', '.join(runs)}{other}")
     var = variables.get(name)
     if var is None:
         raise StudyError(f"{where}: {name}: no such variable in {fmu} (its modelDescription.xml)")
@@ -512,7 +527,7 @@ def expand(study: Study, variables: dict[str, Variable]) -> list[Task]:
                 for ns in block.null_space or study.null_space:
                     values = {**bfixed, **point}
                     step = values.pop(STEP_AXIS, study.step)
-                    t = Task("", study.name, block.label, i, study.case, ns, boards, study.sensing, stop, values, step)
+                    t = Task("", study.name, block.label, i, study.case, ns, boards, study.sensing, stop, values, step, study.plant)
                     t.id = task_id(t.inputs())
                     if t.id not in seen:  # the same run twice in one study runs once
                         seen.add(t.id)
@@ -608,12 +623,14 @@ def default_runner(task: Task, dist: str | None) -> dict[str, Any]:
         stop=task.stop,
         dist=dist,
         step=task.step,
+        plant=task.plant,
     )
     s = r.signals
     extra: dict[str, Any] = {"faults": float(r.faults), "stepping_s": float(r.timing["stepping_s"])}
     try:
-        ex = s["NhwmmController.x_e_d"][-1] - s["NhwmmPlant.x_e"][-1]
-        ey = s["NhwmmController.y_e_d"][-1] - s["NhwmmPlant.y_e"][-1]
+        plant = PLANTS[task.plant]
+        ex = s["NhwmmController.x_e_d"][-1] - s[f"{plant}.x_e"][-1]
+        ey = s["NhwmmController.y_e_d"][-1] - s[f"{plant}.y_e"][-1]
         extra["ee_final"] = float(math.hypot(ex, ey))
     except KeyError:
         pass
@@ -634,6 +651,7 @@ def run_task(task: Task, dist: str | None = None, runner: Callable | None = None
         "block": task.block,
         "sample": task.sample,
         "case": task.case,
+        "plant": task.plant,
         "null_space": task.null_space,
         "boards": task.boards,
         "sensing": task.sensing or "",

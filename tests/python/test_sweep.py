@@ -19,7 +19,7 @@ import time
 
 import pytest
 
-from conftest import dist_dir
+from conftest import REPO, dist_dir
 from nhwmm import sweep
 
 #: short runs: the test is about the orchestration, not the physics
@@ -170,6 +170,35 @@ def cluster():
             4,
             "longer than 0.1 s",
         ),
+        (
+            """
+            name = "bad"
+            plant = "soft"
+            [[grid]]
+            "NhwmmController.Kp" = [100.0]
+            """,
+            2,
+            "plant 'soft' is not one of ('ideal', 'contact')",
+        ),
+        (
+            """
+            name = "bad"
+            plant = "contact"
+            [[grid]]
+            "NhwmmPlant.m_c" = [17.0]
+            """,
+            4,
+            'NhwmmPlant is the plant of plant = "ideal"; this study runs plant = "contact"',
+        ),
+        (
+            """
+            name = "bad"
+            [[grid]]
+            "NhwmmContactPlant.mu" = [0.5]
+            """,
+            3,
+            "'NhwmmContactPlant' is not one of NhwmmPlant, NhwmmController, NhwmmGateway",
+        ),
     ],
 )
 def test_a_bad_study_is_refused_before_any_task_naming_the_line(tmp_path, body, line, words):
@@ -240,6 +269,37 @@ def test_a_step_axis_gives_tasks_at_their_steps(tmp_path):
     row = sweep.run_task(tasks[1], str(dist_dir()))
     assert row["error"] == "" and not row["diverged"], row["error"]
     assert row["step"] == 0.003 and row["stop"] == 0.21
+
+
+@pytest.mark.parametrize("study", sorted(p.name for p in (REPO / "data" / "studies").glob("*.toml")))
+def test_every_shipped_study_expands_against_the_packaged_fmus(study):
+    tasks = tasks_of(REPO / "data" / "studies" / study)
+    assert tasks and len({t.id for t in tasks}) == len(tasks)
+
+
+def test_a_contact_study_runs_on_the_contact_plant(tmp_path):
+    path = study_file(
+        tmp_path,
+        """
+        name = "contact"
+        plant = "contact"
+        stop = 0.2
+        null_space = "dynamic"
+        [[grid]]
+        label = "mu"
+        "NhwmmContactPlant.mu" = [0.5, 2.0]
+        """,
+    )
+    tasks = tasks_of(path)
+    assert [t.set for t in tasks] == [{"NhwmmContactPlant.mu": 0.5}, {"NhwmmContactPlant.mu": 2.0}]
+    assert all(t.inputs()["plant"] == "contact" for t in tasks)
+    # the plant is an input of the id; the ideal plant's ids stay as they were
+    assert "plant" not in tasks_of(study_file(tmp_path, GRID))[0].inputs()
+    row = sweep.run_task(tasks[1], str(dist_dir()))
+    assert row["error"] == "" and not row["diverged"], row["error"]
+    assert row["plant"] == "contact" and row["NhwmmContactPlant.mu"] == 2.0
+    # the end-effector error at the stop time comes from the contact plant's signals
+    assert math.isfinite(row["run.ee_final"]) and row["run.ee_final"] < 0.2
 
 
 def test_dask_sweep_equals_serial_row_for_row(tmp_path, cluster):
