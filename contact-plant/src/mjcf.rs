@@ -36,6 +36,7 @@
 //!   creep at the hinge.
 
 use crate::variables::MIN_STEP;
+use nhwmm_robot::stance::Stance;
 use nhwmm_robot::Params;
 use serde::{Deserialize, Serialize};
 
@@ -63,16 +64,17 @@ pub struct Contact {
 }
 
 impl Default for Contact {
-    /// The declaration's defaults (docs/contact.md §1).
+    /// The declaration's defaults (docs/contact.md §1); friction, caster and gravity
+    /// are [`Stance`]'s, which the controller's traction limit shares.
     fn default() -> Self {
         Self {
-            mu: 2.0,
+            mu: nhwmm_robot::stance::DEFAULT_MU,
             solref: [2e-4, 1.0],
             solimp: [0.9, 0.95, 0.001],
-            caster: [0.2, 0.0],
+            caster: Stance::default().caster,
             caster_r: 0.025,
             caster_rr: 0.0,
-            g: 9.81,
+            g: Stance::default().g,
             step: 1e-4,
             slip_tol: 0.01,
         }

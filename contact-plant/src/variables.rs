@@ -6,6 +6,7 @@
 //! One variable of NhwmmPlant changes meaning: `max_substep` is MuJoCo's time step
 //! here (its default 0.1 ms, docs/contact.md).
 
+use crate::mjcf::Contact;
 use model_description::{ModelInfo, VarDecl};
 pub use nhwmm_plant::variables::Var;
 
@@ -20,17 +21,17 @@ pub const PLANT_VARIABLES: u32 =
 fmi_layer::variables! {
     pub enum ContactVar: PLANT_VARIABLES {
         // contact parameters (docs/contact.md §1), with their ranges
-        mu = parameter_real("", 2.0, "Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0").with_min(0.0).with_max(100.0),
+        mu = parameter_real("", Contact::default().mu, "Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0").with_min(0.0).with_max(100.0),
         solref_timeconst = parameter_real("s", 2.0 * DEFAULT_STEP, "Contact stiffness as MuJoCo solref[0]: the time constant of the contact's mass-spring-damper; at least 2 max_substep (MuJoCo's stability limit), refused at 0").with_min(0.0).with_max(10.0),
         solref_dampratio = parameter_real("", 1.0, "Contact damping as MuJoCo solref[1]: damping ratio (1 = critical)").with_min(0.0).with_max(100.0),
         solimp_dmin = parameter_real("", 0.9, "MuJoCo solimp[0]: constraint impedance at zero penetration, in (0, 1)").with_min(0.0).with_max(1.0),
         solimp_dmax = parameter_real("", 0.95, "MuJoCo solimp[1]: constraint impedance at solimp_width penetration, in [solimp_dmin, 1)").with_min(0.0).with_max(1.0),
         solimp_width = parameter_real("m", 0.001, "MuJoCo solimp[2]: penetration over which the impedance goes from solimp_dmin to solimp_dmax").with_min(0.0).with_max(1.0),
-        caster_x = parameter_real("m", 0.2, "Caster ball centre ahead of the base CM (chassis frame)").with_min(-5.0).with_max(5.0),
-        caster_y = parameter_real("m", 0.0, "Caster ball centre left of the base CM (chassis frame)").with_min(-5.0).with_max(5.0),
+        caster_x = parameter_real("m", Contact::default().caster[0], "Caster ball centre ahead of the base CM (chassis frame)").with_min(-5.0).with_max(5.0),
+        caster_y = parameter_real("m", Contact::default().caster[1], "Caster ball centre left of the base CM (chassis frame)").with_min(-5.0).with_max(5.0),
         caster_r = parameter_real("m", 0.025, "Caster ball radius").with_min(0.001).with_max(2.0),
         caster_rr = parameter_real("", 0.0, "Caster rolling resistance: horizontal drag force per newton of caster load, against the caster's ground-plane motion").with_min(0.0).with_max(10.0),
-        g = parameter_real("m/s2", 9.81, "Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)").with_min(0.0).with_max(1e3),
+        g = parameter_real("m/s2", Contact::default().g, "Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)").with_min(0.0).with_max(1e3),
         slip_tol = parameter_real("m/s", 0.01, "Slip speed above which a wheel counts as slipping (output slipping)").with_min(0.0).with_max(1e3),
 
         // contact outputs at the communication point

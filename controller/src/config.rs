@@ -3,6 +3,7 @@
 use crate::rate_estimator::RateEstimator;
 use crate::sensing::{Measurements, PoseSource, RateSource};
 use crate::trajectory::Case;
+use nhwmm_robot::stance::{Stance, DEFAULT_MU};
 use nhwmm_robot::Params;
 
 /// An initial measurement with `|sin q_2|` below this is rejected: the arm starts
@@ -63,6 +64,12 @@ pub struct ControllerConfig {
     pub tau_max_1: f64,
     /// torque limit of joint 2 [N.m]
     pub tau_max_2: f64,
+    /// cap each wheel torque at what its traction can take (docs/contact.md §6)
+    pub traction_limit: bool,
+    /// the friction coefficient the traction limit assumes
+    pub mu_hat: f64,
+    /// where the caster stands and gravity, for the wheel loads of the traction limit
+    pub stance: Stance,
 }
 
 impl Default for ControllerConfig {
@@ -89,6 +96,9 @@ impl Default for ControllerConfig {
             tau_max_w: 2.114,
             tau_max_1: 9.966,
             tau_max_2: 6.493,
+            traction_limit: false,
+            mu_hat: DEFAULT_MU,
+            stance: Stance::default(),
         }
     }
 }
@@ -131,7 +141,18 @@ impl ControllerConfig {
                 self.k_f
             ));
         }
+        if !(self.mu_hat.is_finite() && self.mu_hat >= 0.0) {
+            return Err(format!(
+                "mu_hat = {} must be non-negative and finite",
+                self.mu_hat
+            ));
+        }
+        if !(self.stance.g.is_finite() && self.stance.g > 0.0) {
+            return Err(format!("g = {} must be positive and finite", self.stance.g));
+        }
         for (name, v) in [
+            ("caster_x", self.stance.caster[0]),
+            ("caster_y", self.stance.caster[1]),
             ("x_c0", self.x_c0),
             ("y_c0", self.y_c0),
             ("phi0", self.phi0),
@@ -139,6 +160,13 @@ impl ControllerConfig {
             if !v.is_finite() {
                 return Err(format!("{name} = {v} must be finite"));
             }
+        }
+        // the wheels' loads come from the moments about the axle: the caster must not be on it
+        if (self.stance.caster[0] + self.model.d).abs() <= 1e-3 {
+            return Err(format!(
+                "caster_x = {} m puts the caster on the wheel axle (x = -d = {} m): the wheel loads are then undetermined",
+                self.stance.caster[0], -self.model.d
+            ));
         }
         self.model
             .validate()
@@ -200,6 +228,11 @@ mod tests {
             (c.limit_torque, c.tau_max_w, c.tau_max_1, c.tau_max_2),
             (false, 2.114, 9.966, 6.493)
         );
+        // the traction limit is off; its model is the contact plant's defaults
+        assert_eq!(
+            (c.traction_limit, c.mu_hat, c.stance),
+            (false, DEFAULT_MU, Stance::default())
+        );
         assert_eq!(c.validate(), Ok(()));
         for case in [Case::FromInputs, Case::Line, Case::Sinusoid, Case::Circles] {
             assert_eq!(
@@ -249,6 +282,24 @@ mod tests {
                 "Kv_B",
             ),
             (ControllerConfig { k_f: -0.1, ..d }, "K_F"),
+            (ControllerConfig { mu_hat: -0.1, ..d }, "mu_hat = -0.1"),
+            (
+                ControllerConfig {
+                    stance: Stance { g: 0.0, ..d.stance },
+                    ..d
+                },
+                "g = 0",
+            ),
+            (
+                ControllerConfig {
+                    stance: Stance {
+                        caster: [-d.model.d, 0.0],
+                        ..d.stance
+                    },
+                    ..d
+                },
+                "on the wheel axle",
+            ),
             (
                 ControllerConfig {
                     tau_max_1: 0.0,

@@ -14,11 +14,14 @@ use crate::config::{measurement_is_finite, ControllerConfig, NullSpace};
 use crate::decoupling::{generalized_command, motor_torques, LawInputs, TaskSpace};
 use crate::impedance::{task_acceleration, ImpedanceGains};
 use crate::null_space::{complete, wheel_acceleration, NullSpaceLaw};
+use crate::rate_estimator::CHANNELS;
+use crate::sample_check::{SampleCheck, Verdict};
 use crate::sensing::{Measurements, PoseSource, RateSource, Sensing};
+use crate::traction::{wheel_acceleration_bound, wheel_caps, WheelRateGuard};
 use crate::trajectory::{Case, Desired, Reference};
 use nalgebra::Vector2;
 use nhwmm_robot::dynamics::{actuate, friction_torques, ReducedDynamics};
-use nhwmm_robot::kinematics::{angle_difference, q};
+use nhwmm_robot::kinematics::{angle_difference, q, relative_joint_angles};
 use nhwmm_robot::{Coords, Kinematics, Speeds, Torques};
 
 /// What one step returns (the FMU's outputs and some diagnostics).
@@ -42,9 +45,11 @@ pub struct ControlOutput {
     pub task_damped: bool,
     /// torques were zeroed: non-finite measurement or unusable model at this state
     pub fault: bool,
-    /// an encoder angle jumped (see `rate_estimator::MAX_PLAUSIBLE_RATE`): the
-    /// estimated rates restarted at zero on this sample
-    pub rates_restarted: bool,
+    /// the encoder angles jumped (`sample_check`): the sample was not acted on, the
+    /// torques are zero and the estimates those of the last sample acted on
+    pub rejected: bool,
+    /// a jump was confirmed: odometry and rate estimates started over at this sample
+    pub restarted: bool,
     /// the controller's state estimate
     pub q: Coords,
     /// the controller's rate estimate
@@ -61,6 +66,12 @@ pub struct Controller {
     pose: PoseSource,
     rate: RateSource,
     sensing: Sensing,
+    /// the samples acted on
+    check: SampleCheck,
+    /// the wheel rates the laws see, with `traction_limit`
+    guard: WheelRateGuard,
+    /// the estimates of the last sample acted on (for a rejected one)
+    last: Option<(Coords, Speeds)>,
     /// case 0: the last reference received (held when none arrives)
     held: Option<Reference>,
 }
@@ -85,6 +96,9 @@ impl Controller {
             pose: config.pose_source,
             rate: config.rate_source,
             sensing: Sensing::new(p, config.x_c0, config.y_c0, config.phi0),
+            check: SampleCheck::default(),
+            guard: WheelRateGuard::default(),
+            last: None,
             held: None,
             law,
             config,
@@ -100,7 +114,24 @@ impl Controller {
     pub fn reset(&mut self) {
         let c = &self.config;
         self.sensing = Sensing::new(&c.model, c.x_c0, c.y_c0, c.phi0);
+        self.check = SampleCheck::default();
+        self.guard = WheelRateGuard::default();
+        self.last = None;
         self.held = None;
+    }
+
+    /// The sample of initialization at `t_0` (the inputs a master set before
+    /// `fmi2ExitInitializationMode`, or their starts): the reference the first
+    /// `fmi2DoStep`'s sample is checked against (`sample_check`), and the first sample
+    /// of the sensing. Returns that sample's output (the FMU's initial outputs).
+    pub fn prime(
+        &mut self,
+        t_0: f64,
+        meas: &Measurements,
+        reference_inputs: Option<&Reference>,
+    ) -> ControlOutput {
+        self.check = SampleCheck::primed(t_0, encoder_angles(meas));
+        self.step(t_0, 0.0, meas, reference_inputs)
     }
 
     /// One sample at `t_k`. `_h` (the hold interval) is not needed by the law,
@@ -109,19 +140,60 @@ impl Controller {
     pub fn step(
         &mut self,
         t_k: f64,
-        _h: f64,
+        h: f64,
+        meas: &Measurements,
+        reference_inputs: Option<&Reference>,
+    ) -> ControlOutput {
+        if !(t_k.is_finite() && measurement_is_finite(&self.config, meas)) {
+            return self.fault_output();
+        }
+        let verdict = self.check.check(t_k, h, encoder_angles(meas));
+        let (q, nu) = match (verdict, self.last) {
+            (Verdict::Reject, Some(last)) => last,
+            _ => {
+                if verdict == Verdict::Restart {
+                    self.sensing.restart(meas);
+                    self.guard = WheelRateGuard::default();
+                }
+                let c = &self.config;
+                let (q, mut nu) = self.sensing.update(
+                    &c.model,
+                    t_k,
+                    meas,
+                    self.pose,
+                    self.rate,
+                    c.rate_estimator,
+                );
+                if c.traction_limit {
+                    guard_wheel_rates(c, &mut self.guard, t_k, &mut nu);
+                }
+                self.last = Some((q, nu));
+                (q, nu)
+            }
+        };
+        let mut out = self.act(t_k, &q, &nu, meas, reference_inputs);
+        out.rejected = verdict == Verdict::Reject;
+        out.restarted = verdict == Verdict::Restart;
+        if out.rejected {
+            out.tau = Torques::zeros();
+            out.limit_active = [false; 4];
+        }
+        out
+    }
+
+    /// The law at the estimate `(q, nu)`: torques and the outputs.
+    fn act(
+        &mut self,
+        t_k: f64,
+        q: &Coords,
+        nu: &Speeds,
         meas: &Measurements,
         reference_inputs: Option<&Reference>,
     ) -> ControlOutput {
         // borrowed, not copied (the configuration is most of the controller's bytes)
         let c = &self.config;
         let p = &c.model;
-        if !(t_k.is_finite() && measurement_is_finite(c, meas)) {
-            return self.fault_output();
-        }
-        let (q, nu) = self
-            .sensing
-            .update(p, t_k, meas, self.pose, self.rate, c.rate_estimator);
+        let (q, nu) = (*q, *nu);
         // one sin_cos per angle: the kinematics take phi, theta_1, theta_2, the
         // dynamics the link angles relative to the heading, by the difference formulas
         let heading = q[q::PHI].sin_cos();
@@ -198,12 +270,25 @@ impl Controller {
             arm_damped,
             task_damped,
             fault,
-            rates_restarted: self.rate == RateSource::Estimated && self.sensing.rates.jumped(),
+            rejected: false,
+            restarted: false,
             q,
             nu,
         };
+        if !fault && c.traction_limit {
+            let caps = wheel_caps(
+                c,
+                relative_joint_angles(&q),
+                [nu[0], nu[1]],
+                [tau[0], tau[1]],
+            );
+            clip(&mut out, [caps[0], caps[1], f64::INFINITY, f64::INFINITY]);
+        }
         if !fault && c.limit_torque {
-            limit(c, &mut out);
+            clip(
+                &mut out,
+                [c.tau_max_w, c.tau_max_w, c.tau_max_1, c.tau_max_2],
+            );
         }
         out
     }
@@ -222,21 +307,40 @@ impl Controller {
             arm_damped: false,
             task_damped: false,
             fault: true,
-            rates_restarted: false,
+            rejected: false,
+            restarted: false,
             q,
             nu: Speeds::repeat(f64::NAN),
         }
     }
 }
 
-/// Clips the torques of `out` to the limits of `c`, flagging each that was clipped.
-fn limit(c: &ControllerConfig, out: &mut ControlOutput) {
-    let max = [c.tau_max_w, c.tau_max_w, c.tau_max_1, c.tau_max_2];
+/// Clips the torques of `out` to `max`, flagging each that was clipped (a flag, once
+/// set by one limit, stays).
+fn clip(out: &mut ControlOutput, max: [f64; 4]) {
     for ((tau, active), max) in out.tau.iter_mut().zip(&mut out.limit_active).zip(max) {
         let clipped = tau.clamp(-max, max);
-        *active = clipped != *tau;
+        *active |= clipped != *tau;
         *tau = clipped;
     }
+}
+
+/// The encoder angles of a sample, as the rate estimator's channels.
+fn encoder_angles(m: &Measurements) -> [f64; CHANNELS] {
+    [m.theta_r, m.theta_l, m.q_1, m.q_2]
+}
+
+/// Bounds the wheel rates of `nu` by the traction's acceleration
+/// (`traction::WheelRateGuard`), and the absolute link rates with them: they are the
+/// measured relative rates plus the yaw rate the wheels give (`sensing`).
+fn guard_wheel_rates(c: &ControllerConfig, guard: &mut WheelRateGuard, t: f64, nu: &mut Speeds) {
+    let p = &c.model;
+    let seen = guard.update(wheel_acceleration_bound(c), t, [nu[0], nu[1]]);
+    let yaw_change = p.yaw_rate(seen[0] - nu[0], seen[1] - nu[1]);
+    nu[0] = seen[0];
+    nu[1] = seen[1];
+    nu[2] += yaw_change;
+    nu[3] += yaw_change;
 }
 
 /// The desired motion at `t`: the case's, or in case 0 the inputs (`held`: the last
@@ -460,6 +564,51 @@ mod tests {
         }
         assert!(l.limit_active[0] && !l.limit_active[2], "{:?}", f.tau);
         assert_eq!(f.limit_active, [false; 4]);
+    }
+
+    /// fmpy's first step: every input 0.0 (a stretched arm at the origin) after an
+    /// initialization at the real pose. The sample is not acted on; the next one,
+    /// which agrees with initialization's, is, as if the zeros had never come.
+    #[test]
+    fn zeros_before_the_first_real_sample_give_zero_torque() {
+        let real = moving(-1.2);
+        let mut fed = Controller::new(ideal()).unwrap();
+        let mut clean = fed;
+        fed.prime(0.0, &real, None);
+        clean.prime(0.0, &real, None);
+        let zeros = fed.step(0.0, 1e-3, &Measurements::default(), None);
+        assert!(zeros.rejected && !zeros.fault && zeros.tau == Torques::zeros());
+        assert_eq!(zeros.q, clean.last.unwrap().0, "the last estimate is kept");
+        let next = fed.step(1e-3, 1e-3, &real, None);
+        assert!(!next.rejected && !next.restarted);
+        assert_eq!(next.tau, clean.step(1e-3, 1e-3, &real, None).tau);
+    }
+
+    /// With `traction_limit` the wheel torques stay within `mu_hat N r` and are
+    /// flagged; the arm's are untouched.
+    #[test]
+    fn the_traction_limit_caps_the_wheel_torques() {
+        let cfg = ControllerConfig {
+            traction_limit: true,
+            mu_hat: 0.05,
+            ..ideal()
+        };
+        let m = moving(1.0);
+        let free = Controller::new(ideal()).unwrap().step(0.1, 1e-3, &m, None);
+        let mut lim = Controller::new(cfg).unwrap();
+        let out = lim.step(0.1, 1e-3, &m, None);
+        let caps = crate::traction::wheel_caps(
+            &cfg,
+            relative_joint_angles(&out.q),
+            [out.nu[0], out.nu[1]],
+            [free.tau[0], free.tau[1]],
+        );
+        for i in 0..2 {
+            assert!(out.tau[i].abs() <= caps[i] + 1e-12, "{} {caps:?}", out.tau);
+            assert_eq!(out.limit_active[i], free.tau[i].abs() > caps[i]);
+        }
+        assert!(out.limit_active[0] || out.limit_active[1], "{}", free.tau);
+        assert_eq!((out.tau[2], out.tau[3]), (free.tau[2], free.tau[3]));
     }
 
     /// Not an assertion: ns per step for the report (meaningful with `--release`).

@@ -42,6 +42,12 @@ pub(crate) fn read_config(v: &Values) -> Result<ControllerConfig, String> {
         tau_max_w: v.real(Var::tau_max_w),
         tau_max_1: v.real(Var::tau_max_1),
         tau_max_2: v.real(Var::tau_max_2),
+        traction_limit: v.boolean(Var::traction_limit),
+        mu_hat: v.real(Var::mu_hat),
+        stance: nhwmm_robot::stance::Stance {
+            caster: [v.real(Var::caster_x), v.real(Var::caster_y)],
+            g: v.real(Var::g),
+        },
     })
 }
 
@@ -120,17 +126,16 @@ impl Model for ControllerFmu {
     }
 
     /// Validates the configuration and the initial measurement (a stretched or
-    /// folded arm is refused); the initial outputs are what a sample at the start
-    /// time would estimate, on a scratch copy, with zero torques until the first step.
+    /// folded arm is refused); that measurement is the controller's first sample
+    /// ([`Controller::prime`]), its estimates the initial outputs, with zero torques
+    /// until the first step.
     fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
         let config = read_config(values)?;
-        let controller = Controller::new(config)?;
+        let mut controller = Controller::new(config)?;
         let meas = read_measurements(values);
         config.validate_initial_measurement(&meas)?;
-        let probe = controller
-            .clone()
-            .step(start_time, 0.0, &meas, Some(&read_reference(values)));
-        write_estimates(values, &probe);
+        let first = controller.prime(start_time, &meas, Some(&read_reference(values)));
+        write_estimates(values, &first);
         for (t, l) in TORQUES.iter().zip(LIMITS) {
             values.set_real(*t, 0.0);
             values.set_boolean(l, false);
@@ -146,11 +151,18 @@ impl Model for ControllerFmu {
             &read_measurements(values),
             Some(&read_reference(values)),
         );
-        if out.rates_restarted {
+        if out.rejected {
             log.warning(&format!(
-                "t = {} s: an encoder angle jumped by more than {} rad/s times the step since the last sample; the rate estimates restarted at zero",
+                "t = {} s: an encoder angle jumped by more than {} rad/s times the time since the last sample acted on; torques set to zero for this sample ({} more samples agreeing with it make it the new reference)",
                 fmi_layer::logger::seconds(t),
-                crate::rate_estimator::MAX_PLAUSIBLE_RATE
+                crate::sample_check::MAX_PLAUSIBLE_RATE,
+                crate::sample_check::CONFIRMATIONS
+            ));
+        }
+        if out.restarted {
+            log.warning(&format!(
+                "t = {} s: the encoder jump is confirmed; odometry and rate estimates start over from this sample",
+                fmi_layer::logger::seconds(t)
             ));
         }
         if out.fault {

@@ -4,7 +4,9 @@
 //! [`Controller`].
 //!
 //! - [`trajectory`]: desired trajectories of the case studies, [`Reference`]
-//! - [`odometry`], [`rate_estimator`], [`sensing`]: from encoders to `q`, `nu`
+//! - [`odometry`], [`rate_estimator`], [`sensing`]: from encoders to `q`, `nu`;
+//!   [`sample_check`]: which samples it acts on
+//! - [`traction`]: the traction limit (wheel torque caps, wheel-rate guard)
 //! - [`impedance`]: task law (20)
 //! - [`null_space`]: look-ahead controllers (22)-(23) and the dynamic variant
 //! - [`decoupling`]: `Jbar`, `N`, `M`, the decoupling law (14)-(18)
@@ -25,7 +27,9 @@ pub mod impedance;
 pub mod null_space;
 pub mod odometry;
 pub mod rate_estimator;
+pub mod sample_check;
 pub mod sensing;
+pub mod traction;
 pub mod trajectory;
 // The variants are the FMI variable names; each one's description is its declaration.
 #[allow(missing_docs)]

@@ -64,6 +64,14 @@ impl Odometry {
         self.last_theta_l = theta_l;
     }
 
+    /// Takes the encoder angles as the new reference, keeping the pose: after a jump
+    /// of the encoders (`sample_check`), which is not motion.
+    pub fn rereference(&mut self, theta_r: f64, theta_l: f64) {
+        self.started = true;
+        self.last_theta_r = theta_r;
+        self.last_theta_l = theta_l;
+    }
+
     /// CM position and heading `(x_c, y_c, phi)`.
     pub fn pose(&self, p: &Params) -> (f64, f64, f64) {
         let cm = self.p0 + p.d * heading(self.phi);
@@ -117,5 +125,10 @@ mod tests {
             (x - (p.r - p.d)).abs() < 1e-15 && (y - p.d).abs() < 1e-15,
             "{x} {y}"
         );
+        // a new reference moves nothing, and motion continues from it
+        let before = odo.pose(&p);
+        odo.rereference(100.0, -3.0);
+        odo.update(&p, 100.0, -3.0);
+        assert_eq!(odo.pose(&p), before);
     }
 }

@@ -11,6 +11,8 @@
 //! Start-up (no spike): the first sample gives 0 (docs/model.md §3 starts every case
 //! at rest), the second a backward difference, later ones the full formula.
 //! Unequal sample spacing is handled exactly (the formulas use the sample times).
+//! A jump of the angles never reaches it (`sample_check`: the sample is rejected, or
+//! the estimator starts over from a confirmed jump).
 //! A sample at the same time as the previous one (a repeated `doStep` at `t_k`)
 //! leaves the history alone and returns the previous estimate.
 
@@ -40,16 +42,7 @@ pub struct RateEstimatorState {
     a1: [f64; CHANNELS],
     a2: [f64; CHANNELS],
     rates: [f64; CHANNELS],
-    /// the last update restarted the history on a jump
-    jumped: bool,
 }
-
-/// An angle that moves faster than this between two samples [rad/s] has jumped
-/// rather than moved: no motor of the prototype turns a joint at a tenth of it
-/// (wheels: about 60 rad/s at the motor's top speed through the 14:1 gear). A jump
-/// (for example a master that feeds zeros before the first real sample, as a
-/// parallel master may) restarts the estimator instead of producing a spike.
-pub const MAX_PLAUSIBLE_RATE: f64 = 100.0;
 
 /// Two samples closer than this [s] count as the same sample.
 const SAME_TIME: f64 = 1e-12;
@@ -67,14 +60,6 @@ impl RateEstimatorState {
         }
         let h1 = t - self.t1;
         let h2 = self.t1 - self.t2;
-        self.jumped = self.seen > 0
-            && angles
-                .iter()
-                .zip(self.a1)
-                .any(|(a, a1)| (a - a1).abs() > MAX_PLAUSIBLE_RATE * h1);
-        if self.jumped {
-            self.seen = 0;
-        }
         for (i, (rate, a)) in self.rates.iter_mut().zip(angles).enumerate() {
             let (a1, a2) = (self.a1[i], self.a2[i]);
             *rate = match (self.seen, kind) {
@@ -97,11 +82,6 @@ impl RateEstimatorState {
         self.seen = (self.seen + 1).min(2);
         self.rates
     }
-
-    /// Whether the last sample jumped and restarted the estimator (its rates are 0).
-    pub fn jumped(&self) -> bool {
-        self.jumped
-    }
 }
 
 #[cfg(test)]
@@ -114,26 +94,6 @@ mod tests {
             .iter()
             .map(|&t| s.update(kind, t, [f(t); CHANNELS])[0])
             .collect()
-    }
-
-    #[test]
-    fn a_jump_restarts_instead_of_spiking() {
-        let mut s = RateEstimatorState::default();
-        let zeros = [0.0; CHANNELS];
-        s.update(RateEstimator::SecondOrder, 0.0, zeros);
-        assert!(!s.jumped());
-        let real = [0.0, 0.0, 1.047, -1.571];
-        assert_eq!(s.update(RateEstimator::SecondOrder, 1e-3, real), zeros);
-        assert!(s.jumped());
-        // then it differentiates from the new history
-        let next = [0.001, 0.0, 1.047, -1.571];
-        let r = s.update(RateEstimator::SecondOrder, 2e-3, next);
-        assert!(!s.jumped());
-        assert!((r[0] - 1.0).abs() < 1e-9, "{r:?}");
-        // a fast but plausible motion is not a jump
-        let fast = [0.051, 0.0, 1.047, -1.571]; // 50 rad/s
-        s.update(RateEstimator::SecondOrder, 3e-3, fast);
-        assert!(!s.jumped());
     }
 
     #[test]

@@ -81,6 +81,14 @@ impl Sensing {
         }
     }
 
+    /// Starts over from the encoder sample `m` (a confirmed jump, `sample_check`): the
+    /// odometry keeps its pose with `m`'s wheel angles as reference, the rate
+    /// estimates restart (at zero) from `m`.
+    pub fn restart(&mut self, m: &Measurements) {
+        self.odometry.rereference(m.theta_r, m.theta_l);
+        self.rates = RateEstimatorState::default();
+    }
+
     /// Takes the sample at `t` and returns the controller's `(q, nu)`.
     pub fn update(
         &mut self,

@@ -99,6 +99,13 @@ fmi_layer::variables! {
         tau_max_w = parameter_real("N.m", d().tau_max_w, "Wheel torque limit").with_min(0.0),
         tau_max_1 = parameter_real("N.m", d().tau_max_1, "Joint 1 torque limit").with_min(0.0),
         tau_max_2 = parameter_real("N.m", d().tau_max_2, "Joint 2 torque limit").with_min(0.0),
+
+        // traction limit (docs/contact.md §6; defaults: the contact plant's)
+        traction_limit = parameter_boolean(d().traction_limit, "Cap each wheel torque at mu_hat N r, N the wheel's load from the controller's model (caster, g below), and bound the wheel-rate estimates' change per sample by what traction can accelerate"),
+        mu_hat = parameter_real("", d().mu_hat, "Wheel-ground friction coefficient the traction limit assumes").with_min(0.0).with_max(100.0),
+        caster_x = parameter_real("m", d().stance.caster[0], "Traction limit: caster ground point ahead of the base CM (chassis frame)"),
+        caster_y = parameter_real("m", d().stance.caster[1], "Traction limit: caster ground point left of the base CM (chassis frame)"),
+        g = parameter_real("m/s2", d().stance.g, "Traction limit: gravity, which loads the wheels").with_min(0.0),
     }
 }
 

@@ -10,6 +10,7 @@ pub mod dynamics;
 pub mod integrate;
 pub mod kinematics;
 pub mod params;
+pub mod stance;
 
 pub use dynamics::{accelerations, kinetic_energy, ReducedDynamics, Torques};
 pub use integrate::{Inputs, Integrator, State};
