@@ -6,22 +6,25 @@ outputs of the previous step (one step of delay on each connection, docs/model.m
 its SSD parameter bindings are ignored (start values go in ``parameter_set``), and
 every connector starts at 0.0: the first doStep of every FMU gets all-zero inputs,
 not the others' initial outputs. For the controller that is a stretched arm at the
-origin (q_1 = q_2 = 0) for one sample, then a jump to the real angles; its rate
-estimator (rate_source = 0, the default) treats a jump faster than 100 rad/s as a
-restart (rates 0, a logged warning) rather than as motion, so the runs go on with
-default parameters.
+origin (q_1 = q_2 = 0) for one sample (with the boards between, three), then a
+jump to the real angles. The controller does not act on a sample whose angles
+jumped (faster than 100 rad/s) from the last one it acted on, here initialization's:
+zero torques for it, a logged warning (controller/src/sample_check.rs), so the runs
+go on with default parameters, on the contact plant too.
 
 A row of simulate_ssp's result holds the outputs after the step from that row's
 time: the plant's state at t_{k+1}, the controller's desired point at t_k. The
 errors below pair the controller's row k with the plant's row k-1 (both at t_k).
 """
 
+import nhwmm
 import numpy as np
 import pytest
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import ParameterSet, Parameter, read_ssd
 
 import fmpy_master  # its CASES and H: the cases table (cases.json)
+from conftest import dist_dir, dist_file
 
 CASE_1 = fmpy_master.CASES[1]
 
@@ -31,9 +34,9 @@ def parameters(**values):
     return ParameterSet(parameters=[Parameter(name=k, value=v) for k, v in values.items()])
 
 
-def errors(r):
+def errors(r, plant="NhwmmPlant"):
     """(t_k, end-effector error, look-ahead error) at the same t_k."""
-    c, p = "NhwmmController.", "NhwmmPlant."
+    c, p = "NhwmmController.", plant + "."
     ee = np.hypot(r[c + "x_e_d"][1:] - r[p + "x_e"][:-1], r[c + "y_e_d"][1:] - r[p + "y_e"][:-1])
     la = np.hypot(r[c + "x_a_d"][1:] - r[p + "x_a"][:-1], r[c + "y_a_d"][1:] - r[p + "y_a"][:-1])
     return r["time"][1:], ee, la
@@ -103,3 +106,48 @@ def test_the_base_pose_is_recorded(ssp, request):
     assert x[-1] - x[0] > 0.05, (x[0], x[-1])  # case 1 drives forward
     assert np.abs(r[p + "x_a"] - (x + 0.1 * np.cos(phi))).max() < 1e-12
     assert np.abs(r[p + "y_a"] - (y + 0.1 * np.sin(phi))).max() < 1e-12
+
+
+#: the contact SSPs and `nhwmm.run`'s options for the same system (FMU defaults)
+CONTACT_SYSTEMS = [
+    ("NhwmmVP-contact.ssp", {"boards": "ideal", "sensing": "encoders"}),
+    ("NhwmmHIL-contact.ssp", {"boards": "emulated"}),
+]
+#: seconds simulated: the start-up, where fmpy's zeros used to start a slip
+CONTACT_STOP = 3.0
+
+
+@pytest.mark.parametrize("archive, options", CONTACT_SYSTEMS)
+def test_the_contact_ssps_run_in_fmpy_as_in_nhwmm_run(archive, options):
+    """fmpy's defaults, zeros on the first step included, on the contact plant: no
+    fault, and the end-effector error after 2 s within 10 times that of nhwmm's own
+    master on the same system (`nhwmm.run`, Gauss-Seidel). Before the controller
+    rejected the zeros, the first torque (-12 N.m on the right wheel, from a stretched
+    arm at the origin) started a slip the loop never recovered from: RMS 3.18 m.
+    Measured: NhwmmVP-contact 1.2e-5 m (nhwmm.run 4.7e-5 m), NhwmmHIL-contact 2.2e-4 m
+    (2.4e-4 m)."""
+    r = simulate_ssp(dist_file(archive), stop_time=CONTACT_STOP, step_size=fmpy_master.H)
+    # to the end (fmpy's time is a running sum of h: 3001 rows for 3 s)
+    assert r["time"][-1] >= CONTACT_STOP - 1.5 * fmpy_master.H, r["time"][-1]
+    assert not r["NhwmmController.fault"].any()
+    t, ee, _ = errors(r, "NhwmmContactPlant")
+    fmpy_rms = np.sqrt(np.mean(ee[t >= 2] ** 2))
+    ours = nhwmm.run(case=1, null_space="dynamic", plant="contact", stop=CONTACT_STOP,
+                     dist=str(dist_dir()), **options)
+    rust_rms = ours.metrics["tracking"]["ee_rms_after_transient"]
+    assert fmpy_rms < 10 * rust_rms, (fmpy_rms, rust_rms)
+    # the wheels stay within what the amplifiers and the grip at mu = 2 deliver
+    assert np.abs(r["NhwmmContactPlant.tau_R"]).max() < 2.5
+
+
+def test_the_contact_vp_runs_in_fmpy_with_ideal_sensing():
+    """The issue's second failure (fmi2Error under fmpy with pose_source = rate_source
+    = 1): the zeros are rejected there too. Measured 1.3e-6 m RMS after 2 s, as
+    nhwmm run's 1.3e-6 m."""
+    ideal = parameters(**{"NhwmmController.pose_source": 1, "NhwmmController.rate_source": 1})
+    r = simulate_ssp(dist_file("NhwmmVP-contact.ssp"), stop_time=CONTACT_STOP,
+                     step_size=fmpy_master.H, parameter_set=ideal)
+    t, ee, _ = errors(r, "NhwmmContactPlant")
+    ours = nhwmm.run(case=1, null_space="dynamic", plant="contact", stop=CONTACT_STOP,
+                     sensing="ideal", dist=str(dist_dir()))
+    assert np.sqrt(np.mean(ee[t >= 2] ** 2)) < 10 * ours.metrics["tracking"]["ee_rms_after_transient"]
