@@ -1,7 +1,8 @@
 //! `nhwmm run --plant contact` on the packaged `dist/NhwmmContactPlant.fmu` (or
 //! `$NHWMM_DIST`, which `tools/test.sh` writes with `nhwmm package`): the run end
-//! to end, the `--set` prefix of the plant in the run, and the slip metrics on a
-//! low-friction start-up against the same start-up at mu = 2. Short stops.
+//! to end, the `--set` prefix of the plant in the run, the slip metrics on a
+//! low-friction start-up against the same start-up at mu = 2, and case 1 down to
+//! mu = 0.1 with the traction limit. Short stops.
 
 use nhwmm_tools::coupling::{Boards, Plant, Role};
 use nhwmm_tools::master::FmuPaths;
@@ -163,4 +164,60 @@ fn slip_appears_at_low_friction_and_not_at_high() {
     assert!(peak(&low) > 10.0 * peak(&high), "{low:?} {high:?}");
     // at high friction both wheels stay loaded
     assert!(high.min_normal_force.iter().all(|n| *n > 10.0), "{high:?}");
+}
+
+/// Case 1 for [`TRACTION_STOP`] s on the contact plant at `mu`, both laws, with the
+/// controller's traction limit at `mu_hat = mu` and the amplifiers' limits
+/// (docs/contact.md §6), ideal sensing: the metrics of each law.
+fn with_traction_limit(mu: f64) -> Vec<(NullSpace, nhwmm_tools::metrics::Metrics)> {
+    let set = |role, name: &str, value: String| (role, name.to_owned(), value);
+    let opts = StudyOptions {
+        case: 1,
+        null_spaces: vec![NullSpace::Kinematic, NullSpace::Dynamic],
+        boards: Boards::Ideal,
+        plant: Plant::Contact,
+        sensing: Some(nhwmm_tools::scenario::Sensing::Ideal),
+        stop: Some(TRACTION_STOP),
+        step: None,
+        fmus: FmuPaths { dist: dist() },
+        emulator: PathBuf::new(),
+        overrides: vec![
+            set(Role::Plant, "mu", mu.to_string()),
+            set(Role::Controller, "traction_limit", "true".into()),
+            set(Role::Controller, "mu_hat", mu.to_string()),
+            set(Role::Controller, "limit_torque", "true".into()),
+        ],
+        link: None,
+        master: Default::default(),
+    };
+    study::variants(&opts)
+        .unwrap()
+        .iter()
+        .map(|v| {
+            let o = study::run_variant(v, &opts)
+                .unwrap_or_else(|e| panic!("mu = {mu}, {}: {e:#}", v.describe()));
+            (v.null_space, o.metrics)
+        })
+        .collect()
+}
+
+/// Long enough for a window after the 2 s transient; the slips start in the first
+/// 10 ms and recur through the start-up.
+const TRACTION_STOP: f64 = 2.5;
+
+/// Without the traction limit the loop diverges from mu = 1.4 down (kinematic law,
+/// docs/results.md section 7.1) or, with the amplifiers' limits alone, leaves the
+/// path from mu = 1; with it every run completes and the end-effector stays on its
+/// path (ideal sensing: measured at most 8e-6 m RMS over 2-3 s at mu = 0.1).
+#[test]
+fn case_1_completes_down_to_mu_0_1_with_the_traction_limit() {
+    for mu in [1.0, 0.3, 0.1] {
+        for (ns, m) in with_traction_limit(mu) {
+            let slip = m.slip.expect("slip outputs");
+            let ee = m.tracking.ee_rms_after_transient.unwrap();
+            assert!(ee < 1e-4, "mu = {mu}, {}: {ee}", ns.name());
+            // the wheels slip at times (the cap is the grip's edge), never for long
+            assert!(slip.slipping_steps < 2000, "mu = {mu}, {}: {slip:?}", ns.name());
+        }
+    }
 }
