@@ -47,6 +47,21 @@ fn limited(mut o: StudyOptions) -> StudyOptions {
     o
 }
 
+/// The friction coefficients of the scan with the traction limit, high to low, down
+/// to the 0.1.
+pub const TRACTION_MU: [f64; 6] = [HIGH_MU, 1.0, 0.5, 0.3, 0.2, 0.1];
+
+/// `o` (at friction `mu`) with the controller's traction limit on at `mu_hat = mu`,
+/// and the amplifiers' limits (docs/contact.md §6).
+fn traction_limited(o: StudyOptions, mu: f64) -> StudyOptions {
+    let mut o = limited(o);
+    o.overrides.extend([
+        (Role::Controller, "traction_limit".into(), "true".into()),
+        (Role::Controller, "mu_hat".into(), mu.to_string()),
+    ]);
+    o
+}
+
 /// Both laws' runs of one study: those that ran to the stop time, and those the
 /// contact plant refused part-way (`fmi2Error`: MuJoCo diverged), with the error.
 pub struct Group {
@@ -108,6 +123,9 @@ pub struct ContactStudy {
     pub scan: Vec<(f64, Group)>,
     /// the same with the controller's torque limits on ([`limited`])
     pub scan_limited: Vec<(f64, Group)>,
+    /// case 1's start-up at each of [`TRACTION_MU`] with the traction limit too
+    /// ([`traction_limited`])
+    pub scan_traction: Vec<(f64, Group)>,
     /// the low friction chosen from the scan ([`choose_low_mu`])
     pub low_mu: f64,
     /// cases 1-3 at [`HIGH_MU`] and at `low_mu`: (mu, per case both laws)
@@ -147,13 +165,18 @@ fn slip_table(scan: &[(f64, Group)]) -> Vec<(f64, bool, bool)> {
         .collect()
 }
 
-/// Runs the scan and the cases (about 40 runs of the contact plant).
+/// Runs the scans and the cases (about 60 runs of the contact plant).
 pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     let (mut scan, mut scan_limited) = (vec![], vec![]);
     for mu in SCAN_MU {
         let o = options(1, mu, fmus, Some(SCAN_STOP));
         scan.push((mu, try_all(&o)?));
         scan_limited.push((mu, try_all(&limited(o))?));
+    }
+    let mut scan_traction = vec![];
+    for mu in TRACTION_MU {
+        let o = options(1, mu, fmus, Some(SCAN_STOP));
+        scan_traction.push((mu, try_all(&traction_limited(o, mu))?));
     }
     let low_mu = choose_low_mu(&slip_table(&scan));
     let mut cases = vec![];
@@ -167,6 +190,7 @@ pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     Ok(ContactStudy {
         scan,
         scan_limited,
+        scan_traction,
         low_mu,
         cases,
     })
@@ -257,7 +281,7 @@ pub fn section(
     use NullSpace::{Dynamic, Kinematic};
     let mut written = vec![];
     let low = study.low_mu;
-    let runs = (study.scan.len() + study.scan_limited.len()) * 2
+    let runs = (study.scan.len() + study.scan_limited.len() + study.scan_traction.len()) * 2
         + study.cases.iter().map(|(_, c)| c.len() * 2).sum::<usize>();
     md.push_str("\n## 7. The contact plant: wheels on frictional contacts\n\n");
     let _ = writeln!(
@@ -351,6 +375,37 @@ pub fn section(
                 tracks_alone.join(", ")
             )
         }
+    );
+
+    // 7.1 once more, with the traction limit
+    let _ = writeln!(
+        md,
+        "\nAnd with the controller's traction limit as well (`--set NhwmmController.traction_limit=true --set NhwmmController.mu_hat=MU`, the friction the run has: each wheel torque capped at `mu_hat N r` with `N` the wheel's load from the controller's model, and the wheel rates it feeds back bounded by what traction can accelerate, docs/contact.md §6), down to mu = {}:\n",
+        TRACTION_MU[TRACTION_MU.len() - 1]
+    );
+    scan_table(md, &study.scan_traction);
+    let traction_off_path = |ns| first_off_path(&study.scan_traction, ns);
+    let refused: Vec<String> = study
+        .scan_traction
+        .iter()
+        .flat_map(|(mu, g)| {
+            g.failed
+                .iter()
+                .map(move |(ns, _)| format!("{} at mu = {mu}", ns.name()))
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nWith the traction limit the plant refuses {}; the kinematic law loses the path {}, the dynamic law {} (without it, above: {} and {}).",
+        if refused.is_empty() {
+            "no run".to_owned()
+        } else {
+            refused.join(", ")
+        },
+        say(traction_off_path(Kinematic)),
+        say(traction_off_path(Dynamic)),
+        say(loses_path(Kinematic)),
+        say(loses_path(Dynamic)),
     );
 
     // 7.2 the cases against the ideal plant
