@@ -217,7 +217,11 @@ fn case_1_completes_down_to_mu_0_1_with_the_traction_limit() {
             let ee = m.tracking.ee_rms_after_transient.unwrap();
             assert!(ee < 1e-4, "mu = {mu}, {}: {ee}", ns.name());
             // the wheels slip at times (the cap is the grip's edge), never for long
-            assert!(slip.slipping_steps < 2000, "mu = {mu}, {}: {slip:?}", ns.name());
+            assert!(
+                slip.slipping_steps < 2000,
+                "mu = {mu}, {}: {slip:?}",
+                ns.name()
+            );
         }
     }
 }
