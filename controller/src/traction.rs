@@ -31,9 +31,9 @@ use nhwmm_robot::stance::loads;
 /// `mu_hat = 1` after these passes).
 pub const CAP_PASSES: usize = 2;
 
-/// The guard's bound over `mu_hat g / r`: the rolling wheel accelerations of case 1 on
-/// the contact plant reach 1.3 times it at low `mu` (the arm's reaction turns the base
-/// faster than traction alone would; docs/contact.md §6).
+/// The guard's bound over `mu_hat g / r`, what traction alone can do to the robot's
+/// CM: room for the arm's reaction on the base. Chosen by runs (docs/contact.md §6):
+/// case 1 at mu = 0.1-0.5 slips in the fewest rows at 2 (1 and 5 tried).
 pub const RATE_GUARD_MARGIN: f64 = 2.0;
 
 /// The largest torque each wheel's traction takes, `[right, left]` [N.m], for the

@@ -180,7 +180,7 @@ enum Command {
         #[arg(long)]
         link: bool,
         /// Leave out section 7, the case studies on the contact plant
-        /// (dist/NhwmmContactPlant.fmu; about 40 runs, included by default).
+        /// (dist/NhwmmContactPlant.fmu; about 60 runs, included by default).
         #[arg(long)]
         no_contact: bool,
         /// Directory of the .fmu files [default: <workspace>/dist].
