@@ -215,8 +215,11 @@ fn initialization_refuses_parameters_with_non_finite_derived_quantities() {
     }
 }
 
+/// Angles at the end of the number line are a jump from the last sample acted on
+/// (controller/src/sample_check.rs): the sample is not acted on, the torques are zero,
+/// every output finite, a warning says why; the next sensible sample is acted on.
 #[test]
-fn controller_overflowing_measurements_fail_the_step_and_keep_the_state() {
+fn controller_overflowing_measurements_are_not_acted_on() {
     let (api, d) = fmu("NhwmmController");
     for pairs in [
         vec![("q_1", -f64::MAX), ("q_2", -f64::MAX)],
@@ -225,22 +228,21 @@ fn controller_overflowing_measurements_fail_the_step_and_keep_the_state() {
         let inst = Instance::new(api, d, "c");
         inst.initialize();
         assert_eq!(inst.step(0.0, 1e-3), OK);
+        let (_, good) = inst.get_real(&pairs.iter().map(|(n, _)| d.vr(n)).collect::<Vec<_>>());
         assert_eq!(set_reals(&inst, d, &pairs), OK);
-        let before = inst.serialize();
-        let s = inst.step(1e-3, 1e-3);
-        assert!(all_finite(&inst, d), "{pairs:?}: status {s}");
-        if s != ERROR {
-            // a wheel angle alone is caught by the rate estimator's plausibility check
-            assert_eq!(s, WARNING, "{pairs:?}");
-            assert_eq!(pairs[0].0, "theta_R");
-            continue;
-        }
-        assert_eq!(without_phase(inst.serialize()), without_phase(before));
+        inst.log.clear();
+        assert_eq!(inst.step(1e-3, 1e-3), WARNING, "{pairs:?}");
+        assert!(all_finite(&inst, d), "{pairs:?}");
         assert!(
-            inst.log.has(&["non-finite", "overflow"]),
+            inst.log.has(&["encoder angle jumped"]),
             "{:?}",
             inst.log.lines()
         );
+        let torques: Vec<u32> = PLANT_TORQUES.iter().map(|n| d.vr(n)).collect();
+        assert_eq!(inst.get_real(&torques).1, vec![0.0; 4], "{pairs:?}");
+        let back: Vec<(&str, f64)> = pairs.iter().map(|(n, _)| *n).zip(good).collect();
+        assert_eq!(set_reals(&inst, d, &back), OK);
+        assert_eq!(inst.step(2e-3, 1e-3), OK, "{:?}", inst.log.lines());
     }
 }
 
@@ -367,12 +369,14 @@ fn a_call_that_logs_a_warning_returns_fmi2_warning() {
     inst.initialize();
     assert_eq!(inst.step(0.0, 1e-3), OK);
     assert_eq!(inst.step(1e-3, 1e-3), OK);
-    // an encoder jump of 1000 rad in 1 ms restarts the rate estimates, with a warning
+    // an encoder jump of 1000 rad in 1 ms is not acted on, with a warning
+    let (_, before) = inst.get_real(&[d.vr("theta_R")]);
     assert_eq!(set_reals(&inst, d, &[("theta_R", 1000.0)]), OK);
     inst.log.clear();
     assert_eq!(inst.step(2e-3, 1e-3), WARNING, "{:?}", inst.log.lines());
     assert!(inst.log.has(&["encoder angle jumped"]));
-    // the next quiet step is fmi2OK again
+    // the next quiet step (the glitch gone) is fmi2OK again
+    assert_eq!(set_reals(&inst, d, &[("theta_R", before[0])]), OK);
     assert_eq!(inst.step(3e-3, 1e-3), OK, "{:?}", inst.log.lines());
 }
 
@@ -502,8 +506,10 @@ fn every_enumerated_integer_refuses_codes_outside_its_set() {
     }
 }
 
-/// Reals that are truly dimensionless: ratios of two quantities of one kind.
-const DIMENSIONLESS: [&str; 3] = ["gear_w", "gear_1", "gear_2"];
+/// Reals that are truly dimensionless: ratios of two quantities of one kind (gears;
+/// the controller's friction coefficient, a force over a force, like the contact
+/// plant's `mu`).
+const DIMENSIONLESS: [&str; 4] = ["gear_w", "gear_1", "gear_2", "mu_hat"];
 
 #[test]
 fn every_dimensional_real_declares_its_unit() {
