@@ -14,7 +14,6 @@ use crate::config::{measurement_is_finite, ControllerConfig, NullSpace};
 use crate::decoupling::{generalized_command, motor_torques, LawInputs, TaskSpace};
 use crate::impedance::{task_acceleration, ImpedanceGains};
 use crate::null_space::{complete, wheel_acceleration, NullSpaceLaw};
-use crate::rate_estimator::CHANNELS;
 use crate::sample_check::{SampleCheck, Verdict};
 use crate::sensing::{Measurements, PoseSource, RateSource, Sensing};
 use crate::traction::{wheel_acceleration_bound, wheel_caps, WheelRateGuard};
@@ -46,7 +45,7 @@ pub struct ControlOutput {
     /// torques were zeroed: non-finite measurement or unusable model at this state
     pub fault: bool,
     /// the encoder angles jumped (`sample_check`): the sample was not acted on, the
-    /// torques are zero and the estimates those of the last sample acted on
+    /// torques are zero, the estimates NaN
     pub rejected: bool,
     /// a jump was confirmed: odometry and rate estimates started over at this sample
     pub restarted: bool,
@@ -66,12 +65,10 @@ pub struct Controller {
     pose: PoseSource,
     rate: RateSource,
     sensing: Sensing,
-    /// the samples acted on
+    /// a jump of the encoder angles awaiting confirmation
     check: SampleCheck,
     /// the wheel rates the laws see, with `traction_limit`
     guard: WheelRateGuard,
-    /// the estimates of the last sample acted on (for a rejected one)
-    last: Option<(Coords, Speeds)>,
     /// case 0: the last reference received (held when none arrives)
     held: Option<Reference>,
 }
@@ -98,7 +95,6 @@ impl Controller {
             sensing: Sensing::new(p, config.x_c0, config.y_c0, config.phi0),
             check: SampleCheck::default(),
             guard: WheelRateGuard::default(),
-            last: None,
             held: None,
             law,
             config,
@@ -116,21 +112,19 @@ impl Controller {
         self.sensing = Sensing::new(&c.model, c.x_c0, c.y_c0, c.phi0);
         self.check = SampleCheck::default();
         self.guard = WheelRateGuard::default();
-        self.last = None;
         self.held = None;
     }
 
     /// The sample of initialization at `t_0` (the inputs a master set before
-    /// `fmi2ExitInitializationMode`, or their starts): the reference the first
-    /// `fmi2DoStep`'s sample is checked against (`sample_check`), and the first sample
-    /// of the sensing. Returns that sample's output (the FMU's initial outputs).
+    /// `fmi2ExitInitializationMode`, or their starts): the controller's first sample,
+    /// so the reference the first `fmi2DoStep`'s sample is checked against
+    /// (`sample_check`). Returns its output (the FMU's initial outputs).
     pub fn prime(
         &mut self,
         t_0: f64,
         meas: &Measurements,
         reference_inputs: Option<&Reference>,
     ) -> ControlOutput {
-        self.check = SampleCheck::primed(t_0, encoder_angles(meas));
         self.step(t_0, 0.0, meas, reference_inputs)
     }
 
@@ -147,53 +141,24 @@ impl Controller {
         if !(t_k.is_finite() && measurement_is_finite(&self.config, meas)) {
             return self.fault_output();
         }
-        let verdict = self.check.check(t_k, h, encoder_angles(meas));
-        let (q, nu) = match (verdict, self.last) {
-            (Verdict::Reject, Some(last)) => last,
-            _ => {
-                if verdict == Verdict::Restart {
-                    self.sensing.restart(meas);
-                    self.guard = WheelRateGuard::default();
-                }
-                let c = &self.config;
-                let (q, mut nu) = self.sensing.update(
-                    &c.model,
-                    t_k,
-                    meas,
-                    self.pose,
-                    self.rate,
-                    c.rate_estimator,
-                );
-                if c.traction_limit {
-                    guard_wheel_rates(c, &mut self.guard, t_k, &mut nu);
-                }
-                self.last = Some((q, nu));
-                (q, nu)
-            }
-        };
-        let mut out = self.act(t_k, &q, &nu, meas, reference_inputs);
-        out.rejected = verdict == Verdict::Reject;
-        out.restarted = verdict == Verdict::Restart;
-        if out.rejected {
-            out.tau = Torques::zeros();
-            out.limit_active = [false; 4];
+        let angles = [meas.theta_r, meas.theta_l, meas.q_1, meas.q_2];
+        let verdict = self
+            .check
+            .check(self.sensing.rates.last_sample(), t_k, h, &angles);
+        match verdict {
+            Verdict::Accept => {}
+            Verdict::Reject => return self.rejected_output(),
+            Verdict::Restart => self.restart(meas),
         }
-        out
-    }
-
-    /// The law at the estimate `(q, nu)`: torques and the outputs.
-    fn act(
-        &mut self,
-        t_k: f64,
-        q: &Coords,
-        nu: &Speeds,
-        meas: &Measurements,
-        reference_inputs: Option<&Reference>,
-    ) -> ControlOutput {
         // borrowed, not copied (the configuration is most of the controller's bytes)
         let c = &self.config;
         let p = &c.model;
-        let (q, nu) = (*q, *nu);
+        let (q, mut nu) = self
+            .sensing
+            .update(p, t_k, meas, self.pose, self.rate, c.rate_estimator);
+        if c.traction_limit {
+            guard_wheel_rates(c, &mut self.guard, t_k, &mut nu);
+        }
         // one sin_cos per angle: the kinematics take phi, theta_1, theta_2, the
         // dynamics the link angles relative to the heading, by the difference formulas
         let heading = q[q::PHI].sin_cos();
@@ -271,7 +236,7 @@ impl Controller {
             task_damped,
             fault,
             rejected: false,
-            restarted: false,
+            restarted: verdict == Verdict::Restart,
             q,
             nu,
         };
@@ -291,6 +256,22 @@ impl Controller {
             );
         }
         out
+    }
+
+    /// A sample not acted on (`sample_check`): zero torques, no estimates (NaN; the
+    /// FMU keeps its previous outputs).
+    fn rejected_output(&self) -> ControlOutput {
+        ControlOutput {
+            fault: false,
+            rejected: true,
+            ..self.fault_output()
+        }
+    }
+
+    /// Sensing starts over from `meas` (a confirmed jump, `sample_check`).
+    fn restart(&mut self, meas: &Measurements) {
+        self.sensing.restart(meas);
+        self.guard = WheelRateGuard::default();
     }
 
     fn fault_output(&self) -> ControlOutput {
@@ -323,11 +304,6 @@ fn clip(out: &mut ControlOutput, max: [f64; 4]) {
         *active |= clipped != *tau;
         *tau = clipped;
     }
-}
-
-/// The encoder angles of a sample, as the rate estimator's channels.
-fn encoder_angles(m: &Measurements) -> [f64; CHANNELS] {
-    [m.theta_r, m.theta_l, m.q_1, m.q_2]
 }
 
 /// Bounds the wheel rates of `nu` by the traction's acceleration
@@ -576,9 +552,10 @@ mod tests {
         let mut clean = fed;
         fed.prime(0.0, &real, None);
         clean.prime(0.0, &real, None);
+        let before = fed;
         let zeros = fed.step(0.0, 1e-3, &Measurements::default(), None);
         assert!(zeros.rejected && !zeros.fault && zeros.tau == Torques::zeros());
-        assert_eq!(zeros.q, clean.last.unwrap().0, "the last estimate is kept");
+        assert_eq!(fed.sensing, before.sensing, "nothing learnt from it");
         let next = fed.step(1e-3, 1e-3, &real, None);
         assert!(!next.rejected && !next.restarted);
         assert_eq!(next.tau, clean.step(1e-3, 1e-3, &real, None).tau);

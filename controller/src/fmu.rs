@@ -171,7 +171,10 @@ impl Model for ControllerFmu {
                 fmi_layer::logger::seconds(t)
             ));
         }
-        write_estimates(values, &out);
+        // a rejected sample has no estimates: the previous ones stay
+        if !out.rejected {
+            write_estimates(values, &out);
+        }
         for i in 0..4 {
             values.set_real(TORQUES[i], out.tau[i]);
             values.set_boolean(LIMITS[i], out.limit_active[i]);

@@ -48,6 +48,12 @@ pub struct RateEstimatorState {
 const SAME_TIME: f64 = 1e-12;
 
 impl RateEstimatorState {
+    /// The latest sample taken and its time (none before the first).
+    #[inline]
+    pub fn last_sample(&self) -> Option<(f64, &[f64; CHANNELS])> {
+        (self.seen > 0).then_some((self.t1, &self.a1))
+    }
+
     /// Takes the angles sampled at `t` and returns the rate estimates at `t`.
     pub fn update(
         &mut self,

@@ -7,8 +7,8 @@
 //! is real only when [`CONFIRMATIONS`] further samples agree with it (an encoder
 //! re-homed): then odometry and the rate estimates start over from it, without
 //! integrating or differencing the jump. The first reference is the sample of
-//! initialization ([`SampleCheck::primed`]), so a first `fmi2DoStep` that contradicts
-//! it is the suspect one.
+//! initialization (the FMU's first sample, `Controller::prime`), so a first
+//! `fmi2DoStep` that contradicts it is the suspect one.
 
 use crate::rate_estimator::CHANNELS;
 
@@ -34,54 +34,53 @@ pub enum Verdict {
     Restart,
 }
 
-/// The last sample acted on and a jump awaiting confirmation, each with its time.
+/// A jump awaiting confirmation: its latest sample, its time and how many samples
+/// agreed with it so far. The last sample acted on is the rate estimator's latest
+/// (`RateEstimatorState::last_sample`), kept once, not twice.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct SampleCheck {
-    trusted: Option<(f64, [f64; CHANNELS])>,
-    /// the latest sample of the jump and how many samples agreed with it so far
     candidate: Option<(f64, [f64; CHANNELS], u8)>,
 }
 
 /// `a` is within reach of `b` in `dt` (at least one step `h`, so a sample repeated at
 /// the same time may differ by rounding, not by a jump).
+#[inline]
 fn agrees(a: &[f64; CHANNELS], (t_b, b): (f64, &[f64; CHANNELS]), t: f64, h: f64) -> bool {
-    let reach = MAX_PLAUSIBLE_RATE * (t - t_b).max(h);
-    a.iter().zip(b).all(|(a, b)| (a - b).abs() <= reach)
+    // one comparison of the largest move (NaN-free: the controller checks the sample first)
+    let moved = (0..CHANNELS).fold(0.0f64, |m, i| m.max((a[i] - b[i]).abs()));
+    moved <= MAX_PLAUSIBLE_RATE * (t - t_b).max(h)
 }
 
 impl SampleCheck {
-    /// A check whose reference is the sample `angles` at `t` (initialization's).
-    pub fn primed(t: f64, angles: [f64; CHANNELS]) -> Self {
-        Self {
-            trusted: Some((t, angles)),
-            candidate: None,
-        }
-    }
-
-    /// The verdict on the sample `angles` at `t`, for a step `h`.
-    pub fn check(&mut self, t: f64, h: f64, angles: [f64; CHANNELS]) -> Verdict {
-        let Some((t_0, trusted)) = self.trusted else {
-            self.trusted = Some((t, angles));
+    /// The verdict on the sample `angles` at `t`, for a step `h`, against `trusted`,
+    /// the last sample acted on (none before the first: that one is acted on).
+    #[inline]
+    pub fn check(
+        &mut self,
+        trusted: Option<(f64, &[f64; CHANNELS])>,
+        t: f64,
+        h: f64,
+        angles: &[f64; CHANNELS],
+    ) -> Verdict {
+        let Some(trusted) = trusted else {
             return Verdict::Accept;
         };
-        if agrees(&angles, (t_0, &trusted), t, h) {
-            self.trusted = Some((t, angles));
+        if agrees(angles, trusted, t, h) {
             self.candidate = None;
             return Verdict::Accept;
         }
         match self.candidate {
-            Some((t_c, c, n)) if agrees(&angles, (t_c, &c), t, h) => {
+            Some((t_c, c, n)) if agrees(angles, (t_c, &c), t, h) => {
                 if n + 1 >= CONFIRMATIONS {
-                    self.trusted = Some((t, angles));
                     self.candidate = None;
                     Verdict::Restart
                 } else {
-                    self.candidate = Some((t, angles, n + 1));
+                    self.candidate = Some((t, *angles, n + 1));
                     Verdict::Reject
                 }
             }
             _ => {
-                self.candidate = Some((t, angles, 0));
+                self.candidate = Some((t, *angles, 0));
                 Verdict::Reject
             }
         }
@@ -95,31 +94,54 @@ mod tests {
     const H: f64 = 1e-3;
     const REAL: [f64; CHANNELS] = [0.0, 0.0, 1.047, -1.571];
 
+    /// The check with the last sample acted on kept beside it, as the rate
+    /// estimator keeps it for the controller (a restart starts from the sample).
+    #[derive(Default)]
+    struct Tracked {
+        check: SampleCheck,
+        trusted: Option<(f64, [f64; CHANNELS])>,
+    }
+
+    impl Tracked {
+        fn primed(t: f64, angles: [f64; CHANNELS]) -> Self {
+            Self {
+                check: SampleCheck::default(),
+                trusted: Some((t, angles)),
+            }
+        }
+
+        fn check(&mut self, t: f64, angles: [f64; CHANNELS]) -> Verdict {
+            let trusted = self.trusted.as_ref().map(|(t, a)| (*t, a));
+            let v = self.check.check(trusted, t, H, &angles);
+            if v != Verdict::Reject {
+                self.trusted = Some((t, angles));
+            }
+            v
+        }
+    }
+
     /// fmpy's first step: zeros, then the real angles, which agree with
     /// initialization's; with the boards between, the zeros come three times.
     #[test]
     fn zeros_before_the_first_real_sample_are_rejected() {
         for zeros in 1..=3 {
-            let mut s = SampleCheck::primed(0.0, REAL);
+            let mut s = Tracked::primed(0.0, REAL);
             for k in 0..zeros {
-                assert_eq!(s.check(k as f64 * H, H, [0.0; CHANNELS]), Verdict::Reject);
+                assert_eq!(s.check(k as f64 * H, [0.0; CHANNELS]), Verdict::Reject);
             }
             let t = zeros as f64 * H;
-            assert_eq!(s.check(t, H, [0.001, 0.0, 1.047, -1.571]), Verdict::Accept);
-            assert_eq!(
-                s.check(t + H, H, [0.002, 0.0, 1.047, -1.571]),
-                Verdict::Accept
-            );
+            assert_eq!(s.check(t, [0.001, 0.0, 1.047, -1.571]), Verdict::Accept);
+            assert_eq!(s.check(t + H, [0.002, 0.0, 1.047, -1.571]), Verdict::Accept);
         }
     }
 
     /// A real jump (an encoder re-homed) is acted on from its fourth sample.
     #[test]
     fn a_jump_that_stays_restarts_after_its_confirmations() {
-        let mut s = SampleCheck::primed(0.0, REAL);
-        assert_eq!(s.check(0.0, H, REAL), Verdict::Accept);
+        let mut s = Tracked::primed(0.0, REAL);
+        assert_eq!(s.check(0.0, REAL), Verdict::Accept);
         let moved = [5.0, 0.0, 1.047, -1.571];
-        let verdicts: Vec<_> = (1..=5).map(|k| s.check(k as f64 * H, H, moved)).collect();
+        let verdicts: Vec<_> = (1..=5).map(|k| s.check(k as f64 * H, moved)).collect();
         assert_eq!(
             verdicts,
             [
@@ -135,27 +157,27 @@ mod tests {
     /// A wheel moving at 50 rad/s is motion; at 500 rad/s every sample is a jump.
     #[test]
     fn fast_motion_is_motion_and_a_spin_beyond_any_motor_is_not() {
-        let mut s = SampleCheck::default();
+        let mut s = Tracked::default();
         for k in 0..10 {
             let t = k as f64 * H;
-            assert_eq!(s.check(t, H, [50.0 * t, 0.0, 1.0, -1.0]), Verdict::Accept);
+            assert_eq!(s.check(t, [50.0 * t, 0.0, 1.0, -1.0]), Verdict::Accept);
         }
-        let mut s = SampleCheck::default();
-        assert_eq!(s.check(0.0, H, [0.0; CHANNELS]), Verdict::Accept);
+        let mut s = Tracked::default();
+        assert_eq!(s.check(0.0, [0.0; CHANNELS]), Verdict::Accept);
         for k in 1..10 {
             let t = k as f64 * H;
-            assert_eq!(s.check(t, H, [500.0 * t, 0.0, 0.0, 0.0]), Verdict::Reject);
+            assert_eq!(s.check(t, [500.0 * t, 0.0, 0.0, 0.0]), Verdict::Reject);
         }
     }
 
     /// A sample acted on after some rejected ones is compared over the whole gap.
     #[test]
     fn the_reach_grows_with_the_time_since_the_trusted_sample() {
-        let mut s = SampleCheck::primed(0.0, REAL);
-        assert_eq!(s.check(H, H, [9.0; CHANNELS]), Verdict::Reject);
+        let mut s = Tracked::primed(0.0, REAL);
+        assert_eq!(s.check(H, [9.0; CHANNELS]), Verdict::Reject);
         // 0.15 rad in 2 ms is 75 rad/s: motion
         assert_eq!(
-            s.check(2.0 * H, H, [0.15, 0.0, 1.047, -1.571]),
+            s.check(2.0 * H, [0.15, 0.0, 1.047, -1.571]),
             Verdict::Accept
         );
     }
