@@ -1,6 +1,6 @@
 <mujoco model="NhwmmContactPlant">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="0.0001" gravity="0 0 -9.81" integrator="Euler" cone="elliptic" noslip_iterations="10">
+  <option timestep="0.0001" gravity="0 0 -9.81" integrator="Euler">
     <flag energy="enable"/>
   </option>
   <size memory="1M"/>
@@ -12,21 +12,13 @@
       <geom name="caster" type="sphere" size="0.025" pos="0.2 0 -0.025799999999999997" condim="1" friction="0 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
       <body name="wheel_R" pos="-0.116 -0.182 0">
         <joint name="wheel_R" type="hinge" axis="0 1 0" damping="0"/>
-        <inertial pos="0 0 0" mass="0.0795" diaginertia="0.00005 0.0001 0.00005"/>
-        <body name="tyre_R">
-          <joint name="slip_R" type="hinge" axis="0 1 0" frictionloss="21.127961808" solreffriction="0.0002 1" solimpfriction="0.9 0.95 0.001 0.5 2"/>
-          <inertial pos="0 0 0" mass="0.0795" diaginertia="0.00005 0.0001 0.00005"/>
-          <geom name="wheel_R" type="sphere" size="0.0508" condim="3" friction="3 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
-        </body>
+        <inertial pos="0 0 0" mass="0.159" diaginertia="0.0001 0.0002 0.0001"/>
+        <geom name="wheel_R" type="sphere" size="0.0508" condim="1" friction="0 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
       </body>
       <body name="wheel_L" pos="-0.116 0.182 0">
         <joint name="wheel_L" type="hinge" axis="0 1 0" damping="0"/>
-        <inertial pos="0 0 0" mass="0.0795" diaginertia="0.00005 0.0001 0.00005"/>
-        <body name="tyre_L">
-          <joint name="slip_L" type="hinge" axis="0 1 0" frictionloss="21.127961808" solreffriction="0.0002 1" solimpfriction="0.9 0.95 0.001 0.5 2"/>
-          <inertial pos="0 0 0" mass="0.0795" diaginertia="0.00005 0.0001 0.00005"/>
-          <geom name="wheel_L" type="sphere" size="0.0508" condim="3" friction="3 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
-        </body>
+        <inertial pos="0 0 0" mass="0.159" diaginertia="0.0001 0.0002 0.0001"/>
+        <geom name="wheel_L" type="sphere" size="0.0508" condim="1" friction="0 0 0" solref="0.0002 1" solimp="0.9 0.95 0.001 0.5 2"/>
       </body>
       <body name="link1" pos="0.1 0 0">
         <joint name="q_1" type="hinge" axis="0 0 1" damping="0"/>

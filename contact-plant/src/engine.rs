@@ -3,10 +3,11 @@
 //! through mujoco-rs's safe API (no `unsafe` here).
 
 use crate::mjcf::{mjcf, Contact};
+use crate::tyre;
 use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, step1, step2};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_data::MjtState;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use nhwmm_robot::Params;
 
 /// What MuJoCo's state vector holds for an exact restart (`mjSTATE_INTEGRATION`:
@@ -14,12 +15,12 @@ use nhwmm_robot::Params;
 const STATE: u32 = MjtState::mjSTATE_INTEGRATION as u32;
 
 // Indices fixed by the MJCF's order (checked against the names by a test).
-/// bodies (each wheel's motor side; its tyre follows it)
+/// bodies
 pub(crate) const BASE: usize = 1;
 pub(crate) const WHEEL_R: usize = 2;
-pub(crate) const WHEEL_L: usize = 4;
-pub(crate) const LINK1: usize = 6;
-pub(crate) const LINK2: usize = 7;
+pub(crate) const WHEEL_L: usize = 3;
+pub(crate) const LINK1: usize = 4;
+pub(crate) const LINK2: usize = 5;
 /// geoms
 pub(crate) const GEOM_CASTER: usize = 1;
 pub(crate) const GEOM_WHEEL_R: usize = 2;
@@ -28,23 +29,19 @@ pub(crate) const GEOM_WHEEL_L: usize = 3;
 pub(crate) const SITE_EE: usize = 0;
 /// qpos addresses: the free joint (position 0..3, quaternion 3..7), then the hinges
 pub(crate) const QPOS_THETA_R: usize = 7;
-#[cfg(test)] // set_planar writes the slip hinges' qpos in order, as zeros
-pub(crate) const QPOS_SLIP_R: usize = 8;
-pub(crate) const QPOS_THETA_L: usize = 9;
-#[cfg(test)]
-pub(crate) const QPOS_SLIP_L: usize = 10;
-pub(crate) const QPOS_Q1: usize = 11;
-pub(crate) const QPOS_Q2: usize = 12;
+pub(crate) const QPOS_THETA_L: usize = 8;
+pub(crate) const QPOS_Q1: usize = 9;
+pub(crate) const QPOS_Q2: usize = 10;
 /// dof addresses: the free joint (linear 0..3 world frame, angular 3..6 body frame)
 pub(crate) const DOF_THETA_R: usize = 6;
-pub(crate) const DOF_SLIP_R: usize = 7;
-pub(crate) const DOF_THETA_L: usize = 8;
-pub(crate) const DOF_SLIP_L: usize = 9;
-pub(crate) const DOF_Q1: usize = 10;
-pub(crate) const DOF_Q2: usize = 11;
+pub(crate) const DOF_THETA_L: usize = 7;
+pub(crate) const DOF_Q1: usize = 8;
+pub(crate) const DOF_Q2: usize = 9;
+/// how many dofs (the free joint and four hinges)
+pub(crate) const NV: usize = 10;
 
 /// The names of the dofs, for messages.
-const DOF_NAMES: [&str; 12] = [
+const DOF_NAMES: [&str; NV] = [
     "base x",
     "base y",
     "base z",
@@ -52,9 +49,7 @@ const DOF_NAMES: [&str; 12] = [
     "base pitch",
     "base yaw",
     "theta_R",
-    "slip_R",
     "theta_L",
-    "slip_L",
     "q_1",
     "q_2",
 ];
@@ -71,10 +66,11 @@ pub const CASTER_REGULARIZATION: f64 = 1e-3;
 #[derive(Debug)]
 pub struct Sim {
     pub(crate) data: MjData<Box<MjModel>>,
-    /// wheel-ground friction coefficient and wheel radius: the traction bound
-    /// `mu N r` at the slip hinges ([`Self::bound_traction`])
+    /// wheel-ground friction coefficient and wheel radius (the tyre, [`Self::apply_tyres`])
     mu: f64,
     r: f64,
+    /// the tyre forces of the last MuJoCo step
+    tyre: Tyres,
     /// whether a MuJoCo error interrupted a call on `data` (its stack unbalanced):
     /// nothing may be copied into it, only a new one made
     pub(crate) broken: bool,
@@ -90,6 +86,7 @@ impl Clone for Sim {
             data: data.unwrap_or_else(|e| panic!("MuJoCo cannot copy its data: {e}")),
             mu: self.mu,
             r: self.r,
+            tyre: self.tyre,
             broken: false,
         }
     }
@@ -105,6 +102,7 @@ impl Clone for Sim {
         if !matches!(copied, Ok(Ok(()))) {
             *self = source.clone();
         }
+        self.tyre = source.tyre;
     }
 }
 
@@ -157,10 +155,19 @@ pub struct Planar {
 pub struct Contacts {
     /// normal force on the right wheel, left wheel, caster [N]
     pub normal: [f64; 3],
-    /// friction force magnitude on the right wheel, left wheel [N]
-    pub friction: [f64; 2],
+    /// the tyre forces of the last MuJoCo step
+    pub tyre: Tyres,
     /// slip speed of the right and left wheel [m/s]
     pub slip: [f64; 2],
+}
+
+/// The tyre forces of one MuJoCo step ([`Sim::apply_tyres`]), right wheel first.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Tyres {
+    /// the tangential force's magnitude [N]
+    pub force: [f64; 2],
+    /// its bound, `mu N` with the wheel's load `N` of the solve before [N]
+    pub bound: [f64; 2],
 }
 
 /// One step's inputs: motor torques `[tau_R, tau_L, tau_1, tau_2]`, the end-effector
@@ -181,8 +188,23 @@ impl Sim {
             data: MjData::new(Box::new(model)),
             mu: c.mu,
             r: p.r,
+            tyre: Tyres::default(),
             broken: false,
         })
+    }
+
+    /// The model with MuJoCo's arena set to `arena` (`<size memory>`) instead of the
+    /// MJCF's: too small an arena is how the tests raise a MuJoCo error in a step.
+    #[cfg(test)]
+    pub(crate) fn with_arena(p: &Params, c: &Contact, arena: &str) -> Result<Self, String> {
+        let mut sim = Self::new(p, c)?;
+        let xml = mjcf(p, c)?.replace(
+            r#"<size memory="1M"/>"#,
+            &format!(r#"<size memory="{arena}"/>"#),
+        );
+        let model = MjModel::from_xml_string(&xml).map_err(|e| e.to_string())?;
+        sim.data = MjData::new(Box::new(model));
+        Ok(sim)
     }
 
     /// Marks the data as interrupted by a MuJoCo error ([`Self::clone_from`]).
@@ -190,88 +212,85 @@ impl Sim {
         self.broken = true;
     }
 
-    /// Each wheel's normal force and its friction force along the axle (chassis y)
-    /// from the contacts MuJoCo last solved, `[[N, F_lat]; 2]`.
-    fn wheel_loads(&self) -> [[f64; 2]; 2] {
+    /// Rows x, y of the translational Jacobian (`4 x NV`, right wheel first) of each
+    /// wheel's contact point: the wheel's material point `r` below its hub (the
+    /// sphere's lowest point, the ideal model's rolling radius, docs/model.md §1.3),
+    /// horizontal velocity. Its velocity is `v_base + w_base x (p - x_base) + dtheta
+    /// axle x (p - x_hub)`, the free joint's angular velocity in the base frame.
+    fn tyre_jacobian(&self) -> SMatrix<f64, 4, NV> {
         let d = &self.data;
-        let x = d.xmat()[BASE];
-        let axle = [x[1], x[4], x[7]];
-        let mut out = [[0.0; 2]; 2];
-        for (i, con) in d.contact().iter().enumerate() {
-            let geom = if con.geom[0] == 0 {
-                con.geom[1]
-            } else {
-                con.geom[0]
-            };
-            let Some(w) = [GEOM_WHEEL_R, GEOM_WHEEL_L]
-                .iter()
-                .position(|g| *g as i32 == geom)
-            else {
-                continue;
-            };
-            let f = d.contact_force(i);
-            let frame = con.frame;
-            // the force in the contact frame (normal, two tangents), along the axle
-            let lateral: f64 = (0..3)
-                .map(|k| f[k] * (0..3).map(|j| frame[3 * k + j] * axle[j]).sum::<f64>())
-                .sum();
-            out[w][0] += f[0];
-            out[w][1] += lateral;
-        }
-        out
-    }
-
-    /// Sets the slip hinges' friction-loss bounds of the constraints `mj_fwdPosition`
-    /// made to Coulomb's friction circle at the wheels' loads `[[N, F_lat]; 2]`: the
-    /// traction torque may reach `r sqrt((mu N)^2 - F_lat^2)` (docs/contact.md §1
-    /// "Traction"). The friction loss is a box constraint on the hinge's rate, which
-    /// MuJoCo does not couple to the contact's normal: the Coulomb bound without the
-    /// lift of a sliding contact. Both copies are set: the solver reads the island's,
-    /// the noslip pass the global one.
-    fn set_bounds(&mut self, loads: [[f64; 2]; 2]) {
-        let (mu, r) = (self.mu, self.r);
-        let d = &mut self.data;
-        let rows: Vec<(usize, f64)> = (0..d.efc_type().len())
-            .filter(|&i| d.efc_type()[i] == MjtConstraint::mjCNSTR_FRICTION_DOF)
-            .filter_map(|i| {
-                let w = [DOF_SLIP_R, DOF_SLIP_L]
-                    .iter()
-                    .position(|&k| d.efc_id()[i] as usize == k)?;
-                let [n, lateral] = loads[w];
-                let along = (mu * n.max(0.0)).powi(2) - lateral * lateral;
-                Some((i, r * along.max(0.0).sqrt()))
-            })
-            .collect();
-        for (i, bound) in rows {
-            d.efc_frictionloss_mut()[i] = bound;
-            if let Ok(j) = usize::try_from(d.map_efc2iefc()[i]) {
-                d.iefc_frictionloss_mut()[j] = bound;
+        let rot = Matrix3::from_row_slice(&d.xmat()[BASE]);
+        let axle = rot.column(1).into_owned();
+        let base = Vector3::from(d.xpos()[BASE]);
+        let down = Vector3::new(0.0, 0.0, -self.r);
+        let mut j = SMatrix::<f64, 4, NV>::zeros();
+        for (k, (body, dof)) in [(WHEEL_R, DOF_THETA_R), (WHEEL_L, DOF_THETA_L)]
+            .into_iter()
+            .enumerate()
+        {
+            let arm = Vector3::from(d.xpos()[body]) + down - base;
+            j[(2 * k, 0)] = 1.0;
+            j[(2 * k + 1, 1)] = 1.0;
+            for a in 0..3 {
+                let c = rot.column(a).cross(&arm);
+                j[(2 * k, 3 + a)] = c.x;
+                j[(2 * k + 1, 3 + a)] = c.y;
             }
+            let c = axle.cross(&down);
+            j[(2 * k, dof)] = c.x;
+            j[(2 * k + 1, dof)] = c.y;
         }
+        j
     }
 
-    /// The traction bounds for the solve at this state (after `mj_step1` and the
-    /// applied forces): one fixed-point pass on the wheel loads, which depend on
-    /// the traction (it pitches the base) — a solve with the bounds of `seed`
-    /// (the previous step's loads), then the bounds of the loads it gives.
-    fn bound_traction(&mut self, seed: [[f64; 2]; 2]) {
-        self.set_bounds(seed);
+    /// The tyre forces of one MuJoCo step of `dt` (docs/contact.md §1 "Tyre"), added to
+    /// `qfrc_applied` after the drive's forces are set there: the impulses that
+    /// [`tyre::solve`] finds from the contacts' tangential Delassus matrix
+    /// `J (M + dt D)^-1 J^T` (`D` the joints' damping, which MuJoCo's Euler step
+    /// integrates implicitly) and the slip velocities the step would end with without
+    /// them (under the step's smooth forces and the last solve's normal forces), in
+    /// the friction discs `mu N dt` of the wheel loads `loads` of the last solve.
+    fn apply_tyres(&mut self, loads: [f64; 2], dt: f64) -> Result<(), String> {
         fwd_actuation(&mut self.data);
         fwd_acceleration(&mut self.data);
-        fwd_constraint(&mut self.data);
-        let loads = self.wheel_loads();
-        self.set_bounds(loads);
+        let j = self.tyre_jacobian();
+        let d = &self.data;
+        let mut m = [0.0; NV * NV];
+        d.full_m(&mut m).map_err(|e| e.to_string())?;
+        let mut mass = SMatrix::<f64, NV, NV>::from_row_slice(&m);
+        for (i, c) in d.model().dof_damping().iter().enumerate() {
+            mass[(i, i)] += dt * c;
+        }
+        let chol = mass
+            .cholesky()
+            .ok_or("the inertia matrix is not positive definite: a mass or inertia is too small")?;
+        let force = SVector::<f64, NV>::from_iterator(
+            d.qfrc_smooth()
+                .iter()
+                .zip(d.qfrc_constraint())
+                .map(|(a, b)| a + b),
+        );
+        let qvel = SVector::<f64, NV>::from_column_slice(&d.qvel()[..NV]);
+        let jt = j.transpose();
+        let w = j * chol.solve(&jt);
+        let w = (w + w.transpose()) * 0.5;
+        let free = j * (qvel + chol.solve(&force) * dt);
+        let cap = loads.map(|n| self.mu * n.max(0.0) * dt);
+        let impulse = tyre::solve(&w, &free, cap);
+        let qfrc = jt * impulse / dt;
+        for (a, q) in self.data.qfrc_applied_mut().iter_mut().zip(qfrc.iter()) {
+            *a += q;
+        }
+        self.tyre = Tyres {
+            force: [0, 1].map(|k| impulse.fixed_rows::<2>(2 * k).norm() / dt),
+            bound: cap.map(|c| c / dt),
+        };
+        Ok(())
     }
 
-    /// `mj_forward` with the traction bounds ([`Self::bound_traction`]): what the
-    /// outputs and a restored state read.
-    /// Starts from unloaded wheels and takes two fixed-point passes, so that it
-    /// depends on the state only (a restored state computes the same).
+    /// `mj_forward` (without sensors): what the outputs and a restored state read.
     fn forward(&mut self) {
         step1(&mut self.data);
-        self.bound_traction([[0.0; 2]; 2]);
-        let loads = self.wheel_loads();
-        self.bound_traction(loads);
         fwd_actuation(&mut self.data);
         fwd_acceleration(&mut self.data);
         fwd_constraint(&mut self.data);
@@ -279,7 +298,7 @@ impl Sim {
 
     /// Puts the robot in the planar state `q = [x_c, y_c, phi, theta_R, theta_L,
     /// theta_1, theta_2]`, `nu = [dtheta_R, dtheta_L, dtheta_1, dtheta_2]` of
-    /// docs/model.md §1.1, rolling without slip (§1.3; the slip hinges at rest), at
+    /// docs/model.md §1.1, rolling without slip (§1.3), at
     /// time `t`, and computes everything of that state ([`Self::forward`]).
     pub fn set_planar(&mut self, p: &Params, q: &[f64; 7], nu: &[f64; 4], t: f64) {
         let [x, y, phi, th_r, th_l, th1, th2] = *q;
@@ -297,9 +316,7 @@ impl Sim {
             0.0,
             (phi / 2.0).sin(),
             th_r,
-            0.0,
             th_l,
-            0.0,
             th1 - phi,
             th2 - th1,
         ]);
@@ -312,9 +329,7 @@ impl Sim {
             0.0,
             phidot,
             w_r,
-            0.0,
             w_l,
-            0.0,
             w1 - phidot,
             w2 - w1,
         ]);
@@ -376,17 +391,13 @@ impl Sim {
         })
     }
 
-    /// The normal force on the caster from the contacts MuJoCo last solved.
-    fn caster_load(&self) -> f64 {
-        self.contacts_now().normal[2]
-    }
-
     /// Applies the step's forces at the state `mj_step1` computed: motor torques on
     /// their hinges, the end-effector force at the end-effector, the caster's rolling
-    /// resistance (from `caster_load`) at the caster's ground point.
+    /// resistance (from the caster's `load`) at the caster's ground point.
     fn apply(&mut self, drive: &Drive, rr: f64, caster: [f64; 2], r: f64, load: f64) {
         let d = &mut self.data;
         let qfrc = d.qfrc_applied_mut();
+        qfrc.fill(0.0);
         qfrc[DOF_THETA_R] = drive.tau[0];
         qfrc[DOF_THETA_L] = drive.tau[1];
         qfrc[DOF_Q1] = drive.tau[2];
@@ -413,8 +424,9 @@ impl Sim {
         d.xfrc_applied_mut()[BASE] = drag;
     }
 
-    /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`, the traction
-    /// bounds set before each solve; then computes the end state ([`Self::forward`]). A MuJoCo warning or a non-finite state stops it with
+    /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`, the tyre forces
+    /// applied in each step ([`Self::apply_tyres`]); then computes the end state
+    /// ([`Self::forward`]). A MuJoCo warning or a non-finite state stops it with
     /// the message (the FMI layer then restores the state from before the step).
     pub fn advance(
         &mut self,
@@ -428,23 +440,21 @@ impl Sim {
         self.data.model_opt_mut().timestep = dt;
         self.data.set_time(t);
         let before = self.warnings();
-        let mut load = self.caster_load();
-        let mut wheels = self.wheel_loads();
+        let mut loads = self.contacts_now().normal;
         for k in 0..n {
             step1(&mut self.data);
-            self.apply(drive, c.caster_rr, c.caster, r, load);
-            self.bound_traction(wheels);
+            self.apply(drive, c.caster_rr, c.caster, r, loads[2]);
+            self.apply_tyres([loads[0], loads[1]], dt)?;
             step2(&mut self.data);
+            // where an unstable MuJoCo step is detected: MuJoCo's own checks of qpos,
+            // qvel and qacc count a warning (and reset its state)
             if let Some(w) = self.new_warning(&before) {
                 return Err(format!(
                     "MuJoCo warning in its step {} of {n} (dt = {dt} s): {w}; a smaller max_substep, softer contacts (larger solref_timeconst) or smaller inputs may help",
                     k + 1
                 ));
             }
-            wheels = self.wheel_loads();
-            if c.caster_rr > 0.0 {
-                load = self.caster_load();
-            }
+            loads = self.contacts_now().normal;
         }
         self.forward();
         if let Some(w) = self.new_warning(&before) {
@@ -493,10 +503,13 @@ impl Sim {
         }
     }
 
-    /// The contact forces MuJoCo last solved for, and the wheels' slip speeds.
+    /// The normal forces MuJoCo last solved for, and the last MuJoCo step's tyre forces.
     pub fn contacts_now(&self) -> Contacts {
         let d = &self.data;
-        let mut out = Contacts::default();
+        let mut out = Contacts {
+            tyre: self.tyre,
+            ..Contacts::default()
+        };
         for (i, con) in d.contact().iter().enumerate() {
             let geom = if con.geom[0] == 0 {
                 con.geom[1]
@@ -509,28 +522,32 @@ impl Sim {
             else {
                 continue;
             };
-            let f = d.contact_force(i);
-            out.normal[slot] += f[0];
-            if slot < 2 {
-                out.friction[slot] += f[1].hypot(f[2]);
-            }
+            out.normal[slot] += d.contact_force(i)[0];
         }
         out
     }
 
-    /// [`Self::contacts_now`] with the slip speeds: each wheel's material point at its
-    /// ground contact (the bottom of the sphere), horizontal speed.
-    pub fn contacts(&self, r: f64) -> Contacts {
+    /// [`Self::contacts_now`] with the slip speeds: the horizontal speed of each
+    /// wheel's contact point ([`Self::tyre_jacobian`]), what the tyre stops when the
+    /// wheel rolls.
+    pub fn contacts(&self) -> Contacts {
         let mut out = self.contacts_now();
-        for (slot, body) in [WHEEL_R, WHEEL_L].into_iter().enumerate() {
-            let v = self
-                .data
-                .object_velocity(MjtObjBase::mjOBJ_BODY, body, false);
-            let (omega, lin) = (Vector3::new(v[0], v[1], v[2]), [v[3], v[4], v[5]]);
-            let spin = omega.cross(&Vector3::new(0.0, 0.0, -r));
-            out.slip[slot] = (lin[0] + spin.x).hypot(lin[1] + spin.y);
-        }
+        let v =
+            self.tyre_jacobian() * SVector::<f64, NV>::from_column_slice(&self.data.qvel()[..NV]);
+        out.slip = [0, 1].map(|k| v.fixed_rows::<2>(2 * k).norm());
         out
+    }
+
+    /// The horizontal linear momentum of the whole robot (world x, y) [N.s]: what only
+    /// the tyres change (the ground's normal forces and gravity are vertical, the
+    /// caster is frictionless), with the end-effector force and the caster drag.
+    pub fn momentum(&self) -> [f64; 2] {
+        let d = &self.data;
+        let mass = d.model().body_mass();
+        (1..mass.len()).fold([0.0; 2], |[x, y], b| {
+            let v = d.object_velocity(MjtObjBase::mjOBJ_BODY, b, false);
+            [x + mass[b] * v[3], y + mass[b] * v[4]]
+        })
     }
 }
 
@@ -546,37 +563,61 @@ mod tests {
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "base"), BASE);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "wheel_R"), WHEEL_R);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "wheel_L"), WHEEL_L);
-        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "tyre_R"), WHEEL_R + 1);
-        assert_eq!(id(MjtObjBase::mjOBJ_BODY, "tyre_L"), WHEEL_L + 1);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "link1"), LINK1);
         assert_eq!(id(MjtObjBase::mjOBJ_BODY, "link2"), LINK2);
         assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "caster"), GEOM_CASTER);
         assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "wheel_R"), GEOM_WHEEL_R);
         assert_eq!(id(MjtObjBase::mjOBJ_GEOM, "wheel_L"), GEOM_WHEEL_L);
         assert_eq!(id(MjtObjBase::mjOBJ_SITE, "end_effector"), SITE_EE);
-        let joints = ["wheel_R", "slip_R", "wheel_L", "slip_L", "q_1", "q_2"];
-        let qpos = [
-            QPOS_THETA_R,
-            QPOS_SLIP_R,
-            QPOS_THETA_L,
-            QPOS_SLIP_L,
-            QPOS_Q1,
-            QPOS_Q2,
-        ];
-        let dofs = [
-            DOF_THETA_R,
-            DOF_SLIP_R,
-            DOF_THETA_L,
-            DOF_SLIP_L,
-            DOF_Q1,
-            DOF_Q2,
-        ];
+        let joints = ["wheel_R", "wheel_L", "q_1", "q_2"];
+        let qpos = [QPOS_THETA_R, QPOS_THETA_L, QPOS_Q1, QPOS_Q2];
+        let dofs = [DOF_THETA_R, DOF_THETA_L, DOF_Q1, DOF_Q2];
         for ((j, q), v) in joints.iter().zip(qpos).zip(dofs) {
             let k = id(MjtObjBase::mjOBJ_JOINT, j);
             assert_eq!(m.jnt_qposadr()[k] as usize, q, "{j}");
             assert_eq!(m.jnt_dofadr()[k] as usize, v, "{j}");
         }
-        assert_eq!(DOF_NAMES.len(), m.ffi().nv as usize);
+        assert_eq!(NV, m.ffi().nv as usize);
+    }
+
+    /// The tyre's Jacobian is MuJoCo's (`mj_jac` at the same point) in a pose with
+    /// every freedom moved.
+    #[test]
+    fn the_tyre_jacobian_is_mujocos() {
+        let p = Params::default();
+        let mut sim = Sim::new(&p, &Contact::default()).unwrap();
+        sim.set_planar(
+            &p,
+            &[0.3, -0.2, 0.7, 1.0, -2.0, 1.5, 0.4],
+            &[1.0, 3.0, 0.5, -0.2],
+            0.0,
+        );
+        sim.data.qpos_mut()[2] += 0.01;
+        sim.data.qpos_mut()[3..7].copy_from_slice(&[0.9, 0.1, -0.2, 0.37]);
+        let norm = sim.data.qpos()[3..7]
+            .iter()
+            .map(|x| x * x)
+            .sum::<f64>()
+            .sqrt();
+        sim.data.qpos_mut()[3..7]
+            .iter_mut()
+            .for_each(|x| *x /= norm);
+        sim.forward();
+        let j = sim.tyre_jacobian();
+        for (k, body) in [WHEEL_R, WHEEL_L].into_iter().enumerate() {
+            let hub = sim.data.xpos()[body];
+            let point = [hub[0], hub[1], hub[2] - p.r];
+            let (jacp, _) = sim.data.jac(true, false, &point, body);
+            for row in 0..2 {
+                for dof in 0..NV {
+                    let (ours, theirs) = (j[(2 * k + row, dof)], jacp[row * NV + dof]);
+                    assert!(
+                        (ours - theirs).abs() < 1e-14,
+                        "wheel {k} row {row} dof {dof}: {ours} {theirs}"
+                    );
+                }
+            }
+        }
     }
 }
 
@@ -615,13 +656,13 @@ mod traction_tests {
         for k in 0..50 {
             let t = k as f64 * 1e-3;
             sim.advance(&c, p.r, &drive, t, 10, 1e-4).unwrap();
-            let contacts = sim.contacts(p.r);
+            let contacts = sim.contacts();
             for (m, n) in n_min.iter_mut().zip(contacts.normal) {
                 *m = m.min(n);
             }
             rise = rise.max(sim.data.qpos()[2] - p.r);
         }
-        let slip = sim.contacts(p.r).slip;
+        let slip = sim.contacts().slip;
         println!("mu = {mu}: lowest normal force R / L {n_min:.2?} N, base rise {rise:.1e} m, slip speed after 50 ms R / L {slip:.3?} m/s");
         (n_min, rise, slip)
     }

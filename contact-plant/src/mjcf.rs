@@ -10,17 +10,12 @@
 //!   the planar motion). It carries the caster: a frictionless ball (`condim` 1)
 //!   touching the ground; its rolling resistance is a force the plant applies.
 //! - `wheel_R`, `wheel_L`: hinges about the axle (chassis y) at `(-d, -+b)` from the
-//!   CM (docs/model.md §1.2), positive forward, damping `c_w`: the motor side of each
-//!   wheel, which the motor torque drives and the encoder reads. Each carries a
-//!   `tyre_R` / `tyre_L` body on a second hinge about the same axle, `slip_R` /
-//!   `slip_L`, where the wheel slips (docs/contact.md §1 "Traction"): its friction
-//!   loss is set before every MuJoCo solve to `mu N r` (`N` the wheel's normal force),
-//!   Coulomb's bound on the traction torque. The wheel's mass `m_w` (at the hub) and
-//!   inertias are split evenly between the two bodies, so a wheel that does not slip
-//!   is the ideal model's rigid wheel (spin inertia `I_w`). The ground contact is on
-//!   the tyre, a **sphere** of radius `r`, not a cylinder, which would touch at both
-//!   tread edges and resist yaw by a friction couple; its MuJoCo friction is
-//!   [`GRIP`] times `mu`, so that it sticks and the slip happens at the hinge.
+//!   CM (docs/model.md §1.2), positive forward, damping `c_w`: one rigid wheel each,
+//!   mass `m_w` at the hub, spin inertia `I_w` (the whole wheel: the motor drives and
+//!   the encoder reads it). Its ground contact is a **sphere** of radius `r`, not a
+//!   cylinder, which would touch at both tread edges and resist yaw by a friction
+//!   couple; it is frictionless in MuJoCo (`condim` 1: the normal force only), and
+//!   the tyre force is the plant's (docs/contact.md §1 "Tyre", [`crate::tyre`]).
 //!   MuJoCo needs each body's inertias to satisfy the triangle inequality, so the two
 //!   diameters get `max(I_m, I_w / 2)` per wheel; the base's yaw inertia is lowered by
 //!   what that adds, so the yaw inertia of the whole is the ideal model's.
@@ -29,11 +24,9 @@
 //!   masses at `l_c1`, `l_c2`; site `end_effector` at `L_2` along link 2. No geometry:
 //!   the arm touches nothing.
 //! - `<size memory="1M">`: the arena, 60 times what a step uses (see [`ARENA`]).
-//! - Contacts: elliptic friction cones, `solref` / `solimp` from [`Contact`] on every
-//!   geom, so MuJoCo's mixing of two geoms' values changes nothing, and on the slip
-//!   hinges' friction loss; MuJoCo's noslip solver ([`NOSLIP_ITERATIONS`]) makes the
-//!   friction rows hard, so that a wheel under a torque below its bound does not
-//!   creep at the hinge.
+//! - Contacts: normal only (`condim` 1) on every geom, `solref` / `solimp` from
+//!   [`Contact`] on every geom, so MuJoCo's mixing of two geoms' values changes
+//!   nothing.
 
 use crate::variables::MIN_STEP;
 use nhwmm_robot::Params;
@@ -198,22 +191,6 @@ pub fn wheel_diameter_inertia(p: &Params) -> f64 {
     p.i_m.max(0.5 * p.i_w)
 }
 
-/// The tyre-ground contact's MuJoCo friction coefficient over `mu`. The traction is
-/// bounded at the slip hinge (within Coulomb's friction circle); the contact itself
-/// must stick, because MuJoCo's convex contact model pushes sliding bodies apart (a
-/// sliding contact's normal force grows with the friction it cannot deliver,
-/// docs/contact.md §1 "Traction"), which lifted a slipping wheel off the ground. At
-/// 1 the contact sits on its cone whenever the wheel slips, and a wheel was unloaded
-/// in 0.8-28 % of the MuJoCo steps of the runs docs/contact.md lists; at 1.5 in
-/// none. The price: a friction force across the wheel up to 1.5 `mu N` before the
-/// wheel skids sideways.
-pub const GRIP: f64 = 1.5;
-
-/// MuJoCo's noslip iterations (`<option noslip_iterations>`): they take the residual
-/// creep of the soft friction rows at the slip hinges from 3e-2 m/s to 2e-5 m/s
-/// (2.7 N.m on each wheel, mu = 2).
-pub const NOSLIP_ITERATIONS: u32 = 10;
-
 /// The MJCF of the robot at its reference pose (base at the origin heading +x, arm
 /// straight ahead, at rest); the initial state is set on the data, not here.
 pub fn mjcf(p: &Params, c: &Contact) -> Result<String, String> {
@@ -229,37 +206,26 @@ pub fn mjcf(p: &Params, c: &Contact) -> Result<String, String> {
     let [tc, zeta] = c.solref;
     let [dmin, dmax, width] = c.solimp;
     let sol = format!(r#"solref="{tc} {zeta}" solimp="{dmin} {dmax} {width} 0.5 2""#);
-    let sol_slip =
-        format!(r#"solreffriction="{tc} {zeta}" solimpfriction="{dmin} {dmax} {width} 0.5 2""#);
     let r = p.r;
-    let grip = GRIP * c.mu;
-    // the friction loss MuJoCo compiles: the bound if one wheel carried the whole
-    // robot; the engine replaces it before every solve (it must be positive for
-    // MuJoCo to make the rows at all; with mu = 0 there is no traction to bound)
-    let bound = c.mu * (p.m_c + 2.0 * p.m_w + p.m_1 + p.m_2) * c.g * r;
-    // half of the wheel on each side of the slip hinge (module documentation)
-    let (m_h, i_h, i_dh) = (0.5 * p.m_w, 0.5 * p.i_w, 0.5 * i_d);
     let wheel = |side: &str, y: f64| {
         format!(
             r#"      <body name="wheel_{side}" pos="{x} {y} 0">
         <joint name="wheel_{side}" type="hinge" axis="0 1 0" damping="{c_w}"/>
-        <inertial pos="0 0 0" mass="{m_h}" diaginertia="{i_dh} {i_h} {i_dh}"/>
-        <body name="tyre_{side}">
-          <joint name="slip_{side}" type="hinge" axis="0 1 0" frictionloss="{bound}" {sol_slip}/>
-          <inertial pos="0 0 0" mass="{m_h}" diaginertia="{i_dh} {i_h} {i_dh}"/>
-          <geom name="wheel_{side}" type="sphere" size="{r}" condim="3" friction="{grip} 0 0" {sol}/>
-        </body>
+        <inertial pos="0 0 0" mass="{m_w}" diaginertia="{i_d} {i_w} {i_d}"/>
+        <geom name="wheel_{side}" type="sphere" size="{r}" condim="1" friction="0 0 0" {sol}/>
       </body>
 "#,
             x = -p.d,
             c_w = p.c_w,
+            m_w = p.m_w,
+            i_w = p.i_w,
         )
     };
     let (wheel_r, wheel_l) = (wheel("R", -p.b), wheel("L", p.b));
     Ok(format!(
         r#"<mujoco model="NhwmmContactPlant">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="{step}" gravity="0 0 {gz}" integrator="Euler" cone="elliptic" noslip_iterations="{NOSLIP_ITERATIONS}">
+  <option timestep="{step}" gravity="0 0 {gz}" integrator="Euler">
     <flag energy="enable"/>
   </option>
   <size memory="{ARENA}"/>

@@ -229,7 +229,7 @@ impl ContactPlant {
         let theta_1 = self.phi + s.q_1;
         let theta_2 = theta_1 + s.q_2;
         let dtheta_1 = s.yaw_rate + s.dq_1;
-        let c = self.sim.contacts(self.params.r);
+        let c = self.sim.contacts();
         let f_caster = if self.contact.caster_rr > 0.0 {
             self.contact.caster_rr * c.normal[2]
         } else {
@@ -270,10 +270,16 @@ impl ContactPlant {
         v.set_boolean(ContactVar::slipping, c.slip[0] > tol || c.slip[1] > tol);
     }
 
-    /// The contact forces and slip speeds at the last communication point (the
-    /// friction force magnitudes are not outputs; the cone tests read them here).
+    /// The contact forces and slip speeds at the last communication point (the tyre
+    /// forces and their bounds are not outputs; the tests read them here).
     pub fn contacts(&self) -> Contacts {
-        self.sim.contacts(self.params.r)
+        self.sim.contacts()
+    }
+
+    /// The robot's horizontal linear momentum at the last communication point (for
+    /// the momentum balance of the tyre tests).
+    pub fn momentum(&self) -> [f64; 2] {
+        self.sim.momentum()
     }
 
     /// The contact parameters the model was built with.
@@ -385,22 +391,22 @@ mod tests {
 mod guard_tests {
     use super::*;
 
-    /// What a caster of radius 1e200 m did before the declared ranges (it ended the
-    /// process in MuJoCo's error handler at fmi2ExitInitializationMode): now that
-    /// MuJoCo error is an `Err` with MuJoCo's text, and MuJoCo goes on working.
+    /// A MuJoCo error (`mju_error`) while the initial state is computed: here MuJoCo's
+    /// arena overflowing (a 16 kB arena, the model's collision needs more; a caster of
+    /// radius 1e200 m, which raised "mju_makeFrame: xaxis of contact frame undefined"
+    /// against the tyre bodies of the model before its tyre, touches no other geom
+    /// now). It is an `Err` with MuJoCo's text, not MuJoCo's `exit`, and MuJoCo goes on
+    /// working.
     #[test]
     fn a_mujoco_error_is_an_err_not_an_exit() {
         let p = Params::default();
-        let c = Contact {
-            caster_r: 1e200,
-            ..Contact::default()
-        };
-        let e = build(&p, &c, |sim| {
+        let c = Contact::default();
+        let (e, _) = mujoco_guard::call(|| {
+            let mut sim = Sim::with_arena(&p, &c, "16K").unwrap();
             sim.set_planar(&p, &[0.0; 7], &[0.0; 4], 0.0);
-            Ok(())
-        })
-        .unwrap_err();
-        assert!(e.contains("MuJoCo error: mju_makeFrame"), "{e}");
+        });
+        let e = e.unwrap_err();
+        assert!(e.contains("mj_stackAlloc: out of memory"), "{e}");
         build(&p, &Contact::default(), |_| Ok(())).unwrap();
     }
 
@@ -412,15 +418,13 @@ mod guard_tests {
         let mut values = Values::from_starts(&crate::variables::model_info());
         let mut plant = ContactPlant::configure(&mut values, 0.0, &Logger::silent()).unwrap();
         let backup = plant.clone();
-        // what the declared ranges keep out: a caster of radius 1e200 m
-        let huge = Contact {
-            caster_r: 1e200,
-            ..Contact::default()
-        };
-        plant.sim = build(&plant.params, &huge, |_| Ok(())).unwrap().0;
+        // an arena too small for the step's collision
+        let (small, _) =
+            mujoco_guard::call(|| Sim::with_arena(&plant.params, &plant.contact, "16K"));
+        plant.sim = small.unwrap().unwrap();
         let log = Logger::silent();
         let e = plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap_err();
-        assert!(e.starts_with("MuJoCo error: mju_makeFrame"), "{e}");
+        assert!(e.starts_with("MuJoCo error: mj_stackAlloc"), "{e}");
         assert!(plant.sim.broken);
         let mut plant = backup.clone();
         plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap();
