@@ -197,12 +197,19 @@ impl Sim {
     /// MJCF's: too small an arena is how the tests raise a MuJoCo error in a step.
     #[cfg(test)]
     pub(crate) fn with_arena(p: &Params, c: &Contact, arena: &str) -> Result<Self, String> {
-        let mut sim = Self::new(p, c)?;
         let xml = mjcf(p, c)?.replace(
             r#"<size memory="1M"/>"#,
             &format!(r#"<size memory="{arena}"/>"#),
         );
-        let model = MjModel::from_xml_string(&xml).map_err(|e| e.to_string())?;
+        Self::from_xml(p, c, &xml)
+    }
+
+    /// The model of the MJCF `xml` in place of [`mjcf`]'s (for the tests' reference
+    /// models).
+    #[cfg(test)]
+    pub(crate) fn from_xml(p: &Params, c: &Contact, xml: &str) -> Result<Self, String> {
+        let mut sim = Self::new(p, c)?;
+        let model = MjModel::from_xml_string(xml).map_err(|e| e.to_string())?;
         sim.data = MjData::new(Box::new(model));
         Ok(sim)
     }
@@ -687,5 +694,76 @@ mod traction_tests {
         assert!(n_min.iter().all(|&n| n > 15.0), "normal forces {n_min:?}");
         assert!(rise < 1e-6, "the base rose by {rise} m");
         assert!(slip.iter().all(|&s| s < 1e-3), "slip speeds {slip:?}");
+    }
+
+    /// The coasting turn of issue 19 (zero torques, 1 m/s, 2 rad/s, mu = 0.3: 2 m/s2
+    /// of centripetal acceleration against mu g = 2.9 m/s2, so the ground holds the
+    /// robot on its circle) against an independent MuJoCo model: the same MJCF with
+    /// MuJoCo's own frictional contacts at the wheels (`condim` 3, friction `mu`,
+    /// elliptic cones) and no tyre, stepped by plain `mj_step`. The tyre reports no
+    /// slip on any sample, and the base path and the encoders' wheel angles follow
+    /// the plain-contact model's. (The tyre of the slip hinges reported `slipping` on
+    /// 41 % of these samples, and theta_R ended 0.275 rad ahead.)
+    #[test]
+    fn coasting_turn_rolls_as_a_plain_contact_model() {
+        let p = Params::default();
+        let c = Contact {
+            mu: 0.3,
+            ..Contact::default()
+        };
+        let (v, yaw) = (1.0, 2.0);
+        let nu = [(v + p.b * yaw) / p.r, (v - p.b * yaw) / p.r, yaw, yaw];
+        let xml = mjcf(&p, &c).unwrap().replace(
+            &format!(r#"size="{}" condim="1" friction="0 0 0""#, p.r),
+            &format!(r#"size="{}" condim="3" friction="{} 0 0""#, p.r, c.mu),
+        );
+        let xml = xml.replace(
+            r#"integrator="Euler""#,
+            r#"integrator="Euler" cone="elliptic""#,
+        );
+        let mut ours = Sim::new(&p, &c).unwrap();
+        let mut plain = Sim::from_xml(&p, &c, &xml).unwrap();
+        // the ground, caster and both wheels: the replacement must hit the wheels
+        let frictional = (0..4)
+            .filter(|&g| plain.data.model().geom_condim()[g] == 3)
+            .count();
+        assert_eq!(frictional, 2);
+        let q = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        ours.set_planar(&p, &q, &nu, 0.0);
+        plain.set_planar(&p, &q, &nu, 0.0);
+        let drive = Drive {
+            tau: [0.0; 4],
+            force: [0.0; 2],
+        };
+        let (mut path, mut angle, mut slip, mut used) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+        for k in 0..2000 {
+            ours.advance(&c, p.r, &drive, k as f64 * 1e-3, 10, 1e-4)
+                .unwrap();
+            for _ in 0..10 {
+                plain.data.step();
+            }
+            let (a, b) = (ours.planar(), plain.planar());
+            path = path.max((a.x_c - b.x_c).hypot(a.y_c - b.y_c));
+            angle = angle.max(
+                (a.theta_r - b.theta_r)
+                    .abs()
+                    .max((a.theta_l - b.theta_l).abs()),
+            );
+            let contacts = ours.contacts();
+            slip = slip.max(contacts.slip[0].max(contacts.slip[1]));
+            // after the contacts took the load (placed touching the ground, unloaded)
+            if k >= 10 {
+                for w in 0..2 {
+                    used = used.max(contacts.tyre.force[w] / contacts.tyre.bound[w]);
+                }
+            }
+        }
+        println!("coasting turn, 2 s: base path {path:.2e} m, wheel angles {angle:.2e} rad from the plain-contact model; largest slip {slip:.1e} m/s, friction used after 10 ms at most {used:.3} of mu N");
+        assert!(slip < c.slip_tol, "slip {slip} m/s");
+        assert!(used < 1.0, "a wheel reached its friction bound ({used})");
+        assert!(
+            path < 1e-4 && angle < 1e-3,
+            "path {path} m, angle {angle} rad"
+        );
     }
 }

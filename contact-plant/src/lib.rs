@@ -9,6 +9,7 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+pub mod compare;
 #[allow(missing_docs)]
 pub mod engine;
 pub mod mjcf;

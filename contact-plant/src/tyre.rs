@@ -19,35 +19,69 @@
 
 use nalgebra::{Matrix2, Matrix4, Vector2, Vector4};
 
-/// Gauss-Seidel sweeps over the two wheels at most, when one slides (each sweep solves
-/// one wheel exactly with the other held; they converge in a few).
-const MAX_SWEEPS: usize = 50;
+/// Gauss-Seidel sweeps at most when both wheels slide (each sweep solves one wheel
+/// exactly with the other held).
+const MAX_SWEEPS: usize = 100;
 
 /// A sweep that changes no impulse by more than this fraction of the larger friction
 /// bound ends the iteration.
 const SWEEP_TOLERANCE: f64 = 1e-13;
 
+/// The regularisation added to `W`'s diagonal, relative to its mean diagonal. The two
+/// wheels sit on one rigid axle, so equal and opposite impulses along it move nothing:
+/// `W` is singular in that direction and the split of a side force between the wheels
+/// is not determined by rigid-body mechanics. The regularisation takes the split of
+/// least norm (equal shares while both roll: two equally compliant tyres on a rigid
+/// axle), as MuJoCo's soft contacts do (measured: the two wheels' side forces agree
+/// in the coasting turn of `engine.rs`'s tests); the slip it leaves is `1e-9` of
+/// the impulse's effect, far below any creep of interest.
+const REGULARISATION: f64 = 1e-9;
+
 /// The impulses `[P_R, P_L]` (x, y of each) minimising `½ Pᵀ W P + bᵀ P` inside the two
-/// friction discs of radii `cap` (module documentation). `W` must be symmetric
-/// positive definite.
+/// friction discs of radii `cap` (module documentation), `W` regularised
+/// ([`REGULARISATION`]). `W` must be symmetric positive semi-definite. An active-set
+/// solution: both rolling (the unconstrained minimum), else one wheel on its bound
+/// (the other eliminated by its Schur complement), else both sliding (block
+/// Gauss-Seidel); the first that meets Coulomb's conditions is the minimum (the
+/// problem is strictly convex).
 pub fn solve(w: &Matrix4<f64>, b: &Vector4<f64>, cap: [f64; 2]) -> Vector4<f64> {
+    let w = w + Matrix4::identity() * (REGULARISATION * w.trace() / 4.0);
+    let inside = |p: &Vector4<f64>, k: usize| block(p, k).norm() <= cap[k];
     // both rolling: the impulse that stops both slips, if both lie in their discs
     if let Some(chol) = w.cholesky() {
         let p = -chol.solve(b);
-        if (0..2).all(|k| block(&p, k).norm() <= cap[k]) {
+        if inside(&p, 0) && inside(&p, 1) {
             return p;
         }
     }
-    // one or both sliding: block Gauss-Seidel from the projected start
+    // one wheel `a` on its bound, the other rolling
+    for a in 0..2 {
+        let o = 1 - a;
+        let (waa, wao, woo) = (sub(&w, a, a), sub(&w, a, o), sub(&w, o, o));
+        let Some(inv) = woo.try_inverse() else {
+            continue;
+        };
+        let schur = waa - wao * inv * wao.transpose();
+        let schur = (schur + schur.transpose()) * 0.5;
+        let g = -(block(b, a) - wao * inv * block(b, o));
+        let pa = disc_qp(&schur, &g, cap[a]);
+        let po = -inv * (block(b, o) + wao.transpose() * pa);
+        if po.norm() <= cap[o] {
+            let mut p = Vector4::zeros();
+            p.fixed_rows_mut::<2>(2 * a).copy_from(&pa);
+            p.fixed_rows_mut::<2>(2 * o).copy_from(&po);
+            return p;
+        }
+    }
+    // both sliding: block Gauss-Seidel
     let mut p = Vector4::zeros();
     let scale = cap[0].max(cap[1]);
     for _ in 0..MAX_SWEEPS {
         let mut change = 0.0_f64;
-        for k in 0..2 {
+        for (k, &c) in cap.iter().enumerate() {
             let j = 1 - k;
-            let a = w.fixed_view::<2, 2>(2 * k, 2 * k).into_owned();
-            let g = -(block(b, k) + w.fixed_view::<2, 2>(2 * k, 2 * j) * block(&p, j));
-            let new = disc_qp(&a, &g, cap[k]);
+            let g = -(block(b, k) + sub(&w, k, j) * block(&p, j));
+            let new = disc_qp(&sub(&w, k, k), &g, c);
             change = change.max((new - block(&p, k)).norm());
             p.fixed_rows_mut::<2>(2 * k).copy_from(&new);
         }
@@ -56,6 +90,11 @@ pub fn solve(w: &Matrix4<f64>, b: &Vector4<f64>, cap: [f64; 2]) -> Vector4<f64> 
         }
     }
     p
+}
+
+/// The 2×2 block of `w` coupling wheel `i`'s slip to wheel `j`'s impulse.
+fn sub(w: &Matrix4<f64>, i: usize, j: usize) -> Matrix2<f64> {
+    w.fixed_view::<2, 2>(2 * i, 2 * j).into_owned()
 }
 
 /// Rows `2k, 2k + 1` of `x`: wheel `k`'s part.
@@ -120,7 +159,11 @@ mod tests {
     fn inside_the_discs_both_slips_stop() {
         let (w, b) = (delassus(), Vector4::new(0.01, -0.02, 0.015, 0.005));
         let p = solve(&w, &b, [10.0, 10.0]);
-        assert!(slip(&w, &b, &p).norm() < 1e-15, "{}", slip(&w, &b, &p));
+        assert!(
+            slip(&w, &b, &p).norm() < 1e-8 * w.trace() * p.norm(),
+            "{}",
+            slip(&w, &b, &p)
+        );
     }
 
     /// Coulomb's law at the optimum: a wheel inside its disc has no slip; a wheel on
@@ -143,7 +186,10 @@ mod tests {
                     "{k}: impulse {pk} against slip {vk}: cos {cos}"
                 );
             } else {
-                assert!(vk.norm() < 1e-12, "{k}: rolls with slip {vk}");
+                assert!(
+                    vk.norm() < 1e-8 * w.trace() * p.norm(),
+                    "{k}: rolls with slip {vk}"
+                );
             }
             sliding
         })
@@ -159,6 +205,38 @@ mod tests {
         assert_eq!(assert_coulomb(&w, &b, [100.0, 100.0]), [false, false]);
         // no load: no impulse
         assert_eq!(solve(&w, &b, [0.0, 0.0]), Vector4::zeros());
+    }
+
+    /// Two contacts on one rigid body whose side slips (rows 1 and 3) are always
+    /// equal: `W` is singular, and the side force is split equally while both roll;
+    /// when one cannot carry its share, the other takes the rest.
+    #[test]
+    fn a_rigid_axle_shares_the_side_force() {
+        // slip velocities from a body's (forward R, forward L, side) motion
+        let j = nalgebra::Matrix4x3::new(
+            1.0, 0.0, 0.0, //
+            0.0, 0.0, 1.0, //
+            0.0, 1.0, 0.0, //
+            0.0, 0.0, 1.0,
+        );
+        let m = nalgebra::Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.5, 0.0, 0.1, 0.0, 0.5);
+        let w = j * m * j.transpose();
+        let b = j * nalgebra::Vector3::new(0.0, 0.0, 1.0);
+        let p = solve(&w, &b, [10.0, 10.0]);
+        assert!((p[1] - p[3]).abs() < 1e-6 * p[1].abs(), "{p}");
+        assert!(
+            slip(&w, &b, &p).norm() < 1e-8 * w.trace() * p.norm(),
+            "{}",
+            slip(&w, &b, &p)
+        );
+        // the right wheel carries at most 0.5, the left the rest
+        let p = solve(&w, &b, [0.5, 10.0]);
+        assert!((block(&p, 0).norm() - 0.5).abs() < 1e-12, "{p}");
+        assert!(
+            slip(&w, &b, &p).norm() < 1e-8 * w.trace() * p.norm(),
+            "{}",
+            slip(&w, &b, &p)
+        );
     }
 
     /// The optimum is the constrained minimum: no point of the discs does better.

@@ -8,70 +8,13 @@
 //! `cargo test --release -p nhwmm-contact-plant --test cross_validation -- --nocapture`
 //! prints the convergence table of docs/contact.md.
 
-use fmi_layer::{Logger, Model, Values};
+use nhwmm_contact_plant::compare::{self, Run};
 use nhwmm_contact_plant::ContactPlant;
 use nhwmm_plant::Plant;
 use nhwmm_studies::simulate::Profile;
 
-const H: f64 = 1e-3;
+const H: f64 = compare::H;
 const STOP: f64 = 3.0;
-const INPUTS: [&str; 6] = ["tau_R", "tau_L", "tau_1", "tau_2", "F_x", "F_y"];
-
-/// A model of type `M` with `set` applied to its start values, initialized at t = 0.
-struct Run<M: Model> {
-    model: M,
-    values: Values,
-    info: model_description::ModelInfo,
-    t: f64,
-}
-
-impl<M: Model> Run<M> {
-    fn new(set: &[(&str, f64)]) -> Self {
-        let info = M::model_info();
-        let vr = |name: &str| {
-            info.variables
-                .iter()
-                .find(|d| d.name == name)
-                .unwrap_or_else(|| panic!("no variable {name}"))
-                .vr
-        };
-        let mut values = Values::from_starts(&info);
-        for (name, x) in set {
-            values.set_real(vr(name), *x);
-        }
-        let model = M::configure(&mut values, 0.0, &Logger::silent()).unwrap();
-        Self {
-            model,
-            values,
-            info,
-            t: 0.0,
-        }
-    }
-
-    fn vr(&self, name: &str) -> u32 {
-        self.info
-            .variables
-            .iter()
-            .find(|d| d.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-            .vr
-    }
-
-    fn get(&self, name: &str) -> f64 {
-        self.values.real(self.vr(name))
-    }
-
-    fn step(&mut self, u: [f64; 6]) {
-        for (name, x) in INPUTS.iter().zip(u) {
-            let vr = self.vr(name);
-            self.values.set_real(vr, x);
-        }
-        self.model
-            .do_step(&mut self.values, self.t, H, &Logger::silent())
-            .unwrap();
-        self.t += H;
-    }
-}
 
 /// The public reference case's inputs (constant torques, data/reference/README.md).
 fn reference(t: f64) -> [f64; 6] {
@@ -84,22 +27,9 @@ fn smooth(t: f64) -> [f64; 6] {
     Profile::Smooth.inputs(t)
 }
 
-/// The largest distance over `[0, STOP]` between the two models' base CM and
-/// end-effector, for contact parameters `set`.
+/// [`compare::gap`] over `STOP`.
 fn gap(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) -> (f64, f64) {
-    let mut ideal = Run::<Plant>::new(&[]);
-    let mut contact = Run::<ContactPlant>::new(set);
-    let (mut base, mut ee) = (0.0f64, 0.0f64);
-    for k in 0..(STOP / H).round() as usize {
-        let u = inputs(k as f64 * H);
-        ideal.step(u);
-        contact.step(u);
-        let d =
-            |x: &str, y: &str| (ideal.get(x) - contact.get(x)).hypot(ideal.get(y) - contact.get(y));
-        base = base.max(d("x_c", "y_c"));
-        ee = ee.max(d("x_e", "y_e"));
-    }
-    (base, ee)
+    compare::gap(inputs, set, STOP)
 }
 
 #[test]
@@ -142,7 +72,6 @@ fn the_gap_shrinks_with_stiffer_contacts_and_smaller_steps() {
 /// point: friction inside the cone, kinetic energy gained at most the input work.
 fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) -> bool {
     let mut run = Run::<ContactPlant>::new(set);
-    let mu = run.model.contact().mu;
     let relative = ["theta_R", "theta_L", "q_1", "q_2"];
     let ke0 = run.get("kinetic_energy");
     let mut work = 0.0;
@@ -155,14 +84,14 @@ fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) 
         work += (0..4)
             .map(|i| u[i] * (run.get(relative[i]) - before[i]))
             .sum::<f64>();
+        // the last MuJoCo step's tyre force within mu times the load it was bounded by
         let c = run.model.contacts();
         for w in 0..2 {
+            let (f, bound) = (c.tyre.force[w], c.tyre.bound[w]);
             assert!(
-                c.friction[w] <= mu * c.normal[w] * (1.0 + 1e-6) + 1e-9,
-                "t = {}: wheel {w} friction {} N outside the cone mu N = {} N",
-                run.t,
-                c.friction[w],
-                mu * c.normal[w]
+                f <= bound * (1.0 + 1e-12),
+                "t = {}: wheel {w} tyre force {f} N outside its bound {bound} N",
+                run.t
             );
         }
         let gained = run.get("kinetic_energy") - ke0;
