@@ -4,7 +4,7 @@
 
 use crate::mjcf::{mjcf, Contact};
 use crate::tyre;
-use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, step1, step2};
+use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, solve_m, step1, step2};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_data::MjtState;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -58,6 +58,15 @@ const DOF_NAMES: [&str; NV] = [
 /// (a regularized Coulomb law: no force at rest, no chatter about it).
 pub const CASTER_REGULARIZATION: f64 = 1e-3;
 
+/// Which of right wheel, left wheel, caster (0, 1, 2) a contact of the geoms `geom`
+/// (one of them the ground) touches.
+fn slot_of(geom: [i32; 2]) -> Option<usize> {
+    let g = if geom[0] == 0 { geom[1] } else { geom[0] };
+    [GEOM_WHEEL_R, GEOM_WHEEL_L, GEOM_CASTER]
+        .iter()
+        .position(|&k| k as i32 == g)
+}
+
 /// The robot in MuJoCo.
 ///
 /// Every method that calls MuJoCo must run inside [`mujoco_guard::call`] (the
@@ -71,6 +80,9 @@ pub struct Sim {
     r: f64,
     /// the tyre forces of the last MuJoCo step
     tyre: Tyres,
+    /// the normal forces of the last constraint solve: right wheel, left wheel,
+    /// caster (the next step's friction bound and caster drag; the outputs)
+    loads: [f64; 3],
     /// whether a MuJoCo error interrupted a call on `data` (its stack unbalanced):
     /// nothing may be copied into it, only a new one made
     pub(crate) broken: bool,
@@ -87,6 +99,7 @@ impl Clone for Sim {
             mu: self.mu,
             r: self.r,
             tyre: self.tyre,
+            loads: self.loads,
             broken: false,
         }
     }
@@ -103,6 +116,7 @@ impl Clone for Sim {
             *self = source.clone();
         }
         self.tyre = source.tyre;
+        self.loads = source.loads;
     }
 }
 
@@ -155,6 +169,8 @@ pub struct Planar {
 pub struct Contacts {
     /// normal force on the right wheel, left wheel, caster [N]
     pub normal: [f64; 3],
+    /// penetration of the right wheel, left wheel, caster into the ground [m]
+    pub depth: [f64; 3],
     /// the tyre forces of the last MuJoCo step
     pub tyre: Tyres,
     /// slip speed of the right and left wheel [m/s]
@@ -189,6 +205,7 @@ impl Sim {
             mu: c.mu,
             r: p.r,
             tyre: Tyres::default(),
+            loads: [0.0; 3],
             broken: false,
         })
     }
@@ -250,41 +267,58 @@ impl Sim {
         j
     }
 
-    /// The tyre forces of one MuJoCo step of `dt` (docs/contact.md §1 "Tyre"), added to
-    /// `qfrc_applied` after the drive's forces are set there: the impulses that
-    /// [`tyre::solve`] finds from the contacts' tangential Delassus matrix
-    /// `J (M + dt D)^-1 J^T` (`D` the joints' damping, which MuJoCo's Euler step
-    /// integrates implicitly) and the slip velocities the step would end with without
-    /// them (under the step's smooth forces and the last solve's normal forces), in
-    /// the friction discs `mu N dt` of the wheel loads `loads` of the last solve.
-    fn apply_tyres(&mut self, loads: [f64; 2], dt: f64) -> Result<(), String> {
-        fwd_actuation(&mut self.data);
-        fwd_acceleration(&mut self.data);
-        let j = self.tyre_jacobian();
-        let d = &self.data;
+    /// `(M + dt D)^-1 y` for the columns of `y` (`D` the joints' damping, which
+    /// MuJoCo's Euler step integrates implicitly): with MuJoCo's own factorization of
+    /// `M` (from `mj_step1`) when nothing is damped, as at the defaults, else a dense
+    /// Cholesky factorization of `M + dt D`.
+    fn solve_mass<const K: usize>(
+        &mut self,
+        dt: f64,
+        y: &SMatrix<f64, NV, K>,
+    ) -> Result<SMatrix<f64, NV, K>, String> {
+        let damping = self.data.model().dof_damping();
+        if damping.iter().all(|&c| c == 0.0) {
+            let mut x = SMatrix::<f64, NV, K>::zeros();
+            solve_m(&mut self.data, x.as_mut_slice(), y.as_slice());
+            return Ok(x);
+        }
         let mut m = [0.0; NV * NV];
-        d.full_m(&mut m).map_err(|e| e.to_string())?;
+        self.data.full_m(&mut m).map_err(|e| e.to_string())?;
         let mut mass = SMatrix::<f64, NV, NV>::from_row_slice(&m);
-        for (i, c) in d.model().dof_damping().iter().enumerate() {
+        for (i, c) in damping.iter().enumerate() {
             mass[(i, i)] += dt * c;
         }
         let chol = mass
             .cholesky()
             .ok_or("the inertia matrix is not positive definite: a mass or inertia is too small")?;
-        let force = SVector::<f64, NV>::from_iterator(
-            d.qfrc_smooth()
-                .iter()
-                .zip(d.qfrc_constraint())
-                .map(|(a, b)| a + b),
-        );
+        Ok(chol.solve(y))
+    }
+
+    /// The tyre forces of one MuJoCo step of `dt` (docs/contact.md §1 "Tyre"), added to
+    /// `qfrc_applied` after the drive's forces are set there: the impulses that
+    /// [`tyre::solve`] finds from the contacts' tangential Delassus matrix
+    /// `J (M + dt D)^-1 J^T` and the slip velocities the step would end with without
+    /// them (under the step's smooth forces and the last solve's normal forces), in
+    /// the friction discs `mu N dt` of the wheel loads of the last solve.
+    fn apply_tyres(&mut self, dt: f64) -> Result<(), String> {
+        fwd_actuation(&mut self.data);
+        fwd_acceleration(&mut self.data);
+        let j = self.tyre_jacobian();
+        let d = &self.data;
+        // the columns J^T and the step's forces: smooth, and the normal forces lagged
+        let mut y = SMatrix::<f64, NV, 5>::zeros();
+        y.fixed_columns_mut::<4>(0).copy_from(&j.transpose());
+        for (i, (a, b)) in d.qfrc_smooth().iter().zip(d.qfrc_constraint()).enumerate() {
+            y[(i, 4)] = a + b;
+        }
         let qvel = SVector::<f64, NV>::from_column_slice(&d.qvel()[..NV]);
-        let jt = j.transpose();
-        let w = j * chol.solve(&jt);
+        let x = self.solve_mass(dt, &y)?;
+        let w = j * x.fixed_columns::<4>(0);
         let w = (w + w.transpose()) * 0.5;
-        let free = j * (qvel + chol.solve(&force) * dt);
-        let cap = loads.map(|n| self.mu * n.max(0.0) * dt);
+        let free = j * (qvel + x.column(4) * dt);
+        let cap = [self.loads[0], self.loads[1]].map(|n| self.mu * n.max(0.0) * dt);
         let impulse = tyre::solve(&w, &free, cap);
-        let qfrc = jt * impulse / dt;
+        let qfrc = j.transpose() * impulse / dt;
         for (a, q) in self.data.qfrc_applied_mut().iter_mut().zip(qfrc.iter()) {
             *a += q;
         }
@@ -295,18 +329,25 @@ impl Sim {
         Ok(())
     }
 
-    /// `mj_forward` (without sensors): what the outputs and a restored state read.
-    fn forward(&mut self) {
-        step1(&mut self.data);
-        fwd_actuation(&mut self.data);
-        fwd_acceleration(&mut self.data);
-        fwd_constraint(&mut self.data);
+    /// The normal forces of the constraint solve MuJoCo just made: right wheel, left
+    /// wheel, caster.
+    fn solved_loads(&self) -> [f64; 3] {
+        let d = &self.data;
+        let mut out = [0.0; 3];
+        for (i, con) in d.contact().iter().enumerate() {
+            if let Some(slot) = slot_of(con.geom) {
+                out[slot] += d.contact_force(i)[0];
+            }
+        }
+        out
     }
 
     /// Puts the robot in the planar state `q = [x_c, y_c, phi, theta_R, theta_L,
     /// theta_1, theta_2]`, `nu = [dtheta_R, dtheta_L, dtheta_1, dtheta_2]` of
-    /// docs/model.md §1.1, rolling without slip (§1.3), at
-    /// time `t`, and computes everything of that state ([`Self::forward`]).
+    /// docs/model.md §1.1, rolling without slip (§1.3), at time `t`, and computes
+    /// everything of that state: `mj_forward` without sensors, whose constraint solve
+    /// gives the loads of the first step's friction bound (zero: the robot is put
+    /// exactly touching the ground, at rest vertically).
     pub fn set_planar(&mut self, p: &Params, q: &[f64; 7], nu: &[f64; 4], t: f64) {
         let [x, y, phi, th_r, th_l, th1, th2] = *q;
         let [w_r, w_l, w1, w2] = *nu;
@@ -342,7 +383,12 @@ impl Sim {
         ]);
         d.qacc_warmstart_mut().fill(0.0);
         d.set_time(t);
-        self.forward();
+        step1(&mut self.data);
+        fwd_actuation(&mut self.data);
+        fwd_acceleration(&mut self.data);
+        fwd_constraint(&mut self.data);
+        self.loads = self.solved_loads();
+        self.tyre = Tyres::default();
     }
 
     /// MuJoCo's state, enough for an exact restart.
@@ -350,10 +396,10 @@ impl Sim {
         self.data.state(STATE).into_vec()
     }
 
-    /// Restores [`Self::state`] and recomputes what depends on it; the warm start is
-    /// put back after [`Self::forward`] (which may overwrite it), so a restored run
-    /// continues bit for bit as the original.
-    pub fn set_state(&mut self, state: &[f64]) -> Result<(), String> {
+    /// Restores [`Self::state`] and the loads of the last solve (`[N_R, N_L,
+    /// N_caster]`, [`Self::loads`]) and recomputes what depends on them (`mj_step1`),
+    /// so a restored run continues bit for bit as the original.
+    pub fn set_state(&mut self, state: &[f64], loads: [f64; 3]) -> Result<(), String> {
         let n = self.data.model().state_size(STATE);
         if state.len() != n {
             return Err(format!(
@@ -367,8 +413,16 @@ impl Sim {
         self.data
             .set_state(state, STATE)
             .map_err(|e| e.to_string())?;
-        self.forward();
-        self.data.set_state(state, STATE).map_err(|e| e.to_string())
+        step1(&mut self.data);
+        self.loads = loads;
+        self.tyre = Tyres::default();
+        Ok(())
+    }
+
+    /// The normal forces of the last constraint solve (right wheel, left wheel,
+    /// caster): the next MuJoCo step's friction bound, and the outputs.
+    pub fn loads(&self) -> [f64; 3] {
+        self.loads
     }
 
     /// MuJoCo's warning counters.
@@ -432,9 +486,13 @@ impl Sim {
     }
 
     /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`, the tyre forces
-    /// applied in each step ([`Self::apply_tyres`]); then computes the end state
-    /// ([`Self::forward`]). A MuJoCo warning or a non-finite state stops it with
-    /// the message (the FMI layer then restores the state from before the step).
+    /// applied in each step ([`Self::apply_tyres`]). Each MuJoCo step is `mj_step1`,
+    /// the applied forces, `mj_step2`; the state between calls has had its `mj_step1`
+    /// (here, [`Self::set_planar`], [`Self::set_state`]), so a step starts with the
+    /// applied forces and ends with the next state's `mj_step1`: the outputs' positions,
+    /// velocities and energy, with no constraint solve more than MuJoCo's own. A
+    /// MuJoCo warning or a non-finite state stops it with the message (the FMI layer
+    /// then restores the state from before the step).
     pub fn advance(
         &mut self,
         c: &Contact,
@@ -447,12 +505,11 @@ impl Sim {
         self.data.model_opt_mut().timestep = dt;
         self.data.set_time(t);
         let before = self.warnings();
-        let mut loads = self.contacts_now().normal;
         for k in 0..n {
-            step1(&mut self.data);
-            self.apply(drive, c.caster_rr, c.caster, r, loads[2]);
-            self.apply_tyres([loads[0], loads[1]], dt)?;
+            self.apply(drive, c.caster_rr, c.caster, r, self.loads[2]);
+            self.apply_tyres(dt)?;
             step2(&mut self.data);
+            self.loads = self.solved_loads();
             // where an unstable MuJoCo step is detected: MuJoCo's own checks of qpos,
             // qvel and qacc count a warning (and reset its state)
             if let Some(w) = self.new_warning(&before) {
@@ -461,9 +518,8 @@ impl Sim {
                     k + 1
                 ));
             }
-            loads = self.contacts_now().normal;
+            step1(&mut self.data);
         }
-        self.forward();
         if let Some(w) = self.new_warning(&before) {
             return Err(format!("MuJoCo warning at the end of the step: {w}"));
         }
@@ -510,26 +566,18 @@ impl Sim {
         }
     }
 
-    /// The normal forces MuJoCo last solved for, and the last MuJoCo step's tyre forces.
+    /// The normal forces of the last solve, the contacts' penetrations now, and the
+    /// last MuJoCo step's tyre forces.
     pub fn contacts_now(&self) -> Contacts {
-        let d = &self.data;
         let mut out = Contacts {
+            normal: self.loads,
             tyre: self.tyre,
             ..Contacts::default()
         };
-        for (i, con) in d.contact().iter().enumerate() {
-            let geom = if con.geom[0] == 0 {
-                con.geom[1]
-            } else {
-                con.geom[0]
-            };
-            let Some(slot) = [GEOM_WHEEL_R, GEOM_WHEEL_L, GEOM_CASTER]
-                .iter()
-                .position(|g| *g as i32 == geom)
-            else {
-                continue;
-            };
-            out.normal[slot] += d.contact_force(i)[0];
+        for con in self.data.contact() {
+            if let Some(slot) = slot_of(con.geom) {
+                out.depth[slot] = out.depth[slot].max(-con.dist);
+            }
         }
         out
     }
@@ -543,6 +591,25 @@ impl Sim {
             self.tyre_jacobian() * SVector::<f64, NV>::from_column_slice(&self.data.qvel()[..NV]);
         out.slip = [0, 1].map(|k| v.fixed_rows::<2>(2 * k).norm());
         out
+    }
+
+    /// `n` plain MuJoCo steps (`mj_step`, no tyre) under the motor torques `tau`
+    /// (`[tau_R, tau_L, tau_1, tau_2]`): the reference of the cost benchmark
+    /// (docs/benchmarks.md §7).
+    pub fn raw_steps(&mut self, n: usize, tau: [f64; 4]) -> Result<(), String> {
+        let qfrc = self.data.qfrc_applied_mut();
+        for (dof, t) in [DOF_THETA_R, DOF_THETA_L, DOF_Q1, DOF_Q2]
+            .into_iter()
+            .zip(tau)
+        {
+            qfrc[dof] = t;
+        }
+        mujoco_guard::call(|| {
+            for _ in 0..n {
+                self.data.step();
+            }
+        })
+        .0
     }
 
     /// The horizontal linear momentum of the whole robot (world x, y) [N.s]: what only
@@ -609,7 +676,7 @@ mod tests {
         sim.data.qpos_mut()[3..7]
             .iter_mut()
             .for_each(|x| *x /= norm);
-        sim.forward();
+        step1(&mut sim.data);
         let j = sim.tyre_jacobian();
         for (k, body) in [WHEEL_R, WHEEL_L].into_iter().enumerate() {
             let hub = sim.data.xpos()[body];

@@ -43,12 +43,15 @@ struct Saved {
     pulse: Pulse,
     phi: f64,
     mujoco: Vec<f64>,
+    /// the normal forces of the last constraint solve (`Sim::loads`)
+    loads: [f64; 3],
 }
 
 impl From<ContactPlant> for Saved {
     fn from(m: ContactPlant) -> Self {
         Self {
             mujoco: m.sim.state(),
+            loads: m.sim.loads(),
             params: m.params,
             contact: m.contact,
             pulse: m.pulse,
@@ -71,15 +74,16 @@ impl TryFrom<Saved> for ContactPlant {
             .and_then(|()| {
                 match std::iter::once(&s.phi)
                     .chain(&s.mujoco)
+                    .chain(&s.loads)
                     .find(|x| !is_moderate(**x))
                 {
                     Some(x) => Err(format!(
-                        "the saved heading and MuJoCo state hold {x}: they must be finite and not huge"
+                        "the saved heading, MuJoCo state and loads hold {x}: they must be finite and not huge"
                     )),
                     None => Ok(()),
                 }
             })
-            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco)));
+            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco, s.loads)));
         let (sim, pending, refused) = match restored {
             Ok((sim, pending)) => (sim, pending, None),
             Err(e) => {
@@ -274,6 +278,15 @@ impl ContactPlant {
     /// forces and their bounds are not outputs; the tests read them here).
     pub fn contacts(&self) -> Contacts {
         self.sim.contacts()
+    }
+
+    /// `n` plain MuJoCo steps (`mj_step`) of `max_substep` on this instance's MuJoCo
+    /// model under the motor torques `tau`, no tyre and no outputs (the cost
+    /// benchmark's reference, docs/benchmarks.md §7); the instance is not for
+    /// stepping afterwards.
+    pub fn raw_steps(&mut self, n: usize, tau: [f64; 4]) -> Result<(), String> {
+        self.sim.data.model_opt_mut().timestep = self.contact.step;
+        self.sim.raw_steps(n, tau)
     }
 
     /// The robot's horizontal linear momentum at the last communication point (for

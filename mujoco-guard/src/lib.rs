@@ -61,6 +61,7 @@ unsafe extern "C-unwind" {
     fn mj_fwdActuation(m: *const mjModel, d: *mut mjData);
     fn mj_fwdAcceleration(m: *const mjModel, d: *mut mjData);
     fn mj_fwdConstraint(m: *const mjModel, d: *mut mjData);
+    fn mj_solveM(m: *const mjModel, d: *mut mjData, x: *mut f64, y: *const f64, n: c_int);
 }
 
 /// The layout of MuJoCo's `mjLogMessage` (mujoco.h of 3.17.0; mujoco-rs keeps the
@@ -250,12 +251,65 @@ pub fn fwd_constraint<M: ModelType>(d: &mut MjData<M>) {
     unsafe { mj_fwdConstraint(m, d.ffi_mut()) }
 }
 
+/// `mj_solveM`: `x = M^-1 y` for each of the `y.len() / nv` vectors of `y` (one after
+/// the other), with the factorization of the inertia matrix that `mj_step1`
+/// (`mj_fwdPosition`) computed.
+///
+/// # Panics
+/// When `x` and `y` differ in length or it is not a multiple of the model's `nv` (a
+/// caller's bug, before MuJoCo is called).
+pub fn solve_m<M: ModelType>(d: &mut MjData<M>, x: &mut [f64], y: &[f64]) {
+    let nv = d.model().ffi().nv as usize;
+    assert!(
+        nv > 0 && x.len() == y.len() && y.len() % nv == 0,
+        "solve_m: {} and {} numbers for nv = {nv}",
+        x.len(),
+        y.len()
+    );
+    let n = c_int::try_from(y.len() / nv).expect("solve_m: too many vectors");
+    let m: *const mjModel = d.model().ffi();
+    // SAFETY: a valid model and its data (mujoco-rs's invariants); `x` and `y` hold
+    // `n` vectors of `nv` each (checked) and do not overlap (borrows).
+    unsafe { mj_solveM(m, d.ffi_mut(), x.as_mut_ptr(), y.as_ptr(), n) }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use mujoco_rs::prelude::*;
 
     /// A ball on a plane: a model MuJoCo compiles.
+    /// `solve_m` inverts MuJoCo's inertia matrix: `M (M^-1 y) = y` (`mj_fullM`).
+    #[test]
+    fn solve_m_inverts_the_inertia_matrix() {
+        let model = MjModel::from_xml_string(
+            r#"<mujoco><worldbody><body><joint type="hinge" axis="0 1 0"/>
+            <inertial pos="0.2 0 0" mass="2" diaginertia="0.1 0.3 0.2"/>
+            <body pos="0.5 0 0"><joint type="hinge" axis="0 0 1"/>
+            <inertial pos="0.1 0.1 0" mass="1" diaginertia="0.1 0.1 0.1"/></body>
+            </body></worldbody></mujoco>"#,
+        )
+        .unwrap();
+        let mut d = MjData::new(&model);
+        d.qpos_mut().copy_from_slice(&[0.3, 0.7]);
+        call(|| step1(&mut d)).0.unwrap();
+        let y = [1.0, -2.0, 0.5, 3.0];
+        let mut x = [0.0; 4];
+        call(|| solve_m(&mut d, &mut x, &y)).0.unwrap();
+        let mut m = [0.0; 4];
+        d.full_m(&mut m).unwrap();
+        for k in 0..2 {
+            for i in 0..2 {
+                let back = m[2 * i] * x[2 * k] + m[2 * i + 1] * x[2 * k + 1];
+                assert!(
+                    (back - y[2 * k + i]).abs() < 1e-12,
+                    "{back} {}",
+                    y[2 * k + i]
+                );
+            }
+        }
+    }
+
     const BALL: &str = r#"<mujoco><worldbody><geom type="plane" size="1 1 1"/>
         <body pos="0 0 0.1"><freejoint/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
         <geom type="sphere" size="0.1"/></body>
