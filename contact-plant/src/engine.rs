@@ -301,15 +301,18 @@ impl Sim {
     /// them (under the step's smooth forces and the last solve's normal forces), in
     /// the friction discs `mu N dt` of the wheel loads of the last solve.
     fn apply_tyres(&mut self, dt: f64) -> Result<(), String> {
-        fwd_actuation(&mut self.data);
-        fwd_acceleration(&mut self.data);
         let j = self.tyre_jacobian();
         let d = &self.data;
-        // the columns J^T and the step's forces: smooth, and the normal forces lagged
+        // the columns J^T and the step's forces: MuJoCo's smooth force (qfrc_smooth,
+        // which mj_fwdAcceleration would sum: there is no actuator and no xfrc_applied,
+        // [`Self::apply`]) and the last solve's normal forces
         let mut y = SMatrix::<f64, NV, 5>::zeros();
         y.fixed_columns_mut::<4>(0).copy_from(&j.transpose());
-        for (i, (a, b)) in d.qfrc_smooth().iter().zip(d.qfrc_constraint()).enumerate() {
-            y[(i, 4)] = a + b;
+        for i in 0..NV {
+            y[(i, 4)] = d.qfrc_passive()[i] - d.qfrc_bias()[i]
+                + d.qfrc_applied()[i]
+                + d.qfrc_actuator()[i]
+                + d.qfrc_constraint()[i];
         }
         let qvel = SVector::<f64, NV>::from_column_slice(&d.qvel()[..NV]);
         let x = self.solve_mass(dt, &y)?;
@@ -413,6 +416,9 @@ impl Sim {
         self.data
             .set_state(state, STATE)
             .map_err(|e| e.to_string())?;
+        // all applied forces are in qfrc_applied (`Self::apply`): a forged state's
+        // xfrc_applied would act unseen by the tyre
+        self.data.xfrc_applied_mut().fill([0.0; 6]);
         step1(&mut self.data);
         self.loads = loads;
         self.tyre = Tyres::default();
@@ -452,22 +458,28 @@ impl Sim {
         })
     }
 
-    /// Applies the step's forces at the state `mj_step1` computed: motor torques on
-    /// their hinges, the end-effector force at the end-effector, the caster's rolling
-    /// resistance (from the caster's `load`) at the caster's ground point.
-    fn apply(&mut self, drive: &Drive, rr: f64, caster: [f64; 2], r: f64, load: f64) {
+    /// Applies the step's forces at the state `mj_step1` computed, all as generalized
+    /// forces in `qfrc_applied` (so that the tyre reads the step's smooth forces
+    /// without a call to MuJoCo): motor torques on their hinges, the end-effector
+    /// force at the end-effector, the caster's rolling resistance (from the caster's
+    /// `load`) at the caster's ground point.
+    fn apply(
+        &mut self,
+        drive: &Drive,
+        rr: f64,
+        caster: [f64; 2],
+        r: f64,
+        load: f64,
+    ) -> Result<(), String> {
+        let mut q = [0.0; NV];
         let d = &mut self.data;
-        let qfrc = d.qfrc_applied_mut();
-        qfrc.fill(0.0);
-        qfrc[DOF_THETA_R] = drive.tau[0];
-        qfrc[DOF_THETA_L] = drive.tau[1];
-        qfrc[DOF_Q1] = drive.tau[2];
-        qfrc[DOF_Q2] = drive.tau[3];
-        let f = Vector3::new(drive.force[0], drive.force[1], 0.0);
-        let arm = Vector3::from(d.site_xpos()[SITE_EE]) - Vector3::from(d.xipos()[LINK2]);
-        let torque = arm.cross(&f);
-        d.xfrc_applied_mut()[LINK2] = [f.x, f.y, f.z, torque.x, torque.y, torque.z];
-        let drag = if rr > 0.0 && load > 0.0 {
+        if drive.force != [0.0; 2] {
+            let at = d.site_xpos()[SITE_EE];
+            let f = [drive.force[0], drive.force[1], 0.0];
+            d.apply_ft(&f, &[0.0; 3], &at, LINK2, &mut q)
+                .map_err(|e| e.to_string())?;
+        }
+        if rr > 0.0 && load > 0.0 {
             let rot = orientation(&d.qpos()[3..7]);
             let at = rot * Vector3::new(caster[0], caster[1], -r);
             let qvel = d.qvel();
@@ -476,13 +488,18 @@ impl Sim {
             let v = [qvel[0] + spin.x, qvel[1] + spin.y];
             let speed = v[0].hypot(v[1]).max(CASTER_REGULARIZATION);
             let k = -rr * load / speed;
-            let f = Vector3::new(k * v[0], k * v[1], 0.0);
-            let t = at.cross(&f);
-            [f.x, f.y, 0.0, t.x, t.y, t.z]
-        } else {
-            [0.0; 6]
-        };
-        d.xfrc_applied_mut()[BASE] = drag;
+            let point = (Vector3::from(d.xpos()[BASE]) + at).into();
+            d.apply_ft(&[k * v[0], k * v[1], 0.0], &[0.0; 3], &point, BASE, &mut q)
+                .map_err(|e| e.to_string())?;
+        }
+        for (dof, t) in [DOF_THETA_R, DOF_THETA_L, DOF_Q1, DOF_Q2]
+            .into_iter()
+            .zip(drive.tau)
+        {
+            q[dof] += t;
+        }
+        d.qfrc_applied_mut().copy_from_slice(&q);
+        Ok(())
     }
 
     /// Steps MuJoCo `n` times by `dt` from time `t` under `drive`, the tyre forces
@@ -506,7 +523,7 @@ impl Sim {
         self.data.set_time(t);
         let before = self.warnings();
         for k in 0..n {
-            self.apply(drive, c.caster_rr, c.caster, r, self.loads[2]);
+            self.apply(drive, c.caster_rr, c.caster, r, self.loads[2])?;
             self.apply_tyres(dt)?;
             step2(&mut self.data);
             self.loads = self.solved_loads();

@@ -52,6 +52,27 @@ fn follows_the_ideal_plant_on_a_smooth_profile() {
     );
 }
 
+/// A force at the end-effector (the plant's input `F_x`, `F_y`, world frame) moves both
+/// plants alike (it moves NhwmmPlant's end-effector by centimetres in 3 s): the
+/// contact plant applies it at the end-effector point.
+#[test]
+fn follows_the_ideal_plant_under_an_end_effector_force() {
+    let (base, ee) = gap(
+        |t| {
+            let mut u = reference(t);
+            u[4] = 2.0;
+            u[5] = -1.5;
+            u
+        },
+        &[],
+    );
+    println!("end-effector force (2, -1.5) N: base {base:.3e} m, end-effector {ee:.3e} m");
+    assert!(
+        base <= 2e-4 && ee <= 2e-4,
+        "base {base:e} m, end-effector {ee:e} m"
+    );
+}
+
 #[test]
 fn the_gap_shrinks_with_stiffer_contacts_and_smaller_steps() {
     println!("| max_substep [s] | solref_timeconst [s] | base gap [m] | end-effector gap [m] |");
