@@ -4,10 +4,10 @@
 
 use crate::mjcf::{mjcf, Contact};
 use crate::tyre;
-use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, solve_m, step1, step2};
+use mujoco_guard::{fwd_acceleration, fwd_actuation, fwd_constraint, solve_m_half, step1, step2};
 use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_data::MjtState;
-use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3, Vector4};
 use nhwmm_robot::Params;
 
 /// What MuJoCo's state vector holds for an exact restart (`mjSTATE_INTEGRATION`:
@@ -267,20 +267,28 @@ impl Sim {
         j
     }
 
-    /// `(M + dt D)^-1 y` for the columns of `y` (`D` the joints' damping, which
-    /// MuJoCo's Euler step integrates implicitly): with MuJoCo's own factorization of
-    /// `M` (from `mj_step1`) when nothing is damped, as at the defaults, else a dense
+    /// The contacts' tangential Delassus matrix `W = J (M + dt D)^-1 J^T` and `J (M +
+    /// dt D)^-1 f` (`D` the joints' damping, which MuJoCo's Euler step integrates
+    /// implicitly): with MuJoCo's own factorization of `M` (from `mj_step1`, half of
+    /// its solve, `W = X' X`) when nothing is damped, as at the defaults, else a dense
     /// Cholesky factorization of `M + dt D`.
-    fn solve_mass<const K: usize>(
+    fn delassus(
         &mut self,
         dt: f64,
-        y: &SMatrix<f64, NV, K>,
-    ) -> Result<SMatrix<f64, NV, K>, String> {
+        j: &SMatrix<f64, 4, NV>,
+        f: &SVector<f64, NV>,
+    ) -> Result<(Matrix4<f64>, Vector4<f64>), String> {
+        let mut y = SMatrix::<f64, NV, 5>::zeros();
+        y.fixed_columns_mut::<4>(0).copy_from(&j.transpose());
+        y.set_column(4, f);
         let damping = self.data.model().dof_damping();
         if damping.iter().all(|&c| c == 0.0) {
-            let mut x = SMatrix::<f64, NV, K>::zeros();
-            solve_m(&mut self.data, x.as_mut_slice(), y.as_slice());
-            return Ok(x);
+            let diag = self.data.q_ldiag_inv();
+            let sqrt_inv_d: [f64; NV] = std::array::from_fn(|i| diag[i].sqrt());
+            let mut x = SMatrix::<f64, NV, 5>::zeros();
+            solve_m_half(&mut self.data, x.as_mut_slice(), y.as_slice(), &sqrt_inv_d);
+            let xj = x.fixed_columns::<4>(0);
+            return Ok((xj.transpose() * xj, xj.transpose() * x.column(4)));
         }
         let mut m = [0.0; NV * NV];
         self.data.full_m(&mut m).map_err(|e| e.to_string())?;
@@ -291,7 +299,9 @@ impl Sim {
         let chol = mass
             .cholesky()
             .ok_or("the inertia matrix is not positive definite: a mass or inertia is too small")?;
-        Ok(chol.solve(y))
+        let x = chol.solve(&y);
+        let w = j * x.fixed_columns::<4>(0);
+        Ok(((w + w.transpose()) * 0.5, j * x.column(4)))
     }
 
     /// The tyre forces of one MuJoCo step of `dt` (docs/contact.md §1 "Tyre"), added to
@@ -303,22 +313,18 @@ impl Sim {
     fn apply_tyres(&mut self, dt: f64) -> Result<(), String> {
         let j = self.tyre_jacobian();
         let d = &self.data;
-        // the columns J^T and the step's forces: MuJoCo's smooth force (qfrc_smooth,
-        // which mj_fwdAcceleration would sum: there is no actuator and no xfrc_applied,
+        // the step's forces: MuJoCo's smooth force (qfrc_smooth, which
+        // mj_fwdAcceleration would sum: there is no actuator and no xfrc_applied,
         // [`Self::apply`]) and the last solve's normal forces
-        let mut y = SMatrix::<f64, NV, 5>::zeros();
-        y.fixed_columns_mut::<4>(0).copy_from(&j.transpose());
-        for i in 0..NV {
-            y[(i, 4)] = d.qfrc_passive()[i] - d.qfrc_bias()[i]
+        let f = SVector::<f64, NV>::from_fn(|i, _| {
+            d.qfrc_passive()[i] - d.qfrc_bias()[i]
                 + d.qfrc_applied()[i]
                 + d.qfrc_actuator()[i]
-                + d.qfrc_constraint()[i];
-        }
+                + d.qfrc_constraint()[i]
+        });
         let qvel = SVector::<f64, NV>::from_column_slice(&d.qvel()[..NV]);
-        let x = self.solve_mass(dt, &y)?;
-        let w = j * x.fixed_columns::<4>(0);
-        let w = (w + w.transpose()) * 0.5;
-        let free = j * (qvel + x.column(4) * dt);
+        let (w, jmf) = self.delassus(dt, &j, &f)?;
+        let free = j * qvel + jmf * dt;
         let cap = [self.loads[0], self.loads[1]].map(|n| self.mu * n.max(0.0) * dt);
         let impulse = tyre::solve(&w, &free, cap);
         let qfrc = j.transpose() * impulse / dt;
@@ -721,8 +727,11 @@ mod traction_tests {
     /// closed loop's start-up torques, docs/results.md §7.1): the lowest normal
     /// force on each wheel after the first millisecond, the highest base rise
     /// above hub height, and the last slip speeds.
-    fn start_up(mu: f64) -> ([f64; 2], f64, [f64; 2]) {
-        let p = Params::default();
+    fn start_up(mu: f64, c_w: f64) -> ([f64; 2], f64, [f64; 2]) {
+        let p = Params {
+            c_w,
+            ..Params::default()
+        };
         let c = Contact {
             mu,
             ..Contact::default()
@@ -754,7 +763,7 @@ mod traction_tests {
             rise = rise.max(sim.data.qpos()[2] - p.r);
         }
         let slip = sim.contacts().slip;
-        println!("mu = {mu}: lowest normal force R / L {n_min:.2?} N, base rise {rise:.1e} m, slip speed after 50 ms R / L {slip:.3?} m/s");
+        println!("mu = {mu}, c_w = {c_w}: lowest normal force R / L {n_min:.2?} N, base rise {rise:.1e} m, slip speed after 50 ms R / L {:.2e} {:.2e} m/s", slip[0], slip[1]);
         (n_min, rise, slip)
     }
 
@@ -764,7 +773,7 @@ mod traction_tests {
     /// (normal force 0, the base up by millimetres) and diverged after 7-12 ms.
     #[test]
     fn a_wheel_on_low_friction_slips_on_the_ground() {
-        let (n_min, rise, slip) = start_up(0.5);
+        let (n_min, rise, slip) = start_up(0.5, 0.0);
         assert!(n_min.iter().all(|&n| n > 15.0), "normal forces {n_min:?}");
         assert!(rise < 1e-6, "the base rose by {rise} m");
         assert!(slip.iter().all(|&s| s > 1.0), "slip speeds {slip:?}");
@@ -774,10 +783,20 @@ mod traction_tests {
     /// soft contact.
     #[test]
     fn a_wheel_on_high_friction_rolls() {
-        let (n_min, rise, slip) = start_up(2.0);
+        let (n_min, rise, slip) = start_up(2.0, 0.0);
         assert!(n_min.iter().all(|&n| n > 15.0), "normal forces {n_min:?}");
         assert!(rise < 1e-6, "the base rose by {rise} m");
-        assert!(slip.iter().all(|&s| s < 1e-3), "slip speeds {slip:?}");
+        assert!(slip.iter().all(|&s| s < 1e-4), "slip speeds {slip:?}");
+    }
+
+    /// With viscous friction on the wheels (which MuJoCo's Euler step integrates
+    /// implicitly, so the tyre takes the dense `M + dt D`): the same, still rolling.
+    #[test]
+    fn a_damped_wheel_on_high_friction_rolls() {
+        let (n_min, rise, slip) = start_up(2.0, 0.05);
+        assert!(n_min.iter().all(|&n| n > 15.0), "normal forces {n_min:?}");
+        assert!(rise < 1e-6, "the base rose by {rise} m");
+        assert!(slip.iter().all(|&s| s < 1e-4), "slip speeds {slip:?}");
     }
 
     /// The coasting turn of issue 19 (zero torques, 1 m/s, 2 rad/s, mu = 0.3: 2 m/s2

@@ -53,7 +53,7 @@ fn follows_the_ideal_plant_on_a_smooth_profile() {
 }
 
 /// A force at the end-effector (the plant's input `F_x`, `F_y`, world frame) moves both
-/// plants alike (it moves NhwmmPlant's end-effector by centimetres in 3 s): the
+/// plants alike: the
 /// contact plant applies it at the end-effector point.
 #[test]
 fn follows_the_ideal_plant_under_an_end_effector_force() {

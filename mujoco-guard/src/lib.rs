@@ -61,7 +61,14 @@ unsafe extern "C-unwind" {
     fn mj_fwdActuation(m: *const mjModel, d: *mut mjData);
     fn mj_fwdAcceleration(m: *const mjModel, d: *mut mjData);
     fn mj_fwdConstraint(m: *const mjModel, d: *mut mjData);
-    fn mj_solveM(m: *const mjModel, d: *mut mjData, x: *mut f64, y: *const f64, n: c_int);
+    fn mj_solveM2(
+        m: *const mjModel,
+        d: *mut mjData,
+        x: *mut f64,
+        y: *const f64,
+        sqrt_inv_d: *const f64,
+        n: c_int,
+    );
 }
 
 /// The layout of MuJoCo's `mjLogMessage` (mujoco.h of 3.17.0; mujoco-rs keeps the
@@ -251,26 +258,38 @@ pub fn fwd_constraint<M: ModelType>(d: &mut MjData<M>) {
     unsafe { mj_fwdConstraint(m, d.ffi_mut()) }
 }
 
-/// `mj_solveM`: `x = M^-1 y` for each of the `y.len() / nv` vectors of `y` (one after
-/// the other), with the factorization of the inertia matrix that `mj_step1`
-/// (`mj_fwdPosition`) computed.
+/// `mj_solveM2`, half of a solve with the inertia matrix: `x = D^-1/2 L'^-1 y` for
+/// each of the `y.len() / nv` vectors of `y` (one after the other), with the
+/// factorization `M = L' D L` that `mj_step1` (`mj_fwdPosition`) computed and
+/// `sqrt_inv_d` the square roots of its `qLDiagInv`. So `y1' M^-1 y2 = x1' x2`.
 ///
 /// # Panics
-/// When `x` and `y` differ in length or it is not a multiple of the model's `nv` (a
-/// caller's bug, before MuJoCo is called).
-pub fn solve_m<M: ModelType>(d: &mut MjData<M>, x: &mut [f64], y: &[f64]) {
+/// When `x` and `y` differ in length, it is not a multiple of the model's `nv`, or
+/// `sqrt_inv_d` is not `nv` long (a caller's bug, before MuJoCo is called).
+pub fn solve_m_half<M: ModelType>(d: &mut MjData<M>, x: &mut [f64], y: &[f64], sqrt_inv_d: &[f64]) {
     let nv = d.model().ffi().nv as usize;
     assert!(
-        nv > 0 && x.len() == y.len() && y.len() % nv == 0,
-        "solve_m: {} and {} numbers for nv = {nv}",
+        nv > 0 && x.len() == y.len() && y.len() % nv == 0 && sqrt_inv_d.len() == nv,
+        "solve_m_half: {} and {} numbers, {} diagonal, for nv = {nv}",
         x.len(),
-        y.len()
+        y.len(),
+        sqrt_inv_d.len()
     );
-    let n = c_int::try_from(y.len() / nv).expect("solve_m: too many vectors");
+    let n = c_int::try_from(y.len() / nv).expect("solve_m_half: too many vectors");
     let m: *const mjModel = d.model().ffi();
     // SAFETY: a valid model and its data (mujoco-rs's invariants); `x` and `y` hold
-    // `n` vectors of `nv` each (checked) and do not overlap (borrows).
-    unsafe { mj_solveM(m, d.ffi_mut(), x.as_mut_ptr(), y.as_ptr(), n) }
+    // `n` vectors of `nv` each and `sqrt_inv_d` holds `nv` (checked); `x` does not
+    // overlap the others (borrows).
+    unsafe {
+        mj_solveM2(
+            m,
+            d.ffi_mut(),
+            x.as_mut_ptr(),
+            y.as_ptr(),
+            sqrt_inv_d.as_ptr(),
+            n,
+        )
+    }
 }
 
 #[cfg(test)]
@@ -279,9 +298,10 @@ mod tests {
     use mujoco_rs::prelude::*;
 
     /// A ball on a plane: a model MuJoCo compiles.
-    /// `solve_m` inverts MuJoCo's inertia matrix: `M (M^-1 y) = y` (`mj_fullM`).
+    /// `solve_m_half` is half of MuJoCo's inverse inertia matrix: `x1' x2 = y1' M^-1
+    /// y2`, checked against `mj_fullM` (`M^-1 y2` solved by hand for the 2x2 matrix).
     #[test]
-    fn solve_m_inverts_the_inertia_matrix() {
+    fn solve_m_half_is_half_the_inverse_inertia() {
         let model = MjModel::from_xml_string(
             r#"<mujoco><worldbody><body><joint type="hinge" axis="0 1 0"/>
             <inertial pos="0.2 0 0" mass="2" diaginertia="0.1 0.3 0.2"/>
@@ -293,21 +313,23 @@ mod tests {
         let mut d = MjData::new(&model);
         d.qpos_mut().copy_from_slice(&[0.3, 0.7]);
         call(|| step1(&mut d)).0.unwrap();
+        let sqrt_inv_d: Vec<f64> = d.q_ldiag_inv().iter().map(|x| x.sqrt()).collect();
         let y = [1.0, -2.0, 0.5, 3.0];
         let mut x = [0.0; 4];
-        call(|| solve_m(&mut d, &mut x, &y)).0.unwrap();
+        call(|| solve_m_half(&mut d, &mut x, &y, &sqrt_inv_d))
+            .0
+            .unwrap();
         let mut m = [0.0; 4];
         d.full_m(&mut m).unwrap();
-        for k in 0..2 {
-            for i in 0..2 {
-                let back = m[2 * i] * x[2 * k] + m[2 * i + 1] * x[2 * k + 1];
-                assert!(
-                    (back - y[2 * k + i]).abs() < 1e-12,
-                    "{back} {}",
-                    y[2 * k + i]
-                );
-            }
-        }
+        // M^-1 y2 by Cramer's rule
+        let det = m[0] * m[3] - m[1] * m[2];
+        let inv_y2 = [
+            (m[3] * y[2] - m[1] * y[3]) / det,
+            (m[0] * y[3] - m[2] * y[2]) / det,
+        ];
+        let want = y[0] * inv_y2[0] + y[1] * inv_y2[1];
+        let got = x[0] * x[2] + x[1] * x[3];
+        assert!((got - want).abs() < 1e-12 * want.abs(), "{got} {want}");
     }
 
     const BALL: &str = r#"<mujoco><worldbody><geom type="plane" size="1 1 1"/>
