@@ -269,7 +269,7 @@ pub fn fwd_constraint<M: ModelType>(d: &mut MjData<M>) {
 pub fn solve_m_half<M: ModelType>(d: &mut MjData<M>, x: &mut [f64], y: &[f64], sqrt_inv_d: &[f64]) {
     let nv = d.model().ffi().nv as usize;
     assert!(
-        nv > 0 && x.len() == y.len() && y.len() % nv == 0 && sqrt_inv_d.len() == nv,
+        nv > 0 && x.len() == y.len() && y.len().is_multiple_of(nv) && sqrt_inv_d.len() == nv,
         "solve_m_half: {} and {} numbers, {} diagonal, for nv = {nv}",
         x.len(),
         y.len(),
