@@ -22,8 +22,8 @@ use std::time::Instant;
 
 const H: f64 = compare::H;
 /// communication steps per block, blocks per kind
-const BLOCK: usize = 200;
-const BLOCKS: usize = 41;
+const BLOCK: usize = 20;
+const BLOCKS: usize = 401;
 
 fn blocks() -> usize {
     std::env::var("NHWMM_BLOCKS")
