@@ -9,7 +9,10 @@
 #   4. cosim: case 1 (20 s, controller + plant) in the Rust Gauss-Seidel master
 #      (tools/bench_case1.py: nhwmm run --no-output, 15 runs) and in its fmpy twin
 #      (tools/bench_cosim_fmpy.py)
-# Usage: tools/bench.sh [criterion|fmpy|callgrind|cosim]... (default: all four)
+#   5. contact: NhwmmContactPlant's 1 ms step against mj_step on its own MuJoCo model,
+#      and the speed/accuracy table (cargo bench --bench contact_cost [-- table])
+# Usage: tools/bench.sh [criterion|fmpy|callgrind|cosim|contact]... (default: the
+# first four)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 python="${NHWMM_PYTHON:-.venv/bin/python}"
@@ -23,6 +26,11 @@ floor=target/bench-fmus/NhwmmFloor.fmu
 
 for part in "${parts[@]}"; do
     case "$part" in
+    contact)
+        echo "=== contact"
+        cargo bench -p nhwmm-tools --bench contact_cost
+        cargo bench -p nhwmm-tools --bench contact_cost -- table
+        ;;
     criterion)
         echo "=== criterion"
         cargo bench -p nhwmm-tools --bench plant_step --bench controller_step
@@ -56,7 +64,7 @@ for part in "${parts[@]}"; do
         rm -rf "$out"
         ;;
     *)
-        echo "unknown part $part (criterion, fmpy, callgrind, cosim)" >&2
+        echo "unknown part $part (criterion, fmpy, callgrind, cosim, contact)" >&2
         exit 2
         ;;
     esac

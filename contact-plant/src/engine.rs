@@ -757,6 +757,12 @@ mod traction_tests {
             let t = k as f64 * 1e-3;
             sim.advance(&c, p.r, &drive, t, 10, 1e-4).unwrap();
             let contacts = sim.contacts();
+            if k == 0 {
+                println!(
+                    "mu = {mu}, c_w = {c_w}: normal forces R / L / caster after 1 ms {:.1?} N",
+                    contacts.normal
+                );
+            }
             for (m, n) in n_min.iter_mut().zip(contacts.normal) {
                 *m = m.min(n);
             }

@@ -97,6 +97,7 @@ fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) 
     let ke0 = run.get("kinetic_energy");
     let mut work = 0.0;
     let mut slipped = false;
+    let mut creep = 0.0_f64;
     for k in 0..(STOP / H).round() as usize {
         let u = inputs(k as f64 * H);
         let before = relative.map(|n| run.get(n));
@@ -122,7 +123,9 @@ fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) 
             run.t
         );
         slipped |= run.values.boolean(run.vr("slipping"));
+        creep = creep.max(run.get("slip_R").max(run.get("slip_L")));
     }
+    println!("{set:?}: largest slip speed {creep:.2e} m/s");
     slipped
 }
 
