@@ -9,6 +9,7 @@ use mujoco_rs::prelude::*;
 use mujoco_rs::wrappers::mj_data::MjtState;
 use nalgebra::{Matrix3, Matrix4, SMatrix, SVector, Vector3, Vector4};
 use nhwmm_robot::Params;
+use serde::{Deserialize, Serialize};
 
 /// What MuJoCo's state vector holds for an exact restart (`mjSTATE_INTEGRATION`:
 /// time, qpos, qvel, act, warm start, controls, applied forces, ...).
@@ -80,9 +81,9 @@ pub struct Sim {
     r: f64,
     /// the tyre forces of the last MuJoCo step
     tyre: Tyres,
-    /// the normal forces of the last constraint solve: right wheel, left wheel,
-    /// caster (the next step's friction bound and caster drag; the outputs)
-    loads: [f64; 3],
+    /// what the last constraint solve found (the next step's friction bound, caster
+    /// drag and lagged normal force; the outputs)
+    solved: Solved,
     /// whether a MuJoCo error interrupted a call on `data` (its stack unbalanced):
     /// nothing may be copied into it, only a new one made
     pub(crate) broken: bool,
@@ -99,7 +100,7 @@ impl Clone for Sim {
             mu: self.mu,
             r: self.r,
             tyre: self.tyre,
-            loads: self.loads,
+            solved: self.solved,
             broken: false,
         }
     }
@@ -116,7 +117,7 @@ impl Clone for Sim {
             *self = source.clone();
         }
         self.tyre = source.tyre;
-        self.loads = source.loads;
+        self.solved = source.solved;
     }
 }
 
@@ -177,6 +178,23 @@ pub struct Contacts {
     pub slip: [f64; 2],
 }
 
+/// What a constraint solve found that the next MuJoCo step uses and no MuJoCo state
+/// holds (so an FMU state saves it, [`Sim::set_state`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Solved {
+    /// normal forces on the right wheel, left wheel, caster [N]
+    pub loads: [f64; 3],
+    /// the generalized force of all contacts (MuJoCo's `qfrc_constraint`)
+    pub qfrc: [f64; NV],
+}
+
+impl Solved {
+    /// Every number, for the checks of a restored state.
+    pub fn values(&self) -> impl Iterator<Item = &f64> {
+        self.loads.iter().chain(&self.qfrc)
+    }
+}
+
 /// The tyre forces of one MuJoCo step ([`Sim::apply_tyres`]), right wheel first.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Tyres {
@@ -205,7 +223,7 @@ impl Sim {
             mu: c.mu,
             r: p.r,
             tyre: Tyres::default(),
-            loads: [0.0; 3],
+            solved: Solved::default(),
             broken: false,
         })
     }
@@ -320,12 +338,12 @@ impl Sim {
             d.qfrc_passive()[i] - d.qfrc_bias()[i]
                 + d.qfrc_applied()[i]
                 + d.qfrc_actuator()[i]
-                + d.qfrc_constraint()[i]
+                + self.solved.qfrc[i]
         });
         let qvel = SVector::<f64, NV>::from_column_slice(&d.qvel()[..NV]);
         let (w, jmf) = self.delassus(dt, &j, &f)?;
         let free = j * qvel + jmf * dt;
-        let cap = [self.loads[0], self.loads[1]].map(|n| self.mu * n.max(0.0) * dt);
+        let cap = [self.solved.loads[0], self.solved.loads[1]].map(|n| self.mu * n.max(0.0) * dt);
         let impulse = tyre::solve(&w, &free, cap);
         let qfrc = j.transpose() * impulse / dt;
         for (a, q) in self.data.qfrc_applied_mut().iter_mut().zip(qfrc.iter()) {
@@ -338,17 +356,19 @@ impl Sim {
         Ok(())
     }
 
-    /// The normal forces of the constraint solve MuJoCo just made: right wheel, left
-    /// wheel, caster.
-    fn solved_loads(&self) -> [f64; 3] {
+    /// What the constraint solve MuJoCo just made found.
+    fn solved_now(&self) -> Solved {
         let d = &self.data;
-        let mut out = [0.0; 3];
+        let mut loads = [0.0; 3];
         for (i, con) in d.contact().iter().enumerate() {
             if let Some(slot) = slot_of(con.geom) {
-                out[slot] += d.contact_force(i)[0];
+                loads[slot] += d.contact_force(i)[0];
             }
         }
-        out
+        Solved {
+            loads,
+            qfrc: std::array::from_fn(|i| d.qfrc_constraint()[i]),
+        }
     }
 
     /// Puts the robot in the planar state `q = [x_c, y_c, phi, theta_R, theta_L,
@@ -396,7 +416,7 @@ impl Sim {
         fwd_actuation(&mut self.data);
         fwd_acceleration(&mut self.data);
         fwd_constraint(&mut self.data);
-        self.loads = self.solved_loads();
+        self.solved = self.solved_now();
         self.tyre = Tyres::default();
     }
 
@@ -405,10 +425,10 @@ impl Sim {
         self.data.state(STATE).into_vec()
     }
 
-    /// Restores [`Self::state`] and the loads of the last solve (`[N_R, N_L,
-    /// N_caster]`, [`Self::loads`]) and recomputes what depends on them (`mj_step1`),
-    /// so a restored run continues bit for bit as the original.
-    pub fn set_state(&mut self, state: &[f64], loads: [f64; 3]) -> Result<(), String> {
+    /// Restores [`Self::state`] and what the last solve found ([`Self::solved`]) and
+    /// recomputes what depends on them (`mj_step1`), so a restored run continues bit
+    /// for bit as the original.
+    pub fn set_state(&mut self, state: &[f64], solved: Solved) -> Result<(), String> {
         let n = self.data.model().state_size(STATE);
         if state.len() != n {
             return Err(format!(
@@ -426,15 +446,15 @@ impl Sim {
         // xfrc_applied would act unseen by the tyre
         self.data.xfrc_applied_mut().fill([0.0; 6]);
         step1(&mut self.data);
-        self.loads = loads;
+        self.solved = solved;
         self.tyre = Tyres::default();
         Ok(())
     }
 
-    /// The normal forces of the last constraint solve (right wheel, left wheel,
-    /// caster): the next MuJoCo step's friction bound, and the outputs.
-    pub fn loads(&self) -> [f64; 3] {
-        self.loads
+    /// What the last constraint solve found: the next MuJoCo step's friction bound
+    /// and lagged normal force, and the outputs' normal forces.
+    pub fn solved(&self) -> Solved {
+        self.solved
     }
 
     /// MuJoCo's warning counters.
@@ -529,10 +549,10 @@ impl Sim {
         self.data.set_time(t);
         let before = self.warnings();
         for k in 0..n {
-            self.apply(drive, c.caster_rr, c.caster, r, self.loads[2])?;
+            self.apply(drive, c.caster_rr, c.caster, r, self.solved.loads[2])?;
             self.apply_tyres(dt)?;
             step2(&mut self.data);
-            self.loads = self.solved_loads();
+            self.solved = self.solved_now();
             // where an unstable MuJoCo step is detected: MuJoCo's own checks of qpos,
             // qvel and qacc count a warning (and reset its state)
             if let Some(w) = self.new_warning(&before) {
@@ -593,7 +613,7 @@ impl Sim {
     /// last MuJoCo step's tyre forces.
     pub fn contacts_now(&self) -> Contacts {
         let mut out = Contacts {
-            normal: self.loads,
+            normal: self.solved.loads,
             tyre: self.tyre,
             ..Contacts::default()
         };

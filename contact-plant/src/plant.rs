@@ -5,7 +5,7 @@
 //! communication step is split into equal MuJoCo steps no longer than
 //! `max_substep`, and the outputs are NhwmmPlant's plus the contacts'.
 
-use crate::engine::{Contacts, Drive, Sim};
+use crate::engine::{Contacts, Drive, Sim, Solved};
 use crate::mjcf::Contact;
 use crate::variables::{ContactVar, Var, FIRST_PARAMETER};
 use fmi_layer::{Logger, Model, Status, Values};
@@ -43,15 +43,15 @@ struct Saved {
     pulse: Pulse,
     phi: f64,
     mujoco: Vec<f64>,
-    /// the normal forces of the last constraint solve (`Sim::loads`)
-    loads: [f64; 3],
+    /// what the last constraint solve found (`Sim::solved`)
+    solved: Solved,
 }
 
 impl From<ContactPlant> for Saved {
     fn from(m: ContactPlant) -> Self {
         Self {
             mujoco: m.sim.state(),
-            loads: m.sim.loads(),
+            solved: m.sim.solved(),
             params: m.params,
             contact: m.contact,
             pulse: m.pulse,
@@ -74,16 +74,16 @@ impl TryFrom<Saved> for ContactPlant {
             .and_then(|()| {
                 match std::iter::once(&s.phi)
                     .chain(&s.mujoco)
-                    .chain(&s.loads)
+                    .chain(s.solved.values())
                     .find(|x| !is_moderate(**x))
                 {
                     Some(x) => Err(format!(
-                        "the saved heading, MuJoCo state and loads hold {x}: they must be finite and not huge"
+                        "the saved heading, MuJoCo state and contact forces hold {x}: they must be finite and not huge"
                     )),
                     None => Ok(()),
                 }
             })
-            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco, s.loads)));
+            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco, s.solved)));
         let (sim, pending, refused) = match restored {
             Ok((sim, pending)) => (sim, pending, None),
             Err(e) => {
@@ -390,6 +390,49 @@ mod tests {
         assert_eq!(plant.steps(1e-3), 10.0);
         assert_eq!(plant.steps(1e-3 * (1.0 + 1e-6)), 11.0);
         assert_eq!(plant.steps(1e-13), 1.0);
+    }
+
+    /// An FMU state encoded and decoded (what `fmi2SerializeFMUstate` and a restore in
+    /// another process do) continues bit for bit as the original, damped joints
+    /// included: what the next MuJoCo step uses and MuJoCo's state does not hold (the
+    /// last solve's loads and generalized contact force) is saved with it.
+    #[test]
+    fn a_decoded_state_continues_bit_for_bit() {
+        let info = crate::variables::model_info();
+        let mut values = Values::from_starts(&info);
+        let c_1 = info.variables.iter().find(|d| d.name == "c_1").unwrap().vr;
+        values.set_real(c_1, 0.02);
+        let log = Logger::silent();
+        let mut plant = ContactPlant::configure(&mut values, 0.0, &log).unwrap();
+        let drive = |values: &mut Values, k: usize| {
+            let w = (k as f64 * 0.01).sin();
+            values.set_real(Var::tau_R, 0.3 * w);
+            values.set_real(Var::tau_L, -0.2 * w);
+            values.set_real(Var::tau_1, 0.05 * w);
+        };
+        for k in 0..300 {
+            drive(&mut values, k);
+            plant
+                .do_step(&mut values, k as f64 * 1e-3, 1e-3, &log)
+                .unwrap();
+        }
+        let blob = fmi_layer::snapshot::encode("NhwmmContactPlant", "guid", &plant).unwrap();
+        let mut restored: ContactPlant =
+            fmi_layer::snapshot::decode("NhwmmContactPlant", "guid", &blob).unwrap();
+        let mut other = values.clone();
+        for k in 300..400 {
+            drive(&mut values, k);
+            drive(&mut other, k);
+            let t = k as f64 * 1e-3;
+            plant.do_step(&mut values, t, 1e-3, &log).unwrap();
+            restored.do_step(&mut other, t, 1e-3, &log).unwrap();
+            for v in [Var::x_c, Var::y_c, Var::phi, Var::theta_R, Var::x_e] {
+                assert_eq!(values.real(v).to_bits(), other.real(v).to_bits(), "k = {k}");
+            }
+            for v in [ContactVar::N_R, ContactVar::slip_L] {
+                assert_eq!(values.real(v).to_bits(), other.real(v).to_bits(), "k = {k}");
+            }
+        }
     }
 
     #[test]
