@@ -6,7 +6,8 @@
   reused instance gives the same numbers as a fresh one;
 - runs step with the GIL released: runs on two threads give the serial results, and
   another Python thread runs while a run steps;
-- bad input raises nhwmm.NhwmmError with the FMU's message, never a crash.
+- bad input raises nhwmm.NhwmmError with the FMU's message (its own instance's, also
+  when runs on two threads fail at once), never a crash.
 
 tools/setup.sh builds and installs the package into .venv (python/README.md).
 """
@@ -233,6 +234,34 @@ def test_a_run_releases_the_gil_while_it_steps(dist):
     assert progress == 1000
     assert still_running, "the main thread ran only after the run had finished"
     assert done.is_set()
+
+
+def test_concurrent_failures_each_carry_their_own_fmus_message(dist):
+    """Two threads fail runs at once on the same FMU (the pool gives each thread its own
+    instances; the GIL is released): each error carries the message its own instance
+    logged, never the other thread's, and never none."""
+    expected = {-5.0: "m_c = -5 lies outside its declared range", float("nan"): "m_c = NaN is not a finite number"}
+    rounds = 5000
+    barrier = threading.Barrier(len(expected))
+    seen = {m: [] for m in expected}
+
+    def work(m_c):
+        barrier.wait()
+        for _ in range(rounds):
+            try:
+                nhwmm.run(case=1, stop=0.1, dist=dist, set={"NhwmmPlant.m_c": m_c})
+            except nhwmm.NhwmmError as e:
+                seen[m_c].append(str(e))
+
+    threads = [threading.Thread(target=work, args=(m,)) for m in expected]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for m_c, text in expected.items():
+        assert len(seen[m_c]) == rounds
+        wrong = [e for e in seen[m_c] if text not in e]
+        assert not wrong, f"{len(wrong)} of {rounds} errors of m_c = {m_c} lack its message, e.g. {wrong[0]!r}"
 
 
 @pytest.mark.parametrize(
