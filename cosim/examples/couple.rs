@@ -14,8 +14,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let [plant, controller, csv] = args.as_slice() else {
         return Err("usage: couple PLANT.fmu CONTROLLER.fmu OUT.csv".into());
     };
-    // the FMUs' log messages reach stderr, and refused calls say why
-    nhwmm_cosim::log::init(log::LevelFilter::Warn);
+    // the application's logger: the FMUs' warnings and errors reach stderr, and
+    // refused calls say why
+    nhwmm_cosim::log::Logger::new(log::LevelFilter::Warn).install()?;
 
     let mut system = System::new();
     // step order = the order added: the controller samples the plant at t_k,

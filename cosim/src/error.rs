@@ -13,7 +13,19 @@ pub enum Error {
         call: String,
         /// the status or the backend's error
         status: String,
-        /// the FMU's last logged warning or error
+        /// what the FMU logged during the call (warnings and errors, in order)
+        why: Option<String>,
+    },
+    /// `fmi2DoStep` returned fmi2Discard: the slave could not complete the step
+    /// (FMI 2.0 section 4.2.3); `why` is what the FMU logged during the call.
+    /// [`crate::OnDiscard`] says what the master does then.
+    #[error("{instance}: {call} returned fmi2Discard{}", why_suffix(.why))]
+    Discarded {
+        /// the instance name
+        instance: String,
+        /// the call and its arguments
+        call: String,
+        /// what the FMU logged during the call
         why: Option<String>,
     },
     /// Loading or instantiating an FMU failed.

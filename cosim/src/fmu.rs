@@ -2,8 +2,9 @@
 //! `.fmu` as any outside tool does (unzip, read the modelDescription, load the
 //! binary), instantiate Co-Simulation slaves ([`FmuSlave`], a [`Slave`]), and get/set
 //! variables by name or value reference. The FMUs' log messages reach the `log`
-//! crate; install [`crate::log::init`] so a refused call's error carries the FMU's
-//! own message.
+//! crate; the application's logger hands them back ([`crate::log`]: install
+//! [`crate::log::Logger`], or call [`crate::log::deliver`] from your own), so that a
+//! refused call's error carries what the FMU logged during that call.
 //!
 //! ```no_run
 //! # fn main() -> Result<(), nhwmm_cosim::Error> {
@@ -25,9 +26,9 @@
 use crate::slave::{
     find, from_fmi2_booleans, real_vr, to_fmi2_booleans, Causality, Kind, Slave, Value, Variable,
 };
-use crate::{log as master_log, Error, Result};
+use crate::{log as fmu_log, Error, Result};
 use fmi::fmi2::import::Fmi2Import;
-use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
+use fmi::fmi2::instance::{CoSimulation, Common, FmuState, InstanceCS};
 use fmi::fmi2::schema::ScalarVariableElement;
 use fmi::fmi2::Fmi2Error;
 use fmi::traits::{FmiImport, FmiInstance, FmiStatus};
@@ -178,17 +179,16 @@ impl Fmu {
     /// A new Co-Simulation instance called `name`; `logging_on` enables every log
     /// category (warnings and errors are always logged).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<FmuSlave> {
-        let instance = self
-            .0
-            .import
-            .instantiate_cs(name, false, logging_on)
-            .map_err(|e| {
-                let why = master_log::take_last(name).map_or(String::new(), |m| format!(": {m}"));
-                Error::Load(format!(
-                    "fmi2Instantiate of {} as {name} failed ({e}){why}",
-                    self.model_identifier()
-                ))
-            })?;
+        let (instance, messages) =
+            fmu_log::capture(|| self.0.import.instantiate_cs(name, false, logging_on));
+        let instance = instance.map_err(|e| {
+            let why = why(messages).map_or(String::new(), |m| format!(": {m}"));
+            Error::Load(format!(
+                "fmi2Instantiate of {} as {name} failed ({e}){why}",
+                self.model_identifier()
+            ))
+        })?;
+        let cs = self.0.import.model_description().co_simulation.as_ref();
         Ok(FmuSlave {
             fmu: self.clone(),
             name: name.to_owned(),
@@ -196,8 +196,17 @@ impl Fmu {
             time: 0.0,
             booleans: Vec::new(),
             strings: Vec::new(),
+            kept: None,
+            can_keep: cs.and_then(|cs| cs.can_get_and_set_fmu_state) == Some(true),
+            can_vary: cs.and_then(|cs| cs.can_handle_variable_communication_step_size)
+                == Some(true),
         })
     }
+}
+
+/// What an FMU logged during a call, as one text (`None`: nothing).
+fn why(messages: Vec<String>) -> Option<String> {
+    (!messages.is_empty()).then(|| messages.join("; "))
 }
 
 /// One Co-Simulation instance of an imported FMU.
@@ -209,6 +218,11 @@ pub struct FmuSlave {
     /// `fmi2Boolean` and C-string buffers, grown once to the largest call
     booleans: Vec<i32>,
     strings: Vec<CString>,
+    /// [`Slave::keep_state`]'s one FMU state, updated in place
+    kept: Option<FmuState>,
+    /// `canGetAndSetFMUstate`, `canHandleVariableCommunicationStepSize`
+    can_keep: bool,
+    can_vary: bool,
 }
 
 /// Implements the by-value-reference calls of [`Slave`] as inherent methods too, so
@@ -229,21 +243,35 @@ impl FmuSlave {
         self.time
     }
 
-    fn check<T>(&self, what: impl FnOnce() -> String, r: Result<T, Fmi2Error>) -> Result<T> {
-        r.map_err(|e| Error::Call {
-            instance: self.name.clone(),
-            call: what(),
-            status: e.to_string(),
-            why: master_log::take_last(&self.name),
+    /// Runs one FMI call; a refusal becomes an [`Error::Call`] (or
+    /// [`Error::Discarded`]) with what the FMU logged during it.
+    fn call<T>(
+        &mut self,
+        what: impl FnOnce() -> String,
+        f: impl FnOnce(&mut InstanceCS) -> Result<T, Fmi2Error>,
+    ) -> Result<T> {
+        let instance = &mut self.instance;
+        let (r, messages) = fmu_log::capture(|| f(instance));
+        r.map_err(|e| match e {
+            Fmi2Error::Discard => Error::Discarded {
+                instance: self.name.clone(),
+                call: what(),
+                why: why(messages),
+            },
+            e => Error::Call {
+                instance: self.name.clone(),
+                call: what(),
+                status: e.to_string(),
+                why: why(messages),
+            },
         })
     }
 
     /// `fmi2SetupExperiment(start, stop)` then `fmi2EnterInitializationMode`.
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
-        let r = FmiInstance::enter_initialization_mode(&mut self.instance, None, start, stop);
-        self.check(
+        self.call(
             || "fmi2SetupExperiment/fmi2EnterInitializationMode".into(),
-            r,
+            |i| FmiInstance::enter_initialization_mode(i, None, start, stop),
         )?;
         self.time = start;
         Ok(())
@@ -251,30 +279,32 @@ impl FmuSlave {
 
     /// `fmi2ExitInitializationMode`.
     pub fn exit_init(&mut self) -> Result<()> {
-        let r = FmiInstance::exit_initialization_mode(&mut self.instance);
-        self.check(|| "fmi2ExitInitializationMode".into(), r)?;
+        self.call(
+            || "fmi2ExitInitializationMode".into(),
+            FmiInstance::exit_initialization_mode,
+        )?;
         Ok(())
     }
 
     /// `fmi2DoStep(t, h)`.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        let r = self.instance.do_step(t, h, true);
-        self.check(|| format!("fmi2DoStep({t}, {h})"), r)?;
+        self.call(
+            || format!("fmi2DoStep({t}, {h})"),
+            |i| i.do_step(t, h, true),
+        )?;
         self.time = t + h;
         Ok(())
     }
 
     /// `fmi2Terminate`.
     pub fn terminate(&mut self) -> Result<()> {
-        let r = FmiInstance::terminate(&mut self.instance);
-        self.check(|| "fmi2Terminate".into(), r)?;
+        self.call(|| "fmi2Terminate".into(), FmiInstance::terminate)?;
         Ok(())
     }
 
     /// Sets Reals by value reference.
     pub fn set_reals(&mut self, vrs: &[u32], xs: &[f64]) -> Result<()> {
-        let r = self.instance.set_real(vrs, xs);
-        self.check(|| format!("fmi2SetReal({vrs:?})"), r)?;
+        self.call(|| format!("fmi2SetReal({vrs:?})"), |i| i.set_real(vrs, xs))?;
         Ok(())
     }
 
@@ -287,8 +317,7 @@ impl FmuSlave {
 
     /// Reads Reals by value reference into `out` (no allocation).
     pub fn get_reals_into(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<()> {
-        let r = self.instance.get_real(vrs, out);
-        self.check(|| format!("fmi2GetReal({vrs:?})"), r)?;
+        self.call(|| format!("fmi2GetReal({vrs:?})"), |i| i.get_real(vrs, out))?;
         Ok(())
     }
 
@@ -319,19 +348,24 @@ impl FmuSlave {
 
     /// The serialized FMU state (`fmi2GetFMUstate` + `fmi2SerializeFMUstate`).
     pub fn save_state(&mut self) -> Result<Vec<u8>> {
-        let state = self.instance.get_fmu_state();
-        let state = self.check(|| "fmi2GetFMUstate".into(), state)?;
-        let r = self.instance.serialize_fmu_state(&state);
-        self.check(|| "fmi2SerializeFMUstate".into(), r)
+        let state = self.call(|| "fmi2GetFMUstate".into(), |i| i.get_fmu_state())?;
+        self.call(
+            || "fmi2SerializeFMUstate".into(),
+            |i| i.serialize_fmu_state(&state),
+        )
     }
 
     /// Restores a serialized FMU state (`fmi2DeSerializeFMUstate` + `fmi2SetFMUstate`);
     /// `time` is the communication point it was saved at.
     pub fn restore_state(&mut self, bytes: &[u8], time: f64) -> Result<()> {
-        let state = self.instance.deserialize_fmu_state(bytes);
-        let state = self.check(|| "fmi2DeSerializeFMUstate".into(), state)?;
-        let r = self.instance.set_fmu_state(&state).ok();
-        self.check(|| "fmi2SetFMUstate".into(), r.map(|_| ()))?;
+        let state = self.call(
+            || "fmi2DeSerializeFMUstate".into(),
+            |i| i.deserialize_fmu_state(bytes),
+        )?;
+        self.call(
+            || "fmi2SetFMUstate".into(),
+            |i| i.set_fmu_state(&state).ok(),
+        )?;
         self.time = time;
         Ok(())
     }
@@ -371,8 +405,7 @@ impl Slave for FmuSlave {
         FmuSlave::terminate(self)
     }
     fn reset(&mut self) -> Result<()> {
-        let r = Common::reset(&mut self.instance).map(|_| ());
-        self.check(|| "fmi2Reset".into(), r)?;
+        self.call(|| "fmi2Reset".into(), Common::reset)?;
         self.time = 0.0;
         Ok(())
     }
@@ -386,27 +419,39 @@ impl Slave for FmuSlave {
         FmuSlave::get_reals_into(self, vrs, out)
     }
     fn set_integers(&mut self, vrs: &[u32], xs: &[i32]) -> Result<()> {
-        let r = self.instance.set_integer(vrs, xs);
-        self.check(|| format!("fmi2SetInteger({vrs:?})"), r)?;
+        self.call(
+            || format!("fmi2SetInteger({vrs:?})"),
+            |i| i.set_integer(vrs, xs),
+        )?;
         Ok(())
     }
     fn get_integers_into(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<()> {
-        let r = self.instance.get_integer(vrs, out);
-        self.check(|| format!("fmi2GetInteger({vrs:?})"), r)?;
+        self.call(
+            || format!("fmi2GetInteger({vrs:?})"),
+            |i| i.get_integer(vrs, out),
+        )?;
         Ok(())
     }
     fn set_booleans(&mut self, vrs: &[u32], xs: &[bool]) -> Result<()> {
-        let r = self
-            .instance
-            .set_boolean(vrs, to_fmi2_booleans(&mut self.booleans, xs));
-        self.check(|| format!("fmi2SetBoolean({vrs:?})"), r)?;
+        let mut bools = std::mem::take(&mut self.booleans);
+        let r = self.call(
+            || format!("fmi2SetBoolean({vrs:?})"),
+            |i| i.set_boolean(vrs, to_fmi2_booleans(&mut bools, xs)),
+        );
+        self.booleans = bools;
+        r?;
         Ok(())
     }
     fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<()> {
-        self.booleans.resize(vrs.len(), 0);
-        let r = self.instance.get_boolean(vrs, &mut self.booleans);
-        self.check(|| format!("fmi2GetBoolean({vrs:?})"), r)?;
-        from_fmi2_booleans(&self.booleans, out);
+        let mut bools = std::mem::take(&mut self.booleans);
+        bools.resize(vrs.len(), 0);
+        let r = self.call(
+            || format!("fmi2GetBoolean({vrs:?})"),
+            |i| i.get_boolean(vrs, &mut bools),
+        );
+        from_fmi2_booleans(&bools, out);
+        self.booleans = bools;
+        r?;
         Ok(())
     }
     fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> Result<()> {
@@ -415,13 +460,21 @@ impl Slave for FmuSlave {
             .map(|x| CString::new(*x))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|_| Error::Variable(format!("fmi2SetString({vrs:?}): a NUL byte")))?;
-        let r = self.instance.set_string(vrs, &cs);
-        self.check(|| format!("fmi2SetString({vrs:?})"), r)
+        self.call(
+            || format!("fmi2SetString({vrs:?})"),
+            |i| i.set_string(vrs, &cs),
+        )?;
+        Ok(())
     }
     fn get_strings_into(&mut self, vrs: &[u32], out: &mut [String]) -> Result<()> {
-        self.strings.resize(vrs.len(), CString::default());
-        let r = self.instance.get_string(vrs, &mut self.strings);
-        self.check(|| format!("fmi2GetString({vrs:?})"), r)?;
+        let mut strings = std::mem::take(&mut self.strings);
+        strings.resize(vrs.len(), CString::default());
+        let r = self.call(
+            || format!("fmi2GetString({vrs:?})"),
+            |i| i.get_string(vrs, &mut strings),
+        );
+        self.strings = strings;
+        r?;
         for (o, s) in out.iter_mut().zip(&self.strings) {
             *o = s.to_string_lossy().into_owned();
         }
@@ -432,6 +485,46 @@ impl Slave for FmuSlave {
     }
     fn restore_state(&mut self, bytes: &[u8], time: f64) -> Result<()> {
         FmuSlave::restore_state(self, bytes, time)
+    }
+    fn can_keep_state(&self) -> bool {
+        self.can_keep
+    }
+    fn can_vary_step(&self) -> bool {
+        self.can_vary
+    }
+    fn keep_state(&mut self) -> Result<()> {
+        match self.kept.take() {
+            // rust-fmi keeps every state it made until the instance is freed: make one
+            None => {
+                let state = self.call(|| "fmi2GetFMUstate".into(), |i| i.get_fmu_state())?;
+                self.kept = Some(state);
+            }
+            Some(state) => {
+                let r = self.call(
+                    || "fmi2GetFMUstate".into(),
+                    |i| i.update_fmu_state(&state).ok(),
+                );
+                self.kept = Some(state);
+                r?;
+            }
+        }
+        Ok(())
+    }
+    fn restore_kept(&mut self, time: f64) -> Result<()> {
+        let Some(state) = self.kept.take() else {
+            return Err(Error::Experiment(format!(
+                "{}: no FMU state kept to restore",
+                self.name
+            )));
+        };
+        let r = self.call(
+            || "fmi2SetFMUstate".into(),
+            |i| i.set_fmu_state(&state).ok(),
+        );
+        self.kept = Some(state);
+        r?;
+        self.time = time;
+        Ok(())
     }
 }
 

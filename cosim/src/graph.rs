@@ -44,6 +44,8 @@ pub struct Connection {
 }
 
 pub(crate) struct Member {
+    /// what names it in the system: columns, connections, errors of the graph
+    pub(crate) name: String,
     pub(crate) slave: Box<dyn Slave>,
     pub(crate) timing: Timing,
     pub(crate) starts: Vec<(String, crate::Value)>,
@@ -67,20 +69,34 @@ impl System {
     }
 
     /// Adds `slave` after those already added: the Gauss-Seidel master steps the
-    /// slaves in this order. Instance names must be unique (they name the columns).
+    /// slaves in this order. Its instance name names it in the system (the columns
+    /// `<name>.<variable>`, connections, [`System::find`]) and must be unique here.
     pub fn add(&mut self, slave: Box<dyn Slave>, timing: Timing) -> Result<SlaveId> {
-        let name = slave.instance_name();
-        if self.members.iter().any(|m| m.slave.instance_name() == name) {
+        let name = slave.instance_name().to_owned();
+        self.add_as(&name, slave, timing)
+    }
+
+    /// [`System::add`], named `name` in the system instead of by its instance name:
+    /// runs whose instances need names unique beyond one system (many runs in one
+    /// process) keep the same columns.
+    pub fn add_as(&mut self, name: &str, slave: Box<dyn Slave>, timing: Timing) -> Result<SlaveId> {
+        if self.members.iter().any(|m| m.name == name) {
             return Err(Error::Graph(format!(
-                "two slaves are called {name}: instance names must be unique"
+                "two slaves are called {name}: names in a system must be unique"
             )));
         }
         self.members.push(Member {
+            name: name.to_owned(),
             slave,
             timing,
             starts: Vec::new(),
         });
         Ok(SlaveId(self.members.len() - 1))
+    }
+
+    /// The name of slave `id` in the system.
+    pub fn name(&self, id: SlaveId) -> Result<&str> {
+        Ok(&self.member(id)?.name)
     }
 
     fn member(&self, id: SlaveId) -> Result<&Member> {
@@ -107,7 +123,7 @@ impl System {
     pub fn find(&self, name: &str) -> Option<SlaveId> {
         self.members
             .iter()
-            .position(|m| m.slave.instance_name() == name)
+            .position(|m| m.name == name)
             .map(SlaveId)
     }
 
@@ -124,8 +140,7 @@ impl System {
         if v.kind != value.kind() {
             return Err(Error::Variable(format!(
                 "{}.{name} is a {:?}; cannot start it at {value:?}",
-                self.members[id.0].slave.instance_name(),
-                v.kind
+                self.members[id.0].name, v.kind
             )));
         }
         self.members[id.0].starts.push((name.to_owned(), value));
@@ -135,12 +150,8 @@ impl System {
     /// [`System::set_start`] from text, parsed according to the variable's type.
     pub fn set_start_str(&mut self, id: SlaveId, name: &str, text: &str) -> Result<()> {
         let kind = self.member(id)?.slave.variable(name)?.kind;
-        let value = crate::Value::parse(kind, text).map_err(|e| {
-            Error::Variable(format!(
-                "{}.{name}: {e}",
-                self.members[id.0].slave.instance_name()
-            ))
-        })?;
+        let value = crate::Value::parse(kind, text)
+            .map_err(|e| Error::Variable(format!("{}.{name}: {e}", self.members[id.0].name)))?;
         self.set_start(id, name, value)
     }
 
@@ -149,7 +160,7 @@ impl System {
     /// source for an input.
     pub fn connect(&mut self, from: SlaveId, output: &str, to: SlaveId, input: &str) -> Result<()> {
         let (src, dst) = (self.member(from)?, self.member(to)?);
-        let (a, b) = (src.slave.instance_name(), dst.slave.instance_name());
+        let (a, b) = (&src.name, &dst.name);
         let what = format!("{a}.{output} -> {b}.{input}");
         let refuse = |why: String| Err(Error::Graph(format!("connection {what}: {why}")));
         let out = src.slave.variable(output)?.clone();
@@ -187,7 +198,7 @@ impl System {
             .iter()
             .find(|c| c.to == to && c.input.vr == inp.vr)
         {
-            let first = self.members[c.from.0].slave.instance_name();
+            let first = &self.members[c.from.0].name;
             return refuse(format!(
                 "{b}.{input} is already fed by {first}.{}",
                 c.output.name

@@ -11,7 +11,11 @@
 //! - [`Master`]: Gauss-Seidel or Jacobi ([`Algorithm`]) at a fixed communication
 //!   step, recording into a [`Recorder`] (all, selected or no signals, in memory,
 //!   optionally refused up front past a size, [`Recorder::limit`]; the caller
-//!   writes the CSV). The stepping loop allocates nothing.
+//!   writes the CSV). The stepping loop allocates nothing. A discarded step
+//!   ([`Error::Discarded`]) stops the run, or is redone from the state kept before it
+//!   in smaller steps ([`OnDiscard`]).
+//! - [`log`]: no logger of its own; the application's hands each FMU's messages back
+//!   to the slave whose call logged them, into that call's error.
 //!
 //! docs/cosimulation.md describes the timing conventions; `examples/couple.rs`
 //! couples a user's controller FMU to the NH-WMM plant:
@@ -33,5 +37,5 @@ mod slave;
 
 pub use error::{Error, Result};
 pub use graph::{Connection, SlaveId, System, Timing};
-pub use master::{step_count, Algorithm, Master, Recorder};
+pub use master::{step_count, Algorithm, Master, OnDiscard, Recorder};
 pub use slave::{Causality, Kind, Slave, Value, Variable};

@@ -65,6 +65,9 @@ pub struct LocalSlave<M: Model> {
     time: f64,
     /// `fmi2Boolean` buffer, grown once to the largest call
     booleans: Vec<i32>,
+    /// [`Slave::keep_state`]'s state (serialized: the layer's own format)
+    kept: Vec<u8>,
+    capabilities: model_description::Capabilities,
 }
 
 impl<M: Model> LocalSlave<M> {
@@ -103,6 +106,8 @@ impl<M: Model> LocalSlave<M> {
             variables,
             time: 0.0,
             booleans: Vec::new(),
+            kept: Vec::new(),
+            capabilities: described.info.capabilities,
         })
     }
 
@@ -221,6 +226,30 @@ impl<M: Model> Slave for LocalSlave<M> {
     fn restore_state(&mut self, bytes: &[u8], time: f64) -> Result<()> {
         let r = self.instance.restore_state(bytes);
         self.check(|| "fmi2DeSerializeFMUstate".into(), r)?;
+        self.time = time;
+        Ok(())
+    }
+    fn can_keep_state(&self) -> bool {
+        self.capabilities.can_get_and_set_fmu_state
+    }
+    fn can_vary_step(&self) -> bool {
+        self.capabilities
+            .can_handle_variable_communication_step_size
+    }
+    fn keep_state(&mut self) -> Result<()> {
+        let r = self.instance.serialize_state();
+        self.kept = self.check(|| "fmi2GetFMUstate".into(), r)?;
+        Ok(())
+    }
+    fn restore_kept(&mut self, time: f64) -> Result<()> {
+        if self.kept.is_empty() {
+            return Err(Error::Experiment(format!(
+                "{}: no FMU state kept to restore",
+                self.name
+            )));
+        }
+        let r = self.instance.restore_state(&self.kept);
+        self.check(|| "fmi2SetFMUstate".into(), r)?;
         self.time = time;
         Ok(())
     }

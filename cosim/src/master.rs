@@ -33,6 +33,105 @@ pub enum Algorithm {
     Jacobi,
 }
 
+/// What a master does when a slave's `fmi2DoStep` answers fmi2Discard, "the step
+/// could not be completed" (FMI 2.0 section 4.2.3; docs/cosimulation.md §0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OnDiscard {
+    /// Stop the run with the slave's [`Error::Discarded`] (the FMU's message). What
+    /// costs nothing per step, and leaves the results of a run to its one step size.
+    #[default]
+    Stop,
+    /// Before each step of a slave that can (`canGetAndSetFMUstate` and
+    /// `canHandleVariableCommunicationStepSize`) keep its state; when that step is
+    /// discarded, restore it and redo the step as 2, then 4, ... up to
+    /// 2<sup>halvings</sup> (at most 2<sup>30</sup>) equal sub-steps, with the inputs held as
+    /// over the whole step. Stops as [`OnDiscard::Stop`] when the slave cannot, or
+    /// when the finest sub-steps are discarded too; the error says which.
+    Retry {
+        /// how many times the step is halved at most
+        halvings: u32,
+    },
+}
+
+/// `fmi2DoStep(t, h)` of `s` under `policy`; counts a step redone in sub-steps in
+/// `retried`. Allocates nothing unless a step is discarded.
+fn do_step(
+    s: &mut dyn Slave,
+    policy: OnDiscard,
+    t: f64,
+    h: f64,
+    retried: &mut usize,
+) -> Result<()> {
+    let OnDiscard::Retry { halvings } = policy else {
+        return s.do_step(t, h);
+    };
+    let can = s.can_keep_state() && s.can_vary_step();
+    if can {
+        s.keep_state()?;
+    }
+    let mut last = match s.do_step(t, h) {
+        Err(e @ Error::Discarded { .. }) => e,
+        r => return r,
+    };
+    if !can {
+        return Err(noted(
+            last,
+            "not retried: the slave cannot restore its state and vary its step (canGetAndSetFMUstate, canHandleVariableCommunicationStepSize)",
+        ));
+    }
+    let halvings = halvings.min(30);
+    for level in 1..=halvings {
+        s.restore_kept(t)?;
+        match sub_steps(s, t, h, 1 << level) {
+            Ok(()) => {
+                *retried += 1;
+                return Ok(());
+            }
+            Err(e @ Error::Discarded { .. }) => last = e,
+            Err(e) => return Err(e),
+        }
+    }
+    Err(noted(
+        last,
+        &format!(
+            "the step from t = {t} was discarded also in {} sub-steps",
+            1u64 << halvings
+        ),
+    ))
+}
+
+/// `[t, t + h]` in `n` equal sub-steps, the last ending at `t + h` exactly.
+fn sub_steps(s: &mut dyn Slave, t: f64, h: f64, n: u64) -> Result<()> {
+    let at = |j: u64| {
+        if j == n {
+            t + h
+        } else {
+            t + h * j as f64 / n as f64
+        }
+    };
+    for j in 0..n {
+        let (a, b) = (at(j), at(j + 1));
+        s.do_step(a, b - a)?;
+    }
+    Ok(())
+}
+
+/// `e` with `note` added to what the FMU said.
+fn noted(e: Error, note: &str) -> Error {
+    match e {
+        Error::Discarded {
+            instance,
+            call,
+            why,
+        } => Error::Discarded {
+            instance,
+            call,
+            why: Some(why.map_or(note.to_owned(), |w| format!("{w}; {note}"))),
+        },
+        e => e,
+    }
+}
+
 /// The number of communication steps of `step` that make up `stop`.
 pub fn step_count(stop: f64, step: f64) -> Result<usize> {
     if !(step > 0.0 && step.is_finite() && stop > 0.0 && stop.is_finite()) {
@@ -431,6 +530,9 @@ pub struct Master {
     full: Vec<String>,
     recorder: Recorder,
     initialized: bool,
+    on_discard: OnDiscard,
+    /// steps redone in sub-steps after a discard ([`OnDiscard::Retry`])
+    retried: usize,
 }
 
 fn inputs_of<T: Default + Clone>(list: &mut Inputs<T>, vr: u32, src: usize) -> usize {
@@ -508,7 +610,7 @@ impl Master {
             to.inputs.push((c.input.kind, i));
         }
         for (i, (p, m)) in ports.iter_mut().zip(&system.members).enumerate() {
-            let name = m.slave.instance_name();
+            let name = &m.name;
             p.col = full.len();
             p.reals_only_inputs = p.reals_only();
             let col = |v: &str| format!("{name}.{v}");
@@ -538,7 +640,22 @@ impl Master {
             k: 0,
             recorder,
             initialized: false,
+            on_discard: OnDiscard::default(),
+            retried: 0,
         })
+    }
+
+    /// The same master, answering a discarded step with `policy` (default:
+    /// [`OnDiscard::Stop`]).
+    pub fn on_discard(mut self, policy: OnDiscard) -> Self {
+        self.on_discard = policy;
+        self
+    }
+
+    /// How many slave steps were discarded and redone in sub-steps so far
+    /// ([`OnDiscard::Retry`]).
+    pub fn retried_steps(&self) -> usize {
+        self.retried
     }
 
     /// Initialization in reverse step order (module docs): so a slave's
@@ -557,7 +674,7 @@ impl Master {
             for (name, value) in &m.starts {
                 s.set(name, value).map_err(|e| match e {
                     Error::Variable(why) => {
-                        Error::Variable(format!("setting {}.{name}: {why}", s.instance_name()))
+                        Error::Variable(format!("setting {}.{name}: {why}", m.name))
                     }
                     e => e,
                 })?;
@@ -638,7 +755,7 @@ impl Master {
                 p.record_step(&self.values, row);
             }
             if sampled || k < n {
-                s.do_step(t, h)?;
+                do_step(s, self.on_discard, t, h, &mut self.retried)?;
                 if gauss_seidel {
                     p.read(s, &mut self.values)?;
                 }

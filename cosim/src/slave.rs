@@ -120,7 +120,8 @@ pub(crate) fn from_fmi2_booleans(buf: &[i32], out: &mut [bool]) {
 /// [`Slave::do_step`] per communication step, [`Slave::terminate`]; [`Slave::reset`]
 /// returns to the instantiated state.
 pub trait Slave {
-    /// The instance name (also the prefix of the recorder's columns).
+    /// The instance name (by default also its name in a [`crate::System`], the prefix
+    /// of the recorder's columns).
     fn instance_name(&self) -> &str;
     /// The FMU's model identifier.
     fn model_identifier(&self) -> &str;
@@ -174,6 +175,19 @@ pub trait Slave {
     /// Restores a serialized FMU state; `time` is the communication point it was
     /// saved at.
     fn restore_state(&mut self, bytes: &[u8], time: f64) -> Result<()>;
+
+    /// Whether [`Slave::keep_state`] and [`Slave::restore_kept`] work
+    /// (`canGetAndSetFMUstate`).
+    fn can_keep_state(&self) -> bool;
+    /// Whether the slave takes communication steps of other sizes than the
+    /// experiment's (`canHandleVariableCommunicationStepSize`).
+    fn can_vary_step(&self) -> bool;
+    /// `fmi2GetFMUstate` into the slave's one kept state (made on the first call,
+    /// updated in place afterwards): what [`Slave::restore_kept`] goes back to.
+    fn keep_state(&mut self) -> Result<()>;
+    /// `fmi2SetFMUstate` of the state kept by [`Slave::keep_state`] at communication
+    /// point `time`.
+    fn restore_kept(&mut self, time: f64) -> Result<()>;
 
     /// Sets a variable of any type by name.
     fn set(&mut self, name: &str, value: &Value) -> Result<()> {

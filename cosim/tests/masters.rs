@@ -6,7 +6,7 @@
 use fmi_layer::{Logger, Model, Values};
 use model_description::{ModelInfo, VarDecl};
 use nhwmm_cosim::local::LocalSlave;
-use nhwmm_cosim::{Algorithm, Error, Master, Recorder, Slave, System, Timing, Value};
+use nhwmm_cosim::{Algorithm, Error, Master, OnDiscard, Recorder, Slave, System, Timing, Value};
 use nhwmm_test_support::allocations;
 use serde::{Deserialize, Serialize};
 
@@ -265,4 +265,211 @@ fn the_stepping_loop_does_not_allocate() {
         );
         assert_eq!(m.recorder().len(), m.steps() + 1);
     }
+}
+
+/// A slave that discards steps (FMI 2.0 section 4.2.3) as an unstable model does:
+/// `discards` times, any step longer than `longest`; it has stepped its model by
+/// then (its state is spoiled: only a restore makes the step good again).
+struct Flaky {
+    inner: LocalSlave<Integrator>,
+    discards: usize,
+    longest: f64,
+    can_keep: bool,
+    /// every `(t, h)` asked for, for the test to read
+    steps: Asked,
+}
+
+type Asked = std::sync::Arc<std::sync::Mutex<Vec<(f64, f64)>>>;
+
+impl Flaky {
+    fn new(discards: usize, longest: f64) -> Self {
+        Self {
+            inner: LocalSlave::new("plant").unwrap(),
+            discards,
+            longest,
+            can_keep: true,
+            steps: Asked::default(),
+        }
+    }
+}
+
+impl Slave for Flaky {
+    fn do_step(&mut self, t: f64, h: f64) -> nhwmm_cosim::Result<()> {
+        self.steps.lock().unwrap().push((t, h));
+        self.inner.do_step(t, h)?;
+        if self.discards > 0 && h > self.longest {
+            self.discards -= 1;
+            return Err(Error::Discarded {
+                instance: "plant".into(),
+                call: format!("fmi2DoStep({t}, {h})"),
+                why: Some(format!("unstable step of {h} s")),
+            });
+        }
+        Ok(())
+    }
+    fn can_keep_state(&self) -> bool {
+        self.can_keep
+    }
+    fn instance_name(&self) -> &str {
+        self.inner.instance_name()
+    }
+    fn model_identifier(&self) -> &str {
+        self.inner.model_identifier()
+    }
+    fn guid(&self) -> &str {
+        self.inner.guid()
+    }
+    fn variables(&self) -> &[nhwmm_cosim::Variable] {
+        self.inner.variables()
+    }
+    fn setup(&mut self, start: f64, stop: Option<f64>) -> nhwmm_cosim::Result<()> {
+        self.inner.setup(start, stop)
+    }
+    fn exit_init(&mut self) -> nhwmm_cosim::Result<()> {
+        self.inner.exit_init()
+    }
+    fn terminate(&mut self) -> nhwmm_cosim::Result<()> {
+        self.inner.terminate()
+    }
+    fn reset(&mut self) -> nhwmm_cosim::Result<()> {
+        self.inner.reset()
+    }
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    fn set_reals(&mut self, vrs: &[u32], xs: &[f64]) -> nhwmm_cosim::Result<()> {
+        self.inner.set_reals(vrs, xs)
+    }
+    fn get_reals_into(&mut self, vrs: &[u32], out: &mut [f64]) -> nhwmm_cosim::Result<()> {
+        self.inner.get_reals_into(vrs, out)
+    }
+    fn set_integers(&mut self, vrs: &[u32], xs: &[i32]) -> nhwmm_cosim::Result<()> {
+        self.inner.set_integers(vrs, xs)
+    }
+    fn get_integers_into(&mut self, vrs: &[u32], out: &mut [i32]) -> nhwmm_cosim::Result<()> {
+        self.inner.get_integers_into(vrs, out)
+    }
+    fn set_booleans(&mut self, vrs: &[u32], xs: &[bool]) -> nhwmm_cosim::Result<()> {
+        self.inner.set_booleans(vrs, xs)
+    }
+    fn get_booleans_into(&mut self, vrs: &[u32], out: &mut [bool]) -> nhwmm_cosim::Result<()> {
+        self.inner.get_booleans_into(vrs, out)
+    }
+    fn set_strings(&mut self, vrs: &[u32], xs: &[&str]) -> nhwmm_cosim::Result<()> {
+        self.inner.set_strings(vrs, xs)
+    }
+    fn get_strings_into(&mut self, vrs: &[u32], out: &mut [String]) -> nhwmm_cosim::Result<()> {
+        self.inner.get_strings_into(vrs, out)
+    }
+    fn save_state(&mut self) -> nhwmm_cosim::Result<Vec<u8>> {
+        self.inner.save_state()
+    }
+    fn restore_state(&mut self, bytes: &[u8], time: f64) -> nhwmm_cosim::Result<()> {
+        self.inner.restore_state(bytes, time)
+    }
+    fn can_vary_step(&self) -> bool {
+        self.inner.can_vary_step()
+    }
+    fn keep_state(&mut self) -> nhwmm_cosim::Result<()> {
+        self.inner.keep_state()
+    }
+    fn restore_kept(&mut self, time: f64) -> nhwmm_cosim::Result<()> {
+        self.inner.restore_kept(time)
+    }
+}
+
+/// [`system`] with `plant` as the plant; runs `[0, 0.3]` at 0.1 s under `policy`:
+/// the result, the master and the steps the plant was asked for.
+fn run_flaky(
+    plant: Flaky,
+    policy: OnDiscard,
+) -> (nhwmm_cosim::Result<()>, Master, Vec<(f64, f64)>) {
+    let asked = plant.steps.clone();
+    let mut s = System::new();
+    let g = s
+        .add(
+            Box::new(LocalSlave::<Gain>::new("gain").unwrap()),
+            Timing::Sampled,
+        )
+        .unwrap();
+    let p = s.add(Box::new(plant), Timing::Continuous).unwrap();
+    s.connect(p, "y", g, "y").unwrap();
+    s.connect(g, "u", p, "u").unwrap();
+    let mut m = Master::new(s, Algorithm::GaussSeidel, 0.1, 0.3, Recorder::all())
+        .unwrap()
+        .on_discard(policy);
+    m.initialize().unwrap();
+    let r = m.run();
+    let asked = asked.lock().unwrap().clone();
+    (r, m, asked)
+}
+
+#[test]
+fn a_discarded_step_stops_the_run_with_the_fmus_message_by_default() {
+    let (r, m, asked) = run_flaky(Flaky::new(1, 0.0), OnDiscard::default());
+    let e = r.unwrap_err();
+    assert!(matches!(e, Error::Discarded { .. }), "{e:?}");
+    assert_eq!(
+        e.to_string(),
+        "plant: fmi2DoStep(0, 0.1) returned fmi2Discard: unstable step of 0.1 s"
+    );
+    assert_eq!(asked, [(0.0, 0.1)]);
+    assert_eq!(m.recorder().len(), 0, "the discarded step records no row");
+}
+
+#[test]
+fn a_discarded_step_is_redone_from_the_kept_state_in_halves() {
+    let good = run(Algorithm::GaussSeidel, Recorder::all());
+    let (r, m, asked) = run_flaky(Flaky::new(1, 0.0), OnDiscard::Retry { halvings: 3 });
+    r.unwrap();
+    assert_eq!(m.retried_steps(), 1);
+    assert_eq!(
+        asked,
+        [
+            (0.0, 0.1),
+            (0.0, 0.05),
+            (0.05, 0.05),
+            (0.1, 0.1),
+            (0.2, 0.1)
+        ]
+    );
+    // the spoiled step was undone: the run is the undisturbed one (the integrator
+    // is exact for the held input, up to the rounding of two half steps)
+    for (a, b) in good.rows().zip(m.recorder().rows()) {
+        for (x, y) in a.iter().zip(b) {
+            assert!((x - y).abs() <= 1e-15, "{a:?} {b:?}");
+        }
+    }
+    // steps longer than 0.02 s are discarded as often as they are tried: three
+    // halvings (0.0125 s) pass, two (0.025 s) do not; a halving stops at its first
+    // discarded sub-step
+    let (r, m, asked) = run_flaky(
+        Flaky::new(usize::MAX, 0.02),
+        OnDiscard::Retry { halvings: 3 },
+    );
+    r.unwrap();
+    assert_eq!(m.retried_steps(), 3);
+    assert_eq!(asked.len(), 3 * (1 + 1 + 1 + 8));
+    assert_eq!(m.recorder().len(), 4);
+    let (r, _, _) = run_flaky(
+        Flaky::new(usize::MAX, 0.02),
+        OnDiscard::Retry { halvings: 2 },
+    );
+    assert_eq!(
+        r.unwrap_err().to_string(),
+        "plant: fmi2DoStep(0, 0.025) returned fmi2Discard: unstable step of 0.025 s; the step from t = 0 was discarded also in 4 sub-steps"
+    );
+}
+
+#[test]
+fn a_slave_that_cannot_restore_its_state_stops_on_a_discard() {
+    let mut plant = Flaky::new(1, 0.0);
+    plant.can_keep = false;
+    let (r, _, asked) = run_flaky(plant, OnDiscard::Retry { halvings: 3 });
+    let e = r.unwrap_err().to_string();
+    assert!(
+        e.ends_with("unstable step of 0.1 s; not retried: the slave cannot restore its state and vary its step (canGetAndSetFMUstate, canHandleVariableCommunicationStepSize)"),
+        "{e}"
+    );
+    assert_eq!(asked, [(0.0, 0.1)]);
 }

@@ -331,9 +331,11 @@ fn variables(py: Python<'_>, path: PathBuf) -> PyResult<Bound<'_, PyList>> {
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    // keeps each instance's last logged warning or error for the exception's message;
-    // nothing is echoed to stderr
-    nhwmm_cosim::log::init(log::LevelFilter::Off);
+    // the application's logger (the library installs none): hands each FMU's
+    // messages back to the call that logged them, for the exception's message;
+    // nothing is echoed to stderr. If the process has a logger already (another
+    // extension's), errors carry no FMU message, and nothing else changes.
+    let _ = nhwmm_cosim::log::Logger::new(log::LevelFilter::Off).install();
     m.add("NhwmmError", m.py().get_type::<NhwmmError>())?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(counts, m)?)?;

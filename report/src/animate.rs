@@ -11,13 +11,13 @@
 //! rectangle that changed since the previous frame (unchanged pixels transparent), so
 //! a 20 s run stays far below 1 MB.
 
-use crate::coupling::Plant;
-use crate::error::{bail, Error, Result};
-use crate::metrics::index_at;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, P};
-use crate::table::Table;
 use nhwmm_robot::kinematics::q;
 use nhwmm_robot::{Coords, Kinematics, Params, Speeds};
+use nhwmm_studies::coupling::Plant;
+use nhwmm_studies::error::{bail, Error, Result};
+use nhwmm_studies::metrics::index_at;
+use nhwmm_studies::table::Table;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -706,7 +706,11 @@ fn title(comments: &[String]) -> Option<String> {
 }
 
 /// The GIF of a run just made (`nhwmm run`).
-pub fn animate_run(run: &crate::master::Run, path: &Path, opts: &Options) -> Result<Written> {
+pub fn animate_run(
+    run: &nhwmm_studies::master::Run,
+    path: &Path,
+    opts: &Options,
+) -> Result<Written> {
     let track = Track::from_table(&run.table, &run.comments)?;
     let title = title(&run.comments).unwrap_or_else(|| run.variant.name());
     write_gif(&track, &title, path, opts)

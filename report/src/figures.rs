@@ -3,12 +3,12 @@
 //! (desired dashed, actual solid), their errors over time, and the wheel torques,
 //! on shared axes so the columns compare at a glance.
 
-use crate::coupling::{Boards, Plant};
-use crate::error::{bail, Error, Result};
-use crate::metrics::TRANSIENT;
 use crate::plot::{bounds, equal_aspect, err, fitting_size, register_fonts, thin, Heading, P};
-use crate::scenario::Variant;
-use crate::study::Outcome;
+use nhwmm_studies::coupling::{Boards, Plant};
+use nhwmm_studies::error::{bail, Error, Result};
+use nhwmm_studies::metrics::TRANSIENT;
+use nhwmm_studies::scenario::Variant;
+use nhwmm_studies::study::Outcome;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -48,7 +48,7 @@ impl Size {
 }
 
 /// The figure of a run's variants: `case<N><suffix>.png`, the suffix of
-/// [`crate::study::run_suffix`] (`case1.png`, `case1-emulated.png`,
+/// [`nhwmm_studies::study::run_suffix`] (`case1.png`, `case1-emulated.png`,
 /// `case1-contact.png`, `case1-Kp_B10.png`, `case3-dynamic-stop20.png`, ...).
 pub fn file_name(outcomes: &[Outcome]) -> String {
     let variants: Vec<&Variant> = outcomes.iter().map(|o| &o.run.variant).collect();
@@ -56,7 +56,7 @@ pub fn file_name(outcomes: &[Outcome]) -> String {
         Some(v) => format!(
             "case{}{}.png",
             v.case.index(),
-            crate::study::run_suffix(&variants)
+            nhwmm_studies::study::run_suffix(&variants)
         ),
         None => "case.png".into(),
     }
@@ -253,7 +253,7 @@ fn draw(
     let tau_range = |late: bool| {
         let (_, _, lo, hi) = bounds(outcomes.iter().flat_map(|o| {
             let s = &o.signals;
-            let i = crate::metrics::index_at(&s.t, t_split);
+            let i = nhwmm_studies::metrics::index_at(&s.t, t_split);
             let m = s.t.len().saturating_sub(1);
             let r = if late { i.min(m)..m } else { 0..i.min(m) };
             s.tau[0][r.clone()]
@@ -490,8 +490,9 @@ fn plot_torques<DB: DrawingBackend>(
         .map_err(err)?;
     mesh(&mut chart, "t [s]", "torque [N.m]", size)?;
     // the rows of this window; the last row's torques were never applied
-    let a = crate::metrics::index_at(&s.t, times.start);
-    let m = (crate::metrics::index_at(&s.t, times.end) + 1).min(s.t.len().saturating_sub(1));
+    let a = nhwmm_studies::metrics::index_at(&s.t, times.start);
+    let m =
+        (nhwmm_studies::metrics::index_at(&s.t, times.end) + 1).min(s.t.len().saturating_sub(1));
     let n = size.points();
     for (tau, color, label) in [
         (&s.tau[0], GREEN, "tau_R (right wheel)"),
@@ -525,7 +526,7 @@ pub fn plot_slip(
     if runs.is_empty() {
         bail!("nothing to plot");
     }
-    let contact: Vec<&crate::metrics::ContactSignals> = runs
+    let contact: Vec<&nhwmm_studies::metrics::ContactSignals> = runs
         .iter()
         .map(|(o, _)| {
             o.signals.contact.as_ref().ok_or_else(|| {
@@ -555,8 +556,8 @@ pub fn plot_slip(
         let columns = root.split_evenly((1, runs.len()));
         let window = |o: &Outcome| {
             let t = &o.signals.t;
-            let a = crate::metrics::index_at(t, times.start);
-            let m = (crate::metrics::index_at(t, times.end) + 1).min(t.len());
+            let a = nhwmm_studies::metrics::index_at(t, times.start);
+            let m = (nhwmm_studies::metrics::index_at(t, times.end) + 1).min(t.len());
             a..m
         };
         let range = |f: &dyn Fn(usize) -> Vec<f64>| {

@@ -3,11 +3,11 @@
 //! font path).
 
 use crate::animate::{outline, Drawing};
-use crate::error::{Error, Result};
-use crate::simulate::Geometry;
-use crate::table::Table;
 use nhwmm_robot::kinematics::q as kq;
 use nhwmm_robot::Coords;
+use nhwmm_studies::error::{Error, Result};
+use nhwmm_studies::simulate::Geometry;
+use nhwmm_studies::table::Table;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;

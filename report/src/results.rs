@@ -1,15 +1,17 @@
 //! `nhwmm results`: runs every case study through the FMUs and writes
-//! docs/results.md (tables of [`crate::metrics`], the figures in `img/` beside it,
+//! docs/results.md (tables of [`nhwmm_studies::metrics`], the figures in `img/` beside it,
 //! and a section per claim of docs/model.md §4 saying whether our numbers agree).
 
 use crate::animate;
-use crate::coupling::{Boards, Plant, Role};
-use crate::error::{Error, Result};
 use crate::figures::{self, Size};
-use crate::master::FmuPaths;
-use crate::metrics::{index_at, max_abs, Metrics, Signals, CONVERGED, RECOVERED, TRANSIENT};
-use crate::scenario::{Case, NullSpace, Sensing};
-use crate::study::{self, Outcome, StudyOptions};
+use nhwmm_studies::coupling::{Boards, Plant, Role};
+use nhwmm_studies::error::{Error, Result};
+use nhwmm_studies::master::FmuPaths;
+use nhwmm_studies::metrics::{
+    index_at, max_abs, Metrics, Signals, CONVERGED, RECOVERED, TRANSIENT,
+};
+use nhwmm_studies::scenario::{Case, NullSpace, Sensing};
+use nhwmm_studies::study::{self, Outcome, StudyOptions};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -27,9 +29,9 @@ fn e(x: impl Into<Option<f64>>) -> String {
 
 /// The torques after the transient (every run of the report is longer than it: NaN
 /// otherwise).
-fn late_torques(t: &crate::metrics::Torques) -> [crate::metrics::TorqueStats; 4] {
+fn late_torques(t: &nhwmm_studies::metrics::Torques) -> [nhwmm_studies::metrics::TorqueStats; 4] {
     t.after_transient.unwrap_or(
-        [crate::metrics::TorqueStats {
+        [nhwmm_studies::metrics::TorqueStats {
             peak: f64::NAN,
             rms: f64::NAN,
             rate_rms: f64::NAN,
@@ -111,7 +113,11 @@ fn track_distance(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-fn wheel(m: &Metrics, f: impl Fn(&crate::metrics::TorqueStats) -> f64, late: bool) -> String {
+fn wheel(
+    m: &Metrics,
+    f: impl Fn(&nhwmm_studies::metrics::TorqueStats) -> f64,
+    late: bool,
+) -> String {
     let t = if late {
         &late_torques(&m.torques)
     } else {
@@ -282,7 +288,7 @@ pub fn write(out: &Path, fmus: &FmuPaths, emulator: Option<&Path>, contact: bool
     for (name, caption) in &images {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
-    md.push_str("\n### Animations\n\nThe robot from above (`nhwmm run` writes one per variant beside its CSV; `nhwmm animate RUN.csv` renders one from any run): the base footprint (green, centred on the CM), both wheels and the axle `d` behind the CM, the arm's two links from the look-ahead point (joint 1, blue) to the end-effector (red); the desired paths dashed, the traces so far solid, the desired points as rings; the time and both errors at the top. Geometry from nhwmm-robot's `Params` and kinematics; the footprint's length and the wheels' width are drawing constants (studies/src/animate.rs).\n\n");
+    md.push_str("\n### Animations\n\nThe robot from above (`nhwmm run` writes one per variant beside its CSV; `nhwmm animate RUN.csv` renders one from any run): the base footprint (green, centred on the CM), both wheels and the axle `d` behind the CM, the arm's two links from the look-ahead point (joint 1, blue) to the end-effector (red); the desired paths dashed, the traces so far solid, the desired points as rings; the time and both errors at the top. Geometry from nhwmm-robot's `Params` and kinematics; the footprint's length and the wheels' width are drawing constants (report/src/animate.rs).\n\n");
     for (name, caption) in &animations {
         let _ = writeln!(md, "**{caption}**\n\n![{caption}](img/{name})\n");
     }
@@ -698,7 +704,7 @@ fn claims(
             &by(&s.ideal, NullSpace::Kinematic).metrics.torques,
             &by(&s.ideal, NullSpace::Dynamic).metrics.torques,
         );
-        let r = |f: &dyn Fn(&crate::metrics::TorqueStats) -> f64, late: bool| {
+        let r = |f: &dyn Fn(&nhwmm_studies::metrics::TorqueStats) -> f64, late: bool| {
             let (a, b) = if late {
                 (&late_torques(d), &late_torques(k))
             } else {

@@ -89,10 +89,12 @@ impl Error {
 /// The studies' results.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
-/// Returns early with an [`Error::Invalid`] of the formatted message.
+/// Returns early with an [`Error::Invalid`] of the formatted message (exported for the
+/// report, nhwmm-report).
+#[macro_export]
 macro_rules! bail {
     ($($arg:tt)*) => {
         return Err($crate::error::Error::Invalid(format!($($arg)*)))
     };
 }
-pub(crate) use bail;
+pub use crate::bail;

@@ -19,6 +19,7 @@ use crate::scenario::{MasterAlgorithm, Variant};
 use crate::table::Table;
 use nhwmm_cosim::{Recorder, Slave, SlaveId, System};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Where the `.fmu` files are.
@@ -56,6 +57,15 @@ pub fn recording_limit() -> usize {
                 .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<usize>().ok())
         })
         .map_or(usize::MAX, |kb| kb.saturating_mul(1024) / 2)
+}
+
+/// A name for a new instance of the model `id` that no other instance of this process
+/// has (`NhwmmPlant#3`), so that an FMU's messages and errors name their run's
+/// instance when runs on several threads share the FMUs; the system still calls it
+/// `id` (its columns).
+pub fn instance_name(id: &str) -> String {
+    static MADE: AtomicUsize = AtomicUsize::new(0);
+    format!("{id}#{}", MADE.fetch_add(1, Ordering::Relaxed) + 1)
 }
 
 /// Where a run's FMU instances come from.
@@ -107,7 +117,7 @@ pub struct Run {
 }
 
 /// The system of `variant`: a slave per role of [`crate::coupling::Boards::step_order`]
-/// from `make` (called in step order; name the instance [`Variant::id`]), the
+/// from `make` (called in step order), named [`Variant::id`] in the system, the
 /// variant's start values (then its overrides), wired by [`crate::coupling`]. The
 /// same for imported FMUs (`nhwmm run`) and in-process models (the closed-loop tests).
 pub fn system(
@@ -117,7 +127,7 @@ pub fn system(
     let mut system = System::new();
     let mut ids = vec![];
     for &role in variant.boards.step_order() {
-        let id = system.add(make(role)?, role.timing())?;
+        let id = system.add_as(variant.id(role), make(role)?, role.timing())?;
         for (name, value) in variant.parameters(role) {
             system
                 .set_start(id, name, value)
@@ -170,7 +180,7 @@ impl Master {
         let made = system(variant, |role| match instances {
             Instances::Fresh => {
                 let fmu = paths.load(variant.id(role))?;
-                let slave = fmu.instantiate(variant.id(role), false)?;
+                let slave = fmu.instantiate(&instance_name(variant.id(role)), false)?;
                 fmus.push((role, fmu));
                 Ok(Box::new(slave))
             }

@@ -121,15 +121,18 @@ pub fn fmu(path: &Path) -> Result<Loaded> {
     Ok(Loaded { file, fmu })
 }
 
-/// An instance of `loaded` for `role`, named `name` (its model identifier), ready for `fmi2SetupExperiment`: an
-/// idle one of this thread, else a new one.
-pub fn take(loaded: &Loaded, role: Role, name: &str) -> Result<Box<dyn Slave>> {
+/// An instance of `loaded` (the model `id`) for `role`, ready for
+/// `fmi2SetupExperiment`: an idle one of this thread, else a new one, named by
+/// [`crate::master::instance_name`].
+pub fn take(loaded: &Loaded, role: Role, id: &str) -> Result<Box<dyn Slave>> {
     let key = (loaded.file.clone(), role);
     if let Some(s) = IDLE.with(|idle| idle.borrow_mut().get_mut(&key).and_then(Vec::pop)) {
         REUSES.fetch_add(1, Ordering::Relaxed);
         return Ok(s);
     }
-    let s = loaded.fmu.instantiate(name, false)?;
+    let s = loaded
+        .fmu
+        .instantiate(&crate::master::instance_name(id), false)?;
     INSTANTIATIONS.fetch_add(1, Ordering::Relaxed);
     Ok(Box::new(s))
 }

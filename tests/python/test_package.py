@@ -15,6 +15,7 @@ tools/setup.sh builds and installs the package into .venv (python/README.md).
 import csv
 import json
 import pathlib
+import re
 import subprocess
 import sys
 import threading
@@ -310,7 +311,7 @@ def test_the_contact_plant_runs_under_its_own_name(dist):
 def test_a_refused_value_names_the_fmu_and_its_call(dist):
     with pytest.raises(nhwmm.NhwmmError) as e:
         nhwmm.run(case=1, stop=0.1, dist=dist, set={"NhwmmPlant.m_c": -5.0})
-    assert str(e.value).startswith("NhwmmPlant: fmi2SetReal(")
+    assert re.match(r"NhwmmPlant#\d+: fmi2SetReal\(", str(e.value)), str(e.value)
 
 
 def test_a_missing_dist_is_named(tmp_path):

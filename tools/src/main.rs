@@ -9,7 +9,7 @@ use nhwmm_tools::simulate::{self, PlantRunOptions, Profile};
 use nhwmm_tools::study::{self, StudyOptions};
 use nhwmm_tools::table::Table;
 use nhwmm_tools::workspace::{find_manifest, Workspace};
-use nhwmm_tools::{animate, figures, master_log, model_md, package, plot, results, ssp};
+use nhwmm_tools::{animate, figures, model_md, package, plot, results, ssp};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -208,11 +208,16 @@ impl NullSpaceChoice {
 
 fn main() {
     let cli = Cli::parse();
-    master_log::init(if cli.verbose {
+    let echo = if cli.verbose {
         log::LevelFilter::Info
     } else {
         log::LevelFilter::Warn
-    });
+    };
+    // the one logger of the process: the application's (nhwmm-cosim installs none)
+    if let Err(e) = nhwmm_cosim::log::Logger::new(echo).install() {
+        eprintln!("nhwmm: error: {e}");
+        std::process::exit(1);
+    }
     if let Err(e) = run(cli) {
         eprintln!("nhwmm: error: {e:#}");
         std::process::exit(1);

@@ -411,8 +411,8 @@ fn bits(run: &master::Run) -> Vec<Vec<u64>> {
 /// the pool, so its per-process counters are this test's.
 #[test]
 fn reset_instances_run_as_fresh_ones_and_each_fmu_loads_once() {
-    // keeps the FMUs' messages for the errors
-    nhwmm_studies::master_log::init(log::LevelFilter::Off);
+    // hands the FMUs' messages to the errors (the library installs no logger)
+    let _ = nhwmm_cosim::log::Logger::new(log::LevelFilter::Off).install();
     let paths = fmus();
     let mut v = Variant::new(
         Case::of(1).unwrap(),

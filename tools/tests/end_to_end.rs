@@ -3,7 +3,6 @@
 
 use nhwmm_tools::describe;
 use nhwmm_tools::fmu::{Fmu, Value};
-use nhwmm_tools::master_log;
 use nhwmm_tools::package::{write_fmu, DESCRIPTION_SYMBOL};
 use nhwmm_tools::simulate::{self, PlantRunOptions, Profile, INPUTS};
 use nhwmm_tools::table::Table;
@@ -94,7 +93,8 @@ fn start_values_change_the_run() {
 
 #[test]
 fn saved_state_restores_into_a_new_instance() {
-    master_log::init(log::LevelFilter::Warn);
+    // the test process's logger (the first test to get here installs it)
+    let _ = nhwmm_cosim::log::Logger::new(log::LevelFilter::Warn).install();
     let fmu = Fmu::load(plant_fmu()).unwrap();
     let inputs = fmu.vrs(&INPUTS).unwrap();
     let outs: Vec<u32> = fmu
@@ -126,7 +126,8 @@ fn saved_state_restores_into_a_new_instance() {
 
 #[test]
 fn refusals_carry_the_fmu_message() {
-    master_log::init(log::LevelFilter::Off);
+    // the test process's logger (the first test to get here installs it)
+    let _ = nhwmm_cosim::log::Logger::new(log::LevelFilter::Off).install();
     let fmu = Fmu::load(plant_fmu()).unwrap();
     let mut s = fmu.instantiate("refusals", false).unwrap();
     s.setup(0.0, None).unwrap();

@@ -5,12 +5,12 @@
 //! found, their tracking, their slip, and the figures that show it.
 
 use super::{e, f3, opt_s, track_distance, Section};
-use crate::coupling::{Boards, Plant, Role};
-use crate::error::Result;
 use crate::figures::{self, Size};
-use crate::master::FmuPaths;
-use crate::scenario::{NullSpace, Sensing};
-use crate::study::{self, Outcome, StudyOptions};
+use nhwmm_studies::coupling::{Boards, Plant, Role};
+use nhwmm_studies::error::Result;
+use nhwmm_studies::master::FmuPaths;
+use nhwmm_studies::scenario::{NullSpace, Sensing};
+use nhwmm_studies::study::{self, Outcome, StudyOptions};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -307,7 +307,7 @@ pub fn section(
     };
     let _ = writeln!(
         md,
-        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`studies/src/results/contact.rs`).",
+        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`report/src/results/contact.rs`).",
         say(first(Kinematic)),
         say(first(Dynamic)),
         say(first_fail(Kinematic)),
