@@ -19,8 +19,10 @@ use model_description::ModelInfo;
 use model_description::VarType;
 use serde::{Deserialize, Serialize};
 
-/// Everything an FMU state holds.
+/// Everything an FMU state holds. (Its serde name is the schema hash's: the names of
+/// the structs in a state must differ, and models call their own `Saved`.)
 #[derive(Clone, Serialize, Deserialize)]
+#[serde(rename = "FmiLayerSaved")]
 struct Saved<M> {
     phase: Phase,
     time: f64,

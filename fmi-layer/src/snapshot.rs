@@ -48,7 +48,10 @@ struct Envelope {
 /// moved or retyped. Enums: all variants of `T` itself; of an enum inside `T`, the
 /// variants one trace reaches (serde-reflection completes nested enums only when each
 /// is traced on its own, and `T`'s are not known here), so a change within a later
-/// variant of a nested enum is not seen. Computed once per type and process.
+/// variant of a nested enum is not seen. serde-reflection names containers by their
+/// serde name alone: two structs of one name in a state are refused (`Err`, so
+/// `fmi2GetFMUstate` fails and the FMU's state tests fail). Computed once per type and
+/// process.
 pub fn schema_hash<T: DeserializeOwned + 'static>() -> Result<u64, String> {
     static HASHES: OnceLock<Mutex<HashMap<TypeId, u64>>> = OnceLock::new();
     let hashes = HASHES.get_or_init(Default::default);
