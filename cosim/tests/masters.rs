@@ -68,6 +68,11 @@ impl Model for Integrator {
 }
 
 fn system() -> System {
+    system_with(Box::new(LocalSlave::<Integrator>::new("plant").unwrap()))
+}
+
+/// The gain feeding `plant` (an integrator's interface) and fed by it.
+fn system_with(plant: Box<dyn Slave>) -> System {
     let mut s = System::new();
     let g = s
         .add(
@@ -75,12 +80,7 @@ fn system() -> System {
             Timing::Sampled,
         )
         .unwrap();
-    let p = s
-        .add(
-            Box::new(LocalSlave::<Integrator>::new("plant").unwrap()),
-            Timing::Continuous,
-        )
-        .unwrap();
+    let p = s.add(plant, Timing::Continuous).unwrap();
     s.connect(p, "y", g, "y").unwrap();
     s.connect(g, "u", p, "u").unwrap();
     s
@@ -378,23 +378,14 @@ impl Slave for Flaky {
     }
 }
 
-/// [`system`] with `plant` as the plant; runs `[0, 0.3]` at 0.1 s under `policy`:
+/// [`system_with`] `plant`; runs `[0, 0.3]` at 0.1 s under `policy`:
 /// the result, the master and the steps the plant was asked for.
 fn run_flaky(
     plant: Flaky,
     policy: OnDiscard,
 ) -> (nhwmm_cosim::Result<()>, Master, Vec<(f64, f64)>) {
     let asked = plant.steps.clone();
-    let mut s = System::new();
-    let g = s
-        .add(
-            Box::new(LocalSlave::<Gain>::new("gain").unwrap()),
-            Timing::Sampled,
-        )
-        .unwrap();
-    let p = s.add(Box::new(plant), Timing::Continuous).unwrap();
-    s.connect(p, "y", g, "y").unwrap();
-    s.connect(g, "u", p, "u").unwrap();
+    let s = system_with(Box::new(plant));
     let mut m = Master::new(s, Algorithm::GaussSeidel, 0.1, 0.3, Recorder::all())
         .unwrap()
         .on_discard(policy);
