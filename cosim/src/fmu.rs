@@ -179,10 +179,10 @@ impl Fmu {
     /// A new Co-Simulation instance called `name`; `logging_on` enables every log
     /// category (warnings and errors are always logged).
     pub fn instantiate(&self, name: &str, logging_on: bool) -> Result<FmuSlave> {
-        let (instance, messages) =
+        let (instance, since) =
             fmu_log::capture(|| self.0.import.instantiate_cs(name, false, logging_on));
         let instance = instance.map_err(|e| {
-            let why = why(messages).map_or(String::new(), |m| format!(": {m}"));
+            let why = why(since).map_or(String::new(), |m| format!(": {m}"));
             Error::Load(format!(
                 "fmi2Instantiate of {} as {name} failed ({e}){why}",
                 self.model_identifier()
@@ -205,7 +205,8 @@ impl Fmu {
 }
 
 /// What an FMU logged during a call, as one text (`None`: nothing).
-fn why(messages: Vec<String>) -> Option<String> {
+fn why(since: fmu_log::Since) -> Option<String> {
+    let messages = since.messages();
     (!messages.is_empty()).then(|| messages.join("; "))
 }
 
@@ -251,18 +252,18 @@ impl FmuSlave {
         f: impl FnOnce(&mut InstanceCS) -> Result<T, Fmi2Error>,
     ) -> Result<T> {
         let instance = &mut self.instance;
-        let (r, messages) = fmu_log::capture(|| f(instance));
+        let (r, since) = fmu_log::capture(|| f(instance));
         r.map_err(|e| match e {
             Fmi2Error::Discard => Error::Discarded {
                 instance: self.name.clone(),
                 call: what(),
-                why: why(messages),
+                why: why(since),
             },
             e => Error::Call {
                 instance: self.name.clone(),
                 call: what(),
                 status: e.to_string(),
-                why: why(messages),
+                why: why(since),
             },
         })
     }

@@ -9,46 +9,59 @@
 //!
 //! A message belongs to the call it was logged in: an FMU logs from inside the call
 //! that the master made on this thread (FMI 2.0 section 2.1.5), so each slave wraps
-//! its FMI calls in [`capture`], which collects on this thread what is delivered
-//! meanwhile; a failed call's error carries it ([`crate::Error::Call`]'s `why`). Runs
-//! on other threads, with instances of the same name or not, never see each other's
-//! messages.
+//! its FMI calls in [`capture`]; what was delivered on this thread during a call that
+//! failed goes into its error ([`crate::Error::Call`]'s `why`). Runs on other
+//! threads, with instances of the same name or not, never see each other's messages.
 
 use log::{Level, LevelFilter, Log, Metadata, Record};
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
+use std::collections::VecDeque;
+
+/// How many of the last messages a thread keeps for [`Since::messages`].
+pub const KEPT: usize = 64;
+
+/// This thread's last [`KEPT`] delivered messages, numbered in order.
+struct Recent {
+    next: Cell<u64>,
+    kept: RefCell<VecDeque<(u64, String)>>,
+}
 
 thread_local! {
-    /// The messages of the call running on this thread (none outside [`capture`]).
-    static CAPTURED: RefCell<Option<Vec<String>>> = const { RefCell::new(None) };
-}
-
-/// Runs `call` (one FMI call of a slave) and returns its result with the messages the
-/// FMU logged meanwhile at a level other than Info (warnings, discards, errors), in
-/// order. Nested captures each keep their own messages. Allocates nothing unless a
-/// message arrives.
-pub fn capture<T>(call: impl FnOnce() -> T) -> (T, Vec<String>) {
-    let mut scope = Scope(Some(CAPTURED.with(|c| c.replace(Some(Vec::new())))));
-    let result = call();
-    (result, scope.end())
-}
-
-/// The capture of one call; what was captured around it is put back when it ends,
-/// also if the call unwinds.
-struct Scope(Option<Option<Vec<String>>>);
-
-impl Scope {
-    fn end(&mut self) -> Vec<String> {
-        match self.0.take() {
-            Some(outer) => CAPTURED.with(|c| c.replace(outer)).unwrap_or_default(),
-            None => Vec::new(),
+    static RECENT: Recent = const {
+        Recent {
+            next: Cell::new(0),
+            kept: RefCell::new(VecDeque::new()),
         }
+    };
+}
+
+/// Where a call began in this thread's messages ([`capture`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Since(u64);
+
+impl Since {
+    /// The messages delivered on this thread since the call began, in order (the last
+    /// [`KEPT`] of them): read right after the call, what the FMU logged during it.
+    pub fn messages(self) -> Vec<String> {
+        RECENT.with(|r| {
+            r.kept
+                .borrow()
+                .iter()
+                .filter(|(n, _)| *n >= self.0)
+                .map(|(_, m)| m.clone())
+                .collect()
+        })
     }
 }
 
-impl Drop for Scope {
-    fn drop(&mut self) {
-        self.end();
-    }
+/// Runs `call` (one FMI call of a slave) and returns its result with where it began,
+/// so that [`Since::messages`] gives what the FMU logged during it at a level other
+/// than Info (warnings, discards, errors). Costs a read of a thread-local counter:
+/// the master's stepping loop calls it for every FMI call, and reads the messages
+/// only of a call that failed.
+pub fn capture<T>(call: impl FnOnce() -> T) -> (T, Since) {
+    let since = Since(RECENT.with(|r| r.next.get()));
+    (call(), since)
 }
 
 /// Whether `record` is an FMU's message forwarded by rust-fmi.
@@ -56,18 +69,23 @@ pub fn is_from_fmu(record: &Record) -> bool {
     record.module_path() == Some("logger")
 }
 
-/// Gives an FMU's record to the slave whose call is running on this thread
-/// ([`capture`]); returns whether it was one. For an application's own logger:
+/// Keeps an FMU's record for the call running on this thread ([`capture`]); returns
+/// whether it was one. For an application's own logger:
 /// call it first from [`Log::log`], then show the record as the application likes.
 pub fn deliver(record: &Record) -> bool {
     if !is_from_fmu(record) {
         return false;
     }
     if record.level() != Level::Info {
-        CAPTURED.with(|c| {
-            if let Some(messages) = c.borrow_mut().as_mut() {
-                messages.push(unescape(&record.args().to_string()));
+        let text = unescape(&record.args().to_string());
+        RECENT.with(|r| {
+            let n = r.next.get();
+            r.next.set(n + 1);
+            let mut kept = r.kept.borrow_mut();
+            if kept.len() == KEPT {
+                kept.pop_front();
             }
+            kept.push_back((n, text));
         });
     }
     true
@@ -153,9 +171,12 @@ mod tests {
     }
 
     #[test]
-    fn a_call_captures_what_is_delivered_during_it_on_its_thread() {
-        let ((), outside) = capture(|| ());
-        assert!(outside.is_empty());
+    fn a_call_gets_what_was_delivered_during_it_on_its_thread() {
+        let ((), before) =
+            capture(|| fmu_record(Level::Warn, "an earlier call's", |r| _ = deliver(r)));
+        assert_eq!(before.messages(), ["an earlier call's"]);
+        let ((), nothing) = capture(|| ());
+        assert!(nothing.messages().is_empty());
         let (inner, outer) = capture(|| {
             fmu_record(Level::Warn, "first ##1", |r| assert!(deliver(r)));
             let ((), inner) = capture(|| fmu_record(Level::Error, "nested", |r| _ = deliver(r)));
@@ -165,17 +186,24 @@ mod tests {
             std::thread::spawn(|| {
                 let ((), theirs) =
                     capture(|| fmu_record(Level::Error, "theirs", |r| _ = deliver(r)));
-                assert_eq!(theirs, ["theirs"]);
+                assert_eq!(theirs.messages(), ["theirs"]);
             })
             .join()
             .unwrap();
-            inner
+            inner.messages()
         });
-        assert_eq!(inner, ["nested"]);
-        assert_eq!(outer, ["first #1", "discarded"]);
-        // outside a capture a record is delivered to no one
-        fmu_record(Level::Error, "lost", |r| assert!(deliver(r)));
+        assert_eq!(inner, ["nested", "discarded"]);
+        assert_eq!(outer.messages(), ["first #1", "nested", "discarded"]);
         let not_fmu = Record::builder().args(format_args!("x")).build();
         assert!(!deliver(&not_fmu));
+        // a call that logs more than KEPT messages keeps its last KEPT
+        let ((), many) = capture(|| {
+            for k in 0..KEPT + 3 {
+                fmu_record(Level::Warn, &k.to_string(), |r| _ = deliver(r));
+            }
+        });
+        let many = many.messages();
+        assert_eq!(many.len(), KEPT);
+        assert_eq!(many[0], "3");
     }
 }
