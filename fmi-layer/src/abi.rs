@@ -1,4 +1,6 @@
-//! The C ABI of FMI 2.0 Co-Simulation, generic over the model. Each function checks
+//! The C ABI of FMI 2.0 (Co-Simulation and Model Exchange), generic over the model:
+//! one function per entry of the table ([`crate::fmi2_functions!`]), of the same
+//! arguments. Each function checks
 //! its pointers, turns them into slices, runs the call's safe semantics in
 //! [`Instance`] under `catch_unwind` so no panic crosses the C boundary, and returns
 //! a status, logging why whenever it is not `fmi2OK`.
@@ -10,7 +12,7 @@
 use crate::ffi::*;
 use crate::instance::{CallResult, Instance};
 use crate::logger::{to_cstring, Logger};
-use crate::machine::Call;
+use crate::machine::{Call, Interface};
 use crate::model::{described, Model};
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -109,18 +111,27 @@ unsafe fn string_arg<'a>(s: fmi2String) -> Option<&'a str> {
 }
 
 /// `fmi2GetTypesPlatform`: `"default"`, the platform types of [`crate::ffi`].
-pub fn get_types_platform() -> *const c_char {
+///
+/// # Safety
+/// None needed (`unsafe` as every function of the table).
+pub unsafe fn get_types_platform<M>() -> *const c_char {
     c"default".as_ptr()
 }
 
 /// `fmi2GetVersion`: `"2.0"`.
-pub fn get_version() -> *const c_char {
+///
+/// # Safety
+/// None needed (`unsafe` as every function of the table).
+pub unsafe fn get_version<M>() -> *const c_char {
     c"2.0".as_ptr()
 }
 
 /// `nhwmmModelDescription` (the project's own export): the modelDescription.xml of
 /// `M`, NUL-terminated, or null if its declaration is invalid.
-pub fn model_description_xml<M: Model>() -> *const c_char {
+///
+/// # Safety
+/// None needed (`unsafe` as every function of the table).
+pub unsafe fn model_description_xml<M: Model>() -> *const c_char {
     catch_unwind(|| match described::<M>() {
         Ok(d) => d.xml_c.as_ptr(),
         Err(_) => std::ptr::null(),
@@ -185,11 +196,19 @@ pub unsafe fn instantiate<M: Model>(
             Some("") => return refuse("instanceName is empty".into()),
             Some(_) => {}
         }
-        if fmu_type != fmi2CoSimulation {
+        let interface = if fmu_type == fmi2CoSimulation {
+            Interface::CoSimulation
+        } else if fmu_type != fmi2ModelExchange {
             return refuse(format!(
-                "{identifier} is a Co-Simulation FMU only; fmuType {fmu_type} requested (fmi2CoSimulation = 1)"
+                "fmuType {fmu_type} is neither fmi2ModelExchange (0) nor fmi2CoSimulation (1)"
             ));
-        }
+        } else if described.model_exchange() {
+            Interface::ModelExchange
+        } else {
+            return refuse(format!(
+                "{identifier} is a Co-Simulation FMU only; fmuType fmi2ModelExchange (0) requested"
+            ));
+        };
         match unsafe { string_arg(guid) } {
             Some(g) if g == described.guid => {}
             Some(g) => {
@@ -214,7 +233,7 @@ pub unsafe fn instantiate<M: Model>(
             ),
             None => return refuse("fmuResourceLocation is not valid UTF-8".into()),
         }
-        let instance = Instance::<M>::new(described, logger);
+        let instance = Instance::<M>::for_interface(described, logger, interface);
         instance.logger().call_now(|| {
             format!(
                 "fmi2Instantiate({}, {identifier})",
@@ -572,7 +591,7 @@ pub unsafe fn set_fmu_state<M: Model>(c: fmi2Component, state: fmi2FMUstate) -> 
 pub unsafe fn free_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2FreeFMUstate", |comp| {
-            comp.instance.require(Call::FreeFmuState)?;
+            comp.instance.require(Call::FreeFMUstate)?;
             if state.is_null() {
                 return Err("FMUstate is a null pointer".into());
             }
@@ -598,7 +617,7 @@ pub unsafe fn serialized_fmu_state_size<M: Model>(
 ) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2SerializedFMUstateSize", |comp| {
-            comp.instance.require(Call::SerializedFmuStateSize)?;
+            comp.instance.require(Call::SerializedFMUstateSize)?;
             if size.is_null() {
                 return Err("size is a null pointer".into());
             }
@@ -620,7 +639,7 @@ pub unsafe fn serialize_fmu_state<M: Model>(
 ) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2SerializeFMUstate", |comp| {
-            comp.instance.require(Call::SerializeFmuState)?;
+            comp.instance.require(Call::SerializeFMUstate)?;
             let bytes = state_bytes(state)?;
             if size < bytes.len() {
                 return Err(format!(
@@ -650,12 +669,16 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
 ) -> fmi2Status {
     unsafe {
         with::<M>(c, "fmi2DeSerializeFMUstate", |comp| {
-            comp.instance.require(Call::DeSerializeFmuState)?;
+            comp.instance.require(Call::DeSerializeFMUstate)?;
             if state.is_null() {
                 return Err("FMUstate is a null pointer".into());
             }
             let bytes = slice(bytes as *const u8, size, "serializedState")?;
-            let mut probe = Instance::<M>::new(comp.instance.described, Logger::silent());
+            let mut probe = Instance::<M>::for_interface(
+                comp.instance.described,
+                Logger::silent(),
+                comp.instance.interface(),
+            );
             probe.restore_state(bytes)?;
             // A state the master passes back is overwritten in place (as
             // fmi2GetFMUstate does), so a loop of calls holds one state, not many.
@@ -691,7 +714,15 @@ unsafe fn unsupported<M: Model>(c: fmi2Component, call: Call, why: &'static str)
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn get_directional_derivative<M: Model>(
+    c: fmi2Component,
+    _unknowns: *const fmi2ValueReference,
+    _n_unknowns: usize,
+    _knowns: *const fmi2ValueReference,
+    _n_knowns: usize,
+    _dv_known: *const fmi2Real,
+    _dv_unknown: *mut fmi2Real,
+) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -705,7 +736,13 @@ pub unsafe fn get_directional_derivative<M: Model>(c: fmi2Component) -> fmi2Stat
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn set_real_input_derivatives<M: Model>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _n: usize,
+    _order: *const fmi2Integer,
+    _v: *const fmi2Real,
+) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -719,7 +756,13 @@ pub unsafe fn set_real_input_derivatives<M: Model>(c: fmi2Component) -> fmi2Stat
 ///
 /// # Safety
 /// See the module documentation.
-pub unsafe fn get_real_output_derivatives<M: Model>(c: fmi2Component) -> fmi2Status {
+pub unsafe fn get_real_output_derivatives<M: Model>(
+    c: fmi2Component,
+    _vr: *const fmi2ValueReference,
+    _n: usize,
+    _order: *const fmi2Integer,
+    _v: *mut fmi2Real,
+) -> fmi2Status {
     unsafe {
         unsupported::<M>(
             c,
@@ -767,14 +810,15 @@ pub unsafe fn do_step<M: Model>(
 /// for a synchronous slave; the others return `fmi2Discard` as the standard says.
 unsafe fn status_query<M: Model, T>(
     c: fmi2Component,
-    call: &str,
+    call: Call,
     kind: fmi2StatusKind,
     out: *mut T,
     answer: impl FnOnce(&Instance<M>, fmi2StatusKind) -> Option<T>,
 ) -> fmi2Status {
+    let name = call.name();
     unsafe {
-        with_status::<M>(c, call, |comp| {
-            comp.instance.require(Call::GetStatus)?;
+        with_status::<M>(c, name, |comp| {
+            comp.instance.require(call)?;
             if out.is_null() {
                 return Err("the output argument is a null pointer".into());
             }
@@ -786,7 +830,7 @@ unsafe fn status_query<M: Model, T>(
                 None => {
                     comp.instance.logger().status(
                         Status::Discard,
-                        &format!("{call}: status kind {kind} is not available: no step is pending"),
+                        &format!("{name}: status kind {kind} is not available: no step is pending"),
                     );
                     Ok(Status::Discard)
                 }
@@ -804,7 +848,7 @@ pub unsafe fn get_status<M: Model>(
     kind: fmi2StatusKind,
     out: *mut fmi2Status,
 ) -> fmi2Status {
-    unsafe { status_query::<M, fmi2Status>(c, "fmi2GetStatus", kind, out, |_, _| None) }
+    unsafe { status_query::<M, fmi2Status>(c, Call::GetStatus, kind, out, |_, _| None) }
 }
 
 /// `fmi2GetRealStatus`: only `fmi2LastSuccessfulTime`.
@@ -817,7 +861,7 @@ pub unsafe fn get_real_status<M: Model>(
     out: *mut fmi2Real,
 ) -> fmi2Status {
     unsafe {
-        status_query::<M, fmi2Real>(c, "fmi2GetRealStatus", kind, out, |i, k| {
+        status_query::<M, fmi2Real>(c, Call::GetRealStatus, kind, out, |i, k| {
             (k == fmi2LastSuccessfulTime).then(|| i.last_successful_time().unwrap_or(f64::NAN))
         })
     }
@@ -832,7 +876,7 @@ pub unsafe fn get_integer_status<M: Model>(
     kind: fmi2StatusKind,
     out: *mut fmi2Integer,
 ) -> fmi2Status {
-    unsafe { status_query::<M, fmi2Integer>(c, "fmi2GetIntegerStatus", kind, out, |_, _| None) }
+    unsafe { status_query::<M, fmi2Integer>(c, Call::GetIntegerStatus, kind, out, |_, _| None) }
 }
 
 /// `fmi2GetBooleanStatus`: only `fmi2Terminated` (always false).
@@ -845,7 +889,7 @@ pub unsafe fn get_boolean_status<M: Model>(
     out: *mut fmi2Boolean,
 ) -> fmi2Status {
     unsafe {
-        status_query::<M, fmi2Boolean>(c, "fmi2GetBooleanStatus", kind, out, |_, k| {
+        status_query::<M, fmi2Boolean>(c, Call::GetBooleanStatus, kind, out, |_, k| {
             // the slave never asks to end the simulation early
             (k == fmi2Terminated).then_some(fmi2False)
         })
@@ -861,5 +905,198 @@ pub unsafe fn get_string_status<M: Model>(
     kind: fmi2StatusKind,
     out: *mut fmi2String,
 ) -> fmi2Status {
-    unsafe { status_query::<M, fmi2String>(c, "fmi2GetStringStatus", kind, out, |_, _| None) }
+    unsafe { status_query::<M, fmi2String>(c, Call::GetStringStatus, kind, out, |_, _| None) }
+}
+
+/// Runs `f` with the `n` reals at `ptr` (read-only), on the instance behind `c`.
+unsafe fn with_reals<M: Model>(
+    c: fmi2Component,
+    call: Call,
+    ptr: *const fmi2Real,
+    n: usize,
+    f: impl FnOnce(&mut Instance<M>, &[f64]) -> CallResult,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, call.name(), |comp| {
+            let xs = slice(ptr, n, "the array")?;
+            f(&mut comp.instance, xs)
+        })
+    }
+}
+
+/// Runs `f` with the `n` reals at `ptr` to fill, on the instance behind `c`.
+unsafe fn with_reals_mut<M: Model>(
+    c: fmi2Component,
+    call: Call,
+    ptr: *mut fmi2Real,
+    n: usize,
+    f: impl FnOnce(&mut Instance<M>, &mut [f64]) -> CallResult,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, call.name(), |comp| {
+            let xs = slice_mut(ptr, n, "the array")?;
+            f(&mut comp.instance, xs)
+        })
+    }
+}
+
+simple_call!(
+    /// `fmi2EnterEventMode` (Model Exchange).
+    enter_event_mode,
+    "fmi2EnterEventMode",
+    enter_event_mode
+);
+simple_call!(
+    /// `fmi2EnterContinuousTimeMode` (Model Exchange).
+    enter_continuous_time_mode,
+    "fmi2EnterContinuousTimeMode",
+    enter_continuous_time_mode
+);
+
+/// `fmi2NewDiscreteStates` (Model Exchange): no discrete states; the next time event.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn new_discrete_states<M: Model>(
+    c: fmi2Component,
+    info: *mut fmi2EventInfo,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2NewDiscreteStates", |comp| {
+            comp.instance
+                .logger()
+                .call(|| "fmi2NewDiscreteStates".into());
+            if info.is_null() {
+                return Err("fmi2EventInfo is a null pointer".into());
+            }
+            *info = comp.instance.new_discrete_states()?;
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2CompletedIntegratorStep` (Model Exchange): never asks for an event or to stop.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn completed_integrator_step<M: Model>(
+    c: fmi2Component,
+    _no_prior: fmi2Boolean,
+    enter_event_mode: *mut fmi2Boolean,
+    terminate: *mut fmi2Boolean,
+) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2CompletedIntegratorStep", |comp| {
+            if enter_event_mode.is_null() || terminate.is_null() {
+                return Err("enterEventMode or terminateSimulation is a null pointer".into());
+            }
+            let (event, stop) = comp.instance.completed_integrator_step()?;
+            *enter_event_mode = fmi2Boolean::from(event);
+            *terminate = fmi2Boolean::from(stop);
+            Ok(())
+        })
+    }
+}
+
+/// `fmi2SetTime` (Model Exchange).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_time<M: Model>(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    unsafe {
+        with::<M>(c, "fmi2SetTime", |comp| {
+            comp.instance
+                .logger()
+                .call(|| format!("fmi2SetTime({time})"));
+            comp.instance.set_time(time)
+        })
+    }
+}
+
+/// `fmi2SetContinuousStates` (Model Exchange).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn set_continuous_states<M: Model>(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    n: usize,
+) -> fmi2Status {
+    unsafe {
+        with_reals::<M>(
+            c,
+            Call::SetContinuousStates,
+            x,
+            n,
+            Instance::set_continuous_states,
+        )
+    }
+}
+
+/// `fmi2GetDerivatives` (Model Exchange).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_derivatives<M: Model>(
+    c: fmi2Component,
+    dx: *mut fmi2Real,
+    n: usize,
+) -> fmi2Status {
+    unsafe { with_reals_mut::<M>(c, Call::GetDerivatives, dx, n, Instance::get_derivatives) }
+}
+
+/// `fmi2GetEventIndicators` (Model Exchange): there are none.
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_event_indicators<M: Model>(
+    c: fmi2Component,
+    z: *mut fmi2Real,
+    n: usize,
+) -> fmi2Status {
+    unsafe {
+        with_reals_mut::<M>(c, Call::GetEventIndicators, z, n, |i, z| {
+            i.get_event_indicators(z)
+        })
+    }
+}
+
+/// `fmi2GetContinuousStates` (Model Exchange).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_continuous_states<M: Model>(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    n: usize,
+) -> fmi2Status {
+    unsafe {
+        with_reals_mut::<M>(
+            c,
+            Call::GetContinuousStates,
+            x,
+            n,
+            Instance::get_continuous_states,
+        )
+    }
+}
+
+/// `fmi2GetNominalsOfContinuousStates` (Model Exchange).
+///
+/// # Safety
+/// See the module documentation.
+pub unsafe fn get_nominals_of_continuous_states<M: Model>(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    n: usize,
+) -> fmi2Status {
+    unsafe {
+        with_reals_mut::<M>(
+            c,
+            Call::GetNominalsOfContinuousStates,
+            x_nominal,
+            n,
+            Instance::get_nominals_of_continuous_states,
+        )
+    }
 }

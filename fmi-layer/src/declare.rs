@@ -70,6 +70,9 @@ macro_rules! __handle_type {
     (calculated_parameter_real) => {
         $crate::declare::RealVar
     };
+    (derivative_real) => {
+        $crate::declare::RealVar
+    };
     (input_integer) => {
         $crate::declare::IntVar
     };

@@ -37,7 +37,7 @@ pub const fmi2True: fmi2Boolean = 1;
 /// `fmi2False`: the C representation of false.
 pub const fmi2False: fmi2Boolean = 0;
 
-/// `fmi2ModelExchange`: the Model Exchange interface (refused: these FMUs are Co-Simulation only).
+/// `fmi2ModelExchange`: the Model Exchange interface (FMI 2.0 §3).
 pub const fmi2ModelExchange: fmi2Type = 0;
 /// `fmi2CoSimulation`: the Co-Simulation interface.
 pub const fmi2CoSimulation: fmi2Type = 1;
@@ -82,6 +82,24 @@ pub struct fmi2CallbackFunctions {
     pub stepFinished: fmi2StepFinished,
     /// The master's pointer, passed back as the first argument of `logger` and `stepFinished`.
     pub componentEnvironment: fmi2ComponentEnvironment,
+}
+
+/// `fmi2EventInfo`: what `fmi2NewDiscreteStates` reports (Model Exchange, FMI 2.0 §3.2.2).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct fmi2EventInfo {
+    /// Another `fmi2NewDiscreteStates` is needed (an event iteration).
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    /// The model asks to end the simulation.
+    pub terminateSimulation: fmi2Boolean,
+    /// The nominals of the continuous states changed.
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    /// The values of the continuous states changed (the solver must restart).
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    /// Whether [`Self::nextEventTime`] holds the next time event.
+    pub nextEventTimeDefined: fmi2Boolean,
+    /// The time of the next time event, if [`Self::nextEventTimeDefined`].
+    pub nextEventTime: fmi2Real,
 }
 
 /// The FMI 2.0 status codes.

@@ -11,7 +11,7 @@
 
 use crate::ffi::Status;
 use crate::logger::Logger;
-use crate::machine::{Call, Phase};
+use crate::machine::{Call, Interface, Phase};
 use crate::model::{Described, Model};
 use crate::snapshot;
 use crate::values::{check_bounds, check_set, lookup, StepBackup, StepSettable, Value, Values};
@@ -35,6 +35,7 @@ struct Saved<M> {
 pub struct Instance<M: Model> {
     pub(crate) described: &'static Described,
     pub(crate) logger: Logger,
+    interface: Interface,
     phase: Phase,
     time: f64,
     start_time: f64,
@@ -43,6 +44,12 @@ pub struct Instance<M: Model> {
     model: Option<M>,
     /// outputs computed for reads in initialization mode are stale after a set
     init_outputs_stale: bool,
+    /// reads must refresh the values first (initialization mode; Model Exchange
+    /// after a change of time, states or inputs); false on the per-step path of
+    /// Co-Simulation, whose steps write the outputs
+    refresh_needed: bool,
+    /// the derivatives' buffer (one per continuous state), so reading them allocates nothing
+    dx: Vec<f64>,
     /// the values a step can write ([`Described::step_written`]) and the model
     /// before the running step, to undo a non-finite one; reused from step to step
     /// (`clone_from`), so a step allocates nothing here
@@ -57,8 +64,21 @@ impl<M: Model> Instance<M> {
     /// A new instance in [`Phase::Instantiated`], with the declaration's start values
     /// (as after `fmi2Instantiate`).
     pub fn new(described: &'static Described, logger: Logger) -> Self {
+        Self::for_interface(described, logger, Interface::CoSimulation)
+    }
+
+    /// [`Self::new`] for `interface` (`fmi2Instantiate`'s `fmuType`); the caller
+    /// checks that the model provides it ([`Described::model_exchange`]).
+    pub fn for_interface(
+        described: &'static Described,
+        logger: Logger,
+        interface: Interface,
+    ) -> Self {
         let values = Values::from_starts(&described.info);
         Self {
+            interface,
+            refresh_needed: true,
+            dx: vec![0.0; described.derivatives.len()],
             backup_values: StepBackup::new(&described.step_written),
             backup_model: None,
             values,
@@ -93,8 +113,20 @@ impl<M: Model> Instance<M> {
         &mut self.logger
     }
 
+    /// The interface the instance was made for.
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
     /// Refuses `call` unless the state machine allows it now.
     pub fn require(&self, call: Call) -> CallResult {
+        if !call.serves(self.interface) {
+            return Err(format!(
+                "{} is not a function of {}, the interface this instance was made for",
+                call.name(),
+                self.interface.name()
+            ));
+        }
         if call.allowed_in(self.phase) {
             Ok(())
         } else {
@@ -133,6 +165,7 @@ impl<M: Model> Instance<M> {
     pub fn enter_initialization_mode(&mut self) -> CallResult {
         self.require(Call::EnterInitializationMode)?;
         self.phase = Phase::InitializationMode;
+        self.refresh_needed = true;
         Ok(())
     }
 
@@ -152,7 +185,11 @@ impl<M: Model> Instance<M> {
         self.values = values;
         self.model = Some(model);
         self.time = self.start_time;
-        self.phase = Phase::StepComplete;
+        (self.phase, self.refresh_needed) = match self.interface {
+            Interface::CoSimulation => (Phase::StepComplete, false),
+            // the derivatives' variables are computed at the first read
+            Interface::ModelExchange => (Phase::EventMode, true),
+        };
         Ok(())
     }
 
@@ -166,9 +203,10 @@ impl<M: Model> Instance<M> {
     /// `fmi2Reset`: a new instance with the start values, keeping the logger.
     pub fn reset(&mut self) -> CallResult {
         self.require(Call::Reset)?;
-        *self = Self::new(
+        *self = Self::for_interface(
             self.described,
             std::mem::replace(&mut self.logger, Logger::silent()),
+            self.interface,
         );
         Ok(())
     }
@@ -180,8 +218,17 @@ impl<M: Model> Instance<M> {
             return;
         }
         let mut scratch = self.values.clone();
-        match M::configure(&mut scratch, self.start_time, &self.logger) {
-            Ok(_) => self.values = scratch,
+        let configured = M::configure(&mut scratch, self.start_time, &self.logger);
+        match configured.and_then(|m| {
+            write_derivatives(
+                self.described,
+                &m,
+                &mut scratch,
+                self.start_time,
+                &mut self.dx,
+            )
+        }) {
+            Ok(()) => self.values = scratch,
             Err(e) => self.logger.warning(&format!(
                 "initial outputs cannot be computed yet ({e}); returning the previous values"
             )),
@@ -189,21 +236,50 @@ impl<M: Model> Instance<M> {
         self.init_outputs_stale = false;
     }
 
+    /// After initialization: in Model Exchange the outputs at the current time and
+    /// continuous states (once per change); in either interface the derivatives'
+    /// variables, if `vrs` asks for one, at the current state.
+    fn refresh_continuous(&mut self, vrs: &[u32]) -> CallResult {
+        let Some(model) = self.model.as_mut() else {
+            return Ok(());
+        };
+        if self.phase == Phase::InitializationMode {
+            return Ok(());
+        }
+        if self.refresh_needed && self.interface == Interface::ModelExchange {
+            model.update_outputs(&mut self.values, self.time)?;
+        }
+        self.refresh_needed = false;
+        let first = self.described.first_derivative;
+        if vrs.iter().any(|vr| *vr as usize >= first) {
+            write_derivatives(
+                self.described,
+                model,
+                &mut self.values,
+                self.time,
+                &mut self.dx,
+            )?;
+        }
+        Ok(())
+    }
+
     /// Reads every `vr` into `out` with `pick`, refusing the whole call if one is
     /// bad. Outside initialization mode (nothing to refresh) `read_all` reads and
     /// checks in one pass first (the per-step path): a refused read may have filled
     /// slots before the bad `vr` (FMI 2.0 leaves the outputs of a failed call
     /// undefined) and changes nothing in the instance.
+    #[allow(clippy::too_many_arguments)]
     fn get<T>(
         &mut self,
+        call: Call,
         vrs: &[u32],
         out: &mut [T],
         ty: VarType,
         read_all: impl Fn(&Values, &[u32], &mut [T]) -> bool,
         pick: impl Fn(&Values, u32) -> Option<T>,
     ) -> CallResult {
-        self.require(Call::Get)?;
-        if self.phase != Phase::InitializationMode && read_all(&self.values, vrs, out) {
+        self.require(call)?;
+        if !self.refresh_needed && read_all(&self.values, vrs, out) {
             return Ok(());
         }
         for vr in vrs {
@@ -214,6 +290,7 @@ impl<M: Model> Instance<M> {
         }
         // only once the call is known to be valid, so a refused read changes nothing
         self.refresh_initial_outputs();
+        self.refresh_continuous(vrs)?;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
             if let Some(x) = pick(&self.values, *vr) {
                 *slot = x;
@@ -224,7 +301,16 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2GetReal`: refuses the whole call if one `vr` is not a Real.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
-        self.get(vrs, out, VarType::Real, Values::reals_into, Values::real_at)
+        // the derivatives' variables, last in the table, are computed when read
+        let eager = self.described.first_derivative;
+        self.get(
+            Call::GetReal,
+            vrs,
+            out,
+            VarType::Real,
+            |v, vrs, out| v.reals_into(vrs, out, eager),
+            Values::real_at,
+        )
     }
 
     /// `fmi2GetInteger`: refuses the whole call if one `vr` is not an Integer.
@@ -234,6 +320,7 @@ impl<M: Model> Instance<M> {
             _ => None,
         };
         self.get(
+            Call::GetInteger,
             vrs,
             out,
             VarType::Integer,
@@ -250,6 +337,7 @@ impl<M: Model> Instance<M> {
             _ => None,
         };
         self.get(
+            Call::GetBoolean,
             vrs,
             out,
             VarType::Boolean,
@@ -265,6 +353,7 @@ impl<M: Model> Instance<M> {
             _ => None,
         };
         self.get(
+            Call::GetString,
             vrs,
             out,
             VarType::String,
@@ -277,8 +366,10 @@ impl<M: Model> Instance<M> {
     /// changes nothing. When stepping, `fast` may accept a value from the
     /// precomputed [`StepSettable`] (the verdicts of `check_set` and `check`);
     /// whatever it does not accept goes through `check_set` and `check`.
+    #[allow(clippy::too_many_arguments)]
     fn set<T: Copy>(
         &mut self,
+        call: Call,
         vrs: &[u32],
         xs: &[T],
         ty: VarType,
@@ -286,7 +377,7 @@ impl<M: Model> Instance<M> {
         check: impl Fn(&model_description::VarDecl, T) -> CallResult,
         write: impl Fn(&mut Values, u32, T),
     ) -> CallResult {
-        self.require(Call::Set)?;
+        self.require(call)?;
         let info = &self.described.info;
         let table: &[Option<StepSettable>] = if self.phase == Phase::StepComplete {
             &self.described.step_settable
@@ -304,6 +395,7 @@ impl<M: Model> Instance<M> {
             write(&mut self.values, *vr, *x);
         }
         self.init_outputs_stale = true;
+        self.refresh_needed |= self.interface == Interface::ModelExchange;
         Ok(())
     }
 
@@ -329,6 +421,7 @@ impl<M: Model> Instance<M> {
             }
         }
         self.set(
+            Call::SetReal,
             vrs,
             xs,
             VarType::Real,
@@ -342,6 +435,7 @@ impl<M: Model> Instance<M> {
     /// otherwise nothing is written.
     pub fn set_integer(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
         self.set(
+            Call::SetInteger,
             vrs,
             xs,
             VarType::Integer,
@@ -354,6 +448,7 @@ impl<M: Model> Instance<M> {
     /// Booleans in the C representation: any nonzero value is true.
     pub fn set_boolean(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
         self.set(
+            Call::SetBoolean,
             vrs,
             xs,
             VarType::Boolean,
@@ -366,6 +461,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetString`: each variable must be settable now; otherwise nothing is written.
     pub fn set_string(&mut self, vrs: &[u32], xs: &[&str]) -> CallResult {
         self.set(
+            Call::SetString,
             vrs,
             xs,
             VarType::String,
@@ -450,9 +546,143 @@ impl<M: Model> Instance<M> {
         }
     }
 
+    /// The model, or in initialization mode (none yet) one configured from the
+    /// current values on a scratch copy.
+    fn model_now(&self) -> CallResult<std::borrow::Cow<'_, M>> {
+        match &self.model {
+            Some(m) => Ok(std::borrow::Cow::Borrowed(m)),
+            None => {
+                let mut scratch = self.values.clone();
+                M::configure(&mut scratch, self.start_time, &self.logger)
+                    .map(std::borrow::Cow::Owned)
+            }
+        }
+    }
+
+    /// The running model (after initialization), or why not.
+    fn running_model(&mut self) -> CallResult<&mut M> {
+        self.model
+            .as_mut()
+            .ok_or_else(|| "the model was not initialized".to_string())
+    }
+
+    /// Refuses an array of `n` elements where the model has one per continuous state.
+    fn check_states_len(&self, n: usize, what: &str) -> CallResult {
+        let want = self.described.derivatives.len();
+        if n == want {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} has {n} elements; the model has {want} continuous states"
+            ))
+        }
+    }
+
+    /// `fmi2EnterEventMode`.
+    pub fn enter_event_mode(&mut self) -> CallResult {
+        self.require(Call::EnterEventMode)?;
+        self.phase = Phase::EventMode;
+        Ok(())
+    }
+
+    /// `fmi2NewDiscreteStates`: the model has no discrete states, so one call ends
+    /// the event iteration; it reports the next time event ([`Model::next_time_event`]).
+    pub fn new_discrete_states(&mut self) -> CallResult<crate::ffi::fmi2EventInfo> {
+        self.require(Call::NewDiscreteStates)?;
+        let t = self.time;
+        let next = self.running_model()?.update_discrete_states(t);
+        self.refresh_needed = true;
+        Ok(crate::ffi::fmi2EventInfo {
+            nextEventTimeDefined: i32::from(next.is_some()),
+            nextEventTime: next.unwrap_or(0.0),
+            ..Default::default()
+        })
+    }
+
+    /// `fmi2EnterContinuousTimeMode`.
+    pub fn enter_continuous_time_mode(&mut self) -> CallResult {
+        self.require(Call::EnterContinuousTimeMode)?;
+        self.phase = Phase::ContinuousTimeMode;
+        Ok(())
+    }
+
+    /// `fmi2CompletedIntegratorStep`: no step event, no request to terminate
+    /// (`(enterEventMode, terminateSimulation)`).
+    pub fn completed_integrator_step(&mut self) -> CallResult<(bool, bool)> {
+        self.require(Call::CompletedIntegratorStep)?;
+        Ok((false, false))
+    }
+
+    /// `fmi2SetTime`: refuses a non-finite time or one before the start.
+    pub fn set_time(&mut self, t: f64) -> CallResult {
+        self.require(Call::SetTime)?;
+        if !t.is_finite() || t < self.start_time {
+            return Err(format!(
+                "time {t} must be finite and not before the start time {}",
+                self.start_time
+            ));
+        }
+        self.time = t;
+        self.refresh_needed = true;
+        Ok(())
+    }
+
+    /// `fmi2SetContinuousStates`: refuses a wrong length or a non-finite state and
+    /// then changes nothing. Allocates nothing.
+    pub fn set_continuous_states(&mut self, x: &[f64]) -> CallResult {
+        self.require(Call::SetContinuousStates)?;
+        self.check_states_len(x.len(), "x")?;
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(format!("continuous state {i} is {}", x[i]));
+        }
+        self.running_model()?.set_continuous_states(x);
+        self.refresh_needed = true;
+        Ok(())
+    }
+
+    /// `fmi2GetDerivatives` at the current time, states and inputs. Allocates nothing.
+    pub fn get_derivatives(&mut self, dx: &mut [f64]) -> CallResult {
+        self.require(Call::GetDerivatives)?;
+        self.check_states_len(dx.len(), "derivatives")?;
+        let (values, t) = (&self.values, self.time);
+        match &self.model {
+            Some(m) => m.derivatives(values, t, dx),
+            None => Err("the model was not initialized".into()),
+        }
+    }
+
+    /// `fmi2GetContinuousStates` (in initialization mode, those the start values give).
+    pub fn get_continuous_states(&mut self, x: &mut [f64]) -> CallResult {
+        self.require(Call::GetContinuousStates)?;
+        self.check_states_len(x.len(), "x")?;
+        self.model_now()?.continuous_states(x);
+        Ok(())
+    }
+
+    /// `fmi2GetNominalsOfContinuousStates`: 1 for every state (no scaling declared).
+    pub fn get_nominals_of_continuous_states(&mut self, nominals: &mut [f64]) -> CallResult {
+        self.require(Call::GetNominalsOfContinuousStates)?;
+        self.check_states_len(nominals.len(), "x_nominal")?;
+        nominals.fill(1.0);
+        Ok(())
+    }
+
+    /// `fmi2GetEventIndicators`: the model has none (`numberOfEventIndicators = 0`).
+    pub fn get_event_indicators(&mut self, z: &[f64]) -> CallResult {
+        self.require(Call::GetEventIndicators)?;
+        if z.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} event indicators asked for; the model has none",
+                z.len()
+            ))
+        }
+    }
+
     /// `fmi2GetRealStatus(fmi2LastSuccessfulTime)`: the end of the last successful step.
     pub fn last_successful_time(&self) -> CallResult<f64> {
-        self.require(Call::GetStatus)?;
+        self.require(Call::GetRealStatus)?;
         Ok(self.time)
     }
 
@@ -477,7 +707,7 @@ impl<M: Model> Instance<M> {
 
     /// The serialized FMU state (also what `fmi2GetFMUstate` keeps).
     pub fn serialize_state(&self) -> CallResult<Vec<u8>> {
-        self.require(Call::GetFmuState)?;
+        self.require(Call::GetFMUstate)?;
         self.fmu_state_allowed()?;
         let info = &self.described.info;
         snapshot::encode(info.model_identifier, &self.described.guid, &self.saved())
@@ -486,14 +716,15 @@ impl<M: Model> Instance<M> {
     /// Restores a state made by [`Self::serialize_state`] of the same model, in any
     /// instance of any process; refuses anything else and then changes nothing.
     pub fn restore_state(&mut self, bytes: &[u8]) -> CallResult {
-        self.require(Call::SetFmuState)?;
+        self.require(Call::SetFMUstate)?;
         self.fmu_state_allowed()?;
         let info = &self.described.info;
         let saved: Saved<M> = snapshot::decode(info.model_identifier, &self.described.guid, bytes)?;
         if !saved.values.matches(info) {
             return Err("the FMU state does not fit this model's variables".into());
         }
-        check_saved(info, &saved).map_err(|e| format!("the FMU state is refused: {e}"))?;
+        check_saved(info, self.interface, &saved)
+            .map_err(|e| format!("the FMU state is refused: {e}"))?;
         self.phase = saved.phase;
         self.time = saved.time;
         self.start_time = saved.start_time;
@@ -501,6 +732,7 @@ impl<M: Model> Instance<M> {
         self.values = saved.values;
         self.model = saved.model;
         self.init_outputs_stale = true;
+        self.refresh_needed = true;
         Ok(())
     }
 
@@ -604,11 +836,20 @@ fn non_finite(
 /// What a restored state must satisfy, as at initialization: a phase this FMU can
 /// be saved in, the model state where that phase has one, finite times, every value
 /// finite and within its declared bounds, and the model's own checks.
-fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
+fn check_saved<M: Model>(info: &ModelInfo, interface: Interface, saved: &Saved<M>) -> CallResult {
     use Phase::*;
     let needs_model = match saved.phase {
         Instantiated | InitializationMode => false,
-        StepComplete | Terminated => true,
+        StepComplete if interface == Interface::CoSimulation => true,
+        EventMode | ContinuousTimeMode if interface == Interface::ModelExchange => true,
+        Terminated => true,
+        StepComplete | EventMode | ContinuousTimeMode => {
+            return Err(format!(
+                "it claims state {}, which an instance of {} is never in",
+                saved.phase.name(),
+                interface.name()
+            ))
+        }
         Error => saved.model.is_some(),
         // never entered: fmi2DoStep is synchronous and fatal is never saved
         StepFailed | StepCanceled | Fatal => {
@@ -648,4 +889,23 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
         Some(m) => m.check_restored(&saved.values),
         None => Ok(()),
     }
+}
+
+/// Writes the derivatives at `model`'s state (time `t`, the inputs in `values`)
+/// into their variables, through the buffer `dx`.
+fn write_derivatives<M: Model>(
+    described: &Described,
+    model: &M,
+    values: &mut Values,
+    t: f64,
+    dx: &mut [f64],
+) -> CallResult {
+    if described.derivatives.is_empty() {
+        return Ok(());
+    }
+    model.derivatives(values, t, dx)?;
+    for (vr, x) in described.derivatives.iter().zip(dx.iter()) {
+        values.set_declared_real(*vr, *x);
+    }
+    Ok(())
 }

@@ -15,6 +15,7 @@ pub mod declare;
 pub mod enumerated;
 mod export;
 pub mod ffi;
+pub mod functions;
 pub mod instance;
 pub mod local;
 pub mod logger;

@@ -1,10 +1,13 @@
-//! The FMI 2.0 Co-Simulation state machine (standard section 4.2.4): which call is
-//! allowed in which state. Pure data, so the table is tested on its own.
+//! The FMI 2.0 state machines of Model Exchange (standard section 3.2.3) and
+//! Co-Simulation (section 4.2.4): which call is allowed in which state. Pure data,
+//! so the tables are tested on their own.
 
 use serde::{Deserialize, Serialize};
 
-/// The states of a co-simulation slave (FMI 2.0 CS section 4.2.4), each named after
-/// the standard's state. `StepInProgress` never occurs: `fmi2DoStep` is synchronous
+/// The states of an instance (FMI 2.0 §3.2.3 for Model Exchange, §4.2.4 for
+/// Co-Simulation), each named after the standard's state; the two interfaces share
+/// `instantiated`, `initializationMode`, `terminated`, `error` and `fatal`.
+/// `StepInProgress` never occurs: `fmi2DoStep` is synchronous
 /// (`canRunAsynchronuously = false`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Phase {
@@ -14,6 +17,12 @@ pub enum Phase {
     /// `initializationMode`: between `fmi2EnterInitializationMode` and
     /// `fmi2ExitInitializationMode`; inputs and parameters may be set, outputs read.
     InitializationMode,
+    /// `eventMode` (Model Exchange): after `fmi2ExitInitializationMode` or
+    /// `fmi2EnterEventMode`; discrete states are updated by `fmi2NewDiscreteStates`.
+    EventMode,
+    /// `continuousTimeMode` (Model Exchange): the master integrates the continuous
+    /// states (`fmi2SetTime`, `fmi2SetContinuousStates`, `fmi2GetDerivatives`).
+    ContinuousTimeMode,
     /// `stepComplete` (of `slaveInitialized`): after `fmi2ExitInitializationMode` or a
     /// successful `fmi2DoStep`; the only state in which `fmi2DoStep` is allowed.
     StepComplete,
@@ -40,6 +49,8 @@ impl Phase {
         match self {
             Self::Instantiated => "instantiated",
             Self::InitializationMode => "initializationMode",
+            Self::EventMode => "eventMode",
+            Self::ContinuousTimeMode => "continuousTimeMode",
             Self::StepComplete => "stepComplete",
             Self::StepFailed => "stepFailed",
             Self::StepCanceled => "stepCanceled",
@@ -50,116 +61,143 @@ impl Phase {
     }
 }
 
-/// Every instance function of the FMI 2.0 CS API, for the permission table of
-/// section 4.2.4 ([`Call::allowed_in`]); each typed family (`fmi2GetReal`, ...) is one
-/// variant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Call {
-    /// `fmi2SetDebugLogging`: turns log categories on or off.
-    SetDebugLogging,
-    /// `fmi2FreeInstance`: releases the instance.
-    FreeInstance,
-    /// `fmi2SetupExperiment`: tolerance, start and stop time.
-    SetupExperiment,
-    /// `fmi2EnterInitializationMode`: to [`Phase::InitializationMode`].
-    EnterInitializationMode,
-    /// `fmi2ExitInitializationMode`: configures and starts the model, to [`Phase::StepComplete`].
-    ExitInitializationMode,
-    /// `fmi2Terminate`: ends the simulation, to [`Phase::Terminated`].
-    Terminate,
-    /// `fmi2Reset`: back to [`Phase::Instantiated`] with the start values.
-    Reset,
-    /// `fmi2GetReal`, `fmi2GetInteger`, `fmi2GetBoolean`, `fmi2GetString`.
-    Get,
-    /// `fmi2SetReal`, `fmi2SetInteger`, `fmi2SetBoolean`, `fmi2SetString`.
-    Set,
-    /// `fmi2GetFMUstate`: saves the instance state.
-    GetFmuState,
-    /// `fmi2SetFMUstate`: restores a saved state.
-    SetFmuState,
-    /// `fmi2FreeFMUstate`: releases a saved state.
-    FreeFmuState,
-    /// `fmi2SerializedFMUstateSize`: the byte size of a saved state.
-    SerializedFmuStateSize,
-    /// `fmi2SerializeFMUstate`: copies a saved state into bytes.
-    SerializeFmuState,
-    /// `fmi2DeSerializeFMUstate`: makes a saved state from bytes.
-    DeSerializeFmuState,
-    /// `fmi2GetDirectionalDerivative` (not provided).
-    GetDirectionalDerivative,
-    /// `fmi2SetRealInputDerivatives` (not provided: inputs are held over a step).
-    SetRealInputDerivatives,
-    /// `fmi2GetRealOutputDerivatives` (not provided).
-    GetRealOutputDerivatives,
-    /// `fmi2DoStep`: one communication step.
-    DoStep,
-    /// `fmi2CancelStep` (not provided: no step is ever pending).
-    CancelStep,
-    /// `fmi2GetStatus`, `fmi2GetRealStatus`, `fmi2GetIntegerStatus`, `fmi2GetBooleanStatus`,
-    /// `fmi2GetStringStatus`.
-    GetStatus,
+/// The interface an instance was made for (`fmuType` of `fmi2Instantiate`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Interface {
+    /// `fmi2ModelExchange` (FMI 2.0 §3): the master integrates the continuous states.
+    ModelExchange,
+    /// `fmi2CoSimulation` (FMI 2.0 §4): the FMU integrates over each `fmi2DoStep`.
+    CoSimulation,
 }
 
-impl Call {
-    /// The C name of the function (`"fmi2DoStep"`, ...; `fmi2GetXXX` for a family),
-    /// for log lines.
+impl Interface {
+    /// The standard's name of the interface, for log lines.
     pub fn name(self) -> &'static str {
         match self {
-            Self::SetDebugLogging => "fmi2SetDebugLogging",
-            Self::FreeInstance => "fmi2FreeInstance",
-            Self::SetupExperiment => "fmi2SetupExperiment",
-            Self::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Self::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Self::Terminate => "fmi2Terminate",
-            Self::Reset => "fmi2Reset",
-            Self::Get => "fmi2GetXXX",
-            Self::Set => "fmi2SetXXX",
-            Self::GetFmuState => "fmi2GetFMUstate",
-            Self::SetFmuState => "fmi2SetFMUstate",
-            Self::FreeFmuState => "fmi2FreeFMUstate",
-            Self::SerializedFmuStateSize => "fmi2SerializedFMUstateSize",
-            Self::SerializeFmuState => "fmi2SerializeFMUstate",
-            Self::DeSerializeFmuState => "fmi2DeSerializeFMUstate",
-            Self::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Self::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Self::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Self::DoStep => "fmi2DoStep",
-            Self::CancelStep => "fmi2CancelStep",
-            Self::GetStatus => "fmi2GetXXXStatus",
+            Self::ModelExchange => "Model Exchange",
+            Self::CoSimulation => "Co-Simulation",
         }
     }
+}
 
-    /// The standard's table of allowed calls (FMI 2.0.4, section 4.2.4), column by column.
+/// [`Call`] from the function table: its instance functions (sections `common`,
+/// `cs`, `me`), each a variant named after the C function without `fmi2`.
+macro_rules! calls {
+    ([] extra $extra:tt global $global:tt
+        common { $( $cv:ident = $cc:ident $ca:tt $(-> $cr:ty)? => $ci:ident; )* }
+        cs { $( $sv:ident = $sc:ident $sa:tt $(-> $sr:ty)? => $si:ident; )* }
+        me { $( $mv:ident = $mc:ident $ma:tt $(-> $mr:ty)? => $mi:ident; )* }
+    ) => {
+        /// Every instance function of the FMI 2.0 API (the function table's
+        /// `common`, `cs` and `me` sections), for the permission tables of FMI 2.0
+        /// §3.2.3 (Model Exchange) and §4.2.4 (Co-Simulation): [`Call::allowed_in`].
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Call {
+            $( #[doc = concat!("`", stringify!($cc), "`")] $cv, )*
+            $( #[doc = concat!("`", stringify!($sc), "` (Co-Simulation)")] $sv, )*
+            $( #[doc = concat!("`", stringify!($mc), "` (Model Exchange)")] $mv, )*
+        }
+
+        impl Call {
+            /// Every call, in the table's order.
+            pub const ALL: &'static [Call] = &[$(Self::$cv,)* $(Self::$sv,)* $(Self::$mv,)*];
+
+            /// The C name of the function (`"fmi2DoStep"`, ...), for log lines.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( Self::$cv => stringify!($cc), )*
+                    $( Self::$sv => stringify!($sc), )*
+                    $( Self::$mv => stringify!($mc), )*
+                }
+            }
+
+            /// The interface the function belongs to (`None`: both).
+            pub fn interface(self) -> Option<Interface> {
+                match self {
+                    $( Self::$cv => None, )*
+                    $( Self::$sv => Some(Interface::CoSimulation), )*
+                    $( Self::$mv => Some(Interface::ModelExchange), )*
+                }
+            }
+        }
+    };
+}
+crate::fmi2_functions!(calls);
+
+impl Call {
+    /// The standard's tables of allowed calls, column by column: FMI 2.0.4 §3.2.3
+    /// (Model Exchange) and §4.2.4 (Co-Simulation). The interfaces' own states are
+    /// disjoint, so one table serves both; [`Self::serves`] adds which interface a
+    /// function belongs to.
     pub fn allowed_in(self, phase: Phase) -> bool {
         use Phase::*;
         let after_init = matches!(
             phase,
-            StepComplete | StepFailed | StepCanceled | Terminated | Error
+            EventMode
+                | ContinuousTimeMode
+                | StepComplete
+                | StepFailed
+                | StepCanceled
+                | Terminated
+                | Error
         );
+        let me_running = matches!(phase, EventMode | ContinuousTimeMode);
         match self {
-            Self::SetDebugLogging | Self::FreeInstance => phase != Fatal,
+            Self::SetDebugLogging | Self::FreeInstance | Self::Reset => phase != Fatal,
             Self::SetupExperiment | Self::EnterInitializationMode => phase == Instantiated,
             Self::ExitInitializationMode => phase == InitializationMode,
-            Self::Terminate => matches!(phase, StepComplete | StepFailed),
-            Self::Reset => phase != Fatal,
-            Self::Get => phase == InitializationMode || after_init,
-            Self::Set | Self::SetRealInputDerivatives => {
+            Self::Terminate => me_running || matches!(phase, StepComplete | StepFailed),
+            Self::GetReal | Self::GetInteger | Self::GetBoolean | Self::GetString => {
+                phase == InitializationMode || after_init
+            }
+            Self::SetReal | Self::SetInteger | Self::SetBoolean | Self::SetString => {
+                me_running || matches!(phase, Instantiated | InitializationMode | StepComplete)
+            }
+            Self::GetFMUstate
+            | Self::SetFMUstate
+            | Self::FreeFMUstate
+            | Self::SerializedFMUstateSize
+            | Self::SerializeFMUstate
+            | Self::DeSerializeFMUstate => phase != Fatal,
+            Self::GetDirectionalDerivative => phase == InitializationMode || after_init,
+            // Co-Simulation (§4.2.4)
+            Self::SetRealInputDerivatives => {
                 matches!(phase, Instantiated | InitializationMode | StepComplete)
             }
-            Self::GetFmuState
-            | Self::SetFmuState
-            | Self::FreeFmuState
-            | Self::SerializedFmuStateSize
-            | Self::SerializeFmuState
-            | Self::DeSerializeFmuState => phase != Fatal,
-            Self::GetDirectionalDerivative => phase == InitializationMode || after_init,
-            Self::GetRealOutputDerivatives => after_init,
+            Self::GetRealOutputDerivatives => {
+                matches!(
+                    phase,
+                    StepComplete | StepFailed | StepCanceled | Terminated | Error
+                )
+            }
             Self::DoStep => phase == StepComplete,
             // only while a step is pending, which never happens here
             Self::CancelStep => false,
             // stepInProgress never occurs; not stepCanceled (the standard's table)
-            Self::GetStatus => matches!(phase, StepComplete | StepFailed | Terminated),
+            Self::GetStatus
+            | Self::GetRealStatus
+            | Self::GetIntegerStatus
+            | Self::GetBooleanStatus
+            | Self::GetStringStatus => matches!(phase, StepComplete | StepFailed | Terminated),
+            // Model Exchange (§3.2.3)
+            Self::EnterEventMode | Self::SetTime => me_running,
+            Self::NewDiscreteStates | Self::EnterContinuousTimeMode => phase == EventMode,
+            Self::CompletedIntegratorStep | Self::SetContinuousStates => {
+                phase == ContinuousTimeMode
+            }
+            Self::GetEventIndicators | Self::GetContinuousStates => {
+                me_running || matches!(phase, InitializationMode | Terminated | Error)
+            }
+            Self::GetDerivatives => me_running || matches!(phase, Terminated | Error),
+            Self::GetNominalsOfContinuousStates => {
+                me_running || matches!(phase, Instantiated | Terminated | Error)
+            }
         }
+    }
+
+    /// Whether an instance of `interface` provides this function at all.
+    pub fn serves(self, interface: Interface) -> bool {
+        self.interface().is_none_or(|i| i == interface)
     }
 }
 
@@ -183,16 +221,16 @@ mod tests {
 
     #[test]
     fn getters_need_initialization_mode_or_later() {
-        assert!(!Call::Get.allowed_in(Phase::Instantiated));
-        assert!(Call::Get.allowed_in(Phase::InitializationMode));
-        assert!(Call::Get.allowed_in(Phase::Error));
+        assert!(!Call::GetReal.allowed_in(Phase::Instantiated));
+        assert!(Call::GetReal.allowed_in(Phase::InitializationMode));
+        assert!(Call::GetReal.allowed_in(Phase::Error));
     }
 
     #[test]
     fn setters_stop_after_termination() {
-        assert!(Call::Set.allowed_in(Phase::Instantiated));
-        assert!(!Call::Set.allowed_in(Phase::Terminated));
-        assert!(!Call::Set.allowed_in(Phase::StepFailed));
+        assert!(Call::SetReal.allowed_in(Phase::Instantiated));
+        assert!(!Call::SetReal.allowed_in(Phase::Terminated));
+        assert!(!Call::SetReal.allowed_in(Phase::StepFailed));
     }
 
     #[test]
@@ -203,6 +241,53 @@ mod tests {
         }
         for phase in [Instantiated, InitializationMode, StepCanceled, Error, Fatal] {
             assert!(!Call::GetStatus.allowed_in(phase), "{phase:?}");
+        }
+    }
+
+    #[test]
+    fn model_exchange_integrates_only_in_continuous_time_mode() {
+        use Phase::*;
+        for phase in [
+            Instantiated,
+            InitializationMode,
+            EventMode,
+            Terminated,
+            Error,
+        ] {
+            assert!(!Call::SetContinuousStates.allowed_in(phase), "{phase:?}");
+            assert!(
+                !Call::CompletedIntegratorStep.allowed_in(phase),
+                "{phase:?}"
+            );
+        }
+        assert!(Call::SetContinuousStates.allowed_in(ContinuousTimeMode));
+        assert!(Call::NewDiscreteStates.allowed_in(EventMode));
+        assert!(!Call::NewDiscreteStates.allowed_in(ContinuousTimeMode));
+        assert!(!Call::DoStep.allowed_in(EventMode));
+        assert!(!Call::DoStep.serves(Interface::ModelExchange));
+        assert!(!Call::SetTime.serves(Interface::CoSimulation));
+        assert!(Call::GetReal.serves(Interface::ModelExchange));
+    }
+
+    #[test]
+    fn the_table_names_every_call_after_its_c_function() {
+        assert_eq!(Call::DoStep.name(), "fmi2DoStep");
+        assert_eq!(
+            Call::GetNominalsOfContinuousStates.name(),
+            "fmi2GetNominalsOfContinuousStates"
+        );
+        // the instance functions are the exported ones but the three global ones
+        // (fmi2GetTypesPlatform, fmi2GetVersion, fmi2Instantiate)
+        for (interface, list) in [
+            (Interface::CoSimulation, crate::functions::CO_SIMULATION),
+            (Interface::ModelExchange, crate::functions::MODEL_EXCHANGE),
+        ] {
+            let served: Vec<&str> = Call::ALL
+                .iter()
+                .filter(|c| c.serves(interface))
+                .map(|c| c.name())
+                .collect();
+            assert_eq!(served, list[3..], "{interface:?}");
         }
     }
 

@@ -63,6 +63,35 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     fn check_fmu_state(&self) -> Result<(), String> {
         Ok(())
     }
+
+    // Model Exchange (FMI 2.0 §3), for a model whose declaration has
+    // `model_exchange` and one derivative variable per continuous state, last in
+    // the table ([`Described::derivatives`] is their order, the states' order).
+
+    /// The continuous states into `x` (one element per state).
+    fn continuous_states(&self, _x: &mut [f64]) {}
+
+    /// Sets the continuous states from `x` (finite: the layer checks). Allocates nothing.
+    fn set_continuous_states(&mut self, _x: &[f64]) {}
+
+    /// The derivatives of the continuous states at time `t`, with the inputs in
+    /// `values`, into `dx`. Allocates nothing. Also what a derivative variable
+    /// reads, in both interfaces.
+    fn derivatives(&self, _values: &Values, _t: f64, _dx: &mut [f64]) -> Result<(), String> {
+        Err("the model has no continuous states".into())
+    }
+
+    /// Model Exchange: writes the outputs at the current continuous states and time `t`.
+    fn update_outputs(&mut self, _values: &mut Values, _t: f64) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Model Exchange, `fmi2NewDiscreteStates` at time `t`: updates what changes at
+    /// events only (e.g. whether a pulse acts) and returns the next time event
+    /// (where the equations change in time), or `None`.
+    fn update_discrete_states(&mut self, _t: f64) -> Option<f64> {
+        None
+    }
 }
 
 /// A declaration with what this layer implements for every model written into the
@@ -105,6 +134,12 @@ pub struct Described {
     pub step_settable: Vec<Option<crate::values::StepSettable>>,
     /// [`crate::values::step_real_bounds`] of `step_settable`
     pub step_real_bounds: Vec<crate::values::RealBounds>,
+    /// The value references of the derivative variables, in the order of the
+    /// continuous states (`ModelStructure/Derivatives`)
+    pub derivatives: Vec<u32>,
+    /// The first derivative variable's value reference (the variables' count if
+    /// none): the derivatives sit last and are computed when read
+    pub first_derivative: usize,
 }
 
 impl Described {
@@ -117,7 +152,28 @@ impl Described {
         let guid = info.guid().map_err(|e| e.to_string())?;
         let xml_c = std::ffi::CString::new(xml.clone()).map_err(|e| e.to_string())?;
         let step_settable = crate::values::step_settable(&info);
+        let derivatives: Vec<u32> = info
+            .variables
+            .iter()
+            .filter(|v| v.derivative.is_some())
+            .map(|v| v.vr)
+            .collect();
+        let first_derivative = info.variables.len() - derivatives.len();
+        if derivatives
+            .iter()
+            .zip(first_derivative..)
+            .any(|(vr, at)| *vr as usize != at)
+        {
+            return Err("the derivative variables must come last in the declaration".into());
+        }
+        if info.model_exchange.is_some() == derivatives.is_empty() {
+            return Err(
+                "a Model Exchange model declares derivatives and only it does (at least one continuous state)".into(),
+            );
+        }
         Ok(Self {
+            derivatives,
+            first_derivative,
             step_written: crate::values::StepWritten::of(&info),
             step_real_bounds: crate::values::step_real_bounds(&step_settable),
             step_settable,
@@ -126,6 +182,11 @@ impl Described {
             xml,
             xml_c,
         })
+    }
+
+    /// Whether the model provides Model Exchange (the `ModelExchange` element).
+    pub fn model_exchange(&self) -> bool {
+        self.info.model_exchange.is_some()
     }
 
     /// The names of the model's log categories (the layer's own included), the ones an

@@ -275,11 +275,12 @@ impl Values {
     }
 
     /// Reads the Reals at `vrs` into `out` in one pass; false if one `vr` is not a
-    /// Real (the slots before it are filled).
+    /// Real or not below `eager` (the variables computed when read sit from there
+    /// on; the slots before it are filled).
     #[inline]
-    pub(crate) fn reals_into(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+    pub(crate) fn reals_into(&self, vrs: &[u32], out: &mut [f64], eager: usize) -> bool {
         // one length for both: a single bounds check per value
-        let n = self.rest.len();
+        let n = eager;
         let (reals, rest) = (&self.reals[..n], &self.rest[..n]);
         let mut ok = true;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {

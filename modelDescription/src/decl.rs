@@ -180,6 +180,9 @@ pub struct VarDecl {
     pub min: Option<f64>,
     /// Real/Integer upper bound (an Integer bound must be integral).
     pub max: Option<f64>,
+    /// Real only: the name of the continuous state this variable is the time
+    /// derivative of (the XML's `derivative`, as that state's index; Model Exchange).
+    pub derivative: Option<&'static str>,
 }
 
 /// `""` means "no unit", so dimensionless Reals (gear ratios, gains) need no other builder.
@@ -215,6 +218,7 @@ impl VarDecl {
             initial_deps: None,
             min: None,
             max: None,
+            derivative: None,
         }
     }
 
@@ -287,6 +291,27 @@ impl VarDecl {
     /// Discrete Boolean output without direct feedthrough.
     pub const fn output_boolean(name: &'static str, description: &'static str) -> Self {
         Self::output(name, VarType::Boolean, description)
+    }
+
+    /// The time derivative of the continuous state `state`: a continuous local Real,
+    /// computed (`initial` calculated, from all knowns), listed in
+    /// ModelStructure/Derivatives; `unit = ""` for none.
+    pub const fn derivative_real(
+        name: &'static str,
+        unit: &'static str,
+        state: &'static str,
+        description: &'static str,
+    ) -> Self {
+        let mut d = Self::new(
+            name,
+            VarType::Real,
+            Causality::Local,
+            Variability::Continuous,
+            description,
+        )
+        .with_unit(unit);
+        d.derivative = Some(state);
+        d
     }
 
     /// Fixed Real parameter; `unit = ""` for none.
@@ -417,10 +442,15 @@ impl VarDecl {
     }
 
     /// Whether the variable belongs in ModelStructure/InitialUnknowns (FMI 2.0 section
-    /// 2.2.8, Co-Simulation: outputs with initial approx/calculated and calculated parameters).
+    /// 2.2.8: outputs with initial approx/calculated, calculated parameters, and state
+    /// derivatives with initial approx/calculated; the states here are outputs).
     pub const fn is_initial_unknown(&self) -> bool {
         match self.causality {
             Causality::CalculatedParameter => true,
+            Causality::Local if self.derivative.is_some() => matches!(
+                self.effective_initial(),
+                Some(Initial::Approx | Initial::Calculated)
+            ),
             Causality::Output => matches!(
                 self.effective_initial(),
                 Some(Initial::Approx | Initial::Calculated)

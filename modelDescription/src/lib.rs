@@ -33,7 +33,8 @@ mod xml;
 
 pub use decl::{Causality, Initial, Start, VarDecl, VarType, Variability};
 pub use model::{
-    Capabilities, DefaultExperiment, ModelInfo, GENERATION_TOOL, STANDARD_LOG_CATEGORIES,
+    Capabilities, DefaultExperiment, MeCapabilities, ModelInfo, GENERATION_TOOL,
+    STANDARD_LOG_CATEGORIES,
 };
 pub use units::{find_unit, si_units, UnitDef, SI_UNITS};
 pub use xml::real as format_real;

@@ -66,7 +66,29 @@ pub struct Capabilities {
     pub provides_directional_derivative: bool,
 }
 
-/// Everything modelDescription.xml says about one Co-Simulation FMU.
+/// The `ModelExchange` capability flags (FMI 2.0 §3.3), all written explicitly.
+/// An FMU with Model Exchange declares one derivative variable per continuous state
+/// ([`crate::VarDecl::derivative_real`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct MeCapabilities {
+    /// `needsExecutionTool`
+    pub needs_execution_tool: bool,
+    /// `completedIntegratorStepNotNeeded`
+    pub completed_integrator_step_not_needed: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`
+    pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`
+    pub provides_directional_derivative: bool,
+}
+
+/// Everything modelDescription.xml says about one FMU (Co-Simulation, and Model
+/// Exchange where [`ModelInfo::model_exchange`] is set).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelInfo {
     /// `modelName`.
@@ -87,6 +109,8 @@ pub struct ModelInfo {
     pub default_experiment: DefaultExperiment,
     /// The `CoSimulation` flags.
     pub capabilities: Capabilities,
+    /// The `ModelExchange` flags; `None`: Co-Simulation only.
+    pub model_exchange: Option<MeCapabilities>,
     /// `UnitDefinitions`: every unit a variable names.
     pub units: Vec<UnitDef>,
     /// In `ModelVariables` order; the 1-based position is the ModelStructure index.
@@ -117,6 +141,7 @@ impl ModelInfo {
             log_categories: STANDARD_LOG_CATEGORIES.to_vec(),
             default_experiment: DefaultExperiment::default(),
             capabilities: Capabilities::default(),
+            model_exchange: None,
             units: crate::units::si_units(),
             variables,
         }

@@ -62,6 +62,13 @@ pub struct Document {
         skip_serializing_if = "Option::is_none"
     )]
     pub number_of_event_indicators: Option<u32>,
+    /// `ModelExchange` (NhwmmPlant): FMI 2.0 §3.
+    #[serde(
+        rename = "ModelExchange",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub model_exchange: Option<ModelExchange>,
     /// `CoSimulation`: the interface the FMUs of this workspace implement.
     #[serde(
         rename = "CoSimulation",
@@ -139,6 +146,35 @@ pub struct CoSimulation {
     #[serde(rename = "@canSerializeFMUstate", default)]
     pub can_serialize_fmu_state: bool,
     /// `providesDirectionalDerivative`.
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
+}
+
+/// `ModelExchange`: the attributes of FMI 2.0 §3.3.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    /// `modelIdentifier`: the binary's name (the same as CoSimulation's here)
+    #[serde(rename = "@modelIdentifier", default)]
+    pub model_identifier: String,
+    /// `needsExecutionTool`
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    /// `completedIntegratorStepNotNeeded`
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
+    pub completed_integrator_step_not_needed: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`
     #[serde(rename = "@providesDirectionalDerivative", default)]
     pub provides_directional_derivative: bool,
 }
@@ -331,14 +367,28 @@ pub struct TypeAttributes {
     /// `start`
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
+    /// `derivative` (Real): the 1-based index of the state this is the derivative of
+    #[serde(
+        rename = "@derivative",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub derivative: Option<u32>,
 }
 
-/// `ModelStructure` (a Co-Simulation FMU has no `Derivatives` to list).
+/// `ModelStructure`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ModelStructure {
     /// `Outputs`
     #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
     pub outputs: Option<Unknowns>,
+    /// `Derivatives`: the state derivatives, in the order of the continuous states
+    #[serde(
+        rename = "Derivatives",
+        default,
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub derivatives: Option<Unknowns>,
     /// `InitialUnknowns`
     #[serde(
         rename = "InitialUnknowns",

@@ -29,11 +29,36 @@ impl ModelInfo {
                 }
             }
             self.check_deps(v, &mut push);
+            self.check_derivative(v, &mut push);
+        }
+        if self.model_exchange.is_some() && !self.variables.iter().any(|v| v.derivative.is_some()) {
+            errs.push("ModelExchange without a continuous state (no derivative variable)".into());
         }
         if errs.is_empty() {
             Ok(())
         } else {
             Err(errs)
+        }
+    }
+
+    /// A state derivative (FMI 2.0 section 2.2.7, `derivative`): a continuous Real
+    /// whose state is a continuous Real that is not itself a derivative.
+    fn check_derivative(&self, v: &VarDecl, push: &mut impl FnMut(String)) {
+        let Some(state) = v.derivative else {
+            return;
+        };
+        if v.ty != VarType::Real || v.variability != V::Continuous {
+            push("a derivative must be a continuous Real".into());
+        }
+        match self.find(state) {
+            None => push(format!("derivative of `{state}`, which is not declared")),
+            Some(s) if s.ty != VarType::Real || s.variability != V::Continuous => push(format!(
+                "derivative of `{state}`, which is not a continuous Real"
+            )),
+            Some(s) if s.derivative.is_some() => push(format!(
+                "derivative of `{state}`, itself a derivative (declare the second state instead)"
+            )),
+            Some(_) => {}
         }
     }
 

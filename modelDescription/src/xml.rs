@@ -90,6 +90,16 @@ fn document(m: &ModelInfo, guid: &str) -> schema::Document {
         generation_tool: non_empty(m.generation_tool),
         variable_naming_convention: Some("structured".into()),
         number_of_event_indicators: Some(0),
+        model_exchange: m.model_exchange.map(|me| schema::ModelExchange {
+            model_identifier: m.model_identifier.into(),
+            needs_execution_tool: me.needs_execution_tool,
+            completed_integrator_step_not_needed: me.completed_integrator_step_not_needed,
+            can_be_instantiated_only_once_per_process: me.can_be_instantiated_only_once_per_process,
+            can_not_use_memory_management_functions: me.can_not_use_memory_management_functions,
+            can_get_and_set_fmu_state: me.can_get_and_set_fmu_state,
+            can_serialize_fmu_state: me.can_serialize_fmu_state,
+            provides_directional_derivative: me.provides_directional_derivative,
+        }),
         co_simulation: Some(schema::CoSimulation {
             model_identifier: m.model_identifier.into(),
             needs_execution_tool: c.needs_execution_tool,
@@ -125,12 +135,14 @@ fn document(m: &ModelInfo, guid: &str) -> schema::Document {
             step_size: Some(real(de.step_size)),
         }),
         model_variables: schema::ModelVariables {
-            variables: m.variables.iter().map(scalar_variable).collect(),
+            variables: m.variables.iter().map(|v| scalar_variable(m, v)).collect(),
         },
         model_structure: schema::ModelStructure {
             outputs: unknowns(|v| {
                 (v.causality == crate::Causality::Output).then_some(v.output_deps)
             }),
+            // in declaration order, which is the order of the continuous states
+            derivatives: unknowns(|v| v.derivative.map(|_| v.output_deps)),
             initial_unknowns: unknowns(|v| v.is_initial_unknown().then_some(v.initial_deps)),
         },
     }
@@ -150,7 +162,7 @@ fn unit(u: &UnitDef) -> schema::Unit {
     }
 }
 
-fn scalar_variable(v: &VarDecl) -> schema::ScalarVariable {
+fn scalar_variable(m: &ModelInfo, v: &VarDecl) -> schema::ScalarVariable {
     // Validated: the start matches `ty`, Integer bounds are integral and in range.
     let start = v.start.map(|s| match s {
         Start::Real(x) => real(x),
@@ -164,6 +176,8 @@ fn scalar_variable(v: &VarDecl) -> schema::ScalarVariable {
             min: v.min.map(real),
             max: v.max.map(real),
             start,
+            // validated: names a variable
+            derivative: v.derivative.and_then(|state| m.index_of(state)),
             ..Default::default()
         },
         VarType::Integer => {

@@ -16,46 +16,13 @@ use std::ffi::{c_char, CStr};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Every function an FMI 2.0 Co-Simulation binary must export.
-pub const FMI2_CS_FUNCTIONS: &[&str] = &[
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
-/// The non-FMI symbol `export_fmu!` adds: the binary's own modelDescription.xml.
-pub const DESCRIPTION_SYMBOL: &str = "nhwmmModelDescription";
+/// The symbol lists of the FMI function table (`fmi_layer::fmi2_functions!`):
+/// every function of FMI 2.0 Co-Simulation, of Model Exchange, and every symbol
+/// `export_fmu!` exports (both interfaces and [`DESCRIPTION_SYMBOL`]).
+pub use fmi_layer::functions::{
+    CO_SIMULATION as FMI2_CS_FUNCTIONS, DESCRIPTION_SYMBOL, EXPORTED as EXPORTED_SYMBOLS,
+    MODEL_EXCHANGE as FMI2_ME_FUNCTIONS,
+};
 
 /// The FMI platform folder of this machine's binaries.
 pub fn platform_folder() -> Result<&'static str> {
@@ -79,8 +46,9 @@ pub enum Probe {
     NotAnFmu,
 }
 
-/// Loads `lib` and reads its modelDescription; checks that every FMI 2.0 CS function
-/// is exported and that the types platform and version are the standard's.
+/// Loads `lib` and reads its modelDescription; checks that every FMI 2.0 function of
+/// both interfaces is exported and that the types platform and version are the
+/// standard's.
 // The one unsafe block of the tools (the workspace denies unsafe_code): dlopen.
 #[allow(unsafe_code)]
 pub fn probe(lib: &Path) -> Result<Probe> {
@@ -96,7 +64,7 @@ pub fn probe(lib: &Path) -> Result<Probe> {
         ) else {
             return Ok(Probe::NotAnFmu);
         };
-        let missing: Vec<&str> = FMI2_CS_FUNCTIONS
+        let missing: Vec<&str> = EXPORTED_SYMBOLS
             .iter()
             .copied()
             .filter(|f| {

@@ -4,7 +4,7 @@
 //! docs/platforms.md says why and what other platforms need.
 
 use crate::error::{bail, Error, Result};
-use crate::package::{DESCRIPTION_SYMBOL, FMI2_CS_FUNCTIONS};
+use crate::package::EXPORTED_SYMBOLS;
 use object::read::elf::{ElfFile64, FileHeader};
 use object::{Object, ObjectSymbol};
 use std::ffi::OsString;
@@ -157,7 +157,7 @@ pub struct Findings {
 /// object and lists what would stop it from loading on a glibc 2.17 system or from
 /// being an FMU binary: a required `GLIBC_x.y` above [`GLIBC_FLOOR`] (or an
 /// unnumbered one, such as `GLIBC_PRIVATE`), an exported symbol other than the FMI
-/// 2.0 functions and [`DESCRIPTION_SYMBOL`], a size above [`MAX_BINARY_BYTES`].
+/// 2.0 functions of the table and `nhwmmModelDescription` ([`crate::package::EXPORTED_SYMBOLS`]), a size above [`MAX_BINARY_BYTES`].
 pub fn inspect(bytes: &[u8]) -> Result<Findings> {
     inspect_for(bytes, GLIBC_FLOOR)
 }
@@ -209,11 +209,7 @@ fn inspect_for(bytes: &[u8], floor: (u32, u32)) -> Result<Findings> {
     }
     found.glibc.sort_unstable();
     found.glibc.dedup();
-    let allowed: Vec<&str> = FMI2_CS_FUNCTIONS
-        .iter()
-        .copied()
-        .chain([DESCRIPTION_SYMBOL])
-        .collect();
+    let allowed = EXPORTED_SYMBOLS;
     for sym in file.dynamic_symbols() {
         if sym.is_undefined() || !sym.is_global() {
             continue;

@@ -1,6 +1,8 @@
 //! NhwmmPlant as a co-simulation model: reads parameters, inputs and the initial
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
-//! communication step, writes the outputs.
+//! communication step, writes the outputs. As a Model Exchange model (docs/model.md
+//! §2.3) it gives the importer's solver the same right-hand side
+//! ([`nhwmm_robot::integrate::rates`]) on its 11 continuous states `(q, nu)`.
 
 use crate::variables::{
     check_substeps, Var, FIRST_PARAMETER, INITIAL_COORDS, INITIAL_SPEEDS, MIN_SUBSTEP,
@@ -10,7 +12,7 @@ use model_description::ModelInfo;
 use nalgebra::Vector2;
 use nhwmm_robot::cases::Pulse;
 use nhwmm_robot::dynamics::kinetic_energy_at;
-use nhwmm_robot::integrate::{angles_at, Angles};
+use nhwmm_robot::integrate::{angles_at, rates, Angles};
 use nhwmm_robot::kinematics::{q, relative_joint_angles, relative_joint_rates, Kinematics};
 use nhwmm_robot::{
     accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, Speeds,
@@ -35,6 +37,9 @@ pub struct Plant {
     params: Params,
     integrator: Integrator,
     pulse: Pulse,
+    /// Model Exchange: whether the pulse acts, decided at events (its edges are
+    /// time events), so a solver's evaluation at an edge sees the side before it
+    pulse_on: bool,
     state: State,
     /// the integrator's [`Angles`] at `state`, from the outputs of the last step
     /// (not part of an FMU state: recomputed after a restore)
@@ -206,7 +211,7 @@ impl Model for Plant {
         crate::variables::model_info()
     }
 
-    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
+    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
         let params = fmu_common::read_params(values, FIRST_PARAMETER);
         params.validate()?;
         let state = State {
@@ -231,6 +236,7 @@ impl Model for Plant {
                 max_substep: values.real(Var::max_substep),
             },
             pulse: read_pulse(values),
+            pulse_on: read_pulse(values).active_at(start_time),
             state,
             angles: None,
         };
@@ -291,5 +297,47 @@ impl Model for Plant {
             .map_err(|e| self.explain_failure(&inputs, h, &e.to_string()))?;
         self.write_outputs(values);
         Ok(())
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        let all = self.state.q.iter().chain(self.state.nu.iter());
+        x.iter_mut().zip(all).for_each(|(x, s)| *x = *s);
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        let (q_, nu) = x.split_at(COORDS.len().min(x.len()));
+        self.state.q.iter_mut().zip(q_).for_each(|(s, x)| *s = *x);
+        self.state.nu.iter_mut().zip(nu).for_each(|(s, x)| *s = *x);
+    }
+
+    /// `(q', nu')`: the right-hand side of the Co-Simulation step's stages, with the
+    /// inputs held as set and the pulse as decided at the last event.
+    fn derivatives(&self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), String> {
+        let pulse = if self.pulse_on {
+            Vector2::new(self.pulse.f_x, self.pulse.f_y)
+        } else {
+            Vector2::zeros()
+        };
+        let inputs = Inputs {
+            tau: [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2]
+                .map(|v| values.real(v))
+                .into(),
+            force: Vector2::new(values.real(Var::F_x), values.real(Var::F_y)) + pulse,
+        };
+        let d = rates(&self.params, &self.state, &inputs).map_err(|e| e.to_string())?;
+        let all = d.q.iter().chain(d.nu.iter());
+        dx.iter_mut().zip(all).for_each(|(x, s)| *x = *s);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, values: &mut Values, _t: f64) -> Result<(), String> {
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    /// The pulse switches at its edges only (docs/model.md §2.3).
+    fn update_discrete_states(&mut self, t: f64) -> Option<f64> {
+        self.pulse_on = self.pulse.active_at(t);
+        self.pulse.next_edge_after(t)
     }
 }

@@ -110,16 +110,50 @@ pub fn check_substeps(h: f64, n: f64, max_substep: f64, what: &str) -> Result<()
 /// Value reference of the first physical parameter, declared after [`Var`]'s table.
 pub const FIRST_PARAMETER: u32 = Var::COUNT;
 
+/// Value reference of the first derivative, after the physical parameters.
+pub const FIRST_DERIVATIVE: u32 = FIRST_PARAMETER + nhwmm_robot::params::PARAMETERS.len() as u32;
+
+fmi_layer::variables! {
+    /// The time derivatives of the 11 continuous states `(q, nu)` (Model Exchange,
+    /// docs/model.md §2.3), in the states' order ([`crate::plant`]'s `COORDS`, then
+    /// `SPEEDS`); last in the declaration, after the physical parameters, so the
+    /// value references of Co-Simulation are those from before Model Exchange.
+    pub enum Der: FIRST_DERIVATIVE {
+        der_x_c = derivative_real("m/s", "x_c", "Time derivative of x_c (the state x_c)"),
+        der_y_c = derivative_real("m/s", "y_c", "Time derivative of y_c (the state y_c)"),
+        der_phi = derivative_real("rad/s", "phi", "Time derivative of phi (the state phi)"),
+        der_theta_R = derivative_real("rad/s", "theta_R", "Time derivative of theta_R (the state theta_R)"),
+        der_theta_L = derivative_real("rad/s", "theta_L", "Time derivative of theta_L (the state theta_L)"),
+        der_theta_1 = derivative_real("rad/s", "theta_1", "Time derivative of theta_1 (the state theta_1)"),
+        der_theta_2 = derivative_real("rad/s", "theta_2", "Time derivative of theta_2 (the state theta_2)"),
+        der_dtheta_R = derivative_real("rad/s2", "dtheta_R", "Time derivative of dtheta_R (the state dtheta_R)"),
+        der_dtheta_L = derivative_real("rad/s2", "dtheta_L", "Time derivative of dtheta_L (the state dtheta_L)"),
+        der_dtheta_1 = derivative_real("rad/s2", "dtheta_1", "Time derivative of dtheta_1 (the state dtheta_1)"),
+        der_dtheta_2 = derivative_real("rad/s2", "dtheta_2", "Time derivative of dtheta_2 (the state dtheta_2)"),
+    }
+}
+
 /// The whole declaration of NhwmmPlant: its own variables, then the robot's
 /// physical parameters (paper Table I) shared with the controller.
 pub fn model_info() -> ModelInfo {
     let mut variables = Var::declarations();
     variables.extend(fmu_common::parameter_declarations());
-    fmu_common::model_info(
+    variables.extend(Der::declarations());
+    let mut info = fmu_common::model_info(
         "NhwmmPlant",
         "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), sixth-order Runge-Kutta with bounded internal steps",
         variables,
-    )
+    );
+    // FMI 2.0 §3: the same binary, the importer's solver on the reduced ODE
+    let cs = info.capabilities;
+    info.model_exchange = Some(model_description::MeCapabilities {
+        completed_integrator_step_not_needed: true,
+        can_not_use_memory_management_functions: cs.can_not_use_memory_management_functions,
+        can_get_and_set_fmu_state: cs.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: cs.can_serialize_fmu_state,
+        ..Default::default()
+    });
+    info
 }
 
 #[cfg(test)]
@@ -129,5 +163,6 @@ mod tests {
     #[test]
     fn declaration_is_valid_and_handles_match_positions() {
         Var::check_declaration(&model_info()).unwrap();
+        Der::check_declaration(&model_info()).unwrap();
     }
 }

@@ -122,6 +122,24 @@ impl Pulse {
         }
     }
 
+    /// Model Exchange (docs/model.md §2.3): whether the pulse acts at time `t`,
+    /// `t_dist <= t < t_dist + T_dist` in continuous time; decided at events only
+    /// (its edges are time events: [`Self::next_edge_after`]).
+    pub fn active_at(&self, t: f64) -> bool {
+        self.duration > 0.0 && t >= self.t && t < self.t + self.duration
+    }
+
+    /// The first edge of the pulse after `t` (its start or end), `None` if it has
+    /// none left or acts with no force.
+    pub fn next_edge_after(&self, t: f64) -> Option<f64> {
+        if self.duration <= 0.0 || (self.f_x == 0.0 && self.f_y == 0.0) {
+            return None;
+        }
+        [self.t, self.t + self.duration]
+            .into_iter()
+            .find(|e| *e > t)
+    }
+
     /// docs/model.md §2: the force over the step starting at `t_k` (length `h`):
     /// `(f_x, f_y)` if `t_dist <= t_k < t_dist + T_dist`, else zero, the edges
     /// compared with a tolerance of `1e-9 h` so that the rounding of `k h` moves no

@@ -248,6 +248,13 @@ fn stage<const I: usize>(
     Ok(())
 }
 
+/// `(q', nu')` at `s` under the inputs `u`: paper (7) and (10), the right-hand side
+/// each stage of [`Integrator::step`] evaluates, as one [`State`] of rates. The
+/// reduced ODE of an importer's own solver (Model Exchange, docs/model.md §2.3).
+pub fn rates(p: &Params, s: &State, u: &Inputs) -> Result<State, StepError> {
+    derivative(p, &flat(&s.q, &s.nu), &angles_at(&s.q), u).map(|x| state(&x))
+}
+
 impl Integrator {
     /// Number of equal internal steps used for a step of length `h`.
     pub fn substeps(&self, h: f64) -> usize {

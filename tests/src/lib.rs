@@ -111,11 +111,15 @@ pub fn callbacks(log: &Log) -> Box<fmi2CallbackFunctions> {
     })
 }
 
+/// [`Api`] from the FMI function table (`fmi_layer::fmi2_functions!`): one field
+/// per exported symbol, of the table's signature.
 macro_rules! api {
-    ($($name:ident : $ty:ty),* $(,)?) => {
+    ([] $(
+        $section:ident { $( $v:ident = $name:ident ( $($a:ident : $t:ty),* ) $(-> $r:ty)? => $i:ident; )* }
+    )*) => {
         /// The FMI functions of one loaded FMU binary.
         #[allow(non_snake_case)]
-        pub struct Api { _lib: libloading::Library, $(pub $name: $ty),* }
+        pub struct Api { _lib: libloading::Library, $($(pub $name: unsafe extern "C" fn($($t),*) $(-> $r)?),*),* }
         impl Api {
             /// Loads `lib<identifier>.so` from [`lib_dir`].
             pub fn load(identifier: &str) -> Self {
@@ -123,51 +127,15 @@ macro_rules! api {
                 assert!(path.exists(), "{} is missing: build it with `cargo build --release -p <fmu crate>` (tools/test.sh does)", path.display());
                 // SAFETY: our own FMU library; its initializers are Rust statics only.
                 let lib = unsafe { libloading::Library::new(&path) }.unwrap();
-                $( let $name = *unsafe { lib.get::<$ty>(concat!(stringify!($name), "\0").as_bytes()) }
-                    .unwrap_or_else(|e| panic!("{} lacks {}: {e}", path.display(), stringify!($name))); )*
-                Self { _lib: lib, $($name),* }
+                $($( let $name = *unsafe { lib.get::<unsafe extern "C" fn($($t),*) $(-> $r)?>(concat!(stringify!($name), "\0").as_bytes()) }
+                    .unwrap_or_else(|e| panic!("{} lacks {}: {e}", path.display(), stringify!($name))); )*)*
+                Self { _lib: lib, $($($name),*),* }
             }
         }
     };
 }
 
-api! {
-    nhwmmModelDescription: unsafe extern "C" fn() -> *const c_char,
-    fmi2GetVersion: unsafe extern "C" fn() -> *const c_char,
-    fmi2GetTypesPlatform: unsafe extern "C" fn() -> *const c_char,
-    fmi2Instantiate: unsafe extern "C" fn(fmi2String, fmi2Type, fmi2String, fmi2String, *const fmi2CallbackFunctions, fmi2Boolean, fmi2Boolean) -> fmi2Component,
-    fmi2FreeInstance: unsafe extern "C" fn(fmi2Component),
-    fmi2SetDebugLogging: unsafe extern "C" fn(fmi2Component, fmi2Boolean, usize, *const fmi2String) -> fmi2Status,
-    fmi2SetupExperiment: unsafe extern "C" fn(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean, fmi2Real) -> fmi2Status,
-    fmi2EnterInitializationMode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    fmi2ExitInitializationMode: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    fmi2Terminate: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    fmi2Reset: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    fmi2GetReal: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Real) -> fmi2Status,
-    fmi2GetInteger: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Integer) -> fmi2Status,
-    fmi2GetBoolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2Boolean) -> fmi2Status,
-    fmi2GetString: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *mut fmi2String) -> fmi2Status,
-    fmi2SetReal: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Real) -> fmi2Status,
-    fmi2SetInteger: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer) -> fmi2Status,
-    fmi2SetBoolean: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Boolean) -> fmi2Status,
-    fmi2SetString: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2String) -> fmi2Status,
-    fmi2GetFMUstate: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    fmi2SetFMUstate: unsafe extern "C" fn(fmi2Component, fmi2FMUstate) -> fmi2Status,
-    fmi2FreeFMUstate: unsafe extern "C" fn(fmi2Component, *mut fmi2FMUstate) -> fmi2Status,
-    fmi2SerializedFMUstateSize: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut usize) -> fmi2Status,
-    fmi2SerializeFMUstate: unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut fmi2Byte, usize) -> fmi2Status,
-    fmi2DeSerializeFMUstate: unsafe extern "C" fn(fmi2Component, *const fmi2Byte, usize, *mut fmi2FMUstate) -> fmi2Status,
-    fmi2GetDirectionalDerivative: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2ValueReference, usize, *const fmi2Real, *mut fmi2Real) -> fmi2Status,
-    fmi2SetRealInputDerivatives: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *const fmi2Real) -> fmi2Status,
-    fmi2GetRealOutputDerivatives: unsafe extern "C" fn(fmi2Component, *const fmi2ValueReference, usize, *const fmi2Integer, *mut fmi2Real) -> fmi2Status,
-    fmi2DoStep: unsafe extern "C" fn(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean) -> fmi2Status,
-    fmi2CancelStep: unsafe extern "C" fn(fmi2Component) -> fmi2Status,
-    fmi2GetStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Status) -> fmi2Status,
-    fmi2GetRealStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Real) -> fmi2Status,
-    fmi2GetIntegerStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Integer) -> fmi2Status,
-    fmi2GetBooleanStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2Boolean) -> fmi2Status,
-    fmi2GetStringStatus: unsafe extern "C" fn(fmi2Component, fmi2StatusKind, *mut fmi2String) -> fmi2Status,
-}
+fmi_layer::fmi2_functions!(api);
 
 /// The modelDescription facts a test needs: GUID and value references by name, read
 /// with `model_description::schema` (the one serde model of the XML).

@@ -5,7 +5,7 @@
 //! one its crate bundles, within the FMU's declared glibc floor (2.27); packaging
 //! twice gives the same bytes. `tools/test.sh` packages before it runs `cargo test`.
 
-use nhwmm_tools::package::{self, PackageOptions, DESCRIPTION_SYMBOL, FMI2_CS_FUNCTIONS};
+use nhwmm_tools::package::{self, PackageOptions, EXPORTED_SYMBOLS};
 use nhwmm_tools::portable::{self, GLIBC_FLOOR};
 use nhwmm_tools::ssp;
 use nhwmm_tools::workspace::{default_manifest, Workspace};
@@ -58,11 +58,7 @@ fn every_packaged_binary_loads_on_glibc_2_17_exports_only_fmi_and_is_small() {
             "{ids:?}"
         );
     }
-    let mut expected: Vec<String> = FMI2_CS_FUNCTIONS
-        .iter()
-        .chain([&DESCRIPTION_SYMBOL])
-        .map(|s| s.to_string())
-        .collect();
+    let mut expected: Vec<String> = EXPORTED_SYMBOLS.iter().map(|s| s.to_string()).collect();
     expected.sort();
     let mut bundled = 0;
     for (fmu, entry, bytes) in &binaries {
