@@ -631,16 +631,24 @@ pub fn check_set(info: &ModelInfo, vr: u32, ty: VarType, phase: Phase) -> Result
     };
     let ok = match phase {
         Phase::Instantiated | Phase::InitializationMode => settable_before,
-        Phase::StepComplete => {
+        Phase::StepComplete | Phase::EventMode => {
             decl.causality == Causality::Input
                 || (decl.causality == Causality::Parameter
                     && decl.variability == Variability::Tunable)
         }
+        // FMI 2.0 §3.2.3: continuous-time inputs only
+        Phase::ContinuousTimeMode => {
+            decl.causality == Causality::Input && decl.variability == Variability::Continuous
+        }
         _ => false,
     };
+    let running = matches!(
+        phase,
+        Phase::StepComplete | Phase::EventMode | Phase::ContinuousTimeMode
+    );
     if ok {
         Ok(decl)
-    } else if phase == Phase::StepComplete && decl.causality == Causality::Parameter {
+    } else if running && decl.causality == Causality::Parameter {
         Err(format!(
             "{} is a fixed parameter: it can only be set before fmi2ExitInitializationMode",
             decl.name
