@@ -17,12 +17,6 @@ pub enum Phase {
     /// `initializationMode`: between `fmi2EnterInitializationMode` and
     /// `fmi2ExitInitializationMode`; inputs and parameters may be set, outputs read.
     InitializationMode,
-    /// `eventMode` (Model Exchange): after `fmi2ExitInitializationMode` or
-    /// `fmi2EnterEventMode`; discrete states are updated by `fmi2NewDiscreteStates`.
-    EventMode,
-    /// `continuousTimeMode` (Model Exchange): the master integrates the continuous
-    /// states (`fmi2SetTime`, `fmi2SetContinuousStates`, `fmi2GetDerivatives`).
-    ContinuousTimeMode,
     /// `stepComplete` (of `slaveInitialized`): after `fmi2ExitInitializationMode` or a
     /// successful `fmi2DoStep`; the only state in which `fmi2DoStep` is allowed.
     StepComplete,
@@ -41,6 +35,14 @@ pub enum Phase {
     /// `fatal`: the model computations are irreparably corrupted; no call is allowed.
     /// Never entered here.
     Fatal,
+    // Model Exchange's own states come last: a saved state stores the phase's
+    // index, which Co-Simulation's states keep from before Model Exchange
+    /// `eventMode` (Model Exchange): after `fmi2ExitInitializationMode` or
+    /// `fmi2EnterEventMode`; discrete states are updated by `fmi2NewDiscreteStates`.
+    EventMode,
+    /// `continuousTimeMode` (Model Exchange): the master integrates the continuous
+    /// states (`fmi2SetTime`, `fmi2SetContinuousStates`, `fmi2GetDerivatives`).
+    ContinuousTimeMode,
 }
 
 impl Phase {

@@ -1,7 +1,7 @@
 //! NhwmmPlant as a co-simulation model: reads parameters, inputs and the initial
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
-//! communication step, writes the outputs. As a Model Exchange model (docs/model.md
-//! §2.3) it gives the importer's solver the same right-hand side
+//! communication step, writes the outputs. As a Model Exchange model (docs/model.md §2.1,
+//! Model Exchange) it gives the importer's solver the same right-hand side
 //! ([`nhwmm_robot::integrate::rates`]) on its 11 continuous states `(q, nu)`.
 
 use crate::variables::{
@@ -335,7 +335,7 @@ impl Model for Plant {
         Ok(())
     }
 
-    /// The pulse switches at its edges only (docs/model.md §2.3).
+    /// The pulse switches at its edges only (docs/model.md §2.1, Model Exchange).
     fn update_discrete_states(&mut self, t: f64) -> Option<f64> {
         self.pulse_on = self.pulse.active_at(t);
         self.pulse.next_edge_after(t)

@@ -115,7 +115,7 @@ pub const FIRST_DERIVATIVE: u32 = FIRST_PARAMETER + nhwmm_robot::params::PARAMET
 
 fmi_layer::variables! {
     /// The time derivatives of the 11 continuous states `(q, nu)` (Model Exchange,
-    /// docs/model.md §2.3), in the states' order ([`crate::plant`]'s `COORDS`, then
+    /// docs/model.md §2.1, Model Exchange), in the states' order ([`crate::plant`]'s `COORDS`, then
     /// `SPEEDS`); last in the declaration, after the physical parameters, so the
     /// value references of Co-Simulation are those from before Model Exchange.
     pub enum Der: FIRST_DERIVATIVE {

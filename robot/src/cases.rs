@@ -122,7 +122,7 @@ impl Pulse {
         }
     }
 
-    /// Model Exchange (docs/model.md §2.3): whether the pulse acts at time `t`,
+    /// Model Exchange (docs/model.md §2.1, Model Exchange): whether the pulse acts at time `t`,
     /// `t_dist <= t < t_dist + T_dist` in continuous time; decided at events only
     /// (its edges are time events: [`Self::next_edge_after`]).
     pub fn active_at(&self, t: f64) -> bool {

@@ -250,7 +250,7 @@ fn stage<const I: usize>(
 
 /// `(q', nu')` at `s` under the inputs `u`: paper (7) and (10), the right-hand side
 /// each stage of [`Integrator::step`] evaluates, as one [`State`] of rates. The
-/// reduced ODE of an importer's own solver (Model Exchange, docs/model.md §2.3).
+/// reduced ODE of an importer's own solver (Model Exchange, docs/model.md §2.1, Model Exchange).
 pub fn rates(p: &Params, s: &State, u: &Inputs) -> Result<State, StepError> {
     derivative(p, &flat(&s.q, &s.nu), &angles_at(&s.q), u).map(|x| state(&x))
 }

@@ -78,10 +78,11 @@ fn instantiate_refuses_with_reasons() {
         "{:?}",
         bad_guid.lines()
     );
-    let me = Instance::try_new(api, &desc.guid, "p", fmi2ModelExchange, RESOURCES)
+    // NhwmmPlant is Model Exchange too (plant_me_abi.rs); no third interface exists
+    let other = Instance::try_new(api, &desc.guid, "p", 7, RESOURCES)
         .err()
         .unwrap();
-    assert!(me.has(&["Co-Simulation"]), "{:?}", me.lines());
+    assert!(other.has(&["fmuType 7"]), "{:?}", other.lines());
     let empty = Instance::try_new(api, &desc.guid, "", fmi2CoSimulation, RESOURCES)
         .err()
         .unwrap();
@@ -190,7 +191,7 @@ fn wrong_state_calls_are_refused_and_logged() {
     assert_eq!(inst.step(0.0, 1e-3), ERROR);
     assert_eq!(inst.set_real(&[desc.vr("tau_R")], &[1.0]), ERROR);
     assert!(
-        inst.log.has(&["fmi2SetXXX", "terminated"]),
+        inst.log.has(&["fmi2SetReal", "terminated"]),
         "{:?}",
         inst.log.lines()
     );

@@ -308,7 +308,7 @@ fn wrong_lengths_and_non_finite_states_are_refused() {
     }
 }
 
-/// The pulse of docs/model.md §2.3: its edges are time events, and it acts from
+/// The pulse of docs/model.md §2.1, Model Exchange: its edges are time events, and it acts from
 /// the event at `t_dist` to the one at `t_dist + T_dist`.
 #[test]
 fn the_pulse_edges_are_time_events() {
