@@ -108,8 +108,15 @@ pub fn read(xml: &str, expected_id: &str) -> Result<ModelDoc> {
             cs.model_identifier
         ));
     }
-    if md.model_exchange.is_some() {
-        problems.push("declares ModelExchange, which these binaries do not implement".into());
+    // every binary exports the Model Exchange functions (the function table);
+    // the element must name the same binary
+    if let Some(me) = &md.model_exchange {
+        if me.model_identifier != expected_id {
+            problems.push(format!(
+                "ModelExchange modelIdentifier is {}, but the binary is named {expected_id}",
+                me.model_identifier
+            ));
+        }
     }
     if !(md.guid.starts_with('{') && md.guid.ends_with('}') && md.guid.len() > 2) {
         problems.push(format!("GUID {:?} is not of the form {{...}}", md.guid));
