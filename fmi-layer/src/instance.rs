@@ -118,23 +118,32 @@ impl<M: Model> Instance<M> {
         self.interface
     }
 
-    /// Refuses `call` unless the state machine allows it now.
+    /// Refuses `call` unless the state machine allows it now. Inlined (every call
+    /// checks it; the per-step ones fold to a comparison or two), the refusal not.
+    #[inline(always)]
     pub fn require(&self, call: Call) -> CallResult {
+        if call.serves(self.interface) && call.allowed_in(self.phase) {
+            Ok(())
+        } else {
+            Err(self.refusal(call))
+        }
+    }
+
+    /// Why [`Self::require`] refuses `call`.
+    #[cold]
+    fn refusal(&self, call: Call) -> String {
         if !call.serves(self.interface) {
-            return Err(format!(
+            format!(
                 "{} is not a function of {}, the interface this instance was made for",
                 call.name(),
                 self.interface.name()
-            ));
-        }
-        if call.allowed_in(self.phase) {
-            Ok(())
+            )
         } else {
-            Err(format!(
+            format!(
                 "{} is not allowed in state {}",
                 call.name(),
                 self.phase.name()
-            ))
+            )
         }
     }
 

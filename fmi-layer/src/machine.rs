@@ -114,6 +114,7 @@ macro_rules! calls {
             }
 
             /// The interface the function belongs to (`None`: both).
+            #[inline]
             pub fn interface(self) -> Option<Interface> {
                 match self {
                     $( Self::$cv => None, )*
@@ -130,7 +131,9 @@ impl Call {
     /// The standard's tables of allowed calls, column by column: FMI 2.0.4 §3.2.3
     /// (Model Exchange) and §4.2.4 (Co-Simulation). The interfaces' own states are
     /// disjoint, so one table serves both; [`Self::serves`] adds which interface a
-    /// function belongs to.
+    /// function belongs to. Inlined: with the call known where it is checked, the
+    /// table folds to that call's column.
+    #[inline]
     pub fn allowed_in(self, phase: Phase) -> bool {
         use Phase::*;
         let after_init = matches!(
@@ -198,6 +201,7 @@ impl Call {
     }
 
     /// Whether an instance of `interface` provides this function at all.
+    #[inline]
     pub fn serves(self, interface: Interface) -> bool {
         self.interface().is_none_or(|i| i == interface)
     }

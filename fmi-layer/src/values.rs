@@ -602,11 +602,15 @@ pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
 
 /// The value references a step can change: all but inputs and parameters, which
 /// only the master sets (FMI 2.0 section 4.2.4), each checked finite and in bounds
-/// when set. The layer backs up and scans just these around `fmi2DoStep`.
+/// when set, and derivatives, which are computed when read. The layer backs up and
+/// scans just these around `fmi2DoStep`.
 pub fn step_written(info: &ModelInfo) -> Vec<u32> {
     (0..)
         .zip(&info.variables)
-        .filter(|(_, d)| !matches!(d.causality, Causality::Input | Causality::Parameter))
+        .filter(|(_, d)| {
+            !matches!(d.causality, Causality::Input | Causality::Parameter)
+                && d.derivative.is_none()
+        })
         .map(|(vr, _)| vr)
         .collect()
 }
