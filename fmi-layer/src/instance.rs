@@ -44,9 +44,10 @@ pub struct Instance<M: Model> {
     model: Option<M>,
     /// outputs computed for reads in initialization mode are stale after a set
     init_outputs_stale: bool,
-    /// reads must refresh the values first (initialization mode; Model Exchange
-    /// after a change of time, states or inputs); false on the per-step path of
-    /// Co-Simulation, whose steps write the outputs
+    /// reads must refresh the values first (before and in initialization mode;
+    /// Model Exchange after a change of time, states or inputs); false on the
+    /// per-step path of Co-Simulation, whose steps write the outputs. False only
+    /// after initialization, so then every `fmi2GetXXX` is allowed (`get`).
     refresh_needed: bool,
     /// the derivatives' buffer (one per continuous state), so reading them allocates nothing
     dx: Vec<f64>,
@@ -122,7 +123,8 @@ impl<M: Model> Instance<M> {
     /// checks it; the per-step ones fold to a comparison or two), the refusal not.
     #[inline(always)]
     pub fn require(&self, call: Call) -> CallResult {
-        if call.serves(self.interface) && call.allowed_in(self.phase) {
+        let serves = call.only_in_own_states() || call.serves(self.interface);
+        if call.allowed_in(self.phase) && serves {
             Ok(())
         } else {
             Err(self.refusal(call))
@@ -277,6 +279,10 @@ impl<M: Model> Instance<M> {
     /// checks in one pass first (the per-step path): a refused read may have filled
     /// slots before the bad `vr` (FMI 2.0 leaves the outputs of a failed call
     /// undefined) and changes nothing in the instance.
+    ///
+    /// The per-step path needs no state check: `refresh_needed` is false only
+    /// after initialization, where every `fmi2GetXXX` is allowed; otherwise `call`
+    /// is checked first.
     #[allow(clippy::too_many_arguments)]
     fn get<T>(
         &mut self,
@@ -287,10 +293,11 @@ impl<M: Model> Instance<M> {
         read_all: impl Fn(&Values, &[u32], &mut [T]) -> bool,
         pick: impl Fn(&Values, u32) -> Option<T>,
     ) -> CallResult {
-        self.require(call)?;
         if !self.refresh_needed && read_all(&self.values, vrs, out) {
+            debug_assert!(call.allowed_in(self.phase) && call.serves(self.interface));
             return Ok(());
         }
+        self.require(call)?;
         for vr in vrs {
             // the values' own types first (a compact scan); the declaration says why not
             if !self.values.has_type(*vr, ty) {
@@ -375,10 +382,9 @@ impl<M: Model> Instance<M> {
     /// changes nothing. When stepping, `fast` may accept a value from the
     /// precomputed [`StepSettable`] (the verdicts of `check_set` and `check`);
     /// whatever it does not accept goes through `check_set` and `check`.
-    #[allow(clippy::too_many_arguments)]
+    /// The caller has checked the call's state, as for [`Self::get`].
     fn set<T: Copy>(
         &mut self,
-        call: Call,
         vrs: &[u32],
         xs: &[T],
         ty: VarType,
@@ -386,7 +392,6 @@ impl<M: Model> Instance<M> {
         check: impl Fn(&model_description::VarDecl, T) -> CallResult,
         write: impl Fn(&mut Values, u32, T),
     ) -> CallResult {
-        self.require(call)?;
         let info = &self.described.info;
         let table: &[Option<StepSettable>] = if self.phase == Phase::StepComplete {
             &self.described.step_settable
@@ -429,8 +434,8 @@ impl<M: Model> Instance<M> {
                 return Ok(());
             }
         }
+        self.require(Call::SetReal)?;
         self.set(
-            Call::SetReal,
             vrs,
             xs,
             VarType::Real,
@@ -443,8 +448,8 @@ impl<M: Model> Instance<M> {
     /// `fmi2SetInteger`: each value must be settable now and within its bounds;
     /// otherwise nothing is written.
     pub fn set_integer(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
+        self.require(Call::SetInteger)?;
         self.set(
-            Call::SetInteger,
             vrs,
             xs,
             VarType::Integer,
@@ -456,8 +461,8 @@ impl<M: Model> Instance<M> {
 
     /// Booleans in the C representation: any nonzero value is true.
     pub fn set_boolean(&mut self, vrs: &[u32], xs: &[i32]) -> CallResult {
+        self.require(Call::SetBoolean)?;
         self.set(
-            Call::SetBoolean,
             vrs,
             xs,
             VarType::Boolean,
@@ -469,8 +474,8 @@ impl<M: Model> Instance<M> {
 
     /// `fmi2SetString`: each variable must be settable now; otherwise nothing is written.
     pub fn set_string(&mut self, vrs: &[u32], xs: &[&str]) -> CallResult {
+        self.require(Call::SetString)?;
         self.set(
-            Call::SetString,
             vrs,
             xs,
             VarType::String,

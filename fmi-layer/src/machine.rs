@@ -205,6 +205,24 @@ impl Call {
     pub fn serves(self, interface: Interface) -> bool {
         self.interface().is_none_or(|i| i == interface)
     }
+
+    /// Whether [`Self::allowed_in`] allows this call only in states of its own
+    /// interface, so that allowed implies [`Self::serves`] (the per-step check of
+    /// `fmi2DoStep` is then one comparison).
+    #[inline]
+    pub fn only_in_own_states(self) -> bool {
+        matches!(
+            self,
+            Self::DoStep
+                | Self::CancelStep
+                | Self::EnterEventMode
+                | Self::NewDiscreteStates
+                | Self::EnterContinuousTimeMode
+                | Self::CompletedIntegratorStep
+                | Self::SetTime
+                | Self::SetContinuousStates
+        )
+    }
 }
 
 #[cfg(test)]
@@ -273,6 +291,33 @@ mod tests {
         assert!(!Call::DoStep.serves(Interface::ModelExchange));
         assert!(!Call::SetTime.serves(Interface::CoSimulation));
         assert!(Call::GetReal.serves(Interface::ModelExchange));
+    }
+
+    #[test]
+    fn calls_only_in_own_states_are_allowed_nowhere_else() {
+        use Phase::*;
+        let phases = [
+            Instantiated,
+            InitializationMode,
+            EventMode,
+            ContinuousTimeMode,
+            StepComplete,
+            StepFailed,
+            StepCanceled,
+            Terminated,
+            Error,
+            Fatal,
+        ];
+        let own = |p: Phase| match p {
+            EventMode | ContinuousTimeMode => Some(Interface::ModelExchange),
+            StepComplete | StepFailed | StepCanceled => Some(Interface::CoSimulation),
+            _ => None,
+        };
+        for call in Call::ALL.iter().filter(|c| c.only_in_own_states()) {
+            for p in phases.iter().filter(|p| call.allowed_in(**p)) {
+                assert_eq!(own(*p), call.interface(), "{} in {p:?}", call.name());
+            }
+        }
     }
 
     #[test]

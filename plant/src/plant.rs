@@ -247,6 +247,7 @@ impl Model for Plant {
     /// Bounded work per call: a step needing more than
     /// [`crate::variables::MAX_SUBSTEPS_PER_CALL`]
     /// internal steps is refused before anything runs.
+    #[inline]
     fn check_step(&self, h: f64) -> Result<(), String> {
         let m = self.integrator.max_substep;
         check_substeps(h, (h / m).ceil(), m, "internal")
