@@ -135,7 +135,8 @@ mod tests {
     fn every_plant_variable_keeps_its_name_and_reference() {
         let ours = model_info();
         let plant = nhwmm_plant::variables::model_info();
-        for d in &plant.variables {
+        // NhwmmPlant's Co-Simulation interface (its derivatives are Model Exchange's)
+        for d in plant.variables.iter().filter(|d| d.derivative.is_none()) {
             let o = ours.variables.iter().find(|o| o.name == d.name).unwrap();
             assert_eq!(
                 (o.vr, o.causality, o.unit),

@@ -51,6 +51,8 @@ pub struct Instance<M: Model> {
     refresh_needed: bool,
     /// the derivatives' buffer (one per continuous state), so reading them allocates nothing
     dx: Vec<f64>,
+    /// [`Described::first_derivative`], kept here for the per-step read
+    eager: usize,
     /// the values a step can write ([`Described::step_written`]) and the model
     /// before the running step, to undo a non-finite one; reused from step to step
     /// (`clone_from`), so a step allocates nothing here
@@ -80,6 +82,7 @@ impl<M: Model> Instance<M> {
             interface,
             refresh_needed: true,
             dx: vec![0.0; described.derivatives.len()],
+            eager: described.first_derivative,
             backup_values: StepBackup::new(&described.step_written),
             backup_model: None,
             values,
@@ -318,7 +321,7 @@ impl<M: Model> Instance<M> {
     /// `fmi2GetReal`: refuses the whole call if one `vr` is not a Real.
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> CallResult {
         // the derivatives' variables, last in the table, are computed when read
-        let eager = self.described.first_derivative;
+        let eager = self.eager;
         self.get(
             Call::GetReal,
             vrs,
