@@ -5,7 +5,7 @@
 //! communication step is split into equal MuJoCo steps no longer than
 //! `max_substep`, and the outputs are NhwmmPlant's plus the contacts'.
 
-use crate::engine::{Contacts, Drive, Sim};
+use crate::engine::{Contacts, Drive, Sim, Solved};
 use crate::mjcf::Contact;
 use crate::variables::{ContactVar, Var, FIRST_PARAMETER};
 use fmi_layer::{Logger, Model, Status, Values};
@@ -43,12 +43,15 @@ struct Saved {
     pulse: Pulse,
     phi: f64,
     mujoco: Vec<f64>,
+    /// what the last constraint solve found (`Sim::solved`)
+    solved: Solved,
 }
 
 impl From<ContactPlant> for Saved {
     fn from(m: ContactPlant) -> Self {
         Self {
             mujoco: m.sim.state(),
+            solved: m.sim.solved(),
             params: m.params,
             contact: m.contact,
             pulse: m.pulse,
@@ -71,15 +74,16 @@ impl TryFrom<Saved> for ContactPlant {
             .and_then(|()| {
                 match std::iter::once(&s.phi)
                     .chain(&s.mujoco)
+                    .chain(s.solved.values())
                     .find(|x| !is_moderate(**x))
                 {
                     Some(x) => Err(format!(
-                        "the saved heading and MuJoCo state hold {x}: they must be finite and not huge"
+                        "the saved heading, MuJoCo state and contact forces hold {x}: they must be finite and not huge"
                     )),
                     None => Ok(()),
                 }
             })
-            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco)));
+            .and_then(|()| build(&s.params, &s.contact, |sim| sim.set_state(&s.mujoco, s.solved)));
         let (sim, pending, refused) = match restored {
             Ok((sim, pending)) => (sim, pending, None),
             Err(e) => {
@@ -229,7 +233,7 @@ impl ContactPlant {
         let theta_1 = self.phi + s.q_1;
         let theta_2 = theta_1 + s.q_2;
         let dtheta_1 = s.yaw_rate + s.dq_1;
-        let c = self.sim.contacts(self.params.r);
+        let c = self.sim.contacts();
         let f_caster = if self.contact.caster_rr > 0.0 {
             self.contact.caster_rr * c.normal[2]
         } else {
@@ -270,10 +274,25 @@ impl ContactPlant {
         v.set_boolean(ContactVar::slipping, c.slip[0] > tol || c.slip[1] > tol);
     }
 
-    /// The contact forces and slip speeds at the last communication point (the
-    /// friction force magnitudes are not outputs; the cone tests read them here).
+    /// The contact forces and slip speeds at the last communication point (the tyre
+    /// forces and their bounds are not outputs; the tests read them here).
     pub fn contacts(&self) -> Contacts {
-        self.sim.contacts(self.params.r)
+        self.sim.contacts()
+    }
+
+    /// `n` plain MuJoCo steps (`mj_step`) of `max_substep` on this instance's MuJoCo
+    /// model under the motor torques `tau`, no tyre and no outputs (the cost
+    /// benchmark's reference, docs/benchmarks.md §7); the instance is not for
+    /// stepping afterwards.
+    pub fn raw_steps(&mut self, n: usize, tau: [f64; 4]) -> Result<(), String> {
+        self.sim.data.model_opt_mut().timestep = self.contact.step;
+        self.sim.raw_steps(n, tau)
+    }
+
+    /// The robot's horizontal linear momentum at the last communication point (for
+    /// the momentum balance of the tyre tests).
+    pub fn momentum(&self) -> [f64; 2] {
+        self.sim.momentum()
     }
 
     /// The contact parameters the model was built with.
@@ -373,6 +392,49 @@ mod tests {
         assert_eq!(plant.steps(1e-13), 1.0);
     }
 
+    /// An FMU state encoded and decoded (what `fmi2SerializeFMUstate` and a restore in
+    /// another process do) continues bit for bit as the original, damped joints
+    /// included: what the next MuJoCo step uses and MuJoCo's state does not hold (the
+    /// last solve's loads and generalized contact force) is saved with it.
+    #[test]
+    fn a_decoded_state_continues_bit_for_bit() {
+        let info = crate::variables::model_info();
+        let mut values = Values::from_starts(&info);
+        let c_1 = info.variables.iter().find(|d| d.name == "c_1").unwrap().vr;
+        values.set_real(c_1, 0.02);
+        let log = Logger::silent();
+        let mut plant = ContactPlant::configure(&mut values, 0.0, &log).unwrap();
+        let drive = |values: &mut Values, k: usize| {
+            let w = (k as f64 * 0.01).sin();
+            values.set_real(Var::tau_R, 0.3 * w);
+            values.set_real(Var::tau_L, -0.2 * w);
+            values.set_real(Var::tau_1, 0.05 * w);
+        };
+        for k in 0..300 {
+            drive(&mut values, k);
+            plant
+                .do_step(&mut values, k as f64 * 1e-3, 1e-3, &log)
+                .unwrap();
+        }
+        let blob = fmi_layer::snapshot::encode("NhwmmContactPlant", "guid", &plant).unwrap();
+        let mut restored: ContactPlant =
+            fmi_layer::snapshot::decode("NhwmmContactPlant", "guid", &blob).unwrap();
+        let mut other = values.clone();
+        for k in 300..400 {
+            drive(&mut values, k);
+            drive(&mut other, k);
+            let t = k as f64 * 1e-3;
+            plant.do_step(&mut values, t, 1e-3, &log).unwrap();
+            restored.do_step(&mut other, t, 1e-3, &log).unwrap();
+            for v in [Var::x_c, Var::y_c, Var::phi, Var::theta_R, Var::x_e] {
+                assert_eq!(values.real(v).to_bits(), other.real(v).to_bits(), "k = {k}");
+            }
+            for v in [ContactVar::N_R, ContactVar::slip_L] {
+                assert_eq!(values.real(v).to_bits(), other.real(v).to_bits(), "k = {k}");
+            }
+        }
+    }
+
     #[test]
     fn unwrap_keeps_the_heading_continuous() {
         assert!((unwrap_near(-PI + 0.01, PI - 0.01) - (PI + 0.01)).abs() < 1e-12);
@@ -385,22 +447,22 @@ mod tests {
 mod guard_tests {
     use super::*;
 
-    /// What a caster of radius 1e200 m did before the declared ranges (it ended the
-    /// process in MuJoCo's error handler at fmi2ExitInitializationMode): now that
-    /// MuJoCo error is an `Err` with MuJoCo's text, and MuJoCo goes on working.
+    /// A MuJoCo error (`mju_error`) while the initial state is computed: here MuJoCo's
+    /// arena overflowing (a 16 kB arena, the model's collision needs more; a caster of
+    /// radius 1e200 m, which raised "mju_makeFrame: xaxis of contact frame undefined"
+    /// against the tyre bodies of the model before its tyre, touches no other geom
+    /// now). It is an `Err` with MuJoCo's text, not MuJoCo's `exit`, and MuJoCo goes on
+    /// working.
     #[test]
     fn a_mujoco_error_is_an_err_not_an_exit() {
         let p = Params::default();
-        let c = Contact {
-            caster_r: 1e200,
-            ..Contact::default()
-        };
-        let e = build(&p, &c, |sim| {
+        let c = Contact::default();
+        let (e, _) = mujoco_guard::call(|| {
+            let mut sim = Sim::with_arena(&p, &c, "16K").unwrap();
             sim.set_planar(&p, &[0.0; 7], &[0.0; 4], 0.0);
-            Ok(())
-        })
-        .unwrap_err();
-        assert!(e.contains("MuJoCo error: mju_makeFrame"), "{e}");
+        });
+        let e = e.unwrap_err();
+        assert!(e.contains("mj_stackAlloc: out of memory"), "{e}");
         build(&p, &Contact::default(), |_| Ok(())).unwrap();
     }
 
@@ -412,15 +474,13 @@ mod guard_tests {
         let mut values = Values::from_starts(&crate::variables::model_info());
         let mut plant = ContactPlant::configure(&mut values, 0.0, &Logger::silent()).unwrap();
         let backup = plant.clone();
-        // what the declared ranges keep out: a caster of radius 1e200 m
-        let huge = Contact {
-            caster_r: 1e200,
-            ..Contact::default()
-        };
-        plant.sim = build(&plant.params, &huge, |_| Ok(())).unwrap().0;
+        // an arena too small for the step's collision
+        let (small, _) =
+            mujoco_guard::call(|| Sim::with_arena(&plant.params, &plant.contact, "16K"));
+        plant.sim = small.unwrap().unwrap();
         let log = Logger::silent();
         let e = plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap_err();
-        assert!(e.starts_with("MuJoCo error: mju_makeFrame"), "{e}");
+        assert!(e.starts_with("MuJoCo error: mj_stackAlloc"), "{e}");
         assert!(plant.sim.broken);
         let mut plant = backup.clone();
         plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap();

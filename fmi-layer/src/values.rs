@@ -275,11 +275,12 @@ impl Values {
     }
 
     /// Reads the Reals at `vrs` into `out` in one pass; false if one `vr` is not a
-    /// Real (the slots before it are filled).
+    /// Real or not below `eager` (the variables computed when read sit from there
+    /// on; the slots before it are filled).
     #[inline]
-    pub(crate) fn reals_into(&self, vrs: &[u32], out: &mut [f64]) -> bool {
+    pub(crate) fn reals_into(&self, vrs: &[u32], out: &mut [f64], eager: usize) -> bool {
         // one length for both: a single bounds check per value
-        let n = self.rest.len();
+        let n = eager;
         let (reals, rest) = (&self.reals[..n], &self.rest[..n]);
         let mut ok = true;
         for (vr, slot) in vrs.iter().zip(out.iter_mut()) {
@@ -601,11 +602,15 @@ pub fn step_settable(info: &ModelInfo) -> Vec<Option<StepSettable>> {
 
 /// The value references a step can change: all but inputs and parameters, which
 /// only the master sets (FMI 2.0 section 4.2.4), each checked finite and in bounds
-/// when set. The layer backs up and scans just these around `fmi2DoStep`.
+/// when set, and derivatives, which are computed when read. The layer backs up and
+/// scans just these around `fmi2DoStep`.
 pub fn step_written(info: &ModelInfo) -> Vec<u32> {
     (0..)
         .zip(&info.variables)
-        .filter(|(_, d)| !matches!(d.causality, Causality::Input | Causality::Parameter))
+        .filter(|(_, d)| {
+            !matches!(d.causality, Causality::Input | Causality::Parameter)
+                && d.derivative.is_none()
+        })
         .map(|(vr, _)| vr)
         .collect()
 }
@@ -630,16 +635,24 @@ pub fn check_set(info: &ModelInfo, vr: u32, ty: VarType, phase: Phase) -> Result
     };
     let ok = match phase {
         Phase::Instantiated | Phase::InitializationMode => settable_before,
-        Phase::StepComplete => {
+        Phase::StepComplete | Phase::EventMode => {
             decl.causality == Causality::Input
                 || (decl.causality == Causality::Parameter
                     && decl.variability == Variability::Tunable)
         }
+        // FMI 2.0 §3.2.3: continuous-time inputs only
+        Phase::ContinuousTimeMode => {
+            decl.causality == Causality::Input && decl.variability == Variability::Continuous
+        }
         _ => false,
     };
+    let running = matches!(
+        phase,
+        Phase::StepComplete | Phase::EventMode | Phase::ContinuousTimeMode
+    );
     if ok {
         Ok(decl)
-    } else if phase == Phase::StepComplete && decl.causality == Causality::Parameter {
+    } else if running && decl.causality == Causality::Parameter {
         Err(format!(
             "{} is a fixed parameter: it can only be set before fmi2ExitInitializationMode",
             decl.name

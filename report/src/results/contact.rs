@@ -5,12 +5,12 @@
 //! found, their tracking, their slip, and the figures that show it.
 
 use super::{e, f3, opt_s, track_distance, Section};
-use crate::coupling::{Boards, Plant, Role};
-use crate::error::Result;
 use crate::figures::{self, Size};
-use crate::master::FmuPaths;
-use crate::scenario::{NullSpace, Sensing};
-use crate::study::{self, Outcome, StudyOptions};
+use nhwmm_studies::coupling::{Boards, Plant, Role};
+use nhwmm_studies::error::Result;
+use nhwmm_studies::master::FmuPaths;
+use nhwmm_studies::scenario::{NullSpace, Sensing};
+use nhwmm_studies::study::{self, Outcome, StudyOptions};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -286,7 +286,7 @@ pub fn section(
     md.push_str("\n## 7. The contact plant: wheels on frictional contacts\n\n");
     let _ = writeln!(
         md,
-        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a sphere of radius `r` on the ground whose traction Coulomb's law with coefficient `mu` bounds (at a slip hinge between motor and tyre, docs/contact.md §1 \"Traction\"), the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` from the first step on (the outputs at t = 0 precede the first contact solve) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md §3) is a result too: the table gives the plant's message. Without torque limits the controller, which assumes rolling wheels, raises the torque of a slipping wheel step after step through its rate feedback; it stops acting on a sample in which a wheel spun faster than 100 rad/s (zero torques for it, docs/contact.md §6), so MuJoCo no longer overflows, but the torques reach hundreds of N.m and the path is lost. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
+        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a rigid sphere of radius `r` on the ground (MuJoCo's normal contact) with a tyre that obeys Coulomb's law with coefficient `mu` at its contact point (docs/contact.md §1 \"Tyre\"), the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` (those of the last MuJoCo step) from the first step on (the robot starts exactly touching the ground, unloaded) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md §3) is a result too: the table gives the plant's message. Without torque limits the controller, which assumes rolling wheels, raises the torque of a slipping wheel step after step through its rate feedback; it stops acting on a sample in which a wheel spun faster than 100 rad/s (zero torques for it, docs/contact.md §6), so a run may complete, but off the path. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
     );
 
     // 7.1 the scan
@@ -331,7 +331,7 @@ pub fn section(
     };
     let _ = writeln!(
         md,
-        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`studies/src/results/contact.rs`).",
+        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`report/src/results/contact.rs`).",
         say(first(Kinematic)),
         say(first(Dynamic)),
         say(first_fail(Kinematic)),
