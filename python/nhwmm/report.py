@@ -563,6 +563,14 @@ def _contact_slips(df):
     return df["slip.slipping_steps"].fillna(0) > 0
 
 
+def _fixed_settings(df) -> str:
+    """What every run of the table sets alike (the study file's `[set]`), as text."""
+    same = [c for c in df.columns if "." in c and c.split(".", 1)[0] in sweep.FMUS and df[c].nunique(dropna=False) == 1]
+    if not same:
+        return "The FMUs' defaults otherwise"
+    return "Every run sets " + ", ".join(f"`{c} = {df[c].iloc[0]!s}`".replace("True", "true").replace("False", "false") for c in same)
+
+
 def contact(doc: Doc, df) -> list[str]:
     plt = _plt()
     findings = []
@@ -576,9 +584,8 @@ def contact(doc: Doc, df) -> list[str]:
         f"({stop:g} s) on `NhwmmContactPlant` (MuJoCo contact physics, wheels that slip when the ground cannot "
         "carry their traction: docs/contact.md), the same plants for both laws: the wheel-ground friction "
         "coefficient `mu` uniform in [0.2, 2] and, at once, the model mismatch of section 3 (masses, inertia "
-        "and lengths within ±30 % of the controller's values, frictions in [0, 0.1] N.m.s/rad). The controller "
-        "runs with the settings the study file's `[set]` gives (the amplifiers' torque limits, its traction "
-        "limit); ideal boards and sensing. A run *slips* when the plant's `slipping` output is set on any step "
+        "and lengths within ±30 % of the controller's values, frictions in [0, 0.1] N.m.s/rad). "
+        f"{_fixed_settings(df)}; ideal boards and sensing. A run *slips* when the plant's `slipping` output is set on any step "
         "(a wheel's contact point slides faster than `slip_tol`, 0.01 m/s); it *loses the path* when it "
         "diverged (section 1's rule: failed, or the end-effector more than "
         f"{sweep.DIVERGED_EE_MAX} m off its path after 2 s).",
@@ -656,11 +663,33 @@ def contact(doc: Doc, df) -> list[str]:
             continue
         e = df[df["null_space"] == law]
         text.append(
-            f"the {law} law keeps every wheel rolling {from_on(law, _contact_slips)} ({int(_contact_slips(e).sum())} of {len(e)} runs slip) "
+            f"the {law} law slips in {int(_contact_slips(e).sum())} of {len(e)} runs ("
+            + ("some slip up to the top of the range" if (w := from_on(law, _contact_slips)) == "nowhere in the range" else f"every run rolls {w}")
+            + ") "
             f"and holds the path {from_on(law, lambda x: x['diverged'])} ({int(e['diverged'].sum())} lose it)"
         )
+    lost = {law: set(df[(df["null_space"] == law) & df["diverged"]]["sample"]) for law in LAWS}
+    both = lost["kinematic"] & lost["dynamic"]
+    # the plant parameters on which every lost run lies on one side of the controller's value
+    sides = []
+    for c in [c for c in df.columns if c.startswith("NhwmmContactPlant.") and c != mu and df[c].nunique() > 1 and f"NhwmmPlant.{c.split('.', 1)[1]}" in NOMINAL]:
+        x0 = NOMINAL[f"NhwmmPlant.{c.split('.', 1)[1]}"]
+        v = df[df["sample"].isin(both)][c]
+        if len(v) and x0 and ((v < x0).all() or (v > x0).all()):
+            lo, hi = v.min() / x0 - 1, v.max() / x0 - 1
+            sides.append(f"`{c.split('.', 1)[1]}` {100 * lo:+.0f} … {100 * hi:+.0f} %")
     if text:
-        findings.append(f"Contact ({len(df)} runs, mu in [0.2, 2] and ±30 % model mismatch): " + "; ".join(text) + ".")
+        findings.append(
+            f"Contact ({len(df)} runs, mu in [0.2, 2] and ±30 % model mismatch, the traction limit at mu_hat = "
+            f"{df['NhwmmController.mu_hat'].iloc[0] if 'NhwmmController.mu_hat' in df else '—'}): " + "; ".join(text) + ". "
+            + (
+                f"The runs lost are the same {len(both)} plants for both laws (a wheel slipping nearly throughout)"
+                + (f"; all of them lie on one side of the controller's model in {', '.join(sides)}" if sides else "")
+                + "."
+                if both
+                else ""
+            )
+        )
     return findings
 
 
