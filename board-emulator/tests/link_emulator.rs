@@ -10,7 +10,7 @@ use nhwmm_boards::boards::JOINTS;
 use nhwmm_boards::link::{Link, LinkConfig, LinkError};
 use nhwmm_boards::protocol::status;
 use nhwmm_boards::transport::Endpoint;
-use nhwmm_boards::variables::Var;
+use nhwmm_boards::variables::VAR;
 use nhwmm_robot::{Inputs, Integrator, State};
 use std::time::{Duration, Instant};
 
@@ -160,7 +160,7 @@ fn tcp_pd_control_encoder_angles_follow_the_emulator_physics_exactly() {
         target[1]
     );
     assert_eq!(d.frame_errors(), 0);
-    let rtt = d.v.real(Var::link_rtt);
+    let rtt = d.v.real(VAR.outputs.link_rtt);
     assert!(rtt > 0.0 && rtt < 0.5, "rtt {rtt} within the timeout");
 }
 
@@ -344,7 +344,7 @@ fn frame_log_records_every_frame_sent_and_received() {
     let emu = EmulatorProcess::spawn(&["--tcp", "127.0.0.1:0", "--heartbeat", "0.02"]);
     let path = std::env::temp_dir().join(format!("nhwmm-frames-{}.log", std::process::id()));
     let mut v = link_values(emu.tcp.as_deref().unwrap(), true, 0.5);
-    v.set_string(Var::frame_log, path.to_str().unwrap());
+    v.set_string(VAR.parameters.frame_log, path.to_str().unwrap());
     let mut d = Driver::new(v).unwrap();
     for _ in 0..200 {
         d.step().unwrap();

@@ -25,28 +25,30 @@ use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS};
 use crate::link::{BoardSample, Link, LinkConfig};
 use crate::realtime::{make_current_thread_realtime, Pacer, RtRequest};
 use crate::transport::Endpoint;
-use crate::variables::{Var, LOG_LINK, LOG_REAL_TIME};
-use fmi_layer::{IntVar, Logger, Model, RealVar, Status, Values};
+use crate::variables::{
+    GatewayInputs, GatewayOutputs, GatewayParameters, LOG_LINK, LOG_REAL_TIME, VAR,
+};
+use fmi_layer::{Logger, Model, ModelError, Status, Values};
 use model_description::ModelInfo;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
-const CMD: [RealVar; JOINTS] = [
-    Var::tau_R_cmd,
-    Var::tau_L_cmd,
-    Var::tau_1_cmd,
-    Var::tau_2_cmd,
-];
-const ANGLE: [RealVar; JOINTS] = [Var::theta_R, Var::theta_L, Var::q_1, Var::q_2];
-const TAU: [RealVar; JOINTS] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
-const ENC: [RealVar; JOINTS] = [
-    Var::theta_R_enc,
-    Var::theta_L_enc,
-    Var::q_1_enc,
-    Var::q_2_enc,
-];
-const COUNT: [IntVar; JOINTS] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
-const DUTY: [IntVar; JOINTS] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
+impl GatewayInputs {
+    /// The torque commands, per joint.
+    fn commands(&self) -> [f64; JOINTS] {
+        [
+            self.tau_R_cmd,
+            self.tau_L_cmd,
+            self.tau_1_cmd,
+            self.tau_2_cmd,
+        ]
+    }
+
+    /// The true joint angles (emulated mode), per joint.
+    fn angles(&self) -> [f64; JOINTS] {
+        [self.theta_R, self.theta_L, self.q_1, self.q_2]
+    }
+}
 
 /// The longest step `real_time` paces (one call waits up to this long).
 pub const MAX_PACED_STEP: f64 = 1.0;
@@ -167,15 +169,14 @@ impl Clone for Gateway {
     }
 }
 
-pub(crate) fn read_boards(v: &Values) -> BoardConfig {
-    let gear_w = v.real(Var::gear_w);
+pub(crate) fn boards_of(p: &GatewayParameters) -> BoardConfig {
     BoardConfig {
-        k_t: v.real(Var::k_t),
-        gear: [gear_w, gear_w, v.real(Var::gear_1), v.real(Var::gear_2)],
-        encoder_lines: v.integer(Var::encoder_lines),
-        pwm_bits: v.integer(Var::pwm_bits),
-        i_max: v.real(Var::i_max),
-        amp_bandwidth: v.real(Var::amp_bandwidth),
+        k_t: p.k_t,
+        gear: [p.gear_w, p.gear_w, p.gear_1, p.gear_2],
+        encoder_lines: p.encoder_lines,
+        pwm_bits: p.pwm_bits,
+        i_max: p.i_max,
+        amp_bandwidth: p.amp_bandwidth,
     }
 }
 
@@ -204,8 +205,9 @@ impl Gateway {
         self.mode
     }
 
-    fn duties(&self, v: &Values) -> [i32; JOINTS] {
-        std::array::from_fn(|j| self.boards.duty(j, v.real(CMD[j])))
+    fn duties(&self, u: &GatewayInputs) -> [i32; JOINTS] {
+        let cmd = u.commands();
+        std::array::from_fn(|j| self.boards.duty(j, cmd[j]))
     }
 
     fn angles_of(&self, unwrap: &mut [Unwrapper; JOINTS], counts: [i32; JOINTS]) -> [f64; JOINTS] {
@@ -216,27 +218,44 @@ impl Gateway {
     }
 
     fn write(&self, v: &mut Values, o: &StepOutputs, rtt: f64) {
-        for j in 0..JOINTS {
-            v.set_integer(DUTY[j], o.duties[j]);
-            v.set_real(TAU[j], o.torques[j]);
-            v.set_integer(COUNT[j], o.counts[j]);
-            v.set_real(ENC[j], o.angles[j]);
-        }
-        v.set_integer(Var::overruns, saturate_i64(self.pacer.overruns()));
-        v.set_integer(Var::frame_errors, saturate_i64(self.frame_errors));
-        v.set_real(Var::link_rtt, rtt);
+        let (tau, enc, count, duty) = (o.torques, o.angles, o.counts, o.duties);
+        VAR.outputs.write(
+            v,
+            &GatewayOutputs {
+                tau_R: tau[0],
+                tau_L: tau[1],
+                tau_1: tau[2],
+                tau_2: tau[3],
+                theta_R_enc: enc[0],
+                theta_L_enc: enc[1],
+                q_1_enc: enc[2],
+                q_2_enc: enc[3],
+                count_R: count[0],
+                count_L: count[1],
+                count_1: count[2],
+                count_2: count[3],
+                duty_R: duty[0],
+                duty_L: duty[1],
+                duty_1: duty[2],
+                duty_2: duty[3],
+                overruns: saturate_i64(self.pacer.overruns()),
+                frame_errors: saturate_i64(self.frame_errors),
+                link_rtt: rtt,
+            },
+        );
     }
 
     /// One step of the emulated boards; it cannot fail, so it updates the delay
     /// line, the unwrappers and the amplifiers in place (no copy per step).
-    fn emulated_step(&mut self, v: &Values, h: f64) -> StepOutputs {
-        let duties = self.duties(v);
+    fn emulated_step(&mut self, u: &GatewayInputs, h: f64) -> StepOutputs {
+        let duties = self.duties(u);
         let torques = std::array::from_fn(|j| {
             let i_ref = self.boards.current_of_duty(duties[j]);
             let i = self.amps[j].step(i_ref, self.boards.amp_bandwidth, h);
             self.boards.torque_per_amp(j) * i
         });
-        let sample = std::array::from_fn(|j| self.boards.count(j, v.real(ANGLE[j])));
+        let angle = u.angles();
+        let sample = std::array::from_fn(|j| self.boards.count(j, angle[j]));
         let counts = self.delay.push(sample);
         let mut unwrap = self.unwrap;
         let angles = self.angles_of(&mut unwrap, counts);
@@ -277,20 +296,20 @@ impl Gateway {
     }
 }
 
-fn rt_request(v: &Values) -> Result<RtRequest, String> {
-    let p = v.integer(Var::rt_priority);
+fn rt_request(v: &GatewayParameters) -> Result<RtRequest, String> {
+    let p = v.rt_priority;
     let priority = u8::try_from(p)
         .ok()
         .filter(|p| *p <= 99)
         .ok_or_else(|| format!("rt_priority = {p} must lie in 0..=99"))?;
-    let c = v.integer(Var::rt_cpu);
+    let c = v.rt_cpu;
     let cpu = match c {
         -1 => None,
         c => Some(
             usize::try_from(c).map_err(|_| format!("rt_cpu = {c} must be -1 or a CPU number"))?,
         ),
     };
-    let spin = v.real(Var::rt_spin);
+    let spin = v.rt_spin;
     if !(spin.is_finite() && (0.0..=MAX_PACED_STEP).contains(&spin)) {
         return Err(format!(
             "rt_spin = {spin} s must lie in [0, {MAX_PACED_STEP}]"
@@ -315,13 +334,13 @@ fn spin_of(real_time: bool, rt: &RtRequest) -> Duration {
 
 /// `spin`: how long an exchange waits for the report spinning ([`spin_of`]).
 fn link_config(
-    v: &Values,
+    v: &GatewayParameters,
     boards: &BoardConfig,
     timeout: f64,
     spin: Duration,
 ) -> Result<LinkConfig, String> {
-    let endpoint = Endpoint::parse(v.string(Var::link))?;
-    let frame_log = match v.string(Var::frame_log).trim() {
+    let endpoint = Endpoint::parse(&v.link)?;
+    let frame_log = match v.frame_log.trim() {
         "" => None,
         p => Some(p.into()),
     };
@@ -342,19 +361,21 @@ impl Model for Gateway {
     /// Pure: validates and builds the boards. In link mode nothing is opened; the
     /// encoder outputs previewed in initialization mode are zero counts until
     /// [`Self::start`] has the boards' first report.
-    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
-        let boards = read_boards(values);
+    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, ModelError> {
+        let p = VAR.parameters.read(values)?;
+        let u = VAR.inputs.read(values)?;
+        let boards = boards_of(&p);
         boards.validate()?;
-        let mode = Mode::try_from(values.integer(Var::mode))?;
-        let timeout = values.real(Var::timeout);
+        let mode = p.mode;
+        let timeout = p.timeout;
         if !(timeout.is_finite() && timeout > 0.0 && timeout <= 3600.0) {
-            return Err(format!("timeout = {timeout} s must lie in (0, 3600]"));
+            return Err(format!("timeout = {timeout} s must lie in (0, 3600]").into());
         }
-        let delay = values.integer(Var::encoder_delay);
+        let delay = p.encoder_delay;
         let delay =
             usize::try_from(delay).map_err(|_| format!("encoder_delay = {delay} must be >= 0"))?;
-        let real_time = values.boolean(Var::real_time);
-        let rt = rt_request(values)?;
+        let real_time = p.real_time;
+        let rt = rt_request(&p)?;
         let mut gw = Self {
             boards,
             mode,
@@ -370,11 +391,12 @@ impl Model for Gateway {
             rt_applied: false,
             link: LinkSlot(None),
         };
-        let duties = gw.duties(values);
+        let duties = gw.duties(&u);
         let ideal: [f64; JOINTS] = std::array::from_fn(|j| boards.torque_of_duty(j, duties[j]));
         let (counts, torques) = match mode {
             Mode::Emulated => {
-                let counts = std::array::from_fn(|j| boards.count(j, values.real(ANGLE[j])));
+                let angle = u.angles();
+                let counts = std::array::from_fn(|j| boards.count(j, angle[j]));
                 // a lagging amplifier starts at rest
                 let torques = if boards.amp_bandwidth > 0.0 {
                     [0.0; JOINTS]
@@ -385,7 +407,7 @@ impl Model for Gateway {
             }
             Mode::Link => {
                 // checked now, so a bad address is refused before anything opens
-                let cfg = link_config(values, &boards, timeout, Duration::ZERO)?;
+                let cfg = link_config(&p, &boards, timeout, Duration::ZERO)?;
                 gw.endpoint = Some(cfg.endpoint.to_string());
                 ([0; JOINTS], [0.0; JOINTS])
             }
@@ -396,12 +418,17 @@ impl Model for Gateway {
 
     /// Link mode: opens the link (handshake, frame log) and writes the counts of
     /// the boards' first report.
-    fn start(&mut self, values: &mut Values, log: &Logger) -> Result<(), String> {
+    fn start(&mut self, values: &mut Values, log: &Logger) -> Result<(), ModelError> {
         if self.mode != Mode::Link {
             return Ok(());
         }
         let spin = spin_of(self.real_time, &self.rt);
-        let cfg = link_config(values, &self.boards, self.timeout, spin)?;
+        let cfg = link_config(
+            &VAR.parameters.read(values)?,
+            &self.boards,
+            self.timeout,
+            spin,
+        )?;
         if !self.real_time {
             log.warning(
                 "link mode without real_time: the steps go out as fast as the master makes them; boards triggered by the commands (the board emulator's default) follow them, boards on their own clock drift from simulated time",
@@ -422,45 +449,49 @@ impl Model for Gateway {
         self.frame_errors = link.stats.frame_errors;
         self.link = LinkSlot(Some(Box::new(link)));
         self.unwrap = [Unwrapper::default(); JOINTS];
-        let duties = self.duties(values);
+        let duties = self.duties(&VAR.inputs.read(values)?);
         // nothing is commanded before the first step: the amplifiers are at zero
         self.write_initial(values, duties, [0.0; JOINTS], sample.counts);
         Ok(())
     }
 
     /// A paced step waits for the wall clock: bounded at [`MAX_PACED_STEP`].
-    fn check_step(&self, h: f64) -> Result<(), String> {
+    fn check_step(&self, h: f64) -> Result<(), ModelError> {
         if self.real_time && h > MAX_PACED_STEP {
             return Err(format!(
                 "a step of h = {h} s with real_time would hold this call on the wall clock for that long; paced steps are at most {MAX_PACED_STEP} s"
-            ));
+            ).into());
         }
         Ok(())
     }
 
-    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+    fn check_restored(&self, _values: &Values) -> Result<(), ModelError> {
         if self.mode == Mode::Link {
             return Err(LINK_MODE_STATE.into());
         }
         self.boards.validate()?;
         if !(self.timeout.is_finite() && self.timeout > 0.0 && self.timeout <= 3600.0) {
-            return Err(format!(
-                "timeout = {} s must lie in (0, 3600]",
-                self.timeout
-            ));
+            return Err(format!("timeout = {} s must lie in (0, 3600]", self.timeout).into());
         }
         Ok(())
     }
 
     /// Link mode: refused, see [`LINK_MODE_STATE`].
-    fn check_fmu_state(&self) -> Result<(), String> {
+    fn check_fmu_state(&self) -> Result<(), ModelError> {
         match self.mode {
             Mode::Emulated => Ok(()),
-            Mode::Link => Err(self.link_error(LINK_MODE_STATE)),
+            Mode::Link => Err(self.link_error(LINK_MODE_STATE).into()),
         }
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError> {
+        let u = VAR.inputs.read(values)?;
         if self.real_time && self.mode == Mode::Link && !self.rt_applied {
             self.rt_applied = true;
             self.apply_rt(log);
@@ -469,16 +500,16 @@ impl Model for Gateway {
         let mut rtt = 0.0;
         match self.mode {
             Mode::Emulated => {
-                let out = self.emulated_step(values, h);
+                let out = self.emulated_step(&u, h);
                 self.finish_step(slot, t, h, log);
                 self.write(values, &out, rtt);
             }
             Mode::Link => {
-                let duties = self.duties(values);
+                let duties = self.duties(&u);
                 let codes: [i16; JOINTS] =
                     std::array::from_fn(|j| i16::try_from(duties[j]).unwrap_or(0));
                 let Some(link) = self.link.0.as_mut() else {
-                    return Err(self.link_error("the link to the boards is not open"));
+                    return Err(self.link_error("the link to the boards is not open").into());
                 };
                 let before = link.stats;
                 let result = link.exchange(codes);
@@ -573,19 +604,24 @@ mod tests {
     fn emulated_defaults_follow_the_spec_formulas() {
         let mut v = values();
         let c = BoardConfig::default();
-        v.set_real(Var::tau_1_cmd, 3.0);
-        v.set_real(Var::q_1, 1.0);
+        v.set_real(VAR.inputs.tau_1_cmd, 3.0);
+        v.set_real(VAR.inputs.q_1, 1.0);
         let mut g = init(&mut v);
-        assert_eq!(v.integer(Var::duty_1), c.duty(2, 3.0));
-        assert_eq!(v.integer(Var::count_1), c.count(2, 1.0));
+        assert_eq!(v.integer(VAR.outputs.duty_1), c.duty(2, 3.0));
+        assert_eq!(v.integer(VAR.outputs.count_1), c.count(2, 1.0));
         g.do_step(&mut v, 0.0, 1e-3, &Logger::silent()).unwrap();
         let d = (1023.0f64 * 3.0 / (0.0302 * 66.0) / 5.0).round() as i32;
-        assert_eq!(v.integer(Var::duty_1), d);
-        assert!((v.real(Var::tau_1) - 0.0302 * 66.0 * 5.0 * f64::from(d) / 1023.0).abs() < 1e-12);
+        assert_eq!(v.integer(VAR.outputs.duty_1), d);
+        assert!(
+            (v.real(VAR.outputs.tau_1) - 0.0302 * 66.0 * 5.0 * f64::from(d) / 1023.0).abs() < 1e-12
+        );
         let n = (1.0f64 * 66.0 * 2000.0 / std::f64::consts::TAU).floor();
-        assert_eq!(v.integer(Var::count_1), n as i32);
-        assert!((v.real(Var::q_1_enc) - n * std::f64::consts::TAU / (2000.0 * 66.0)).abs() < 1e-12);
-        assert_eq!(v.integer(Var::frame_errors), 0);
+        assert_eq!(v.integer(VAR.outputs.count_1), n as i32);
+        assert!(
+            (v.real(VAR.outputs.q_1_enc) - n * std::f64::consts::TAU / (2000.0 * 66.0)).abs()
+                < 1e-12
+        );
+        assert_eq!(v.integer(VAR.outputs.frame_errors), 0);
     }
 
     /// Before any input is set, the encoder outputs are the counts of case 1's
@@ -599,31 +635,41 @@ mod tests {
         let (q1, q2) = nhwmm_robot::kinematics::relative_joint_angles(&pose.state().q);
         assert!(q2.abs() > 0.1, "case 1's arm is not folded: q_2 = {q2}");
         let c = BoardConfig::default();
-        for (j, (enc, q)) in [(Var::q_1_enc, q1), (Var::q_2_enc, q2)]
+        for (j, (enc, q)) in [(VAR.outputs.q_1_enc, q1), (VAR.outputs.q_2_enc, q2)]
             .into_iter()
             .enumerate()
         {
             let j = j + 2;
-            assert_eq!(v.integer(COUNT[j]), c.count(j, q));
+            assert_eq!(
+                v.integer(
+                    [
+                        VAR.outputs.count_R,
+                        VAR.outputs.count_L,
+                        VAR.outputs.count_1,
+                        VAR.outputs.count_2
+                    ][j]
+                ),
+                c.count(j, q)
+            );
             let e = v.real(enc);
             assert!(e <= q && q - e < 1.0 / c.counts_per_rad(j), "{e} vs {q}");
         }
-        assert_eq!(v.real(Var::theta_R_enc), 0.0);
+        assert_eq!(v.real(VAR.outputs.theta_R_enc), 0.0);
     }
 
     #[test]
     fn encoder_delay_shifts_the_samples() {
         for delay in 0..=2 {
             let mut v = values();
-            v.set_integer(Var::encoder_delay, delay);
+            v.set_integer(VAR.parameters.encoder_delay, delay);
             let mut g = init(&mut v);
             let c = BoardConfig::default();
             let mut seen = vec![];
             for k in 0..6 {
-                v.set_real(Var::theta_R, 0.01 * f64::from(k));
+                v.set_real(VAR.inputs.theta_R, 0.01 * f64::from(k));
                 g.do_step(&mut v, f64::from(k) * 1e-3, 1e-3, &Logger::silent())
                     .unwrap();
-                seen.push(v.integer(Var::count_R));
+                seen.push(v.integer(VAR.outputs.count_R));
             }
             let want: Vec<i32> = (0..6)
                 .map(|k: i32| c.count(0, 0.01 * f64::from((k - delay).max(0))))
@@ -636,27 +682,27 @@ mod tests {
     fn rt_spin_outside_its_range_is_refused_and_zero_never_spins() {
         for bad in [-1e-4, f64::NAN, 2.0] {
             let mut v = values();
-            v.set_real(Var::rt_spin, bad);
+            v.set_real(VAR.parameters.rt_spin, bad);
             let e = Gateway::configure(&mut v, 0.0, &Logger::silent()).unwrap_err();
             assert!(e.contains("rt_spin"), "{e}");
         }
         let mut v = values();
-        v.set_real(Var::rt_spin, 0.0);
-        v.set_boolean(Var::real_time, true);
+        v.set_real(VAR.parameters.rt_spin, 0.0);
+        v.set_boolean(VAR.parameters.real_time, true);
         let g = init(&mut v);
         assert_eq!(g.rt.spin, Duration::ZERO);
         assert_eq!(g.pacer.spin(), Duration::ZERO);
         // the declared default is the one the pacer uses
         let mut v = values();
-        v.set_boolean(Var::real_time, true);
+        v.set_boolean(VAR.parameters.real_time, true);
         assert_eq!(init(&mut v).pacer.spin(), crate::realtime::DEFAULT_SPIN);
     }
 
     #[test]
     fn link_mode_needs_a_reachable_link_and_says_so() {
         let mut v = values();
-        v.set_integer(Var::mode, 1);
-        v.set_string(Var::link, "nonsense");
+        v.set_integer(VAR.parameters.mode.code(), 1);
+        v.set_string(VAR.parameters.link, "nonsense");
         let e = Gateway::configure(&mut v, 0.0, &Logger::silent()).unwrap_err();
         assert!(e.contains("neither host:port"), "{e}");
         // a port nobody listens on: refused quickly
@@ -664,7 +710,7 @@ mod tests {
             let l = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
             l.local_addr().unwrap().port()
         };
-        v.set_string(Var::link, &format!("127.0.0.1:{port}"));
+        v.set_string(VAR.parameters.link, &format!("127.0.0.1:{port}"));
         // configuring opens nothing, so it succeeds; the start reaches out and fails
         assert!(Gateway::configure(&mut v, 0.0, &Logger::silent()).is_ok());
         let e = configure_and_start(&mut v).unwrap_err();

@@ -7,11 +7,11 @@
 
 use crate::engine::{Contacts, Drive, Sim};
 use crate::mjcf::Contact;
-use crate::variables::{ContactVar, Var, FIRST_PARAMETER};
-use fmi_layer::{Logger, Model, Status, Values};
+use crate::variables::{ContactOutputs, VAR};
+use fmi_layer::{Logger, Model, ModelError, Status, Values};
 use model_description::ModelInfo;
 use mujoco_guard::{Level, Message};
-use nhwmm_plant::variables::{check_substeps, INITIAL_COORDS, INITIAL_SPEEDS};
+use nhwmm_plant::variables::{check_substeps, Outputs};
 use nhwmm_plant::Pulse;
 use nhwmm_robot::Params;
 use serde::{Deserialize, Serialize};
@@ -158,25 +158,8 @@ fn log_messages(log: &Logger, messages: &[Message]) {
 }
 
 /// The contact parameters in `values`.
-fn read_contact(v: &Values) -> Contact {
-    Contact {
-        mu: v.real(ContactVar::mu),
-        solref: [
-            v.real(ContactVar::solref_timeconst),
-            v.real(ContactVar::solref_dampratio),
-        ],
-        solimp: [
-            v.real(ContactVar::solimp_dmin),
-            v.real(ContactVar::solimp_dmax),
-            v.real(ContactVar::solimp_width),
-        ],
-        caster: [v.real(ContactVar::caster_x), v.real(ContactVar::caster_y)],
-        caster_r: v.real(ContactVar::caster_r),
-        caster_rr: v.real(ContactVar::caster_rr),
-        g: v.real(ContactVar::g),
-        step: v.real(Var::max_substep),
-        slip_tol: v.real(ContactVar::slip_tol),
-    }
+fn read_contact(v: &Values) -> Result<Contact, String> {
+    Ok(VAR.contact.read(v)?.contact(v.real(VAR.max_substep)))
 }
 
 /// Relative tolerance on `h / max_substep` when counting MuJoCo steps: masters pass
@@ -235,39 +218,44 @@ impl ContactPlant {
         } else {
             0.0
         };
-        let pairs = [
-            (Var::x_c, s.x_c),
-            (Var::y_c, s.y_c),
-            (Var::phi, self.phi),
-            (Var::theta_R, s.theta_r),
-            (Var::theta_L, s.theta_l),
-            (Var::theta_1, theta_1),
-            (Var::theta_2, theta_2),
-            (Var::dtheta_R, s.dtheta_r),
-            (Var::dtheta_L, s.dtheta_l),
-            (Var::dtheta_1, dtheta_1),
-            (Var::dtheta_2, dtheta_1 + s.dq_2),
-            (Var::q_1, s.q_1),
-            (Var::q_2, s.q_2),
-            (Var::x_e, s.end_effector[0]),
-            (Var::y_e, s.end_effector[1]),
-            (Var::x_a, s.look_ahead[0]),
-            (Var::y_a, s.look_ahead[1]),
-            (Var::dq_1, s.dq_1),
-            (Var::dq_2, s.dq_2),
-            (Var::kinetic_energy, s.kinetic_energy),
-            (ContactVar::slip_R, c.slip[0]),
-            (ContactVar::slip_L, c.slip[1]),
-            (ContactVar::N_R, c.normal[0]),
-            (ContactVar::N_L, c.normal[1]),
-            (ContactVar::N_caster, c.normal[2]),
-            (ContactVar::F_caster, f_caster),
-        ];
-        for (var, x) in pairs {
-            v.set_real(var, x);
-        }
+        VAR.outputs.write(
+            v,
+            &Outputs {
+                x_c: s.x_c,
+                y_c: s.y_c,
+                phi: self.phi,
+                theta_R: s.theta_r,
+                theta_L: s.theta_l,
+                theta_1,
+                theta_2,
+                dtheta_R: s.dtheta_r,
+                dtheta_L: s.dtheta_l,
+                dtheta_1,
+                dtheta_2: dtheta_1 + s.dq_2,
+                q_1: s.q_1,
+                q_2: s.q_2,
+                x_e: s.end_effector[0],
+                y_e: s.end_effector[1],
+                x_a: s.look_ahead[0],
+                y_a: s.look_ahead[1],
+                dq_1: s.dq_1,
+                dq_2: s.dq_2,
+                kinetic_energy: s.kinetic_energy,
+            },
+        );
         let tol = self.contact.slip_tol;
-        v.set_boolean(ContactVar::slipping, c.slip[0] > tol || c.slip[1] > tol);
+        VAR.contact_outputs.write(
+            v,
+            &ContactOutputs {
+                slip_R: c.slip[0],
+                slip_L: c.slip[1],
+                N_R: c.normal[0],
+                N_L: c.normal[1],
+                N_caster: c.normal[2],
+                F_caster: f_caster,
+                slipping: c.slip[0] > tol || c.slip[1] > tol,
+            },
+        );
     }
 
     /// The contact forces and slip speeds at the last communication point (the
@@ -287,17 +275,17 @@ impl Model for ContactPlant {
         crate::variables::model_info()
     }
 
-    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String> {
-        let params = fmu_common::read_params(values, FIRST_PARAMETER);
-        let contact = read_contact(values);
-        let pulse = nhwmm_plant::read_pulse(values);
+    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, ModelError> {
+        let params = VAR.robot.read(values)?;
+        let contact = read_contact(values)?;
+        let pulse = VAR.disturbance.read(values)?.into();
         check(&params, &contact, &pulse)?;
-        let q = INITIAL_COORDS.map(|v| values.real(v));
-        let nu = INITIAL_SPEEDS.map(|v| values.real(v));
+        let initial = VAR.initial.read(values)?;
+        let (q, nu) = (initial.q(), initial.nu());
         if let Some(x) = q.iter().chain(&nu).find(|x| !is_moderate(**x)) {
-            return Err(format!(
-                "the initial state holds {x}: it must be finite and not huge"
-            ));
+            return Err(
+                format!("the initial state holds {x}: it must be finite and not huge").into(),
+            );
         }
         let (sim, pending) = build(&params, &contact, |sim| {
             sim.set_planar(&params, &q, &nu, start_time);
@@ -321,24 +309,38 @@ impl Model for ContactPlant {
 
     /// Bounded work per call, as NhwmmPlant (any `h > 0` takes at least one MuJoCo
     /// step, [`Self::steps`]).
-    fn check_step(&self, h: f64) -> Result<(), String> {
-        check_substeps(h, self.steps(h), self.contact.step, "MuJoCo")
+    fn check_step(&self, h: f64) -> Result<(), ModelError> {
+        Ok(check_substeps(
+            h,
+            self.steps(h),
+            self.contact.step,
+            "MuJoCo",
+        )?)
     }
 
     /// A restored state is checked when it is decoded, before MuJoCo is built from
     /// it (`TryFrom<Saved>`); this reports what that found.
-    fn check_restored(&self, _values: &Values) -> Result<(), String> {
-        self.refused.clone().map_or(Ok(()), Err)
+    fn check_restored(&self, _values: &Values) -> Result<(), ModelError> {
+        self.refused.clone().map_or(Ok(()), |e| Err(e.into()))
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
+    /// A step MuJoCo could not complete (a MuJoCo warning: NaN, Inf or a huge value
+    /// in the state or the accelerations; a state that ran away; a MuJoCo error) is
+    /// `fmi2Discard`: the layer restores the model and the values from before the
+    /// step, and a master may retry from there with smaller steps (FMI 2.0 section
+    /// 4.2.3; docs/contact.md §5).
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError> {
         let pulse = self.pulse.force_at(t, h);
+        let u = VAR.inputs.read(values)?;
         let drive = Drive {
-            tau: [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2].map(|v| values.real(v)),
-            force: [
-                values.real(Var::F_x) + pulse.x,
-                values.real(Var::F_y) + pulse.y,
-            ],
+            tau: [u.tau_R, u.tau_L, u.tau_1, u.tau_2],
+            force: [u.F_x + pulse.x, u.F_y + pulse.y],
         };
         let n = self.steps(h);
         // `Model::do_step`: on Err nothing may have changed; the layer restores its
@@ -349,6 +351,7 @@ impl Model for ContactPlant {
             p.write_outputs(values);
             Ok(())
         })
+        .map_err(ModelError::Discard)
     }
 }
 
@@ -359,7 +362,7 @@ mod tests {
     #[test]
     fn the_declared_defaults_are_the_contact_defaults() {
         let values = Values::from_starts(&crate::variables::model_info());
-        assert_eq!(read_contact(&values), Contact::default());
+        assert_eq!(read_contact(&values), Ok(Contact::default()));
     }
 
     #[test]
@@ -420,7 +423,10 @@ mod guard_tests {
         plant.sim = build(&plant.params, &huge, |_| Ok(())).unwrap().0;
         let log = Logger::silent();
         let e = plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap_err();
-        assert!(e.starts_with("MuJoCo error: mju_makeFrame"), "{e}");
+        assert!(
+            matches!(&e, ModelError::Discard(m) if m.starts_with("MuJoCo error: mju_makeFrame")),
+            "{e:?}"
+        );
         assert!(plant.sim.broken);
         let mut plant = backup.clone();
         plant.do_step(&mut values, 0.0, 1e-3, &log).unwrap();
@@ -430,10 +436,11 @@ mod guard_tests {
     #[test]
     fn huge_geometry_is_refused_before_mujoco() {
         let mut values = Values::from_starts(&crate::variables::model_info());
-        values.set_real(ContactVar::caster_r, 1e200);
+        values.set_real(VAR.contact.caster_r, 1e200);
         let e = ContactPlant::configure(&mut values, 0.0, &Logger::silent()).unwrap_err();
         assert!(
-            e.contains("caster_r = 1e200 lies outside its declared range"),
+            e.message()
+                .contains("caster_r = 1e200 lies outside its declared range"),
             "{e}"
         );
     }

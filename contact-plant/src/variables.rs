@@ -1,64 +1,183 @@
 //! The interface of NhwmmContactPlant, declared once: NhwmmPlant's whole interface
-//! (its table `nhwmm_plant::variables::Var` and the robot's physical parameters of
+//! (its blocks of `nhwmm_plant::variables` and the robot's physical parameters of
 //! `fmu_common`, reused, not copied: same names, units, defaults and value
-//! references), then the contact table [`ContactVar`] below.
+//! references), then the contact blocks [`ContactParameters`] and
+//! [`ContactOutputs`] below.
 //!
 //! One variable of NhwmmPlant changes meaning: `max_substep` is MuJoCo's time step
 //! here (its default 0.1 ms, docs/contact.md).
 
+use crate::mjcf::Contact;
+use fmi_layer::declare::{declarations, Block, POSITIVE};
+use fmi_layer::{Interface, Values};
+use fmu_common::{Robot, RobotVars};
 use model_description::{ModelInfo, VarDecl};
-pub use nhwmm_plant::variables::Var;
+use nhwmm_plant::variables::{Disturbance, InitialState, Inputs, Outputs};
+use nhwmm_robot::Params;
 
 /// The default MuJoCo time step: 0.1 ms (docs/contact.md §2: with `solref`'s time
 /// constant at twice the step, the contact follows the ideal plant to tens of µm).
 pub const DEFAULT_STEP: f64 = 1e-4;
 
-/// How many variables NhwmmPlant declares: the contact table starts here.
-pub const PLANT_VARIABLES: u32 =
-    nhwmm_plant::variables::FIRST_PARAMETER + nhwmm_robot::params::PARAMETERS.len() as u32;
+/// The contact parameters (docs/contact.md §1), with their ranges; the starts are
+/// [`Contact::default`]'s.
+#[derive(Interface, Debug, Clone, Copy, PartialEq)]
+pub struct ContactParameters {
+    /// Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0
+    #[fmi(parameter, min = 0.0, max = 100.0)]
+    pub mu: f64,
+    /// Contact stiffness as MuJoCo solref[0]: the time constant of the contact's mass-spring-damper; at least 2 max_substep (MuJoCo's stability limit), refused at 0
+    #[fmi(parameter, unit = "s", min = 0.0, max = 10.0)]
+    pub solref_timeconst: f64,
+    /// Contact damping as MuJoCo solref[1]: damping ratio (1 = critical)
+    #[fmi(parameter, min = 0.0, max = 100.0)]
+    pub solref_dampratio: f64,
+    /// MuJoCo solimp[0]: constraint impedance at zero penetration, in (0, 1)
+    #[fmi(parameter, min = 0.0, max = 1.0)]
+    pub solimp_dmin: f64,
+    /// MuJoCo solimp[1]: constraint impedance at solimp_width penetration, in [solimp_dmin, 1)
+    #[fmi(parameter, min = 0.0, max = 1.0)]
+    pub solimp_dmax: f64,
+    /// MuJoCo solimp[2]: penetration over which the impedance goes from solimp_dmin to solimp_dmax
+    #[fmi(parameter, unit = "m", min = 0.0, max = 1.0)]
+    pub solimp_width: f64,
+    /// Caster ball centre ahead of the base CM (chassis frame)
+    #[fmi(parameter, unit = "m", min = -5.0, max = 5.0)]
+    pub caster_x: f64,
+    /// Caster ball centre left of the base CM (chassis frame)
+    #[fmi(parameter, unit = "m", min = -5.0, max = 5.0)]
+    pub caster_y: f64,
+    /// Caster ball radius
+    #[fmi(parameter, unit = "m", min = 0.001, max = 2.0)]
+    pub caster_r: f64,
+    /// Caster rolling resistance: horizontal drag force per newton of caster load, against the caster's ground-plane motion
+    #[fmi(parameter, min = 0.0, max = 10.0)]
+    pub caster_rr: f64,
+    /// Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)
+    #[fmi(parameter, unit = "m/s2", min = 0.0, max = 1e3)]
+    pub g: f64,
+    /// Slip speed above which a wheel counts as slipping (output slipping)
+    #[fmi(parameter, unit = "m/s", min = 0.0, max = 1e3)]
+    pub slip_tol: f64,
+}
 
-fmi_layer::variables! {
-    pub enum ContactVar: PLANT_VARIABLES {
-        // contact parameters (docs/contact.md §1), with their ranges
-        mu = parameter_real("", 2.0, "Wheel-ground Coulomb friction coefficient (elliptic cone); refused below 0").with_min(0.0).with_max(100.0),
-        solref_timeconst = parameter_real("s", 2.0 * DEFAULT_STEP, "Contact stiffness as MuJoCo solref[0]: the time constant of the contact's mass-spring-damper; at least 2 max_substep (MuJoCo's stability limit), refused at 0").with_min(0.0).with_max(10.0),
-        solref_dampratio = parameter_real("", 1.0, "Contact damping as MuJoCo solref[1]: damping ratio (1 = critical)").with_min(0.0).with_max(100.0),
-        solimp_dmin = parameter_real("", 0.9, "MuJoCo solimp[0]: constraint impedance at zero penetration, in (0, 1)").with_min(0.0).with_max(1.0),
-        solimp_dmax = parameter_real("", 0.95, "MuJoCo solimp[1]: constraint impedance at solimp_width penetration, in [solimp_dmin, 1)").with_min(0.0).with_max(1.0),
-        solimp_width = parameter_real("m", 0.001, "MuJoCo solimp[2]: penetration over which the impedance goes from solimp_dmin to solimp_dmax").with_min(0.0).with_max(1.0),
-        caster_x = parameter_real("m", 0.2, "Caster ball centre ahead of the base CM (chassis frame)").with_min(-5.0).with_max(5.0),
-        caster_y = parameter_real("m", 0.0, "Caster ball centre left of the base CM (chassis frame)").with_min(-5.0).with_max(5.0),
-        caster_r = parameter_real("m", 0.025, "Caster ball radius").with_min(0.001).with_max(2.0),
-        caster_rr = parameter_real("", 0.0, "Caster rolling resistance: horizontal drag force per newton of caster load, against the caster's ground-plane motion").with_min(0.0).with_max(10.0),
-        g = parameter_real("m/s2", 9.81, "Gravity, world -z (the wheels' and caster's loads; the planar motion does no work against it)").with_min(0.0).with_max(1e3),
-        slip_tol = parameter_real("m/s", 0.01, "Slip speed above which a wheel counts as slipping (output slipping)").with_min(0.0).with_max(1e3),
-
-        // contact outputs at the communication point
-        slip_R = output_real("m/s", "Right wheel slip speed: horizontal speed of the wheel's material point at its ground contact"),
-        slip_L = output_real("m/s", "Left wheel slip speed: horizontal speed of the wheel's material point at its ground contact"),
-        N_R = output_real("N", "Right wheel normal force from the ground"),
-        N_L = output_real("N", "Left wheel normal force from the ground"),
-        N_caster = output_real("N", "Caster normal force from the ground"),
-        F_caster = output_real("N", "Caster rolling-resistance force (horizontal, against the caster's motion): caster_rr N_caster when it moves"),
-        slipping = output_boolean("Whether a wheel slips: slip_R or slip_L above slip_tol"),
+impl Default for ContactParameters {
+    fn default() -> Self {
+        let c = Contact::default();
+        Self {
+            mu: c.mu,
+            solref_timeconst: c.solref[0],
+            solref_dampratio: c.solref[1],
+            solimp_dmin: c.solimp[0],
+            solimp_dmax: c.solimp[1],
+            solimp_width: c.solimp[2],
+            caster_x: c.caster[0],
+            caster_y: c.caster[1],
+            caster_r: c.caster_r,
+            caster_rr: c.caster_rr,
+            g: c.g,
+            slip_tol: c.slip_tol,
+        }
     }
 }
 
-pub use nhwmm_plant::variables::FIRST_PARAMETER;
+impl ContactParameters {
+    /// The contact model of these parameters with the MuJoCo time step `step`.
+    pub fn contact(&self, step: f64) -> Contact {
+        Contact {
+            mu: self.mu,
+            solref: [self.solref_timeconst, self.solref_dampratio],
+            solimp: [self.solimp_dmin, self.solimp_dmax, self.solimp_width],
+            caster: [self.caster_x, self.caster_y],
+            caster_r: self.caster_r,
+            caster_rr: self.caster_rr,
+            g: self.g,
+            step,
+            slip_tol: self.slip_tol,
+        }
+    }
+}
+
+/// The contact outputs at the communication point.
+#[derive(Interface, Debug, Clone, Copy, PartialEq, Default)]
+#[allow(non_snake_case)]
+pub struct ContactOutputs {
+    /// Right wheel slip speed: horizontal speed of the wheel's material point at its ground contact
+    #[fmi(output, unit = "m/s")]
+    pub slip_R: f64,
+    /// Left wheel slip speed: horizontal speed of the wheel's material point at its ground contact
+    #[fmi(output, unit = "m/s")]
+    pub slip_L: f64,
+    /// Right wheel normal force from the ground
+    #[fmi(output, unit = "N")]
+    pub N_R: f64,
+    /// Left wheel normal force from the ground
+    #[fmi(output, unit = "N")]
+    pub N_L: f64,
+    /// Caster normal force from the ground
+    #[fmi(output, unit = "N")]
+    pub N_caster: f64,
+    /// Caster rolling-resistance force (horizontal, against the caster's motion): caster_rr N_caster when it moves
+    #[fmi(output, unit = "N")]
+    pub F_caster: f64,
+    /// Whether a wheel slips: slip_R or slip_L above slip_tol
+    #[fmi(output)]
+    pub slipping: bool,
+}
+
+/// NhwmmPlant's interface, with MuJoCo's time step as `max_substep`, the robot's
+/// parameters in [`RangedRobot`]'s ranges, then the contact blocks.
+#[derive(Interface, Debug, Clone, Copy, PartialEq)]
+pub struct ContactInterface {
+    #[fmi(flatten)]
+    pub inputs: Inputs,
+    #[fmi(flatten)]
+    pub outputs: Outputs,
+    #[fmi(flatten)]
+    pub initial: InitialState,
+    #[fmi(flatten)]
+    pub disturbance: Disturbance,
+    /// MuJoCo time step (the longest): a communication step is split into equal steps no longer than this (a shorter step is one MuJoCo step of its length); at most the default communication step
+    #[fmi(parameter, unit = "s", min = MIN_STEP, max = nhwmm_robot::cases::STEP)]
+    pub max_substep: f64,
+    #[fmi(flatten(with = RangedRobot))]
+    pub robot: Params,
+    #[fmi(flatten)]
+    pub contact: ContactParameters,
+    #[fmi(flatten)]
+    pub contact_outputs: ContactOutputs,
+}
+
+impl Default for ContactInterface {
+    fn default() -> Self {
+        Self {
+            inputs: Inputs::default(),
+            outputs: Outputs::default(),
+            initial: InitialState::default(),
+            disturbance: Disturbance::default(),
+            max_substep: DEFAULT_STEP,
+            robot: Params::default(),
+            contact: ContactParameters::default(),
+            contact_outputs: ContactOutputs::default(),
+        }
+    }
+}
+
+/// The typed handles of NhwmmContactPlant's variables.
+pub const VAR: ContactInterfaceVars = ContactInterfaceVars::at(0);
 
 /// The ranges `[min, max]` this FMU declares for the robot's parameters, where the
 /// shared declaration (`fmu_common`, also NhwmmPlant's and NhwmmController's, which
 /// keep theirs) has none or only `min = 0`: a wheeled mobile manipulator a person can
 /// build, with room around Table I (r = 0.0508 m, b = 0.182 m, m_c = 17.25 kg); the
-/// contact parameters declare theirs in [`ContactVar`]. Outside them MuJoCo's geometry
+/// contact parameters declare theirs in [`ContactParameters`]. Outside them MuJoCo's geometry
 /// overflows (a caster or wheel radius of 1e200 m made MuJoCo end the host process:
 /// "mju_makeFrame: xaxis of contact frame undefined"). Refused at `fmi2SetReal`, in
 /// restored FMU states, and by [`crate::plant`]'s checks before MuJoCo is built.
-/// `min = 0` keeps its meaning where `Params::validate` refuses 0 itself (a radius, a
-/// length).
+/// `m_c`, which `Params::validate` requires positive, declares `min` = [`POSITIVE`].
 #[rustfmt::skip]
 pub const ROBOT_RANGES: [(&str, f64, f64); 20] = [
-    ("m_w", 0.0, 1e3), ("m_c", 0.0, 1e4), ("m_1", 0.0, 1e3), ("m_2", 0.0, 1e3),
+    ("m_w", 0.0, 1e3), ("m_c", POSITIVE, 1e4), ("m_1", 0.0, 1e3), ("m_2", 0.0, 1e3),
     ("I_w", 0.0, 1e2), ("I_c", 0.0, 1e4), ("I_1", 0.0, 1e3), ("I_2", 0.0, 1e3), ("I_m", 0.0, 1e2),
     ("b", 0.005, 5.0), ("r", 0.005, 2.0), ("d", -5.0, 5.0), ("L_a", -5.0, 5.0),
     ("L_1", 0.005, 10.0), ("L_2", 0.005, 10.0), ("l_c1", -10.0, 10.0), ("l_c2", -10.0, 10.0),
@@ -70,28 +189,43 @@ pub const ROBOT_RANGES: [(&str, f64, f64); 20] = [
 /// of its length (docs/contact.md §1 "Stepping").
 pub const MIN_STEP: f64 = nhwmm_plant::variables::MIN_SUBSTEP;
 
+/// The robot's parameters ([`fmu_common::Robot`]) with the ranges of [`ROBOT_RANGES`].
+pub struct RangedRobot;
+
+impl Block for RangedRobot {
+    type Value = Params;
+    type Vars = RobotVars;
+    const COUNT: u32 = Robot::COUNT;
+
+    fn declare(value: &Params, out: &mut Vec<VarDecl>) {
+        let first = out.len();
+        Robot::declare(value, out);
+        for d in &mut out[first..] {
+            if let Some(&(_, min, max)) = ROBOT_RANGES.iter().find(|(name, ..)| *name == d.name) {
+                (d.min, d.max) = (Some(min), Some(max));
+            }
+        }
+    }
+
+    fn read(vars: &RobotVars, values: &Values) -> Result<Params, String> {
+        Robot::read(vars, values)
+    }
+
+    fn write(value: &Params, vars: &RobotVars, values: &mut Values) {
+        Robot::write(value, vars, values)
+    }
+
+    fn fmi_name(field: &str) -> Option<&'static str> {
+        Robot::fmi_name(field)
+    }
+}
+
 /// The whole declaration of NhwmmContactPlant.
 pub fn model_info() -> ModelInfo {
-    let mut variables = Var::declarations();
-    variables[Var::max_substep.vr() as usize] = VarDecl::parameter_real(
-        "max_substep",
-        "s",
-        DEFAULT_STEP,
-        "MuJoCo time step (the longest): a communication step is split into equal steps no longer than this (a shorter step is one MuJoCo step of its length); at most the default communication step",
-    )
-    .with_min(MIN_STEP)
-    .with_max(nhwmm_robot::cases::STEP);
-    variables.extend(fmu_common::parameter_declarations().into_iter().map(|d| {
-        match ROBOT_RANGES.iter().find(|(name, ..)| *name == d.name) {
-            Some(&(_, min, max)) => d.with_min(min).with_max(max),
-            None => d,
-        }
-    }));
-    variables.extend(ContactVar::declarations());
     fmu_common::model_info(
         "NhwmmContactPlant",
         "Nonholonomic wheeled mobile manipulator on contact physics (MuJoCo 3.17.0): NhwmmPlant's interface, the wheels touch the ground through frictional contacts and may slip, a caster carries the base",
-        variables,
+        declarations::<ContactInterface>(),
     )
 }
 
@@ -106,14 +240,12 @@ mod tests {
             let d = info.variables.iter().find(|d| d.name == name).unwrap();
             assert_eq!((d.min, d.max), (Some(min), Some(max)), "{name}");
         }
-        for d in ContactVar::declarations() {
-            if d.causality == model_description::Causality::Parameter {
-                assert!(
-                    d.min.is_some() && d.max.is_some(),
-                    "{} has no range",
-                    d.name
-                );
-            }
+        for d in declarations::<ContactParameters>() {
+            assert!(
+                d.min.is_some() && d.max.is_some(),
+                "{} has no range",
+                d.name
+            );
         }
         for d in &info.variables {
             if let (Some(min), Some(max), Some(model_description::Start::Real(start))) =
@@ -125,10 +257,8 @@ mod tests {
     }
 
     #[test]
-    fn declaration_is_valid_and_handles_match_positions() {
-        let info = model_info();
-        Var::check_declaration(&info).unwrap();
-        ContactVar::check_declaration(&info).unwrap();
+    fn declaration_is_valid() {
+        model_info().validate().unwrap();
     }
 
     #[test]

@@ -29,11 +29,7 @@ impl<M: Model> Run<M> {
     fn new(set: &[(&str, f64)]) -> Self {
         let info = M::model_info();
         let vr = |name: &str| {
-            info.variables
-                .iter()
-                .find(|d| d.name == name)
-                .unwrap_or_else(|| panic!("no variable {name}"))
-                .vr
+            fmi_layer::declare::find::<f64>(&info, name).unwrap_or_else(|| panic!("no Real {name}"))
         };
         let mut values = Values::from_starts(&info);
         for (name, x) in set {
@@ -48,13 +44,8 @@ impl<M: Model> Run<M> {
         }
     }
 
-    fn vr(&self, name: &str) -> u32 {
-        self.info
-            .variables
-            .iter()
-            .find(|d| d.name == name)
-            .unwrap_or_else(|| panic!("no variable {name}"))
-            .vr
+    fn vr<T: fmi_layer::declare::Variable>(&self, name: &str) -> fmi_layer::Var<T> {
+        fmi_layer::declare::find(&self.info, name).unwrap_or_else(|| panic!("no variable {name}"))
     }
 
     fn get(&self, name: &str) -> f64 {

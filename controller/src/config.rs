@@ -3,6 +3,7 @@
 use crate::rate_estimator::RateEstimator;
 use crate::sensing::{Measurements, PoseSource, RateSource};
 use crate::trajectory::Case;
+use fmi_layer::declare::POSITIVE;
 use nhwmm_robot::Params;
 
 /// An initial measurement with `|sin q_2|` below this is rejected: the arm starts
@@ -19,50 +20,75 @@ fmi_layer::enumerated! {
     }
 }
 
-/// Every parameter of the controller FMU (docs/model.md §2), with its defaults.
-/// The enumerated Integers are parsed once, where the FMU reads its values.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+/// Every parameter of the controller FMU (docs/model.md §2), with its defaults:
+/// the struct is the parameters' declaration (`#[derive(Interface)]`), each
+/// field's doc comment its description, each bound its validation rule
+/// ([`Self::validate`]). The enumerated Integers are read as their enums.
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, fmi_layer::Interface,
+)]
 pub struct ControllerConfig {
-    /// kinematic (23) or dynamic (input-output linearization)
+    /// Null-space controller: 1 kinematic (23) with backstepped rate servo, 2 dynamic (Sarkar-Yun-Kumar)
+    #[fmi(parameter)]
     pub null_space: NullSpace,
-    /// 0 trajectories from inputs, 1..3 the case studies
+    /// Desired trajectories: 1, 2, 3 the paper's case studies; 0 from the *_ref inputs
+    #[fmi(parameter)]
     pub case: Case,
-    /// task stiffness `Kp` of (20) [1/s^2]
+    /// Task stiffness gain of (20), both axes
+    #[fmi(parameter, name = "Kp", unit = "1/s2", min = POSITIVE)]
     pub kp: f64,
-    /// task damping `Kv` of (20) [1/s]
+    /// Task damping gain of (20), both axes
+    #[fmi(parameter, name = "Kv", unit = "1/s", min = POSITIVE)]
     pub kv: f64,
-    /// kinematic null-space position gain `k_pb` of (23)
-    pub k_pb: f64,
-    /// kinematic null-space rate gain `k_vb`
-    pub k_vb: f64,
-    /// dynamic null-space stiffness `Kp_B`
-    pub kp_b: f64,
-    /// dynamic null-space damping `Kv_B`
-    pub kv_b: f64,
-    /// force gain of (20); 0 = pure motion control (default: no force sensor)
+    /// Force gain K_F of (20): end-effector acceleration per newton of force error; 0: motion control only
+    #[fmi(parameter, name = "K_F", unit = "1/kg", min = 0.0)]
     pub k_f: f64,
-    /// the controller's own copy of the model (Table I by default)
-    pub model: Params,
-    /// 0 odometry, 1 pose inputs
+    /// Kinematic null space: look-ahead position gain of (23)
+    #[fmi(parameter, name = "K_PB", unit = "1/s", min = POSITIVE)]
+    pub k_pb: f64,
+    /// Kinematic null space: gain of the wheel-rate servo
+    #[fmi(parameter, name = "K_VB", unit = "1/s", min = POSITIVE)]
+    pub k_vb: f64,
+    /// Dynamic null space: look-ahead stiffness gain
+    #[fmi(parameter, name = "Kp_B", unit = "1/s2", min = POSITIVE)]
+    pub kp_b: f64,
+    /// Dynamic null space: look-ahead damping gain
+    #[fmi(parameter, name = "Kv_B", unit = "1/s", min = POSITIVE)]
+    pub kv_b: f64,
+    /// Base pose: 0 wheel odometry from the encoder angles, 1 the x_c, y_c, phi inputs
+    #[fmi(parameter)]
     pub pose_source: PoseSource,
-    /// 0 estimated from encoder angles, 1 rate inputs
+    /// Rates: 0 estimated from the encoder angles, 1 the rate inputs
+    #[fmi(parameter)]
     pub rate_source: RateSource,
-    /// how rates are estimated from the encoder angles
+    /// Rate estimator: 0 slope of the parabola through the last three samples (no lag at constant acceleration), 1 backward difference (lag h/2)
+    #[fmi(parameter)]
     pub rate_estimator: RateEstimator,
-    /// odometry start pose
+    /// Odometry start: base CM x
+    #[fmi(parameter, unit = "m")]
     pub x_c0: f64,
-    /// odometry start `y_c`
+    /// Odometry start: base CM y
+    #[fmi(parameter, unit = "m")]
     pub y_c0: f64,
-    /// odometry start heading `phi`
+    /// Odometry start: heading
+    #[fmi(parameter, unit = "rad")]
     pub phi0: f64,
-    /// clip the motor torques at the limits below
+    /// Clip the torque commands to the limits below
+    #[fmi(parameter)]
     pub limit_torque: bool,
-    /// torque limit of each wheel motor [N.m]
+    /// Wheel torque limit
+    #[fmi(parameter, unit = "N.m", min = POSITIVE)]
     pub tau_max_w: f64,
-    /// torque limit of joint 1 [N.m]
+    /// Joint 1 torque limit
+    #[fmi(parameter, unit = "N.m", min = POSITIVE)]
     pub tau_max_1: f64,
-    /// torque limit of joint 2 [N.m]
+    /// Joint 2 torque limit
+    #[fmi(parameter, unit = "N.m", min = POSITIVE)]
     pub tau_max_2: f64,
+    /// The controller's own copy of the model (Table I by default), under the
+    /// plant's parameter names
+    #[fmi(flatten(with = fmu_common::Robot))]
+    pub model: Params,
 }
 
 impl Default for ControllerConfig {
@@ -107,42 +133,14 @@ impl ControllerConfig {
         }
     }
 
-    /// Checks every parameter; the message names the first bad one and what to use.
+    /// Checks every parameter; the message names the first bad one: the model copy
+    /// by `Params::validate`, then every declared bound (finite and within it, as
+    /// `fmi2SetReal` requires of a value set through the FMU).
     pub fn validate(&self) -> Result<(), String> {
-        let positive = [
-            ("Kp", self.kp),
-            ("Kv", self.kv),
-            ("K_PB", self.k_pb),
-            ("K_VB", self.k_vb),
-            ("Kp_B", self.kp_b),
-            ("Kv_B", self.kv_b),
-            ("tau_max_w", self.tau_max_w),
-            ("tau_max_1", self.tau_max_1),
-            ("tau_max_2", self.tau_max_2),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name} = {v} must be positive and finite"));
-            }
-        }
-        if !(self.k_f.is_finite() && self.k_f >= 0.0) {
-            return Err(format!(
-                "K_F = {} must be non-negative and finite",
-                self.k_f
-            ));
-        }
-        for (name, v) in [
-            ("x_c0", self.x_c0),
-            ("y_c0", self.y_c0),
-            ("phi0", self.phi0),
-        ] {
-            if !v.is_finite() {
-                return Err(format!("{name} = {v} must be finite"));
-            }
-        }
         self.model
             .validate()
-            .map_err(|e| format!("controller model: {e}"))
+            .map_err(|e| format!("controller model: {e}"))?;
+        fmi_layer::declare::check_declared::<Self>(self)
     }
 
     /// Checks the first measurement (call when the inputs are known, e.g. at the

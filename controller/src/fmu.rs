@@ -1,13 +1,11 @@
 //! NhwmmController as a co-simulation model: the FMU's values in, one sample of
 //! [`Controller`] per communication step, torques out (docs/model.md §2, timing).
 
-use crate::config::{ControllerConfig, NullSpace};
 use crate::controller::{ControlOutput, Controller};
-use crate::rate_estimator::RateEstimator;
-use crate::sensing::{Measurements, PoseSource, RateSource};
-use crate::trajectory::{Case, Desired, Reference};
-use crate::variables::{Var, FIRST_PARAMETER};
-use fmi_layer::{BoolVar, Logger, Model, RealVar, Values};
+use crate::sensing::Measurements;
+use crate::trajectory::{Desired, Reference};
+use crate::variables::{ControllerInputs, ControllerOutputs, VAR};
+use fmi_layer::{Logger, Model, ModelError, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -18,101 +16,83 @@ pub struct ControllerFmu {
     controller: Controller,
 }
 
-/// The configuration, with every enumerated Integer parsed (once, here) into its
-/// enum; an undeclared code is refused naming the variable and its values.
-pub(crate) fn read_config(v: &Values) -> Result<ControllerConfig, String> {
-    Ok(ControllerConfig {
-        null_space: NullSpace::try_from(v.integer(Var::null_space))?,
-        case: Case::try_from(v.integer(Var::case))?,
-        kp: v.real(Var::Kp),
-        kv: v.real(Var::Kv),
-        k_pb: v.real(Var::K_PB),
-        k_vb: v.real(Var::K_VB),
-        kp_b: v.real(Var::Kp_B),
-        kv_b: v.real(Var::Kv_B),
-        k_f: v.real(Var::K_F),
-        model: fmu_common::read_params(v, FIRST_PARAMETER),
-        pose_source: PoseSource::try_from(v.integer(Var::pose_source))?,
-        rate_source: RateSource::try_from(v.integer(Var::rate_source))?,
-        rate_estimator: RateEstimator::try_from(v.integer(Var::rate_estimator))?,
-        x_c0: v.real(Var::x_c0),
-        y_c0: v.real(Var::y_c0),
-        phi0: v.real(Var::phi0),
-        limit_torque: v.boolean(Var::limit_torque),
-        tau_max_w: v.real(Var::tau_max_w),
-        tau_max_1: v.real(Var::tau_max_1),
-        tau_max_2: v.real(Var::tau_max_2),
-    })
-}
-
-fn read_measurements(v: &Values) -> Measurements {
+fn measurements(u: &ControllerInputs) -> Measurements {
     Measurements {
-        theta_r: v.real(Var::theta_R),
-        theta_l: v.real(Var::theta_L),
-        q_1: v.real(Var::q_1),
-        q_2: v.real(Var::q_2),
-        dtheta_r: v.real(Var::dtheta_R),
-        dtheta_l: v.real(Var::dtheta_L),
-        dq_1: v.real(Var::dq_1),
-        dq_2: v.real(Var::dq_2),
-        x_c: v.real(Var::x_c),
-        y_c: v.real(Var::y_c),
-        phi: v.real(Var::phi),
-        force: Vector2::new(v.real(Var::F_x_meas), v.real(Var::F_y_meas)),
+        theta_r: u.theta_R,
+        theta_l: u.theta_L,
+        q_1: u.q_1,
+        q_2: u.q_2,
+        dtheta_r: u.dtheta_R,
+        dtheta_l: u.dtheta_L,
+        dq_1: u.dq_1,
+        dq_2: u.dq_2,
+        x_c: u.x_c,
+        y_c: u.y_c,
+        phi: u.phi,
+        force: Vector2::new(u.F_x_meas, u.F_y_meas),
     }
 }
 
 /// The `*_ref` inputs (used in case 0) and the desired force `F_E^d` (every case).
-fn read_reference(v: &Values) -> Reference {
-    let point = |p: [RealVar; 6]| Desired {
-        pos: Vector2::new(v.real(p[0]), v.real(p[1])),
-        vel: Vector2::new(v.real(p[2]), v.real(p[3])),
-        acc: Vector2::new(v.real(p[4]), v.real(p[5])),
+fn reference(u: &ControllerInputs) -> Reference {
+    let point = |p: [f64; 6]| Desired {
+        pos: Vector2::new(p[0], p[1]),
+        vel: Vector2::new(p[2], p[3]),
+        acc: Vector2::new(p[4], p[5]),
     };
     Reference {
         end_effector: point([
-            Var::x_e_ref,
-            Var::y_e_ref,
-            Var::dx_e_ref,
-            Var::dy_e_ref,
-            Var::ddx_e_ref,
-            Var::ddy_e_ref,
+            u.x_e_ref,
+            u.y_e_ref,
+            u.dx_e_ref,
+            u.dy_e_ref,
+            u.ddx_e_ref,
+            u.ddy_e_ref,
         ]),
         look_ahead: point([
-            Var::x_a_ref,
-            Var::y_a_ref,
-            Var::dx_a_ref,
-            Var::dy_a_ref,
-            Var::ddx_a_ref,
-            Var::ddy_a_ref,
+            u.x_a_ref,
+            u.y_a_ref,
+            u.dx_a_ref,
+            u.dy_a_ref,
+            u.ddx_a_ref,
+            u.ddy_a_ref,
         ]),
-        force: Vector2::new(v.real(Var::F_x_d), v.real(Var::F_y_d)),
+        force: Vector2::new(u.F_x_d, u.F_y_d),
     }
 }
 
-/// Writes everything but the torques and limit flags.
-fn write_estimates(v: &mut Values, out: &ControlOutput) {
-    let pairs = [
-        (Var::x_e_d, out.x_e_d.x),
-        (Var::y_e_d, out.x_e_d.y),
-        (Var::x_a_d, out.x_a_d.x),
-        (Var::y_a_d, out.x_a_d.y),
-        (Var::x_e_est, out.x_e_est.x),
-        (Var::y_e_est, out.x_e_est.y),
-        (Var::x_a_est, out.x_a_est.x),
-        (Var::y_a_est, out.x_a_est.y),
-        (Var::x_c_est, out.q[0]),
-        (Var::y_c_est, out.q[1]),
-        (Var::phi_est, out.q[2]),
-    ];
-    for (var, x) in pairs {
-        v.set_real(var, x);
+/// The outputs of a sample (zero torques and no limits before the first step:
+/// `torques = false`).
+fn outputs(out: &ControlOutput, torques: bool) -> ControllerOutputs {
+    let (tau, limit) = if torques {
+        (out.tau.into(), out.limit_active)
+    } else {
+        ([0.0; 4], [false; 4])
+    };
+    ControllerOutputs {
+        tau_R: tau[0],
+        tau_L: tau[1],
+        tau_1: tau[2],
+        tau_2: tau[3],
+        x_e_d: out.x_e_d.x,
+        y_e_d: out.x_e_d.y,
+        x_a_d: out.x_a_d.x,
+        y_a_d: out.x_a_d.y,
+        x_e_est: out.x_e_est.x,
+        y_e_est: out.x_e_est.y,
+        x_a_est: out.x_a_est.x,
+        y_a_est: out.x_a_est.y,
+        x_c_est: out.q[0],
+        y_c_est: out.q[1],
+        phi_est: out.q[2],
+        limit_R: limit[0],
+        limit_L: limit[1],
+        limit_1: limit[2],
+        limit_2: limit[3],
+        arm_damped: out.arm_damped,
+        fault: torques && out.fault,
     }
-    v.set_boolean(Var::arm_damped, out.arm_damped);
 }
-
-const TORQUES: [RealVar; 4] = [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2];
-const LIMITS: [BoolVar; 4] = [Var::limit_R, Var::limit_L, Var::limit_1, Var::limit_2];
 
 impl Model for ControllerFmu {
     fn model_info() -> ModelInfo {
@@ -122,30 +102,30 @@ impl Model for ControllerFmu {
     /// Validates the configuration and the initial measurement (a stretched or
     /// folded arm is refused); the initial outputs are what a sample at the start
     /// time would estimate, on a scratch copy, with zero torques until the first step.
-    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, String> {
-        let config = read_config(values)?;
+    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, ModelError> {
+        let config = VAR.config.read(values)?;
         let controller = Controller::new(config)?;
-        let meas = read_measurements(values);
+        let u = VAR.inputs.read(values)?;
+        let meas = measurements(&u);
         config.validate_initial_measurement(&meas)?;
         let probe = controller
             .clone()
-            .step(start_time, 0.0, &meas, Some(&read_reference(values)));
-        write_estimates(values, &probe);
-        for (t, l) in TORQUES.iter().zip(LIMITS) {
-            values.set_real(*t, 0.0);
-            values.set_boolean(l, false);
-        }
-        values.set_boolean(Var::fault, false);
+            .step(start_time, 0.0, &meas, Some(&reference(&u)));
+        VAR.outputs.write(values, &outputs(&probe, false));
         Ok(Self { controller })
     }
 
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String> {
-        let out = self.controller.step(
-            t,
-            h,
-            &read_measurements(values),
-            Some(&read_reference(values)),
-        );
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError> {
+        let u = VAR.inputs.read(values)?;
+        let out = self
+            .controller
+            .step(t, h, &measurements(&u), Some(&reference(&u)));
         if out.rates_restarted {
             log.warning(&format!(
                 "t = {} s: an encoder angle jumped by more than {} rad/s times the step since the last sample; the rate estimates restarted at zero",
@@ -159,12 +139,7 @@ impl Model for ControllerFmu {
                 fmi_layer::logger::seconds(t)
             ));
         }
-        write_estimates(values, &out);
-        for i in 0..4 {
-            values.set_real(TORQUES[i], out.tau[i]);
-            values.set_boolean(LIMITS[i], out.limit_active[i]);
-        }
-        values.set_boolean(Var::fault, out.fault);
+        VAR.outputs.write(values, &outputs(&out, true));
         Ok(())
     }
 }

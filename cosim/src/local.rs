@@ -115,12 +115,15 @@ impl<M: Model> LocalSlave<M> {
     fn check<T>(&self, call: impl FnOnce() -> String, r: CallResult<T>) -> Result<T> {
         r.map_err(|e| {
             let call = call();
-            self.instance.logger().error(&format!("{call}: {e}"));
+            let status = e.status();
+            self.instance
+                .logger()
+                .status(status, &format!("{call}: {e}"));
             Error::Call {
                 instance: self.name.clone(),
                 call,
-                status: Status::Error.name().to_owned(),
-                why: Some(e),
+                status: status.name().to_owned(),
+                why: Some(e.message().to_owned()),
             }
         })
     }

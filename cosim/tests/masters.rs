@@ -30,11 +30,22 @@ impl Model for Gain {
             10.0,
         )
     }
-    fn configure(_: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
+    fn configure(_: &mut Values, _: f64, _: &Logger) -> Result<Self, fmi_layer::ModelError> {
         Ok(Self)
     }
-    fn do_step(&mut self, v: &mut Values, _: f64, _: f64, _: &Logger) -> Result<(), String> {
-        v.set_real(3u32, v.real(2u32) * (v.real(1u32) - v.real(0u32)));
+    fn do_step(
+        &mut self,
+        v: &mut Values,
+        _: f64,
+        _: f64,
+        _: &Logger,
+    ) -> Result<(), fmi_layer::ModelError> {
+        v.set_real(
+            fmi_layer::RealVar::declared_at(3),
+            v.real(fmi_layer::RealVar::declared_at(2))
+                * (v.real(fmi_layer::RealVar::declared_at(1))
+                    - v.real(fmi_layer::RealVar::declared_at(0))),
+        );
         Ok(())
     }
 }
@@ -57,12 +68,25 @@ impl Model for Integrator {
             10.0,
         )
     }
-    fn configure(v: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
-        v.set_real(2u32, v.real(1u32));
+    fn configure(v: &mut Values, _: f64, _: &Logger) -> Result<Self, fmi_layer::ModelError> {
+        v.set_real(
+            fmi_layer::RealVar::declared_at(2),
+            v.real(fmi_layer::RealVar::declared_at(1)),
+        );
         Ok(Self)
     }
-    fn do_step(&mut self, v: &mut Values, _: f64, h: f64, _: &Logger) -> Result<(), String> {
-        v.set_real(2u32, v.real(2u32) + h * v.real(0u32));
+    fn do_step(
+        &mut self,
+        v: &mut Values,
+        _: f64,
+        h: f64,
+        _: &Logger,
+    ) -> Result<(), fmi_layer::ModelError> {
+        v.set_real(
+            fmi_layer::RealVar::declared_at(2),
+            v.real(fmi_layer::RealVar::declared_at(2))
+                + h * v.real(fmi_layer::RealVar::declared_at(0)),
+        );
         Ok(())
     }
 }

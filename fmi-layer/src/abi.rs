@@ -81,7 +81,7 @@ unsafe fn slice<'a, T>(ptr: *const T, n: usize, what: &str) -> CallResult<&'a [T
     if n == 0 {
         Ok(&[])
     } else if ptr.is_null() {
-        Err(format!("{what} is a null pointer (with {n} elements)"))
+        Err(format!("{what} is a null pointer (with {n} elements)").into())
     } else {
         // SAFETY: the master passes arrays of n elements (FMI 2.0).
         Ok(unsafe { std::slice::from_raw_parts(ptr, n) })
@@ -92,7 +92,7 @@ unsafe fn slice_mut<'a, T>(ptr: *mut T, n: usize, what: &str) -> CallResult<&'a 
     if n == 0 {
         Ok(&mut [])
     } else if ptr.is_null() {
-        Err(format!("{what} is a null pointer (with {n} elements)"))
+        Err(format!("{what} is a null pointer (with {n} elements)").into())
     } else {
         // SAFETY: as for `slice`.
         Ok(unsafe { std::slice::from_raw_parts_mut(ptr, n) })
@@ -275,13 +275,13 @@ pub unsafe fn set_debug_logging<M: Model>(
             let names = slice(categories, n, "categories")?
                 .iter()
                 .map(|s| {
-                    string_arg(*s)
-                        .ok_or_else(|| "a category is a null pointer or not UTF-8".to_string())
+                    string_arg(*s).ok_or_else(|| "a category is a null pointer or not UTF-8".into())
                 })
                 .collect::<CallResult<Vec<_>>>()?;
-            comp.instance
+            Ok(comp
+                .instance
                 .logger_mut()
-                .set_debug_logging(on != fmi2False, &names)
+                .set_debug_logging(on != fmi2False, &names)?)
         })
     }
 }
@@ -506,7 +506,7 @@ pub unsafe fn set_string<M: Model>(
                 .iter()
                 .map(|s| {
                     string_arg(*s)
-                        .ok_or_else(|| "a string value is a null pointer or not UTF-8".to_string())
+                        .ok_or_else(|| "a string value is a null pointer or not UTF-8".into())
                 })
                 .collect::<CallResult<Vec<_>>>()?;
             comp.instance.set_string(vrs, &strings)
@@ -626,7 +626,8 @@ pub unsafe fn serialize_fmu_state<M: Model>(
                 return Err(format!(
                     "the buffer holds {size} bytes, the state needs {}",
                     bytes.len()
-                ));
+                )
+                .into());
             }
             let out = slice_mut(out as *mut u8, bytes.len(), "serializedState")?;
             out.copy_from_slice(bytes);
@@ -682,7 +683,7 @@ unsafe fn unsupported<M: Model>(c: fmi2Component, call: Call, why: &'static str)
     unsafe {
         with::<M>(c, call.name(), |comp| {
             comp.instance.require(call)?;
-            Err(format!("{} is not supported: {why}", call.name()))
+            Err(format!("{} is not supported: {why}", call.name()).into())
         })
     }
 }

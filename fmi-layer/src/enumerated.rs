@@ -1,7 +1,8 @@
 //! `enumerated!`: an enumerated FMI Integer (a mode switch such as `case` or
 //! `rate_estimator`) declared once as a Rust enum with its codes, so the parse
 //! (`TryFrom<i32>`, naming the variable and the allowed values) and the declared
-//! value set (`MIN`/`MAX`, for the variable's `min`/`max`) come from one table.
+//! value set (`MIN`/`MAX`, the variable's declared `min`/`max`) come from one table;
+//! a field of the enum's type in an interface struct is that Integer variable.
 
 /// Declares an enum whose variants carry the Integer codes of the FMI variable
 /// `$var` (contiguous, so `[MIN, MAX]` is exactly the value set), with
@@ -52,6 +53,25 @@ macro_rules! enumerated {
                     .map(|(c, _, m)| format!("{c} ({m})"))
                     .collect::<::std::vec::Vec<_>>()
                     .join(", ")
+            }
+        }
+
+        impl $crate::declare::Enumerated for $enum {}
+
+        /// An Integer variable whose value set is this enum's codes: declared with
+        /// `min = MIN`, `max = MAX`, read by [`TryFrom<i32>`].
+        impl $crate::declare::Variable for $enum {
+            const TYPE: $crate::model_description::VarType = $crate::model_description::VarType::Integer;
+            const MIN: ::std::option::Option<f64> = ::std::option::Option::Some($enum::MIN as f64);
+            const MAX: ::std::option::Option<f64> = ::std::option::Option::Some($enum::MAX as f64);
+            fn start(&self) -> $crate::model_description::Start {
+                $crate::model_description::Start::Integer(self.code())
+            }
+            fn read(values: &$crate::Values, var: $crate::declare::Var<Self>) -> ::std::result::Result<Self, ::std::string::String> {
+                Self::try_from(values.integer(var.code()))
+            }
+            fn write(&self, values: &mut $crate::Values, var: $crate::declare::Var<Self>) {
+                values.set_integer(var.code(), self.code());
             }
         }
 

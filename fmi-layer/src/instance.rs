@@ -9,6 +9,7 @@
 //! `fmi2SetFMUstate` recover; a step whose outputs are not all finite fails too,
 //! with the values and the model put back as they were before it.
 
+use crate::error::ModelError;
 use crate::ffi::Status;
 use crate::logger::Logger;
 use crate::machine::{Call, Phase};
@@ -50,8 +51,8 @@ pub struct Instance<M: Model> {
     backup_model: Option<M>,
 }
 
-/// The result of a call: `Err` carries the message logged with `fmi2Error`.
-pub type CallResult<T = ()> = Result<T, String>;
+/// The result of a call: `Err` carries the message logged and the status returned.
+pub type CallResult<T = ()> = Result<T, ModelError>;
 
 impl<M: Model> Instance<M> {
     /// A new instance in [`Phase::Instantiated`], with the declaration's start values
@@ -102,7 +103,8 @@ impl<M: Model> Instance<M> {
                 "{} is not allowed in state {}",
                 call.name(),
                 self.phase.name()
-            ))
+            )
+            .into())
         }
     }
 
@@ -116,12 +118,10 @@ impl<M: Model> Instance<M> {
     ) -> CallResult {
         self.require(Call::SetupExperiment)?;
         if !start.is_finite() || stop.is_some_and(|s| !s.is_finite() || s < start) {
-            return Err(format!(
-                "invalid experiment: startTime {start}, stopTime {stop:?}"
-            ));
+            return Err(format!("invalid experiment: startTime {start}, stopTime {stop:?}").into());
         }
         if tolerance.is_some_and(|t| !t.is_finite() || t <= 0.0) {
-            return Err(format!("invalid tolerance {tolerance:?}"));
+            return Err(format!("invalid tolerance {tolerance:?}").into());
         }
         self.start_time = start;
         self.time = start;
@@ -141,7 +141,7 @@ impl<M: Model> Instance<M> {
     /// only if all of that succeeded.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.require(Call::ExitInitializationMode)?;
-        let err = |e: String| format!("fmi2ExitInitializationMode: {e}");
+        let err = |e: ModelError| e.map_message(|m| format!("fmi2ExitInitializationMode: {m}"));
         let info = &self.described.info;
         let mut values = self.values.clone();
         let mut model = M::configure(&mut values, self.start_time, &self.logger).map_err(err)?;
@@ -183,7 +183,8 @@ impl<M: Model> Instance<M> {
         match M::configure(&mut scratch, self.start_time, &self.logger) {
             Ok(_) => self.values = scratch,
             Err(e) => self.logger.warning(&format!(
-                "initial outputs cannot be computed yet ({e}); returning the previous values"
+                "initial outputs cannot be computed yet ({}); returning the previous values",
+                e.message()
             )),
         }
         self.init_outputs_stale = false;
@@ -333,8 +334,8 @@ impl<M: Model> Instance<M> {
             xs,
             VarType::Real,
             StepSettable::in_bounds,
-            check_bounds,
-            |v, vr, x| v.set_real(vr, x),
+            |d, x| Ok(check_bounds(d, x)?),
+            |v, vr, x| v.set_real_at(vr, x),
         )
     }
 
@@ -346,8 +347,8 @@ impl<M: Model> Instance<M> {
             xs,
             VarType::Integer,
             |s, x| s.in_bounds(f64::from(x)),
-            |d, x| check_bounds(d, f64::from(x)),
-            |v, vr, x| v.set_integer(vr, x),
+            |d, x| Ok(check_bounds(d, f64::from(x))?),
+            |v, vr, x| v.set_integer_at(vr, x),
         )
     }
 
@@ -359,7 +360,7 @@ impl<M: Model> Instance<M> {
             VarType::Boolean,
             |_, _| true,
             |_, _| Ok(()),
-            |v, vr, x| v.set_boolean(vr, x != 0),
+            |v, vr, x| v.set_boolean_at(vr, x != 0),
         )
     }
 
@@ -371,7 +372,7 @@ impl<M: Model> Instance<M> {
             VarType::String,
             |_, _| true,
             |_, _| Ok(()),
-            |v, vr, x| v.set_string(vr, x),
+            |v, vr, x| v.set_string_at(vr, x),
         )
     }
 
@@ -381,7 +382,7 @@ impl<M: Model> Instance<M> {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {
             return Err(format!(
                 "fmi2DoStep: currentCommunicationPoint {t} and communicationStepSize {h} must be finite, with a positive step"
-            ));
+            ).into());
         }
         // A master's k h and a sum of h differ by rounding only.
         let tolerance = 1e-9 * h.max(t.abs() * 1e-3) + 8.0 * f64::EPSILON * t.abs();
@@ -389,24 +390,27 @@ impl<M: Model> Instance<M> {
             return Err(format!(
                 "fmi2DoStep: currentCommunicationPoint {t} does not continue from the last communication point {}",
                 self.time
-            ));
+            ).into());
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + 1e-9 * h.max(1e-9) + 8.0 * f64::EPSILON * stop.abs() {
                 return Err(format!(
                     "fmi2DoStep: step to {} passes the stop time {stop} set in fmi2SetupExperiment",
                     t + h
-                ));
+                )
+                .into());
             }
         }
         let Some(model) = self.model.as_mut() else {
             return Err("fmi2DoStep: the model was not initialized".into());
         };
         model.check_step(h).map_err(|e| {
-            format!(
-                "fmi2DoStep at t = {} refused: {e}",
-                crate::logger::seconds(t)
-            )
+            e.map_message(|m| {
+                format!(
+                    "fmi2DoStep at t = {} refused: {m}",
+                    crate::logger::seconds(t)
+                )
+            })
         })?;
         match &mut self.backup_model {
             Some(b) => b.clone_from(model),
@@ -440,12 +444,20 @@ impl<M: Model> Instance<M> {
                     model.clone_from(b);
                 }
                 self.values.restore_from(written, &self.backup_values);
-                self.phase = Phase::Error;
-                Err(format!(
-                    "fmi2DoStep at t = {}, h = {}: {e}; the state is kept as it was before the step",
-                    crate::logger::seconds(t),
-                    crate::logger::seconds(h)
-                ))
+                // fmi2Discard: stepFailed, from which a master restores a saved state
+                // (the standard's retry); fmi2Error: the error state
+                self.phase = match e {
+                    ModelError::Discard(_) => Phase::StepFailed,
+                    ModelError::Error(_) => Phase::Error,
+                    ModelError::Fatal(_) => Phase::Fatal,
+                };
+                Err(e.map_message(|m| {
+                    format!(
+                        "fmi2DoStep at t = {}, h = {}: {m}; the state is kept as it was before the step",
+                        crate::logger::seconds(t),
+                        crate::logger::seconds(h)
+                    )
+                }))
             }
         }
     }
@@ -480,7 +492,11 @@ impl<M: Model> Instance<M> {
         self.require(Call::GetFmuState)?;
         self.fmu_state_allowed()?;
         let info = &self.described.info;
-        snapshot::encode(info.model_identifier, &self.described.guid, &self.saved())
+        Ok(snapshot::encode(
+            info.model_identifier,
+            &self.described.guid,
+            &self.saved(),
+        )?)
     }
 
     /// Restores a state made by [`Self::serialize_state`] of the same model, in any
@@ -493,7 +509,8 @@ impl<M: Model> Instance<M> {
         if !saved.values.matches(info) {
             return Err("the FMU state does not fit this model's variables".into());
         }
-        check_saved(info, &saved).map_err(|e| format!("the FMU state is refused: {e}"))?;
+        check_saved(info, &saved)
+            .map_err(|e| e.map_message(|m| format!("the FMU state is refused: {m}")))?;
         self.phase = saved.phase;
         self.time = saved.time;
         self.start_time = saved.start_time;
@@ -518,13 +535,15 @@ impl<M: Model> Instance<M> {
         match result {
             Ok(()) => Status::Ok,
             Err(e) => {
-                let msg = if e.starts_with("fmi2") {
-                    e
-                } else {
-                    format!("{call}: {e}")
+                let status = e.status();
+                // the messages that say which call failed (formatting only: the
+                // status is the error's type)
+                let msg = match e.message() {
+                    m if m.starts_with("fmi2") => m.to_owned(),
+                    m => format!("{call}: {m}"),
                 };
-                self.logger.error(&msg);
-                Status::Error
+                self.logger.status(status, &msg);
+                status
             }
         }
     }
@@ -598,7 +617,7 @@ fn non_finite(
     };
     Err(format!(
         "{what} a non-finite {name} = {x}{more}: an input or parameter is too large for the model (overflow)"
-    ))
+    ).into())
 }
 
 /// What a restored state must satisfy, as at initialization: a phase this FMU can
@@ -615,7 +634,8 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
             return Err(format!(
                 "it claims state {}, which this FMU never saves",
                 saved.phase.name()
-            ))
+            )
+            .into())
         }
     };
     if needs_model != saved.model.is_some() {
@@ -623,7 +643,8 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
             "state {} {} model state",
             saved.phase.name(),
             if needs_model { "without" } else { "with" }
-        ));
+        )
+        .into());
     }
     let times_ok = saved.time.is_finite()
         && saved.start_time.is_finite()
@@ -635,7 +656,8 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
         return Err(format!(
             "its times are inconsistent (time {}, start {}, stop {:?})",
             saved.time, saved.start_time, saved.stop_time
-        ));
+        )
+        .into());
     }
     for (decl, v) in info.variables.iter().zip(saved.values.iter()) {
         match v {

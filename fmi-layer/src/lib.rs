@@ -1,8 +1,8 @@
 //! The generic FMI 2.0 Co-Simulation layer shared by every FMU of the project.
 //!
 //! A model implements [`Model`] (plain Rust: read parameters and inputs from
-//! [`Values`], write outputs) and declares its variables once in a
-//! [`model_description::ModelInfo`]; `export_fmu!(Model)` then exports every FMI 2.0
+//! [`Values`], write outputs) and declares its variables once, as the fields of
+//! structs (`#[derive(Interface)]`, [`declare`]); `export_fmu!(Model)` then exports every FMI 2.0
 //! function from the cdylib. This crate owns the C ABI ([`abi`], [`ffi`]), the state
 //! machine ([`machine`]), the get/set dispatch driven by the declaration
 //! ([`values`]), logging through the master's callback ([`logger`]) and the
@@ -10,9 +10,13 @@
 
 #![deny(missing_docs)]
 
+// the derive's expansion names `::fmi_layer`, here too (tests, doctests)
+extern crate self as fmi_layer;
+
 pub mod abi;
 pub mod declare;
 pub mod enumerated;
+pub mod error;
 mod export;
 pub mod ffi;
 pub mod instance;
@@ -23,8 +27,10 @@ pub mod model;
 pub mod snapshot;
 pub mod values;
 
-pub use declare::{BoolVar, IntVar, RealVar, StrVar};
+pub use declare::{BoolVar, IntVar, RealVar, StrVar, Var};
+pub use error::ModelError;
 pub use ffi::Status;
+pub use fmi_derive::Interface;
 pub use instance::Instance;
 pub use logger::Logger;
 pub use model::{model_info, Described, Model};

@@ -52,8 +52,8 @@ pub struct Logger {
 unsafe impl Send for Logger {}
 
 impl Logger {
-    /// With `debug` on every category is enabled; otherwise only the error, fatal and
-    /// warning categories, so a refused call always says why unless the master
+    /// With `debug` on every category is enabled; otherwise only the error, fatal,
+    /// discard and warning categories, so a refused call always says why unless the master
     /// switches those off explicitly with `fmi2SetDebugLogging`.
     pub fn new(
         callback: fmi2CallbackLogger,
@@ -65,7 +65,14 @@ impl Logger {
         let enabled = categories
             .iter()
             .map(|c| {
-                debug || matches!(*c, "logStatusError" | "logStatusFatal" | "logStatusWarning")
+                debug
+                    || matches!(
+                        *c,
+                        "logStatusError"
+                            | "logStatusFatal"
+                            | "logStatusWarning"
+                            | "logStatusDiscard"
+                    )
             })
             .collect();
         let mut l = Self {

@@ -1,6 +1,7 @@
 //! What a model implements to become an FMU, and the per-model data the layer derives
 //! from its declaration.
 
+use crate::error::ModelError;
 use crate::logger::{Logger, LOG_CALLS};
 use crate::values::Values;
 use model_description::ModelInfo;
@@ -26,32 +27,42 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     /// outputs during initialization mode, so it may run many times: it must have no
     /// effect outside its result and `values` (no file, socket or device opened) and
     /// change nothing in `values` but outputs and calculated parameters.
-    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String>;
+    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, ModelError>;
 
     /// The effectful start, once, at `fmi2ExitInitializationMode` after
     /// [`Self::configure`] succeeded (e.g. the gateway opens its link here and writes
     /// the outputs the boards report). On `Err` the layer drops the model and the
     /// values, so nothing is committed.
-    fn start(&mut self, _values: &mut Values, _log: &Logger) -> Result<(), String> {
+    fn start(&mut self, _values: &mut Values, _log: &Logger) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// Whether a step of size `h` can be taken at all (e.g. within a bound on the
     /// work of one call). On `Err` the layer refuses `fmi2DoStep` before the step
     /// runs, and the instance stays as it was.
-    fn check_step(&self, _h: f64) -> Result<(), String> {
+    fn check_step(&self, _h: f64) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// One communication step `[t, t + h)` with the inputs in `values`, writing the
-    /// outputs at `t + h`. On `Err` neither `self` nor `values` may have changed.
-    /// (The layer also refuses, and undoes, a step that leaves a Real non-finite.)
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String>;
+    /// outputs at `t + h`. On `Err` neither `self` nor `values` may have changed
+    /// (the layer restores its copies of both anyway). [`ModelError::Discard`] says
+    /// the step could not be completed (the call returns `fmi2Discard`, the instance
+    /// enters `stepFailed`, from which a master restores a saved state and retries);
+    /// [`ModelError::Error`] moves to the error state. (The layer also refuses, and
+    /// undoes, a step that leaves a Real non-finite.)
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError>;
 
     /// Checks a model restored from an FMU state, with the restored `values`, as
     /// [`Self::configure`] checks a new one: a blob with valid checksums can still
     /// hold any numbers.
-    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+    fn check_restored(&self, _values: &Values) -> Result<(), ModelError> {
         Ok(())
     }
 
@@ -60,7 +71,7 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     /// in link mode, whose boards cannot be rewound). The layer refuses both calls
     /// with `fmi2Error` and this message, and changes nothing. The capability flags
     /// are static per FMU, so a model whose mode decides it refuses here.
-    fn check_fmu_state(&self) -> Result<(), String> {
+    fn check_fmu_state(&self) -> Result<(), ModelError> {
         Ok(())
     }
 }

@@ -177,46 +177,42 @@ impl Values {
                 .all(|(v, d)| v.var_type() == d.ty)
     }
 
-    /// The Real at `vr`. A model passes its typed handle ([`crate::variables!`]), so
-    /// reading an Integer as a Real does not compile; a raw value reference (`u32`,
-    /// the FMI layer's side) at a non-Real gives NaN rather than a panic.
+    /// The Real at `var`: a model passes its typed handle ([`crate::declare::Var`]),
+    /// so reading an Integer as a Real does not compile.
     #[inline]
-    pub fn real(&self, vr: impl Into<RealVar>) -> f64 {
+    pub fn real(&self, var: RealVar) -> f64 {
         // NaN at the other types, by construction
         self.reals
-            .get(vr.into().vr() as usize)
+            .get(var.vr() as usize)
             .copied()
             .unwrap_or(f64::NAN)
     }
 
-    /// The Integer at `vr` (0 at a raw value reference of another type).
-    pub fn integer(&self, vr: impl Into<IntVar>) -> i32 {
-        match self.rest.get(vr.into().vr() as usize) {
+    /// The Integer at `var`.
+    pub fn integer(&self, var: IntVar) -> i32 {
+        match self.rest.get(var.vr() as usize) {
             Some(Value::Integer(x)) => *x,
             _ => 0,
         }
     }
 
-    /// The Boolean at `vr` (false at a raw value reference of another type).
-    pub fn boolean(&self, vr: impl Into<BoolVar>) -> bool {
-        matches!(
-            self.rest.get(vr.into().vr() as usize),
-            Some(Value::Boolean(true))
-        )
+    /// The Boolean at `var`.
+    pub fn boolean(&self, var: BoolVar) -> bool {
+        matches!(self.rest.get(var.vr() as usize), Some(Value::Boolean(true)))
     }
 
-    /// The String at `vr` (empty at a raw value reference of another type).
-    pub fn string(&self, vr: impl Into<StrVar>) -> &str {
-        match self.rest.get(vr.into().vr() as usize) {
+    /// The String at `var`.
+    pub fn string(&self, var: StrVar) -> &str {
+        match self.rest.get(var.vr() as usize) {
             Some(Value::String(s)) => s,
             _ => "",
         }
     }
 
-    /// Writes the Real at `vr` (nothing at a raw value reference of another type).
+    /// Writes the Real at `var`.
     #[inline]
-    pub fn set_real(&mut self, vr: impl Into<RealVar>, x: f64) {
-        let vr = vr.into().vr() as usize;
+    pub fn set_real(&mut self, var: RealVar, x: f64) {
+        let vr = var.vr() as usize;
         let n = self.rest.len();
         if let Some(Value::Real(_)) = self.rest.get(vr) {
             // vr < n = the length of both: no second check
@@ -234,23 +230,44 @@ impl Values {
         }
     }
 
-    /// Writes the Integer at `vr` (nothing at a raw value reference of another type).
-    pub fn set_integer(&mut self, vr: impl Into<IntVar>, x: i32) {
-        if let Some(slot @ Value::Integer(_)) = self.rest.get_mut(vr.into().vr() as usize) {
+    /// Writes the Integer at `var`.
+    pub fn set_integer(&mut self, var: IntVar, x: i32) {
+        self.set_integer_at(var.vr(), x);
+    }
+
+    /// Writes the Boolean at `var`.
+    pub fn set_boolean(&mut self, var: BoolVar, x: bool) {
+        self.set_boolean_at(var.vr(), x);
+    }
+
+    /// Writes the String at `var`.
+    pub fn set_string(&mut self, var: StrVar, x: &str) {
+        self.set_string_at(var.vr(), x);
+    }
+
+    /// Writes the Real at `vr` (the FMI side's untyped value reference; nothing at
+    /// another type).
+    pub(crate) fn set_real_at(&mut self, vr: u32, x: f64) {
+        self.set_real(RealVar::declared_at(vr), x);
+    }
+
+    /// Writes the Integer at `vr` (nothing at another type).
+    pub(crate) fn set_integer_at(&mut self, vr: u32, x: i32) {
+        if let Some(slot @ Value::Integer(_)) = self.rest.get_mut(vr as usize) {
             *slot = Value::Integer(x);
         }
     }
 
-    /// Writes the Boolean at `vr` (nothing at a raw value reference of another type).
-    pub fn set_boolean(&mut self, vr: impl Into<BoolVar>, x: bool) {
-        if let Some(slot @ Value::Boolean(_)) = self.rest.get_mut(vr.into().vr() as usize) {
+    /// Writes the Boolean at `vr` (nothing at another type).
+    pub(crate) fn set_boolean_at(&mut self, vr: u32, x: bool) {
+        if let Some(slot @ Value::Boolean(_)) = self.rest.get_mut(vr as usize) {
             *slot = Value::Boolean(x);
         }
     }
 
-    /// Writes the String at `vr` (nothing at a raw value reference of another type).
-    pub fn set_string(&mut self, vr: impl Into<StrVar>, x: &str) {
-        if let Some(Value::String(s)) = self.rest.get_mut(vr.into().vr() as usize) {
+    /// Writes the String at `vr` (nothing at another type).
+    pub(crate) fn set_string_at(&mut self, vr: u32, x: &str) {
+        if let Some(Value::String(s)) = self.rest.get_mut(vr as usize) {
             x.clone_into(s);
         }
     }
@@ -714,6 +731,7 @@ pub fn settable_when_stepping(info: &ModelInfo) -> Vec<bool> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::declare::Var;
 
     fn info() -> ModelInfo {
         ModelInfo::new(
@@ -734,8 +752,8 @@ mod tests {
     #[test]
     fn starts_fill_the_store() {
         let v = Values::from_starts(&info());
-        assert_eq!(v.real(1u32), 2.0);
-        assert_eq!(v.integer(4u32), 3);
+        assert_eq!(v.real(Var::declared_at(1)), 2.0);
+        assert_eq!(v.integer(Var::declared_at(4)), 3);
         assert!(v.matches(&info()));
     }
 
@@ -778,12 +796,12 @@ mod tests {
         );
         let mut v = Values::from_starts(&i);
         let mut saved = StepBackup::default();
-        v.set_real(3u32, 7.0);
+        v.set_real(Var::declared_at(3), 7.0);
         v.save_into(&written, &mut saved);
-        v.set_real(3u32, f64::NAN);
+        v.set_real(Var::declared_at(3), f64::NAN);
         assert!(!v.all_finite(&written));
         v.restore_from(&written, &saved);
-        assert_eq!(v.real(3u32), 7.0);
+        assert_eq!(v.real(Var::declared_at(3)), 7.0);
         assert!(v.all_finite(&written));
     }
 
@@ -831,16 +849,20 @@ mod tests {
         let mut v = Values::from_starts(&i);
         let mut saved = StepBackup::default();
         for round in 0..2 {
-            v.set_boolean(1u32, true);
-            v.set_real(2u32, 7.0 + f64::from(round));
-            v.set_integer(3u32, 5);
+            v.set_boolean(Var::declared_at(1), true);
+            v.set_real(Var::declared_at(2), 7.0 + f64::from(round));
+            v.set_integer(Var::declared_at(3), 5);
             v.save_into(&written, &mut saved);
-            v.set_boolean(1u32, false);
-            v.set_real(2u32, f64::NAN);
-            v.set_integer(3u32, -1);
+            v.set_boolean(Var::declared_at(1), false);
+            v.set_real(Var::declared_at(2), f64::NAN);
+            v.set_integer(Var::declared_at(3), -1);
             v.restore_from(&written, &saved);
             assert_eq!(
-                (v.boolean(1u32), v.real(2u32), v.integer(3u32)),
+                (
+                    v.boolean(Var::declared_at(1)),
+                    v.real(Var::declared_at(2)),
+                    v.integer(Var::declared_at(3))
+                ),
                 (true, 7.0 + f64::from(round), 5)
             );
         }
@@ -852,8 +874,8 @@ mod tests {
     fn values_serialize_as_the_list_of_values() {
         let i = info();
         let mut v = Values::from_starts(&i);
-        v.set_real(0u32, -2.5);
-        v.set_real(3u32, 7.0);
+        v.set_real(Var::declared_at(0), -2.5);
+        v.set_real(Var::declared_at(3), 7.0);
         let list: Vec<Value> = v.iter().collect();
         assert_eq!(
             list,
@@ -869,11 +891,17 @@ mod tests {
         assert_eq!(bytes, postcard::to_stdvec(&list).unwrap());
         let back: Values = postcard::from_bytes(&bytes).unwrap();
         assert_eq!(back, v);
-        assert_eq!((back.real(3u32), back.integer(4u32)), (7.0, 3));
+        assert_eq!(
+            (
+                back.real(Var::declared_at(3)),
+                back.integer(Var::declared_at(4))
+            ),
+            (7.0, 3)
+        );
         // a raw value reference of another type reads as NaN and is not written
         let mut back = back;
-        back.set_real(4u32, 1.0);
-        assert!(back.real(4u32).is_nan() && back.integer(4u32) == 3);
+        back.set_real(Var::declared_at(4), 1.0);
+        assert!(back.real(Var::declared_at(4)).is_nan() && back.integer(Var::declared_at(4)) == 3);
     }
 
     #[test]
@@ -927,7 +955,7 @@ mod tests {
         };
         let mut v = Values::from_starts(&i);
         assert!(v.all_finite(&scan(&[0, 1, 3])));
-        v.set_real(3u32, f64::INFINITY);
+        v.set_real(Var::declared_at(3), f64::INFINITY);
         assert!(!v.all_finite(&scan(&[0, 3])) && v.all_finite(&scan(&[0, 1])));
     }
 

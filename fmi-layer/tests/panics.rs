@@ -25,14 +25,20 @@ impl Model for Panicky {
             10.0,
         )
     }
-    fn configure(values: &mut Values, _: f64, _: &Logger) -> Result<Self, String> {
-        values.set_real(1u32, 0.0);
+    fn configure(values: &mut Values, _: f64, _: &Logger) -> Result<Self, fmi_layer::ModelError> {
+        values.set_real(fmi_layer::RealVar::declared_at(1), 0.0);
         Ok(Self)
     }
-    fn do_step(&mut self, values: &mut Values, _: f64, _: f64, _: &Logger) -> Result<(), String> {
-        let u = values.real(0u32);
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        _: f64,
+        _: f64,
+        _: &Logger,
+    ) -> Result<(), fmi_layer::ModelError> {
+        let u = values.real(fmi_layer::RealVar::declared_at(0));
         assert!(u <= 1.0, "u = {u} is too large for this model");
-        values.set_real(1u32, u);
+        values.set_real(fmi_layer::RealVar::declared_at(1), u);
         Ok(())
     }
 }

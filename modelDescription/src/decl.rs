@@ -218,6 +218,26 @@ impl VarDecl {
         }
     }
 
+    /// The declaration of a variable of `causality` and type `ty` with this project's
+    /// defaults for it (those of [`Self::input_real`], [`Self::output_real`],
+    /// [`Self::parameter_real`], [`Self::calculated_parameter_real`] and their other
+    /// types); `start` is used by inputs and parameters only. The constructor of a
+    /// declaration written from a struct (`fmi_layer`'s derive).
+    pub const fn declare(
+        name: &'static str,
+        causality: Causality,
+        ty: VarType,
+        start: Start,
+        description: &'static str,
+    ) -> Self {
+        match causality {
+            Causality::Input => Self::input(name, start, description),
+            Causality::Output => Self::output(name, ty, description),
+            Causality::Parameter => Self::parameter(name, start, description),
+            _ => Self::new(name, ty, causality, Variability::Fixed, description),
+        }
+    }
+
     const fn input(name: &'static str, start: Start, description: &'static str) -> Self {
         let ty = start.var_type();
         let variability = match ty {

@@ -4,17 +4,21 @@
 //! `cargo run --release -p nhwmm-plant --example longest_step`.
 
 use fmi_layer::{Logger, Model, Values};
-use nhwmm_plant::variables::{model_info, Var, MAX_SUBSTEPS_PER_CALL};
+use nhwmm_plant::variables::{model_info, MAX_SUBSTEPS_PER_CALL, VAR};
 use nhwmm_plant::Plant;
 use std::time::Instant;
 
 fn main() {
     let log = Logger::silent();
     let mut values = Values::from_starts(&model_info());
-    for (v, x) in [(Var::tau_R, 0.3), (Var::tau_L, 0.1), (Var::tau_1, 0.05)] {
+    for (v, x) in [
+        (VAR.inputs.tau_R, 0.3),
+        (VAR.inputs.tau_L, 0.1),
+        (VAR.inputs.tau_1, 0.05),
+    ] {
         values.set_real(v, x);
     }
-    let h = MAX_SUBSTEPS_PER_CALL * values.real(Var::max_substep);
+    let h = MAX_SUBSTEPS_PER_CALL * values.real(VAR.max_substep);
     let mut times = Vec::new();
     for _ in 0..7 {
         let mut plant = Plant::configure(&mut values.clone(), 0.0, &log).unwrap();

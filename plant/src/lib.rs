@@ -9,9 +9,9 @@
 #![deny(missing_docs)]
 
 pub mod plant;
-// The variants are the FMI variable names; each one's description is its declaration.
+// The fields are the FMI variables; each one's doc comment is its description.
 #[allow(missing_docs)]
 pub mod variables;
 
 pub use nhwmm_robot::cases::Pulse;
-pub use plant::{read_pulse, Plant};
+pub use plant::Plant;

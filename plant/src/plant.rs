@@ -2,10 +2,8 @@
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
 //! communication step, writes the outputs.
 
-use crate::variables::{
-    check_substeps, Var, FIRST_PARAMETER, INITIAL_COORDS, INITIAL_SPEEDS, MIN_SUBSTEP,
-};
-use fmi_layer::{Logger, Model, RealVar, Values};
+use crate::variables::{check_substeps, Outputs, MIN_SUBSTEP, VAR};
+use fmi_layer::{Logger, Model, ModelError, Values};
 use model_description::ModelInfo;
 use nalgebra::Vector2;
 use nhwmm_robot::cases::Pulse;
@@ -13,21 +11,9 @@ use nhwmm_robot::dynamics::kinetic_energy_at;
 use nhwmm_robot::integrate::{angles_at, Angles};
 use nhwmm_robot::kinematics::{q, relative_joint_angles, relative_joint_rates, Kinematics};
 use nhwmm_robot::{
-    accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, Speeds,
-    State,
+    accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, State,
 };
 use serde::{Deserialize, Serialize};
-
-/// The disturbance pulse of the parameters `F_dist_x`, `F_dist_y`, `t_dist`,
-/// `T_dist` (docs/model.md §2; NhwmmContactPlant reads and applies the same one).
-pub fn read_pulse(values: &Values) -> Pulse {
-    Pulse {
-        f_x: values.real(Var::F_dist_x),
-        f_y: values.real(Var::F_dist_y),
-        t: values.real(Var::t_dist),
-        duration: values.real(Var::T_dist),
-    }
-}
 
 /// The NhwmmPlant model: the robot's parameters, integrator and state between steps.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize)]
@@ -68,16 +54,12 @@ impl AnglesAt {
     }
 }
 
-const COORDS: [RealVar; 7] = [
-    Var::x_c,
-    Var::y_c,
-    Var::phi,
-    Var::theta_R,
-    Var::theta_L,
-    Var::theta_1,
-    Var::theta_2,
-];
-const SPEEDS: [RealVar; 4] = [Var::dtheta_R, Var::dtheta_L, Var::dtheta_1, Var::dtheta_2];
+/// The name of state component `i` (`q`, then `nu`): the first 11 outputs.
+fn state_name(i: usize) -> &'static str {
+    fmi_layer::declare::declarations::<Outputs>()
+        .get(i)
+        .map_or("?", |d| d.name)
+}
 /// A state component this large has overflowed in all but name: the dynamics
 /// square the rates, and the squares of 1e154 and more are infinite.
 const OVERFLOWING: f64 = 1e100;
@@ -139,13 +121,7 @@ impl Plant {
                 .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
                 .unwrap_or((0, 0.0));
         let what = if x.abs() >= OVERFLOWING {
-            let name = COORDS
-                .iter()
-                .chain(&SPEEDS)
-                .nth(i)
-                .and_then(|v| Var::name(*v))
-                .unwrap_or("?");
-            format!("{name} reached {x:e}")
+            format!("{} reached {x:e}", state_name(i))
         } else {
             let (j, dv) = acc
                 .iter()
@@ -155,7 +131,7 @@ impl Plant {
                 .unwrap_or((0, 0.0));
             format!(
                 "{} would change by {dv:e} rad/s within one internal step of {dt:e} s",
-                Var::name(SPEEDS[j]).unwrap_or("?")
+                state_name(7 + j)
             )
         };
         format!(
@@ -172,32 +148,35 @@ impl Plant {
         self.angles = Some(angles);
         let [_, link1, link2] = angles.trig;
         let (p, s) = (&self.params, &self.state);
-        for (var, x) in COORDS.iter().zip(s.q.iter()) {
-            v.set_real(*var, *x);
-        }
-        for (var, x) in SPEEDS.iter().zip(s.nu.iter()) {
-            v.set_real(*var, *x);
-        }
         let k = Kinematics::with_relative_angles(p, &s.q, &s.nu, &angles.trig);
-        let (q1, q2) = relative_joint_angles(&s.q);
-        let (dq1, dq2) = relative_joint_rates(p, &s.nu);
-        let pairs = [
-            (Var::q_1, q1),
-            (Var::q_2, q2),
-            (Var::dq_1, dq1),
-            (Var::dq_2, dq2),
-            (Var::x_e, k.end_effector.pos.x),
-            (Var::y_e, k.end_effector.pos.y),
-            (Var::x_a, k.look_ahead.pos.x),
-            (Var::y_a, k.look_ahead.pos.y),
-            (
-                Var::kinetic_energy,
-                kinetic_energy_at(p, &s.nu, link1, link2),
-            ),
-        ];
-        for (var, x) in pairs {
-            v.set_real(var, x);
-        }
+        let (q_1, q_2) = relative_joint_angles(&s.q);
+        let (dq_1, dq_2) = relative_joint_rates(p, &s.nu);
+        let (q, nu) = (&s.q, &s.nu);
+        VAR.outputs.write(
+            v,
+            &Outputs {
+                x_c: q[0],
+                y_c: q[1],
+                phi: q[2],
+                theta_R: q[3],
+                theta_L: q[4],
+                theta_1: q[5],
+                theta_2: q[6],
+                dtheta_R: nu[0],
+                dtheta_L: nu[1],
+                dtheta_1: nu[2],
+                dtheta_2: nu[3],
+                q_1,
+                q_2,
+                x_e: k.end_effector.pos.x,
+                y_e: k.end_effector.pos.y,
+                x_a: k.look_ahead.pos.x,
+                y_a: k.look_ahead.pos.y,
+                dq_1,
+                dq_2,
+                kinetic_energy: kinetic_energy_at(p, &s.nu, link1, link2),
+            },
+        );
     }
 }
 
@@ -206,13 +185,10 @@ impl Model for Plant {
         crate::variables::model_info()
     }
 
-    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
-        let params = fmu_common::read_params(values, FIRST_PARAMETER);
+    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, ModelError> {
+        let params = VAR.robot.read(values)?;
         params.validate()?;
-        let state = State {
-            q: Coords::from_fn(|i, _| values.real(INITIAL_COORDS[i])),
-            nu: Speeds::from_fn(|i, _| values.real(INITIAL_SPEEDS[i])),
-        };
+        let state = VAR.initial.read(values)?.state();
         check_derived(&params, &state)?;
         if accelerations(
             &params,
@@ -228,9 +204,9 @@ impl Model for Plant {
         let mut plant = Self {
             params,
             integrator: Integrator {
-                max_substep: values.real(Var::max_substep),
+                max_substep: values.real(VAR.max_substep),
             },
-            pulse: read_pulse(values),
+            pulse: VAR.disturbance.read(values)?.into(),
             state,
             angles: None,
         };
@@ -241,18 +217,16 @@ impl Model for Plant {
     /// Bounded work per call: a step needing more than
     /// [`crate::variables::MAX_SUBSTEPS_PER_CALL`]
     /// internal steps is refused before anything runs.
-    fn check_step(&self, h: f64) -> Result<(), String> {
+    fn check_step(&self, h: f64) -> Result<(), ModelError> {
         let m = self.integrator.max_substep;
-        check_substeps(h, (h / m).ceil(), m, "internal")
+        Ok(check_substeps(h, (h / m).ceil(), m, "internal")?)
     }
 
-    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+    fn check_restored(&self, _values: &Values) -> Result<(), ModelError> {
         self.params.validate()?;
         let m = self.integrator.max_substep;
         if !(m.is_finite() && m >= MIN_SUBSTEP) {
-            return Err(format!(
-                "max_substep = {m} s: it must be at least {MIN_SUBSTEP} s"
-            ));
+            return Err(format!("max_substep = {m} s: it must be at least {MIN_SUBSTEP} s").into());
         }
         self.pulse.check()?;
         if let Some(x) = self
@@ -262,9 +236,9 @@ impl Model for Plant {
             .chain(self.state.nu.iter())
             .find(|x| !x.is_finite())
         {
-            return Err(format!("the robot's state holds a non-finite value ({x})"));
+            return Err(format!("the robot's state holds a non-finite value ({x})").into());
         }
-        check_derived(&self.params, &self.state)
+        Ok(check_derived(&self.params, &self.state)?)
     }
 
     fn do_step(
@@ -273,13 +247,11 @@ impl Model for Plant {
         t: f64,
         h: f64,
         _log: &Logger,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
+        let u = VAR.inputs.read(values)?;
         let inputs = Inputs {
-            tau: [Var::tau_R, Var::tau_L, Var::tau_1, Var::tau_2]
-                .map(|v| values.real(v))
-                .into(),
-            force: Vector2::new(values.real(Var::F_x), values.real(Var::F_y))
-                + self.pulse.force_at(t, h),
+            tau: [u.tau_R, u.tau_L, u.tau_1, u.tau_2].into(),
+            force: Vector2::new(u.F_x, u.F_y) + self.pulse.force_at(t, h),
         };
         let trig = match self.angles {
             Some(a) if a.fits(&self.state.q) => a.trig,

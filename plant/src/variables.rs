@@ -1,88 +1,315 @@
-//! The interface of NhwmmPlant (docs/model.md §2), declared once: the modelDescription
-//! and the get/set dispatch are both generated from this table.
+//! The interface of NhwmmPlant (docs/model.md §2), declared once as structs whose
+//! fields are its variables (`#[derive(Interface)]`): the modelDescription, the
+//! get/set dispatch, the typed handles [`VAR`] and the reads and writes of
+//! [`crate::plant`] all come from them.
 
+use fmi_layer::declare::declarations;
+use fmi_layer::Interface;
+use fmu_common::Robot;
 use model_description::ModelInfo;
+use nhwmm_robot::cases::Pulse;
+use nhwmm_robot::{Coords, Params, Speeds, State};
 
 /// The default initial pose: case 1 of docs/model.md §3.
 const START: nhwmm_robot::cases::InitialPose = nhwmm_robot::cases::CASES[0].pose;
-const ALL_POSE: &[&str] = &[
-    "x_c0", "y_c0", "phi0", "theta_10", "theta_20", "L_a", "L_1", "L_2",
-];
 
-fmi_layer::variables! {
-    pub enum Var {
-        // inputs, held constant over each communication step
-        tau_R = input_real("N.m", 0.0, "Motor torque on the right wheel, between chassis and wheel"),
-        tau_L = input_real("N.m", 0.0, "Motor torque on the left wheel, between chassis and wheel"),
-        tau_1 = input_real("N.m", 0.0, "Motor torque on joint 1, between chassis and link 1 (acts on q_1)"),
-        tau_2 = input_real("N.m", 0.0, "Motor torque on joint 2, between link 1 and link 2 (acts on q_2)"),
-        F_x = input_real("N", 0.0, "External force on the end-effector, world x"),
-        F_y = input_real("N", 0.0, "External force on the end-effector, world y"),
+/// The inputs, held constant over each communication step.
+#[derive(Interface, Debug, Clone, Copy, PartialEq, Default)]
+#[allow(non_snake_case)]
+pub struct Inputs {
+    /// Motor torque on the right wheel, between chassis and wheel
+    #[fmi(input, unit = "N.m")]
+    pub tau_R: f64,
+    /// Motor torque on the left wheel, between chassis and wheel
+    #[fmi(input, unit = "N.m")]
+    pub tau_L: f64,
+    /// Motor torque on joint 1, between chassis and link 1 (acts on q_1)
+    #[fmi(input, unit = "N.m")]
+    pub tau_1: f64,
+    /// Motor torque on joint 2, between link 1 and link 2 (acts on q_2)
+    #[fmi(input, unit = "N.m")]
+    pub tau_2: f64,
+    /// External force on the end-effector, world x
+    #[fmi(input, unit = "N")]
+    pub F_x: f64,
+    /// External force on the end-effector, world y
+    #[fmi(input, unit = "N")]
+    pub F_y: f64,
+}
 
-        // outputs: the state at the communication point
-        x_c = output_real("m", "Base CM x").with_initial_deps(&["x_c0"]),
-        y_c = output_real("m", "Base CM y").with_initial_deps(&["y_c0"]),
-        phi = output_real("rad", "Base heading, from world x, counter-clockwise").with_initial_deps(&["phi0"]),
-        theta_R = output_real("rad", "Right wheel spin relative to the chassis, positive forward").with_initial_deps(&["theta_R0"]),
-        theta_L = output_real("rad", "Left wheel spin relative to the chassis, positive forward").with_initial_deps(&["theta_L0"]),
-        theta_1 = output_real("rad", "Link 1 absolute angle").with_initial_deps(&["theta_10"]),
-        theta_2 = output_real("rad", "Link 2 absolute angle").with_initial_deps(&["theta_20"]),
-        dtheta_R = output_real("rad/s", "Right wheel spin rate").with_initial_deps(&["dtheta_R0"]),
-        dtheta_L = output_real("rad/s", "Left wheel spin rate").with_initial_deps(&["dtheta_L0"]),
-        dtheta_1 = output_real("rad/s", "Link 1 absolute angular rate").with_initial_deps(&["dtheta_10"]),
-        dtheta_2 = output_real("rad/s", "Link 2 absolute angular rate").with_initial_deps(&["dtheta_20"]),
-        q_1 = output_real("rad", "Joint 1 relative angle theta_1 - phi (what its encoder sees)").with_initial_deps(&["phi0", "theta_10"]),
-        q_2 = output_real("rad", "Joint 2 relative angle theta_2 - theta_1 (what its encoder sees)").with_initial_deps(&["theta_10", "theta_20"]),
-        x_e = output_real("m", "End-effector x").with_initial_deps(ALL_POSE),
-        y_e = output_real("m", "End-effector y").with_initial_deps(ALL_POSE),
-        x_a = output_real("m", "Look-ahead point x (joint 1)").with_initial_deps(&["x_c0", "phi0", "L_a"]),
-        y_a = output_real("m", "Look-ahead point y (joint 1)").with_initial_deps(&["y_c0", "phi0", "L_a"]),
-        dq_1 = output_real("rad/s", "Joint 1 relative rate").with_initial_deps(&["dtheta_10", "dtheta_R0", "dtheta_L0", "r", "b"]),
-        dq_2 = output_real("rad/s", "Joint 2 relative rate").with_initial_deps(&["dtheta_10", "dtheta_20"]),
-        kinetic_energy = output_real("J", "Kinetic energy of all bodies"),
+/// The outputs: the state at the communication point, the first 11 its
+/// coordinates `q` and speeds `nu` (docs/model.md §1.1) in order.
+#[derive(Interface, Debug, Clone, Copy, PartialEq, Default)]
+#[allow(non_snake_case)]
+pub struct Outputs {
+    /// Base CM x
+    #[fmi(output, unit = "m", deps(InitialState::x_c0))]
+    pub x_c: f64,
+    /// Base CM y
+    #[fmi(output, unit = "m", deps(InitialState::y_c0))]
+    pub y_c: f64,
+    /// Base heading, from world x, counter-clockwise
+    #[fmi(output, unit = "rad", deps(InitialState::phi0))]
+    pub phi: f64,
+    /// Right wheel spin relative to the chassis, positive forward
+    #[fmi(output, unit = "rad", deps(InitialState::theta_R0))]
+    pub theta_R: f64,
+    /// Left wheel spin relative to the chassis, positive forward
+    #[fmi(output, unit = "rad", deps(InitialState::theta_L0))]
+    pub theta_L: f64,
+    /// Link 1 absolute angle
+    #[fmi(output, unit = "rad", deps(InitialState::theta_10))]
+    pub theta_1: f64,
+    /// Link 2 absolute angle
+    #[fmi(output, unit = "rad", deps(InitialState::theta_20))]
+    pub theta_2: f64,
+    /// Right wheel spin rate
+    #[fmi(output, unit = "rad/s", deps(InitialState::dtheta_R0))]
+    pub dtheta_R: f64,
+    /// Left wheel spin rate
+    #[fmi(output, unit = "rad/s", deps(InitialState::dtheta_L0))]
+    pub dtheta_L: f64,
+    /// Link 1 absolute angular rate
+    #[fmi(output, unit = "rad/s", deps(InitialState::dtheta_10))]
+    pub dtheta_1: f64,
+    /// Link 2 absolute angular rate
+    #[fmi(output, unit = "rad/s", deps(InitialState::dtheta_20))]
+    pub dtheta_2: f64,
+    /// Joint 1 relative angle theta_1 - phi (what its encoder sees)
+    #[fmi(output, unit = "rad", deps(InitialState::phi0, InitialState::theta_10))]
+    pub q_1: f64,
+    /// Joint 2 relative angle theta_2 - theta_1 (what its encoder sees)
+    #[fmi(
+        output,
+        unit = "rad",
+        deps(InitialState::theta_10, InitialState::theta_20)
+    )]
+    pub q_2: f64,
+    /// End-effector x
+    #[fmi(
+        output,
+        unit = "m",
+        deps(
+            InitialState::x_c0,
+            InitialState::y_c0,
+            InitialState::phi0,
+            InitialState::theta_10,
+            InitialState::theta_20,
+            Robot::l_a,
+            Robot::l_1,
+            Robot::l_2
+        )
+    )]
+    pub x_e: f64,
+    /// End-effector y
+    #[fmi(
+        output,
+        unit = "m",
+        deps(
+            InitialState::x_c0,
+            InitialState::y_c0,
+            InitialState::phi0,
+            InitialState::theta_10,
+            InitialState::theta_20,
+            Robot::l_a,
+            Robot::l_1,
+            Robot::l_2
+        )
+    )]
+    pub y_e: f64,
+    /// Look-ahead point x (joint 1)
+    #[fmi(
+        output,
+        unit = "m",
+        deps(InitialState::x_c0, InitialState::phi0, Robot::l_a)
+    )]
+    pub x_a: f64,
+    /// Look-ahead point y (joint 1)
+    #[fmi(
+        output,
+        unit = "m",
+        deps(InitialState::y_c0, InitialState::phi0, Robot::l_a)
+    )]
+    pub y_a: f64,
+    /// Joint 1 relative rate
+    #[fmi(
+        output,
+        unit = "rad/s",
+        deps(
+            InitialState::dtheta_10,
+            InitialState::dtheta_R0,
+            InitialState::dtheta_L0,
+            Robot::r,
+            Robot::b
+        )
+    )]
+    pub dq_1: f64,
+    /// Joint 2 relative rate
+    #[fmi(
+        output,
+        unit = "rad/s",
+        deps(InitialState::dtheta_10, InitialState::dtheta_20)
+    )]
+    pub dq_2: f64,
+    /// Kinetic energy of all bodies
+    #[fmi(output, unit = "J")]
+    pub kinetic_energy: f64,
+}
 
-        // initial state (default: case 1 of docs/model.md §3)
-        x_c0 = parameter_real("m", START.x_c0, "Initial base CM x"),
-        y_c0 = parameter_real("m", START.y_c0, "Initial base CM y"),
-        phi0 = parameter_real("rad", START.phi0, "Initial heading"),
-        theta_R0 = parameter_real("rad", 0.0, "Initial right wheel angle"),
-        theta_L0 = parameter_real("rad", 0.0, "Initial left wheel angle"),
-        theta_10 = parameter_real("rad", START.theta_10, "Initial absolute angle of link 1"),
-        theta_20 = parameter_real("rad", START.theta_20, "Initial absolute angle of link 2"),
-        dtheta_R0 = parameter_real("rad/s", 0.0, "Initial right wheel rate"),
-        dtheta_L0 = parameter_real("rad/s", 0.0, "Initial left wheel rate"),
-        dtheta_10 = parameter_real("rad/s", 0.0, "Initial link 1 absolute rate"),
-        dtheta_20 = parameter_real("rad/s", 0.0, "Initial link 2 absolute rate"),
+/// The initial state (default: case 1 of docs/model.md §3).
+#[derive(Interface, Debug, Clone, Copy, PartialEq)]
+#[allow(non_snake_case)]
+pub struct InitialState {
+    /// Initial base CM x
+    #[fmi(parameter, unit = "m")]
+    pub x_c0: f64,
+    /// Initial base CM y
+    #[fmi(parameter, unit = "m")]
+    pub y_c0: f64,
+    /// Initial heading
+    #[fmi(parameter, unit = "rad")]
+    pub phi0: f64,
+    /// Initial right wheel angle
+    #[fmi(parameter, unit = "rad")]
+    pub theta_R0: f64,
+    /// Initial left wheel angle
+    #[fmi(parameter, unit = "rad")]
+    pub theta_L0: f64,
+    /// Initial absolute angle of link 1
+    #[fmi(parameter, unit = "rad")]
+    pub theta_10: f64,
+    /// Initial absolute angle of link 2
+    #[fmi(parameter, unit = "rad")]
+    pub theta_20: f64,
+    /// Initial right wheel rate
+    #[fmi(parameter, unit = "rad/s")]
+    pub dtheta_R0: f64,
+    /// Initial left wheel rate
+    #[fmi(parameter, unit = "rad/s")]
+    pub dtheta_L0: f64,
+    /// Initial link 1 absolute rate
+    #[fmi(parameter, unit = "rad/s")]
+    pub dtheta_10: f64,
+    /// Initial link 2 absolute rate
+    #[fmi(parameter, unit = "rad/s")]
+    pub dtheta_20: f64,
+}
 
-        // built-in disturbance pulse on the end-effector (docs/model.md §2)
-        F_dist_x = parameter_real("N", 0.0, "Disturbance force x, added to F_x during the pulse"),
-        F_dist_y = parameter_real("N", 0.0, "Disturbance force y, added to F_y during the pulse"),
-        t_dist = parameter_real("s", 0.0, "Start of the pulse: steps whose start time t_k >= t_dist"),
-        T_dist = parameter_real("s", 0.0, "Duration of the pulse: steps with t_k < t_dist + T_dist").with_min(0.0),
-
-        // numerics
-        max_substep = parameter_real("s", nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP, "Longest internal Runge-Kutta (sixth-order) step; a communication step is split into equal substeps no longer than this (a bounded number per fmi2DoStep: docs/conventions.md)").with_min(MIN_SUBSTEP),
+impl Default for InitialState {
+    fn default() -> Self {
+        Self {
+            x_c0: START.x_c0,
+            y_c0: START.y_c0,
+            phi0: START.phi0,
+            theta_R0: 0.0,
+            theta_L0: 0.0,
+            theta_10: START.theta_10,
+            theta_20: START.theta_20,
+            dtheta_R0: 0.0,
+            dtheta_L0: 0.0,
+            dtheta_10: 0.0,
+            dtheta_20: 0.0,
+        }
     }
 }
 
-/// The parameters of the initial coordinates `q` (docs/model.md §1.1), in order.
-pub const INITIAL_COORDS: [fmi_layer::RealVar; 7] = [
-    Var::x_c0,
-    Var::y_c0,
-    Var::phi0,
-    Var::theta_R0,
-    Var::theta_L0,
-    Var::theta_10,
-    Var::theta_20,
-];
+impl InitialState {
+    /// The initial coordinates `q` (docs/model.md §1.1), in order.
+    pub fn q(&self) -> [f64; 7] {
+        [
+            self.x_c0,
+            self.y_c0,
+            self.phi0,
+            self.theta_R0,
+            self.theta_L0,
+            self.theta_10,
+            self.theta_20,
+        ]
+    }
 
-/// The parameters of the initial speeds `nu` (docs/model.md §1.1), in order.
-pub const INITIAL_SPEEDS: [fmi_layer::RealVar; 4] = [
-    Var::dtheta_R0,
-    Var::dtheta_L0,
-    Var::dtheta_10,
-    Var::dtheta_20,
-];
+    /// The initial speeds `nu` (docs/model.md §1.1), in order.
+    pub fn nu(&self) -> [f64; 4] {
+        [
+            self.dtheta_R0,
+            self.dtheta_L0,
+            self.dtheta_10,
+            self.dtheta_20,
+        ]
+    }
+
+    /// The initial state.
+    pub fn state(&self) -> State {
+        State {
+            q: Coords::from(self.q()),
+            nu: Speeds::from(self.nu()),
+        }
+    }
+}
+
+/// The built-in disturbance pulse on the end-effector (docs/model.md §2;
+/// NhwmmContactPlant reads and applies the same one).
+#[derive(Interface, Debug, Clone, Copy, PartialEq, Default)]
+#[allow(non_snake_case)]
+pub struct Disturbance {
+    /// Disturbance force x, added to F_x during the pulse
+    #[fmi(parameter, unit = "N")]
+    pub F_dist_x: f64,
+    /// Disturbance force y, added to F_y during the pulse
+    #[fmi(parameter, unit = "N")]
+    pub F_dist_y: f64,
+    /// Start of the pulse: steps whose start time t_k >= t_dist
+    #[fmi(parameter, unit = "s")]
+    pub t_dist: f64,
+    /// Duration of the pulse: steps with t_k < t_dist + T_dist
+    #[fmi(parameter, unit = "s", min = 0.0)]
+    pub T_dist: f64,
+}
+
+impl From<Disturbance> for Pulse {
+    fn from(d: Disturbance) -> Self {
+        Pulse {
+            f_x: d.F_dist_x,
+            f_y: d.F_dist_y,
+            t: d.t_dist,
+            duration: d.T_dist,
+        }
+    }
+}
+
+/// The whole interface of NhwmmPlant: its own variables, then the robot's physical
+/// parameters (paper Table I) shared with the controller.
+#[derive(Interface, Debug, Clone, Copy, PartialEq)]
+pub struct PlantInterface {
+    #[fmi(flatten)]
+    pub inputs: Inputs,
+    #[fmi(flatten)]
+    pub outputs: Outputs,
+    #[fmi(flatten)]
+    pub initial: InitialState,
+    #[fmi(flatten)]
+    pub disturbance: Disturbance,
+    /// Longest internal Runge-Kutta (sixth-order) step; a communication step is split into equal substeps no longer than this (a bounded number per fmi2DoStep: docs/conventions.md)
+    #[fmi(parameter, unit = "s", min = MIN_SUBSTEP)]
+    pub max_substep: f64,
+    #[fmi(flatten(with = Robot))]
+    pub robot: Params,
+}
+
+impl Default for PlantInterface {
+    fn default() -> Self {
+        Self {
+            inputs: Inputs::default(),
+            outputs: Outputs::default(),
+            initial: InitialState::default(),
+            disturbance: Disturbance::default(),
+            max_substep: nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP,
+            robot: Params::default(),
+        }
+    }
+}
+
+/// The typed handles of NhwmmPlant's variables.
+pub const VAR: PlantInterfaceVars = PlantInterfaceVars::at(0);
 
 /// The shortest internal step `max_substep` may be: 1 µs, 1000 internal steps per
 /// 1 ms communication step.
@@ -107,18 +334,12 @@ pub fn check_substeps(h: f64, n: f64, max_substep: f64, what: &str) -> Result<()
     ))
 }
 
-/// Value reference of the first physical parameter, declared after [`Var`]'s table.
-pub const FIRST_PARAMETER: u32 = Var::COUNT;
-
-/// The whole declaration of NhwmmPlant: its own variables, then the robot's
-/// physical parameters (paper Table I) shared with the controller.
+/// The whole declaration of NhwmmPlant.
 pub fn model_info() -> ModelInfo {
-    let mut variables = Var::declarations();
-    variables.extend(fmu_common::parameter_declarations());
     fmu_common::model_info(
         "NhwmmPlant",
         "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), sixth-order Runge-Kutta with bounded internal steps",
-        variables,
+        declarations::<PlantInterface>(),
     )
 }
 
@@ -127,7 +348,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn declaration_is_valid_and_handles_match_positions() {
-        Var::check_declaration(&model_info()).unwrap();
+    fn declaration_is_valid() {
+        model_info().validate().unwrap();
+        assert_eq!(VAR.robot.var("L_a").map(|v| v.vr()), Some(54));
+        assert_eq!(VAR.max_substep.vr(), 41);
     }
 }

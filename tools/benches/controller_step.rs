@@ -21,7 +21,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use fmi_layer::{Logger, Model, Values};
 use nhwmm_controller::fmu::ControllerFmu;
-use nhwmm_controller::variables::Var;
+use nhwmm_controller::variables::VAR;
 use nhwmm_tools::coupling::{Boards, Plant, Role, ANGLES, IDEAL_SENSORS};
 use nhwmm_tools::fmu::{Causality, Fmu, Kind, Value};
 use nhwmm_tools::master::{self, FmuPaths};
@@ -106,20 +106,20 @@ fn c_abi(c: &mut Criterion) {
     // the same law in process, through the Model trait
     let info = <ControllerFmu as Model>::model_info();
     let mut values = Values::from_starts(&info);
-    values.set_integer(Var::pose_source, 1);
-    values.set_integer(Var::rate_source, 1);
+    values.set_integer(VAR.config.pose_source.code(), 1);
+    values.set_integer(VAR.config.rate_source.code(), 1);
     let vars = [
-        Var::theta_R,
-        Var::theta_L,
-        Var::q_1,
-        Var::q_2,
-        Var::dtheta_R,
-        Var::dtheta_L,
-        Var::dq_1,
-        Var::dq_2,
-        Var::x_c,
-        Var::y_c,
-        Var::phi,
+        VAR.inputs.theta_R,
+        VAR.inputs.theta_L,
+        VAR.inputs.q_1,
+        VAR.inputs.q_2,
+        VAR.inputs.dtheta_R,
+        VAR.inputs.dtheta_L,
+        VAR.inputs.dq_1,
+        VAR.inputs.dq_2,
+        VAR.inputs.x_c,
+        VAR.inputs.y_c,
+        VAR.inputs.phi,
     ];
     for (v, x) in vars.iter().zip(inputs[0]) {
         values.set_real(*v, x);
@@ -133,7 +133,7 @@ fn c_abi(c: &mut Criterion) {
                 values.set_real(*v, x);
             }
             model.do_step(&mut values, k as f64 * H, H, &log).unwrap();
-            black_box(values.real(Var::tau_R));
+            black_box(values.real(VAR.outputs.tau_R));
             k += 1;
         })
     });

@@ -23,7 +23,7 @@ use fmi_layer::{Logger, Model, Values};
 use nhwmm_contact_plant::ContactPlant;
 use nhwmm_cosim::local::LocalSlave;
 use nhwmm_cosim::Kind;
-use nhwmm_plant::variables::Var;
+use nhwmm_plant::variables::VAR;
 use nhwmm_plant::Plant;
 use nhwmm_tools::fmu::{Causality, Fmu, Slave};
 use nhwmm_tools::simulate::INPUTS;
@@ -135,12 +135,12 @@ fn model_loop<M: Model>(c: &mut Criterion, name: &str) {
     let log = Logger::silent();
     let mut plant = M::configure(&mut values, 0.0, &log).unwrap();
     let inputs = [
-        Var::tau_R,
-        Var::tau_L,
-        Var::tau_1,
-        Var::tau_2,
-        Var::F_x,
-        Var::F_y,
+        VAR.inputs.tau_R,
+        VAR.inputs.tau_L,
+        VAR.inputs.tau_1,
+        VAR.inputs.tau_2,
+        VAR.inputs.F_x,
+        VAR.inputs.F_y,
     ];
     let mut k = 0u64;
     c.bench_function(name, |b| {
@@ -149,7 +149,7 @@ fn model_loop<M: Model>(c: &mut Criterion, name: &str) {
                 values.set_real(*v, x);
             }
             plant.do_step(&mut values, k as f64 * H, H, &log).unwrap();
-            black_box(values.real(Var::x_c));
+            black_box(values.real(VAR.outputs.x_c));
             k += 1;
         })
     });

@@ -19,7 +19,7 @@ use nhwmm_board_emulator::{Clock, Emulator, EmulatorConfig};
 use nhwmm_boards::link::{Link, LinkConfig};
 use nhwmm_boards::realtime::{make_current_thread_realtime, Mono, RtRequest, DEFAULT_SPIN};
 use nhwmm_boards::transport::Endpoint;
-use nhwmm_boards::variables::{model_info, Var};
+use nhwmm_boards::variables::{model_info, VAR};
 use nhwmm_boards::Gateway;
 use std::time::{Duration, Instant};
 
@@ -232,13 +232,13 @@ fn run(args: Args) -> Result<(), String> {
     let h = 1.0 / args.rate;
     let steps = (args.seconds * args.rate).round() as usize;
     let mut v = Values::from_starts(&model_info());
-    v.set_integer(Var::mode, 1);
-    v.set_string(Var::link, &link);
-    v.set_boolean(Var::real_time, true);
-    v.set_real(Var::timeout, 0.1);
-    v.set_integer(Var::rt_priority, args.rt_priority);
-    v.set_integer(Var::rt_cpu, args.cpu.unwrap_or(-1));
-    v.set_real(Var::rt_spin, spin.as_secs_f64());
+    v.set_integer(VAR.parameters.mode.code(), 1);
+    v.set_string(VAR.parameters.link, &link);
+    v.set_boolean(VAR.parameters.real_time, true);
+    v.set_real(VAR.parameters.timeout, 0.1);
+    v.set_integer(VAR.parameters.rt_priority, args.rt_priority);
+    v.set_integer(VAR.parameters.rt_cpu, args.cpu.unwrap_or(-1));
+    v.set_real(VAR.parameters.rt_spin, spin.as_secs_f64());
     let stepping = std::thread::spawn(move || -> Result<_, String> {
         let log = Logger::silent();
         let mut g = Gateway::configure(&mut v, 0.0, &log)?;
@@ -251,7 +251,7 @@ fn run(args: Args) -> Result<(), String> {
         for k in 0..steps {
             g.do_step(&mut v, k as f64 * h, h, &log)?;
             lateness.push(g.last_start_lateness());
-            rtts.push(Duration::from_secs_f64(v.real(Var::link_rtt)));
+            rtts.push(Duration::from_secs_f64(v.real(VAR.outputs.link_rtt)));
             ticks.push(g.link().and_then(|l| l.last_sample).map_or(0, |s| s.tick));
         }
         let took = wall.elapsed().as_secs_f64();
@@ -266,7 +266,7 @@ fn run(args: Args) -> Result<(), String> {
     let p = percentiles(lateness);
     let r = percentiles(rtts);
     let hist = histogram(&ticks);
-    let overruns = v.integer(Var::overruns);
+    let overruns = v.integer(VAR.outputs.overruns);
     println!(
         "real time ({steps} steps of {:.3} ms, {:.2} s simulated in {took:.2} s wall):",
         h * 1e3,
@@ -292,7 +292,7 @@ fn run(args: Args) -> Result<(), String> {
     let steal_ms = steal.map_or("-".to_string(), |d| format!("{}", d.as_millis()));
     println!(
         "  overruns {overruns}, frame errors {}; the host took {steal_ms} ms of CPU from this machine meanwhile (steal, /proc/stat)",
-        v.integer(Var::frame_errors)
+        v.integer(VAR.outputs.frame_errors)
     );
     if let Some(label) = &args.markdown {
         let u = |d: Duration| format!("{:.0}", d.as_secs_f64() * 1e6);

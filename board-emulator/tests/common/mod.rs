@@ -4,7 +4,7 @@
 #![allow(dead_code)]
 
 use fmi_layer::{IntVar, Logger, Model, RealVar, Values};
-use nhwmm_boards::variables::{model_info, Var};
+use nhwmm_boards::variables::{model_info, VAR};
 use nhwmm_boards::Gateway;
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
@@ -77,10 +77,10 @@ impl Drop for EmulatorProcess {
 /// The gateway's values with link-mode settings.
 pub fn link_values(link: &str, real_time: bool, timeout: f64) -> Values {
     let mut v = Values::from_starts(&model_info());
-    v.set_integer(Var::mode, 1);
-    v.set_string(Var::link, link);
-    v.set_boolean(Var::real_time, real_time);
-    v.set_real(Var::timeout, timeout);
+    v.set_integer(VAR.parameters.mode.code(), 1);
+    v.set_string(VAR.parameters.link, link);
+    v.set_boolean(VAR.parameters.real_time, real_time);
+    v.set_real(VAR.parameters.timeout, timeout);
     v
 }
 
@@ -92,19 +92,29 @@ pub struct Driver {
 }
 
 pub const CMD: [RealVar; 4] = [
-    Var::tau_R_cmd,
-    Var::tau_L_cmd,
-    Var::tau_1_cmd,
-    Var::tau_2_cmd,
+    VAR.inputs.tau_R_cmd,
+    VAR.inputs.tau_L_cmd,
+    VAR.inputs.tau_1_cmd,
+    VAR.inputs.tau_2_cmd,
 ];
 pub const ENC: [RealVar; 4] = [
-    Var::theta_R_enc,
-    Var::theta_L_enc,
-    Var::q_1_enc,
-    Var::q_2_enc,
+    VAR.outputs.theta_R_enc,
+    VAR.outputs.theta_L_enc,
+    VAR.outputs.q_1_enc,
+    VAR.outputs.q_2_enc,
 ];
-pub const COUNT: [IntVar; 4] = [Var::count_R, Var::count_L, Var::count_1, Var::count_2];
-pub const DUTY: [IntVar; 4] = [Var::duty_R, Var::duty_L, Var::duty_1, Var::duty_2];
+pub const COUNT: [IntVar; 4] = [
+    VAR.outputs.count_R,
+    VAR.outputs.count_L,
+    VAR.outputs.count_1,
+    VAR.outputs.count_2,
+];
+pub const DUTY: [IntVar; 4] = [
+    VAR.outputs.duty_R,
+    VAR.outputs.duty_L,
+    VAR.outputs.duty_1,
+    VAR.outputs.duty_2,
+];
 
 impl Driver {
     pub fn new(mut v: Values) -> Result<Self, String> {
@@ -144,6 +154,6 @@ impl Driver {
     }
 
     pub fn frame_errors(&self) -> i32 {
-        self.v.integer(Var::frame_errors)
+        self.v.integer(VAR.outputs.frame_errors)
     }
 }

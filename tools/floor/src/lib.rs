@@ -11,10 +11,10 @@
 // The library is named after the FMI modelIdentifier, as the .fmu layout requires.
 #![allow(non_snake_case)]
 
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::{Logger, Model, ModelError, Values};
 use model_description::ModelInfo;
 pub use nhwmm_plant::variables as plant_variables;
-use plant_variables::Var;
+use plant_variables::VAR;
 use serde::{Deserialize, Serialize};
 
 /// The model: no state at all.
@@ -35,7 +35,11 @@ impl Model for Floor {
         model_info()
     }
 
-    fn configure(_values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, String> {
+    fn configure(
+        _values: &mut Values,
+        _start_time: f64,
+        _log: &Logger,
+    ) -> Result<Self, ModelError> {
         Ok(Self)
     }
 
@@ -45,10 +49,10 @@ impl Model for Floor {
         _t: f64,
         _h: f64,
         _log: &Logger,
-    ) -> Result<(), String> {
+    ) -> Result<(), ModelError> {
         // touch the inputs and one output so the step is not entirely empty
-        let sum = values.real(Var::tau_R) + values.real(Var::tau_L);
-        values.set_real(Var::kinetic_energy, sum);
+        let sum = values.real(VAR.inputs.tau_R) + values.real(VAR.inputs.tau_L);
+        values.set_real(VAR.outputs.kinetic_energy, sum);
         Ok(())
     }
 }
