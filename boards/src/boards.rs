@@ -58,7 +58,8 @@ impl BoardConfig {
             ("i_max", self.i_max),
         ];
         for (name, x) in positive {
-            if !(x.is_finite() && x > 0.0) {
+            // positive: at least the smallest normal double, the declared `min`
+            if !(x.is_finite() && x >= f64::MIN_POSITIVE) {
                 return Err(format!("{name} = {x} must be a positive number"));
             }
         }

@@ -121,8 +121,9 @@ impl Params {
                 ));
             }
         }
+        // positive: at least the smallest normal double, the `min` the FMUs declare
         for (info, value) in named {
-            if info.positive && value <= 0.0 {
+            if info.positive && value < f64::MIN_POSITIVE {
                 return Err(format!(
                     "parameter {} = {value} must be positive",
                     info.name
