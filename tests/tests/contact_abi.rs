@@ -154,8 +154,8 @@ fn steps_shorter_than_mujocos_are_taken() {
     assert!(end[5] > 10.0 && end[6] > 10.0 && end[7] > 10.0, "{end:?}");
 }
 
-/// A run that MuJoCo cannot follow (a torque of 1e12 N.m on a wheel): the step fails
-/// with fmi2Error, MuJoCo's own warning reaches the FMI logger (and only it: the fuzz
+/// A run that MuJoCo cannot follow (a torque of 1e12 N.m on a wheel): the step is
+/// discarded (fmi2Discard), MuJoCo's own warning reaches the FMI logger (and only it: the fuzz
 /// test checks standard error), the instance keeps its state.
 #[test]
 fn mujoco_warnings_reach_the_fmi_logger() {
@@ -164,7 +164,7 @@ fn mujoco_warnings_reach_the_fmi_logger() {
     inst.initialize();
     assert_eq!(set(&inst, desc, "tau_R", 1e12), OK);
     let good = inst.serialize();
-    assert_eq!(inst.step(0.0, 1e-3), ERROR);
+    assert_eq!(inst.step(0.0, 1e-3), Status::Discard as fmi2Status);
     let lines = inst.log.lines();
     assert!(
         lines
@@ -177,4 +177,46 @@ fn mujoco_warnings_reach_the_fmi_logger() {
         nhwmm_tests::without_phase(inst.serialize()),
         nhwmm_tests::without_phase(good)
     );
+}
+
+/// An unstable step (a torque so large that MuJoCo's accelerations run away) is
+/// fmi2Discard with MuJoCo's reason: the outputs are those from before the step, the
+/// instance is in stepFailed (no further step), and a state saved before the step
+/// restores it, after which a sane step succeeds (FMI 2.0 section 4.2.3).
+#[test]
+fn an_unstable_step_is_discarded_and_the_state_before_it_restores() {
+    const DISCARD: fmi2Status = Status::Discard as fmi2Status;
+    let (api, desc) = contact();
+    let inst = Instance::new(api, desc, "c");
+    inst.initialize();
+    assert_eq!(inst.step(0.0, 1e-3), OK);
+    let outputs: Vec<u32> = OUTPUTS.iter().map(|n| desc.vr(n)).collect();
+    let before = inst.get_real(&outputs).1;
+    let mut saved: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(unsafe { (api.fmi2GetFMUstate)(inst.c, &mut saved) }, OK);
+    assert_eq!(set(&inst, desc, "tau_1", 1e15), OK);
+    assert_eq!(inst.step(1e-3, 1e-3), DISCARD, "{:?}", inst.log.lines());
+    assert!(
+        inst.log.has(&[
+            "fmi2DoStep at t = 0.001",
+            "the state is kept as it was before the step"
+        ]),
+        "{:?}",
+        inst.log.lines()
+    );
+    assert!(inst
+        .log
+        .lines()
+        .iter()
+        .any(|l| l.status == DISCARD && l.category == "logStatusDiscard"));
+    assert_eq!(inst.get_real(&outputs), (OK, before));
+    // stepFailed: no step until a state is restored
+    assert_eq!(inst.step(1e-3, 1e-3), ERROR);
+    let mut last = f64::NAN;
+    let s = unsafe { (api.fmi2GetRealStatus)(inst.c, fmi2LastSuccessfulTime, &mut last) };
+    assert_eq!((s, last), (OK, 1e-3));
+    assert_eq!(unsafe { (api.fmi2SetFMUstate)(inst.c, saved) }, OK);
+    assert_eq!(set(&inst, desc, "tau_1", 0.1), OK);
+    assert_eq!(inst.step(1e-3, 1e-3), OK, "{:?}", inst.log.lines());
+    assert_eq!(unsafe { (api.fmi2FreeFMUstate)(inst.c, &mut saved) }, OK);
 }
