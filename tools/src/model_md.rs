@@ -67,10 +67,15 @@ fn code(s: &Option<String>) -> String {
 }
 
 fn range(v: &VarDoc) -> String {
+    // a strict lower bound is declared as min = the smallest normal double
+    // (fmi_layer::declare::POSITIVE, docs/model.md §2)
+    let positive = v.min.as_deref().and_then(|a| a.parse::<f64>().ok()) == Some(f64::MIN_POSITIVE);
     match (&v.min, &v.max) {
         (None, None) => String::new(),
+        (Some(_), None) if positive => "> 0".into(),
         (Some(a), None) => format!(">= {a}"),
         (None, Some(b)) => format!("<= {b}"),
+        (Some(_), Some(b)) if positive => format!("(0, {b}]"),
         (Some(a), Some(b)) => format!("[{a}, {b}]"),
     }
 }
