@@ -25,9 +25,7 @@ use crate::boards::{Amplifier, BoardConfig, SampleDelay, Unwrapper, JOINTS};
 use crate::link::{BoardSample, Link, LinkConfig};
 use crate::realtime::{make_current_thread_realtime, Pacer, RtRequest};
 use crate::transport::Endpoint;
-use crate::variables::{
-    GatewayInputs, GatewayOutputs, GatewayParameters, LOG_LINK, LOG_REAL_TIME, VAR,
-};
+use crate::variables::{GatewayInputs, GatewayLog, GatewayOutputs, GatewayParameters, VAR};
 use fmi_layer::{Logger, Model, ModelError, Status, Values};
 use model_description::ModelInfo;
 use serde::{Deserialize, Serialize};
@@ -437,7 +435,7 @@ impl Model for Gateway {
         let (link, sample) = Link::open(cfg)?;
         log.log(
             Status::Ok,
-            LOG_LINK.0,
+            GatewayLog::Link,
             &format!(
                 "handshake with the boards at {}: {}-bit PWM, counts {:?}, board tick {}",
                 link.endpoint(),
@@ -519,7 +517,7 @@ impl Model for Gateway {
                 if after.frame_errors > before.frame_errors || after.resends > before.resends {
                     log.log(
                         Status::Ok,
-                        LOG_LINK.0,
+                        GatewayLog::Link,
                         &format!(
                             "t = {} s: {} frame(s) rejected, {} command(s) sent again ({} rejected in all)",
                             fmi_layer::logger::seconds(t),
@@ -559,7 +557,7 @@ impl Gateway {
         if outcome.is_degraded() {
             log.warning(&format!("{msg}; carrying on without it"));
         } else {
-            log.log(Status::Ok, LOG_REAL_TIME.0, &msg);
+            log.log(Status::Ok, GatewayLog::RealTime, &msg);
         }
     }
 
@@ -573,7 +571,7 @@ impl Gateway {
                 fmi_layer::logger::seconds(t + h),
                 late.as_secs_f64() * 1e3
             );
-            log.log(Status::Ok, LOG_REAL_TIME.0, &msg);
+            log.log(Status::Ok, GatewayLog::RealTime, &msg);
             if n <= OVERRUNS_LOGGED || n.checked_rem(1000) == Some(0) {
                 log.warning(&msg);
             }

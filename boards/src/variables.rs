@@ -18,12 +18,15 @@ fn initial_joint_angles() -> (f64, f64) {
     nhwmm_robot::kinematics::relative_joint_angles(&nhwmm_robot::cases::CASES[0].pose.state().q)
 }
 
-/// Log categories of this FMU beyond the standard ones (off unless debug logging).
-pub const LOG_LINK: (&str, &str) = (
-    "logLink",
-    "Link events: handshake, rejected frames, resends, late answers",
-);
-pub const LOG_REAL_TIME: (&str, &str) = ("logRealTime", "Real-time pacing: every overrun");
+fmi_layer::log_categories! {
+    /// Log categories of this FMU beyond the standard ones (off unless debug logging).
+    pub enum GatewayLog {
+        /// link events
+        Link = "logLink" => "Link events: handshake, rejected frames, resends, late answers",
+        /// real-time pacing
+        RealTime = "logRealTime" => "Real-time pacing: every overrun",
+    }
+}
 
 /// The inputs: from the controller, and (emulated mode) from the plant.
 #[derive(Interface, Debug, Clone, Copy, PartialEq)]
@@ -236,8 +239,11 @@ pub fn model_info() -> ModelInfo {
         "The NH-WMM prototype's encoder counter, PWM motor-controller and current-amplifier boards: emulated (co-simulation with NhwmmPlant) or reached over a byte link (TCP or serial, hardware or the board emulator)",
         declarations::<GatewayInterface>(),
     );
-    info.log_categories.push(LOG_LINK);
-    info.log_categories.push(LOG_REAL_TIME);
+    info.log_categories.extend(
+        GatewayLog::ALL
+            .iter()
+            .map(|c| fmi_layer::logger::declaration(*c)),
+    );
     info
 }
 
@@ -308,6 +314,12 @@ mod tests {
             assert!(info.find(name).is_some(), "{name} missing");
         }
         let xml = info.to_xml().unwrap();
-        assert!(xml.contains("logLink"));
+        for c in GatewayLog::ALL {
+            use fmi_layer::logger::LogCategory;
+            assert!(
+                xml.contains(&format!(r#"<Category name="{}""#, c.name())),
+                "{xml}"
+            );
+        }
     }
 }

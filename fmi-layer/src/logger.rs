@@ -10,23 +10,125 @@ use std::sync::Arc;
 /// this process ([`crate::local`]) instead of through a C callback.
 pub type Sink = Arc<dyn Fn(Status, &str, &str) + Send + Sync>;
 
-/// The layer's own category: one line per FMI call, for tracing a master.
-pub const LOG_CALLS: (&str, &str) = (
-    "logCalls",
-    "Trace every FMI function call and its arguments",
-);
-const LOG_ALL: &str = "logAll";
+/// A log category an FMU declares (in its modelDescription's `<LogCategories>`) and
+/// logs under: an enum ([`Category`], a model's own from [`crate::log_categories!`]),
+/// so a message's category is one of the declared ones by construction.
+pub trait LogCategory: Copy {
+    /// The category's name, as declared.
+    fn name(self) -> &'static str;
+    /// Its description, as declared.
+    fn description(self) -> &'static str;
+}
 
-/// The category a message of this status is filed under (FMI 2.0 section 2.2.4).
-fn status_category(status: Status) -> &'static str {
-    match status {
-        Status::Ok => "logAll",
-        Status::Warning => "logStatusWarning",
-        Status::Discard => "logStatusDiscard",
-        Status::Error => "logStatusError",
-        Status::Fatal => "logStatusFatal",
-        Status::Pending => "logStatusPending",
+/// The categories of every FMU of this layer: the FMI 2.0 standard's (section
+/// 2.2.4, [`model_description::STANDARD_LOG_CATEGORIES`], whose names and
+/// descriptions these are) and the layer's own `logCalls`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Category {
+    /// `logEvents`
+    Events,
+    /// `logStatusWarning`
+    StatusWarning,
+    /// `logStatusDiscard`
+    StatusDiscard,
+    /// `logStatusError`
+    StatusError,
+    /// `logStatusFatal`
+    StatusFatal,
+    /// `logStatusPending`
+    StatusPending,
+    /// `logAll`
+    All,
+    /// `logCalls`: one line per FMI call, for tracing a master.
+    Calls,
+}
+
+impl Category {
+    /// The standard categories, in the standard's order (every FMU declares them).
+    pub const STANDARD: [Category; 7] = [
+        Self::Events,
+        Self::StatusWarning,
+        Self::StatusDiscard,
+        Self::StatusError,
+        Self::StatusFatal,
+        Self::StatusPending,
+        Self::All,
+    ];
+
+    /// The category a message of this status is filed under (FMI 2.0 section 2.2.4).
+    pub fn of_status(status: Status) -> Self {
+        match status {
+            Status::Ok => Self::All,
+            Status::Warning => Self::StatusWarning,
+            Status::Discard => Self::StatusDiscard,
+            Status::Error => Self::StatusError,
+            Status::Fatal => Self::StatusFatal,
+            Status::Pending => Self::StatusPending,
+        }
     }
+}
+
+impl LogCategory for Category {
+    fn name(self) -> &'static str {
+        match Self::STANDARD.iter().position(|c| *c == self) {
+            Some(i) => model_description::STANDARD_LOG_CATEGORIES[i].0,
+            None => "logCalls",
+        }
+    }
+
+    fn description(self) -> &'static str {
+        match Self::STANDARD.iter().position(|c| *c == self) {
+            Some(i) => model_description::STANDARD_LOG_CATEGORIES[i].1,
+            None => "Trace every FMI function call and its arguments",
+        }
+    }
+}
+
+/// `(name, description)` of `category`, as a declaration lists it.
+pub fn declaration(category: impl LogCategory) -> (&'static str, &'static str) {
+    (category.name(), category.description())
+}
+
+/// Declares an enum of a model's own log categories, with their names and
+/// descriptions; [`LogCategory`] and `ALL` (for the declaration) come with it.
+///
+/// ```
+/// fmi_layer::log_categories! {
+///     /// The gateway's categories.
+///     pub enum GatewayLog {
+///         /// link events
+///         Link = "logLink" => "Link events",
+///     }
+/// }
+/// use fmi_layer::logger::LogCategory;
+/// assert_eq!((GatewayLog::Link.name(), GatewayLog::ALL.len()), ("logLink", 1));
+/// ```
+#[macro_export]
+macro_rules! log_categories {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $enum:ident {
+            $( $(#[$vmeta:meta])* $variant:ident = $name:literal => $description:literal ),+ $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        $vis enum $enum { $( $(#[$vmeta])* $variant ),+ }
+
+        impl $enum {
+            /// Every category, in declaration order.
+            pub const ALL: &'static [$enum] = &[$( $enum::$variant ),+];
+        }
+
+        impl $crate::logger::LogCategory for $enum {
+            fn name(self) -> &'static str {
+                match self { $( $enum::$variant => $name ),+ }
+            }
+            fn description(self) -> &'static str {
+                match self { $( $enum::$variant => $description ),+ }
+            }
+        }
+    };
 }
 
 /// One instance's logger.
@@ -91,7 +193,7 @@ impl Logger {
     }
 
     fn update_trace_calls(&mut self) {
-        self.trace_calls = self.has_receiver() && self.is_enabled(LOG_CALLS.0);
+        self.trace_calls = self.has_receiver() && self.is_enabled(Category::Calls.name());
     }
 
     /// Like [`Logger::new`], delivering to `sink` instead of a C callback.
@@ -150,11 +252,15 @@ impl Logger {
                 .position(|c| *c == name)
                 .is_some_and(|i| self.enabled[i])
         };
-        on(category) || on(LOG_ALL)
+        on(category) || on(Category::All.name())
     }
 
     /// Logs `message` under `category` if that category (or `logAll`) is enabled.
-    pub fn log(&self, status: Status, category: &str, message: &str) {
+    pub fn log(&self, status: Status, category: impl LogCategory, message: &str) {
+        self.log_named(status, category.name(), message);
+    }
+
+    fn log_named(&self, status: Status, category: &str, message: &str) {
         if let Some(sink) = &self.sink {
             if self.is_enabled(category) {
                 sink(status, category, message);
@@ -189,7 +295,7 @@ impl Logger {
         if status == Status::Warning {
             self.warned.set(true);
         }
-        self.log(status, status_category(status), message);
+        self.log(status, Category::of_status(status), message);
     }
 
     /// Logs `message` with `fmi2Error`, under `logStatusError`.
@@ -253,7 +359,11 @@ impl Logger {
     #[cold]
     fn log_pending_call(&self, status: Status) {
         if let Some(line) = self.pending_call.borrow_mut().take() {
-            self.log(status, LOG_CALLS.0, &format!("{line} -> {}", status.name()));
+            self.log(
+                status,
+                Category::Calls,
+                &format!("{line} -> {}", status.name()),
+            );
         }
     }
 
@@ -261,7 +371,7 @@ impl Logger {
     /// `fmi2Instantiate`, `fmi2FreeInstance`).
     pub(crate) fn call_now(&self, line: impl FnOnce() -> String) {
         if self.trace_calls {
-            self.log(Status::Ok, LOG_CALLS.0, &line());
+            self.log(Status::Ok, Category::Calls, &line());
         }
     }
 }
@@ -300,6 +410,23 @@ mod tests {
         let l = Logger::new(None, std::ptr::null_mut(), "i", categories(), false);
         assert!(l.is_enabled("logStatusError"));
         assert!(!l.is_enabled("logCalls"));
+    }
+
+    #[test]
+    fn the_categories_are_the_declared_ones() {
+        let standard: Vec<_> = Category::STANDARD.map(declaration).to_vec();
+        assert_eq!(standard, model_description::STANDARD_LOG_CATEGORIES);
+        assert_eq!(Category::Calls.name(), "logCalls");
+        assert_eq!(
+            Category::of_status(Status::Discard),
+            Category::StatusDiscard
+        );
+        let vars = vec![model_description::VarDecl::input_real("u", "", 0.0, "u")];
+        let info = crate::model_info("T", "t", vars, 1e-3, 1.0);
+        let d = crate::model::Described::new(info).unwrap();
+        let names = d.log_category_names();
+        assert_eq!(names.last(), Some(&"logCalls"));
+        assert!(d.xml.contains(r#"<Category name="logCalls""#), "{}", d.xml);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! from its declaration.
 
 use crate::error::ModelError;
-use crate::logger::{Logger, LOG_CALLS};
+use crate::logger::{declaration, Category, LogCategory, Logger};
 use crate::values::Values;
 use model_description::ModelInfo;
 use serde::{de::DeserializeOwned, Serialize};
@@ -76,7 +76,8 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     }
 }
 
-/// A declaration with what this layer implements for every model written into the
+/// A declaration with the standard log categories ([`Category::STANDARD`]; the
+/// layer's `logCalls` and a model's own are added after them) and what this layer implements for every model written into the
 /// capability flags (variable step sizes, FMU state get/set and serialization, its
 /// own memory management; no interpolation, derivatives or asynchronous steps), the
 /// default experiment `step_size` / `stop_time` the model gives, and the project as
@@ -89,6 +90,7 @@ pub fn model_info(
     stop_time: f64,
 ) -> ModelInfo {
     let mut info = ModelInfo::new(model_identifier, description, variables);
+    info.log_categories = Category::STANDARD.map(declaration).to_vec();
     info.author = "nhwmm-fmi";
     info.default_experiment.step_size = step_size;
     info.default_experiment.stop_time = stop_time;
@@ -121,8 +123,12 @@ pub struct Described {
 impl Described {
     /// Adds the layer's log category and derives the GUID and XML.
     pub fn new(mut info: ModelInfo) -> Result<Self, String> {
-        if !info.log_categories.iter().any(|(n, _)| *n == LOG_CALLS.0) {
-            info.log_categories.push(LOG_CALLS);
+        if !info
+            .log_categories
+            .iter()
+            .any(|(n, _)| *n == Category::Calls.name())
+        {
+            info.log_categories.push(declaration(Category::Calls));
         }
         let xml = info.to_xml().map_err(|e| e.to_string())?;
         let guid = info.guid().map_err(|e| e.to_string())?;
