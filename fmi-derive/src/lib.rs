@@ -30,6 +30,8 @@ pub fn derive_interface(input: TokenStream) -> TokenStream {
     }
 }
 
+// one per field, at compile time: the size difference costs nothing
+#[allow(clippy::large_enum_variant)]
 enum Kind {
     Leaf {
         causality: Ident,
