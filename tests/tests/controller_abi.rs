@@ -48,14 +48,18 @@ fn default_configuration_initializes() {
 
 #[test]
 fn bad_configuration_is_refused_at_initialization() {
-    // enumerated Integers (case, null_space, ...) are refused already at set time
-    // (issue 7): tests/tests/robustness_abi.rs
-    let cases: [(&str, Configure, &[&str]); 3] = [
-        (
-            "Kp",
-            Box::new(|i, d| assert_eq!(i.set_real(&[d.vr("Kp")], &[-1.0]), OK)),
-            &["Kp"],
-        ),
+    // enumerated Integers (case, null_space, ...) and the bounds of the gains are
+    // refused already at set time (issue 7: tests/tests/robustness_abi.rs; issue 17:
+    // tests/tests/declared_bounds.rs): a refused Kp leaves the default, which
+    // initializes
+    let (status, log) = exit_with(|i, d| assert_eq!(i.set_real(&[d.vr("Kp")], &[-1.0]), ERROR));
+    assert_eq!(status, OK, "{log:?}");
+    assert!(
+        log.iter()
+            .any(|m| m.contains("Kp = -1 lies outside its declared range")),
+        "{log:?}"
+    );
+    let cases: [(&str, Configure, &[&str]); 2] = [
         (
             "L_a",
             Box::new(|i, d| assert_eq!(i.set_real(&[d.vr("L_a")], &[-0.116]), OK)),

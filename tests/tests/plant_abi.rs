@@ -273,19 +273,19 @@ fn bad_values_are_refused_and_change_nothing() {
 #[test]
 fn non_physical_parameters_are_refused() {
     let (api, desc) = plant();
-    // declared bounds (masses, inertias, friction >= 0) are enforced at set
+    // declared bounds (masses, inertias, friction >= 0; m_c, b, r, L_1, L_2 > 0)
+    // are enforced at set
     let inst = Instance::new(api, desc, "p");
-    assert_eq!(inst.set_real(&[desc.vr("m_c")], &[-1.0]), ERROR);
-    assert!(
-        inst.log.has(&["m_c", "outside its declared range"]),
-        "{:?}",
-        inst.log.lines()
-    );
+    for name in ["m_c", "r"] {
+        assert_eq!(inst.set_real(&[desc.vr(name)], &[0.0]), ERROR, "{name}");
+        assert!(
+            inst.log.has(&[name, "outside its declared range"]),
+            "{:?}",
+            inst.log.lines()
+        );
+    }
     // the rest of the physics is checked at fmi2ExitInitializationMode
-    for (name, bad, good, words) in [
-        ("L_a", -0.116, 0.1, ["L_a", "singular"]),
-        ("r", 0.0, 0.0508, ["r", "must be positive"]),
-    ] {
+    for (name, bad, good, words) in [("L_a", -0.116, 0.1, ["L_a", "singular"])] {
         let inst = Instance::new(api, desc, "p");
         assert_eq!(inst.set_real(&[desc.vr(name)], &[bad]), OK);
         assert_eq!(inst.setup(0.0), OK);

@@ -80,7 +80,8 @@ fn call_trace_logs_the_status_the_call_returns() {
         unsafe { (api.fmi2SetDebugLogging)(inst.c, fmi2True, 1, calls.as_ptr()) },
         OK
     );
-    assert_eq!(set_reals(&inst, d, &[("r", 0.0)]), OK);
+    // refused at fmi2ExitInitializationMode (r = 0 is refused at set: its bound)
+    assert_eq!(set_reals(&inst, d, &[("L_a", -0.116)]), OK);
     assert_eq!(inst.setup(0.0), OK);
     assert_eq!(inst.enter(), OK);
     assert_eq!(inst.exit(), ERROR);
@@ -94,8 +95,8 @@ fn call_trace_logs_the_status_the_call_returns() {
     assert_eq!(exits[0].status, ERROR);
     assert!(exits[0].message.ends_with("-> fmi2Error"), "{exits:?}");
     // the error itself is logged before the trace line
-    assert!(inst.log.has(&["r", "must be positive"]));
-    assert_eq!(set_reals(&inst, d, &[("r", 0.0508)]), OK);
+    assert!(inst.log.has(&["L_a", "singular"]));
+    assert_eq!(set_reals(&inst, d, &[("L_a", 0.1)]), OK);
     assert_eq!(inst.exit(), OK);
     let last = inst.log.lines().pop().unwrap();
     assert_eq!((last.status, last.category.as_str()), (OK, "logCalls"));
