@@ -418,20 +418,17 @@ impl<M: Model> Instance<M> {
         }
         let written = &self.described.step_written;
         self.values.save_into(written, &mut self.backup_values);
-        let result = model
-            .do_step(&mut self.values, t, h, &self.logger)
-            .and_then(|()| {
-                if self.values.all_finite(written) {
-                    return Ok(());
-                }
-                let scanned = written.all().map(|vr| vr as usize);
-                non_finite(
-                    &self.described.info,
-                    &self.values,
-                    scanned,
-                    "the step gives",
-                )
-            });
+        // a match, not a closure: the per-step path stays in one function
+        let result = match model.do_step(&mut self.values, t, h, &self.logger) {
+            Ok(()) if self.values.all_finite(written) => Ok(()),
+            Ok(()) => non_finite(
+                &self.described.info,
+                &self.values,
+                written.all().map(|vr| vr as usize),
+                "the step gives",
+            ),
+            Err(e) => Err(e),
+        };
         match result {
             Ok(()) => {
                 self.time = t + h;
@@ -596,6 +593,7 @@ fn read_each<T>(
 
 /// Refuses a non-finite Real among `values` at the (ascending) indices `vrs`,
 /// naming the first (and how many more there are).
+#[cold]
 fn non_finite(
     info: &ModelInfo,
     values: &Values,
