@@ -301,6 +301,46 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
             }
         }
     }
+    // runs of consecutive f64 fields: one slice read or write per run (the per-step
+    // path of a block of Reals), the other fields one by one
+    let is_f64 = |f: &Field| {
+        matches!(f.kind, Kind::Leaf { .. })
+            && matches!(&f.ty, Type::Path(p) if p.qself.is_none() && p.path.is_ident("f64"))
+    };
+    let mut runs: Vec<(bool, Vec<usize>)> = Vec::new();
+    for (i, f) in fields.iter().enumerate() {
+        let real = is_f64(f);
+        match runs.last_mut() {
+            Some((true, run)) if real => run.push(i),
+            _ => runs.push((real, vec![i])),
+        }
+    }
+    let mut run_reads = Vec::new();
+    let mut field_inits = Vec::new();
+    let mut run_writes = Vec::new();
+    for (k, (real, run)) in runs.iter().enumerate() {
+        if *real && run.len() > 1 {
+            let n = run.len();
+            let first = &fields[run[0]].ident;
+            let tmp = format_ident!("__run{k}");
+            run_reads.push(quote! {
+                let #tmp: [f64; #n] = values.real_run(vars.#first);
+            });
+            for (j, i) in run.iter().enumerate() {
+                let ident = &fields[*i].ident;
+                field_inits.push(quote!(#ident: #tmp[#j]));
+            }
+            let idents = run.iter().map(|i| &fields[*i].ident);
+            run_writes.push(quote! {
+                values.set_real_run(vars.#first, [#(value.#idents),*]);
+            });
+        } else {
+            for i in run {
+                field_inits.push(reads[*i].clone());
+                run_writes.push(writes[*i].clone());
+            }
+        }
+    }
     let vars_doc = format!("The typed handles of [`{name}`]'s variables.");
     Ok(quote! {
         #[doc = #vars_doc]
@@ -342,12 +382,13 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
 
             #[inline]
             fn read(vars: &Self::Vars, values: &::fmi_layer::Values) -> ::std::result::Result<Self::Value, ::std::string::String> {
-                ::std::result::Result::Ok(#name { #(#reads,)* })
+                #(#run_reads)*
+                ::std::result::Result::Ok(#name { #(#field_inits,)* })
             }
 
             #[inline]
             fn write(value: &Self::Value, vars: &Self::Vars, values: &mut ::fmi_layer::Values) {
-                #(#writes)*
+                #(#run_writes)*
             }
 
             fn fmi_name(field: &str) -> ::std::option::Option<&'static str> {

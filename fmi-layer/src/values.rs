@@ -220,6 +220,37 @@ impl Values {
         }
     }
 
+    /// The `N` Reals from `first` on: a run of Real fields of a derived block, which
+    /// the declaration numbers consecutively (so no per-value type check: handles
+    /// come from the declaration only); NaN if the run lies outside the values.
+    #[doc(hidden)]
+    #[inline]
+    pub fn real_run<const N: usize>(&self, first: RealVar) -> [f64; N] {
+        let at = first.vr() as usize;
+        match self.reals.get(at..at + N) {
+            Some(run) => {
+                debug_assert!(self.rest[at..at + N]
+                    .iter()
+                    .all(|v| matches!(v, Value::Real(_))));
+                std::array::from_fn(|i| run[i])
+            }
+            None => [f64::NAN; N],
+        }
+    }
+
+    /// Writes the run of `N` Reals from `first` on (see [`Self::real_run`]).
+    #[doc(hidden)]
+    #[inline]
+    pub fn set_real_run<const N: usize>(&mut self, first: RealVar, xs: [f64; N]) {
+        let at = first.vr() as usize;
+        if let Some(run) = self.reals.get_mut(at..at + N) {
+            debug_assert!(self.rest[at..at + N]
+                .iter()
+                .all(|v| matches!(v, Value::Real(_))));
+            run.copy_from_slice(&xs);
+        }
+    }
+
     /// Writes the Real at `vr`, which the caller knows is declared a Real: the values
     /// keep their declared types ([`Self::matches`]), so no type check is needed
     /// (nothing is written past the end).
