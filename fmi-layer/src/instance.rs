@@ -5,9 +5,11 @@
 //! out-of-range value, a fixed parameter after initialization, bad parameters at
 //! `fmi2ExitInitializationMode`) return `fmi2Error`, log why, and change nothing:
 //! the instance stays where it was, so a master can correct the input. A failed
-//! `fmi2DoStep` moves to the error state, from which `fmi2Reset` or
-//! `fmi2SetFMUstate` recover; a step whose outputs are not all finite fails too,
-//! with the values and the model put back as they were before it.
+//! `fmi2DoStep` moves to the error state (`stepFailed` with `fmi2Discard` when the
+//! model discards the step), from which `fmi2Reset` or `fmi2SetFMUstate` recover;
+//! a step whose outputs are not all finite fails too, with the values and the model
+//! put back as they were before it. The status of a refusal is its
+//! [`ModelError`]'s.
 
 use crate::error::ModelError;
 use crate::ffi::Status;
@@ -625,10 +627,11 @@ fn check_saved<M: Model>(info: &ModelInfo, saved: &Saved<M>) -> CallResult {
     use Phase::*;
     let needs_model = match saved.phase {
         Instantiated | InitializationMode => false,
-        StepComplete | Terminated => true,
+        // stepFailed: a discarded step, the model as before it
+        StepComplete | StepFailed | Terminated => true,
         Error => saved.model.is_some(),
         // never entered: fmi2DoStep is synchronous and fatal is never saved
-        StepFailed | StepCanceled | Fatal => {
+        StepCanceled | Fatal => {
             return Err(format!(
                 "it claims state {}, which this FMU never saves",
                 saved.phase.name()

@@ -17,15 +17,16 @@ pub enum Phase {
     /// `stepComplete` (of `slaveInitialized`): after `fmi2ExitInitializationMode` or a
     /// successful `fmi2DoStep`; the only state in which `fmi2DoStep` is allowed.
     StepComplete,
-    /// `stepFailed`: `fmi2DoStep` returned `fmi2Discard`. Never entered here: a failed
-    /// step goes to [`Phase::Error`].
+    /// `stepFailed`: `fmi2DoStep` returned `fmi2Discard` (a model's
+    /// [`crate::ModelError::Discard`]); the values and the model are those from
+    /// before the step. Any other failed step goes to [`Phase::Error`].
     StepFailed,
     /// `stepCanceled`: a pending step was canceled by `fmi2CancelStep`. Never entered
     /// here: no step is ever pending.
     StepCanceled,
     /// `terminated`: after `fmi2Terminate`; outputs may still be read.
     Terminated,
-    /// `error`: entered here when `fmi2DoStep` fails or the model panics (a refused
+    /// `error`: entered here when `fmi2DoStep` fails (but for a discarded step) or the model panics (a refused
     /// call returns `fmi2Error` but keeps the state, see [`crate::instance`]); reads,
     /// FMU state calls, `fmi2Reset` and `fmi2FreeInstance` remain allowed.
     Error,

@@ -210,7 +210,10 @@ fn an_unstable_step_is_discarded_and_the_state_before_it_restores() {
         .iter()
         .any(|l| l.status == DISCARD && l.category == "logStatusDiscard"));
     assert_eq!(inst.get_real(&outputs), (OK, before));
-    // stepFailed: no step until a state is restored
+    // stepFailed: no step until a state is restored; a state saved there restores
+    assert_eq!(inst.step(1e-3, 1e-3), ERROR);
+    let failed = inst.serialize();
+    assert_eq!(inst.deserialize(&failed), OK, "{:?}", inst.log.lines());
     assert_eq!(inst.step(1e-3, 1e-3), ERROR);
     let mut last = f64::NAN;
     let s = unsafe { (api.fmi2GetRealStatus)(inst.c, fmi2LastSuccessfulTime, &mut last) };

@@ -280,8 +280,9 @@ fn restored_states_are_validated_as_at_initialization() {
     let good = inst.serialize();
     let phase_at = snapshot::payload_range(&good).unwrap().start;
     assert_eq!(good[phase_at], 2, "stepComplete is the third phase");
-    // phases a saved state never holds: stepFailed, stepCanceled, fatal
-    for phase in [3u8, 4, 7] {
+    // phases a saved state never holds: stepCanceled, fatal (stepFailed, after a
+    // discarded step, it may: tests/tests/contact_abi.rs)
+    for phase in [4u8, 7] {
         let mut bad = good.clone();
         bad[phase_at] = phase;
         snapshot::reseal(&mut bad);
