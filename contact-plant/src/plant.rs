@@ -119,7 +119,8 @@ fn build(
 /// `fmi2SetReal`; a restored state's own copies are checked here), then the physical
 /// checks.
 fn check(params: &Params, contact: &Contact, pulse: &Pulse) -> Result<(), String> {
-    let info = crate::variables::model_info();
+    // the declaration built once per process (not rebuilt per configure and restore)
+    let info = &fmi_layer::local::described::<ContactPlant>()?.info;
     let named = nhwmm_robot::params::PARAMETERS
         .iter()
         .map(|p| (p.name, p.value(params)))
