@@ -285,7 +285,9 @@ fn non_physical_parameters_are_refused() {
         );
     }
     // the rest of the physics is checked at fmi2ExitInitializationMode
-    for (name, bad, good, words) in [("L_a", -0.116, 0.1, ["L_a", "singular"])] {
+    // the look-ahead point on the axle, L_a = -d: not a bound, refused there
+    {
+        let (name, bad, good, words) = ("L_a", -0.116, 0.1, ["L_a", "singular"]);
         let inst = Instance::new(api, desc, "p");
         assert_eq!(inst.set_real(&[desc.vr(name)], &[bad]), OK);
         assert_eq!(inst.setup(0.0), OK);
