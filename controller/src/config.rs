@@ -3,7 +3,10 @@
 use crate::rate_estimator::RateEstimator;
 use crate::sensing::{Measurements, PoseSource, RateSource};
 use crate::trajectory::Case;
-use fmi_layer::declare::POSITIVE;
+use fmi_layer::declare::{Block, POSITIVE};
+use fmi_layer::{Interface, Values};
+use model_description::VarDecl;
+use nhwmm_robot::stance::{Stance, DEFAULT_MU};
 use nhwmm_robot::Params;
 
 /// An initial measurement with `|sin q_2|` below this is rejected: the arm starts
@@ -85,10 +88,79 @@ pub struct ControllerConfig {
     /// Joint 2 torque limit
     #[fmi(parameter, unit = "N.m", min = POSITIVE)]
     pub tau_max_2: f64,
+    /// Cap each wheel torque at mu_hat N r, N the wheel's load from the controller's model (caster, g below), and bound the wheel-rate estimates' change per sample by what traction can accelerate
+    #[fmi(parameter)]
+    pub traction_limit: bool,
+    /// Wheel-ground friction coefficient the traction limit assumes
+    #[fmi(parameter, min = 0.0, max = 100.0)]
+    pub mu_hat: f64,
+    /// where the caster stands and gravity, for the wheel loads of the traction
+    /// limit (docs/contact.md §6)
+    #[fmi(flatten(with = StanceBlock))]
+    pub stance: Stance,
     /// The controller's own copy of the model (Table I by default), under the
     /// plant's parameter names
     #[fmi(flatten(with = fmu_common::Robot))]
     pub model: Params,
+}
+
+/// The traction limit's stance as declared: [`Stance`] (crate `nhwmm-robot`) under
+/// the controller's parameter names, through [`StanceBlock`].
+#[derive(Interface, Debug, Clone, Copy, PartialEq)]
+pub struct StanceParameters {
+    /// Traction limit: caster ground point ahead of the base CM (chassis frame)
+    #[fmi(parameter, unit = "m")]
+    pub caster_x: f64,
+    /// Traction limit: caster ground point left of the base CM (chassis frame)
+    #[fmi(parameter, unit = "m")]
+    pub caster_y: f64,
+    /// Traction limit: gravity, which loads the wheels
+    #[fmi(parameter, unit = "m/s2", min = POSITIVE)]
+    pub g: f64,
+}
+
+impl From<Stance> for StanceParameters {
+    fn from(s: Stance) -> Self {
+        Self {
+            caster_x: s.caster[0],
+            caster_y: s.caster[1],
+            g: s.g,
+        }
+    }
+}
+
+impl From<StanceParameters> for Stance {
+    fn from(s: StanceParameters) -> Self {
+        Self {
+            caster: [s.caster_x, s.caster_y],
+            g: s.g,
+        }
+    }
+}
+
+/// [`Stance`] as a block of [`StanceParameters`] (`flatten(with = StanceBlock)`).
+pub struct StanceBlock;
+
+impl Block for StanceBlock {
+    type Value = Stance;
+    type Vars = StanceParametersVars;
+    const COUNT: u32 = StanceParameters::COUNT;
+
+    fn declare(value: &Stance, out: &mut Vec<VarDecl>) {
+        StanceParameters::declare(&(*value).into(), out);
+    }
+
+    fn read(vars: &Self::Vars, values: &Values) -> Result<Stance, String> {
+        StanceParameters::read(vars, values).map(Stance::from)
+    }
+
+    fn write(value: &Stance, vars: &Self::Vars, values: &mut Values) {
+        StanceParameters::write(&(*value).into(), vars, values);
+    }
+
+    fn fmi_name(field: &str) -> Option<&'static str> {
+        StanceParameters::fmi_name(field)
+    }
 }
 
 impl Default for ControllerConfig {
@@ -115,6 +187,9 @@ impl Default for ControllerConfig {
             tau_max_w: 2.114,
             tau_max_1: 9.966,
             tau_max_2: 6.493,
+            traction_limit: false,
+            mu_hat: DEFAULT_MU,
+            stance: Stance::default(),
         }
     }
 }
@@ -140,7 +215,15 @@ impl ControllerConfig {
         self.model
             .validate()
             .map_err(|e| format!("controller model: {e}"))?;
-        fmi_layer::declare::check_declared::<Self>(self)
+        fmi_layer::declare::check_declared::<Self>(self)?;
+        // the wheels' loads come from the moments about the axle: the caster must not be on it
+        if (self.stance.caster[0] + self.model.d).abs() <= 1e-3 {
+            return Err(format!(
+                "caster_x = {} m puts the caster on the wheel axle (x = -d = {} m): the wheel loads are then undetermined",
+                self.stance.caster[0], -self.model.d
+            ));
+        }
+        Ok(())
     }
 
     /// Checks the first measurement (call when the inputs are known, e.g. at the
@@ -198,6 +281,11 @@ mod tests {
             (c.limit_torque, c.tau_max_w, c.tau_max_1, c.tau_max_2),
             (false, 2.114, 9.966, 6.493)
         );
+        // the traction limit is off; its model is the contact plant's defaults
+        assert_eq!(
+            (c.traction_limit, c.mu_hat, c.stance),
+            (false, DEFAULT_MU, Stance::default())
+        );
         assert_eq!(c.validate(), Ok(()));
         for case in [Case::FromInputs, Case::Line, Case::Sinusoid, Case::Circles] {
             assert_eq!(
@@ -247,6 +335,24 @@ mod tests {
                 "Kv_B",
             ),
             (ControllerConfig { k_f: -0.1, ..d }, "K_F"),
+            (ControllerConfig { mu_hat: -0.1, ..d }, "mu_hat = -0.1"),
+            (
+                ControllerConfig {
+                    stance: Stance { g: 0.0, ..d.stance },
+                    ..d
+                },
+                "g = 0",
+            ),
+            (
+                ControllerConfig {
+                    stance: Stance {
+                        caster: [-d.model.d, 0.0],
+                        ..d.stance
+                    },
+                    ..d
+                },
+                "on the wheel axle",
+            ),
             (
                 ControllerConfig {
                     tau_max_1: 0.0,

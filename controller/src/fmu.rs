@@ -100,18 +100,17 @@ impl Model for ControllerFmu {
     }
 
     /// Validates the configuration and the initial measurement (a stretched or
-    /// folded arm is refused); the initial outputs are what a sample at the start
-    /// time would estimate, on a scratch copy, with zero torques until the first step.
+    /// folded arm is refused); that measurement is the controller's first sample
+    /// ([`Controller::prime`]), its estimates the initial outputs, with zero torques
+    /// until the first step.
     fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, ModelError> {
         let config = VAR.config.read(values)?;
-        let controller = Controller::new(config)?;
+        let mut controller = Controller::new(config)?;
         let u = VAR.inputs.read(values)?;
         let meas = measurements(&u);
         config.validate_initial_measurement(&meas)?;
-        let probe = controller
-            .clone()
-            .step(start_time, 0.0, &meas, Some(&reference(&u)));
-        VAR.outputs.write(values, &outputs(&probe, false));
+        let first = controller.prime(start_time, &meas, Some(&reference(&u)));
+        VAR.outputs.write(values, &outputs(&first, false));
         Ok(Self { controller })
     }
 
@@ -126,11 +125,18 @@ impl Model for ControllerFmu {
         let out = self
             .controller
             .step(t, h, &measurements(&u), Some(&reference(&u)));
-        if out.rates_restarted {
+        if out.rejected {
             log.warning(&format!(
-                "t = {} s: an encoder angle jumped by more than {} rad/s times the step since the last sample; the rate estimates restarted at zero",
+                "t = {} s: an encoder angle jumped by more than {} rad/s times the time since the last sample acted on; torques set to zero for this sample ({} more samples agreeing with it make it the new reference)",
                 fmi_layer::logger::seconds(t),
-                crate::rate_estimator::MAX_PLAUSIBLE_RATE
+                crate::sample_check::MAX_PLAUSIBLE_RATE,
+                crate::sample_check::CONFIRMATIONS
+            ));
+        }
+        if out.restarted {
+            log.warning(&format!(
+                "t = {} s: the encoder jump is confirmed; odometry and rate estimates start over from this sample",
+                fmi_layer::logger::seconds(t)
             ));
         }
         if out.fault {
@@ -139,7 +145,23 @@ impl Model for ControllerFmu {
                 fmi_layer::logger::seconds(t)
             ));
         }
-        VAR.outputs.write(values, &outputs(&out, true));
+        let mut o = outputs(&out, true);
+        if out.rejected {
+            // a rejected sample has no estimates: the previous ones stay
+            o = ControllerOutputs {
+                tau_R: o.tau_R,
+                tau_L: o.tau_L,
+                tau_1: o.tau_1,
+                tau_2: o.tau_2,
+                limit_R: o.limit_R,
+                limit_L: o.limit_L,
+                limit_1: o.limit_1,
+                limit_2: o.limit_2,
+                fault: o.fault,
+                ..VAR.outputs.read(values)?
+            };
+        }
+        VAR.outputs.write(values, &o);
         Ok(())
     }
 }

@@ -1,49 +1,140 @@
-//! The master's logger. rust-fmi forwards every message an FMU logs to the `log`
-//! crate (target = instance name, module path `logger`); this logger echoes them to
-//! stderr and keeps each instance's last warning or error, so a failed call can say
-//! why in its error instead of only "Error".
+//! What the slaves' FMUs log, without global state in the library.
+//!
+//! rust-fmi gives every imported FMU its own fixed logger callback, which forwards
+//! each message to the `log` crate (target = the instance name, module path
+//! `logger`; fmi2OK as Info, fmi2Warning as Warn, fmi2Discard as Trace, fmi2Error
+//! and fmi2Fatal as Error). As the `log` crate asks of a library, this crate installs
+//! no logger: the application does, and routes the FMUs' records back with
+//! [`deliver`] (or installs [`Logger`], which does and echoes to stderr).
+//!
+//! A message belongs to the call it was logged in: an FMU logs from inside the call
+//! that the master made on this thread (FMI 2.0 section 2.1.5), so each slave wraps
+//! its FMI calls in [`capture`]; what was delivered on this thread during a call that
+//! failed goes into its error ([`crate::Error::Call`]'s `why`). Runs on other
+//! threads, with instances of the same name or not, never see each other's messages.
 
 use log::{Level, LevelFilter, Log, Metadata, Record};
-use std::collections::HashMap;
-use std::sync::{Mutex, OnceLock};
+use std::cell::{Cell, RefCell};
+use std::collections::VecDeque;
 
-struct MasterLogger {
+/// How many of the last messages a thread keeps for [`Since::messages`].
+pub const KEPT: usize = 64;
+
+/// This thread's last [`KEPT`] delivered messages, numbered in order.
+struct Recent {
+    next: Cell<u64>,
+    kept: RefCell<VecDeque<(u64, String)>>,
+}
+
+thread_local! {
+    static RECENT: Recent = const {
+        Recent {
+            next: Cell::new(0),
+            kept: RefCell::new(VecDeque::new()),
+        }
+    };
+}
+
+/// Where a call began in this thread's messages ([`capture`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Since(u64);
+
+impl Since {
+    /// The messages delivered on this thread since the call began, in order (the last
+    /// [`KEPT`] of them): read right after the call, what the FMU logged during it.
+    pub fn messages(self) -> Vec<String> {
+        RECENT.with(|r| {
+            r.kept
+                .borrow()
+                .iter()
+                .filter(|(n, _)| *n >= self.0)
+                .map(|(_, m)| m.clone())
+                .collect()
+        })
+    }
+}
+
+/// Runs `call` (one FMI call of a slave) and returns its result with where it began,
+/// so that [`Since::messages`] gives what the FMU logged during it at a level other
+/// than Info (warnings, discards, errors). Costs a read of a thread-local counter:
+/// the master's stepping loop calls it for every FMI call, and reads the messages
+/// only of a call that failed.
+pub fn capture<T>(call: impl FnOnce() -> T) -> (T, Since) {
+    let since = Since(RECENT.with(|r| r.next.get()));
+    (call(), since)
+}
+
+/// Whether `record` is an FMU's message forwarded by rust-fmi.
+pub fn is_from_fmu(record: &Record) -> bool {
+    record.module_path() == Some("logger")
+}
+
+/// Keeps an FMU's record for the call running on this thread ([`capture`]); returns
+/// whether it was one. For an application's own logger:
+/// call it first from [`Log::log`], then show the record as the application likes.
+pub fn deliver(record: &Record) -> bool {
+    if !is_from_fmu(record) {
+        return false;
+    }
+    if record.level() != Level::Info {
+        let text = unescape(&record.args().to_string());
+        RECENT.with(|r| {
+            let n = r.next.get();
+            r.next.set(n + 1);
+            let mut kept = r.kept.borrow_mut();
+            if kept.len() == KEPT {
+                kept.pop_front();
+            }
+            kept.push_back((n, text));
+        });
+    }
+    true
+}
+
+/// A logger for an application (the `nhwmm` tool, the Python extension): delivers
+/// the FMUs' records ([`deliver`]) and echoes every record up to `echo` to stderr.
+pub struct Logger {
     echo: LevelFilter,
 }
 
-fn last() -> &'static Mutex<HashMap<String, String>> {
-    static LAST: OnceLock<Mutex<HashMap<String, String>>> = OnceLock::new();
-    LAST.get_or_init(Default::default)
+impl Logger {
+    /// Echoes records up to `echo` (`LevelFilter::Off`: none).
+    pub fn new(echo: LevelFilter) -> Self {
+        Self { echo }
+    }
+
+    /// Installs it as the process's logger; an application calls this once, at start.
+    /// Fails if a logger is installed already.
+    pub fn install(self) -> Result<(), log::SetLoggerError> {
+        let level = self.echo;
+        log::set_boxed_logger(Box::new(self))?;
+        log::set_max_level(level);
+        Ok(())
+    }
 }
 
-impl Log for MasterLogger {
+impl Log for Logger {
     fn enabled(&self, metadata: &Metadata) -> bool {
-        metadata.level() <= self.echo || metadata.level() <= Level::Warn
+        metadata.level() <= self.echo
     }
 
     fn log(&self, record: &Record) {
-        let from_fmu = record.module_path() == Some("logger");
-        let text = if from_fmu {
-            unescape(&record.args().to_string())
-        } else {
-            record.args().to_string()
-        };
-        if from_fmu && record.level() <= Level::Warn {
-            if let Ok(mut map) = last().lock() {
-                map.insert(record.target().to_owned(), text.clone());
-            }
+        // rust-fmi calls `log::logger().log` directly, past the max level: deliver
+        // whatever the echo level
+        let from_fmu = deliver(record);
+        if record.level() > self.echo {
+            return;
         }
-        if record.level() <= self.echo {
-            if from_fmu {
-                eprintln!("[{}] FMU {}: {}", record.level(), record.target(), text);
-            } else {
-                eprintln!(
-                    "[{}] {}: {}",
-                    record.level(),
-                    record.target(),
-                    record.args()
-                );
-            }
+        if from_fmu {
+            let text = unescape(&record.args().to_string());
+            eprintln!("[{}] FMU {}: {}", record.level(), record.target(), text);
+        } else {
+            eprintln!(
+                "[{}] {}: {}",
+                record.level(),
+                record.target(),
+                record.args()
+            );
         }
     }
 
@@ -57,26 +148,18 @@ fn unescape(message: &str) -> String {
     message.replace("##", "#")
 }
 
-/// Installs the logger (once per process; later calls only change nothing). `echo`
-/// is what reaches stderr; warnings and errors are always kept for [`take_last`].
-pub fn init(echo: LevelFilter) {
-    static INSTALLED: OnceLock<()> = OnceLock::new();
-    INSTALLED.get_or_init(|| {
-        let logger = Box::leak(Box::new(MasterLogger { echo }));
-        if log::set_logger(logger).is_ok() {
-            log::set_max_level(echo.max(LevelFilter::Warn));
-        }
-    });
-}
-
-/// The last warning or error instance `name` logged, removed from the store.
-pub fn take_last(name: &str) -> Option<String> {
-    last().lock().ok()?.remove(name)
-}
-
 #[cfg(test)]
 mod tests {
-    use super::unescape;
+    use super::*;
+
+    fn fmu_record(level: Level, text: &str, f: impl FnOnce(&Record)) {
+        f(&Record::builder()
+            .args(format_args!("{text}"))
+            .level(level)
+            .module_path(Some("logger"))
+            .target("plant")
+            .build());
+    }
 
     #[test]
     fn a_doubled_hash_reads_as_one() {
@@ -85,5 +168,42 @@ mod tests {
             "real-time overrun #8 on board#7"
         );
         assert_eq!(unescape("no hash"), "no hash");
+    }
+
+    #[test]
+    fn a_call_gets_what_was_delivered_during_it_on_its_thread() {
+        let ((), before) =
+            capture(|| fmu_record(Level::Warn, "an earlier call's", |r| _ = deliver(r)));
+        assert_eq!(before.messages(), ["an earlier call's"]);
+        let ((), nothing) = capture(|| ());
+        assert!(nothing.messages().is_empty());
+        let (inner, outer) = capture(|| {
+            fmu_record(Level::Warn, "first ##1", |r| assert!(deliver(r)));
+            let ((), inner) = capture(|| fmu_record(Level::Error, "nested", |r| _ = deliver(r)));
+            fmu_record(Level::Info, "an OK message is not kept", |r| _ = deliver(r));
+            fmu_record(Level::Trace, "discarded", |r| _ = deliver(r));
+            // another thread's call is its own
+            std::thread::spawn(|| {
+                let ((), theirs) =
+                    capture(|| fmu_record(Level::Error, "theirs", |r| _ = deliver(r)));
+                assert_eq!(theirs.messages(), ["theirs"]);
+            })
+            .join()
+            .unwrap();
+            inner.messages()
+        });
+        assert_eq!(inner, ["nested", "discarded"]);
+        assert_eq!(outer.messages(), ["first #1", "nested", "discarded"]);
+        let not_fmu = Record::builder().args(format_args!("x")).build();
+        assert!(!deliver(&not_fmu));
+        // a call that logs more than KEPT messages keeps its last KEPT
+        let ((), many) = capture(|| {
+            for k in 0..KEPT + 3 {
+                fmu_record(Level::Warn, &k.to_string(), |r| _ = deliver(r));
+            }
+        });
+        let many = many.messages();
+        assert_eq!(many.len(), KEPT);
+        assert_eq!(many[0], "3");
     }
 }

@@ -10,7 +10,9 @@
 //! - `tunable`; `unit = "m"`; `min = expr`, `max = expr` (an `f64` or `i32`
 //!   expression); `name = "Kp"` (the FMI name, if it is not the field's);
 //! - `deps(Type::field, ...)`: the initial dependencies, as field paths checked at
-//!   compile time (`deps()`: none).
+//!   compile time (`deps()`: none);
+//! - `derivative(Type::field)` instead of a causality: the time derivative of the
+//!   continuous state `Type::field` (a continuous local Real, Model Exchange).
 //!
 //! The description is the field's doc comment. Start values come from the
 //! struct's `Default`.
@@ -40,6 +42,7 @@ enum Kind {
         min: Option<Expr>,
         max: Option<Expr>,
         deps: Option<Vec<Path>>,
+        derivative: Option<Path>,
         name: String,
         description: String,
     },
@@ -86,6 +89,7 @@ fn parse_field(f: &syn::Field) -> syn::Result<Field> {
     let mut min = None;
     let mut max = None;
     let mut deps = None;
+    let mut derivative = None;
     let mut name = ident.to_string();
     for attr in f.attrs.iter().filter(|a| a.path().is_ident("fmi")) {
         attr.parse_nested_meta(|meta| {
@@ -118,6 +122,12 @@ fn parse_field(f: &syn::Field) -> syn::Result<Field> {
                     }
                     flatten = Some(block);
                 }
+                "derivative" => {
+                    let content;
+                    syn::parenthesized!(content in meta.input);
+                    derivative = Some(Path::parse_mod_style(&content)?);
+                    causality = Some(format_ident!("Local"));
+                }
                 "tunable" => tunable = true,
                 "unit" => unit = meta.value()?.parse::<LitStr>()?.value(),
                 "name" => name = meta.value()?.parse::<LitStr>()?.value(),
@@ -144,6 +154,7 @@ fn parse_field(f: &syn::Field) -> syn::Result<Field> {
             min,
             max,
             deps,
+            derivative,
             name,
             description: doc_of(&f.attrs),
         },
@@ -151,7 +162,7 @@ fn parse_field(f: &syn::Field) -> syn::Result<Field> {
         _ => {
             return Err(syn::Error::new_spanned(
                 f,
-                "each field needs exactly one of #[fmi(input | output | parameter | calculated_parameter | flatten)]",
+                "each field needs exactly one of #[fmi(input | output | parameter | calculated_parameter | derivative(..) | flatten)]",
             ))
         }
     };
@@ -223,6 +234,7 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
                 min,
                 max,
                 deps,
+                derivative,
                 name: fmi_name,
                 description,
             } => {
@@ -251,6 +263,13 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
                         quote!(::fmi_layer::declare::deps(::std::vec![#(#names),*]))
                     }
                 };
+                let derivative = match derivative {
+                    None => quote!(::std::option::Option::None),
+                    Some(p) => {
+                        let state = dep_name(p)?;
+                        quote!(::std::option::Option::Some(#state))
+                    }
+                };
                 declares.push(quote! {
                     out.push(::fmi_layer::declare::decl::<#ty>(
                         ::fmi_layer::declare::Spec {
@@ -262,6 +281,7 @@ fn expand(input: &DeriveInput) -> syn::Result<Tokens> {
                             min: #min,
                             max: #max,
                             initial_deps: #deps,
+                            derivative: #derivative,
                         },
                         &value.#ident,
                     ));

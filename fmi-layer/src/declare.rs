@@ -302,11 +302,17 @@ pub struct Spec {
     pub min: Option<f64>,
     pub max: Option<f64>,
     pub initial_deps: Option<&'static [&'static str]>,
+    /// The continuous state this Real is the time derivative of (Model Exchange).
+    pub derivative: Option<&'static str>,
 }
 
 /// The declaration of one field of type `T` with value `value` (its start).
 #[doc(hidden)]
 pub fn decl<T: Variable>(spec: Spec, value: &T) -> VarDecl {
+    if let Some(state) = spec.derivative {
+        // computed from the state (initial calculated): no start value
+        return VarDecl::derivative_real(spec.name, spec.unit, state, spec.description);
+    }
     let mut d = VarDecl::declare(
         spec.name,
         spec.causality,

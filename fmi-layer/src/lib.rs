@@ -19,6 +19,7 @@ pub mod enumerated;
 pub mod error;
 mod export;
 pub mod ffi;
+pub mod functions;
 pub mod instance;
 pub mod local;
 pub mod logger;

@@ -93,6 +93,7 @@ impl Block for Robot {
                     min: declared_min(info),
                     max: None,
                     initial_deps: None,
+                    derivative: None,
                 },
                 &info.value(value),
             )

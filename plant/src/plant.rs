@@ -1,6 +1,8 @@
 //! NhwmmPlant as a co-simulation model: reads parameters, inputs and the initial
 //! state from the FMU's values, integrates the robot (crate `nhwmm-robot`) over each
-//! communication step, writes the outputs.
+//! communication step, writes the outputs. As a Model Exchange model (docs/model.md §2.1,
+//! Model Exchange) it gives the importer's solver the same right-hand side
+//! ([`nhwmm_robot::integrate::rates`]) on its 11 continuous states `(q, nu)`.
 
 use crate::variables::{check_substeps, Outputs, MIN_SUBSTEP, VAR};
 use fmi_layer::{Logger, Model, ModelError, Values};
@@ -8,7 +10,7 @@ use model_description::ModelInfo;
 use nalgebra::Vector2;
 use nhwmm_robot::cases::Pulse;
 use nhwmm_robot::dynamics::kinetic_energy_at;
-use nhwmm_robot::integrate::{angles_at, Angles};
+use nhwmm_robot::integrate::{angles_at, rates, Angles};
 use nhwmm_robot::kinematics::{q, relative_joint_angles, relative_joint_rates, Kinematics};
 use nhwmm_robot::{
     accelerations, kinetic_energy, Coords, Inputs, Integrator, Params, ReducedDynamics, State,
@@ -21,6 +23,9 @@ pub struct Plant {
     params: Params,
     integrator: Integrator,
     pulse: Pulse,
+    /// Model Exchange: whether the pulse acts, decided at events (its edges are
+    /// time events), so a solver's evaluation at an edge sees the side before it
+    pulse_on: bool,
     state: State,
     /// the integrator's [`Angles`] at `state`, from the outputs of the last step
     /// (not part of an FMU state: recomputed after a restore)
@@ -185,7 +190,7 @@ impl Model for Plant {
         crate::variables::model_info()
     }
 
-    fn configure(values: &mut Values, _start_time: f64, _log: &Logger) -> Result<Self, ModelError> {
+    fn configure(values: &mut Values, start_time: f64, _log: &Logger) -> Result<Self, ModelError> {
         let params = VAR.robot.read(values)?;
         params.validate()?;
         let state = VAR.initial.read(values)?.state();
@@ -201,12 +206,14 @@ impl Model for Plant {
         {
             return Err("the reduced inertia matrix H is singular for these parameters (a body with neither mass nor inertia?)".into());
         }
+        let pulse: Pulse = VAR.disturbance.read(values)?.into();
         let mut plant = Self {
             params,
             integrator: Integrator {
                 max_substep: values.real(VAR.max_substep),
             },
-            pulse: VAR.disturbance.read(values)?.into(),
+            pulse,
+            pulse_on: pulse.active_at(start_time),
             state,
             angles: None,
         };
@@ -217,6 +224,7 @@ impl Model for Plant {
     /// Bounded work per call: a step needing more than
     /// [`crate::variables::MAX_SUBSTEPS_PER_CALL`]
     /// internal steps is refused before anything runs.
+    #[inline]
     fn check_step(&self, h: f64) -> Result<(), ModelError> {
         let m = self.integrator.max_substep;
         Ok(check_substeps(h, (h / m).ceil(), m, "internal")?)
@@ -263,5 +271,46 @@ impl Model for Plant {
             .map_err(|e| self.explain_failure(&inputs, h, &e.to_string()))?;
         self.write_outputs(values);
         Ok(())
+    }
+
+    fn continuous_states(&self, x: &mut [f64]) {
+        let all = self.state.q.iter().chain(self.state.nu.iter());
+        x.iter_mut().zip(all).for_each(|(x, s)| *x = *s);
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        let (q_, nu) = x.split_at(self.state.q.len().min(x.len()));
+        self.state.q.iter_mut().zip(q_).for_each(|(s, x)| *s = *x);
+        self.state.nu.iter_mut().zip(nu).for_each(|(s, x)| *s = *x);
+    }
+
+    /// `(q', nu')`: the right-hand side of the Co-Simulation step's stages, with the
+    /// inputs held as set and the pulse as decided at the last event.
+    fn derivatives(&self, values: &Values, _t: f64, dx: &mut [f64]) -> Result<(), ModelError> {
+        let pulse = if self.pulse_on {
+            Vector2::new(self.pulse.f_x, self.pulse.f_y)
+        } else {
+            Vector2::zeros()
+        };
+        let u = VAR.inputs.read(values)?;
+        let inputs = Inputs {
+            tau: [u.tau_R, u.tau_L, u.tau_1, u.tau_2].into(),
+            force: Vector2::new(u.F_x, u.F_y) + pulse,
+        };
+        let d = rates(&self.params, &self.state, &inputs).map_err(|e| e.to_string())?;
+        let all = d.q.iter().chain(d.nu.iter());
+        dx.iter_mut().zip(all).for_each(|(x, s)| *x = *s);
+        Ok(())
+    }
+
+    fn update_outputs(&mut self, values: &mut Values, _t: f64) -> Result<(), ModelError> {
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    /// The pulse switches at its edges only (docs/model.md §2.1, Model Exchange).
+    fn update_discrete_states(&mut self, t: f64) -> Option<f64> {
+        self.pulse_on = self.pulse.active_at(t);
+        self.pulse.next_edge_after(t)
     }
 }

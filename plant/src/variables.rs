@@ -293,6 +293,8 @@ pub struct PlantInterface {
     pub max_substep: f64,
     #[fmi(flatten(with = Robot))]
     pub robot: Params,
+    #[fmi(flatten)]
+    pub derivatives: Derivatives,
 }
 
 impl Default for PlantInterface {
@@ -304,6 +306,7 @@ impl Default for PlantInterface {
             disturbance: Disturbance::default(),
             max_substep: nhwmm_robot::integrate::DEFAULT_MAX_SUBSTEP,
             robot: Params::default(),
+            derivatives: Derivatives::default(),
         }
     }
 }
@@ -334,13 +337,65 @@ pub fn check_substeps(h: f64, n: f64, max_substep: f64, what: &str) -> Result<()
     ))
 }
 
-/// The whole declaration of NhwmmPlant.
+/// The time derivatives of the 11 continuous states `(q, nu)` (Model Exchange,
+/// docs/model.md §2.1, Model Exchange), in the states' order (the first 11
+/// [`Outputs`], `q` then `nu`); last in the declaration, after the physical parameters,
+/// so the value references of Co-Simulation are those from before Model Exchange.
+#[derive(Interface, Debug, Clone, Copy, PartialEq, Default)]
+#[allow(non_snake_case)]
+pub struct Derivatives {
+    /// Time derivative of x_c (the state x_c)
+    #[fmi(derivative(Outputs::x_c), unit = "m/s")]
+    pub der_x_c: f64,
+    /// Time derivative of y_c (the state y_c)
+    #[fmi(derivative(Outputs::y_c), unit = "m/s")]
+    pub der_y_c: f64,
+    /// Time derivative of phi (the state phi)
+    #[fmi(derivative(Outputs::phi), unit = "rad/s")]
+    pub der_phi: f64,
+    /// Time derivative of theta_R (the state theta_R)
+    #[fmi(derivative(Outputs::theta_R), unit = "rad/s")]
+    pub der_theta_R: f64,
+    /// Time derivative of theta_L (the state theta_L)
+    #[fmi(derivative(Outputs::theta_L), unit = "rad/s")]
+    pub der_theta_L: f64,
+    /// Time derivative of theta_1 (the state theta_1)
+    #[fmi(derivative(Outputs::theta_1), unit = "rad/s")]
+    pub der_theta_1: f64,
+    /// Time derivative of theta_2 (the state theta_2)
+    #[fmi(derivative(Outputs::theta_2), unit = "rad/s")]
+    pub der_theta_2: f64,
+    /// Time derivative of dtheta_R (the state dtheta_R)
+    #[fmi(derivative(Outputs::dtheta_R), unit = "rad/s2")]
+    pub der_dtheta_R: f64,
+    /// Time derivative of dtheta_L (the state dtheta_L)
+    #[fmi(derivative(Outputs::dtheta_L), unit = "rad/s2")]
+    pub der_dtheta_L: f64,
+    /// Time derivative of dtheta_1 (the state dtheta_1)
+    #[fmi(derivative(Outputs::dtheta_1), unit = "rad/s2")]
+    pub der_dtheta_1: f64,
+    /// Time derivative of dtheta_2 (the state dtheta_2)
+    #[fmi(derivative(Outputs::dtheta_2), unit = "rad/s2")]
+    pub der_dtheta_2: f64,
+}
+
+/// The whole declaration of NhwmmPlant, Co-Simulation and Model Exchange.
 pub fn model_info() -> ModelInfo {
-    fmu_common::model_info(
+    let mut info = fmu_common::model_info(
         "NhwmmPlant",
         "Nonholonomic wheeled mobile manipulator (two-wheeled base, two-link planar arm): projected reduced dynamics, White et al. (10), sixth-order Runge-Kutta with bounded internal steps",
         declarations::<PlantInterface>(),
-    )
+    );
+    // FMI 2.0 §3: the same binary, the importer's solver on the reduced ODE
+    let cs = info.capabilities;
+    info.model_exchange = Some(model_description::MeCapabilities {
+        completed_integrator_step_not_needed: true,
+        can_not_use_memory_management_functions: cs.can_not_use_memory_management_functions,
+        can_get_and_set_fmu_state: cs.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: cs.can_serialize_fmu_state,
+        ..Default::default()
+    });
+    info
 }
 
 #[cfg(test)]
@@ -349,8 +404,15 @@ mod tests {
 
     #[test]
     fn declaration_is_valid() {
-        model_info().validate().unwrap();
+        let info = model_info();
+        info.validate().unwrap();
         assert_eq!(VAR.robot.var("L_a").map(|v| v.vr()), Some(54));
         assert_eq!(VAR.max_substep.vr(), 41);
+        let der = info.find("der_x_c").unwrap();
+        assert_eq!(
+            (der.vr, der.derivative),
+            (VAR.derivatives.der_x_c.vr(), Some("x_c"))
+        );
+        assert_eq!(info.variables.last().unwrap().name, "der_dtheta_2");
     }
 }

@@ -64,7 +64,7 @@ fn every_declared_bound_is_enforced_to_the_ulp() {
     for (identifier, bounds) in [
         ("NhwmmPlant", 18),
         ("NhwmmContactPlant", 67),
-        ("NhwmmController", 36),
+        ("NhwmmController", 39),
         ("NhwmmGateway", 20),
     ] {
         let n = check_bounds_of(identifier);

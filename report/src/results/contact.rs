@@ -5,12 +5,12 @@
 //! found, their tracking, their slip, and the figures that show it.
 
 use super::{e, f3, opt_s, track_distance, Section};
-use crate::coupling::{Boards, Plant, Role};
-use crate::error::Result;
 use crate::figures::{self, Size};
-use crate::master::FmuPaths;
-use crate::scenario::{NullSpace, Sensing};
-use crate::study::{self, Outcome, StudyOptions};
+use nhwmm_studies::coupling::{Boards, Plant, Role};
+use nhwmm_studies::error::Result;
+use nhwmm_studies::master::FmuPaths;
+use nhwmm_studies::scenario::{NullSpace, Sensing};
+use nhwmm_studies::study::{self, Outcome, StudyOptions};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -44,6 +44,21 @@ fn options(case: i32, mu: f64, fmus: &FmuPaths, stop: Option<f64>) -> StudyOptio
 fn limited(mut o: StudyOptions) -> StudyOptions {
     o.overrides
         .push((Role::Controller, "limit_torque".into(), "true".into()));
+    o
+}
+
+/// The friction coefficients of the scan with the traction limit, high to low, down
+/// to the 0.1.
+pub const TRACTION_MU: [f64; 6] = [HIGH_MU, 1.0, 0.5, 0.3, 0.2, 0.1];
+
+/// `o` (at friction `mu`) with the controller's traction limit on at `mu_hat = mu`,
+/// and the amplifiers' limits (docs/contact.md §6).
+fn traction_limited(o: StudyOptions, mu: f64) -> StudyOptions {
+    let mut o = limited(o);
+    o.overrides.extend([
+        (Role::Controller, "traction_limit".into(), "true".into()),
+        (Role::Controller, "mu_hat".into(), mu.to_string()),
+    ]);
     o
 }
 
@@ -108,6 +123,9 @@ pub struct ContactStudy {
     pub scan: Vec<(f64, Group)>,
     /// the same with the controller's torque limits on ([`limited`])
     pub scan_limited: Vec<(f64, Group)>,
+    /// case 1's start-up at each of [`TRACTION_MU`] with the traction limit too
+    /// ([`traction_limited`])
+    pub scan_traction: Vec<(f64, Group)>,
     /// the low friction chosen from the scan ([`choose_low_mu`])
     pub low_mu: f64,
     /// cases 1-3 at [`HIGH_MU`] and at `low_mu`: (mu, per case both laws)
@@ -147,13 +165,18 @@ fn slip_table(scan: &[(f64, Group)]) -> Vec<(f64, bool, bool)> {
         .collect()
 }
 
-/// Runs the scan and the cases (about 40 runs of the contact plant).
+/// Runs the scans and the cases (about 60 runs of the contact plant).
 pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     let (mut scan, mut scan_limited) = (vec![], vec![]);
     for mu in SCAN_MU {
         let o = options(1, mu, fmus, Some(SCAN_STOP));
         scan.push((mu, try_all(&o)?));
         scan_limited.push((mu, try_all(&limited(o))?));
+    }
+    let mut scan_traction = vec![];
+    for mu in TRACTION_MU {
+        let o = options(1, mu, fmus, Some(SCAN_STOP));
+        scan_traction.push((mu, try_all(&traction_limited(o, mu))?));
     }
     let low_mu = choose_low_mu(&slip_table(&scan));
     let mut cases = vec![];
@@ -167,6 +190,7 @@ pub fn run(fmus: &FmuPaths) -> Result<ContactStudy> {
     Ok(ContactStudy {
         scan,
         scan_limited,
+        scan_traction,
         low_mu,
         cases,
     })
@@ -257,12 +281,12 @@ pub fn section(
     use NullSpace::{Dynamic, Kinematic};
     let mut written = vec![];
     let low = study.low_mu;
-    let runs = (study.scan.len() + study.scan_limited.len()) * 2
+    let runs = (study.scan.len() + study.scan_limited.len() + study.scan_traction.len()) * 2
         + study.cases.iter().map(|(_, c)| c.len() * 2).sum::<usize>();
     md.push_str("\n## 7. The contact plant: wheels on frictional contacts\n\n");
     let _ = writeln!(
         md,
-        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a sphere of radius `r` on the ground whose traction Coulomb's law with coefficient `mu` bounds (at a slip hinge between motor and tyre, docs/contact.md §1 \"Traction\"), the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` from the first step on (the outputs at t = 0 precede the first contact solve) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md §3; without torque limits this is the controller's doing: it assumes rolling wheels, so once a wheel slips its rate feedback raises the torque step after step until MuJoCo overflows) is a result too: the table gives the plant's message. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
+        "The same case studies with `dist/NhwmmContactPlant.fmu` as the robot (`nhwmm run --case N --plant contact --set NhwmmContactPlant.mu=MU`): MuJoCo, each wheel a rigid sphere of radius `r` on the ground (MuJoCo's normal contact) with a tyre that obeys Coulomb's law with coefficient `mu` at its contact point (docs/contact.md §1 \"Tyre\"), the caster without rolling resistance (its default), the FMU's default contact stiffness and MuJoCo step; everything else (controller, gains, ideal boards and sensing, the Gauss-Seidel master) as in sections 1-3. The controller still assumes the ideal model. A row \"slips\" when the plant's `slipping` output is set (a wheel's slip speed `slip_R` or `slip_L`, the horizontal speed of its material point at the contact, above the plant's `slip_tol`, 0.01 m/s by default); normal forces are `N_R`, `N_L` (those of the last MuJoCo step) from the first step on (the robot starts exactly touching the ground, unloaded) (docs/contact.md). A run the plant refuses part-way (MuJoCo diverged: `fmi2Error`, docs/contact.md §3) is a result too: the table gives the plant's message. Without torque limits the controller, which assumes rolling wheels, raises the torque of a slipping wheel step after step through its rate feedback; it stops acting on a sample in which a wheel spun faster than 100 rad/s (zero torques for it, docs/contact.md §6), so a run may complete, but off the path. `nhwmm results` runs this section by default ({runs} runs of the contact plant; `--no-contact` leaves it out).\n"
     );
 
     // 7.1 the scan
@@ -307,7 +331,7 @@ pub fn section(
     };
     let _ = writeln!(
         md,
-        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`studies/src/results/contact.rs`).",
+        "\nThe kinematic law loses grip (slips, or the run diverges) {}, the dynamic law {}; the plant diverges {} with the kinematic law, {} with the dynamic one. {}{torques} The low friction of 7.2 is mu = {low}: the highest scanned mu below {HIGH_MU} at which the kinematic law loses grip and the dynamic one does not, else the highest at which either does (`report/src/results/contact.rs`).",
         say(first(Kinematic)),
         say(first(Dynamic)),
         say(first_fail(Kinematic)),
@@ -351,6 +375,37 @@ pub fn section(
                 tracks_alone.join(", ")
             )
         }
+    );
+
+    // 7.1 once more, with the traction limit
+    let _ = writeln!(
+        md,
+        "\nAnd with the controller's traction limit as well (`--set NhwmmController.traction_limit=true --set NhwmmController.mu_hat=MU`, the friction the run has: each wheel torque capped at `mu_hat N r` with `N` the wheel's load from the controller's model, and the wheel rates it feeds back bounded by what traction can accelerate, docs/contact.md §6), down to mu = {}:\n",
+        TRACTION_MU[TRACTION_MU.len() - 1]
+    );
+    scan_table(md, &study.scan_traction);
+    let traction_off_path = |ns| first_off_path(&study.scan_traction, ns);
+    let refused: Vec<String> = study
+        .scan_traction
+        .iter()
+        .flat_map(|(mu, g)| {
+            g.failed
+                .iter()
+                .map(move |(ns, _)| format!("{} at mu = {mu}", ns.name()))
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "\nWith the traction limit the plant refuses {}; the kinematic law loses the path {}, the dynamic law {} (without it, above: {} and {}).",
+        if refused.is_empty() {
+            "no run".to_owned()
+        } else {
+            refused.join(", ")
+        },
+        say(traction_off_path(Kinematic)),
+        say(traction_off_path(Dynamic)),
+        say(loses_path(Kinematic)),
+        say(loses_path(Dynamic)),
     );
 
     // 7.2 the cases against the ideal plant
