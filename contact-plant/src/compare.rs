@@ -4,7 +4,8 @@
 //! (docs/benchmarks.md §7).
 
 use crate::ContactPlant;
-use fmi_layer::{Logger, Model, Values};
+use fmi_layer::declare::{find, Variable};
+use fmi_layer::{Logger, Model, Values, Var};
 use model_description::ModelInfo;
 use nhwmm_plant::Plant;
 
@@ -37,7 +38,7 @@ impl<M: Model> Run<M> {
         let info = M::model_info();
         let mut values = Values::from_starts(&info);
         for (name, x) in set {
-            values.set_real(vr(&info, name), *x);
+            values.set_real(var(&info, name), *x);
         }
         let model = M::configure(&mut values, 0.0, &Logger::silent())
             .unwrap_or_else(|e| panic!("configure: {e}"));
@@ -50,19 +51,19 @@ impl<M: Model> Run<M> {
         }
     }
 
-    /// The value reference of `name`.
-    pub fn vr(&self, name: &str) -> u32 {
-        vr(&self.info, name)
+    /// The handle of the variable `name` of type `T`.
+    pub fn var<T: Variable>(&self, name: &str) -> Var<T> {
+        var(&self.info, name)
     }
 
     /// The Real variable `name`.
     pub fn get(&self, name: &str) -> f64 {
-        self.values.real(self.vr(name))
+        self.values.real(self.var(name))
     }
 
     /// Whether the Boolean variable `name` is set.
     pub fn flag(&self, name: &str) -> bool {
-        self.values.boolean(self.vr(name))
+        self.values.boolean(self.var(name))
     }
 
     /// One communication step under the inputs `u` ([`INPUTS`]).
@@ -71,8 +72,8 @@ impl<M: Model> Run<M> {
     /// When the model refuses the step.
     pub fn step(&mut self, u: [f64; 6]) {
         for (name, x) in INPUTS.iter().zip(u) {
-            let vr = self.vr(name);
-            self.values.set_real(vr, x);
+            let v = self.var(name);
+            self.values.set_real(v, x);
         }
         self.model
             .do_step(&mut self.values, self.t, self.h, &Logger::silent())
@@ -81,12 +82,8 @@ impl<M: Model> Run<M> {
     }
 }
 
-fn vr(info: &ModelInfo, name: &str) -> u32 {
-    info.variables
-        .iter()
-        .find(|d| d.name == name)
-        .unwrap_or_else(|| panic!("no variable {name}"))
-        .vr
+fn var<T: Variable>(info: &ModelInfo, name: &str) -> Var<T> {
+    find(info, name).unwrap_or_else(|| panic!("no variable {name} of this type"))
 }
 
 /// The largest distance over `[0, stop]` between NhwmmPlant's and NhwmmContactPlant's

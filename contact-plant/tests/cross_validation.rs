@@ -122,7 +122,7 @@ fn check_cone_and_energy(inputs: impl Fn(f64) -> [f64; 6], set: &[(&str, f64)]) 
             "t = {}: kinetic energy gained {gained} J, input work {work} J",
             run.t
         );
-        slipped |= run.values.boolean(run.vr("slipping"));
+        slipped |= run.flag("slipping");
         creep = creep.max(run.get("slip_R").max(run.get("slip_L")));
     }
     println!("{set:?}: largest slip speed {creep:.2e} m/s");

@@ -116,16 +116,29 @@ impl<M: Model> LocalSlave<M> {
         &mut self.instance
     }
 
-    /// Maps a refusal to an [`Error::Call`], logged as the ABI would log it.
+    /// Maps a refusal to an [`Error::Call`], or a discarded step (the model's
+    /// [`fmi_layer::ModelError::Discard`], status fmi2Discard) to
+    /// [`Error::Discarded`], logged as the ABI would log it.
     fn check<T>(&self, call: impl FnOnce() -> String, r: CallResult<T>) -> Result<T> {
         r.map_err(|e| {
             let call = call();
-            self.instance.logger().error(&format!("{call}: {e}"));
-            Error::Call {
-                instance: self.name.clone(),
-                call,
-                status: Status::Error.name().to_owned(),
-                why: Some(e),
+            let status = e.status();
+            self.instance
+                .logger()
+                .status(status, &format!("{call}: {e}"));
+            let why = Some(e.message().to_owned());
+            match e {
+                fmi_layer::ModelError::Discard(_) => Error::Discarded {
+                    instance: self.name.clone(),
+                    call,
+                    why,
+                },
+                _ => Error::Call {
+                    instance: self.name.clone(),
+                    call,
+                    status: status.name().to_owned(),
+                    why,
+                },
             }
         })
     }

@@ -209,7 +209,11 @@ mod tests {
         fn model_info() -> model_description::ModelInfo {
             crate::model_info("Probe", "signature check", vec![], 1e-3, 1.0)
         }
-        fn configure(_: &mut crate::Values, _: f64, _: &crate::Logger) -> Result<Self, String> {
+        fn configure(
+            _: &mut crate::Values,
+            _: f64,
+            _: &crate::Logger,
+        ) -> Result<Self, crate::ModelError> {
             Ok(Self)
         }
         fn do_step(
@@ -218,7 +222,7 @@ mod tests {
             _: f64,
             _: f64,
             _: &crate::Logger,
-        ) -> Result<(), String> {
+        ) -> Result<(), crate::ModelError> {
             Ok(())
         }
     }

@@ -5,10 +5,13 @@
 //! out-of-range value, a fixed parameter after initialization, bad parameters at
 //! `fmi2ExitInitializationMode`) return `fmi2Error`, log why, and change nothing:
 //! the instance stays where it was, so a master can correct the input. A failed
-//! `fmi2DoStep` moves to the error state, from which `fmi2Reset` or
-//! `fmi2SetFMUstate` recover; a step whose outputs are not all finite fails too,
-//! with the values and the model put back as they were before it.
+//! `fmi2DoStep` moves to the error state (`stepFailed` with `fmi2Discard` when the
+//! model discards the step), from which `fmi2Reset` or `fmi2SetFMUstate` recover;
+//! a step whose outputs are not all finite fails too, with the values and the model
+//! put back as they were before it. The status of a refusal is its
+//! [`ModelError`]'s.
 
+use crate::error::ModelError;
 use crate::ffi::Status;
 use crate::logger::Logger;
 use crate::machine::{Call, Interface, Phase};
@@ -62,8 +65,8 @@ pub struct Instance<M: Model> {
     backup_model: Option<M>,
 }
 
-/// The result of a call: `Err` carries the message logged with `fmi2Error`.
-pub type CallResult<T = ()> = Result<T, String>;
+/// The result of a call: `Err` carries the message logged and the status returned.
+pub type CallResult<T = ()> = Result<T, ModelError>;
 
 impl<M: Model> Instance<M> {
     /// A new instance in [`Phase::Instantiated`], with the declaration's start values
@@ -132,7 +135,7 @@ impl<M: Model> Instance<M> {
         if call.allowed_in(self.phase) && serves {
             Ok(())
         } else {
-            Err(self.refusal(call))
+            Err(self.refusal(call).into())
         }
     }
 
@@ -164,12 +167,10 @@ impl<M: Model> Instance<M> {
     ) -> CallResult {
         self.require(Call::SetupExperiment)?;
         if !start.is_finite() || stop.is_some_and(|s| !s.is_finite() || s < start) {
-            return Err(format!(
-                "invalid experiment: startTime {start}, stopTime {stop:?}"
-            ));
+            return Err(format!("invalid experiment: startTime {start}, stopTime {stop:?}").into());
         }
         if tolerance.is_some_and(|t| !t.is_finite() || t <= 0.0) {
-            return Err(format!("invalid tolerance {tolerance:?}"));
+            return Err(format!("invalid tolerance {tolerance:?}").into());
         }
         self.start_time = start;
         self.time = start;
@@ -190,7 +191,7 @@ impl<M: Model> Instance<M> {
     /// only if all of that succeeded.
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         self.require(Call::ExitInitializationMode)?;
-        let err = |e: String| format!("fmi2ExitInitializationMode: {e}");
+        let err = |e: ModelError| e.map_message(|m| format!("fmi2ExitInitializationMode: {m}"));
         let info = &self.described.info;
         let mut values = self.values.clone();
         let mut model = M::configure(&mut values, self.start_time, &self.logger).map_err(err)?;
@@ -246,7 +247,8 @@ impl<M: Model> Instance<M> {
         }) {
             Ok(()) => self.values = scratch,
             Err(e) => self.logger.warning(&format!(
-                "initial outputs cannot be computed yet ({e}); returning the previous values"
+                "initial outputs cannot be computed yet ({}); returning the previous values",
+                e.message()
             )),
         }
         self.init_outputs_stale = false;
@@ -445,8 +447,8 @@ impl<M: Model> Instance<M> {
             xs,
             VarType::Real,
             StepSettable::in_bounds,
-            check_bounds,
-            |v, vr, x| v.set_real(vr, x),
+            |d, x| Ok(check_bounds(d, x)?),
+            |v, vr, x| v.set_real_at(vr, x),
         )
     }
 
@@ -459,8 +461,8 @@ impl<M: Model> Instance<M> {
             xs,
             VarType::Integer,
             |s, x| s.in_bounds(f64::from(x)),
-            |d, x| check_bounds(d, f64::from(x)),
-            |v, vr, x| v.set_integer(vr, x),
+            |d, x| Ok(check_bounds(d, f64::from(x))?),
+            |v, vr, x| v.set_integer_at(vr, x),
         )
     }
 
@@ -473,7 +475,7 @@ impl<M: Model> Instance<M> {
             VarType::Boolean,
             |_, _| true,
             |_, _| Ok(()),
-            |v, vr, x| v.set_boolean(vr, x != 0),
+            |v, vr, x| v.set_boolean_at(vr, x != 0),
         )
     }
 
@@ -486,7 +488,7 @@ impl<M: Model> Instance<M> {
             VarType::String,
             |_, _| true,
             |_, _| Ok(()),
-            |v, vr, x| v.set_string(vr, x),
+            |v, vr, x| v.set_string_at(vr, x),
         )
     }
 
@@ -496,7 +498,7 @@ impl<M: Model> Instance<M> {
         if !t.is_finite() || !h.is_finite() || h <= 0.0 {
             return Err(format!(
                 "fmi2DoStep: currentCommunicationPoint {t} and communicationStepSize {h} must be finite, with a positive step"
-            ));
+            ).into());
         }
         // A master's k h and a sum of h differ by rounding only.
         let tolerance = 1e-9 * h.max(t.abs() * 1e-3) + 8.0 * f64::EPSILON * t.abs();
@@ -504,24 +506,27 @@ impl<M: Model> Instance<M> {
             return Err(format!(
                 "fmi2DoStep: currentCommunicationPoint {t} does not continue from the last communication point {}",
                 self.time
-            ));
+            ).into());
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + 1e-9 * h.max(1e-9) + 8.0 * f64::EPSILON * stop.abs() {
                 return Err(format!(
                     "fmi2DoStep: step to {} passes the stop time {stop} set in fmi2SetupExperiment",
                     t + h
-                ));
+                )
+                .into());
             }
         }
         let Some(model) = self.model.as_mut() else {
             return Err("fmi2DoStep: the model was not initialized".into());
         };
         model.check_step(h).map_err(|e| {
-            format!(
-                "fmi2DoStep at t = {} refused: {e}",
-                crate::logger::seconds(t)
-            )
+            e.map_message(|m| {
+                format!(
+                    "fmi2DoStep at t = {} refused: {m}",
+                    crate::logger::seconds(t)
+                )
+            })
         })?;
         match &mut self.backup_model {
             Some(b) => b.clone_from(model),
@@ -529,20 +534,17 @@ impl<M: Model> Instance<M> {
         }
         let written = &self.described.step_written;
         self.values.save_into(written, &mut self.backup_values);
-        let result = model
-            .do_step(&mut self.values, t, h, &self.logger)
-            .and_then(|()| {
-                if self.values.all_finite(written) {
-                    return Ok(());
-                }
-                let scanned = written.all().map(|vr| vr as usize);
-                non_finite(
-                    &self.described.info,
-                    &self.values,
-                    scanned,
-                    "the step gives",
-                )
-            });
+        // a match, not a closure: the per-step path stays in one function
+        let result = match model.do_step(&mut self.values, t, h, &self.logger) {
+            Ok(()) if self.values.all_finite(written) => Ok(()),
+            Ok(()) => non_finite(
+                &self.described.info,
+                &self.values,
+                written.all().map(|vr| vr as usize),
+                "the step gives",
+            ),
+            Err(e) => Err(e),
+        };
         match result {
             Ok(()) => {
                 self.time = t + h;
@@ -555,12 +557,20 @@ impl<M: Model> Instance<M> {
                     model.clone_from(b);
                 }
                 self.values.restore_from(written, &self.backup_values);
-                self.phase = Phase::Error;
-                Err(format!(
-                    "fmi2DoStep at t = {}, h = {}: {e}; the state is kept as it was before the step",
-                    crate::logger::seconds(t),
-                    crate::logger::seconds(h)
-                ))
+                // fmi2Discard: stepFailed, from which a master restores a saved state
+                // (the standard's retry); fmi2Error: the error state
+                self.phase = match e {
+                    ModelError::Discard(_) => Phase::StepFailed,
+                    ModelError::Error(_) => Phase::Error,
+                    ModelError::Fatal(_) => Phase::Fatal,
+                };
+                Err(e.map_message(|m| {
+                    format!(
+                        "fmi2DoStep at t = {}, h = {}: {m}; the state is kept as it was before the step",
+                        crate::logger::seconds(t),
+                        crate::logger::seconds(h)
+                    )
+                }))
             }
         }
     }
@@ -582,7 +592,7 @@ impl<M: Model> Instance<M> {
     fn running_model(&mut self) -> CallResult<&mut M> {
         self.model
             .as_mut()
-            .ok_or_else(|| "the model was not initialized".to_string())
+            .ok_or_else(|| "the model was not initialized".into())
     }
 
     /// Refuses an array of `n` elements where the model has one per continuous state.
@@ -591,9 +601,7 @@ impl<M: Model> Instance<M> {
         if n == want {
             Ok(())
         } else {
-            Err(format!(
-                "{what} has {n} elements; the model has {want} continuous states"
-            ))
+            Err(format!("{what} has {n} elements; the model has {want} continuous states").into())
         }
     }
 
@@ -639,7 +647,8 @@ impl<M: Model> Instance<M> {
             return Err(format!(
                 "time {t} must be finite and not before the start time {}",
                 self.start_time
-            ));
+            )
+            .into());
         }
         self.time = t;
         self.refresh_needed = true;
@@ -652,7 +661,7 @@ impl<M: Model> Instance<M> {
         self.require(Call::SetContinuousStates)?;
         self.check_states_len(x.len(), "x")?;
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(format!("continuous state {i} is {}", x[i]));
+            return Err(format!("continuous state {i} is {}", x[i]).into());
         }
         self.running_model()?.set_continuous_states(x);
         self.refresh_needed = true;
@@ -692,10 +701,7 @@ impl<M: Model> Instance<M> {
         if z.is_empty() {
             Ok(())
         } else {
-            Err(format!(
-                "{} event indicators asked for; the model has none",
-                z.len()
-            ))
+            Err(format!("{} event indicators asked for; the model has none", z.len()).into())
         }
     }
 
@@ -729,7 +735,11 @@ impl<M: Model> Instance<M> {
         self.require(Call::GetFMUstate)?;
         self.fmu_state_allowed()?;
         let info = &self.described.info;
-        snapshot::encode(info.model_identifier, &self.described.guid, &self.saved())
+        Ok(snapshot::encode(
+            info.model_identifier,
+            &self.described.guid,
+            &self.saved(),
+        )?)
     }
 
     /// Restores a state made by [`Self::serialize_state`] of the same model, in any
@@ -743,7 +753,7 @@ impl<M: Model> Instance<M> {
             return Err("the FMU state does not fit this model's variables".into());
         }
         check_saved(info, self.interface, &saved)
-            .map_err(|e| format!("the FMU state is refused: {e}"))?;
+            .map_err(|e| e.map_message(|m| format!("the FMU state is refused: {m}")))?;
         self.phase = saved.phase;
         self.time = saved.time;
         self.start_time = saved.start_time;
@@ -769,13 +779,15 @@ impl<M: Model> Instance<M> {
         match result {
             Ok(()) => Status::Ok,
             Err(e) => {
-                let msg = if e.starts_with("fmi2") {
-                    e
-                } else {
-                    format!("{call}: {e}")
+                let status = e.status();
+                // the messages that say which call failed (formatting only: the
+                // status is the error's type)
+                let msg = match e.message() {
+                    m if m.starts_with("fmi2") => m.to_owned(),
+                    m => format!("{call}: {m}"),
                 };
-                self.logger.error(&msg);
-                Status::Error
+                self.logger.status(status, &msg);
+                status
             }
         }
     }
@@ -828,6 +840,7 @@ fn read_each<T>(
 
 /// Refuses a non-finite Real among `values` at the (ascending) indices `vrs`,
 /// naming the first (and how many more there are).
+#[cold]
 fn non_finite(
     info: &ModelInfo,
     values: &Values,
@@ -849,7 +862,7 @@ fn non_finite(
     };
     Err(format!(
         "{what} a non-finite {name} = {x}{more}: an input or parameter is too large for the model (overflow)"
-    ))
+    ).into())
 }
 
 /// What a restored state must satisfy, as at initialization: a phase this FMU can
@@ -859,23 +872,26 @@ fn check_saved<M: Model>(info: &ModelInfo, interface: Interface, saved: &Saved<M
     use Phase::*;
     let needs_model = match saved.phase {
         Instantiated | InitializationMode => false,
-        StepComplete if interface == Interface::CoSimulation => true,
+        // stepFailed: a discarded step, the model as before it
+        StepComplete | StepFailed if interface == Interface::CoSimulation => true,
         EventMode | ContinuousTimeMode if interface == Interface::ModelExchange => true,
         Terminated => true,
-        StepComplete | EventMode | ContinuousTimeMode => {
+        StepComplete | StepFailed | EventMode | ContinuousTimeMode => {
             return Err(format!(
                 "it claims state {}, which an instance of {} is never in",
                 saved.phase.name(),
                 interface.name()
-            ))
+            )
+            .into())
         }
         Error => saved.model.is_some(),
         // never entered: fmi2DoStep is synchronous and fatal is never saved
-        StepFailed | StepCanceled | Fatal => {
+        StepCanceled | Fatal => {
             return Err(format!(
                 "it claims state {}, which this FMU never saves",
                 saved.phase.name()
-            ))
+            )
+            .into())
         }
     };
     if needs_model != saved.model.is_some() {
@@ -883,7 +899,8 @@ fn check_saved<M: Model>(info: &ModelInfo, interface: Interface, saved: &Saved<M
             "state {} {} model state",
             saved.phase.name(),
             if needs_model { "without" } else { "with" }
-        ));
+        )
+        .into());
     }
     let times_ok = saved.time.is_finite()
         && saved.start_time.is_finite()
@@ -895,7 +912,8 @@ fn check_saved<M: Model>(info: &ModelInfo, interface: Interface, saved: &Saved<M
         return Err(format!(
             "its times are inconsistent (time {}, start {}, stop {:?})",
             saved.time, saved.start_time, saved.stop_time
-        ));
+        )
+        .into());
     }
     for (decl, v) in info.variables.iter().zip(saved.values.iter()) {
         match v {

@@ -1,7 +1,8 @@
 //! What a model implements to become an FMU, and the per-model data the layer derives
 //! from its declaration.
 
-use crate::logger::{Logger, LOG_CALLS};
+use crate::error::ModelError;
+use crate::logger::{declaration, Category, LogCategory, Logger};
 use crate::values::Values;
 use model_description::ModelInfo;
 use serde::{de::DeserializeOwned, Serialize};
@@ -26,32 +27,42 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     /// outputs during initialization mode, so it may run many times: it must have no
     /// effect outside its result and `values` (no file, socket or device opened) and
     /// change nothing in `values` but outputs and calculated parameters.
-    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, String>;
+    fn configure(values: &mut Values, start_time: f64, log: &Logger) -> Result<Self, ModelError>;
 
     /// The effectful start, once, at `fmi2ExitInitializationMode` after
     /// [`Self::configure`] succeeded (e.g. the gateway opens its link here and writes
     /// the outputs the boards report). On `Err` the layer drops the model and the
     /// values, so nothing is committed.
-    fn start(&mut self, _values: &mut Values, _log: &Logger) -> Result<(), String> {
+    fn start(&mut self, _values: &mut Values, _log: &Logger) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// Whether a step of size `h` can be taken at all (e.g. within a bound on the
     /// work of one call). On `Err` the layer refuses `fmi2DoStep` before the step
     /// runs, and the instance stays as it was.
-    fn check_step(&self, _h: f64) -> Result<(), String> {
+    fn check_step(&self, _h: f64) -> Result<(), ModelError> {
         Ok(())
     }
 
     /// One communication step `[t, t + h)` with the inputs in `values`, writing the
-    /// outputs at `t + h`. On `Err` neither `self` nor `values` may have changed.
-    /// (The layer also refuses, and undoes, a step that leaves a Real non-finite.)
-    fn do_step(&mut self, values: &mut Values, t: f64, h: f64, log: &Logger) -> Result<(), String>;
+    /// outputs at `t + h`. On `Err` neither `self` nor `values` may have changed
+    /// (the layer restores its copies of both anyway). [`ModelError::Discard`] says
+    /// the step could not be completed (the call returns `fmi2Discard`, the instance
+    /// enters `stepFailed`, from which a master restores a saved state and retries);
+    /// [`ModelError::Error`] moves to the error state. (The layer also refuses, and
+    /// undoes, a step that leaves a Real non-finite.)
+    fn do_step(
+        &mut self,
+        values: &mut Values,
+        t: f64,
+        h: f64,
+        log: &Logger,
+    ) -> Result<(), ModelError>;
 
     /// Checks a model restored from an FMU state, with the restored `values`, as
     /// [`Self::configure`] checks a new one: a blob with valid checksums can still
     /// hold any numbers.
-    fn check_restored(&self, _values: &Values) -> Result<(), String> {
+    fn check_restored(&self, _values: &Values) -> Result<(), ModelError> {
         Ok(())
     }
 
@@ -60,7 +71,7 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     /// in link mode, whose boards cannot be rewound). The layer refuses both calls
     /// with `fmi2Error` and this message, and changes nothing. The capability flags
     /// are static per FMU, so a model whose mode decides it refuses here.
-    fn check_fmu_state(&self) -> Result<(), String> {
+    fn check_fmu_state(&self) -> Result<(), ModelError> {
         Ok(())
     }
 
@@ -77,12 +88,12 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     /// The derivatives of the continuous states at time `t`, with the inputs in
     /// `values`, into `dx`. Allocates nothing. Also what a derivative variable
     /// reads, in both interfaces.
-    fn derivatives(&self, _values: &Values, _t: f64, _dx: &mut [f64]) -> Result<(), String> {
+    fn derivatives(&self, _values: &Values, _t: f64, _dx: &mut [f64]) -> Result<(), ModelError> {
         Err("the model has no continuous states".into())
     }
 
     /// Model Exchange: writes the outputs at the current continuous states and time `t`.
-    fn update_outputs(&mut self, _values: &mut Values, _t: f64) -> Result<(), String> {
+    fn update_outputs(&mut self, _values: &mut Values, _t: f64) -> Result<(), ModelError> {
         Ok(())
     }
 
@@ -94,7 +105,8 @@ pub trait Model: Sized + Clone + Serialize + DeserializeOwned + Send + 'static {
     }
 }
 
-/// A declaration with what this layer implements for every model written into the
+/// A declaration with the standard log categories ([`Category::STANDARD`]; the
+/// layer's `logCalls` and a model's own are added after them) and what this layer implements for every model written into the
 /// capability flags (variable step sizes, FMU state get/set and serialization, its
 /// own memory management; no interpolation, derivatives or asynchronous steps), the
 /// default experiment `step_size` / `stop_time` the model gives, and the project as
@@ -107,6 +119,7 @@ pub fn model_info(
     stop_time: f64,
 ) -> ModelInfo {
     let mut info = ModelInfo::new(model_identifier, description, variables);
+    info.log_categories = Category::STANDARD.map(declaration).to_vec();
     info.author = "nhwmm-fmi";
     info.default_experiment.step_size = step_size;
     info.default_experiment.stop_time = stop_time;
@@ -145,8 +158,12 @@ pub struct Described {
 impl Described {
     /// Adds the layer's log category and derives the GUID and XML.
     pub fn new(mut info: ModelInfo) -> Result<Self, String> {
-        if !info.log_categories.iter().any(|(n, _)| *n == LOG_CALLS.0) {
-            info.log_categories.push(LOG_CALLS);
+        if !info
+            .log_categories
+            .iter()
+            .any(|(n, _)| *n == Category::Calls.name())
+        {
+            info.log_categories.push(declaration(Category::Calls));
         }
         let xml = info.to_xml().map_err(|e| e.to_string())?;
         let guid = info.guid().map_err(|e| e.to_string())?;

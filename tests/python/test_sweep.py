@@ -105,7 +105,7 @@ def cluster():
             "NhwmmPlant.m_c" = { relative = true, uniform = [-1.5, 0.3] }
             """,
             8,
-            "below the minimum 0",
+            "below the minimum 2.22507e-308",
         ),
         (
             """

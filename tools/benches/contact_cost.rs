@@ -45,7 +45,7 @@ fn cost() {
     let mut raw_values = Values::from_starts(&info);
     let mut raw = ContactPlant::configure(&mut raw_values, 0.0, &log).unwrap();
     let per_step = (H / plant.contact().step).round() as usize;
-    let inputs = compare::INPUTS.map(|n| info.variables.iter().find(|d| d.name == n).unwrap().vr);
+    let inputs = compare::INPUTS.map(|n| fmi_layer::declare::find::<f64>(&info, n).unwrap());
     let (mut model, mut mujoco) = (Vec::new(), Vec::new());
     let mut k = 0usize;
     for _ in 0..blocks() {
