@@ -749,17 +749,21 @@ fn bounds_error(decl: &VarDecl, x: f64) -> Result<(), String> {
     if !x.is_finite() {
         return Err(format!("{} = {x} is not a finite number", decl.name));
     }
-    // a huge or tiny value in exponent form: 1e200, not 201 digits
-    let x = if x != 0.0 && !(1e-5..1e15).contains(&x.abs()) {
-        format!("{x:e}")
-    } else {
-        x.to_string()
+    // a huge or tiny number in exponent form: 1e200, not 201 digits (also the bounds:
+    // a strict `> 0` is declared as the smallest normal double, docs/model.md §2)
+    let show = |v: f64| {
+        if v != 0.0 && !(1e-5..1e15).contains(&v.abs()) {
+            format!("{v:e}")
+        } else {
+            v.to_string()
+        }
     };
     Err(format!(
-        "{} = {x} lies outside its declared range [{}, {}]",
+        "{} = {} lies outside its declared range [{}, {}]",
         decl.name,
-        decl.min.map_or("-inf".into(), |m| m.to_string()),
-        decl.max.map_or("inf".into(), |m| m.to_string()),
+        show(x),
+        decl.min.map_or("-inf".into(), show),
+        decl.max.map_or("inf".into(), show),
     ))
 }
 
@@ -1038,5 +1042,17 @@ mod tests {
         assert!(check_bounds(n, 5.0).is_ok());
         assert!(check_bounds(&i.variables[0], f64::NAN).is_err());
         assert!(check_bounds(&i.variables[0], f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn a_refusal_shows_tiny_and_huge_bounds_in_exponent_form() {
+        let mut d = info().variables[0].clone();
+        d.min = Some(crate::declare::POSITIVE);
+        d.max = Some(1e200);
+        let e = check_bounds(&d, -5.0).unwrap_err();
+        assert!(
+            e.ends_with("= -5 lies outside its declared range [2.2250738585072014e-308, 1e200]"),
+            "{e}"
+        );
     }
 }

@@ -270,7 +270,7 @@ def test_concurrent_failures_each_carry_their_own_fmus_message(dist):
     [
         ({"set": {"NhwmmPlant.no_such": 1.0}}, "NhwmmPlant has no variable no_such"),
         ({"set": {"NhwmmNothing.m_c": 1.0}}, "NhwmmNothing is not NhwmmController"),
-        ({"set": {"NhwmmPlant.m_c": -5.0}}, "m_c = -5 lies outside its declared range ["),
+        ({"set": {"NhwmmPlant.m_c": -5.0}}, "m_c = -5 lies outside its declared range [2.2250738585072014e-308, "),
         ({"set": {"NhwmmPlant.m_c": float("nan")}}, "m_c = NaN is not a finite number"),
         ({"set": {"NhwmmController.null_space": 7}}, "null_space = 7 lies outside its declared range [1, 2]"),
         ({"set": {"NhwmmPlant.m_c": [1, 2]}}, "expected a float"),
