@@ -1046,7 +1046,7 @@ mod tests {
 
     #[test]
     fn a_refusal_shows_tiny_and_huge_bounds_in_exponent_form() {
-        let mut d = info().variables[0].clone();
+        let mut d = info().variables[0];
         d.min = Some(crate::declare::POSITIVE);
         d.max = Some(1e200);
         let e = check_bounds(&d, -5.0).unwrap_err();
