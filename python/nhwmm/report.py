@@ -760,7 +760,7 @@ of its inputs, so the same run has the same id in every sweep. Before any task r
 checked against the FMUs' modelDescription.xml: an unknown variable, a variable that is not a parameter or
 input, a gateway variable without the emulated boards, a value of the wrong type or outside the variable's
 `min`/`max` is refused with the study file's line, e.g.
-`data/studies/x.toml:7: NhwmmPlant.m_c = -5.175 (relative -1.3 of the default 17.25) is below the minimum 0 of NhwmmPlant.m_c`.
+`data/studies/x.toml:7: NhwmmPlant.m_c = -5.175 (relative -1.3 of the default 17.25) is below the minimum 2.22507e-308 of NhwmmPlant.m_c` (a mass must be positive: docs/model.md §2 declares that as the smallest normal double).
 
 The sweep runs on `dask.distributed`: a `LocalCluster` of one single-threaded worker process per core, or the
 scheduler given. A worker plugin carries the `.fmu` files to every worker, which writes them once into its local
