@@ -749,21 +749,23 @@ fn bounds_error(decl: &VarDecl, x: f64) -> Result<(), String> {
     if !x.is_finite() {
         return Err(format!("{} = {x} is not a finite number", decl.name));
     }
-    // a huge or tiny number in exponent form: 1e200, not 201 digits (also the bounds:
-    // a strict `> 0` is declared as the smallest normal double, docs/model.md §2)
-    let show = |v: f64| {
-        if v != 0.0 && !(1e-5..1e15).contains(&v.abs()) {
+    // a huge or tiny number in exponent form: 1e200, not 201 digits; the bounds too
+    // (a strict `> 0` is declared as the smallest normal double, docs/model.md §2),
+    // where a declared 1e-6 still reads 0.000001
+    let show = |v: f64, tiny: f64| {
+        if v != 0.0 && !(tiny..1e15).contains(&v.abs()) {
             format!("{v:e}")
         } else {
             v.to_string()
         }
     };
+    let bound = |v: f64| show(v, 1e-6);
     Err(format!(
         "{} = {} lies outside its declared range [{}, {}]",
         decl.name,
-        show(x),
-        decl.min.map_or("-inf".into(), show),
-        decl.max.map_or("inf".into(), show),
+        show(x, 1e-5),
+        decl.min.map_or("-inf".into(), bound),
+        decl.max.map_or("inf".into(), bound),
     ))
 }
 
